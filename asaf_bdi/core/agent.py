@@ -1,0 +1,337 @@
+"""The agent: its circumstance (beliefs, events, the Event-Goal Pair Queue, intentions)
+and the interface that sensors, actions and other agents use."""
+
+from __future__ import annotations
+
+import heapq
+import random
+from collections import deque
+from typing import Callable, Optional
+
+from ..lang.diagnostics import PlanError
+from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registry
+from .beliefs import CURRENT, STATES, BeliefBase
+from .compile import UNBOUND, compile_program
+from .cycle import STEPS
+from .intentions import Executor, GoalFailure, Intention
+from .values import show_literal, to_json
+
+TRACE_SCHEMA = "asaf-bdi.trace/1"
+_EVAL_ERRORS = (ArithmeticError, TypeError, ValueError)
+
+
+class Event:
+    __slots__ = ("kind", "key", "args", "error", "sender")
+
+    def __init__(self, kind, key, args, error=None, sender=None):
+        self.kind, self.key, self.args, self.error, self.sender = kind, key, args, error, sender
+
+    def error_values(self) -> tuple:
+        return self.error.values() if self.error is not None else ()
+
+    def text(self) -> str:
+        if self.kind in ("+", "-", "~"):
+            return self.kind + show_literal(*self.key[:2], self.args)
+        if self.kind in ("+!", "-!"):
+            return self.kind + show_literal(CURRENT, self.key[0], self.args)
+        lit = show_literal(CURRENT, self.key[0], self.args)
+        if self.kind == "message":
+            return f"message {lit} from {self.sender}"
+        return f"{self.kind} {lit}"
+
+
+class Agent:
+    """One BDI agent running a checked program against a plugin registry.
+
+    ``seed`` seeds the agent's random generator (``random()`` in plans, and plugins that
+    draw through ``agent.rng``), so a run is a function of its percepts and its seed.
+    ``trace`` is called with one record per cycle (see schema/trace.schema.json).
+    """
+
+    def __init__(self, program, registry: Registry, *, seed: int = 0, name: str = "agent",
+                 trace: Optional[Callable[[dict], None]] = None):
+        self.name = name
+        self.registry = registry
+        self.seed = seed
+        self.rng = random.Random(seed)
+        self.beliefs = BeliefBase()
+        compiled, diags = compile_program(program.items, registry, program.sources, runtime=self)
+        errors = [d for d in diags if d.is_error]
+        if errors:
+            raise PlanError(errors)
+        self.program = compiled
+        missing = sorted({leaf_action for leaf_action in _actions_used(compiled)
+                          if leaf_action not in registry.impls})
+        if missing:
+            raise PlanError([_no_impl(name_, registry) for name_ in missing])
+        self.listened = {(p.kind, p.key) for p in compiled.pair_list}
+        self.percept_keys = {sig: spec.key for sig, spec in registry.percepts.items()}
+        self.inbox: deque = deque()
+        self.feedback: deque = deque()
+        self.events: list = []
+        self.egpq: list = []
+        self.runnable: deque = deque()
+        self.waiting: dict = {}
+        self.executor = Executor(self)
+        self.cycle_no = 0
+        self.time = 0.0
+        self.trace = trace
+        self.unhandled_failures: list[dict] = []
+        self.outputs: list[dict] = []
+        self.on_output: Optional[Callable[[dict], None]] = None
+        self.on_unhandled: Optional[Callable[[dict], None]] = None
+        self._seq = 0
+        self._next_intention = 0
+        self._handle_ids = 0
+        self._rec = None
+        self._percepts = ()
+        self._selected = None
+        self._current = None
+        self.beliefs.on_change = self._belief_changed
+        for start in registry.starters:
+            start(self)
+        for key, args in compiled.initial:
+            self.beliefs.add(key, args, 0.0)
+
+    # ---- what sensors, other agents and the ASAF call
+    def push_percept(self, name: str, args, state: str = CURRENT, time: Optional[float] = None):
+        args = tuple(args)
+        if (name, len(args)) not in self.percept_keys:
+            raise ValueError(f"percept {name}/{len(args)} is not declared by any plugin")
+        if state not in STATES:
+            raise ValueError(f"unknown belief state {state!r}")
+        self.inbox.append(("percept", state, name, args, time))
+
+    def tell(self, sender: str, name: str, args=()) -> None:
+        """A message from another agent: raises ``message name(args) from sender``."""
+        self.inbox.append(("message", sender, name, tuple(args), None))
+
+    def evoke_pain(self, name: str, args=()) -> None:
+        """Raise ``pain name(args)``; the ASAF reasoning calls this."""
+        self.inbox.append(("pain", None, name, tuple(args), None))
+
+    def emit_output(self, kind: str, text: str, **extra) -> None:
+        entry = {"kind": kind, "text": text, "time": self.time, "cycle": self.cycle_no}
+        entry.update(extra)
+        self.outputs.append(entry)
+        if self.on_output is not None:
+            self.on_output(entry)
+
+    def believes(self, name: str, args=(), state: str = CURRENT) -> bool:
+        args = tuple(args)
+        return self.beliefs.holds((state, name, len(args)), args)
+
+    def believe(self, name: str, args, state: str = CURRENT, replace: bool = True) -> None:
+        """Set a belief from a plugin (e.g. an action's effect), raising its events."""
+        args = tuple(args)
+        key = (state, name, len(args))
+        if replace:
+            old = self.beliefs.replace(key, args, self.time, 0)
+            if old is not None and ("~", key) in self.listened:
+                self.events.append(Event("~", key, args))
+        else:
+            self.beliefs.add(key, args, self.time)
+
+    # ---- running
+    @property
+    def idle(self) -> bool:
+        return not (self.inbox or self.events or self.egpq or self.runnable or self.feedback)
+
+    def cycle(self) -> Optional[dict]:
+        self.cycle_no += 1
+        rec = None
+        if self.trace is not None:
+            rec = {"schema": TRACE_SCHEMA, "agent": self.name, "cycle": self.cycle_no,
+                   "time": self.time, "percepts": [], "belief_changes": [], "events": [],
+                   "adopted": [], "selected": [], "steps": [], "actions": [], "failures": [],
+                   "finished": []}
+        self._rec = rec
+        for step in STEPS:
+            step(self, rec)
+        self._rec = None
+        if rec is not None:
+            rec["time"] = self.time
+            self.trace(rec)
+        return rec
+
+    def run_until_idle(self, max_cycles: int = 10_000) -> int:
+        """Run cycles until nothing is left to do (waiting actions aside)."""
+        n = 0
+        while n < max_cycles and not self.idle:
+            self.cycle()
+            n += 1
+        return n
+
+    # ---- used by the cycle's steps
+    def revise(self, item, rec) -> None:
+        kind, who, name, args, time = item
+        if time is not None and time > self.time:
+            self.time = float(time)
+        if kind == "percept":
+            key = (who, name, len(args))
+            if rec is not None:
+                rec["percepts"].append({"belief": show_literal(who, name, args), "time": self.time})
+            old = self.beliefs.replace(key, args, self.time, self.percept_keys[(name, len(args))])
+            if old is not None and ("~", key) in self.listened:
+                self.events.append(Event("~", key, args))
+        elif (kind, (name, len(args))) in self.listened:
+            if rec is not None:
+                rec["percepts"].append({"belief": f"{kind} {show_literal(CURRENT, name, args)}",
+                                        "time": self.time})
+            self.events.append(Event(kind, (name, len(args)), args, sender=who))
+        elif rec is not None:
+            rec["percepts"].append({"belief": f"{kind} {show_literal(CURRENT, name, args)}",
+                                    "time": self.time})
+
+    def _belief_changed(self, op: str, key, args) -> None:
+        rec = self._rec
+        if rec is not None:
+            rec["belief_changes"].append({"op": op, "belief": show_literal(key[0], key[1], args)})
+        if (op, key) in self.listened:
+            self.events.append(Event(op, key, args))
+
+    def update_belief(self, op: str, key, spec, env) -> None:
+        bb = self.beliefs
+        if op == "+":
+            bb.add(key, tuple(f(env) for f in spec), self.time)
+        elif op == "-":
+            for args in spec(bb, env):
+                bb.remove(key, args)
+        else:
+            args = tuple(f(env) for f in spec)
+            old = bb.replace(key, args, self.time, 0)
+            if old is not None and ("~", key) in self.listened:
+                self.events.append(Event("~", key, args))
+
+    def match(self, event: Event, rec) -> None:
+        pairs = self.program.pairs.get((event.kind, event.key))
+        text = event.text() if rec is not None else ""
+        if rec is not None:
+            rec["events"].append({"trigger": text})
+        if not pairs:
+            return
+        for pair in pairs:
+            env = [UNBOUND] * pair.nslots
+            if not pair.match(event.args, env):
+                continue
+            if pair.bind_extra is not None and not pair.bind_extra(event, env):
+                continue
+            try:
+                if pair.context is not None and not pair.context(env):
+                    continue
+                args = tuple(f(env) for f in pair.goal_args)
+            except _EVAL_ERRORS as err:
+                if rec is not None:
+                    rec["failures"].append({"intention": 0, "goal": pair.text, "handled": False,
+                                            "error": "eval", "message": str(err), "action": "",
+                                            "at": str(pair.pos) if pair.pos else ""})
+                continue
+            self._seq += 1
+            heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, text))
+            if rec is not None:
+                rec["adopted"].append({"pair": str(pair.pos) if pair.pos else "",
+                                       "goal": show_literal(CURRENT, pair.goal[0], args),
+                                       "priority": pair.priority, "trigger": text})
+
+    def goal_adopted(self, sig, args) -> None:
+        if ("+!", sig) in self.listened:
+            self.events.append(Event("+!", sig, args))
+
+    def select_plan(self, sig, args):
+        for plan in self.program.plans.get(sig, ()):
+            env = [UNBOUND] * plan.nslots
+            if not plan.match(args, env):
+                continue
+            try:
+                if plan.context is None or plan.context(env):
+                    return plan, env
+            except _EVAL_ERRORS:
+                continue
+        return None, None
+
+    def failure_handler(self, sig, args, failure: GoalFailure):
+        pairs = self.program.pairs.get(("-!", sig))
+        if not pairs:
+            return None
+        event = Event("-!", sig, args, error=failure)
+        best = None
+        for pair in pairs:
+            env = [UNBOUND] * pair.nslots
+            if not pair.match(args, env):
+                continue
+            if pair.bind_extra is not None and not pair.bind_extra(event, env):
+                continue
+            try:
+                if pair.context is not None and not pair.context(env):
+                    continue
+                gargs = tuple(f(env) for f in pair.goal_args)
+            except _EVAL_ERRORS:
+                continue
+            if best is None or pair.priority > best[0].priority:
+                best = (pair, gargs)
+        return best
+
+    def dispatch(self, intention: Intention, spec, args, leaf, rec):
+        """Start an action. Returns None when it completed at once with success, else its
+        handle (possibly already completed)."""
+        self._handle_ids += 1
+        impl = self.registry.impls[spec.name]
+        try:
+            out = impl(ActionContext(self, intention.id, spec), *args)
+        except ActionError as err:
+            out = ActionHandle(spec.name, args)
+            out.fail(str(err))
+        except Exception as err:  # a plugin's bug: the action fails, the run goes on
+            out = ActionHandle(spec.name, args)
+            out.fail(f"{spec.name} raised {type(err).__name__}: {err}")
+        if not isinstance(out, ActionHandle):
+            if rec is not None:
+                entry = {"intention": intention.id, "name": spec.name,
+                         "args": [to_json(a) for a in args], "status": "succeeded",
+                         "handle": self._handle_ids}
+                rec["actions"].append(entry)
+            return None
+        out.id = self._handle_ids
+        if not out.name:
+            out.name, out.args = spec.name, args
+        if not out.done:
+            out._feedback = self.feedback
+            if rec is not None:
+                rec["actions"].append({"intention": intention.id, "name": spec.name,
+                                       "args": [to_json(a) for a in args],
+                                       "status": "dispatched", "handle": out.id})
+        return out
+
+    def unhandled(self, intention: Intention, goal: str, failure: GoalFailure) -> None:
+        intention.failure = failure
+        entry = {"agent": self.name, "cycle": self.cycle_no, "intention": intention.id,
+                 "goal": goal}
+        entry.update(failure.as_dict())
+        self.unhandled_failures.append(entry)
+        if self.on_unhandled is not None:
+            self.on_unhandled(entry)
+
+    def finished(self, intention: Intention, rec) -> None:
+        if rec is not None:
+            rec["finished"].append({"intention": intention.id, "goal": intention.root,
+                                    "result": "failure" if intention.failure else "success"})
+
+
+def _actions_used(prog):
+    from .compile import K_ACTION, K_BLOCK
+    def walk(block):
+        for child in block.children:
+            if child.kind == K_BLOCK:
+                yield from walk(child)
+            elif child.kind == K_ACTION and child.a is not None:
+                yield child.a.name
+    for plans in prog.plans.values():
+        for plan in plans:
+            yield from walk(plan.body)
+
+
+def _no_impl(action: str, registry: Registry):
+    from ..lang.diagnostics import Diagnostic
+    plugin = registry.actions[action].plugin
+    return Diagnostic("error", f"action {action} is declared by {plugin} but no implementation "
+                      f"is bound; is the {plugin} plugin active?", "<registry>", 0, 0)

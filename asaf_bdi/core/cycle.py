@@ -1,0 +1,113 @@
+"""The reasoning cycle, as named steps (Jason's TransitionSystem, Gwendolen's rules).
+
+Each step is a small function of the agent and the cycle's trace record (None when no
+one is tracing). ``STEPS`` is the cycle, in order; ``Agent.cycle`` runs it.
+
+    perceive -> revise beliefs -> action feedback -> events -> select event-goal pair
+    -> applicable plans -> select intention (round robin) -> execute one step
+    -> clear finished intentions
+"""
+
+from __future__ import annotations
+
+import heapq
+
+from .beliefs import CURRENT
+from .intentions import Intention
+from .values import show_literal
+
+
+def perceive(agent, rec) -> None:
+    """Take every percept and message the sensors and other agents have pushed."""
+    inbox = agent.inbox
+    if not inbox:
+        agent._percepts = ()
+        return
+    batch = []
+    while inbox:
+        batch.append(inbox.popleft())
+    agent._percepts = batch
+
+
+def revise_beliefs(agent, rec) -> None:
+    """Belief revision: a percept replaces the belief it updates (by its key arguments)."""
+    for item in agent._percepts:
+        agent.revise(item, rec)
+
+
+def process_feedback(agent, rec) -> None:
+    """Completed asynchronous actions resume the intentions that wait for them."""
+    feedback = agent.feedback
+    while feedback:
+        handle = feedback.popleft()
+        entry = agent.waiting.pop(handle.id, None)
+        if entry is None:
+            continue  # completed before it was waited for: already handled at dispatch
+        intention, leaf = entry
+        agent.executor.resume(intention, handle, leaf, rec)
+        agent.runnable.append(intention)
+
+
+def match_events(agent, rec) -> None:
+    """Each event adopts the goal of every event-goal pair it matches, once, into the queue."""
+    events = agent.events
+    if not events:
+        return
+    agent.events = []
+    for event in events:
+        agent.match(event, rec)
+
+
+def select_pair(agent, rec) -> None:
+    """Serve the Event-Goal Pair Queue: the highest priority first, then arrival order."""
+    agent._selected = heapq.heappop(agent.egpq) if agent.egpq else None
+
+
+def applicable_plans(agent, rec) -> None:
+    """The selected pair's goal becomes a new intention with its first applicable plan."""
+    chosen = agent._selected
+    if chosen is None:
+        return
+    _, _, pair, args, trigger = chosen
+    agent._next_intention += 1
+    intention = Intention(agent._next_intention, show_literal(CURRENT, pair.goal[0], args))
+    if rec is not None:
+        rec["selected"].append({"pair": str(pair.pos) if pair.pos else "", "goal":
+                                show_literal("current", pair.goal[0], args),
+                                "priority": pair.priority, "intention": intention.id,
+                                "trigger": trigger})
+    agent.executor.adopt(intention, pair.goal, args, rec)
+    if intention.frames:
+        agent.runnable.append(intention)
+    else:
+        agent.finished(intention, rec)
+
+
+def select_intention(agent, rec) -> None:
+    """Round robin over the runnable intentions, so none starves."""
+    agent._current = agent.runnable.popleft() if agent.runnable else None
+
+
+def execute(agent, rec) -> None:
+    """One step of the selected intention: mental operations up to one atomic action."""
+    intention = agent._current
+    if intention is None:
+        return
+    agent.executor.step(intention, rec)
+    if intention.frames and intention.waiting is not None:
+        handle, leaf = intention.waiting
+        agent.waiting[handle.id] = (intention, leaf)
+    elif intention.frames:
+        agent.runnable.append(intention)
+
+
+def clear_finished(agent, rec) -> None:
+    """An intention with no frames left is done; record how it ended."""
+    intention = agent._current
+    if intention is not None and not intention.frames:
+        agent.finished(intention, rec)
+    agent._current = None
+
+
+STEPS = (perceive, revise_beliefs, process_feedback, match_events, select_pair,
+         applicable_plans, select_intention, execute, clear_finished)

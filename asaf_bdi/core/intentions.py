@@ -1,0 +1,329 @@
+"""Intentions: stacks of goal frames, each running a plan body with AND/OR logic.
+
+Semantics (docs/plan-language.md, "Intentions"):
+- ``all`` runs its children in order and succeeds when every child succeeds; the first
+  failing child fails it. ``any`` tries its children in order and succeeds with the first
+  that succeeds; it fails when all fail. A guard that does not hold fails its node
+  without running it.
+- One *step* of an intention runs mental operations (let, belief updates, guards,
+  sub-goal adoption) up to and including one atomic action, or until the intention
+  waits, finishes or reaches ``MAX_OPS`` operations. Actions are asynchronous: the
+  intention waits for the handle without blocking the cycle.
+- A goal whose plan fails raises ``-!goal`` with the error kind, message, failed action
+  and source location. The nearest ``on -!goal`` pair handles it in the same intention;
+  the handler's success counts as the goal's success. With no handler the failure
+  passes to the parent frame as a failed step (an ``any`` there may recover). An
+  intention whose root goal fails unhandled is reported, never dropped in silence.
+- An achieve goal succeeds as soon as its condition holds, even mid-plan; when its plan
+  ends without the condition holding, a plan is selected again (``retry N`` bounds it).
+"""
+
+from __future__ import annotations
+
+from .compile import (ALL, K_ACTION, K_BLOCK, K_FAIL, K_LET, K_SUBGOAL, K_SUCCEED, K_UPDATE,
+                      UNBOUND)
+from .values import Atom, conforms, show, show_literal, to_json
+
+MAX_OPS = 256  # mental operations one step may run before it yields to other intentions
+
+_EVAL_ERRORS = (ArithmeticError, TypeError, ValueError)
+
+
+class GoalFailure:
+    """Why a goal failed: the content of a ``-!goal`` event."""
+
+    __slots__ = ("kind", "message", "action", "where")
+
+    def __init__(self, kind: str, message: str, action: str = "", where: str = ""):
+        self.kind, self.message, self.action, self.where = kind, message, action, where
+
+    def values(self) -> tuple:
+        return (Atom(self.kind), self.message, self.action, self.where)
+
+    def as_dict(self) -> dict:
+        return {"error": self.kind, "message": self.message, "action": self.action,
+                "at": self.where}
+
+
+class Frame:
+    __slots__ = ("sig", "args", "plan", "env", "cursor", "info", "attempts", "handles",
+                 "outcome", "error", "pair")
+
+    def __init__(self, sig, args, plan, env, info, handles=None):
+        self.sig, self.args, self.plan, self.env, self.info = sig, args, plan, env, info
+        self.cursor = [[plan.body, 0]]
+        self.attempts = 0
+        self.handles = handles  # the GoalFailure this frame is handling (a -!g handler)
+        self.outcome = None
+        self.error = None
+
+    def goal_text(self) -> str:
+        return show_literal("current", self.sig[0], self.args)
+
+
+class Intention:
+    __slots__ = ("id", "frames", "waiting", "root", "achieving", "failure")
+
+    def __init__(self, iid: int, root: str):
+        self.id, self.root = iid, root
+        self.failure = None  # the GoalFailure that ended it, when it failed unhandled
+        self.frames: list[Frame] = []
+        self.waiting = None  # the ActionHandle it waits for
+        self.achieving = 0  # frames with an achieve condition
+
+    @property
+    def finished(self) -> bool:
+        return not self.frames
+
+
+def _where(pos) -> str:
+    return str(pos) if pos is not None else ""
+
+
+def _settle(frame: Frame, ok: bool) -> None:
+    """Feed a child's outcome into the innermost open block of the frame."""
+    cursor = frame.cursor
+    while cursor:
+        top = cursor[-1]
+        if ok == (top[0].mode is ALL):  # all+success, any+failure: go to the next child
+            top[1] += 1
+            return
+        cursor.pop()  # all+failure fails it, any+success succeeds it: pass the outcome up
+    frame.outcome = ok
+
+
+def _next_leaf(frame: Frame):
+    """The next leaf to run, or None when the frame's plan has finished."""
+    cursor = frame.cursor
+    env = frame.env
+    while cursor:
+        top = cursor[-1]
+        block, i = top
+        children = block.children
+        if i >= len(children):
+            cursor.pop()
+            ok = block.mode is ALL
+            if cursor:
+                _settle(frame, ok)
+            else:
+                frame.outcome = ok
+            continue
+        child = children[i]
+        guard = child.guard
+        if guard is not None and not guard(env):
+            frame.error = GoalFailure("guard", "guard does not hold", "", _where(child.pos))
+            _settle(frame, False)
+            continue
+        if child.kind == K_BLOCK:
+            cursor.append([child, 0])
+            continue
+        return child
+    return None
+
+
+class Executor:
+    """Runs intention steps for one agent. Kept apart from the cycle so the AND/OR and
+    failure semantics read on their own."""
+
+    def __init__(self, agent):
+        self.agent = agent
+
+    # ---- goal adoption
+    def adopt(self, intention: Intention, sig, args, rec, handles=None) -> bool:
+        """Push a frame for goal ``sig(args)``; on no plan, run the goal's failure handling."""
+        agent = self.agent
+        info = agent.program.goals.get(sig)
+        if info is not None and info.achieve is not None and handles is None and info.achieve(args):
+            if intention.frames:
+                _settle(intention.frames[-1], True)
+            return True
+        plan, env = agent.select_plan(sig, args)
+        if plan is None:
+            why = "no_plan" if sig not in agent.program.plans else "no_applicable"
+            msg = (f"no plan for {sig[0]}/{sig[1]}" if why == "no_plan" else
+                   f"no applicable plan for {show_literal('current', sig[0], args)}")
+            self.goal_failed(intention, sig, args, GoalFailure(why, msg), rec, handles)
+            return False
+        frame = Frame(sig, args, plan, env, info, handles)
+        intention.frames.append(frame)
+        if info is not None and info.achieve is not None:
+            intention.achieving += 1
+        agent.goal_adopted(sig, args)
+        return True
+
+    # ---- failure
+    def goal_failed(self, intention, sig, args, failure: GoalFailure, rec, handled_by=None):
+        """Goal ``sig(args)`` failed (its frame, if any, is already popped)."""
+        agent = self.agent
+        goal = show_literal("current", sig[0], args)
+        handler = None if handled_by is not None else agent.failure_handler(sig, args, failure)
+        if rec is not None:
+            entry = {"intention": intention.id, "goal": goal, "handled": handler is not None}
+            entry.update(failure.as_dict())
+            rec["failures"].append(entry)
+            rec["events"].append({"trigger": f"-!{goal}"})
+        if handler is not None:
+            pair, hargs = handler
+            if rec is not None:
+                rec["selected"].append({"pair": _where(pair.pos), "goal":
+                                        show_literal("current", pair.goal[0], hargs),
+                                        "priority": pair.priority, "intention": intention.id})
+            self.adopt(intention, pair.goal, hargs, rec, handles=failure)
+            return
+        if intention.frames:
+            parent = intention.frames[-1]
+            parent.error = GoalFailure(failure.kind, f"sub-goal {goal} failed: {failure.message}",
+                                       failure.action, failure.where)
+            _settle(parent, False)
+        else:
+            agent.unhandled(intention, goal, failure)
+
+    # ---- one step
+    def step(self, intention: Intention, rec) -> None:
+        agent = self.agent
+        frames = intention.frames
+        ops = 0
+        while frames and ops < MAX_OPS:
+            if intention.achieving and self._achieved(intention):
+                continue
+            frame = frames[-1]
+            leaf = _next_leaf(frame)
+            if leaf is None:
+                self._frame_done(intention, frame, rec)
+                continue
+            ops += 1
+            env = frame.env
+            kind = leaf.kind
+            try:
+                if kind == K_LET:
+                    env[leaf.a] = leaf.b(env)
+                    _settle(frame, True)
+                elif kind == K_UPDATE:
+                    agent.update_belief(leaf.a, leaf.b, leaf.c, env)
+                    _settle(frame, True)
+                elif kind == K_ACTION:
+                    self._act(intention, frame, leaf, rec)
+                    return
+                elif kind == K_SUBGOAL:
+                    args = tuple(f(env) for f in leaf.b)
+                    if rec is not None:
+                        rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
+                                             "node": leaf.text, "at": _where(leaf.pos)})
+                    self.adopt(intention, leaf.a, args, rec)
+                    continue
+                elif kind == K_SUCCEED:
+                    _settle(frame, True)
+                elif kind == K_FAIL:
+                    msg = str(leaf.a(env)) if leaf.a is not None else "fail"
+                    frame.error = GoalFailure("fail", msg, "", _where(leaf.pos))
+                    _settle(frame, False)
+            except _EVAL_ERRORS as err:
+                frame.error = GoalFailure("eval", f"{leaf.text}: {err}", "", _where(leaf.pos))
+                _settle(frame, False)
+            if rec is not None:
+                rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
+                                     "node": leaf.text, "at": _where(leaf.pos)})
+
+    def _achieved(self, intention: Intention) -> bool:
+        """Drop frames above an achieve goal whose condition now holds."""
+        for depth, frame in enumerate(intention.frames):
+            info = frame.info
+            if info is not None and info.achieve is not None and frame.handles is None \
+                    and info.achieve(frame.args):
+                for gone in intention.frames[depth:]:
+                    if gone.info is not None and gone.info.achieve is not None:
+                        intention.achieving -= 1
+                del intention.frames[depth:]
+                if intention.frames:
+                    _settle(intention.frames[-1], True)
+                return True
+        return False
+
+    def _frame_done(self, intention: Intention, frame: Frame, rec) -> None:
+        frames = intention.frames
+        info = frame.info
+        ok = frame.outcome
+        if ok and info is not None and info.achieve is not None and frame.handles is None:
+            # the plan ended; the goal holds only if its condition does (checked first thing)
+            if info.achieve(frame.args):
+                ok = True
+            else:
+                frame.attempts += 1
+                if info.retry is None or frame.attempts <= info.retry:
+                    plan, env = self.agent.select_plan(frame.sig, frame.args)
+                    if plan is not None:
+                        frame.plan, frame.env = plan, env
+                        frame.cursor = [[plan.body, 0]]
+                        frame.outcome = None
+                        return
+                ok = False
+                frame.error = GoalFailure("not_achieved", f"{frame.goal_text()} was not achieved "
+                                          f"after {frame.attempts} attempt(s)")
+        frames.pop()
+        if info is not None and info.achieve is not None:
+            intention.achieving -= 1
+        if ok:
+            if frames:
+                _settle(frames[-1], True)
+            return
+        failure = frame.error or GoalFailure("fail", "plan failed")
+        if frame.handles is not None:
+            # a failing -!g handler fails the goal it handled, without handling it again
+            if frames:
+                frames[-1].error = failure
+                _settle(frames[-1], False)
+            else:
+                self.agent.unhandled(intention, frame.goal_text(), failure)
+            return
+        self.goal_failed(intention, frame.sig, frame.args, failure, rec)
+
+    # ---- actions
+    def _act(self, intention: Intention, frame: Frame, leaf, rec) -> None:
+        agent = self.agent
+        env = frame.env
+        spec = leaf.a
+        args = tuple(f(env) for f in leaf.b)
+        for (pname, ptype), value in zip(spec.params, args):
+            if not conforms(value, ptype):
+                frame.error = GoalFailure("wrong_arguments", f"{spec.name}: argument {pname} must "
+                                          f"be {ptype}, got {show(value)}", spec.name,
+                                          _where(leaf.pos))
+                _settle(frame, False)
+                if rec is not None:
+                    rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
+                                         "node": leaf.text, "at": _where(leaf.pos)})
+                return
+        handle = agent.dispatch(intention, spec, args, leaf, rec)
+        if rec is not None:
+            rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
+                                 "node": leaf.text, "at": _where(leaf.pos)})
+        if handle is None:
+            _settle(frame, True)
+        elif handle.done:
+            self.resume(intention, handle, leaf, rec)
+        else:
+            intention.waiting = (handle, leaf)
+
+    def resume(self, intention: Intention, handle, leaf, rec) -> None:
+        """An action of this intention completed: feed its outcome into the plan."""
+        intention.waiting = None
+        frame = intention.frames[-1]
+        if rec is not None:
+            entry = {"intention": intention.id, "name": handle.name,
+                     "args": [to_json(a) for a in handle.args], "status": handle.status,
+                     "handle": handle.id}
+            if handle.status == handle.FAILED:
+                entry["error"] = handle.error
+            elif handle.result is not None:
+                entry["result"] = to_json(handle.result) if isinstance(
+                    handle.result, (int, float, str, bool, Atom)) else repr(handle.result)
+            rec["actions"].append(entry)
+        if handle.status == handle.SUCCEEDED:
+            _settle(frame, True)
+        else:
+            frame.error = GoalFailure("action_failed", handle.error, handle.name,
+                                      _where(leaf.pos))
+            _settle(frame, False)
+
+
+__all__ = ["Executor", "Intention", "Frame", "GoalFailure", "MAX_OPS", "UNBOUND"]

@@ -1,0 +1,76 @@
+"""Runtime values: numbers, strings, booleans and atoms. Terms are flat: a belief's
+arguments are values, never nested structures, so unification is a comparison."""
+
+from __future__ import annotations
+
+import math
+
+
+class Atom:
+    """An interned symbol such as ``future`` or ``constrained``. Compared by identity."""
+
+    __slots__ = ("name",)
+    _table: dict[str, "Atom"] = {}
+
+    def __new__(cls, name: str) -> "Atom":
+        atom = cls._table.get(name)
+        if atom is None:
+            atom = object.__new__(cls)
+            atom.name = name
+            cls._table[name] = atom
+        return atom
+
+    def __repr__(self) -> str:
+        return self.name
+
+    def __reduce__(self):
+        return (Atom, (self.name,))
+
+
+def type_name(value) -> str:
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, (int, float)):
+        return "number"
+    if isinstance(value, str):
+        return "string"
+    if isinstance(value, Atom):
+        return "atom"
+    return type(value).__name__
+
+
+def conforms(value, wanted: str) -> bool:
+    """Does ``value`` fit a declared argument type (number, string, atom, bool, any)?"""
+    if wanted == "any":
+        return True
+    if wanted == "text":  # a string or an atom: names such as chains and joints
+        return isinstance(value, (str, Atom))
+    return type_name(value) == wanted
+
+
+def show(value) -> str:
+    """Plan-language text of a value."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        from ..lang.formatter import fmt_string
+        return fmt_string(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return repr(value)
+
+
+def show_literal(state: str, name: str, args: tuple) -> str:
+    head = "" if state == "current" else state + " "
+    if not args:
+        return head + name
+    return f"{head}{name}({', '.join(show(a) for a in args)})"
+
+
+def to_json(value):
+    """JSON form of a value: atoms become their name, non-finite floats a string."""
+    if isinstance(value, Atom):
+        return value.name
+    if isinstance(value, float) and not math.isfinite(value):
+        return show(value)
+    return value

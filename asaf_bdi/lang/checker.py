@@ -1,0 +1,157 @@
+"""Program-level checks on the AST: duplicates, goals no plan achieves, unreachable
+plans, and the ASAF declarations. Clause-level checks (unknown names, arity, unbound
+variables, argument types) come from the compiler, which sees the bindings."""
+
+from __future__ import annotations
+
+from . import ast as A
+from .diagnostics import Diagnostic, SourceMap
+
+PAIN_CLASSES = ("PP", "IP", "SMP")  # Criterion 2, Table 3.1
+PAIN_LEVELS = ("none", "slight", "moderate", "severe")  # Criterion 3
+REGION_SIDES = ("positive", "negative", "both")
+
+
+def _subgoals(body):
+    for n in body:
+        if isinstance(n, A.SubGoal):
+            yield n.goal
+        elif isinstance(n, A.Block):
+            yield from _subgoals(n.body)
+
+
+def _always_applicable(plan: A.Plan) -> bool:
+    if plan.condition is not None:
+        return False
+    names = []
+    for a in plan.goal.args or ():
+        if not isinstance(a, A.Var):
+            return False
+        if not a.anonymous:
+            names.append(a.name)
+    return len(names) == len(set(names))
+
+
+def _num(e):
+    """A threshold: a number, or a negated number."""
+    if isinstance(e, A.Num):
+        return e.value
+    if isinstance(e, A.Unary) and e.op == "-" and isinstance(e.operand, A.Num):
+        return -e.operand.value
+    return None
+
+
+def check_items(items, sources: SourceMap) -> list[Diagnostic]:
+    diags: list[Diagnostic] = []
+
+    def report(sev, msg, pos, hint=""):
+        diags.append(Diagnostic.at(sev, msg, pos, sources, hint))
+
+    def first_seen(table, key, item, what):
+        if key in table:
+            report("error", f"{what} is declared twice", item.pos,
+                   f"first declared at {table[key].pos}")
+            return False
+        table[key] = item
+        return True
+
+    beliefs, goals, params, pains, regions, awareness = {}, {}, {}, {}, {}, {}
+    pairs, plans, initials = {}, {}, {}
+    plans_by_goal: dict = {}
+    adopted: set = set()
+
+    for it in items:
+        if isinstance(it, A.BeliefDecl):
+            first_seen(beliefs, (it.name, len(it.params)), it, f"belief {it.name}/{len(it.params)}")
+        elif isinstance(it, A.GoalDecl):
+            first_seen(goals, (it.name, len(it.params)), it, f"goal {it.name}/{len(it.params)}")
+        elif isinstance(it, A.Param):
+            first_seen(params, it.name, it, f"param {it.name}")
+        elif isinstance(it, A.Initial):
+            if it.belief in initials:
+                report("warning", "this initial belief is given twice", it.pos,
+                       f"first given at {initials[it.belief].pos}")
+            else:
+                initials[it.belief] = it
+        elif isinstance(it, A.Pair):
+            if it in pairs:
+                report("error", "this event-goal pair is a duplicate: the goal would be "
+                       "adopted twice for one event", it.pos, f"first at {pairs[it].pos}")
+            else:
+                pairs[it] = it
+            adopted.add((it.goal.name, it.goal.arity))
+        elif isinstance(it, A.Plan):
+            if it in plans:
+                report("error", "this plan is a duplicate", it.pos, f"first at {plans[it].pos}")
+            else:
+                plans[it] = it
+            plans_by_goal.setdefault((it.goal.name, it.goal.arity), []).append(it)
+            for g in _subgoals(it.body):
+                adopted.add((g.name, g.arity))
+        elif isinstance(it, A.PainDecl):
+            first_seen(pains, it.code, it, f"pain {it.code}")
+            if it.pain_class not in PAIN_CLASSES:
+                report("error", f"unknown pain class {it.pain_class}", it.pos,
+                       f"use one of {', '.join(PAIN_CLASSES)} (Criterion 2)")
+            for lv in it.levels:
+                if lv not in PAIN_LEVELS:
+                    report("error", f"unknown pain level {lv}", it.pos,
+                           f"use {', '.join(PAIN_LEVELS)} (Criterion 3)")
+        elif isinstance(it, A.FaultyRegion):
+            _check_region(it, regions, report)
+        elif isinstance(it, A.AwarenessRegion):
+            first_seen(awareness, it.number, it, f"awareness region {it.number}")
+            if it.number < 1 or it.cdv_from < 1 or it.cdv_from > it.cdv_to:
+                report("error", "an awareness region needs a number >= 1 and a CDV range "
+                       "from <= to, both >= 1", it.pos)
+            for other in awareness.values():
+                if other is not it and not (it.cdv_to < other.cdv_from or
+                                            other.cdv_to < it.cdv_from):
+                    report("error", f"CDV range {it.cdv_from} to {it.cdv_to} overlaps "
+                           f"awareness region {other.number}", it.pos)
+                    break
+
+    for sig, decl in goals.items():
+        if sig not in plans_by_goal:
+            report("error", f"no plan achieves goal {sig[0]}/{sig[1]}", decl.pos,
+                   f"add `plan {sig[0]}{_params(decl.params)} {{ ... }}`")
+    for sig, group in plans_by_goal.items():
+        if sig not in adopted and sig in goals:
+            for p in group:
+                report("warning", f"plan for {sig[0]}/{sig[1]} is unreachable: no event-goal "
+                       "pair or sub-goal adopts this goal", p.pos)
+            continue
+        for i, p in enumerate(group):
+            if _always_applicable(p):
+                for later in group[i + 1:]:
+                    report("warning", f"plan for {sig[0]}/{sig[1]} is unreachable: the plan at "
+                           f"{p.pos} always applies first", later.pos)
+                break
+    return diags
+
+
+def _params(params) -> str:
+    return "(" + ", ".join(params) + ")" if params else ""
+
+
+def _check_region(it: A.FaultyRegion, regions: dict, report) -> None:
+    if it.side not in REGION_SIDES:
+        report("error", f"unknown side {it.side}", it.pos,
+               f"use {', '.join(REGION_SIDES)}: positive values, negative values, or both mirrored")
+        return
+    sides = ("positive", "negative") if it.side == "both" else (it.side,)
+    for side in sides:
+        if (it.joint, side) in regions:
+            report("error", f"faulty region of {it.joint} on the {side} side is declared twice",
+                   it.pos, f"first declared at {regions[(it.joint, side)].pos}")
+            return
+        regions[(it.joint, side)] = it
+    vals = [_num(e) for e in (it.low, it.medium, it.high)]
+    if None in vals:
+        report("error", "low, medium and high must be constant numbers", it.pos)
+        return
+    mags = [abs(v) for v in vals]
+    if not mags[0] < mags[1] < mags[2]:
+        report("error", "thresholds must grow in magnitude: |low| < |medium| < |high|", it.pos)
+    if it.side == "positive" and min(vals) < 0 or it.side == "negative" and max(vals) > 0:
+        report("error", f"thresholds on the {it.side} side must be {it.side}", it.pos)

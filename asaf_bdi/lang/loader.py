@@ -1,0 +1,115 @@
+"""Loading a program: a root ``.plan`` file and everything it includes.
+
+An ``include`` path is resolved against the including file's folder and must stay
+inside that folder's tree; cycles are reported. A file included twice is read once,
+at its first include. Included items take the place of the include statement, so
+plan order (which decides the first applicable plan) reads top to bottom.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+from . import ast as A
+from .diagnostics import Diagnostic, SourceMap
+from .parser import parse
+
+
+@dataclass
+class Loaded:
+    items: list = field(default_factory=list)
+    modules: dict = field(default_factory=dict)  # file -> Module
+    comments: dict = field(default_factory=dict)  # file -> [(line, col, text)]
+    sources: SourceMap = field(default_factory=SourceMap)
+    diagnostics: list = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not any(d.is_error for d in self.diagnostics)
+
+
+def display_name(path: Path) -> str:
+    try:
+        return str(path.relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
+
+
+def read_source(path: Path) -> tuple[Optional[str], Optional[str]]:
+    """(text, None) or (None, reason)."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        return None, "no such file"
+    except IsADirectoryError:
+        return None, "is a folder, not a .plan file"
+    except OSError as err:
+        return None, err.strerror or str(err)
+    try:
+        return data.decode("utf-8"), None
+    except UnicodeDecodeError as err:
+        return None, f"is not UTF-8 text (byte {err.start})"
+
+
+def load_text(text: str, file: str = "<string>", base: Optional[Path] = None) -> Loaded:
+    """Load a program from text; includes resolve against ``base`` (default: none allowed)."""
+    out = Loaded()
+    _load_module(out, text, file, base, [], set())
+    return out
+
+
+def load_file(path) -> Loaded:
+    path = Path(path)
+    out = Loaded()
+    text, why = read_source(path)
+    name = display_name(path)
+    if text is None:
+        out.diagnostics.append(Diagnostic("error", f"cannot read {name}: {why}", name, 1, 1))
+        return out
+    _load_module(out, text, name, path.resolve().parent, [path.resolve()], {path.resolve()})
+    return out
+
+
+def _load_module(out: Loaded, text: str, name: str, folder: Optional[Path], stack: list,
+                 seen: set) -> None:
+    comments: list = []
+    module, diags = parse(text, name, out.sources, comments)
+    out.diagnostics.extend(diags)
+    if module is None:
+        return
+    out.modules[name] = module
+    out.comments[name] = comments
+    for item in module.items:
+        if not isinstance(item, A.Include):
+            out.items.append(item)
+            continue
+        out.items.append(item)
+        _include(out, item, folder, stack, seen)
+
+
+def _include(out: Loaded, item: A.Include, folder: Optional[Path], stack: list, seen: set):
+    def report(msg: str, hint: str = "") -> None:
+        out.diagnostics.append(Diagnostic.at("error", msg, item.pos, out.sources, hint))
+
+    if folder is None:
+        report(f"cannot include {item.path!r}: this program has no folder to resolve it in")
+        return
+    target = (folder / item.path).resolve()
+    if not target.is_relative_to(folder):
+        report(f"include {item.path!r} leaves the folder of the including file",
+               f"includes are confined to {folder}")
+        return
+    if target in stack:
+        chain = " -> ".join(display_name(p) for p in stack[stack.index(target):] + [target])
+        report(f"include cycle: {chain}")
+        return
+    if target in seen:
+        return
+    text, why = read_source(target)
+    if text is None:
+        report(f"cannot include {item.path!r}: {why}")
+        return
+    seen.add(target)
+    _load_module(out, text, display_name(target), target.parent, stack + [target], seen)

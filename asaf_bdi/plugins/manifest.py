@@ -1,0 +1,114 @@
+"""Robot manifests (``robot.yaml``): what a plugin declares, checked with located errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from .registry import ARG_TYPES, Registry, SensorSpec
+
+
+class ManifestError(Exception):
+    """A manifest that cannot be used; the message starts with ``file:line:col``."""
+
+
+def _mark(node) -> str:
+    m = node.start_mark
+    return f"{m.line + 1}:{m.column + 1}"
+
+
+def _node_at(root, path):
+    node = root
+    for part in path:
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                if k.value == part:
+                    node = v
+                    break
+            else:
+                return node
+        elif isinstance(node, yaml.SequenceNode) and isinstance(part, int) \
+                and part < len(node.value):
+            node = node.value[part]
+        else:
+            return node
+    return node
+
+
+def load_manifest(path: Path) -> dict:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ManifestError(f"{path}:1:1: cannot read the manifest: {err}") from None
+    try:
+        data = yaml.safe_load(text)
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f"{mark.line + 1}:{mark.column + 1}" if mark else "1:1"
+        raise ManifestError(f"{path}:{where}: not valid YAML: "
+                            f"{getattr(err, 'problem', err)}") from None
+
+    def fail(msg, *p):
+        node = _node_at(root, p) if root is not None else None
+        where = _mark(node) if node is not None else "1:1"
+        raise ManifestError(f"{path}:{where}: {msg}")
+
+    if not isinstance(data, dict):
+        fail("a manifest is a mapping with robot, percepts, sensors and actions")
+    for key in data:
+        if key not in ("robot", "doc", "percepts", "sensors", "actions", "config"):
+            fail(f"unknown key {key!r}; expected robot, doc, percepts, sensors, actions, config",
+                 key)
+    if not isinstance(data.get("robot"), str):
+        fail("robot: the plugin's name is required", "robot")
+    for section in ("percepts", "sensors", "actions"):
+        value = data.setdefault(section, [])
+        if value is None:
+            data[section] = []
+        elif not isinstance(value, list):
+            fail(f"{section} must be a list", section)
+    for i, p in enumerate(data["percepts"]):
+        if not isinstance(p, dict) or not isinstance(p.get("name"), str):
+            fail("a percept needs a name", "percepts", i)
+        if not isinstance(p.get("params", []), list):
+            fail("params must be a list of names", "percepts", i, "params")
+        key = p.get("key", 0)
+        if not isinstance(key, int) or not 0 <= key <= len(p.get("params", [])):
+            fail("key must be a whole number from 0 to the number of params", "percepts", i, "key")
+    names = {p["name"] for p in data["percepts"]}
+    for i, s in enumerate(data["sensors"]):
+        if not isinstance(s, dict) or not isinstance(s.get("name"), str):
+            fail("a sensor needs a name", "sensors", i)
+        for j, pname in enumerate(s.get("percepts", [])):
+            if pname not in names:
+                fail(f"sensor {s['name']} pushes {pname!r}, which no percept declares",
+                     "sensors", i, "percepts", j)
+    for i, a in enumerate(data["actions"]):
+        if not isinstance(a, dict) or not isinstance(a.get("name"), str):
+            fail("an action needs a name", "actions", i)
+        if not a["name"].startswith(data["robot"] + "."):
+            fail(f"action {a['name']!r} must be named {data['robot']}.<action>", "actions", i, "name")
+        for j, prm in enumerate(a.get("params", []) or []):
+            if not isinstance(prm, dict) or prm.get("type") not in ARG_TYPES or "name" not in prm:
+                fail(f"an action parameter is {{name: ..., type: {'|'.join(ARG_TYPES)}}}",
+                     "actions", i, "params", j)
+        if not isinstance(a.get("doc", ""), str) or not a.get("doc"):
+            fail(f"action {a['name']} needs a one-line doc", "actions", i)
+    return data
+
+
+def declare(registry: Registry, manifest: dict) -> None:
+    """Put a manifest's declarations into a registry."""
+    robot = manifest["robot"]
+    for p in manifest["percepts"]:
+        registry.declare_percept(p["name"], tuple(p.get("params", [])), p.get("doc", ""), robot,
+                                 key=p.get("key", 0))
+    for s in manifest["sensors"]:
+        registry.sensors[f"{robot}.{s['name']}"] = SensorSpec(
+            s["name"], robot, s.get("doc", ""), tuple(s.get("percepts", [])))
+    for a in manifest["actions"]:
+        registry.declare_action(a["name"], [(prm["name"], prm["type"]) for prm in a.get("params", [])
+                                            or []], a["doc"], robot)

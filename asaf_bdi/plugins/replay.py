@@ -1,0 +1,143 @@
+"""The replay sensor: recorded joint readings from a CSV file, fed as percepts.
+
+A CSV needs the columns ``seq,time_s,value_rad``; ``trial`` and ``joint`` are used when
+present and every other column is ignored. An empty ``time_s`` means the nominal 0.52 s
+period (Table 6.10). A reading the sensor could not have produced (not a number, empty,
+infinite) becomes a *special* belief, not an error. A malformed file is an error with
+its ``file:line``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Optional
+
+from ..resources import shipped
+from .manifest import declare, load_manifest
+
+NOMINAL_PERIOD_S = 0.52  # Table 6.10: the thesis's average sampling interval
+REQUIRED = ("seq", "time_s", "value_rad")
+MANIFEST = Path(__file__).with_name("replay.yaml")
+
+
+class ReplayError(Exception):
+    """A CSV that cannot be replayed; the message starts with ``file:line``."""
+
+
+@dataclass(frozen=True)
+class Reading:
+    seq: int
+    time: float
+    value: float
+    joint: str
+    line: int
+
+    @property
+    def special(self) -> bool:
+        return not math.isfinite(self.value)
+
+
+def _number(text: str, what: str, where: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ReplayError(f"{where}: {what} {text!r} is not a number") from None
+
+
+def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None) -> list[Reading]:
+    path = Path(path)
+    try:
+        handle = path.open(newline="", encoding="utf-8")
+    except OSError as err:
+        raise ReplayError(f"{path}: cannot read: {err.strerror or err}") from None
+    with handle:
+        try:
+            rows = list(csv.reader(handle))
+        except (csv.Error, UnicodeDecodeError) as err:
+            raise ReplayError(f"{path}:1: not a readable CSV file: {err}") from None
+    if not rows or not any(cell.strip() for cell in rows[0]):
+        raise ReplayError(f"{path}:1: the file is empty; expected a header with "
+                          f"{','.join(REQUIRED)}")
+    header = [h.strip() for h in rows[0]]
+    missing = [c for c in REQUIRED if c not in header]
+    if missing:
+        raise ReplayError(f"{path}:1: missing column(s) {', '.join(missing)}; "
+                          f"expected at least {','.join(REQUIRED)}")
+    col = {name: header.index(name) for name in header}
+    body = [(n, r) for n, r in enumerate(rows[1:], start=2) if any(c.strip() for c in r)]
+    if "trial" in col:
+        trials = list(dict.fromkeys(r[col["trial"]] for _, r in body if len(r) > col["trial"]))
+        if trial is None and len(trials) > 1:
+            raise ReplayError(f"{path}:1: the file holds {len(trials)} trials; choose one with "
+                              f"--trial ({', '.join(trials[:6])}{', ...' if len(trials) > 6 else ''})")
+        if trial is not None:
+            if trial not in trials:
+                raise ReplayError(f"{path}: no trial {trial!r} in the file")
+            body = [(n, r) for n, r in body if r[col["trial"]] == trial]
+    elif trial is not None:
+        raise ReplayError(f"{path}:1: --trial given but the file has no trial column")
+    if not body:
+        raise ReplayError(f"{path}:2: the file has a header but no readings")
+    out: list[Reading] = []
+    last_seq, last_time = None, None
+    for lineno, row in body:
+        where = f"{path}:{lineno}"
+        if len(row) < len(header):
+            raise ReplayError(f"{where}: {len(row)} field(s), the header has {len(header)}")
+        seq_text = row[col["seq"]].strip()
+        try:
+            seq = int(seq_text)
+        except ValueError:
+            raise ReplayError(f"{where}: seq {seq_text!r} is not a whole number") from None
+        if last_seq is not None and seq <= last_seq:
+            word = "repeats" if seq == last_seq else "goes back from"
+            raise ReplayError(f"{where}: seq {seq} {word} seq {last_seq}; seq must increase")
+        t_text = row[col["time_s"]].strip()
+        if t_text:
+            t = _number(t_text, "time_s", where)
+            if not math.isfinite(t) or (last_time is not None and t < last_time):
+                raise ReplayError(f"{where}: time_s {t_text} goes back in time or is not finite")
+        else:
+            t = (last_time + NOMINAL_PERIOD_S * (seq - last_seq)) if last_time is not None \
+                else NOMINAL_PERIOD_S * (seq - 1)
+        v_text = row[col["value_rad"]].strip()
+        value = _number(v_text, "value_rad", where) if v_text else math.nan
+        name = joint or (row[col["joint"]].strip() if "joint" in col else "") or "joint"
+        out.append(Reading(seq, t, value, name, lineno))
+        last_seq, last_time = seq, t
+    return out
+
+
+def feed(agent, readings: Iterable[Reading], max_cycles: int = 10_000, on_reading=None) -> int:
+    """The offline scenario: each reading becomes a percept, then the mind runs until idle.
+    Returns the number of cycles run."""
+    cycles = 0
+    for r in readings:
+        state = "special" if r.special else "current"
+        agent.push_percept("joint", (r.joint, r.value, r.time), state=state, time=r.time)
+        cycles += agent.run_until_idle(max_cycles)
+        if on_reading is not None:
+            on_reading(r)
+    return cycles
+
+
+def default_data() -> Path:
+    """The embedded example: online push trial 1 of the thesis (Table 6.11)."""
+    return shipped("plans", "examples", "online-push-1.csv")
+
+
+class ReplayPlugin:
+    name = "replay"
+    manifest_path = MANIFEST
+
+    def declare(self, registry) -> None:
+        declare(registry, load_manifest(self.manifest_path))
+
+    def bind(self, registry) -> None:
+        """The replay robot has no actions; its sensor is driven by :func:`feed`."""
+
+
+plugin = ReplayPlugin()

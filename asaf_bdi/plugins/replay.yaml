@@ -1,0 +1,14 @@
+# The replay "robot": no body, one sensor that feeds recorded joint readings.
+# Same manifest format as robots/<name>/robot.yaml (docs/plugins.md).
+robot: replay
+doc: Feeds recorded joint readings from a CSV file (the thesis's offline scenario).
+percepts:
+  - name: joint
+    params: [name, value, time]
+    key: 1          # a new reading of a joint replaces that joint's previous reading
+    doc: One joint position reading in radians, at the robot's sensing time in seconds.
+sensors:
+  - name: replay
+    percepts: [joint]
+    doc: "Reads a CSV with columns seq,time_s,value_rad (and optionally trial, joint)."
+actions: []
