@@ -1,0 +1,32 @@
+# make run   - set up .venv and run the main job
+# make test  - set up .venv and run the tests
+# make bench - the peer benchmark against python-agentspeak (own environment)
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: run test bench check fmt clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(BIN)/asaf-bdi run plans/examples/elbow_guard.plan --sensor replay --data plans/examples/online-push-1.csv
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+check: $(STAMP)
+	$(BIN)/asaf-bdi check plans/*.plan plans/examples/*.plan bench/*.plan
+
+fmt: $(STAMP)
+	$(BIN)/asaf-bdi fmt plans/*.plan plans/examples/*.plan bench/*.plan
+
+bench: $(STAMP)
+	$(BIN)/python bench/peer.py
+
+clean:
+	rm -rf $(VENV) bench/.venv-peer build *.egg-info .pytest_cache .hypothesis

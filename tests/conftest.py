@@ -1,0 +1,62 @@
+"""Shared helpers: a test plugin whose actions log their calls, and program runners."""
+
+from __future__ import annotations
+
+import pytest
+
+from asaf_bdi.core.agent import Agent
+from asaf_bdi.plugins import mind
+from asaf_bdi.plugins.registry import ActionError, ActionHandle, Registry
+from asaf_bdi.program import load_string
+
+
+class Probe:
+    """The ``test`` plugin: ok/bad succeed or fail at once, later(i) completes on demand."""
+
+    def __init__(self):
+        self.calls: list[tuple] = []
+        self.pending: list[ActionHandle] = []
+
+    def registry(self) -> Registry:
+        reg = mind.register(Registry())
+        reg.declare_percept("reading", ("value",), "a test percept", "test", key=0)
+        reg.declare_percept("sample", ("name", "value"), "a keyed test percept", "test", key=1)
+        reg.declare_pain("ip", ("code", "level"), "a test pain", "test")
+
+        @reg.action("test.ok", (("i", "any"),), "succeeds at once")
+        def ok(ctx, i):
+            self.calls.append(("ok", i, ctx.intention))
+
+        @reg.action("test.bad", (("i", "any"),), "fails at once")
+        def bad(ctx, i):
+            self.calls.append(("bad", i, ctx.intention))
+            raise ActionError(f"bad {i}")
+
+        @reg.action("test.later", (("i", "any"),), "completes when the test says so")
+        def later(ctx, i):
+            self.calls.append(("later", i, ctx.intention))
+            h = ActionHandle()
+            self.pending.append(h)
+            return h
+
+        @reg.action("test.crash", (), "a plugin bug")
+        def crash(ctx):
+            raise RuntimeError("boom")
+
+        return reg
+
+
+@pytest.fixture
+def probe():
+    return Probe()
+
+
+def make_agent(text: str, probe: Probe, seed: int = 0, trace=None, name="t") -> Agent:
+    reg = probe.registry()
+    prog = load_string(text, reg, file="test.plan")
+    prog.raise_on_errors()
+    return Agent(prog, reg, seed=seed, trace=trace, name=name)
+
+
+def diagnostics(text: str, probe: Probe):
+    return load_string(text, probe.registry(), file="test.plan").diagnostics
