@@ -12,7 +12,8 @@ from ..lang.diagnostics import PlanError
 from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
-from .cycle import STEPS
+from .cycle import (applicable_plans, clear_finished, execute, match_events, perceive,
+                    process_feedback, revise_beliefs, select_intention, select_pair)
 from .intentions import Executor, GoalFailure, Intention
 from .values import show_literal, to_json
 
@@ -20,24 +21,17 @@ TRACE_SCHEMA = "asaf-bdi.trace/1"
 _EVAL_ERRORS = (ArithmeticError, TypeError, ValueError)
 
 
-class Event:
-    __slots__ = ("kind", "key", "args", "error", "sender")
-
-    def __init__(self, kind, key, args, error=None, sender=None):
-        self.kind, self.key, self.args, self.error, self.sender = kind, key, args, error, sender
-
-    def error_values(self) -> tuple:
-        return self.error.values() if self.error is not None else ()
-
-    def text(self) -> str:
-        if self.kind in ("+", "-", "~"):
-            return self.kind + show_literal(*self.key[:2], self.args)
-        if self.kind in ("+!", "-!"):
-            return self.kind + show_literal(CURRENT, self.key[0], self.args)
-        lit = show_literal(CURRENT, self.key[0], self.args)
-        if self.kind == "message":
-            return f"message {lit} from {self.sender}"
-        return f"{self.kind} {lit}"
+def event_text(event) -> str:
+    """Plan-language text of an event tuple ``(kind, key, args, extra)``."""
+    kind, key, args, extra = event
+    if kind in ("+", "-", "~"):
+        return kind + show_literal(key[0], key[1], args)
+    lit = show_literal(CURRENT, key[0], args)
+    if kind in ("+!", "-!"):
+        return kind + lit
+    if kind == "message":
+        return f"message {lit} from {extra}"
+    return f"{kind} {lit}"
 
 
 class Agent:
@@ -66,6 +60,10 @@ class Agent:
             raise PlanError([_no_impl(name_, registry) for name_ in missing])
         self.listened = {(p.kind, p.key) for p in compiled.pair_list}
         self.percept_keys = {sig: spec.key for sig, spec in registry.percepts.items()}
+        for (pname, arity), spec in registry.percepts.items():
+            if spec.key:
+                for state in STATES:
+                    self.beliefs.index((state, pname, arity))
         self.inbox: deque = deque()
         self.feedback: deque = deque()
         self.events: list = []
@@ -88,10 +86,14 @@ class Agent:
         self._selected = None
         self._current = None
         self.beliefs.on_change = self._belief_changed
+        self.beliefs.watch_add = {key for (op, key) in self.listened if op == "+"}
+        self.beliefs.watch_remove = {key for (op, key) in self.listened if op == "-"}
+        self.beliefs.watch_all = trace is not None
         for start in registry.starters:
             start(self)
         for key, args in compiled.initial:
             self.beliefs.add(key, args, 0.0)
+        self.beliefs.watch_all = False
 
     # ---- what sensors, other agents and the ASAF call
     def push_percept(self, name: str, args, state: str = CURRENT, time: Optional[float] = None):
@@ -128,7 +130,7 @@ class Agent:
         if replace:
             old = self.beliefs.replace(key, args, self.time, 0)
             if old is not None and ("~", key) in self.listened:
-                self.events.append(Event("~", key, args))
+                self.events.append(("~", key, args, None))
         else:
             self.beliefs.add(key, args, self.time)
 
@@ -138,18 +140,34 @@ class Agent:
         return not (self.inbox or self.events or self.egpq or self.runnable or self.feedback)
 
     def cycle(self) -> Optional[dict]:
+        """One reasoning cycle: the steps of ``cycle.STEPS`` in order. A step with
+        nothing to work on is skipped (no percepts, no feedback, no events, ...)."""
         self.cycle_no += 1
         rec = None
-        if self.trace is not None:
+        tracing = self.trace is not None
+        self.beliefs.watch_all = tracing
+        if tracing:
             rec = {"schema": TRACE_SCHEMA, "agent": self.name, "cycle": self.cycle_no,
                    "time": self.time, "percepts": [], "belief_changes": [], "events": [],
                    "adopted": [], "selected": [], "steps": [], "actions": [], "failures": [],
                    "finished": []}
-        self._rec = rec
-        for step in STEPS:
-            step(self, rec)
-        self._rec = None
-        if rec is not None:
+            self._rec = rec
+        if self.inbox:
+            perceive(self, rec)
+            revise_beliefs(self, rec)
+        if self.feedback:
+            process_feedback(self, rec)
+        if self.events:
+            match_events(self, rec)
+        if self.egpq:
+            select_pair(self, rec)
+            applicable_plans(self, rec)
+        if self.runnable:
+            select_intention(self, rec)
+            execute(self, rec)
+            clear_finished(self, rec)
+        if tracing:
+            self._rec = None
             rec["time"] = self.time
             self.trace(rec)
         return rec
@@ -157,7 +175,8 @@ class Agent:
     def run_until_idle(self, max_cycles: int = 10_000) -> int:
         """Run cycles until nothing is left to do (waiting actions aside)."""
         n = 0
-        while n < max_cycles and not self.idle:
+        while n < max_cycles and (self.inbox or self.events or self.egpq or self.runnable
+                                  or self.feedback):
             self.cycle()
             n += 1
         return n
@@ -173,12 +192,12 @@ class Agent:
                 rec["percepts"].append({"belief": show_literal(who, name, args), "time": self.time})
             old = self.beliefs.replace(key, args, self.time, self.percept_keys[(name, len(args))])
             if old is not None and ("~", key) in self.listened:
-                self.events.append(Event("~", key, args))
+                self.events.append(("~", key, args, None))
         elif (kind, (name, len(args))) in self.listened:
             if rec is not None:
                 rec["percepts"].append({"belief": f"{kind} {show_literal(CURRENT, name, args)}",
                                         "time": self.time})
-            self.events.append(Event(kind, (name, len(args)), args, sender=who))
+            self.events.append((kind, (name, len(args)), args, who))
         elif rec is not None:
             rec["percepts"].append({"belief": f"{kind} {show_literal(CURRENT, name, args)}",
                                     "time": self.time})
@@ -188,38 +207,38 @@ class Agent:
         if rec is not None:
             rec["belief_changes"].append({"op": op, "belief": show_literal(key[0], key[1], args)})
         if (op, key) in self.listened:
-            self.events.append(Event(op, key, args))
+            self.events.append((op, key, args, None))
 
     def update_belief(self, op: str, key, spec, env) -> None:
         bb = self.beliefs
         if op == "+":
-            bb.add(key, tuple(f(env) for f in spec), self.time)
+            bb.add(key, spec(env), self.time)
         elif op == "-":
             for args in spec(bb, env):
                 bb.remove(key, args)
         else:
-            args = tuple(f(env) for f in spec)
+            args = spec(env)
             old = bb.replace(key, args, self.time, 0)
             if old is not None and ("~", key) in self.listened:
-                self.events.append(Event("~", key, args))
+                self.events.append(("~", key, args, None))
 
-    def match(self, event: Event, rec) -> None:
-        pairs = self.program.pairs.get((event.kind, event.key))
-        text = event.text() if rec is not None else ""
+    def match(self, event, rec) -> None:
+        pairs = self.program.pairs.get((event[0], event[1]))
+        text = event_text(event) if rec is not None else ""
         if rec is not None:
             rec["events"].append({"trigger": text})
         if not pairs:
             return
         for pair in pairs:
             env = [UNBOUND] * pair.nslots
-            if not pair.match(event.args, env):
+            if not pair.match(event[2], env):
                 continue
             if pair.bind_extra is not None and not pair.bind_extra(event, env):
                 continue
             try:
                 if pair.context is not None and not pair.context(env):
                     continue
-                args = tuple(f(env) for f in pair.goal_args)
+                args = pair.goal_args(env)
             except _EVAL_ERRORS as err:
                 if rec is not None:
                     rec["failures"].append({"intention": 0, "goal": pair.text, "handled": False,
@@ -232,10 +251,6 @@ class Agent:
                 rec["adopted"].append({"pair": str(pair.pos) if pair.pos else "",
                                        "goal": show_literal(CURRENT, pair.goal[0], args),
                                        "priority": pair.priority, "trigger": text})
-
-    def goal_adopted(self, sig, args) -> None:
-        if ("+!", sig) in self.listened:
-            self.events.append(Event("+!", sig, args))
 
     def select_plan(self, sig, args):
         for plan in self.program.plans.get(sig, ()):
@@ -253,7 +268,7 @@ class Agent:
         pairs = self.program.pairs.get(("-!", sig))
         if not pairs:
             return None
-        event = Event("-!", sig, args, error=failure)
+        event = ("-!", sig, args, failure)
         best = None
         for pair in pairs:
             env = [UNBOUND] * pair.nslots
@@ -264,7 +279,7 @@ class Agent:
             try:
                 if pair.context is not None and not pair.context(env):
                     continue
-                gargs = tuple(f(env) for f in pair.goal_args)
+                gargs = pair.goal_args(env)
             except _EVAL_ERRORS:
                 continue
             if best is None or pair.priority > best[0].priority:

@@ -1,8 +1,10 @@
-"""The belief base: beliefs indexed by (state, name, arity) and by their first argument.
+"""The belief base: beliefs grouped by (state, name, arity), with a first-argument index.
 
-A ground lookup is one dict probe; a lookup with a ground first argument goes through the
-first-argument index; only a query with a free first argument scans the beliefs of that
-name and arity. Nothing scans the beliefs of other names.
+A ground lookup is one dict probe. A query whose first argument is ground goes through
+the first-argument index of that name; the compiler asks for the index of every name
+it sees queried that way (and the agent for keyed percepts), so names never looked up
+by their first argument do not pay for keeping one. Only a query with a free first
+argument scans, and then only the beliefs of its own name and arity.
 """
 
 from __future__ import annotations
@@ -16,13 +18,27 @@ STATES = (CURRENT, PREDICTION, SPECIAL)
 
 
 class BeliefBase:
-    __slots__ = ("_groups", "_first", "on_change")
+    __slots__ = ("_groups", "_first", "on_change", "watch_add", "watch_remove", "watch_all")
 
     def __init__(self) -> None:
         self._groups: dict[Key, dict[tuple, float]] = {}
-        self._first: dict[Key, dict[object, dict[tuple, None]]] = {}
-        # on_change(op, key, args): op is "+" or "-"; set by the agent to raise events.
+        self._first: dict[Key, dict[object, dict[tuple, None]]] = {}  # only indexed keys
+        # on_change(op, key, args), op "+" or "-", is called for the keys in ``watch_add``
+        # and ``watch_remove`` (for every key while ``watch_all``): the agent raises its
+        # events and traces through it.
         self.on_change = None
+        self.watch_add: set = set()
+        self.watch_remove: set = set()
+        self.watch_all = False
+
+    def index(self, key: Key) -> None:
+        """Keep a first-argument index for ``key`` from now on."""
+        if key in self._first or key[2] == 0:
+            return
+        index: dict = {}
+        for args in self._groups.get(key, ()):
+            index.setdefault(args[0], {})[args] = None
+        self._first[key] = index
 
     # ---- queries
     def holds(self, key: Key, args: tuple) -> bool:
@@ -32,17 +48,12 @@ class BeliefBase:
     def group(self, key: Key) -> dict:
         return self._groups.get(key) or {}
 
-    def with_first(self, key: Key, first) -> dict:
+    def with_first(self, key: Key, first):
+        """The beliefs of ``key`` whose first argument equals ``first``."""
         index = self._first.get(key)
-        if not index:
-            return {}
-        return index.get(first) or {}
-
-    def candidates(self, key: Key, first=None, has_first: bool = False):
-        """Argument tuples that may match, narrowed by the first argument when known."""
-        if has_first and key[2] > 0:
-            return self.with_first(key, first)
-        return self.group(key)
+        if index is not None:
+            return index.get(first) or {}
+        return [a for a in self._groups.get(key, ()) if a[0] == first]
 
     def all(self) -> Iterator[tuple[Key, tuple]]:
         for key, group in self._groups.items():
@@ -57,19 +68,17 @@ class BeliefBase:
         group = self._groups.get(key)
         if group is None:
             group = self._groups[key] = {}
-        if args in group:
+        elif args in group:
             return False
         group[args] = time
-        if args:
-            index = self._first.get(key)
-            if index is None:
-                index = self._first[key] = {}
+        index = self._first.get(key)
+        if index is not None:
             bucket = index.get(args[0])
             if bucket is None:
                 index[args[0]] = {args: None}
             else:
                 bucket[args] = None
-        if self.on_change is not None:
+        if self.watch_all or key in self.watch_add:
             self.on_change("+", key, args)
         return True
 
@@ -78,12 +87,13 @@ class BeliefBase:
         if group is None or args not in group:
             return False
         del group[args]
-        if args:
-            bucket = self._first[key][args[0]]
+        index = self._first.get(key)
+        if index is not None:
+            bucket = index[args[0]]
             del bucket[args]
             if not bucket:
-                del self._first[key][args[0]]
-        if self.on_change is not None:
+                del index[args[0]]
+        if self.watch_all or key in self.watch_remove:
             self.on_change("-", key, args)
         return True
 
@@ -91,18 +101,34 @@ class BeliefBase:
         """Remove the beliefs of this name that share the first ``key_args`` arguments
         (all of them when 0), then add ``args``. Returns the last removed tuple, if any."""
         group = self._groups.get(key)
+        if not group:
+            self.add(key, args, time)
+            return None
+        if len(group) == 1 and key not in self._first:  # one reading replaces the last
+            old = next(iter(group))
+            if old == args:
+                return None
+            if key_args == 0 or old[:key_args] == args[:key_args]:
+                del group[old]
+                group[args] = time
+                if self.watch_all:
+                    self.on_change("-", key, old)
+                    self.on_change("+", key, args)
+                else:
+                    if key in self.watch_remove:
+                        self.on_change("-", key, old)
+                    if key in self.watch_add:
+                        self.on_change("+", key, args)
+                return old
+        if key_args == 0:
+            stale = [a for a in group if a != args]
+        else:
+            prefix = args[:key_args]
+            stale = [a for a in self.with_first(key, args[0])
+                     if a[:key_args] == prefix and a != args]
         old = None
-        if group:
-            if key_args == 0:
-                stale = [a for a in group if a != args]
-            elif key_args == 1:
-                stale = [a for a in self.with_first(key, args[0]) if a != args]
-            else:
-                prefix = args[:key_args]
-                stale = [a for a in self.with_first(key, args[0])
-                         if a[:key_args] == prefix and a != args]
-            for a in stale:
-                self.remove(key, a)
-                old = a
+        for a in stale:
+            self.remove(key, a)
+            old = a
         self.add(key, args, time)
         return old

@@ -21,7 +21,7 @@ from typing import Callable, Optional
 from ..lang import ast as A
 from ..lang.diagnostics import Diagnostic, SourceMap
 from .beliefs import CURRENT
-from .values import Atom, conforms, type_name
+from .values import FAST_TYPES, Atom, conforms, type_name
 
 UNBOUND = object()
 
@@ -53,20 +53,23 @@ RESERVED = set(BUILTINS) | set(RANDOM_BUILTINS)
 class Block:
     """An ``all`` or ``any`` node: ``mode`` says which."""
 
-    __slots__ = ("kind", "mode", "children", "guard", "pos")
+    __slots__ = ("kind", "mode", "children", "n", "guard", "pos", "gfail")
 
     def __init__(self, mode, children, pos):
         self.kind, self.mode, self.children, self.guard, self.pos = K_BLOCK, mode, children, None, pos
+        self.n = len(children)
+        self.gfail = None  # the failure its guard gives, made when first needed
 
 
 class Leaf:
     """One atomic step of an intention. ``a``, ``b``, ``c`` hold what the kind needs."""
 
-    __slots__ = ("kind", "guard", "pos", "a", "b", "c", "text")
+    __slots__ = ("kind", "guard", "pos", "a", "b", "c", "text", "gfail")
 
     def __init__(self, kind, guard, pos, a=None, b=None, c=None, text=""):
         self.kind, self.guard, self.pos = kind, guard, pos
         self.a, self.b, self.c, self.text = a, b, c, text
+        self.gfail = None
 
 
 @dataclass
@@ -88,7 +91,7 @@ class CompiledPair:
     bind_extra: Optional[Callable]  # (event, env) -> bool, for error/sender patterns
     context: Optional[Callable]
     goal: tuple  # (name, arity)
-    goal_args: tuple  # value functions
+    goal_args: Callable  # env -> the goal's arguments
     priority: float
     nslots: int
     pos: Optional[A.Pos]
@@ -264,10 +267,9 @@ class Compiler:
                 yield from lgen(env)
                 yield from rgen(env)
             return disj, None
-        if isinstance(e, A.Var) and not e.anonymous:
-            f = self.value(e, sc)
-            return None, (lambda env: bool(f(env)))
         f = self.value(e, sc)
+        if isinstance(e, A.Binary) and e.op in _COMPARE or isinstance(e, A.Bool):
+            return None, f  # already a bool
         return None, (lambda env: bool(f(env)))
 
     def _query(self, e: A.Lit, sc: Scope):
@@ -308,6 +310,8 @@ class Compiler:
             return None, (lambda env: bb.holds(key, tuple(f(env) for f in fns)))
         has_first = bool(ground) and ground[0][0] == 0
         first_fn = ground[0][1] if has_first else None
+        if has_first:
+            bb.index(key)
         checks = [(i, f) for i, f in ground if not (has_first and i == 0)]
 
         def matches(args, env):
@@ -326,11 +330,21 @@ class Compiler:
 
         if len(binds) == 1 and not checks and not same:
             (bpos, bslot), = binds
-            def first1(env):
-                for args in candidates(env):
-                    env[bslot] = args[bpos]
-                    return True
-                return False
+            if has_first:
+                def first1(env):
+                    for args in bb.with_first(key, first_fn(env)):
+                        env[bslot] = args[bpos]
+                        return True
+                    return False
+            else:
+                groups = bb._groups
+                def first1(env):
+                    group = groups.get(key)
+                    if group:
+                        for args in group:
+                            env[bslot] = args[bpos]
+                            return True
+                    return False
             def gen1(env):
                 for args in list(candidates(env)):
                     env[bslot] = args[bpos]
@@ -472,15 +486,18 @@ class Compiler:
             if n.op == "-":
                 removal = _removal(key, lit, sc, self)
                 return Leaf(K_UPDATE, None, pos, "-", key, removal, text=f"-{lit.name}")
-            fs = tuple(self.value(a, sc) for a in lit.args or ())
+            fs = tuple_of(self.value(a, sc) for a in lit.args or ())
             return Leaf(K_UPDATE, None, pos, n.op, key, fs, text=f"{n.op}{lit.name}")
         if isinstance(n, A.Action):
             spec = self.check_action(n)
-            fs = tuple(self.value(a, sc) for a in n.args)
-            return Leaf(K_ACTION, None, pos, spec, fs, n.name, text=n.name)
+            fs = tuple_of(self.value(a, sc) for a in n.args)
+            checks = () if spec is None else tuple(
+                (i, pname, ptype, FAST_TYPES[ptype])
+                for i, (pname, ptype) in enumerate(spec.params) if ptype != "any")
+            return Leaf(K_ACTION, None, pos, spec, fs, checks, text=n.name)
         if isinstance(n, A.SubGoal):
             self.check_goal(n.goal)
-            fs = tuple(self.value(a, sc) for a in n.goal.args or ())
+            fs = tuple_of(self.value(a, sc) for a in n.goal.args or ())
             return Leaf(K_SUBGOAL, None, pos, (n.goal.name, n.goal.arity), fs,
                         text=f"!{n.goal.name}")
         if isinstance(n, A.Succeed):
@@ -509,6 +526,24 @@ class _Query:
 
     def __call__(self, env):
         return self.gen(env)
+
+
+def tuple_of(fns) -> Callable:
+    """env -> tuple of the values of ``fns``, without a generator on the hot path."""
+    fns = tuple(fns)
+    n = len(fns)
+    if n == 0:
+        return lambda env: ()
+    if n == 1:
+        f0, = fns
+        return lambda env: (f0(env),)
+    if n == 2:
+        f0, f1 = fns
+        return lambda env: (f0(env), f1(env))
+    if n == 3:
+        f0, f1, f2 = fns
+        return lambda env: (f0(env), f1(env), f2(env))
+    return lambda env: tuple([f(env) for f in fns])
 
 
 def _pure_gen(test):
@@ -572,6 +607,12 @@ def _binary(op, lf, rf, le, re_, sc):
         return lambda env: op(env[i], env[j])
     if lc is not _NOT_CONST and rc is not _NOT_CONST:
         return lambda env: op(lc, rc)
+    if isinstance(le, A.Var) and le.name in sc.slots:
+        i = sc.slots[le.name]
+        return lambda env: op(env[i], rf(env))
+    if isinstance(re_, A.Var) and re_.name in sc.slots:
+        j = sc.slots[re_.name]
+        return lambda env: op(lf(env), env[j])
     return lambda env: op(lf(env), rf(env))
 
 
@@ -681,13 +722,13 @@ def _pair(comp: Compiler, it: A.Pair, index: int, text: str) -> Optional[Compile
         if len(t.error) > 4:
             comp.error("error(...) has at most 4 parts: Kind, Message, Action, Where", t.pos)
         err_match = comp.pattern(t.error, sc)
-        bind_extra = lambda event, env: err_match(event.error_values(), env)
+        bind_extra = lambda event, env: err_match(event[3].values(), env)
     if t.sender is not None:
         smatch = comp.pattern((A.Var(t.sender),), sc)
-        bind_extra = lambda event, env: smatch((event.sender,), env)
+        bind_extra = lambda event, env: smatch((event[3],), env)
     context = comp.condition(it.condition, sc) if it.condition is not None else None
     comp.check_goal(it.goal)
-    goal_args = tuple(comp.value(a, sc) for a in it.goal.args or ())
+    goal_args = tuple_of(comp.value(a, sc) for a in it.goal.args or ())
     priority = 0
     if it.priority is not None:
         priority = comp.constant(it.priority, "a priority")

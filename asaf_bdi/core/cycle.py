@@ -1,7 +1,8 @@
 """The reasoning cycle, as named steps (Jason's TransitionSystem, Gwendolen's rules).
 
 Each step is a small function of the agent and the cycle's trace record (None when no
-one is tracing). ``STEPS`` is the cycle, in order; ``Agent.cycle`` runs it.
+one is tracing). ``STEPS`` is the cycle, in order; ``Agent.cycle`` runs them, skipping
+a step whose input is empty.
 
     perceive -> revise beliefs -> action feedback -> events -> select event-goal pair
     -> applicable plans -> select intention (round robin) -> execute one step
@@ -20,9 +21,6 @@ from .values import show_literal
 def perceive(agent, rec) -> None:
     """Take every percept and message the sensors and other agents have pushed."""
     inbox = agent.inbox
-    if not inbox:
-        agent._percepts = ()
-        return
     batch = []
     while inbox:
         batch.append(inbox.popleft())
@@ -31,8 +29,9 @@ def perceive(agent, rec) -> None:
 
 def revise_beliefs(agent, rec) -> None:
     """Belief revision: a percept replaces the belief it updates (by its key arguments)."""
+    revise = agent.revise
     for item in agent._percepts:
-        agent.revise(item, rec)
+        revise(item, rec)
 
 
 def process_feedback(agent, rec) -> None:
@@ -70,7 +69,7 @@ def applicable_plans(agent, rec) -> None:
         return
     _, _, pair, args, trigger = chosen
     agent._next_intention += 1
-    intention = Intention(agent._next_intention, show_literal(CURRENT, pair.goal[0], args))
+    intention = Intention(agent._next_intention, (pair.goal[0], args))
     if rec is not None:
         rec["selected"].append({"pair": str(pair.pos) if pair.pos else "", "goal":
                                 show_literal("current", pair.goal[0], args),

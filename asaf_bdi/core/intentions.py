@@ -62,10 +62,10 @@ class Frame:
 
 
 class Intention:
-    __slots__ = ("id", "frames", "waiting", "root", "achieving", "failure")
+    __slots__ = ("id", "frames", "waiting", "goal", "achieving", "failure")
 
-    def __init__(self, iid: int, root: str):
-        self.id, self.root = iid, root
+    def __init__(self, iid: int, goal: tuple):
+        self.id, self.goal = iid, goal  # goal: (name, args) of the root goal
         self.failure = None  # the GoalFailure that ended it, when it failed unhandled
         self.frames: list[Frame] = []
         self.waiting = None  # the ActionHandle it waits for
@@ -74,6 +74,10 @@ class Intention:
     @property
     def finished(self) -> bool:
         return not self.frames
+
+    @property
+    def root(self) -> str:
+        return show_literal("current", self.goal[0], self.goal[1])
 
 
 def _where(pos) -> str:
@@ -92,33 +96,11 @@ def _settle(frame: Frame, ok: bool) -> None:
     frame.outcome = ok
 
 
-def _next_leaf(frame: Frame):
-    """The next leaf to run, or None when the frame's plan has finished."""
-    cursor = frame.cursor
-    env = frame.env
-    while cursor:
-        top = cursor[-1]
-        block, i = top
-        children = block.children
-        if i >= len(children):
-            cursor.pop()
-            ok = block.mode is ALL
-            if cursor:
-                _settle(frame, ok)
-            else:
-                frame.outcome = ok
-            continue
-        child = children[i]
-        guard = child.guard
-        if guard is not None and not guard(env):
-            frame.error = GoalFailure("guard", "guard does not hold", "", _where(child.pos))
-            _settle(frame, False)
-            continue
-        if child.kind == K_BLOCK:
-            cursor.append([child, 0])
-            continue
-        return child
-    return None
+def _guard_failure(node) -> GoalFailure:
+    failure = node.gfail
+    if failure is None:
+        failure = node.gfail = GoalFailure("guard", "guard does not hold", "", _where(node.pos))
+    return failure
 
 
 class Executor:
@@ -148,7 +130,8 @@ class Executor:
         intention.frames.append(frame)
         if info is not None and info.achieve is not None:
             intention.achieving += 1
-        agent.goal_adopted(sig, args)
+        if ("+!", sig) in agent.listened:
+            agent.events.append(("+!", sig, args, None))
         return True
 
     # ---- failure
@@ -187,25 +170,59 @@ class Executor:
             if intention.achieving and self._achieved(intention):
                 continue
             frame = frames[-1]
-            leaf = _next_leaf(frame)
+            cursor = frame.cursor
+            env = frame.env
+            leaf = None
+            while cursor:  # find the next leaf: open blocks, skip failed guards
+                top = cursor[-1]
+                block = top[0]
+                if top[1] >= block.n:
+                    cursor.pop()
+                    if cursor:
+                        _settle(frame, block.mode is ALL)
+                    else:
+                        frame.outcome = block.mode is ALL
+                    continue
+                child = block.children[top[1]]
+                guard = child.guard
+                if guard is not None and not guard(env):
+                    frame.error = _guard_failure(child)
+                    if block.mode is ALL:
+                        _settle(frame, False)
+                    else:
+                        top[1] += 1  # any: try the next alternative
+                    continue
+                if child.kind == K_BLOCK:
+                    cursor.append([child, 0])
+                    continue
+                leaf = child
+                break
             if leaf is None:
                 self._frame_done(intention, frame, rec)
                 continue
             ops += 1
-            env = frame.env
             kind = leaf.kind
             try:
                 if kind == K_LET:
                     env[leaf.a] = leaf.b(env)
-                    _settle(frame, True)
+                    top = frame.cursor[-1]
+                    if top[0].mode is ALL:
+                        top[1] += 1
+                    else:
+                        _settle(frame, True)
                 elif kind == K_UPDATE:
                     agent.update_belief(leaf.a, leaf.b, leaf.c, env)
-                    _settle(frame, True)
+                    top = frame.cursor[-1]
+                    if top[0].mode is ALL:
+                        top[1] += 1
+                    else:
+                        _settle(frame, True)
                 elif kind == K_ACTION:
-                    self._act(intention, frame, leaf, rec)
+                    if self._act(intention, frame, leaf, rec):
+                        self._unwind(intention, rec)
                     return
                 elif kind == K_SUBGOAL:
-                    args = tuple(f(env) for f in leaf.b)
+                    args = leaf.b(env)
                     if rec is not None:
                         rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
                                              "node": leaf.text, "at": _where(leaf.pos)})
@@ -223,6 +240,27 @@ class Executor:
             if rec is not None:
                 rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
                                      "node": leaf.text, "at": _where(leaf.pos)})
+
+    def _unwind(self, intention: Intention, rec) -> None:
+        """After the step's action: close the blocks and frames that have nothing left to
+        run, so an intention ends in the cycle of its last action. Guards are not
+        evaluated here; the next step does that when it reaches their nodes."""
+        frames = intention.frames
+        while frames:
+            frame = frames[-1]
+            cursor = frame.cursor
+            while cursor:
+                block, i = cursor[-1]
+                if i < block.n:
+                    return
+                cursor.pop()
+                if cursor:
+                    _settle(frame, block.mode is ALL)
+                else:
+                    frame.outcome = block.mode is ALL
+            self._frame_done(intention, frame, rec)
+            if frames and frames[-1] is frame:
+                return  # an achieve goal chose its plan again
 
     def _achieved(self, intention: Intention) -> bool:
         """Drop frames above an achieve goal whose condition now holds."""
@@ -278,13 +316,15 @@ class Executor:
         self.goal_failed(intention, frame.sig, frame.args, failure, rec)
 
     # ---- actions
-    def _act(self, intention: Intention, frame: Frame, leaf, rec) -> None:
+    def _act(self, intention: Intention, frame: Frame, leaf, rec) -> bool:
+        """Run an action; True when its outcome is already known (no waiting)."""
         agent = self.agent
         env = frame.env
         spec = leaf.a
-        args = tuple(f(env) for f in leaf.b)
-        for (pname, ptype), value in zip(spec.params, args):
-            if not conforms(value, ptype):
+        args = leaf.b(env)
+        for i, pname, ptype, fast in leaf.c:  # argument types: exact types first
+            value = args[i]
+            if type(value) not in fast and not conforms(value, ptype):
                 frame.error = GoalFailure("wrong_arguments", f"{spec.name}: argument {pname} must "
                                           f"be {ptype}, got {show(value)}", spec.name,
                                           _where(leaf.pos))
@@ -292,7 +332,7 @@ class Executor:
                 if rec is not None:
                     rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
                                          "node": leaf.text, "at": _where(leaf.pos)})
-                return
+                return True
         handle = agent.dispatch(intention, spec, args, leaf, rec)
         if rec is not None:
             rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
@@ -303,6 +343,8 @@ class Executor:
             self.resume(intention, handle, leaf, rec)
         else:
             intention.waiting = (handle, leaf)
+            return False
+        return True
 
     def resume(self, intention: Intention, handle, leaf, rec) -> None:
         """An action of this intention completed: feed its outcome into the plan."""

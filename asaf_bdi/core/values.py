@@ -39,6 +39,11 @@ def type_name(value) -> str:
     return type(value).__name__
 
 
+# Exact Python types that fit each declared type: the fast path of argument checks.
+FAST_TYPES = {"number": {int, float}, "string": {str}, "atom": {Atom}, "bool": {bool},
+              "text": {str, Atom}}
+
+
 def conforms(value, wanted: str) -> bool:
     """Does ``value`` fit a declared argument type (number, string, atom, bool, any)?"""
     if wanted == "any":

@@ -100,13 +100,14 @@ class ActionHandle:
             self._feedback.append(self)
 
 
-@dataclass
 class ActionContext:
-    """What an action implementation may touch: the agent's public interface."""
+    """What an action implementation may touch: the agent's public interface, the id of
+    the intention that runs the action, and the action's spec."""
 
-    agent: Any
-    intention: int
-    spec: ActionSpec
+    __slots__ = ("agent", "intention", "spec")
+
+    def __init__(self, agent: Any, intention: int, spec: ActionSpec):
+        self.agent, self.intention, self.spec = agent, intention, spec
 
 
 @dataclass
