@@ -6,6 +6,7 @@ Prints one JSON object: counts and per-run timings.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import sys
@@ -59,12 +60,9 @@ def build(counts):
         yield
 
     env = agentspeak.runtime.Environment()
-    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "peer.asl")
-    with open(path, "w") as fh:
-        fh.write(SOURCE)
-    with open(path) as source:
-        agent = env.build_agent(source, actions)
-    return agent
+    source = io.StringIO(SOURCE)
+    source.name = "peer.asl"
+    return env.build_agent(source, actions)
 
 
 def one_run(values):

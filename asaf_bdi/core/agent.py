@@ -58,7 +58,12 @@ class Agent:
                           if leaf_action not in registry.impls})
         if missing:
             raise PlanError([_no_impl(name_, registry) for name_ in missing])
-        self.listened = {(p.kind, p.key) for p in compiled.pair_list}
+        # kind -> key -> pairs: which events any pair listens to (others are never raised)
+        self.pairs_on: dict = {k: {} for k in ("+", "-", "~", "+!", "-!", "pain", "message")}
+        for (kind, key), pairs in compiled.pairs.items():
+            self.pairs_on[kind][key] = pairs
+        self._on_changed = self.pairs_on["~"]
+        self._on_adopted = self.pairs_on["+!"]
         self.percept_keys = {sig: spec.key for sig, spec in registry.percepts.items()}
         for (pname, arity), spec in registry.percepts.items():
             if spec.key:
@@ -86,8 +91,8 @@ class Agent:
         self._selected = None
         self._current = None
         self.beliefs.on_change = self._belief_changed
-        self.beliefs.watch_add = {key for (op, key) in self.listened if op == "+"}
-        self.beliefs.watch_remove = {key for (op, key) in self.listened if op == "-"}
+        self.beliefs.watch_add = set(self.pairs_on["+"])
+        self.beliefs.watch_remove = set(self.pairs_on["-"])
         self.beliefs.watch_all = trace is not None
         for start in registry.starters:
             start(self)
@@ -98,19 +103,22 @@ class Agent:
     # ---- what sensors, other agents and the ASAF call
     def push_percept(self, name: str, args, state: str = CURRENT, time: Optional[float] = None):
         args = tuple(args)
-        if (name, len(args)) not in self.percept_keys:
+        key_args = self.percept_keys.get((name, len(args)))
+        if key_args is None:
             raise ValueError(f"percept {name}/{len(args)} is not declared by any plugin")
         if state not in STATES:
             raise ValueError(f"unknown belief state {state!r}")
-        self.inbox.append(("percept", state, name, args, time))
+        self.inbox.append(("percept", (state, name, len(args)), args, time, key_args))
 
     def tell(self, sender: str, name: str, args=()) -> None:
         """A message from another agent: raises ``message name(args) from sender``."""
-        self.inbox.append(("message", sender, name, tuple(args), None))
+        args = tuple(args)
+        self.inbox.append(("message", (name, len(args)), args, None, sender))
 
     def evoke_pain(self, name: str, args=()) -> None:
         """Raise ``pain name(args)``; the ASAF reasoning calls this."""
-        self.inbox.append(("pain", None, name, tuple(args), None))
+        args = tuple(args)
+        self.inbox.append(("pain", (name, len(args)), args, None, None))
 
     def emit_output(self, kind: str, text: str, **extra) -> None:
         entry = {"kind": kind, "text": text, "time": self.time, "cycle": self.cycle_no}
@@ -129,7 +137,7 @@ class Agent:
         key = (state, name, len(args))
         if replace:
             old = self.beliefs.replace(key, args, self.time, 0)
-            if old is not None and ("~", key) in self.listened:
+            if old is not None and key in self._on_changed:
                 self.events.append(("~", key, args, None))
         else:
             self.beliefs.add(key, args, self.time)
@@ -183,30 +191,30 @@ class Agent:
 
     # ---- used by the cycle's steps
     def revise(self, item, rec) -> None:
-        kind, who, name, args, time = item
+        """Apply one inbox item: ``(kind, key, args, time, extra)``; extra is the percept's
+        number of key arguments, or a message's sender."""
+        kind, key, args, time, extra = item
         if time is not None and time > self.time:
             self.time = float(time)
         if kind == "percept":
-            key = (who, name, len(args))
             if rec is not None:
-                rec["percepts"].append({"belief": show_literal(who, name, args), "time": self.time})
-            old = self.beliefs.replace(key, args, self.time, self.percept_keys[(name, len(args))])
-            if old is not None and ("~", key) in self.listened:
-                self.events.append(("~", key, args, None))
-        elif (kind, (name, len(args))) in self.listened:
-            if rec is not None:
-                rec["percepts"].append({"belief": f"{kind} {show_literal(CURRENT, name, args)}",
+                rec["percepts"].append({"belief": show_literal(key[0], key[1], args),
                                         "time": self.time})
-            self.events.append((kind, (name, len(args)), args, who))
-        elif rec is not None:
-            rec["percepts"].append({"belief": f"{kind} {show_literal(CURRENT, name, args)}",
+            old = self.beliefs.replace(key, args, self.time, extra)
+            if old is not None and key in self._on_changed:
+                self.events.append(("~", key, args, None))
+            return
+        if rec is not None:
+            rec["percepts"].append({"belief": f"{kind} {show_literal(CURRENT, key[0], args)}",
                                     "time": self.time})
+        if key in self.pairs_on[kind]:
+            self.events.append((kind, key, args, extra))
 
     def _belief_changed(self, op: str, key, args) -> None:
         rec = self._rec
         if rec is not None:
             rec["belief_changes"].append({"op": op, "belief": show_literal(key[0], key[1], args)})
-        if (op, key) in self.listened:
+        if key in self.pairs_on[op]:
             self.events.append((op, key, args, None))
 
     def update_belief(self, op: str, key, spec, env) -> None:
@@ -219,11 +227,11 @@ class Agent:
         else:
             args = spec(env)
             old = bb.replace(key, args, self.time, 0)
-            if old is not None and ("~", key) in self.listened:
+            if old is not None and key in self._on_changed:
                 self.events.append(("~", key, args, None))
 
     def match(self, event, rec) -> None:
-        pairs = self.program.pairs.get((event[0], event[1]))
+        pairs = self.pairs_on[event[0]].get(event[1])
         text = event_text(event) if rec is not None else ""
         if rec is not None:
             rec["events"].append({"trigger": text})

@@ -105,7 +105,8 @@ class BeliefBase:
             self.add(key, args, time)
             return None
         if len(group) == 1 and key not in self._first:  # one reading replaces the last
-            old = next(iter(group))
+            for old in group:
+                break
             if old == args:
                 return None
             if key_args == 0 or old[:key_args] == args[:key_args]:

@@ -174,7 +174,9 @@ class Compiler:
                            "bind it in the trigger, the context condition, a query or a let")
                 return lambda env: None
             i = sc.slot(e.name)
-            return lambda env: env[i]
+            f = lambda env: env[i]  # noqa: E731
+            f.slot = i  # lets tuple_of read the slot directly
+            return f
         if isinstance(e, A.Lit):
             return self._lit_value(e, sc)
         if isinstance(e, A.Unary):
@@ -534,6 +536,12 @@ def tuple_of(fns) -> Callable:
     n = len(fns)
     if n == 0:
         return lambda env: ()
+    slots = [getattr(f, "slot", None) for f in fns]
+    if None not in slots:  # only variables: read the slots directly
+        if n == 1:
+            i, = slots
+            return lambda env: (env[i],)
+        return operator.itemgetter(*slots)
     if n == 1:
         f0, = fns
         return lambda env: (f0(env),)
@@ -594,12 +602,26 @@ def _constant(e):
     return _NOT_CONST
 
 
+# A comparison of a variable with a constant, written out per operator: guards such as
+# [P > 1.5621] are the hottest expressions of a pain response.
+_VAR_CONST = {
+    operator.gt: lambda i, c: lambda env: env[i] > c,
+    operator.ge: lambda i, c: lambda env: env[i] >= c,
+    operator.lt: lambda i, c: lambda env: env[i] < c,
+    operator.le: lambda i, c: lambda env: env[i] <= c,
+    operator.eq: lambda i, c: lambda env: env[i] == c,
+    operator.ne: lambda i, c: lambda env: env[i] != c,
+}
+
+
 def _binary(op, lf, rf, le, re_, sc):
     """A binary operation, specialised for variable and constant operands (the hot case)."""
     lc, rc = _constant(le), _constant(re_)
     if isinstance(le, A.Var) and rc is not _NOT_CONST:
         i = sc.slots[le.name] if le.name in sc.slots else None
         if i is not None:
+            if op in _VAR_CONST:
+                return _VAR_CONST[op](i, rc)
             return lambda env: op(env[i], rc)
     if isinstance(le, A.Var) and isinstance(re_, A.Var) and le.name in sc.slots \
             and re_.name in sc.slots:

@@ -130,7 +130,7 @@ class Executor:
         intention.frames.append(frame)
         if info is not None and info.achieve is not None:
             intention.achieving += 1
-        if ("+!", sig) in agent.listened:
+        if sig in agent._on_adopted:
             agent.events.append(("+!", sig, args, None))
         return True
 
@@ -186,7 +186,7 @@ class Executor:
                 child = block.children[top[1]]
                 guard = child.guard
                 if guard is not None and not guard(env):
-                    frame.error = _guard_failure(child)
+                    frame.error = child.gfail or _guard_failure(child)
                     if block.mode is ALL:
                         _settle(frame, False)
                     else:

@@ -1,0 +1,189 @@
+"""The peer benchmark: one pain-response program on asaf-bdi and on python-agentspeak.
+
+    make bench            (or: .venv/bin/python bench/peer.py [--runs 5] [--n 20000])
+
+Both frameworks run the program of ../shared/bench/peer-program.md (bench/peer.plan
+here, the AgentSpeak original in bench/agentspeak_side.py) on the same 20,000 readings,
+interleaved run by run in one invocation. python-agentspeak 0.2.2 is GPL, so it lives
+in its own environment, bench/.venv-peer, made on first use; it is not a dependency of
+asaf-bdi. Each side must report the plain loop's counts or the comparison is void.
+
+Reported: percepts/s (median of the runs, a fresh agent each run), per-percept latency
+(median and p99 over all runs) and the ratio of asaf-bdi's percepts/s to
+python-agentspeak's, measured in the same invocation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+PEER_ENV = HERE / ".venv-peer"
+PEER_PACKAGE = "agentspeak==0.2.2"
+
+try:
+    import asaf_bdi  # noqa: F401
+except ImportError:  # run with a Python that lacks the project: use the project's venv
+    venv_python = REPO / ".venv" / "bin" / "python"
+    if venv_python.exists() and Path(sys.executable).resolve() != venv_python.resolve():
+        os.execv(str(venv_python), [str(venv_python), __file__, *sys.argv[1:]])
+    sys.exit("bench/peer.py: asaf_bdi is not importable; run `make bench` instead")
+
+sys.path.insert(0, str(HERE))
+from peer_input import N, plain_loop, readings  # noqa: E402
+
+from asaf_bdi.core.agent import Agent  # noqa: E402
+from asaf_bdi.plugins import mind  # noqa: E402
+from asaf_bdi.plugins.registry import Registry  # noqa: E402
+from asaf_bdi.program import load  # noqa: E402
+
+
+def peer_python() -> Path:
+    python = PEER_ENV / "bin" / "python"
+    if not python.exists():
+        print(f"setting up {PEER_ENV.relative_to(REPO)} with {PEER_PACKAGE} ...", flush=True)
+        subprocess.run([sys.executable, "-m", "venv", str(PEER_ENV)], check=True)
+        subprocess.run([str(python), "-m", "pip", "install", "--quiet",
+                        "--disable-pip-version-check", PEER_PACKAGE], check=True)
+    return python
+
+
+def ours_setup():
+    counts = {"set_stiffness": 0, "say": 0, "alert": 0}
+    reg = mind.register(Registry())
+    reg.declare_percept("joint", ("value",), "the elbow angle in radians", "bench")
+
+    @reg.action("bench.set_stiffness", (("stiffness", "number"),), "counts its calls")
+    def _stiff(ctx, s):
+        counts["set_stiffness"] += 1
+
+    @reg.action("bench.say", (("text", "string"),), "counts its calls")
+    def _say(ctx, t):
+        counts["say"] += 1
+
+    @reg.action("bench.alert", (("text", "string"),), "counts its calls")
+    def _alert(ctx, t):
+        counts["alert"] += 1
+
+    program = load(HERE / "peer.plan", reg).raise_on_errors()
+    return program, reg, counts
+
+
+def ours_run(values, trace: bool = False):
+    program, reg, counts = ours_setup()
+    sink = [] if trace else None
+    agent = Agent(program, reg, trace=sink.append if trace else None)
+    lat = []
+    clock = time.perf_counter
+    push, run = agent.push_percept, agent.run_until_idle
+    start = clock()
+    for v in values:
+        t0 = clock()
+        push("joint", (v,))
+        run()
+        lat.append(clock() - t0)
+        if trace:
+            sink.clear()
+    total = clock() - start
+    counts["protect"] = counts["say"]
+    return counts, total, lat
+
+
+def plain_run(values):
+    start = time.perf_counter()
+    counts = plain_loop(values)
+    return counts, time.perf_counter() - start
+
+
+def peer_run(python: Path, n: int):
+    out = subprocess.run([str(python), str(HERE / "agentspeak_side.py"), str(n), "1"],
+                         check=True, capture_output=True, text=True)
+    run = json.loads(out.stdout)["runs"][0]
+    return run["counts"], run["total_s"], run["latencies_s"]
+
+
+def pct(xs, q):
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, int(q * len(xs)))]
+
+
+def machine() -> str:
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
+            f"CPython {platform.python_version()}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--n", type=int, default=N, help="number of percepts (default 20000)")
+    ap.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    args = ap.parse_args(argv)
+
+    values = readings(args.n)
+    expected = plain_loop(values)
+    python = peer_python()
+    sides = {"asaf-bdi": [], "asaf-bdi, trace on": [], "python-agentspeak 0.2.2": [],
+             "plain Python loop": []}
+    lats = {k: [] for k in sides}
+    for i in range(args.runs):
+        print(f"run {i + 1}/{args.runs} ...", file=sys.stderr, flush=True)
+        for name, fn in (("asaf-bdi", lambda: ours_run(values)),
+                         ("python-agentspeak 0.2.2", lambda: peer_run(python, args.n)),
+                         ("asaf-bdi, trace on", lambda: ours_run(values, trace=True))):
+            counts, total, lat = fn()
+            got = {k: counts[k] for k in ("protect", "alert")}
+            want = {k: expected[k] for k in ("protect", "alert")}
+            if got != want:
+                print(f"{name} counted {got}, the plain loop {want}: comparison void",
+                      file=sys.stderr)
+                return 1
+            sides[name].append(args.n / total)
+            lats[name].extend(lat)
+        counts, total = plain_run(values)
+        sides["plain Python loop"].append(args.n / total)
+
+    med = {k: statistics.median(v) for k, v in sides.items()}
+    ratio = med["asaf-bdi"] / med["python-agentspeak 0.2.2"]
+    result = {"machine": machine(), "percepts": args.n, "runs": args.runs,
+              "counts": {"protect": expected["protect"], "alert": expected["alert"]},
+              "percepts_per_s_median": med,
+              "latency_us": {k: {"median": statistics.median(v) * 1e6, "p99": pct(v, 0.99) * 1e6}
+                             for k, v in lats.items() if v},
+              "ratio_vs_agentspeak": ratio}
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    print(f"\npeer benchmark: {args.n} percepts, median of {args.runs} runs, one invocation")
+    print(f"machine: {result['machine']}")
+    print(f"counts (all sides agree with the plain loop): protect {expected['protect']}, "
+          f"alert {expected['alert']}\n")
+    print(f"{'':26} {'percepts/s':>12} {'latency median':>15} {'p99':>10}")
+    for name in sides:
+        lat = result["latency_us"].get(name)
+        lm = f"{lat['median']:.1f} us" if lat else "-"
+        lp = f"{lat['p99']:.1f} us" if lat else "-"
+        print(f"{name:26} {med[name]:>12,.0f} {lm:>15} {lp:>10}")
+    print(f"\nratio asaf-bdi / python-agentspeak: {ratio:.1f}x "
+          f"(trace on: {med['asaf-bdi, trace on'] / med['python-agentspeak 0.2.2']:.1f}x)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
