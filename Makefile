@@ -20,10 +20,11 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 check: $(STAMP)
-	$(BIN)/asaf-bdi check plans/*.plan plans/examples/*.plan bench/*.plan
+	$(BIN)/asaf-bdi check plans/examples/*.plan
+	$(BIN)/asaf-bdi check --manifest bench/robot.yaml bench/peer.plan
 
 fmt: $(STAMP)
-	$(BIN)/asaf-bdi fmt plans/*.plan plans/examples/*.plan bench/*.plan
+	$(BIN)/asaf-bdi fmt plans/examples/*.plan bench/*.plan
 
 bench: $(STAMP)
 	$(BIN)/python bench/peer.py

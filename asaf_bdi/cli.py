@@ -37,9 +37,19 @@ def _registry(robots=None, bind=True):
         raise UserError(str(err)) from None
 
 
+def _with_manifests(registry, manifests):
+    from .plugins.manifest import ManifestError, declare, load_manifest
+    for path in manifests or ():
+        try:
+            declare(registry, load_manifest(Path(path)))
+        except (ManifestError, ValueError) as err:
+            raise UserError(str(err)) from None
+    return registry
+
+
 def cmd_check(args) -> int:
     from .program import load
-    registry = _registry(args.robot or None, bind=False)
+    registry = _with_manifests(_registry(args.robot or None, bind=False), args.manifest)
     errors = warnings = 0
     for path in args.files:
         prog = load(path, registry)
@@ -164,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--robot", action="append", metavar="NAME",
                    help="check against this robot plugin's actions and percepts (repeatable; "
                         "default: every installed robot)")
+    c.add_argument("--manifest", action="append", metavar="ROBOT.yaml",
+                   help="also declare what this robot manifest declares, e.g. for a plugin you "
+                        "are writing (repeatable)")
     c.set_defaults(func=cmd_check)
 
     f = sub.add_parser("fmt", help="rewrite .plan files in canonical form",

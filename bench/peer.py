@@ -43,6 +43,7 @@ from peer_input import N, plain_loop, readings  # noqa: E402
 
 from asaf_bdi.core.agent import Agent  # noqa: E402
 from asaf_bdi.plugins import mind  # noqa: E402
+from asaf_bdi.plugins.manifest import declare, load_manifest  # noqa: E402
 from asaf_bdi.plugins.registry import Registry  # noqa: E402
 from asaf_bdi.program import load  # noqa: E402
 
@@ -60,19 +61,15 @@ def peer_python() -> Path:
 def ours_setup():
     counts = {"set_stiffness": 0, "say": 0, "alert": 0}
     reg = mind.register(Registry())
-    reg.declare_percept("joint", ("value",), "the elbow angle in radians", "bench")
+    declare(reg, load_manifest(HERE / "robot.yaml"))
 
-    @reg.action("bench.set_stiffness", (("stiffness", "number"),), "counts its calls")
-    def _stiff(ctx, s):
-        counts["set_stiffness"] += 1
+    def counter(name):
+        def action(ctx, arg):
+            counts[name] += 1
+        return action
 
-    @reg.action("bench.say", (("text", "string"),), "counts its calls")
-    def _say(ctx, t):
-        counts["say"] += 1
-
-    @reg.action("bench.alert", (("text", "string"),), "counts its calls")
-    def _alert(ctx, t):
-        counts["alert"] += 1
+    for name in counts:
+        reg.bind(f"bench.{name}", counter(name))
 
     program = load(HERE / "peer.plan", reg).raise_on_errors()
     return program, reg, counts

@@ -219,8 +219,9 @@ class Compiler:
                 return lambda env: rt.rng.random()
             lo, hi = (self.value(a, sc) for a in e.args)
             return lambda env: rt.rng.randint(lo(env), hi(env))
-        # A belief query in a value position is its truth value.
-        return self.condition(e, sc.fork())
+        self.error(f"the belief query {e.name}/{e.arity} cannot be used as a value", e.pos,
+                   "test beliefs in a condition: after if, in a [guard], or with and/or/not")
+        return lambda env: None
 
     # ---- conditions
     def condition(self, e: A.Expr, sc: Scope) -> Callable:

@@ -103,12 +103,24 @@ class _Writer:
     def emit(self, depth: int, text: str) -> None:
         self.lines.append(INDENT * depth + text if text else "")
 
+    def blank(self) -> None:
+        if self.lines and self.lines[-1] != "":
+            self.lines.append("")
+
     def leading(self, depth: int, before_line: Optional[int]) -> None:
-        """Write the comments that stand before ``before_line``."""
+        """Write the comments that stand before ``before_line``, keeping one blank line
+        where the source had blank lines between them or before the code."""
+        last = None
         while self.next < len(self.comments) and (
                 before_line is None or self.comments[self.next][0] < before_line):
-            self.emit(depth, self.comments[self.next][2])
+            line, _, text = self.comments[self.next]
+            if last is not None and line - last > 1:
+                self.blank()
+            self.emit(depth, text)
+            last = line
             self.next += 1
+        if last is not None and before_line is not None and before_line - last > 1:
+            self.blank()
 
     def trailing(self, pos: Optional[A.Pos]) -> None:
         """Append a comment that followed the node on its last line."""
@@ -216,7 +228,7 @@ def fmt(module: A.Module, comments: Iterable[tuple[int, int, str]] = ()) -> str:
     for item in module.items:
         kind = type(item)
         if previous is not None and (kind is A.Plan or previous is A.Plan or kind is not previous):
-            w.emit(0, "")
+            w.blank()
         fmt_item(w, item)
         previous = kind
     w.leading(0, None)

@@ -18,13 +18,13 @@ def _mark(node) -> str:
     return f"{m.line + 1}:{m.column + 1}"
 
 
-def _node_at(root, path):
+def _node_at(root, path, at_key=False):
     node = root
-    for part in path:
+    for n, part in enumerate(path):
         if isinstance(node, yaml.MappingNode):
             for k, v in node.value:
                 if k.value == part:
-                    node = v
+                    node = k if at_key and n == len(path) - 1 else v
                     break
             else:
                 return node
@@ -51,8 +51,8 @@ def load_manifest(path: Path) -> dict:
         raise ManifestError(f"{path}:{where}: not valid YAML: "
                             f"{getattr(err, 'problem', err)}") from None
 
-    def fail(msg, *p):
-        node = _node_at(root, p) if root is not None else None
+    def fail(msg, *p, at_key=False):
+        node = _node_at(root, p, at_key) if root is not None else None
         where = _mark(node) if node is not None else "1:1"
         raise ManifestError(f"{path}:{where}: {msg}")
 
@@ -61,7 +61,7 @@ def load_manifest(path: Path) -> dict:
     for key in data:
         if key not in ("robot", "doc", "percepts", "sensors", "actions", "config"):
             fail(f"unknown key {key!r}; expected robot, doc, percepts, sensors, actions, config",
-                 key)
+                 key, at_key=True)
     if not isinstance(data.get("robot"), str):
         fail("robot: the plugin's name is required", "robot")
     for section in ("percepts", "sensors", "actions"):

@@ -1,0 +1,43 @@
+"""The wheel carries everything a user needs: grammar, plans, schema, manifests, data.
+
+Installed outside the source tree, the package finds its grammar and plans by itself.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+NEEDED = ["asaf_bdi/grammar/asaf.lark", "asaf_bdi/plans/examples/elbow_guard.plan",
+          "asaf_bdi/plans/examples/online-push-1.csv", "asaf_bdi/schema/trace.schema.json",
+          "asaf_bdi/plugins/replay.yaml", "asaf_bdi/data/thesis_trials.csv"]
+
+
+def test_wheel_installs_and_works_outside_the_source_tree(tmp_path):
+    wheels = tmp_path / "wheels"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
+                    "--no-build-isolation", "-w", str(wheels), str(REPO)], check=True,
+                   capture_output=True)
+    (wheel,) = wheels.glob("asaf_bdi-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    for needed in NEEDED:
+        assert needed in names, needed
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
+                    "--target", str(target), str(wheel)], check=True, capture_output=True)
+    probe = ("import asaf_bdi, sys\n"
+             "from asaf_bdi.resources import shipped\n"
+             "from asaf_bdi.cli import main\n"
+             "assert asaf_bdi.__file__.startswith(sys.argv[1]), asaf_bdi.__file__\n"
+             "assert str(shipped('grammar', 'asaf.lark')).startswith(sys.argv[1])\n"
+             "sys.exit(main(['check', str(shipped('plans', 'examples', 'elbow_guard.plan'))]))\n")
+    env = dict(os.environ, PYTHONPATH=str(target))
+    proc = subprocess.run([sys.executable, "-c", probe, str(target)], cwd=tmp_path, env=env,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "ok:" in proc.stdout

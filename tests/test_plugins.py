@@ -1,0 +1,122 @@
+"""Plugins: manifests, discovery through entry points, the replay sensor."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from asaf_bdi.core.agent import Agent
+from asaf_bdi.plugins import discovery, replay
+from asaf_bdi.plugins.manifest import ManifestError, declare, load_manifest
+from asaf_bdi.plugins.registry import Registry
+from asaf_bdi.program import load_string
+
+
+def write(tmp_path, text, name="robot.yaml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("text, where, needle", [
+    ("robot: x\nactions:\n  - name: y.move\n    doc: d\n", "3:11", "must be named x.<action>"),
+    ("robot: x\nactions:\n  - name: x.move\n    params: [{name: a, type: vector}]\n    doc: d\n",
+     "4:14", "an action parameter is"),
+    ("robot: x\nsensors:\n  - name: cam\n    percepts: [image]\n", "4:16", "no percept declares"),
+    ("robot: x\nwheels: 4\n", "2:1", "unknown key 'wheels'"),
+    ("robot: [x\n", "2:1", "not valid YAML"),
+])
+def test_manifest_errors_are_located(tmp_path, text, where, needle):
+    with pytest.raises(ManifestError) as err:
+        load_manifest(write(tmp_path, text))
+    assert f"robot.yaml:{where}:" in str(err.value) and needle in str(err.value)
+
+
+def test_manifest_declares_percepts_sensors_and_actions(tmp_path):
+    m = load_manifest(write(tmp_path, """
+robot: arm
+percepts:
+  - {name: angle, params: [joint, value], key: 1, doc: a joint angle}
+sensors:
+  - {name: encoder, percepts: [angle]}
+actions:
+  - name: arm.stiffen
+    params: [{name: chain, type: text}, {name: level, type: number}]
+    doc: Stiffen a chain.
+"""))
+    reg = Registry()
+    declare(reg, m)
+    assert reg.actions["arm.stiffen"].signature() == "arm.stiffen(chain: text, level: number)"
+    assert reg.percepts[("angle", 2)].key == 1 and "arm.encoder" in reg.sensors
+    assert reg.unbound_actions() == ["arm.stiffen"]
+
+
+class _FakeEntryPoint:
+    def __init__(self, name, obj):
+        self.name, self.value, self._obj = name, f"thirdparty:{name}", obj
+
+    def load(self):
+        return self._obj
+
+
+def test_a_third_party_robot_registers_through_its_entry_point(tmp_path, monkeypatch):
+    manifest = write(tmp_path, "robot: gripper\nactions:\n  - name: gripper.close\n"
+                               "    doc: Close the fingers.\n")
+    closed = []
+
+    class Gripper:
+        name = "gripper"
+        manifest_path = manifest
+
+        def declare(self, registry):
+            declare(registry, load_manifest(self.manifest_path))
+
+        def bind(self, registry):
+            registry.bind("gripper.close", lambda ctx: closed.append(ctx.intention))
+
+    real = discovery.entry_points
+    monkeypatch.setattr(discovery, "entry_points", lambda group: list(real(group=group)) +
+                        [_FakeEntryPoint("gripper", Gripper())])
+    assert {"replay", "gripper"} <= set(discovery.discover())
+    reg = discovery.build_registry(["gripper"])
+    prog = load_string("goal g; on +last_alert(L, T) => g; plan g { gripper.close(); }\n"
+                       "goal say; on +mind_state(S) => say; plan say { mind.alert(hi, \"hi\"); }",
+                       reg).raise_on_errors()
+    agent = Agent(prog, reg)
+    agent.run_until_idle()
+    assert closed == [2]
+
+
+def test_unknown_robot_is_a_clear_error():
+    with pytest.raises(discovery.PluginError, match="no robot plugin named 'nao9'"):
+        discovery.build_registry(["nao9"])
+
+
+def test_replay_reads_the_shipped_trial():
+    rs = replay.load_readings(replay.default_data())
+    assert [r.seq for r in rs] == list(range(1, 9))
+    assert rs[0].value == pytest.approx(0.22247) and rs[-1].time == pytest.approx(44.37)
+
+
+def test_replay_fills_empty_times_and_marks_impossible_readings_special(tmp_path):
+    f = write(tmp_path, "trial,seq,time_s,value_rad,joint\nt1,1,,0.1,RElbowRoll\n"
+                        "t1,2,,nan,RElbowRoll\nt1,4,,,RElbowRoll\nt2,1,5,0.3,RElbowRoll\n", "r.csv")
+    with pytest.raises(replay.ReplayError, match="holds 2 trials"):
+        replay.load_readings(f)
+    rs = replay.load_readings(f, trial="t1")
+    assert [round(r.time, 2) for r in rs] == [0.0, 0.52, 1.56]
+    assert [r.special for r in rs] == [False, True, True] and math.isnan(rs[2].value)
+    assert rs[0].joint == "RElbowRoll"
+
+
+def test_special_readings_become_special_beliefs(tmp_path):
+    reg = discovery.build_registry(["replay"])
+    prog = load_string("goal seen(V); on +special joint(N, V, T) => seen(V);\n"
+                       "plan seen(V) { mind.alert(sensor, \"sensor fault\"); }", reg)
+    agent = Agent(prog.raise_on_errors(), reg)
+    f = write(tmp_path, "seq,time_s,value_rad\n1,0,0.1\n2,0.5,\n", "s.csv")
+    replay.feed(agent, replay.load_readings(f))
+    assert [o["text"] for o in agent.outputs] == ["sensor fault"]
+    assert agent.believes("joint", ("joint", 0.1, 0.0))
