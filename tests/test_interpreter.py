@@ -327,3 +327,26 @@ def test_runtime_type_error_fails_the_step(probe):
     run(a, [1])
     assert a.unhandled_failures[0]["error"] == "eval"
     assert probe.calls == []
+
+
+def test_errors_in_guards_contexts_and_achieve_conditions_fail_cleanly(probe):
+    a = make_agent("""
+        belief n(V);
+        initial n(0);
+        goal g(V);
+        goal h achieve n(X) and 1 / X > 0 retry 0;
+        on +reading(V) => g(V);
+        on +reading(V) if V / 0 > 1 => g(V);
+        on +reading(V) => h;
+        plan g(V) { any { [V / 0 > 1] test.ok(never); test.ok(V); } }
+        plan h { test.ok(h); }
+    """, probe)
+    run(a, [3])
+    assert sorted(str(c[1]) for c in probe.calls) == ["3", "h"]
+    assert [f["error"] for f in a.unhandled_failures] == ["not_achieved"]
+
+
+def test_runaway_recursion_fails_the_goal(probe):
+    a = make_agent("goal g; on +reading(_) => g; plan g { !g; }", probe)
+    run(a, [0], max_cycles=100_000)
+    assert a.unhandled_failures[0]["error"] == "too_deep"

@@ -711,7 +711,10 @@ def _goal_info(comp: Compiler, it: A.GoalDecl) -> GoalInfo:
             for s, v in zip(slots, args):
                 if s is not None:
                     env[s] = v
-            return cond(env)
+            try:
+                return cond(env)
+            except (ArithmeticError, TypeError, ValueError):
+                return False  # a condition that cannot be evaluated does not hold
         info.achieve = achieved
         if it.retry is not None and it.retry < 0:
             comp.error("retry must be 0 or more", it.pos)

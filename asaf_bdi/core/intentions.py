@@ -25,6 +25,7 @@ from .compile import (ALL, K_ACTION, K_BLOCK, K_FAIL, K_LET, K_SUBGOAL, K_SUCCEE
 from .values import Atom, conforms, show, show_literal, to_json
 
 MAX_OPS = 256  # mental operations one step may run before it yields to other intentions
+MAX_DEPTH = 1000  # goal frames one intention may stack (runaway recursion fails the goal)
 
 _EVAL_ERRORS = (ArithmeticError, TypeError, ValueError)
 
@@ -119,6 +120,10 @@ class Executor:
             if intention.frames:
                 _settle(intention.frames[-1], True)
             return True
+        if len(intention.frames) >= MAX_DEPTH:
+            self.goal_failed(intention, sig, args, GoalFailure(
+                "too_deep", f"more than {MAX_DEPTH} nested goals: runaway recursion?"), rec, handles)
+            return False
         plan, env = agent.select_plan(sig, args)
         if plan is None:
             why = "no_plan" if sig not in agent.program.plans else "no_applicable"
@@ -185,13 +190,21 @@ class Executor:
                     continue
                 child = block.children[top[1]]
                 guard = child.guard
-                if guard is not None and not guard(env):
-                    frame.error = child.gfail or _guard_failure(child)
-                    if block.mode is ALL:
-                        _settle(frame, False)
+                if guard is not None:
+                    try:
+                        holds = guard(env)
+                    except _EVAL_ERRORS as err:
+                        holds = False
+                        frame.error = GoalFailure("eval", f"guard: {err}", "", _where(child.pos))
                     else:
-                        top[1] += 1  # any: try the next alternative
-                    continue
+                        if not holds:
+                            frame.error = child.gfail or _guard_failure(child)
+                    if not holds:
+                        if block.mode is ALL:
+                            _settle(frame, False)
+                        else:
+                            top[1] += 1  # any: try the next alternative
+                        continue
                 if child.kind == K_BLOCK:
                     cursor.append([child, 0])
                     continue
