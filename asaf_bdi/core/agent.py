@@ -54,6 +54,7 @@ class Agent:
         if errors:
             raise PlanError(errors)
         self.program = compiled
+        self._plans = compiled.plans
         missing = sorted({leaf_action for leaf_action in _actions_used(compiled)
                           if leaf_action not in registry.impls})
         if missing:
@@ -261,7 +262,7 @@ class Agent:
                                        "priority": pair.priority, "trigger": text})
 
     def select_plan(self, sig, args):
-        for plan in self.program.plans.get(sig, ()):
+        for plan in self._plans.get(sig, ()):
             env = [UNBOUND] * plan.nslots
             if not plan.match(args, env):
                 continue
@@ -341,16 +342,12 @@ class Agent:
 
 
 def _actions_used(prog):
-    from .compile import K_ACTION, K_BLOCK
-    def walk(block):
-        for child in block.children:
-            if child.kind == K_BLOCK:
-                yield from walk(child)
-            elif child.kind == K_ACTION and child.a is not None:
-                yield child.a.name
+    from .compile import K_ACTION
     for plans in prog.plans.values():
         for plan in plans:
-            yield from walk(plan.body)
+            for instr in plan.code:
+                if instr.kind == K_ACTION and instr.a is not None:
+                    yield instr.a.name
 
 
 def _no_impl(action: str, registry: Registry):

@@ -26,7 +26,8 @@ from .values import FAST_TYPES, Atom, conforms, type_name
 UNBOUND = object()
 
 ALL, ANY = "all", "any"
-K_BLOCK, K_LET, K_UPDATE, K_ACTION, K_SUBGOAL, K_SUCCEED, K_FAIL = range(7)
+K_BLOCK, K_LET, K_UPDATE, K_ACTION, K_SUBGOAL, K_SUCCEED, K_FAIL, K_GUARD = range(8)
+DONE, FAILED = -1, -2  # jump targets past the end of a plan: it succeeded, it failed
 
 _ARITH = {"+": operator.add, "-": operator.sub, "*": operator.mul, "/": operator.truediv,
           "%": operator.mod}
@@ -62,14 +63,47 @@ class Block:
 
 
 class Leaf:
-    """One atomic step of an intention. ``a``, ``b``, ``c`` hold what the kind needs."""
+    """One instruction of a plan. ``a``, ``b``, ``c`` hold what the kind needs; ``s`` and
+    ``f`` are where the plan goes on when it succeeds or fails (an index, DONE, FAILED)."""
 
-    __slots__ = ("kind", "guard", "pos", "a", "b", "c", "text", "gfail")
+    __slots__ = ("kind", "guard", "pos", "a", "b", "c", "text", "gfail", "s", "f")
 
     def __init__(self, kind, guard, pos, a=None, b=None, c=None, text=""):
         self.kind, self.guard, self.pos = kind, guard, pos
         self.a, self.b, self.c, self.text = a, b, c, text
-        self.gfail = None
+        self.gfail = None  # a guard's failure, made when first needed
+        self.s = self.f = FAILED
+
+
+def link(body: Block) -> tuple[list, int]:
+    """Lay a plan body out as instructions whose jumps carry the AND/OR logic:
+
+    - in ``all``, a child's success goes to the next child, its failure fails the block;
+    - in ``any``, a child's failure goes to the next child, its success ends the block;
+    - a guard is an instruction of its own: true enters its node, false fails the node.
+
+    Returns (instructions, entry index)."""
+    code: list = []
+
+    def place(node, s: int, f: int) -> int:
+        if node.kind == K_BLOCK:
+            target = s if node.mode == ALL else f
+            for child in reversed(node.children):
+                target = place(child, target, f) if node.mode == ALL else place(child, s, target)
+            entry = target
+        else:
+            node.s, node.f = s, f
+            code.append(node)
+            entry = len(code) - 1
+        if node.guard is not None:
+            test = Leaf(K_GUARD, None, node.pos, node.guard, text="guard")
+            test.s, test.f = entry, f
+            code.append(test)
+            entry = len(code) - 1
+        return entry
+
+    entry = place(body, DONE, FAILED)
+    return code, entry
 
 
 @dataclass
@@ -81,6 +115,8 @@ class CompiledPlan:
     nslots: int
     pos: Optional[A.Pos]
     text: str
+    code: list = field(default_factory=list)  # the body as linked instructions
+    entry: int = DONE
 
 
 @dataclass
@@ -773,5 +809,6 @@ def _plan(comp: Compiler, it: A.Plan, text: str) -> CompiledPlan:
     context = comp.condition(it.condition, sc) if it.condition is not None else None
     children = tuple(comp.node(n, sc) for n in it.body)
     body = Block(ALL, children, it.pos)
+    code, entry = link(body)
     return CompiledPlan((it.goal.name, it.goal.arity), match, context, body, len(sc.slots),
-                        it.pos, text)
+                        it.pos, text, code, entry)

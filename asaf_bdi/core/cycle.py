@@ -78,7 +78,7 @@ def applicable_plans(agent, rec) -> None:
     agent.executor.adopt(intention, pair.goal, args, rec)
     if intention.frames:
         agent.runnable.append(intention)
-    else:
+    elif rec is not None:
         agent.finished(intention, rec)
 
 
@@ -103,7 +103,7 @@ def execute(agent, rec) -> None:
 def clear_finished(agent, rec) -> None:
     """An intention with no frames left is done; record how it ended."""
     intention = agent._current
-    if intention is not None and not intention.frames:
+    if rec is not None and intention is not None and not intention.frames:
         agent.finished(intention, rec)
     agent._current = None
 

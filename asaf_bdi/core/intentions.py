@@ -5,6 +5,8 @@ Semantics (docs/plan-language.md, "Intentions"):
   failing child fails it. ``any`` tries its children in order and succeeds with the first
   that succeeds; it fails when all fail. A guard that does not hold fails its node
   without running it.
+- A plan body is compiled to instructions whose success and failure jumps carry the
+  AND/OR structure (``compile.link``); a frame's ``pc`` is where its plan stands.
 - One *step* of an intention runs mental operations (let, belief updates, guards,
   sub-goal adoption) up to and including one atomic action, or until the intention
   waits, finishes or reaches ``MAX_OPS`` operations. Actions are asynchronous: the
@@ -20,7 +22,7 @@ Semantics (docs/plan-language.md, "Intentions"):
 
 from __future__ import annotations
 
-from .compile import (ALL, K_ACTION, K_BLOCK, K_FAIL, K_LET, K_SUBGOAL, K_SUCCEED, K_UPDATE,
+from .compile import (DONE, K_ACTION, K_FAIL, K_GUARD, K_LET, K_SUBGOAL, K_SUCCEED, K_UPDATE,
                       UNBOUND)
 from .values import Atom, conforms, show, show_literal, to_json
 
@@ -47,16 +49,20 @@ class GoalFailure:
 
 
 class Frame:
-    __slots__ = ("sig", "args", "plan", "env", "cursor", "info", "attempts", "handles",
-                 "outcome", "error", "pair")
+    """A goal being pursued: its plan, variables and program counter."""
+
+    __slots__ = ("sig", "args", "plan", "code", "env", "pc", "info", "attempts", "handles",
+                 "error")
 
     def __init__(self, sig, args, plan, env, info, handles=None):
-        self.sig, self.args, self.plan, self.env, self.info = sig, args, plan, env, info
-        self.cursor = [[plan.body, 0]]
+        self.sig, self.args, self.info = sig, args, info
+        self.plan, self.code, self.env, self.pc = plan, plan.code, env, plan.entry
         self.attempts = 0
         self.handles = handles  # the GoalFailure this frame is handling (a -!g handler)
-        self.outcome = None
         self.error = None
+
+    def restart(self, plan, env) -> None:
+        self.plan, self.code, self.env, self.pc = plan, plan.code, env, plan.entry
 
     def goal_text(self) -> str:
         return show_literal("current", self.sig[0], self.args)
@@ -69,7 +75,7 @@ class Intention:
         self.id, self.goal = iid, goal  # goal: (name, args) of the root goal
         self.failure = None  # the GoalFailure that ended it, when it failed unhandled
         self.frames: list[Frame] = []
-        self.waiting = None  # the ActionHandle it waits for
+        self.waiting = None  # (handle, instruction) of the action it waits for
         self.achieving = 0  # frames with an achieve condition
 
     @property
@@ -85,16 +91,10 @@ def _where(pos) -> str:
     return str(pos) if pos is not None else ""
 
 
-def _settle(frame: Frame, ok: bool) -> None:
-    """Feed a child's outcome into the innermost open block of the frame."""
-    cursor = frame.cursor
-    while cursor:
-        top = cursor[-1]
-        if ok == (top[0].mode is ALL):  # all+success, any+failure: go to the next child
-            top[1] += 1
-            return
-        cursor.pop()  # all+failure fails it, any+success succeeds it: pass the outcome up
-    frame.outcome = ok
+def _advance(frame: Frame, ok: bool) -> None:
+    """The instruction at ``pc`` succeeded or failed: jump accordingly."""
+    instr = frame.code[frame.pc]
+    frame.pc = instr.s if ok else instr.f
 
 
 def _guard_failure(node) -> GoalFailure:
@@ -110,15 +110,16 @@ class Executor:
 
     def __init__(self, agent):
         self.agent = agent
+        self.goals = agent.program.goals
 
     # ---- goal adoption
     def adopt(self, intention: Intention, sig, args, rec, handles=None) -> bool:
         """Push a frame for goal ``sig(args)``; on no plan, run the goal's failure handling."""
         agent = self.agent
-        info = agent.program.goals.get(sig)
+        info = self.goals.get(sig)
         if info is not None and info.achieve is not None and handles is None and info.achieve(args):
             if intention.frames:
-                _settle(intention.frames[-1], True)
+                _advance(intention.frames[-1], True)
             return True
         if len(intention.frames) >= MAX_DEPTH:
             self.goal_failed(intention, sig, args, GoalFailure(
@@ -131,8 +132,7 @@ class Executor:
                    f"no applicable plan for {show_literal('current', sig[0], args)}")
             self.goal_failed(intention, sig, args, GoalFailure(why, msg), rec, handles)
             return False
-        frame = Frame(sig, args, plan, env, info, handles)
-        intention.frames.append(frame)
+        intention.frames.append(Frame(sig, args, plan, env, info, handles))
         if info is not None and info.achieve is not None:
             intention.achieving += 1
         if sig in agent._on_adopted:
@@ -162,7 +162,7 @@ class Executor:
             parent = intention.frames[-1]
             parent.error = GoalFailure(failure.kind, f"sub-goal {goal} failed: {failure.message}",
                                        failure.action, failure.where)
-            _settle(parent, False)
+            _advance(parent, False)
         else:
             agent.unhandled(intention, goal, failure)
 
@@ -175,102 +175,62 @@ class Executor:
             if intention.achieving and self._achieved(intention):
                 continue
             frame = frames[-1]
-            cursor = frame.cursor
-            env = frame.env
-            leaf = None
-            while cursor:  # find the next leaf: open blocks, skip failed guards
-                top = cursor[-1]
-                block = top[0]
-                if top[1] >= block.n:
-                    cursor.pop()
-                    if cursor:
-                        _settle(frame, block.mode is ALL)
-                    else:
-                        frame.outcome = block.mode is ALL
-                    continue
-                child = block.children[top[1]]
-                guard = child.guard
-                if guard is not None:
-                    try:
-                        holds = guard(env)
-                    except _EVAL_ERRORS as err:
-                        holds = False
-                        frame.error = GoalFailure("eval", f"guard: {err}", "", _where(child.pos))
-                    else:
-                        if not holds:
-                            frame.error = child.gfail or _guard_failure(child)
-                    if not holds:
-                        if block.mode is ALL:
-                            _settle(frame, False)
-                        else:
-                            top[1] += 1  # any: try the next alternative
-                        continue
-                if child.kind == K_BLOCK:
-                    cursor.append([child, 0])
-                    continue
-                leaf = child
-                break
-            if leaf is None:
+            pc = frame.pc
+            if pc < 0:
                 self._frame_done(intention, frame, rec)
                 continue
+            instr = frame.code[pc]
+            kind = instr.kind
+            env = frame.env
+            if kind == K_GUARD:
+                try:
+                    holds = instr.a(env)
+                except _EVAL_ERRORS as err:
+                    holds = False
+                    frame.error = GoalFailure("eval", f"guard: {err}", "", _where(instr.pos))
+                else:
+                    if not holds:
+                        frame.error = instr.gfail or _guard_failure(instr)
+                frame.pc = instr.s if holds else instr.f
+                continue
             ops += 1
-            kind = leaf.kind
             try:
                 if kind == K_LET:
-                    env[leaf.a] = leaf.b(env)
-                    top = frame.cursor[-1]
-                    if top[0].mode is ALL:
-                        top[1] += 1
-                    else:
-                        _settle(frame, True)
+                    env[instr.a] = instr.b(env)
+                    frame.pc = instr.s
                 elif kind == K_UPDATE:
-                    agent.update_belief(leaf.a, leaf.b, leaf.c, env)
-                    top = frame.cursor[-1]
-                    if top[0].mode is ALL:
-                        top[1] += 1
-                    else:
-                        _settle(frame, True)
+                    agent.update_belief(instr.a, instr.b, instr.c, env)
+                    frame.pc = instr.s
                 elif kind == K_ACTION:
-                    if self._act(intention, frame, leaf, rec):
+                    if self._act(intention, frame, instr, rec):
                         self._unwind(intention, rec)
                     return
                 elif kind == K_SUBGOAL:
-                    args = leaf.b(env)
+                    args = instr.b(env)
                     if rec is not None:
                         rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                             "node": leaf.text, "at": _where(leaf.pos)})
-                    self.adopt(intention, leaf.a, args, rec)
+                                             "node": instr.text, "at": _where(instr.pos)})
+                    self.adopt(intention, instr.a, args, rec)
                     continue
                 elif kind == K_SUCCEED:
-                    _settle(frame, True)
+                    frame.pc = instr.s
                 elif kind == K_FAIL:
-                    msg = str(leaf.a(env)) if leaf.a is not None else "fail"
-                    frame.error = GoalFailure("fail", msg, "", _where(leaf.pos))
-                    _settle(frame, False)
+                    msg = str(instr.a(env)) if instr.a is not None else "fail"
+                    frame.error = GoalFailure("fail", msg, "", _where(instr.pos))
+                    frame.pc = instr.f
             except _EVAL_ERRORS as err:
-                frame.error = GoalFailure("eval", f"{leaf.text}: {err}", "", _where(leaf.pos))
-                _settle(frame, False)
+                frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", _where(instr.pos))
+                frame.pc = instr.f
             if rec is not None:
                 rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                     "node": leaf.text, "at": _where(leaf.pos)})
+                                     "node": instr.text, "at": _where(instr.pos)})
 
     def _unwind(self, intention: Intention, rec) -> None:
-        """After the step's action: close the blocks and frames that have nothing left to
-        run, so an intention ends in the cycle of its last action. Guards are not
-        evaluated here; the next step does that when it reaches their nodes."""
+        """After the step's action: close the frames whose plans have ended, so an
+        intention ends in the cycle of its last action. Nothing else runs here."""
         frames = intention.frames
-        while frames:
+        while frames and frames[-1].pc < 0:
             frame = frames[-1]
-            cursor = frame.cursor
-            while cursor:
-                block, i = cursor[-1]
-                if i < block.n:
-                    return
-                cursor.pop()
-                if cursor:
-                    _settle(frame, block.mode is ALL)
-                else:
-                    frame.outcome = block.mode is ALL
             self._frame_done(intention, frame, rec)
             if frames and frames[-1] is frame:
                 return  # an achieve goal chose its plan again
@@ -286,26 +246,22 @@ class Executor:
                         intention.achieving -= 1
                 del intention.frames[depth:]
                 if intention.frames:
-                    _settle(intention.frames[-1], True)
+                    _advance(intention.frames[-1], True)
                 return True
         return False
 
     def _frame_done(self, intention: Intention, frame: Frame, rec) -> None:
         frames = intention.frames
         info = frame.info
-        ok = frame.outcome
+        ok = frame.pc == DONE
         if ok and info is not None and info.achieve is not None and frame.handles is None:
-            # the plan ended; the goal holds only if its condition does (checked first thing)
-            if info.achieve(frame.args):
-                ok = True
-            else:
+            # the plan ended; the goal holds only if its condition does
+            if not info.achieve(frame.args):
                 frame.attempts += 1
                 if info.retry is None or frame.attempts <= info.retry:
                     plan, env = self.agent.select_plan(frame.sig, frame.args)
                     if plan is not None:
-                        frame.plan, frame.env = plan, env
-                        frame.cursor = [[plan.body, 0]]
-                        frame.outcome = None
+                        frame.restart(plan, env)
                         return
                 ok = False
                 frame.error = GoalFailure("not_achieved", f"{frame.goal_text()} was not achieved "
@@ -315,51 +271,51 @@ class Executor:
             intention.achieving -= 1
         if ok:
             if frames:
-                _settle(frames[-1], True)
+                _advance(frames[-1], True)
             return
         failure = frame.error or GoalFailure("fail", "plan failed")
         if frame.handles is not None:
             # a failing -!g handler fails the goal it handled, without handling it again
             if frames:
                 frames[-1].error = failure
-                _settle(frames[-1], False)
+                _advance(frames[-1], False)
             else:
                 self.agent.unhandled(intention, frame.goal_text(), failure)
             return
         self.goal_failed(intention, frame.sig, frame.args, failure, rec)
 
     # ---- actions
-    def _act(self, intention: Intention, frame: Frame, leaf, rec) -> bool:
+    def _act(self, intention: Intention, frame: Frame, instr, rec) -> bool:
         """Run an action; True when its outcome is already known (no waiting)."""
         agent = self.agent
         env = frame.env
-        spec = leaf.a
-        args = leaf.b(env)
-        for i, pname, ptype, fast in leaf.c:  # argument types: exact types first
+        spec = instr.a
+        args = instr.b(env)
+        for i, pname, ptype, fast in instr.c:  # argument types: exact types first
             value = args[i]
             if type(value) not in fast and not conforms(value, ptype):
                 frame.error = GoalFailure("wrong_arguments", f"{spec.name}: argument {pname} must "
                                           f"be {ptype}, got {show(value)}", spec.name,
-                                          _where(leaf.pos))
-                _settle(frame, False)
+                                          _where(instr.pos))
+                frame.pc = instr.f
                 if rec is not None:
                     rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                         "node": leaf.text, "at": _where(leaf.pos)})
+                                         "node": instr.text, "at": _where(instr.pos)})
                 return True
-        handle = agent.dispatch(intention, spec, args, leaf, rec)
+        handle = agent.dispatch(intention, spec, args, instr, rec)
         if rec is not None:
             rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                 "node": leaf.text, "at": _where(leaf.pos)})
+                                 "node": instr.text, "at": _where(instr.pos)})
         if handle is None:
-            _settle(frame, True)
+            frame.pc = instr.s
         elif handle.done:
-            self.resume(intention, handle, leaf, rec)
+            self.resume(intention, handle, instr, rec)
         else:
-            intention.waiting = (handle, leaf)
+            intention.waiting = (handle, instr)
             return False
         return True
 
-    def resume(self, intention: Intention, handle, leaf, rec) -> None:
+    def resume(self, intention: Intention, handle, instr, rec) -> None:
         """An action of this intention completed: feed its outcome into the plan."""
         intention.waiting = None
         frame = intention.frames[-1]
@@ -374,11 +330,11 @@ class Executor:
                     handle.result, (int, float, str, bool, Atom)) else repr(handle.result)
             rec["actions"].append(entry)
         if handle.status == handle.SUCCEEDED:
-            _settle(frame, True)
+            frame.pc = instr.s
         else:
             frame.error = GoalFailure("action_failed", handle.error, handle.name,
-                                      _where(leaf.pos))
-            _settle(frame, False)
+                                      _where(instr.pos))
+            frame.pc = instr.f
 
 
 __all__ = ["Executor", "Intention", "Frame", "GoalFailure", "MAX_OPS", "UNBOUND"]
