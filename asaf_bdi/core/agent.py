@@ -239,20 +239,15 @@ class Agent:
         if not pairs:
             return
         for pair in pairs:
-            env = [UNBOUND] * pair.nslots
-            if not pair.match(event[2], env):
-                continue
-            if pair.bind_extra is not None and not pair.bind_extra(event, env):
-                continue
             try:
-                if pair.context is not None and not pair.context(env):
-                    continue
-                args = pair.goal_args(env)
+                args = _pair_goal(pair, event)
             except _EVAL_ERRORS as err:
                 if rec is not None:
                     rec["failures"].append({"intention": 0, "goal": pair.text, "handled": False,
                                             "error": "eval", "message": str(err), "action": "",
                                             "at": str(pair.pos) if pair.pos else ""})
+                continue
+            if args is None:
                 continue
             self._seq += 1
             heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, text))
@@ -280,18 +275,11 @@ class Agent:
         event = ("-!", sig, args, failure)
         best = None
         for pair in pairs:
-            env = [UNBOUND] * pair.nslots
-            if not pair.match(args, env):
-                continue
-            if pair.bind_extra is not None and not pair.bind_extra(event, env):
-                continue
             try:
-                if pair.context is not None and not pair.context(env):
-                    continue
-                gargs = pair.goal_args(env)
+                gargs = _pair_goal(pair, event)
             except _EVAL_ERRORS:
                 continue
-            if best is None or pair.priority > best[0].priority:
+            if gargs is not None and (best is None or pair.priority > best[0].priority):
                 best = (pair, gargs)
         return best
 
@@ -339,6 +327,19 @@ class Agent:
         if rec is not None:
             rec["finished"].append({"intention": intention.id, "goal": intention.root,
                                     "result": "failure" if intention.failure else "success"})
+
+
+def _pair_goal(pair, event):
+    """The goal arguments ``pair`` adopts for ``event``, or None when it does not apply
+    (pattern, error/sender pattern or context condition). Evaluation errors propagate."""
+    env = [UNBOUND] * pair.nslots
+    if not pair.match(event[2], env):
+        return None
+    if pair.bind_extra is not None and not pair.bind_extra(event, env):
+        return None
+    if pair.context is not None and not pair.context(env):
+        return None
+    return pair.goal_args(env)
 
 
 def _actions_used(prog):
