@@ -84,6 +84,8 @@ class Agent:
         self.outputs: list[dict] = []
         self.on_output: Optional[Callable[[dict], None]] = None
         self.on_unhandled: Optional[Callable[[dict], None]] = None
+        # on_action(intention id, action name, args): every action dispatched
+        self.on_action: Optional[Callable] = None
         self._seq = 0
         self._next_intention = 0
         self._handle_ids = 0
@@ -287,6 +289,8 @@ class Agent:
         """Start an action. Returns None when it completed at once with success, else its
         handle (possibly already completed)."""
         self._handle_ids += 1
+        if self.on_action is not None:
+            self.on_action(intention.id, spec.name, args)
         impl = self.registry.impls[spec.name]
         try:
             out = impl(ActionContext(self, intention.id, spec), *args)

@@ -152,6 +152,10 @@ class CompiledProgram:
     initial: list = field(default_factory=list)  # [(key, args)]
     params: dict = field(default_factory=dict)  # name -> value
     pair_list: list = field(default_factory=list)
+    # the ASAF declarations, with constant values: read by asaf.config
+    pains: list = field(default_factory=list)  # (code, class, levels, meaning)
+    faulty_regions: list = field(default_factory=list)  # (joint, side, low, medium, high)
+    awareness: list = field(default_factory=list)  # (number, name, cdv_from, cdv_to)
 
 
 # ---- scopes ---------------------------------------------------------------------------
@@ -727,6 +731,13 @@ def compile_program(items, registry, sources: SourceMap, runtime=None):
         elif isinstance(it, A.Plan):
             plan = _plan(comp, it, fmt_literal(it.goal))
             prog.plans.setdefault(plan.goal, []).append(plan)
+        elif isinstance(it, A.PainDecl):
+            prog.pains.append((it.code, it.pain_class, it.levels, it.meaning))
+        elif isinstance(it, A.FaultyRegion):
+            prog.faulty_regions.append((it.joint, it.side) + tuple(
+                comp.constant(e, "a threshold") for e in (it.low, it.medium, it.high)))
+        elif isinstance(it, A.AwarenessRegion):
+            prog.awareness.append((it.number, it.name, it.cdv_from, it.cdv_to))
     return prog, comp.diags
 
 

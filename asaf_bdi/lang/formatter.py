@@ -99,6 +99,7 @@ class _Writer:
         self.lines: list[str] = []
         self.comments = sorted(comments)
         self.next = 0
+        self.last_src: Optional[int] = None  # the source line written last
 
     def emit(self, depth: int, text: str) -> None:
         self.lines.append(INDENT * depth + text if text else "")
@@ -108,19 +109,27 @@ class _Writer:
             self.lines.append("")
 
     def leading(self, depth: int, before_line: Optional[int]) -> None:
-        """Write the comments that stand before ``before_line``, keeping one blank line
-        where the source had blank lines between them or before the code."""
-        last = None
+        """Write the comments that stand before ``before_line``. Where the source had
+        blank lines (between code and comments, or code and code) one blank line stays."""
         while self.next < len(self.comments) and (
                 before_line is None or self.comments[self.next][0] < before_line):
             line, _, text = self.comments[self.next]
-            if last is not None and line - last > 1:
+            if self.last_src is not None and line - self.last_src > 1:
                 self.blank()
             self.emit(depth, text)
-            last = line
+            self.last_src = line
             self.next += 1
-        if last is not None and before_line is not None and before_line - last > 1:
+        if before_line is not None and self.last_src is not None and before_line - self.last_src > 1:
             self.blank()
+
+    def opened(self, pos: Optional[A.Pos]) -> None:
+        """A block's first line is written: blank lines inside count from it."""
+        if pos is not None:
+            self.last_src = pos.line
+
+    def done(self, pos: Optional[A.Pos]) -> None:
+        if pos is not None:
+            self.last_src = pos.end_line
 
     def trailing(self, pos: Optional[A.Pos]) -> None:
         """Append a comment that followed the node on its last line."""
@@ -143,8 +152,12 @@ def _stmt(w: _Writer, node: A.Node, depth: int) -> None:
     g = _guard(node)
     if isinstance(node, A.Block):
         w.emit(depth, f"{g}{node.kind} {{")
+        w.opened(pos)
         _body(w, node.body, depth + 1, pos)
         w.emit(depth, "}")
+        w.trailing(pos)
+        w.done(pos)
+        return
     elif isinstance(node, A.SubGoal):
         w.emit(depth, f"{g}!{fmt_literal(node.goal)};")
     elif isinstance(node, A.Update):
@@ -161,6 +174,7 @@ def _stmt(w: _Writer, node: A.Node, depth: int) -> None:
     else:
         raise TypeError(f"not a plan node: {node!r}")
     w.trailing(pos)
+    w.done(pos)
 
 
 def _body(w: _Writer, body: Sequence[A.Node], depth: int, owner: Optional[A.Pos]) -> None:
@@ -203,6 +217,7 @@ def fmt_item(w: _Writer, item: A.Item) -> None:
         if item.condition is not None:
             head += f" if {fmt_expr(item.condition)}"
         w.emit(0, head + " {")
+        w.opened(pos)
         _body(w, item.body, 1, pos)
         w.emit(0, "}")
     elif isinstance(item, A.Param):
@@ -219,6 +234,7 @@ def fmt_item(w: _Writer, item: A.Item) -> None:
     else:
         raise TypeError(f"not a top-level item: {item!r}")
     w.trailing(pos)
+    w.done(pos)
 
 
 def fmt(module: A.Module, comments: Iterable[tuple[int, int, str]] = ()) -> str:

@@ -9,6 +9,9 @@ import yaml
 from .registry import ARG_TYPES, Registry, SensorSpec
 
 
+BODY = "body."  # actions any robot may provide under one name, e.g. body.set_stiffness
+
+
 class ManifestError(Exception):
     """A manifest that cannot be used; the message starts with ``file:line:col``."""
 
@@ -89,8 +92,10 @@ def load_manifest(path: Path) -> dict:
     for i, a in enumerate(data["actions"]):
         if not isinstance(a, dict) or not isinstance(a.get("name"), str):
             fail("an action needs a name", "actions", i)
-        if not a["name"].startswith(data["robot"] + "."):
-            fail(f"action {a['name']!r} must be named {data['robot']}.<action>", "actions", i, "name")
+        if not a["name"].startswith((data["robot"] + ".", BODY)):
+            fail(f"action {a['name']!r} must be named {data['robot']}.<action> or "
+                 f"{BODY}<action> (the body interface every robot may provide)",
+                 "actions", i, "name")
         for j, prm in enumerate(a.get("params", []) or []):
             if not isinstance(prm, dict) or prm.get("type") not in ARG_TYPES or "name" not in prm:
                 fail(f"an action parameter is {{name: ..., type: {'|'.join(ARG_TYPES)}}}",

@@ -5,24 +5,41 @@
 - ``mind.constrain()`` / ``mind.release()``: lock awareness on region 1 (the highest
   subjective level) or free it again (Sec. 9 of the rules: Constrained / Unconstrained).
 
-They change the beliefs ``attention/1``, ``mind_state/1`` and ``last_alert/2``, which
-plans can test and react to. Joint stiffness (atomic action iii) needs a body: robot
+They change the beliefs ``attention/1``, ``cdv/1``, ``mind_state/1`` and ``last_alert/2``,
+which plans can test and react to. The awareness regions are the program's
+``awareness_region`` declarations (Fig. 4.2's six when it declares none). The initial
+CDV is drawn from the agent's seeded generator, or preset with ``set_cdv``. Joint stiffness (atomic action iii) needs a body: robot
 plugins provide it.
 """
 
 from __future__ import annotations
 
-from .registry import ActionError, Registry
+from ..asaf.consciousness import AwarenessRegion, ConsciousnessDirection
 from ..core.values import Atom
+from .registry import ActionError, Registry
 
 PLUGIN = "mind"
 CONSTRAINED, UNCONSTRAINED = Atom("constrained"), Atom("unconstrained")
-DEFAULT_REGIONS = 6  # Fig. 4.2: six awareness regions, when a program declares none
 
 
-def _region_count(agent) -> int:
-    n = agent.program.params.get("awareness_regions")
-    return int(n) if isinstance(n, (int, float)) else DEFAULT_REGIONS
+def direction(agent) -> ConsciousnessDirection:
+    cd = getattr(agent, "_consciousness", None)
+    if cd is None:
+        cd = agent._consciousness = ConsciousnessDirection(
+            tuple(AwarenessRegion(*a) for a in agent.program.awareness))
+    return cd
+
+
+def set_cdv(agent, cdv: int) -> None:
+    """Point the consciousness direction at ``cdv``; attention follows its region."""
+    region = direction(agent).region_of(cdv)
+    agent.believe("cdv", (int(cdv),))
+    agent.believe("attention", (region,))
+
+
+def _start(agent) -> None:
+    agent.believe("mind_state", (UNCONSTRAINED,))
+    set_cdv(agent, direction(agent).random_cdv(agent.rng))
 
 
 def register(registry: Registry) -> Registry:
@@ -32,6 +49,7 @@ def register(registry: Registry) -> Registry:
                              key=0)
     registry.declare_percept("last_alert", ("level", "text"), "the last verbal alert given",
                              PLUGIN, key=0)
+    registry.declare_percept("cdv", ("value",), "the consciousness direction value", PLUGIN)
 
     @registry.action("mind.alert", (("level", "atom"), ("text", "string")),
                      "Give a verbal alert to the people nearby, e.g. future or stop_now.")
@@ -45,23 +63,23 @@ def register(registry: Registry) -> Registry:
                      "limit subjective).")
     def shift_attention(ctx, region):
         agent = ctx.agent
-        count = _region_count(agent)
-        if region != int(region) or not 1 <= region <= count:
-            raise ActionError(f"awareness region must be a whole number from 1 to {count}, "
-                              f"not {region}")
+        cd = direction(agent)
+        if region != int(region) or int(region) not in cd.by_number:
+            raise ActionError(f"no awareness region {region}; regions: "
+                              f"{', '.join(map(str, sorted(cd.by_number)))}")
         if agent.believes("mind_state", (CONSTRAINED,)) and region != 1:
             raise ActionError("the mind is constrained: attention stays on region 1")
-        agent.believe("attention", (int(region),))
+        set_cdv(agent, cd.cdv_for(int(region)))
 
     @registry.action("mind.constrain", (), "Constrain the mind: attention locks on region 1.")
     def constrain(ctx):
         agent = ctx.agent
         agent.believe("mind_state", (CONSTRAINED,))
-        agent.believe("attention", (1,))
+        set_cdv(agent, direction(agent).cdv_for(1))  # Table 6.82: CDV 24, region 1
 
     @registry.action("mind.release", (), "Release the mind: attention may explore again.")
     def release(ctx):
         ctx.agent.believe("mind_state", (UNCONSTRAINED,))
 
-    registry.starters.append(lambda agent: agent.believe("mind_state", (UNCONSTRAINED,)))
+    registry.starters.append(_start)
     return registry

@@ -140,10 +140,13 @@ class Registry:
                                  f"use one of {', '.join(ARG_TYPES)}")
         spec = ActionSpec(name, params, doc, plugin)
         old = self.actions.get(name)
-        if old is not None and old != spec:
-            raise ValueError(f"action {name} is declared twice, by {old.plugin} and {plugin}")
-        self.actions[name] = spec
-        return spec
+        if old is not None and old.params != spec.params:
+            raise ValueError(f"action {name} is declared twice, differently, by {old.plugin} "
+                             f"and {plugin}")
+        if old is not None and old.plugin != plugin and not name.startswith("body."):
+            raise ValueError(f"action {name} is declared by both {old.plugin} and {plugin}")
+        self.actions.setdefault(name, spec)
+        return self.actions[name]
 
     def declare_percept(self, name: str, params, doc: str, plugin: str, key: int = 0) -> PerceptSpec:
         spec = PerceptSpec(name, tuple(params), doc, plugin, key)

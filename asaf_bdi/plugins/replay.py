@@ -137,7 +137,16 @@ class ReplayPlugin:
         declare(registry, load_manifest(self.manifest_path))
 
     def bind(self, registry) -> None:
-        """The replay robot has no actions; its sensor is driven by :func:`feed`."""
+        """The replay robot has no motors: a stiffness command is recorded as a belief
+        (and in the trace). Its sensor is driven by :func:`feed`."""
+        registry.bind("body.set_stiffness", _set_stiffness)
+
+
+def _set_stiffness(ctx, chain, stiffness):
+    from ..plugins.registry import ActionError
+    if not 0.0 <= stiffness <= 1.0:
+        raise ActionError(f"stiffness must be from 0 to 1, not {stiffness}")
+    ctx.agent.believe("stiffness", (chain, float(stiffness)))
 
 
 plugin = ReplayPlugin()

@@ -1,4 +1,4 @@
-# The replay "robot": no body, one sensor that feeds recorded joint readings.
+# The replay "robot": no motors, one sensor that feeds recorded joint readings.
 # Same manifest format as robots/<name>/robot.yaml (docs/plugins.md).
 robot: replay
 doc: Feeds recorded joint readings from a CSV file (the thesis's offline scenario).
@@ -7,8 +7,15 @@ percepts:
     params: [name, value, time]
     key: 1          # a new reading of a joint replaces that joint's previous reading
     doc: One joint position reading in radians, at the robot's sensing time in seconds.
+  - name: stiffness
+    params: [chain, value]
+    key: 1
+    doc: The stiffness last commanded for a joint chain (0 limp .. 1 full).
 sensors:
   - name: replay
     percepts: [joint]
     doc: "Reads a CSV with columns seq,time_s,value_rad (and optionally trial, joint)."
-actions: []
+actions:
+  - name: body.set_stiffness
+    params: [{name: chain, type: text}, {name: stiffness, type: number}]
+    doc: "Set a chain's or joint's stiffness, 0 (limp) to 1; a replay records the command."

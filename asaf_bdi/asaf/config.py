@@ -1,0 +1,106 @@
+"""The ASAF's pre-defined values, read from a checked program's declarations (``param``,
+``pain``, ``faulty_region``, ``awareness_region``) and the joint table (data/joints.yaml).
+No threshold or constant lives in code."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import yaml
+
+from ..core.values import Atom
+from ..resources import shipped
+from .consciousness import AwarenessRegion, ConsciousnessDirection
+from .regions import FaultyRegion, PainDictionary, PainKind, Thresholds
+from .special import SensorLimits
+
+MODELS = ("spd", "pain_matrix")
+
+
+class ConfigError(Exception):
+    """A program that lacks what the ASAF needs; the message says what to declare."""
+
+
+@dataclass
+class AsafConfig:
+    model: str
+    c: int
+    horizon: int
+    eps: float
+    smp_persistent: int
+    booster: float
+    extero: tuple
+    regions: dict  # joint -> FaultyRegion
+    pains: PainDictionary
+    awareness: ConsciousnessDirection
+    limits: dict = field(default_factory=dict)  # joint -> SensorLimits
+
+    def region(self, joint: str) -> FaultyRegion:
+        try:
+            return self.regions[joint]
+        except KeyError:
+            known = ", ".join(sorted(self.regions)) or "none"
+            raise ConfigError(f"no faulty_region is declared for joint {joint!r} "
+                              f"(declared: {known})") from None
+
+
+def _param(params: dict, name: str, kind, default=None):
+    value = params.get(name, default)
+    if value is None:
+        raise ConfigError(f"the program needs `param {name} = ...;`")
+    if kind is int and (not isinstance(value, int) or isinstance(value, bool)):
+        raise ConfigError(f"param {name} must be a whole number, not {value!r}")
+    if kind is float and not isinstance(value, (int, float)):
+        raise ConfigError(f"param {name} must be a number, not {value!r}")
+    return kind(value)
+
+
+def load_limits(path: Optional[Path] = None) -> dict:
+    data = yaml.safe_load(Path(path or shipped("data", "joints.yaml")).read_text())
+    tol = float(data.get("tolerance", 0.1))
+    out = {}
+    for joint, spec in (data.get("joints") or {}).items():
+        lo, hi = spec.get("range", (None, None))
+        out[joint] = SensorLimits(lo, hi, tol, spec.get("max_speed"))
+    return out
+
+
+def from_program(program, model: Optional[str] = None, limits: Optional[dict] = None) -> AsafConfig:
+    """``program`` is a CompiledProgram (``Agent.program``)."""
+    params = program.params
+    declared = params.get("model")
+    declared = declared.name if isinstance(declared, Atom) else declared
+    model = model or declared or "spd"
+    if model not in MODELS:
+        raise ConfigError(f"unknown model {model!r}; use spd or pain_matrix")
+    if declared is not None and declared != model:
+        raise ConfigError(f"the plan declares `param model = {declared};` but the run asks for "
+                          f"{model}; use the plan of that model or include it")
+    sides: dict = {}
+    for joint, side, low, medium, high in program.faulty_regions:
+        th = Thresholds(abs(low), abs(medium), abs(high))
+        for s in (("positive", "negative") if side == "both" else (side,)):
+            sides.setdefault(joint, {})[s] = th
+    regions = {j: FaultyRegion(j, s.get("positive"), s.get("negative")) for j, s in sides.items()}
+    if not program.pains:
+        raise ConfigError("the program declares no pain dictionary (`pain ...;`, Table 3.1); "
+                          "include asaf.plan")
+    pains = PainDictionary(PainKind(code, cls, tuple(levels), meaning)
+                           for code, cls, levels, meaning in program.pains)
+    for needed in ("1.0", "2.2", "3.1", "3.2"):
+        if needed not in pains:
+            raise ConfigError(f"the pain dictionary lacks code {needed} (Table 3.1)")
+    awareness = ConsciousnessDirection(tuple(AwarenessRegion(*a) for a in program.awareness))
+    return AsafConfig(
+        model=model,
+        c=_param(params, "pattern_constant", int),
+        horizon=_param(params, "prediction_horizon", int),
+        eps=_param(params, "similarity_epsilon", float, 0),
+        smp_persistent=_param(params, "smp_persistent", int, 3),
+        booster=_param(params, "booster", float, 0) if model == "pain_matrix" else 0.0,
+        extero=(_param(params, "booster_exteroceptive", float, 0),
+                _param(params, "signal_exteroceptive", float, 0)),
+        regions=regions, pains=pains, awareness=awareness,
+        limits=load_limits() if limits is None else limits)

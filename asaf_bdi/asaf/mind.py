@@ -1,0 +1,170 @@
+"""The Robot Mind: the ASAF kernels on one side, a BDI agent running the response plans
+on the other (Fig. 4.3-4.4; Sec. 1 of the ASAF rules).
+
+For every reading of a monitored joint:
+perceive -> special check -> belief (current or special) -> pattern data acquisition ->
+prediction -> pain activation (SPD or Pain Matrix) -> the model's warning and pain
+events into the agent -> the agent's cycles (event-goal pairs, plans, AND/OR intentions)
+-> primitive actions. :meth:`RobotMind.perceive` returns one record per reading (the
+keys of ``asaf-bdi replay --json``, documented in schema/reading.schema.json).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+from ..core.values import Atom, to_json
+from ..plugins import mind as mind_actions
+from . import pain_matrix, spd
+from .config import AsafConfig
+from .pattern import Pattern
+from .predict import make_predictor
+from .regions import pain_region, pm_danger
+from .special import SensorLimits, diagnose, why_special
+
+STOP_LEVEL = "stop_now"  # an alert at this level stops the interaction (Table 3.2: Stop Now)
+
+
+@dataclass
+class JointState:
+    """What the mind keeps per monitored joint."""
+
+    pattern: Pattern
+    times: list = field(default_factory=list)  # trusted readings only
+    values: list = field(default_factory=list)
+    special_run: int = 0
+    identical_run: int = 0
+    previously_warned: bool = False  # the last reading's predictions were in a danger zone
+
+
+class RobotMind:
+    def __init__(self, agent, config: AsafConfig, predictor: str = "asaf",
+                 exteroceptive: bool = False, cdv: Optional[int] = None):
+        self.agent = agent
+        self.config = config
+        self.predictor_name = predictor
+        self.exteroceptive = exteroceptive
+        self.joints: dict[str, JointState] = {}
+        self.predictors: dict = {}
+        self.actions: list = []
+        agent.on_action = self._record_action
+        if cdv is not None:
+            mind_actions.set_cdv(agent, cdv)
+
+    def _record_action(self, intention: int, name: str, args: tuple) -> None:
+        self.actions.append({"name": name, "args": [to_json(a) for a in args]})
+
+    def _state(self, joint: str) -> JointState:
+        st = self.joints.get(joint)
+        if st is None:
+            self.config.region(joint)  # fail early: no thresholds for this joint
+            st = self.joints[joint] = JointState(Pattern(self.config.c, self.config.eps))
+            self.predictors[joint] = make_predictor(self.predictor_name)
+        return st
+
+    # ---- one reading
+    def assess(self, joint: str, seq: int, time: float, value,
+               commanded_moving: bool = False) -> dict:
+        """The kernels' view of one reading (no agent involved)."""
+        cfg = self.config
+        st = self._state(joint)
+        region = cfg.region(joint)
+        last_v = st.values[-1] if st.values else None
+        last_t = st.times[-1] if st.times else None
+        if last_v is not None and value == last_v:
+            st.identical_run += 1
+        else:
+            st.identical_run = 0
+        reason = why_special(value, time, last_v, last_t, cfg.limits.get(joint, SensorLimits()),
+                             commanded_moving, st.identical_run)
+        rec = {"seq": seq, "joint": joint, "time": time,
+               "value": value if isinstance(value, (int, float)) else math.nan,
+               "belief": "current", "predictions": [], "warning": "none", "pain": []}
+        if self.exteroceptive:
+            rec["exteroceptive"], rec["proprioceptive"] = True, False
+        if reason is not None:
+            st.special_run += 1
+            smp = diagnose(st.special_run, cfg.smp_persistent)
+            rec.update(belief="special", special=reason, diagnosis=smp.diagnosis)
+            rec["pain"] = [cfg.pains.evoke(smp.code, smp.level)]
+            return rec
+        st.special_run = 0
+        st.times.append(time)
+        st.values.append(float(value))
+        st.pattern = st.pattern.observe(float(value))
+        if not st.pattern.started:
+            return rec  # the mind only collects data before the prediction start
+        forecast = self.predictors[joint].predict(st.times, st.values, st.pattern.direction,
+                                                  cfg.horizon)
+        preds = forecast.values
+        rec["predictions"] = [
+            {"step": j, "value": p, "time": t, "region": pain_region(p, region),
+             "danger": self._danger(p, region)}
+            for j, (p, t) in enumerate(zip(preds, forecast.times), start=1)]
+        if cfg.model == "spd":
+            res = spd.assess(float(value), preds, region, cfg.pains)
+            rec.update(warning=res.warning, pain=list(res.pain))
+            if res.interval is not None:
+                rec["interval"] = res.interval
+        else:
+            ext = cfg.extero if self.exteroceptive else (0.0, 0.0)
+            res = pain_matrix.assess(float(value), preds, region, cfg.pains, cfg.booster,
+                                     st.previously_warned, ext)
+            st.previously_warned = res.warned
+            rec.update(warning=res.warning, pain=list(res.pain))
+            rec["pain_matrix"] = {"painorg": res.painorg, "sigdist": res.sigdist,
+                                  "consciousness_modifier": res.cm, "response": res.response}
+            for p, d in zip(rec["predictions"], res.danger):
+                p["danger"] = d
+            if res.warning == "future_pain":
+                rec["interval"] = next(j for j, d in enumerate(res.danger, 1) if d != "none")
+        return rec
+
+    def _danger(self, p: float, region) -> str:
+        if self.config.model == "pain_matrix":
+            return pm_danger(p, region)
+        return ("none", "none", "low", "medium")[pain_region(p, region)]
+
+    def perceive(self, joint: str, seq: int, time: float, value,
+                 commanded_moving: bool = False) -> dict:
+        """Assess a reading, let the agent respond, and return the reading's record."""
+        agent = self.agent
+        rec = self.assess(joint, seq, time, value, commanded_moving)
+        state = rec["belief"]
+        v = rec["value"]
+        agent.push_percept("joint", (joint, v, time), state=state, time=time)
+        for p in rec["predictions"]:
+            agent.push_percept("predicted", (joint, p["step"], p["value"], p["time"]),
+                               state="prediction", time=time)
+        agent.push_percept("warning", (joint, Atom(rec["warning"]), rec.get("interval", 0)),
+                           time=time)
+        for pain in rec["pain"]:
+            if pain["class"] == "PP":
+                agent.evoke_pain("pp", (joint, pain["code"], Atom(pain["level"]),
+                                        rec.get("interval", 0)))
+            elif pain["class"] == "IP":
+                agent.evoke_pain("ip", (joint, pain["code"], Atom(pain["level"])))
+            else:
+                agent.evoke_pain("smp", (joint, pain["code"], Atom(pain["level"]),
+                                         Atom(rec.get("diagnosis", "temporary"))))
+        self.actions = []
+        outputs = len(agent.outputs)
+        rec["cycles"] = agent.run_until_idle()
+        rec["actions"] = self.actions
+        said = agent.outputs[outputs:]
+        rec["alerts"] = [{"level": o.get("level"), "text": o["text"]} for o in said]
+        rec["stop_now"] = any(o.get("level") == STOP_LEVEL for o in said)
+        rec["mind_state"] = ("constrained" if agent.believes("mind_state", (Atom("constrained"),))
+                             else "unconstrained")
+        rec["cdv"] = _only(agent, "cdv")
+        rec["region"] = _only(agent, "attention")
+        return rec
+
+
+def _only(agent, name: str):
+    group = agent.beliefs.group(("current", name, 1))
+    for args in group:
+        return args[0]
+    return None

@@ -1,0 +1,33 @@
+"""What the ASAF reasoning tells plans: the beliefs and pain events ``asaf.mind`` raises.
+
+Beliefs (percepts of the mind itself):
+- ``predicted(Joint, Step, Value, Time)``, in the *prediction* state: the H predictions;
+- ``warning(Joint, Kind, Interval)``: the model's recommendation for the last reading,
+  Kind none, future_pain, next_pain or in_pain; Interval the danger interval (0: none);
+
+Pain events (``on pain ...``):
+- ``pp(Joint, Code, Level, Interval)``: proprioceptive pain from a prediction;
+- ``ip(Joint, Code, Level)``: inflammatory pain from a current reading;
+- ``smp(Joint, Code, Level, Diagnosis)``: sensory malfunction, temporary or damaged.
+"""
+
+from __future__ import annotations
+
+from .registry import Registry
+
+PLUGIN = "asaf"
+
+
+def register(registry: Registry) -> Registry:
+    registry.declare_percept("predicted", ("joint", "step", "value", "time"),
+                             "a predicted joint reading (prediction state)", PLUGIN, key=2)
+    registry.declare_percept("warning", ("joint", "kind", "interval"),
+                             "the pain model's warning for the joint's last reading", PLUGIN, key=1)
+    registry.declare_pain("pp", ("joint", "code", "level", "interval"),
+                          "proprioceptive pain: a prediction in the faulty region", PLUGIN)
+    registry.declare_pain("ip", ("joint", "code", "level"),
+                          "inflammatory pain: a current reading in the faulty region", PLUGIN)
+    registry.declare_pain("smp", ("joint", "code", "level", "diagnosis"),
+                          "sensory malfunction pain: a reading the sensor could not produce",
+                          PLUGIN)
+    return registry
