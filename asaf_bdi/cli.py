@@ -18,6 +18,9 @@ examples:
       --data plans/examples/online-push-1.csv        feed recorded readings to a plan
   asaf-bdi run ... --json | head                     one trace record per cycle, JSON lines
   asaf-bdi actions                                   what plans may call, by plugin
+  asaf-bdi trials                                    the recorded trials of the thesis
+  asaf-bdi replay online-push-1 --json               a trial through the Robot Mind
+  asaf-bdi report last                               tables and plots of the last run
 
 A .plan file declares beliefs and goals, maps events to goals (event-goal pairs) and
 gives plans with AND/OR logic; docs/plan-language.md is the reference.
@@ -157,6 +160,105 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _database(args):
+    from .database import Database, DatabaseError
+    if getattr(args, "no_db", False):
+        return None
+    try:
+        return Database(Path(args.db) if args.db else None)
+    except DatabaseError as err:
+        raise UserError(str(err)) from None
+
+
+def cmd_trials(args) -> int:
+    db = _database(args)
+    trials = db.trials()
+    print(f"{'trial':18} {'scenario':8} {'interaction':11} {'model':11} {'joint':15} "
+          f"{'readings':>8}  source")
+    for t in trials:
+        print(f"{t['id']:18} {t['scenario']:8} {t['interaction']:11} {t['model']:11} "
+              f"{t['joint']:15} {t['readings']:>8}  {t['source']}")
+    print(f"{len(trials)} trials in {db.path}")
+    return 0
+
+
+READING_KEYS = ("seq", "joint", "time", "value", "belief", "predictions", "warning", "interval",
+                "mind_state", "cdv", "region", "pain", "actions", "alerts", "stop_now",
+                "pain_matrix", "exteroceptive", "proprioceptive", "special", "diagnosis")
+
+
+def reading_json(rec: dict) -> dict:
+    """A reading's record as ``asaf-bdi replay --json`` prints it (schema: reading)."""
+    import math
+    out = {k: rec[k] for k in READING_KEYS if k in rec}
+    if isinstance(out["value"], float) and not math.isfinite(out["value"]):
+        out["value"] = None
+    if "pain_matrix" in out:
+        out["pain_matrix"] = {k: out["pain_matrix"][k]
+                              for k in ("painorg", "sigdist", "consciousness_modifier", "response")}
+    return out
+
+
+def _fmt_reading(rec: dict) -> str:
+    preds = " ".join(f"{p['value']:+.5f}" for p in rec["predictions"]) or "-"
+    pain = ", ".join(f"{p['class']} {p['code']} {p['level']}" for p in rec["pain"]) or "-"
+    acts = ", ".join(a["name"] for a in rec["actions"]) or "-"
+    value = "special" if rec["belief"] == "special" else f"{rec['value']:+.5f}"
+    return (f"{rec['seq']:>4} {value:>9}  {preds:47} {rec['warning']:12} {pain:22} "
+            f"{rec['mind_state']:13} {rec['cdv'] or '-':>4}/{rec['region'] or '-'}  {acts}")
+
+
+def cmd_replay(args) -> int:
+    from .asaf.config import ConfigError
+    from .asaf.replay import ReplayInputError, replay
+    db = _database(args)
+    model = args.model.replace("-", "_") if args.model else None
+    out = sys.stdout
+    if args.json:
+        show = lambda rec: out.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
+    else:
+        print(f"{'seq':>4} {'value':>9}  {'predictions':47} {'warning':12} {'pain':22} "
+              f"{'mind state':13} {'cdv/region':>6}  actions")
+        show = lambda rec: print(_fmt_reading(rec))  # noqa: E731
+    try:
+        result = replay(args.source, model=model, plan=args.plan, joint=args.joint,
+                        exteroceptive=args.exteroceptive, predictor=args.predictor,
+                        seed=args.seed, cdv=args.cdv, halt=not args.no_halt, db=db,
+                        on_record=show)
+    except (ReplayInputError, ConfigError, ValueError) as err:
+        raise UserError(str(err)) from None
+    if not args.json:
+        recs = result.records
+        if result.stop_seq is not None:
+            stop = next(r for r in recs if r["seq"] == result.stop_seq)
+            print(f"Stop Now at seq {stop['seq']} ({stop['warning'].replace('_', ' ')}): "
+                  f"{', '.join(a['name'] for a in stop['actions'])}")
+        else:
+            print(f"no Stop Now in {len(recs)} reading(s)")
+        if result.run_id is not None:
+            print(f"run {result.run_id} stored in {db.path}; tables and plots: "
+                  f"asaf-bdi report {result.run_id}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .report import write_report
+    db = _database(args)
+    run = db.run(args.run)
+    if run is None:
+        raise UserError(f"no run {args.run!r} in {db.path}; replay a trial first")
+    out = Path(args.out) if args.out else Path("reports") / f"run-{run['id']}"
+    files = write_report(db, run, out)
+    for f in files:
+        print(f"wrote {f}")
+    return 0
+
+
+def _db_options(p) -> None:
+    p.add_argument("--db", metavar="PATH", help="the database file (default: $ASAF_BDI_DB, "
+                   "else the platform's data folder)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="asaf-bdi", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
@@ -210,6 +312,46 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--max-cycles", type=int, default=10_000, metavar="N",
                    help="cycles allowed per reading before moving on (default 10000)")
     r.set_defaults(func=cmd_run)
+
+    t = sub.add_parser("trials", help="list the recorded trials of the thesis")
+    _db_options(t)
+    t.set_defaults(func=cmd_trials)
+
+    rp = sub.add_parser(
+        "replay", help="feed a recorded trial or a CSV into the Robot Mind",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="The offline scenario: each reading goes through pattern data acquisition, "
+        "prediction and pain activation (SPD or Pain Matrix), and the model's plan responds. "
+        "Stops after the reading that decides Stop Now, unless --no-halt. The run is stored in "
+        "the database for `asaf-bdi report`.",
+        epilog="examples:\n  asaf-bdi replay online-push-1\n"
+               "  asaf-bdi replay pm-push-up --model pain-matrix --json\n"
+               "  asaf-bdi replay empathy-spd-up --exteroceptive\n"
+               "  asaf-bdi replay my_trial.csv --joint RElbowRoll --predictor kalman\n"
+               "A CSV needs the columns seq,time_s,value_rad; an empty time_s means 0.52 s after "
+               "the reading before.")
+    rp.add_argument("source", metavar="TRIAL_ID|FILE.csv")
+    rp.add_argument("--model", choices=["spd", "pain-matrix"],
+                    help="the pain model (default: the trial's, else spd)")
+    rp.add_argument("--plan", metavar="FILE.plan",
+                    help="the response plan (default: the shipped plan of the model)")
+    rp.add_argument("--joint", metavar="NAME", help="the joint the readings come from")
+    rp.add_argument("--exteroceptive", action="store_true",
+                    help="the readings are what a camera projected of another robot (empathy)")
+    rp.add_argument("--predictor", default="asaf", choices=["asaf", "velocity", "kalman"])
+    rp.add_argument("--seed", type=int, default=0, help="seeds the initial CDV and the plans")
+    rp.add_argument("--cdv", type=int, help="preset the initial consciousness direction value")
+    rp.add_argument("--json", action="store_true", help="one JSON object per reading")
+    rp.add_argument("--no-halt", action="store_true", help="go on after Stop Now")
+    _db_options(rp)
+    rp.add_argument("--no-db", action="store_true", help="store nothing")
+    rp.set_defaults(func=cmd_replay)
+
+    rep = sub.add_parser("report", help="write a run's tables (Markdown, HTML) and plots (PNG)")
+    rep.add_argument("run", metavar="RUN", help="a run id, or last")
+    rep.add_argument("--out", metavar="DIR", help="where to write (default reports/run-N)")
+    _db_options(rep)
+    rep.set_defaults(func=cmd_report)
 
     a = sub.add_parser("actions", help="list the actions and percepts plugins register")
     a.add_argument("--robot", action="append", metavar="NAME")

@@ -47,6 +47,26 @@ def _number(text: str, what: str, where: str) -> float:
         raise ReplayError(f"{where}: {what} {text!r} is not a number") from None
 
 
+def nominal_time(seq: int, anchor: Optional[tuple]) -> float:
+    """The sensing time of a reading recorded without one: nominal periods (Table 6.10)
+    after the last reading that had a time, ``anchor = (seq, time)``; from 0 at seq 1
+    when none had."""
+    anchor_seq, anchor_time = anchor if anchor is not None else (1, 0.0)
+    return anchor_time + NOMINAL_PERIOD_S * (seq - anchor_seq)
+
+
+def readings_from_rows(rows, joint: str) -> list[Reading]:
+    """Readings from (seq, time or None, value) rows, e.g. a trial from the database."""
+    out, anchor = [], None
+    for seq, t, v in rows:
+        if t is None:
+            t = nominal_time(seq, anchor)
+        else:
+            anchor = (seq, t)
+        out.append(Reading(seq, t, math.nan if v is None else v, joint, 0))
+    return out
+
+
 def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None) -> list[Reading]:
     path = Path(path)
     try:
@@ -82,7 +102,7 @@ def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None
     if not body:
         raise ReplayError(f"{path}:2: the file has a header but no readings")
     out: list[Reading] = []
-    last_seq, last_time = None, None
+    last_seq, last_time, anchor = None, None, None
     for lineno, row in body:
         where = f"{path}:{lineno}"
         if len(row) < len(header):
@@ -100,9 +120,9 @@ def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None
             t = _number(t_text, "time_s", where)
             if not math.isfinite(t) or (last_time is not None and t < last_time):
                 raise ReplayError(f"{where}: time_s {t_text} goes back in time or is not finite")
+            anchor = (seq, t)
         else:
-            t = (last_time + NOMINAL_PERIOD_S * (seq - last_seq)) if last_time is not None \
-                else NOMINAL_PERIOD_S * (seq - 1)
+            t = nominal_time(seq, anchor)
         v_text = row[col["value_rad"]].strip()
         value = _number(v_text, "value_rad", where) if v_text else math.nan
         name = joint or (row[col["joint"]].strip() if "joint" in col else "") or "joint"

@@ -1,0 +1,134 @@
+"""The offline scenario: recorded readings fed one by one into the Robot Mind.
+
+``replay`` takes a recorded trial (by id, from the database or the shipped data) or a
+CSV file, runs the chosen model's plan, and returns one record per reading. It stops
+after the reading whose responses decided Stop Now, unless ``halt`` is False.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+import yaml
+
+from ..core.agent import Agent
+from ..plugins import replay as replay_sensor
+from ..plugins.discovery import build_registry
+from ..program import load
+from ..resources import shipped
+from .config import from_program
+from .mind import RobotMind
+
+PLANS = {"spd": "spd.plan", "pain_matrix": "pain_matrix.plan"}
+
+
+class ReplayInputError(Exception):
+    """A source that cannot be replayed; the message says where and why."""
+
+
+@dataclass
+class Source:
+    name: str
+    readings: list
+    trial: Optional[dict] = None
+
+
+@dataclass
+class ReplayResult:
+    records: list = field(default_factory=list)
+    run_id: Optional[int] = None
+    stop_seq: Optional[int] = None
+    source: Optional[Source] = None
+    model: str = "spd"
+    plan: str = ""
+
+
+def shipped_trials() -> dict:
+    """Trial id -> metadata and readings, from the data shipped in the package."""
+    cdvs = yaml.safe_load(shipped("data", "trials.yaml").read_text())["initial_cdv"]
+    trials: dict = {}
+    with shipped("data", "thesis_trials.csv").open(newline="") as fh:
+        for r in csv.DictReader(fh):
+            t = trials.setdefault(r["trial"], {
+                "id": r["trial"], "scenario": r["scenario"], "interaction": r["interaction"],
+                "model": r["model"], "joint": r["joint"], "source": r["source"],
+                "initial_cdv": cdvs.get(r["trial"]), "rows": []})
+            t["rows"].append((int(r["seq"]), float(r["time_s"]) if r["time_s"] else None,
+                              float(r["value_rad"])))
+    return trials
+
+
+def resolve(ref: str, joint: Optional[str], db=None) -> Source:
+    """A trial id or a CSV path."""
+    path = Path(ref)
+    if path.suffix.lower() == ".csv" or path.exists():
+        try:
+            readings = replay_sensor.load_readings(path, joint=joint)
+        except replay_sensor.ReplayError as err:
+            raise ReplayInputError(str(err)) from None
+        if not joint and readings and readings[0].joint == "joint":
+            readings = [replay_sensor.Reading(r.seq, r.time, r.value, "RElbowRoll", r.line)
+                        for r in readings]
+        return Source(str(path), readings)
+    if db is not None:
+        trial = db.trial(ref)
+        rows = db.trial_readings(ref) if trial else []
+    else:
+        trial = shipped_trials().get(ref)
+        rows = trial["rows"] if trial else []
+    if trial is None:
+        raise ReplayInputError(f"no trial {ref!r} and no such file; `asaf-bdi trials` lists "
+                               f"the recorded trials")
+    return Source(ref, replay_sensor.readings_from_rows(rows, joint or trial["joint"]), trial)
+
+
+def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
+           joint: Optional[str] = None, exteroceptive: bool = False, predictor: str = "asaf",
+           seed: int = 0, cdv: Optional[int] = None, halt: bool = True, db=None,
+           on_record: Optional[Callable[[dict], None]] = None) -> ReplayResult:
+    source = resolve(ref, joint, db)
+    trial = source.trial
+    model = (model or (trial["model"] if trial else "spd")).replace("-", "_")
+    if model not in PLANS:
+        raise ReplayInputError(f"unknown model {model!r}; use spd or pain-matrix")
+    plan_path = Path(plan) if plan else shipped("plans", PLANS[model])
+    registry = build_registry(["replay"])
+    program = load(plan_path, registry).raise_on_errors()
+    cycles: list = []
+    agent = Agent(program, registry, seed=seed, name="robot-mind",
+                  trace=cycles.append if db is not None else None)
+    config = from_program(agent.program, model)
+    if cdv is None and trial is not None:
+        cdv = trial.get("initial_cdv")
+    mind = RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive, cdv=cdv)
+    result = ReplayResult(source=source, model=model, plan=str(plan_path))
+    if db is not None:
+        result.run_id = db.start_run(source=source.name, trial_id=trial["id"] if trial else None,
+                                     model=model, predictor=predictor,
+                                     joint=source.readings[0].joint if source.readings else None,
+                                     plan=str(plan_path), seed=seed,
+                                     initial_cdv=_cdv(agent), exteroceptive=exteroceptive)
+    for r in source.readings:
+        rec = mind.perceive(r.joint, r.seq, r.time, r.value)
+        result.records.append(rec)
+        if db is not None:
+            db.record(result.run_id, rec, cycles)
+            cycles.clear()
+        if on_record is not None:
+            on_record(rec)
+        if rec["stop_now"]:
+            result.stop_seq = rec["seq"] if result.stop_seq is None else result.stop_seq
+            if halt:
+                break
+    if db is not None:
+        db.finish_run(result.run_id, "halted" if result.stop_seq else "completed", result.stop_seq)
+    return result
+
+
+def _cdv(agent):
+    for args in agent.beliefs.group(("current", "cdv", 1)):
+        return args[0]
+    return None

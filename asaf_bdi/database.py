@@ -1,0 +1,287 @@
+"""The Database (Table 4.1; Sec. 11 of the ASAF rules): one SQLite file, WAL mode.
+
+Permanent data: the pre-defined values (pain dictionary, faulty joint regions, awareness
+regions, parameters, primitive actions) and every recorded trial of the thesis, seeded
+from the files shipped in the package. Temporary data, per run and per reading: beliefs,
+predictions, pain, recommendations, goals, intentions and actions, plus each cycle's
+trace record. Each reading's rows are written in one batch and committed with it, so a
+run killed mid-way keeps everything up to its last completed reading.
+
+The schema is versioned (``PRAGMA user_version``) and migrated forward on open.
+Location: ``--db PATH``, else ``$ASAF_BDI_DB``, else the platform's data folder.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import sqlite3
+import sys
+import time
+from pathlib import Path
+from typing import Optional
+
+from .resources import shipped
+
+SCHEMA_VERSION = 1
+
+MIGRATIONS = {
+    1: """
+    CREATE TABLE trials (
+        id TEXT PRIMARY KEY, scenario TEXT NOT NULL, interaction TEXT NOT NULL,
+        model TEXT NOT NULL, joint TEXT NOT NULL, source TEXT NOT NULL, initial_cdv INTEGER);
+    CREATE TABLE trial_readings (
+        trial_id TEXT NOT NULL REFERENCES trials(id), seq INTEGER NOT NULL,
+        time_s REAL, value_rad REAL NOT NULL, PRIMARY KEY (trial_id, seq));
+    CREATE TABLE pain_definitions (
+        code TEXT PRIMARY KEY, class TEXT NOT NULL, levels TEXT NOT NULL, meaning TEXT NOT NULL);
+    CREATE TABLE faulty_regions (
+        model TEXT NOT NULL, joint TEXT NOT NULL, side TEXT NOT NULL,
+        low REAL NOT NULL, medium REAL NOT NULL, high REAL NOT NULL,
+        PRIMARY KEY (model, joint, side));
+    CREATE TABLE awareness_regions (
+        number INTEGER PRIMARY KEY, name TEXT NOT NULL, cdv_from INTEGER NOT NULL,
+        cdv_to INTEGER NOT NULL);
+    CREATE TABLE parameters (
+        model TEXT NOT NULL, name TEXT NOT NULL, value TEXT NOT NULL, PRIMARY KEY (model, name));
+    CREATE TABLE primitive_actions (
+        name TEXT PRIMARY KEY, params TEXT NOT NULL, doc TEXT NOT NULL, plugin TEXT NOT NULL);
+
+    CREATE TABLE runs (
+        id INTEGER PRIMARY KEY AUTOINCREMENT, started REAL NOT NULL, source TEXT NOT NULL,
+        trial_id TEXT, model TEXT NOT NULL, predictor TEXT NOT NULL, joint TEXT,
+        plan TEXT NOT NULL, seed INTEGER NOT NULL, initial_cdv INTEGER,
+        exteroceptive INTEGER NOT NULL, status TEXT NOT NULL, stop_seq INTEGER,
+        finished REAL);
+    CREATE TABLE beliefs (
+        run_id INTEGER NOT NULL REFERENCES runs(id), seq INTEGER NOT NULL, joint TEXT NOT NULL,
+        time_s REAL NOT NULL, value REAL, state TEXT NOT NULL, special TEXT,
+        exteroceptive INTEGER NOT NULL, PRIMARY KEY (run_id, seq));
+    CREATE TABLE predictions (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, step INTEGER NOT NULL,
+        value REAL NOT NULL, time_s REAL NOT NULL, region INTEGER NOT NULL, danger TEXT NOT NULL,
+        PRIMARY KEY (run_id, seq, step));
+    CREATE TABLE pain (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, class TEXT NOT NULL, code TEXT NOT NULL,
+        level TEXT NOT NULL);
+    CREATE TABLE recommendations (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, warning TEXT NOT NULL,
+        interval INTEGER, mind_state TEXT NOT NULL, cdv INTEGER, region INTEGER,
+        painorg REAL, sigdist REAL, consciousness_modifier TEXT, response TEXT,
+        stop_now INTEGER NOT NULL, PRIMARY KEY (run_id, seq));
+    CREATE TABLE goals (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, cycle INTEGER NOT NULL,
+        intention INTEGER NOT NULL, goal TEXT NOT NULL, trigger TEXT, pair TEXT,
+        priority REAL);
+    CREATE TABLE intentions (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, cycle INTEGER NOT NULL,
+        intention INTEGER NOT NULL, goal TEXT NOT NULL, node TEXT NOT NULL, at TEXT);
+    CREATE TABLE actions (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, cycle INTEGER NOT NULL,
+        intention INTEGER NOT NULL, name TEXT NOT NULL, args TEXT NOT NULL,
+        status TEXT NOT NULL, error TEXT);
+    CREATE TABLE cycles (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, cycle INTEGER NOT NULL,
+        record TEXT NOT NULL, PRIMARY KEY (run_id, cycle));
+    CREATE INDEX predictions_run ON predictions(run_id, seq);
+    CREATE INDEX pain_run ON pain(run_id, seq);
+    CREATE INDEX goals_run ON goals(run_id, seq);
+    CREATE INDEX intentions_run ON intentions(run_id, seq);
+    CREATE INDEX actions_run ON actions(run_id, seq);
+    """,
+}
+
+
+class DatabaseError(Exception):
+    pass
+
+
+def default_path() -> Path:
+    env = os.environ.get("ASAF_BDI_DB")
+    if env:
+        return Path(env).expanduser()
+    if sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
+    elif sys.platform == "darwin":
+        base = Path.home() / "Library" / "Application Support"
+    else:
+        base = Path(os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share")
+    return base / "asaf-bdi" / "asaf.sqlite"
+
+
+class Database:
+    def __init__(self, path: Optional[Path] = None):
+        self.path = Path(path) if path is not None else default_path()
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.conn = sqlite3.connect(str(self.path))
+            self.conn.execute("PRAGMA journal_mode=WAL")
+            self.conn.execute("PRAGMA synchronous=NORMAL")
+            self.conn.execute("PRAGMA foreign_keys=ON")
+            self.migrate()
+        except (sqlite3.Error, OSError) as err:
+            raise DatabaseError(f"{self.path}: cannot open the database: {err}") from None
+        if not self.conn.execute("SELECT 1 FROM trials LIMIT 1").fetchone():
+            self.seed()
+
+    # ---- schema
+    @property
+    def version(self) -> int:
+        return self.conn.execute("PRAGMA user_version").fetchone()[0]
+
+    def migrate(self) -> None:
+        current = self.version
+        if current > SCHEMA_VERSION:
+            raise DatabaseError(f"{self.path}: schema version {current} is newer than this "
+                                f"asaf-bdi ({SCHEMA_VERSION}); upgrade asaf-bdi")
+        for version in range(current + 1, SCHEMA_VERSION + 1):
+            with self.conn:
+                self.conn.executescript("BEGIN;" + MIGRATIONS[version] +
+                                        f"PRAGMA user_version = {version}; COMMIT;")
+
+    # ---- permanent data
+    def seed(self) -> None:
+        """The recorded trials and the pre-defined values of the shipped plans."""
+        import yaml
+
+        from .core.compile import compile_program
+        from .plugins.discovery import build_registry
+        from .program import load
+
+        with self.conn:
+            with shipped("data", "thesis_trials.csv").open(newline="") as fh:
+                rows = list(csv.DictReader(fh))
+            cdvs = yaml.safe_load(shipped("data", "trials.yaml").read_text())["initial_cdv"]
+            trials = {}
+            for r in rows:
+                trials.setdefault(r["trial"], (r["trial"], r["scenario"], r["interaction"],
+                                               r["model"], r["joint"], r["source"],
+                                               cdvs.get(r["trial"])))
+            self.conn.executemany("INSERT OR IGNORE INTO trials VALUES (?,?,?,?,?,?,?)",
+                                  trials.values())
+            self.conn.executemany(
+                "INSERT OR IGNORE INTO trial_readings VALUES (?,?,?,?)",
+                [(r["trial"], int(r["seq"]), float(r["time_s"]) if r["time_s"] else None,
+                  float(r["value_rad"])) for r in rows])
+            registry = build_registry(bind=False)
+            for model, plan in (("spd", "spd.plan"), ("pain_matrix", "pain_matrix.plan")):
+                program = load(shipped("plans", plan), registry).raise_on_errors()
+                compiled, _ = compile_program(program.items, registry, program.sources)
+                for code, cls, levels, meaning in compiled.pains:
+                    self.conn.execute("INSERT OR IGNORE INTO pain_definitions VALUES (?,?,?,?)",
+                                      (code, cls, ",".join(levels), meaning))
+                for joint, side, lo, me, hi in compiled.faulty_regions:
+                    for s in (("positive", "negative") if side == "both" else (side,)):
+                        sign = -1 if s == "negative" else 1  # stored with the side's sign
+                        self.conn.execute("INSERT OR IGNORE INTO faulty_regions VALUES "
+                                          "(?,?,?,?,?,?)", (model, joint, s, sign * abs(lo),
+                                                            sign * abs(me), sign * abs(hi)))
+                for a in compiled.awareness:
+                    self.conn.execute("INSERT OR IGNORE INTO awareness_regions VALUES (?,?,?,?)", a)
+                for name, value in compiled.params.items():
+                    self.conn.execute("INSERT OR IGNORE INTO parameters VALUES (?,?,?)",
+                                      (model, name, str(value)))
+            for spec in registry.actions.values():
+                self.conn.execute("INSERT OR IGNORE INTO primitive_actions VALUES (?,?,?,?)",
+                                  (spec.name, json.dumps(spec.params), spec.doc, spec.plugin))
+
+    def trials(self) -> list[dict]:
+        cur = self.conn.execute(
+            "SELECT t.id, t.scenario, t.interaction, t.model, t.joint, t.source, t.initial_cdv, "
+            "count(r.seq) "
+            "FROM trials t JOIN trial_readings r ON r.trial_id = t.id GROUP BY t.id "
+            "ORDER BY t.rowid")
+        keys = ("id", "scenario", "interaction", "model", "joint", "source", "initial_cdv",
+                "readings")
+        return [dict(zip(keys, row)) for row in cur]
+
+    def trial(self, trial_id: str) -> Optional[dict]:
+        for t in self.trials():
+            if t["id"] == trial_id:
+                return t
+        return None
+
+    def trial_readings(self, trial_id: str) -> list[tuple]:
+        return self.conn.execute("SELECT seq, time_s, value_rad FROM trial_readings WHERE "
+                                 "trial_id = ? ORDER BY seq", (trial_id,)).fetchall()
+
+    # ---- temporary data
+    def start_run(self, **run) -> int:
+        with self.conn:
+            cur = self.conn.execute(
+                "INSERT INTO runs (started, source, trial_id, model, predictor, joint, plan, "
+                "seed, initial_cdv, exteroceptive, status) VALUES (?,?,?,?,?,?,?,?,?,?,?)",
+                (time.time(), run["source"], run.get("trial_id"), run["model"], run["predictor"],
+                 run.get("joint"), run["plan"], run["seed"], run.get("initial_cdv"),
+                 int(run.get("exteroceptive", False)), "running"))
+            return cur.lastrowid
+
+    def record(self, run_id: int, rec: dict, cycles: list) -> None:
+        """One reading and the agent cycles it caused, in one transaction."""
+        seq = rec["seq"]
+        c = self.conn
+        with c:
+            c.execute("INSERT INTO beliefs VALUES (?,?,?,?,?,?,?,?)",
+                      (run_id, seq, rec["joint"], rec["time"], _real(rec["value"]), rec["belief"],
+                       rec.get("special"), int(rec.get("exteroceptive", False))))
+            c.executemany("INSERT INTO predictions VALUES (?,?,?,?,?,?,?)",
+                          [(run_id, seq, p["step"], p["value"], p["time"], p["region"],
+                            p["danger"]) for p in rec["predictions"]])
+            c.executemany("INSERT INTO pain VALUES (?,?,?,?,?)",
+                          [(run_id, seq, p["class"], p["code"], p["level"]) for p in rec["pain"]])
+            pm = rec.get("pain_matrix") or {}
+            c.execute("INSERT INTO recommendations VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
+                      (run_id, seq, rec["warning"], rec.get("interval"), rec["mind_state"],
+                       rec["cdv"], rec["region"], pm.get("painorg"), pm.get("sigdist"),
+                       pm.get("consciousness_modifier"), pm.get("response"),
+                       int(rec.get("stop_now", False))))
+            goals, steps, actions, raw = [], [], [], []
+            for cy in cycles:
+                n = cy["cycle"]
+                raw.append((run_id, seq, n, json.dumps(cy)))
+                goals += [(run_id, seq, n, s["intention"], s["goal"], s.get("trigger"),
+                           s["pair"], s["priority"]) for s in cy["selected"]]
+                steps += [(run_id, seq, n, s["intention"], s["goal"], s["node"], s["at"])
+                          for s in cy["steps"]]
+                actions += [(run_id, seq, n, a["intention"], a["name"], json.dumps(a["args"]),
+                             a["status"], a.get("error")) for a in cy["actions"]]
+            c.executemany("INSERT INTO goals VALUES (?,?,?,?,?,?,?,?)", goals)
+            c.executemany("INSERT INTO intentions VALUES (?,?,?,?,?,?,?)", steps)
+            c.executemany("INSERT INTO actions VALUES (?,?,?,?,?,?,?,?)", actions)
+            c.executemany("INSERT INTO cycles VALUES (?,?,?,?)", raw)
+
+    def finish_run(self, run_id: int, status: str, stop_seq: Optional[int]) -> None:
+        with self.conn:
+            self.conn.execute("UPDATE runs SET status = ?, stop_seq = ?, finished = ? WHERE id = ?",
+                              (status, stop_seq, time.time(), run_id))
+
+    def run(self, ref: str) -> Optional[dict]:
+        """A run by id, or ``last``."""
+        if ref == "last":
+            row = self.conn.execute("SELECT * FROM runs ORDER BY id DESC LIMIT 1").fetchone()
+        else:
+            try:
+                row = self.conn.execute("SELECT * FROM runs WHERE id = ?", (int(ref),)).fetchone()
+            except ValueError:
+                return None
+        if row is None:
+            return None
+        cols = [d[0] for d in self.conn.execute("SELECT * FROM runs LIMIT 0").description]
+        return dict(zip(cols, row))
+
+    def rows(self, table: str, run_id: int) -> list[dict]:
+        if table not in ("beliefs", "predictions", "pain", "recommendations", "goals",
+                         "intentions", "actions"):
+            raise ValueError(table)
+        cur = self.conn.execute(f"SELECT * FROM {table} WHERE run_id = ? ORDER BY seq, rowid",
+                                (run_id,))
+        cols = [d[0] for d in cur.description]
+        return [dict(zip(cols, r)) for r in cur]
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+def _real(v):
+    return v if isinstance(v, (int, float)) and v == v else None

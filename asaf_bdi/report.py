@@ -1,0 +1,181 @@
+"""Thesis-style reports of a stored run (Ch. 6): the tables as Markdown and HTML, and PNG
+plots of the joint data against the predictions (like Figs. 6.1-6.25).
+
+Tables:
+1. Joint and prediction data: one column per prediction cycle k, the H predictions made
+   at k standing in the rows of the readings they predict (the layout of Table 6.59).
+2. Prediction error: 100 * |p - d| per prediction (the thesis prints it with a "%",
+   Table 6.14), with the sample standard deviation of each row.
+3. Pain activation: belief, synthetic pain, warning; for the Pain Matrix, its values.
+4. The Robot Mind's recommendation: mind state, CDV and region, goals and intentions.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import statistics
+from pathlib import Path
+
+
+def _f(v, digits: int = 5) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return f"{v:.{digits}f}"
+    return str(v)
+
+
+class Table:
+    def __init__(self, title: str, header: list, rows: list, note: str = ""):
+        self.title, self.header, self.rows, self.note = title, header, rows, note
+
+    def markdown(self) -> str:
+        out = [f"## {self.title}", ""]
+        if self.note:
+            out += [self.note, ""]
+        out.append("| " + " | ".join(self.header) + " |")
+        out.append("|" + "|".join("---" for _ in self.header) + "|")
+        for r in self.rows:
+            out.append("| " + " | ".join(str(c).replace("|", "\\|") for c in r) + " |")
+        return "\n".join(out) + "\n"
+
+    def html(self) -> str:
+        head = "".join(f"<th>{html.escape(str(h))}</th>" for h in self.header)
+        body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>"
+                       for r in self.rows)
+        note = f"<p>{html.escape(self.note)}</p>" if self.note else ""
+        return f"<h2>{html.escape(self.title)}</h2>{note}<table><tr>{head}</tr>{body}</table>"
+
+
+def _gather(db, run_id: int):
+    beliefs = db.rows("beliefs", run_id)
+    preds: dict = {}
+    for p in db.rows("predictions", run_id):
+        preds.setdefault(p["seq"], []).append(p)
+    pain: dict = {}
+    for p in db.rows("pain", run_id):
+        pain.setdefault(p["seq"], []).append(f"{p['class']} {p['code']} {p['level']}")
+    recs = {r["seq"]: r for r in db.rows("recommendations", run_id)}
+    goals: dict = {}
+    for g in db.rows("goals", run_id):
+        goals.setdefault(g["seq"], []).append(g["goal"])
+    actions: dict = {}
+    for a in db.rows("actions", run_id):
+        if a["status"] != "dispatched":
+            args = ", ".join(json.dumps(x) for x in json.loads(a["args"]))
+            actions.setdefault(a["seq"], []).append(f"{a['name']}({args})")
+    return beliefs, preds, pain, recs, goals, actions
+
+
+def tables(db, run: dict) -> list[Table]:
+    beliefs, preds, pain, recs, goals, actions = _gather(db, run["id"])
+    data = {b["seq"]: b["value"] for b in beliefs}
+    cycles = sorted(preds)
+    last = max(list(data) + [k + len(preds[k]) for k in cycles] or [0])
+    rows = []
+    for seq in range(1, last + 1):
+        row = [seq, _f(data.get(seq))]
+        for k in cycles:
+            p = next((p for p in preds[k] if k + p["step"] == seq), None)
+            row.append(_f(p["value"]) if p else "")
+        rows.append(row)
+    t1 = Table("Joint and prediction data", ["N", "Data"] + [str(k) for k in cycles], rows,
+               "Each column k holds the predictions made at reading k, in the rows they predict.")
+
+    err_rows = []
+    for k in cycles:
+        errs = [100 * abs(p["value"] - data[k + p["step"]]) for p in preds[k]
+                if data.get(k + p["step"]) is not None]
+        sd = statistics.stdev(errs) if len(errs) > 1 else None
+        err_rows.append([k] + [f"{e:.2f}%" for e in errs] + [""] * (len(preds[k]) - len(errs))
+                        + [_f(sd, 2)])
+    horizon = max((len(v) for v in preds.values()), default=4)
+    t2 = Table("Prediction error", ["cycle"] + [f"p{j}" for j in range(1, horizon + 1)]
+               + ["Std D(σ)"], err_rows,
+               "100 * |prediction - reading|, as the thesis prints it; blank where no reading came.")
+
+    pm = run["model"] == "pain_matrix"
+    head = ["N", "Data", "Belief", "Pain", "Warning", "Danger interval"]
+    if pm:
+        head += ["PainOrg", "SigDist", "Consciousness Modifier", "Response", "Danger"]
+    rows = []
+    for b in beliefs:
+        seq = b["seq"]
+        r = recs.get(seq, {})
+        row = [seq, _f(b["value"]), b["state"] + (f" ({b['special']})" if b["special"] else ""),
+               "; ".join(pain.get(seq, [])) or "-", (r.get("warning") or "").replace("_", " "),
+               r.get("interval") or ""]
+        if pm:
+            row += [_f(r.get("painorg"), 7), _f(r.get("sigdist"), 9),
+                    r.get("consciousness_modifier") or "-", r.get("response") or "-",
+                    ", ".join(p["danger"] for p in preds.get(seq, [])) or "-"]
+        rows.append(row)
+    t3 = Table(("Pain Matrix" if pm else "SPD") + " activation", head, rows)
+
+    rows = []
+    for b in beliefs:
+        seq = b["seq"]
+        r = recs.get(seq, {})
+        rows.append([seq, r.get("mind_state", ""), r.get("cdv", ""), r.get("region", ""),
+                     "; ".join(goals.get(seq, [])) or "-", "; ".join(actions.get(seq, [])) or "-",
+                     "Stop Now" if r.get("stop_now") else ""])
+    t4 = Table("Robot Mind recommendation (Goals and Intentions)",
+               ["N", "Mind state", "CDV", "Region", "Goals", "Intentions (actions)", ""], rows)
+    return [t1, t2, t3, t4]
+
+
+def plot(db, run: dict, path: Path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    beliefs, preds, _, _, _, _ = _gather(db, run["id"])
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+    seqs = [b["seq"] for b in beliefs if b["value"] is not None]
+    vals = [b["value"] for b in beliefs if b["value"] is not None]
+    ax.plot(seqs, vals, "o-", color="black", label="joint data", zorder=3)
+    for i, k in enumerate(sorted(preds)):
+        xs = [k] + [k + p["step"] for p in preds[k]]
+        d_k = next((b["value"] for b in beliefs if b["seq"] == k), None)
+        ys = [d_k] + [p["value"] for p in preds[k]]
+        ax.plot(xs, ys, "--", marker=".", alpha=0.7, label="predictions" if i == 0 else None)
+    sign = -1 if vals and min(vals) < 0 and abs(min(vals)) > abs(max(vals)) else 1
+    rows = db.conn.execute("SELECT side, low, medium, high FROM faulty_regions WHERE model = ? "
+                           "AND joint = ?", (run["model"], run["joint"])).fetchall()
+    for side, low, medium, _high in rows:
+        if (side == "negative") == (sign < 0):
+            ax.axhline(low, color="orange", lw=1, label=f"faulty region: low {low:g}")
+            ax.axhline(medium, color="red", lw=1, label=f"medium {medium:g}")
+    if run.get("stop_seq"):
+        ax.axvline(run["stop_seq"], color="grey", ls=":", label=f"Stop Now (seq {run['stop_seq']})")
+    ax.set_xlabel("sequence (reading)")
+    ax.set_ylabel(f"{run['joint']} (rad)")
+    ax.set_title(f"Run {run['id']}: {run['source']}, {run['model'].replace('_', ' ')} model")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def write_report(db, run: dict, out: Path) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    ts = tables(db, run)
+    title = f"Run {run['id']}: {run['source']}"
+    meta = (f"model {run['model']}, predictor {run['predictor']}, plan {run['plan']}, seed "
+            f"{run['seed']}, initial CDV {run['initial_cdv']}, status {run['status']}"
+            + (f", Stop Now at seq {run['stop_seq']}" if run["stop_seq"] else ""))
+    png = plot(db, run, out / "joint_predictions.png")
+    md = out / "report.md"
+    md.write_text(f"# {title}\n\n{meta}\n\n![joint data and predictions]({png.name})\n\n"
+                  + "\n".join(t.markdown() for t in ts))
+    page = out / "report.html"
+    style = ("body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;margin-bottom:2em}"
+             "td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}th{background:#eee}")
+    page.write_text(f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
+                    f"</title><style>{style}</style></head><body><h1>{html.escape(title)}</h1>"
+                    f"<p>{html.escape(meta)}</p><img src='{png.name}' alt='joint data and "
+                    f"predictions'>" + "".join(t.html() for t in ts) + "</body></html>")
+    return [md, page, png]
