@@ -60,3 +60,9 @@ def make_agent(text: str, probe: Probe, seed: int = 0, trace=None, name="t") -> 
 
 def diagnostics(text: str, probe: Probe):
     return load_string(text, probe.registry(), file="test.plan").diagnostics
+
+
+@pytest.fixture(autouse=True)
+def _private_database(tmp_path, monkeypatch):
+    """No test writes to the user's data folder."""
+    monkeypatch.setenv("ASAF_BDI_DB", str(tmp_path / "asaf.sqlite"))

@@ -1,7 +1,8 @@
 """Loading a program: a root ``.plan`` file and everything it includes.
 
 An ``include`` path is resolved against the including file's folder and must stay
-inside that folder's tree; cycles are reported. A file included twice is read once,
+inside that folder's tree; ``include "asaf:spd.plan";`` names a plan shipped with
+asaf-bdi (its ``plans/`` folder). Cycles are reported. A file included twice is read once,
 at its first include. Included items take the place of the include statement, so
 plan order (which decides the first applicable plan) reads top to bottom.
 """
@@ -89,14 +90,21 @@ def _load_module(out: Loaded, text: str, name: str, folder: Optional[Path], stac
         _include(out, item, folder, stack, seen)
 
 
+LIBRARY = "asaf:"  # include "asaf:spd.plan"; names a plan shipped with asaf-bdi
+
+
 def _include(out: Loaded, item: A.Include, folder: Optional[Path], stack: list, seen: set):
     def report(msg: str, hint: str = "") -> None:
         out.diagnostics.append(Diagnostic.at("error", msg, item.pos, out.sources, hint))
 
+    path = item.path
+    if path.startswith(LIBRARY):
+        from ..resources import shipped
+        folder, path = shipped("plans").resolve(), path[len(LIBRARY):]
     if folder is None:
         report(f"cannot include {item.path!r}: this program has no folder to resolve it in")
         return
-    target = (folder / item.path).resolve()
+    target = (folder / path).resolve()
     if not target.is_relative_to(folder):
         report(f"include {item.path!r} leaves the folder of the including file",
                f"includes are confined to {folder}")

@@ -1,0 +1,115 @@
+"""The ASAF kernels on the thesis's own examples (Sec. 2-9 of the ASAF rules)."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+
+from asaf_bdi.asaf import pain_matrix, spd
+from asaf_bdi.asaf.consciousness import ConsciousnessDirection
+from asaf_bdi.asaf.pattern import Pattern, pattern_counts, prediction_start
+from asaf_bdi.asaf.predict import make_predictor
+from asaf_bdi.asaf.regions import (FaultyRegion, PainDictionary, PainKind, Thresholds, intensity,
+                                   pain_region, pm_danger)
+from asaf_bdi.asaf.special import SensorLimits, diagnose, why_special
+
+ELBOW = FaultyRegion("RElbowRoll", Thresholds(1.5521, 1.5621, 1.6621))
+PM_ELBOW = FaultyRegion("RElbowRoll", Thresholds(1.385669, 1.585669, 2.085669),
+                        Thresholds(1.385669, 1.585669, 2.085669))
+PAINS = PainDictionary([PainKind("1.0", "PP", ("none", "slight"), ""),
+                        PainKind("2.2", "IP", ("moderate", "severe"), ""),
+                        PainKind("3.1", "SMP", ("none", "slight"), ""),
+                        PainKind("3.2", "SMP", ("moderate", "severe"), "")])
+
+
+def test_counts_are_cumulative_and_start_prediction_at_c():
+    # offline push trial 2: S, D, S, D, D -> the third D at seq 6 (Sec. 2)
+    values = [0.02919, 0.02919, 0.03072, 0.03072, 0.13043, 0.45871]
+    same, diff = pattern_counts(values)
+    assert list(same) == [0, 1, 1, 2, 2, 2] and list(diff) == [0, 0, 1, 1, 2, 3]
+    assert prediction_start(values, 3) == 6
+    p = Pattern(3)
+    for v in values:
+        p = p.observe(v)
+    assert p.started and p.direction == 1
+
+
+def test_a_reading_against_the_direction_keeps_the_direction():
+    # the rules' own example: 0.5 x4, then 0.49847 predicts upwards
+    p = Pattern(3)
+    for v in (0.5, 0.5, 0.5, 0.5):
+        p = p.observe(v)
+    assert p.started and p.direction == 1
+    f = make_predictor("asaf").predict([0, 1, 2, 3, 4], [0.5, 0.5, 0.5, 0.5, 0.49847],
+                                       p.direction, 4)
+    assert f.values == pytest.approx((0.5, 0.50153, 0.50306, 0.50459), abs=1e-9)
+    assert f.times == (5, 6, 7, 8)
+
+
+def test_other_predictors():
+    times, values = [0.0, 0.5, 1.0, 1.5], [0.1, 0.2, 0.3, 0.4]
+    assert make_predictor("velocity").predict(times, values, -1, 2).values == \
+        pytest.approx((0.5, 0.6))
+    k = make_predictor("kalman").predict(times, values, 1, 4)
+    assert k.values[0] > values[-1] and k.values[3] > k.values[0]
+    with pytest.raises(ValueError, match="unknown predictor"):
+        make_predictor("oracle")
+
+
+def test_regions_levels_and_danger():
+    assert [pain_region(x, ELBOW) for x in (1.5, 1.555, 1.57)] == [1, 2, 3]
+    assert [intensity(x, ELBOW) for x in (1.0, 1.555, 1.6, 1.7)] == \
+        ["none", "slight", "moderate", "severe"]
+    assert pain_region(-1.6, ELBOW) == 1  # no faulty region declared on that side
+    assert [pm_danger(x, PM_ELBOW) for x in (-1.5, -1.69963, -2.09388)] == ["none", "low", "medium"]
+
+
+def test_every_pp_in_table_6_31_is_slight():
+    assert PAINS.evoke("1.0", intensity(1.94362, ELBOW)) == \
+        {"class": "PP", "code": "1.0", "level": "slight"}
+    assert PAINS.evoke("2.2", "slight")["level"] == "moderate"
+
+
+def test_spd_cases():
+    assert spd.assess(1.56, [1.7] * 4, ELBOW, PAINS).warning == "in_pain"
+    assert spd.assess(1.3, [1.6, 1.7, 1.8, 1.9], ELBOW, PAINS).warning == "next_pain"
+    r = spd.assess(0.95572, [1.12292, 1.29012, 1.45732, 1.62452], ELBOW, PAINS)
+    assert (r.warning, r.interval) == ("future_pain", 4)
+    assert spd.assess(0.5, [0.6] * 4, ELBOW, PAINS).warning == "none"
+
+
+def test_pain_matrix_elbow_example():
+    # Table 6.63/6.64: 1.4772 + 0.000856642 = 1.4780566; sigdist 1.478913284
+    r = pain_matrix.assess(-1.4772, [-1.68276, -1.88832, -2.09388, -2.29944], PM_ELBOW, PAINS,
+                           0.000856642, previously_warned=True)
+    assert r.painorg == pytest.approx(1.4780566, abs=1e-7)
+    assert r.sigdist == pytest.approx(1.478913284, abs=1e-9)
+    assert r.cm is None and r.danger == ("low", "low", "medium", "medium") and not r.acts
+    r = pain_matrix.assess(-1.61526, [-1.75332] * 4, PM_ELBOW, PAINS, 0.000856642, True)
+    assert (r.cm, r.acts, r.warning, r.response) == ("standard", True, "next_pain", "medium")
+    first = pain_matrix.assess(-1.61526, [-1.0] * 4, PM_ELBOW, PAINS, 0.000856642, False)
+    assert first.cm == "standard" and not first.acts  # no earlier warning: maybe noise
+    assert pain_matrix.consciousness_modifier(2.2, 2.2, PM_ELBOW, -2.2) == "critical"
+
+
+def test_special_readings_and_diagnosis():
+    lim = SensorLimits(0.0, 1.5621, 0.1, 8.0)
+    assert why_special(math.nan, 1, 0.5, 0.5, lim) == "not a finite number"
+    assert why_special(None, 1, 0.5, 0.5, lim) == "not a finite number"
+    assert "above" in why_special(1.7, 1, 1.5, 0.5, lim)
+    assert "faster" in why_special(1.5, 0.1, 0.0, 0.0, lim)
+    assert why_special(1.6, 1, 1.55, 0.5, lim) is None
+    assert "stuck" in why_special(0.5, 1, 0.5, 0.5, lim, commanded_moving=True, identical_run=5)
+    assert [diagnose(n, 3).code for n in (1, 2, 3, 6)] == ["3.1", "3.1", "3.2", "3.2"]
+    assert diagnose(6, 3).level == "severe" and diagnose(1, 3).diagnosis == "temporary"
+
+
+def test_consciousness_direction_regions():
+    cd = ConsciousnessDirection()
+    # the (CDV, region) pairs the thesis prints that fit equal widths of 24
+    assert [cd.region_of(c) for c in (6, 126, 138, 65, 105, 119, 2, 24)] == [1, 6, 6, 3, 5, 5, 1, 1]
+    assert cd.cdv_for(1) == 24
+    a, b = random.Random(7), random.Random(7)
+    assert cd.random_cdv(a) == cd.random_cdv(b)

@@ -1,0 +1,146 @@
+"""Invariants of the ASAF reasoning, for any readings (hypothesis)."""
+
+from __future__ import annotations
+
+import math
+import os
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from asaf_bdi.asaf.config import from_program
+from asaf_bdi.asaf.mind import RobotMind
+from asaf_bdi.asaf.regions import LEVELS, FaultyRegion, Thresholds, intensity
+from asaf_bdi.core.agent import Agent
+from asaf_bdi.plugins.discovery import build_registry
+from asaf_bdi.program import load
+from asaf_bdi.resources import shipped
+
+SETTINGS = settings(max_examples=int(os.environ.get("ASAF_EXAMPLES", "100")), deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+REGISTRY = build_registry(["replay"])
+PROGRAMS = {m: load(shipped("plans", f"{m}.plan"), REGISTRY).raise_on_errors()
+            for m in ("spd", "pain_matrix")}
+
+finite = st.floats(min_value=-3.0, max_value=3.0, allow_nan=False)
+anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math.inf),
+                     st.floats(min_value=-50, max_value=50), st.none())
+models = st.sampled_from(["spd", "pain_matrix"])
+
+
+def mind_for(model, seed=0):
+    agent = Agent(PROGRAMS[model], REGISTRY, seed=seed)
+    return RobotMind(agent, from_program(agent.program, model))
+
+
+def feed(model, values, joint="RElbowRoll", with_agent=True):
+    mind = mind_for(model)
+    out = []
+    for i, v in enumerate(values, start=1):
+        t = 0.52 * (i - 1)
+        out.append(mind.perceive(joint, i, t, v) if with_agent else mind.assess(joint, i, t, v))
+    return mind, out
+
+
+thresholds = st.tuples(st.floats(0.01, 3), st.floats(0.01, 3), st.floats(0.01, 3)).map(sorted) \
+    .filter(lambda t: t[0] < t[1] < t[2])
+
+
+# (1) pain never lessens as |value| grows past the thresholds ---------------------------
+
+@SETTINGS
+@given(thresholds, st.floats(0, 5), st.floats(0, 5), st.booleans())
+def test_pain_level_never_decreases_with_magnitude(th, a, b, negative):
+    region = FaultyRegion("j", Thresholds(*th), Thresholds(*th))
+    lo, hi = sorted((a, b))
+    sign = -1 if negative else 1
+    assert LEVELS.index(intensity(sign * lo, region)) <= LEVELS.index(intensity(sign * hi, region))
+
+
+# (2) PP never exceeds Slight; every level is one its class allows ----------------------
+
+@SETTINGS
+@given(models, st.lists(anything, max_size=25))
+def test_pain_levels_are_allowed_by_their_class(model, values):
+    mind, records = feed(model, values, with_agent=False)
+    kinds = mind.config.pains.kinds
+    for rec in records:
+        for pain in rec["pain"]:
+            assert pain["level"] in kinds[pain["code"]].levels
+            assert pain["class"] == kinds[pain["code"]].pain_class
+            if pain["class"] == "PP":
+                assert LEVELS.index(pain["level"]) <= LEVELS.index("slight")
+
+
+# (3) when constrained, the awareness region is 1 -----------------------------------------
+
+@SETTINGS
+@given(models, st.lists(finite, max_size=20), st.integers(0, 2**16))
+def test_constrained_means_region_one(model, values, seed):
+    mind = mind_for(model, seed)
+    for i, v in enumerate(values, start=1):
+        rec = mind.perceive("RElbowRoll", i, 0.52 * i, v)
+        if rec["mind_state"] == "constrained":
+            assert rec["region"] == 1
+        assert 1 <= rec["region"] <= 6
+
+
+# (4) no Stop Now without a reading or a prediction in the faulty region ------------------
+
+@SETTINGS
+@given(models, st.lists(finite, max_size=20))
+def test_no_stop_now_outside_the_faulty_region(model, values):
+    _, records = feed(model, values)
+    for rec in records:
+        if rec["stop_now"]:
+            current = rec["belief"] == "current" and \
+                abs(rec["value"]) > 1.385669  # the lowest 'low' of the elbow, either model
+            assert current or any(p["region"] >= 2 for p in rec["predictions"])
+
+
+# (5) impossible readings: a special belief and SMP, never taken as truth, never a crash -
+
+@SETTINGS
+@given(models, st.lists(anything, max_size=25))
+def test_impossible_readings_are_special_and_not_believed(model, values):
+    mind, records = feed(model, values)
+    limits = mind.config.limits["RElbowRoll"]
+    trusted = []
+    for rec, v in zip(records, values):
+        impossible = v is None or not math.isfinite(v) or \
+            v > limits.upper + limits.tolerance or v < limits.lower - limits.tolerance
+        if impossible:
+            assert rec["belief"] == "special" and rec["predictions"] == []
+            assert any(p["class"] == "SMP" for p in rec["pain"])
+        if rec["belief"] == "current":
+            trusted.append(v)
+            if rec["predictions"]:  # made from the last two trusted readings only
+                p1 = rec["predictions"][0]["value"]
+                assert abs(abs(p1 - trusted[-1]) - abs(trusted[-1] - trusted[-2])) <= 1e-9
+
+
+# (6) predictions are d_k + j * step, exactly ---------------------------------------------
+
+@SETTINGS
+@given(st.lists(st.floats(min_value=-1.5, max_value=1.5, allow_nan=False), min_size=1,
+                max_size=25))
+def test_predictions_are_d_k_plus_j_step(values):
+    # readings no faster than the motor: 0.52 s apart, steps under 8 * 0.52 rad
+    _, records = feed("spd", values, with_agent=False)
+    first, direction = None, None
+    same = diff = 0
+    for k, rec in enumerate(records):
+        d_k = values[k]
+        if k > 0:
+            if d_k == values[k - 1]:
+                same += 1
+            else:
+                diff += 1
+        if direction is None and (same == 3 or diff == 3):
+            s = math.copysign(1, values[k] - values[0]) if values[k] != values[0] else 1
+            direction = int(s)
+        if direction is None:
+            assert rec["predictions"] == []
+            continue
+        step = direction * abs(d_k - values[k - 1])
+        assert [p["value"] for p in rec["predictions"]] == [d_k + j * step for j in (1, 2, 3, 4)]

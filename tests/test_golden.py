@@ -1,0 +1,60 @@
+"""Every trial in golden.yaml comes out as the ASAF rules say, from the data in the repo:
+prediction start, every prediction, first Future Pain, the Stop Now reading and warning,
+and the Pain Matrix values. The rules are implemented; nothing here is read back."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from asaf_bdi.asaf.replay import replay
+from asaf_bdi.database import Database
+
+GOLDEN = yaml.safe_load((Path(__file__).parent / "golden.yaml").read_text())
+TOL = 1e-5
+
+
+def run(trial_id, exp, db=None):
+    return replay(trial_id, model=exp["model"], joint=exp["joint"],
+                  exteroceptive=trial_id.startswith("empathy"), db=db).records
+
+
+@pytest.mark.parametrize("trial_id", sorted(GOLDEN))
+def test_trial_reproduces_the_thesis(trial_id):
+    exp = GOLDEN[trial_id]
+    records = run(trial_id, exp)
+    by_seq = {r["seq"]: r for r in records}
+    predicted = [r["seq"] for r in records if r["predictions"]]
+    assert predicted[0] == exp["prediction_start"]
+    assert predicted == sorted(exp["predictions"]), "predictions at exactly these readings"
+    for seq, want in exp["predictions"].items():
+        got = [p["value"] for p in by_seq[seq]["predictions"]]
+        assert got == pytest.approx(want, abs=TOL), f"seq {seq}"
+    future = [r["seq"] for r in records if r["warning"] == "future_pain"]
+    assert (future[0] if future else None) == exp["first_future_pain"]
+    stops = [r["seq"] for r in records if r["stop_now"]]
+    assert (stops[0] if stops else None) == exp["stop"]
+    if exp["stop"] is not None:
+        assert records[-1]["seq"] == exp["stop"], "the replay halts after Stop Now"
+        if exp.get("stop_warning"):
+            assert records[-1]["warning"] == exp["stop_warning"]
+        names = [a["name"] for a in records[-1]["actions"]]
+        assert names == ["mind.constrain", "mind.alert", "body.set_stiffness"]  # Arm Resist
+        assert records[-1]["mind_state"] == "constrained" and records[-1]["region"] == 1
+    for seq, want in (exp.get("pain_matrix") or {}).items():
+        pm = by_seq[seq]["pain_matrix"]
+        assert pm["painorg"] == pytest.approx(want["painorg"], abs=TOL)
+        assert pm["sigdist"] == pytest.approx(want["sigdist"], abs=TOL)
+        assert pm["consciousness_modifier"] == want["cm"]
+        danger = [None if p["danger"] == "none" else p["danger"]
+                  for p in by_seq[seq]["predictions"]]
+        assert danger == want["danger"], f"seq {seq}"
+
+
+def test_the_database_copy_of_the_trials_gives_the_same_records(tmp_path):
+    db = Database(tmp_path / "g.sqlite")
+    for trial_id in ("online-push-1", "pm-push-up", "empathy-spd-down"):
+        exp = GOLDEN[trial_id]
+        assert run(trial_id, exp, db) == run(trial_id, exp)
