@@ -359,14 +359,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _stop_on_sigterm() -> None:
+    """SIGTERM unwinds like Ctrl-C, so a stopped run still stores its completed readings."""
+    import signal
+    import threading
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    _stop_on_sigterm()
     try:
         return args.func(args)
+    except KeyboardInterrupt:
+        print("asaf-bdi: interrupted", file=sys.stderr)
+        return 130
     except UserError as err:
         print(f"asaf-bdi: {err}", file=sys.stderr)
         return 1

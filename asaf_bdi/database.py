@@ -3,8 +3,7 @@
 Permanent data: the pre-defined values (pain dictionary, faulty joint regions, awareness
 regions, parameters, primitive actions) and every recorded trial of the thesis, seeded
 from the files shipped in the package. Temporary data, per run and per reading: beliefs,
-predictions, pain, recommendations, goals, intentions and actions, plus each cycle's
-trace record. Each reading's rows are written in one batch and committed with it, so a
+predictions, pain, recommendations, goals, intentions and actions. Each reading's rows are written in one batch and committed with it, so a
 run killed mid-way keeps everything up to its last completed reading.
 
 The schema is versioned (``PRAGMA user_version``) and migrated forward on open.
@@ -16,8 +15,10 @@ from __future__ import annotations
 import csv
 import json
 import os
+import queue
 import sqlite3
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Optional
@@ -81,9 +82,6 @@ MIGRATIONS = {
         run_id INTEGER NOT NULL, seq INTEGER NOT NULL, cycle INTEGER NOT NULL,
         intention INTEGER NOT NULL, name TEXT NOT NULL, args TEXT NOT NULL,
         status TEXT NOT NULL, error TEXT);
-    CREATE TABLE cycles (
-        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, cycle INTEGER NOT NULL,
-        record TEXT NOT NULL, PRIMARY KEY (run_id, cycle));
     CREATE INDEX predictions_run ON predictions(run_id, seq);
     CREATE INDEX pain_run ON pain(run_id, seq);
     CREATE INDEX goals_run ON goals(run_id, seq);
@@ -111,11 +109,16 @@ def default_path() -> Path:
 
 
 class Database:
+    QUEUE = 256  # readings waiting for the writer before the cycle waits for it
+
     def __init__(self, path: Optional[Path] = None):
         self.path = Path(path) if path is not None else default_path()
+        self._queue: Optional[queue.Queue] = None
+        self._writer: Optional[threading.Thread] = None
+        self._failure: Optional[BaseException] = None
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.conn = sqlite3.connect(str(self.path))
+            self.conn = sqlite3.connect(str(self.path), check_same_thread=False)
             self.conn.execute("PRAGMA journal_mode=WAL")
             self.conn.execute("PRAGMA synchronous=NORMAL")
             self.conn.execute("PRAGMA foreign_keys=ON")
@@ -218,46 +221,90 @@ class Database:
             return cur.lastrowid
 
     def record(self, run_id: int, rec: dict, cycles: list) -> None:
-        """One reading and the agent cycles it caused, in one transaction."""
+        """Queue one reading and the agent cycles it caused; written as one transaction."""
+        rows = self._rows(run_id, rec, cycles)
+        if self._failure is not None:
+            raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
+        if self._writer is None:
+            self._queue = queue.Queue(self.QUEUE)
+            self._writer = threading.Thread(target=self._write_loop, name="asaf-db-writer",
+                                            daemon=True)
+            self._writer.start()
+        self._queue.put(rows)
+
+    @staticmethod
+    def _rows(run_id: int, rec: dict, cycles: list) -> list:
         seq = rec["seq"]
-        c = self.conn
-        with c:
-            c.execute("INSERT INTO beliefs VALUES (?,?,?,?,?,?,?,?)",
-                      (run_id, seq, rec["joint"], rec["time"], _real(rec["value"]), rec["belief"],
-                       rec.get("special"), int(rec.get("exteroceptive", False))))
-            c.executemany("INSERT INTO predictions VALUES (?,?,?,?,?,?,?)",
-                          [(run_id, seq, p["step"], p["value"], p["time"], p["region"],
-                            p["danger"]) for p in rec["predictions"]])
-            c.executemany("INSERT INTO pain VALUES (?,?,?,?,?)",
-                          [(run_id, seq, p["class"], p["code"], p["level"]) for p in rec["pain"]])
-            pm = rec.get("pain_matrix") or {}
-            c.execute("INSERT INTO recommendations VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
-                      (run_id, seq, rec["warning"], rec.get("interval"), rec["mind_state"],
-                       rec["cdv"], rec["region"], pm.get("painorg"), pm.get("sigdist"),
-                       pm.get("consciousness_modifier"), pm.get("response"),
-                       int(rec.get("stop_now", False))))
-            goals, steps, actions, raw = [], [], [], []
-            for cy in cycles:
-                n = cy["cycle"]
-                raw.append((run_id, seq, n, json.dumps(cy)))
-                goals += [(run_id, seq, n, s["intention"], s["goal"], s.get("trigger"),
-                           s["pair"], s["priority"]) for s in cy["selected"]]
-                steps += [(run_id, seq, n, s["intention"], s["goal"], s["node"], s["at"])
-                          for s in cy["steps"]]
-                actions += [(run_id, seq, n, a["intention"], a["name"], json.dumps(a["args"]),
-                             a["status"], a.get("error")) for a in cy["actions"]]
-            c.executemany("INSERT INTO goals VALUES (?,?,?,?,?,?,?,?)", goals)
-            c.executemany("INSERT INTO intentions VALUES (?,?,?,?,?,?,?)", steps)
-            c.executemany("INSERT INTO actions VALUES (?,?,?,?,?,?,?,?)", actions)
-            c.executemany("INSERT INTO cycles VALUES (?,?,?,?)", raw)
+        pm = rec.get("pain_matrix") or {}
+        goals, steps, actions = [], [], []
+        for cy in cycles:
+            n = cy["cycle"]
+            goals += [(run_id, seq, n, s["intention"], s["goal"], s.get("trigger"), s["pair"],
+                       s["priority"]) for s in cy["selected"]]
+            steps += [(run_id, seq, n, s["intention"], s["goal"], s["node"], s["at"])
+                      for s in cy["steps"]]
+            actions += [(run_id, seq, n, a["intention"], a["name"], json.dumps(a["args"]),
+                         a["status"], a.get("error")) for a in cy["actions"]]
+        return [
+            ("INSERT INTO beliefs VALUES (?,?,?,?,?,?,?,?)",
+             [(run_id, seq, rec["joint"], rec["time"], _real(rec["value"]), rec["belief"],
+               rec.get("special"), int(rec.get("exteroceptive", False)))]),
+            ("INSERT INTO predictions VALUES (?,?,?,?,?,?,?)",
+             [(run_id, seq, p["step"], p["value"], p["time"], p["region"], p["danger"])
+              for p in rec["predictions"]]),
+            ("INSERT INTO pain VALUES (?,?,?,?,?)",
+             [(run_id, seq, p["class"], p["code"], p["level"]) for p in rec["pain"]]),
+            ("INSERT INTO recommendations VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
+             [(run_id, seq, rec["warning"], rec.get("interval"), rec["mind_state"], rec["cdv"],
+               rec["region"], pm.get("painorg"), pm.get("sigdist"),
+               pm.get("consciousness_modifier"), pm.get("response"),
+               int(rec.get("stop_now", False)))]),
+            ("INSERT INTO goals VALUES (?,?,?,?,?,?,?,?)", goals),
+            ("INSERT INTO intentions VALUES (?,?,?,?,?,?,?)", steps),
+            ("INSERT INTO actions VALUES (?,?,?,?,?,?,?,?)", actions),
+        ]
+
+    def _write_loop(self) -> None:
+        q = self._queue
+        while True:
+            batch = [q.get()]
+            while len(batch) < 32:  # group what is waiting: fewer commits when behind
+                try:
+                    batch.append(q.get_nowait())
+                except queue.Empty:
+                    break
+            stop = None in batch
+            try:
+                with self.conn:
+                    for rows in batch:
+                        if rows is None:
+                            continue
+                        for sql, params in rows:
+                            if params:
+                                self.conn.executemany(sql, params)
+            except sqlite3.Error as err:
+                self._failure = err
+            for _ in batch:
+                q.task_done()
+            if stop:
+                return
+
+    def flush(self) -> None:
+        """Wait until every queued reading is committed."""
+        if self._queue is not None:
+            self._queue.join()
+        if self._failure is not None:
+            raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
 
     def finish_run(self, run_id: int, status: str, stop_seq: Optional[int]) -> None:
+        self.flush()
         with self.conn:
             self.conn.execute("UPDATE runs SET status = ?, stop_seq = ?, finished = ? WHERE id = ?",
                               (status, stop_seq, time.time(), run_id))
 
     def run(self, ref: str) -> Optional[dict]:
         """A run by id, or ``last``."""
+        self.flush()
         if ref == "last":
             row = self.conn.execute("SELECT * FROM runs ORDER BY id DESC LIMIT 1").fetchone()
         else:
@@ -271,6 +318,7 @@ class Database:
         return dict(zip(cols, row))
 
     def rows(self, table: str, run_id: int) -> list[dict]:
+        self.flush()
         if table not in ("beliefs", "predictions", "pain", "recommendations", "goals",
                          "intentions", "actions"):
             raise ValueError(table)
@@ -280,6 +328,11 @@ class Database:
         return [dict(zip(cols, r)) for r in cur]
 
     def close(self) -> None:
+        """Commit what is queued, stop the writer, close the file."""
+        if self._writer is not None:
+            self._queue.put(None)
+            self._writer.join()
+            self._writer = None
         self.conn.close()
 
 

@@ -99,7 +99,7 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     program = load(plan_path, registry).raise_on_errors()
     cycles: list = []
     agent = Agent(program, registry, seed=seed, name="robot-mind",
-                  trace=cycles.append if db is not None else None)
+                  trace=cycles.append if db is not None else None, trace_beliefs=False)
     config = from_program(agent.program, model)
     if cdv is None and trial is not None:
         cdv = trial.get("initial_cdv")
@@ -111,18 +111,22 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
                                      joint=source.readings[0].joint if source.readings else None,
                                      plan=str(plan_path), seed=seed,
                                      initial_cdv=_cdv(agent), exteroceptive=exteroceptive)
-    for r in source.readings:
-        rec = mind.perceive(r.joint, r.seq, r.time, r.value)
-        result.records.append(rec)
+    try:
+        for r in source.readings:
+            rec = mind.perceive(r.joint, r.seq, r.time, r.value)
+            result.records.append(rec)
+            if db is not None:
+                db.record(result.run_id, rec, cycles)
+                cycles.clear()
+            if on_record is not None:
+                on_record(rec)
+            if rec["stop_now"]:
+                result.stop_seq = rec["seq"] if result.stop_seq is None else result.stop_seq
+                if halt:
+                    break
+    finally:
         if db is not None:
-            db.record(result.run_id, rec, cycles)
-            cycles.clear()
-        if on_record is not None:
-            on_record(rec)
-        if rec["stop_now"]:
-            result.stop_seq = rec["seq"] if result.stop_seq is None else result.stop_seq
-            if halt:
-                break
+            db.flush()  # a stopped run keeps every completed reading
     if db is not None:
         db.finish_run(result.run_id, "halted" if result.stop_seq else "completed", result.stop_seq)
     return result

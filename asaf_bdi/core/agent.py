@@ -39,11 +39,13 @@ class Agent:
 
     ``seed`` seeds the agent's random generator (``random()`` in plans, and plugins that
     draw through ``agent.rng``), so a run is a function of its percepts and its seed.
-    ``trace`` is called with one record per cycle (see schema/trace.schema.json).
+    ``trace`` is called with one record per cycle (see schema/trace.schema.json). With
+    ``trace_beliefs`` False the records leave percepts, belief changes and events empty:
+    the decisions (pairs, steps, actions, failures) cost far less to record.
     """
 
     def __init__(self, program, registry: Registry, *, seed: int = 0, name: str = "agent",
-                 trace: Optional[Callable[[dict], None]] = None):
+                 trace: Optional[Callable[[dict], None]] = None, trace_beliefs: bool = True):
         self.name = name
         self.registry = registry
         self.seed = seed
@@ -80,6 +82,7 @@ class Agent:
         self.cycle_no = 0
         self.time = 0.0
         self.trace = trace
+        self.trace_beliefs = trace_beliefs
         self.unhandled_failures: list[dict] = []
         self.outputs: list[dict] = []
         self.on_output: Optional[Callable[[dict], None]] = None
@@ -156,13 +159,13 @@ class Agent:
         self.cycle_no += 1
         rec = None
         tracing = self.trace is not None
-        self.beliefs.watch_all = tracing
+        self.beliefs.watch_all = tracing and self.trace_beliefs
         if tracing:
             rec = {"schema": TRACE_SCHEMA, "agent": self.name, "cycle": self.cycle_no,
                    "time": self.time, "percepts": [], "belief_changes": [], "events": [],
                    "adopted": [], "selected": [], "steps": [], "actions": [], "failures": [],
                    "finished": []}
-            self._rec = rec
+            self._rec = rec if self.trace_beliefs else None
         if self.inbox:
             perceive(self, rec)
             revise_beliefs(self, rec)
@@ -199,6 +202,7 @@ class Agent:
         kind, key, args, time, extra = item
         if time is not None and time > self.time:
             self.time = float(time)
+        rec = self._rec  # None unless beliefs are traced
         if kind == "percept":
             if rec is not None:
                 rec["percepts"].append({"belief": show_literal(key[0], key[1], args),
@@ -236,7 +240,7 @@ class Agent:
     def match(self, event, rec) -> None:
         pairs = self.pairs_on[event[0]].get(event[1])
         text = event_text(event) if rec is not None else ""
-        if rec is not None:
+        if self._rec is not None:
             rec["events"].append({"trigger": text})
         if not pairs:
             return

@@ -1,0 +1,99 @@
+"""Per-reading cost of a full Robot Mind cycle, with the database on and off.
+
+    .venv/bin/python bench/asaf_cycle.py [--readings 2000] [--runs 5]
+
+A full cycle per reading: special check, pattern data acquisition, prediction, SPD,
+the warning and pain events into the agent, the agent's cycles running spd.plan, and,
+with the database on, the reading's rows and trace records written and committed. The
+readings are a seeded 0.2 Hz elbow swing sampled at 0.52 s that stays below the faulty
+region, so no Stop Now cuts the run short; a push every 40 readings makes it warn.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import random
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from asaf_bdi.asaf.config import from_program
+from asaf_bdi.asaf.mind import RobotMind
+from asaf_bdi.asaf.replay import replay
+from asaf_bdi.core.agent import Agent
+from asaf_bdi.database import Database
+from asaf_bdi.plugins.discovery import build_registry
+from asaf_bdi.program import load
+from asaf_bdi.resources import shipped
+
+
+def write_trial(path: Path, n: int) -> Path:
+    rng = random.Random(3)
+    q = 2 * math.pi / 4096  # 12-bit quantisation
+    lines = ["seq,time_s,value_rad"]
+    for i in range(n):
+        t = 0.52 * i
+        v = 0.75 + 0.6 * math.sin(2 * math.pi * 0.2 * t) + rng.gauss(0, 0.004)
+        if i % 40 == 39:
+            v += 0.12  # a push: the predictions reach the region, the mind warns
+        lines.append(f"{i + 1},{t:.2f},{round(v / q) * q:.5f}")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def kernels_only(csv: Path) -> float:
+    registry = build_registry(["replay"])
+    program = load(shipped("plans", "spd.plan"), registry).raise_on_errors()
+    from asaf_bdi.plugins.replay import load_readings
+    readings = load_readings(csv, joint="RElbowRoll")
+    mind = RobotMind(Agent(program, registry), from_program(Agent(program, registry).program))
+    start = time.perf_counter()
+    for r in readings:
+        mind.assess(r.joint, r.seq, r.time, r.value)
+    return len(readings) / (time.perf_counter() - start)
+
+
+def full(csv: Path, db_path) -> tuple[float, int]:
+    db = Database(db_path) if db_path else None
+    start = time.perf_counter()
+    res = replay(str(csv), joint="RElbowRoll", halt=False, db=db)
+    elapsed = time.perf_counter() - start
+    if db:
+        db.close()
+    return len(res.records) / elapsed, sum(1 for r in res.records if r["warning"] != "none")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--readings", type=int, default=2000)
+    ap.add_argument("--runs", type=int, default=5)
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        csv = write_trial(Path(tmp) / "swing.csv", args.readings)
+        res = {"kernels only": [], "full cycle, database off": [], "full cycle, database on": []}
+        warned = 0
+        for i in range(args.runs):
+            print(f"run {i + 1}/{args.runs} ...", file=sys.stderr, flush=True)
+            res["kernels only"].append(kernels_only(csv))
+            rate, warned = full(csv, None)
+            res["full cycle, database off"].append(rate)
+            rate, _ = full(csv, Path(tmp) / f"run{i}.sqlite")
+            res["full cycle, database on"].append(rate)
+    print(f"\nRobot Mind cycle: {args.readings} readings (SPD, {warned} with a warning), "
+          f"median of {args.runs} runs")
+    print(f"{'':28} {'readings/s':>12} {'per reading':>12}")
+    for name, rates in res.items():
+        m = statistics.median(rates)
+        print(f"{name:28} {m:>12,.0f} {1e6 / m:>9.0f} us")
+    off = statistics.median(res["full cycle, database off"])
+    on = statistics.median(res["full cycle, database on"])
+    print(f"\nthe database costs {1e6 / on - 1e6 / off:.0f} us per reading "
+          f"({off / on:.1f}x the cycle without it)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
