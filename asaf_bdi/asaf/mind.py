@@ -50,6 +50,10 @@ class RobotMind:
         self.predictors: dict = {}
         self.actions: list = []
         agent.on_action = self._record_action
+        # a percept no plan mentions would change nothing: it is not pushed
+        used = agent.program.used_beliefs
+        self._push_joint = ("joint", 3) in used
+        self._push_predicted = ("predicted", 4) in used
         if cdv is not None:
             mind_actions.set_cdv(agent, cdv)
 
@@ -134,10 +138,12 @@ class RobotMind:
         rec = self.assess(joint, seq, time, value, commanded_moving)
         state = rec["belief"]
         v = rec["value"]
-        agent.push_percept("joint", (joint, v, time), state=state, time=time)
-        for p in rec["predictions"]:
-            agent.push_percept("predicted", (joint, p["step"], p["value"], p["time"]),
-                               state="prediction", time=time)
+        if self._push_joint:
+            agent.push_percept("joint", (joint, v, time), state=state, time=time)
+        if self._push_predicted:
+            for p in rec["predictions"]:
+                agent.push_percept("predicted", (joint, p["step"], p["value"], p["time"]),
+                                   state="prediction", time=time)
         agent.push_percept("warning", (joint, Atom(rec["warning"]), rec.get("interval", 0)),
                            time=time)
         for pain in rec["pain"]:

@@ -7,7 +7,6 @@ starts at the first reading ``m`` where either count reaches the expert constant
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 import numpy as np
@@ -31,28 +30,31 @@ def prediction_start(values: Sequence[float], c: int, eps: float = 0.0) -> Optio
     return int(hit[0]) + 1 if hit.size else None
 
 
-@dataclass(frozen=True)
 class Pattern:
-    """The online form of the same rule: one trusted reading at a time."""
+    """The online form of the same rule: one trusted reading at a time. ``observe``
+    updates the counts in place (it runs on every reading of a live sensor)."""
 
-    c: int
-    eps: float = 0.0
-    count: int = 0
-    first: Optional[float] = None
-    last: Optional[float] = None
-    same: int = 0
-    diff: int = 0
-    started: bool = False
-    direction: int = 0  # s = sign(d_m - d_1), +1 when zero; fixed when prediction starts
+    __slots__ = ("c", "eps", "count", "first", "last", "same", "diff", "started", "direction")
+
+    def __init__(self, c: int, eps: float = 0.0):
+        self.c, self.eps = c, eps
+        self.count = self.same = self.diff = 0
+        self.first: Optional[float] = None
+        self.last: Optional[float] = None
+        self.started = False
+        self.direction = 0  # s = sign(d_m - d_1), +1 when zero; fixed when prediction starts
 
     def observe(self, value: float) -> "Pattern":
         if self.count == 0:
-            return replace(self, count=1, first=value, last=value)
-        similar = abs(value - self.last) <= self.eps
-        same = self.same + (1 if similar else 0)
-        diff = self.diff + (0 if similar else 1)
-        nxt = replace(self, count=self.count + 1, last=value, same=same, diff=diff)
-        if not self.started and (same == self.c or diff == self.c):
-            s = np.sign(value - self.first)
-            nxt = replace(nxt, started=True, direction=int(s) if s != 0 else 1)
-        return nxt
+            self.count, self.first, self.last = 1, value, value
+            return self
+        if abs(value - self.last) <= self.eps:
+            self.same += 1
+        else:
+            self.diff += 1
+        self.count += 1
+        self.last = value
+        if not self.started and (self.same == self.c or self.diff == self.c):
+            s = value - self.first
+            self.started, self.direction = True, (1 if s >= 0 else -1)
+        return self

@@ -156,6 +156,7 @@ class CompiledProgram:
     pains: list = field(default_factory=list)  # (code, class, levels, meaning)
     faulty_regions: list = field(default_factory=list)  # (joint, side, low, medium, high)
     awareness: list = field(default_factory=list)  # (number, name, cdv_from, cdv_to)
+    used_beliefs: set = field(default_factory=set)  # (name, arity) the program mentions
 
 
 # ---- scopes ---------------------------------------------------------------------------
@@ -186,6 +187,7 @@ class Compiler:
         self.sources = sources
         self.rt = runtime  # provides .beliefs and .rng at run time; None when only checking
         self.diags: list[Diagnostic] = []
+        self.used_beliefs: set = set()  # (name, arity) of every belief the program mentions
 
     # ---- reporting
     def error(self, msg: str, pos, hint: str = "") -> None:
@@ -450,6 +452,7 @@ class Compiler:
     # ---- declarations
     def check_belief(self, lit: A.Lit) -> None:
         sig = (lit.name, lit.arity)
+        self.used_beliefs.add(sig)
         if sig in self.beliefs_declared:
             return
         arities = sorted(a for (n, a) in self.beliefs_declared if n == lit.name)
@@ -738,6 +741,7 @@ def compile_program(items, registry, sources: SourceMap, runtime=None):
                 comp.constant(e, "a threshold") for e in (it.low, it.medium, it.high)))
         elif isinstance(it, A.AwarenessRegion):
             prog.awareness.append((it.number, it.name, it.cdv_from, it.cdv_to))
+    prog.used_beliefs = comp.used_beliefs
     return prog, comp.diags
 
 

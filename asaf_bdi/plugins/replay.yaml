@@ -17,5 +17,5 @@ sensors:
     doc: "Reads a CSV with columns seq,time_s,value_rad (and optionally trial, joint)."
 actions:
   - name: body.set_stiffness
-    params: [{name: chain, type: text}, {name: stiffness, type: number}]
-    doc: "Set a chain's or joint's stiffness, 0 (limp) to 1; a replay records the command."
+    params: [{name: names, type: text}, {name: stiffness, type: number}]
+    doc: "Stiffness 0..1 of a joint or chain (RArm), as NAOqi's setStiffnesses: a torque limit."

@@ -1,0 +1,90 @@
+"""The NAO robot plugin: its right arm in PyBullet, for the online hand-push scenario.
+
+Registered through the ``asaf_bdi.robots`` entry point as ``nao``. Everything plans can
+see and do is declared in ``robot.yaml``; every number the arm is built from is there too.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Optional
+
+from asaf_bdi.plugins.manifest import declare, load_manifest
+from asaf_bdi.plugins.registry import ActionError, ActionHandle
+
+MANIFEST = Path(__file__).with_name("robot.yaml")
+SPEECH_S_PER_CHAR = 0.07  # how long speaking takes, for the completion of nao.say
+
+
+def load_config() -> dict:
+    return load_manifest(MANIFEST)["config"]
+
+
+class NaoPlugin:
+    name = "nao"
+    manifest_path = MANIFEST
+
+    def __init__(self):
+        self.sim = None  # the ArmSim the actions drive; set by the scenario
+        self.pending: list = []  # (due time, handle)
+        self.speech_dir: Optional[Path] = None
+        self.said: list = []
+
+    def declare(self, registry) -> None:
+        declare(registry, load_manifest(self.manifest_path))
+
+    def bind(self, registry) -> None:
+        registry.bind("body.set_stiffness", self.set_stiffness)
+        registry.bind("nao.set_stiffness", self.set_stiffness)
+        registry.bind("nao.say", self.say)
+
+    # ---- the scenario attaches a simulation
+    def attach(self, sim, speech_dir: Optional[Path] = None) -> None:
+        self.sim, self.pending, self.said = sim, [], []
+        self.speech_dir = speech_dir
+
+    def tick(self, now: float) -> None:
+        """Complete the actions whose time has come (called every physics step)."""
+        if self.pending:
+            due = [h for t, h in self.pending if t <= now]
+            self.pending = [(t, h) for t, h in self.pending if t > now]
+            for h in due:
+                h.succeed()
+
+    # ---- actions
+    def set_stiffness(self, ctx, names, stiffness):
+        """NAOqi's setStiffnesses: a torque limit per joint. Applied at once; reported done
+        after the next physics step."""
+        if self.sim is None:
+            raise ActionError("no NAO simulation is running")
+        if not 0.0 <= stiffness <= 1.0:
+            raise ActionError(f"stiffness must be from 0 to 1, not {stiffness}")
+        try:
+            joints = self.sim.joints_of(str(names))
+        except ValueError as err:
+            raise ActionError(str(err)) from None
+        self.sim.set_stiffness({j: stiffness for j in joints})
+        ctx.agent.believe("stiffness", (str(names), float(stiffness)))
+        handle = ActionHandle()
+        self.pending.append((self.sim.time + self.sim.dt, handle))
+        return handle
+
+    def say(self, ctx, text):
+        """Print the text; write a WAV with espeak-ng when it is installed. Done when the
+        words would have been spoken."""
+        now = self.sim.time if self.sim is not None else 0.0
+        self.said.append((now, text))
+        print(f"  NAO says: {text}")
+        if self.speech_dir is not None and shutil.which("espeak-ng"):
+            self.speech_dir.mkdir(parents=True, exist_ok=True)
+            wav = self.speech_dir / f"say-{len(self.said):03d}.wav"
+            subprocess.run(["espeak-ng", "-w", str(wav), text], check=False,
+                           capture_output=True)
+        handle = ActionHandle()
+        self.pending.append((now + SPEECH_S_PER_CHAR * len(text), handle))
+        return handle
+
+
+plugin = NaoPlugin()

@@ -1,0 +1,116 @@
+# The NAO right arm in PyBullet: what plans can see and do, and every number the
+# simulated arm is built from. Nothing of this lives in code (robots/nao/*.py).
+robot: nao
+doc: The NAO humanoid's right arm on a fixed torso, simulated in PyBullet.
+percepts:
+  - name: joint
+    params: [name, value, time]
+    key: 1
+    doc: One joint position reading in radians, at the robot's sensing time in seconds.
+  - name: stiffness
+    params: [chain, value]
+    key: 1
+    doc: The stiffness last commanded for a joint or chain (0 limp .. 1 full torque).
+sensors:
+  - name: joint_position
+    percepts: [joint]
+    doc: The magnetic rotary encoders (12 bits), sampled every sensing period.
+  - name: camera
+    percepts: []
+    doc: An offscreen camera (CPU renderer) for the empathy scenario.
+actions:
+  - name: body.set_stiffness
+    params: [{name: names, type: text}, {name: stiffness, type: number}]
+    doc: "Stiffness 0..1 of a joint or chain (RArm), as NAOqi's setStiffnesses: a torque limit."
+  - name: nao.set_stiffness
+    params: [{name: names, type: text}, {name: stiffness, type: number}]
+    doc: "The same, under NAOqi's name for it."
+  - name: nao.say
+    params: [{name: text, type: string}]
+    doc: "Say a text: printed, traced, and spoken to a WAV file when espeak-ng is installed."
+config:
+  default_model: v3.2
+  models:
+    # App. B, Table B.4 (arm definition, metres) and Table B.8 (right arm ranges, radians).
+    v3.2:
+      arm: {shoulder_offset_y: 0.098, shoulder_offset_z: 0.100, elbow_offset_y: 0.0,
+            upper_arm_length: 0.090, lower_arm_length: 0.05055, hand_offset_x: 0.058,
+            hand_offset_z: 0.0159}
+      limits: {RShoulderPitch: [-2.0857, 2.0857], RShoulderRoll: [-1.6494, -0.0087],
+               RElbowYaw: [-2.0857, 2.0857], RElbowRoll: [0.0087, 1.5621],
+               RWristYaw: [-1.8238, 1.8238]}
+      # The thesis's elbow region (Sec. 5 of the ASAF rules) sits at the V3.2 stop, 1.5621.
+      faulty_regions:
+        RElbowRoll: {side: positive, low: 1.5521, medium: 1.5621, high: 1.6621}
+    v3.3:
+      arm: {shoulder_offset_y: 0.098, shoulder_offset_z: 0.100, elbow_offset_y: 0.015,
+            upper_arm_length: 0.105, lower_arm_length: 0.05595, hand_offset_x: 0.05775,
+            hand_offset_z: 0.01231}
+      limits: {RShoulderPitch: [-2.0857, 2.0857], RShoulderRoll: [-1.3265, 0.3142],
+               RElbowYaw: [-2.0857, 2.0857], RElbowRoll: [0.0349, 1.5446],
+               RWristYaw: [-1.8238, 1.8238]}
+      # V3.3 stops at 1.5446: its region is declared below the stop, 0.01 rad apart as on V3.2.
+      faulty_regions:
+        RElbowRoll: {side: positive, low: 1.5346, medium: 1.5446, high: 1.6446}
+  # Motor torque (N m) and speed (rad/s) limits: the V5 URDF (ros-naoqi nao_robot), with
+  # its gear ratios (Table B.12 lists the motor types).
+  joints:
+    RShoulderPitch: {effort: 1.329, velocity: 8.26797, axis: [0, 1, 0], gear: 150.27}
+    RShoulderRoll: {effort: 1.783, velocity: 7.19407, axis: [0, 0, 1], gear: 173.22}
+    RElbowYaw: {effort: 1.547, velocity: 8.26797, axis: [1, 0, 0], gear: 150.27}
+    RElbowRoll: {effort: 1.532, velocity: 7.19407, axis: [0, 0, 1], gear: 173.22}
+    RWristYaw: {effort: 0.4075, velocity: 24.6229, axis: [1, 0, 0], gear: 50.61}
+  # NAO's link masses (kg) and inertias (kg m^2, diagonal) from the V5 URDF.
+  links:
+    torso: {mass: 1.04956, inertia: [3.08e-3, 2.88e-3, 1.59e-3]}
+    RShoulder: {mass: 0.09304, inertia: [1.83e-5, 1.39e-5, 2.02e-5]}
+    RBicep: {mass: 0.15777, inertia: [1.03e-4, 2.71e-4, 2.55e-4]}
+    RElbow: {mass: 0.06483, inertia: [5.60e-6, 2.66e-5, 2.76e-5]}
+    RForeArm: {mass: 0.07761, inertia: [2.47e-5, 3.85e-5, 3.59e-5]}
+    r_wrist: {mass: 0.18533, inertia: [6.86e-5, 1.36e-4, 1.33e-4]}
+  # Reflected motor inertia. A geared joint's rotor is seen at the output times the gear
+  # ratio squared (N = 150-173 here), which dwarfs the links' own inertia; with the bare
+  # link inertias a 1 N push drives the joints to the velocity cap and through their
+  # limits even at full stiffness (measured). The links' inertias are scaled by
+  # `inertia_scale` to stand for it.
+  inertia_scale: 50
+  chains:
+    RArm: [RShoulderPitch, RShoulderRoll, RElbowYaw, RElbowRoll, RWristYaw]
+  # The collaborative posture: the arm held forward, the elbow half bent, compliant
+  # enough at the elbow for a person to move the hand.
+  initial_pose: {RShoulderPitch: 0.0, RShoulderRoll: -0.3, RElbowYaw: 0.0, RElbowRoll: 0.7,
+                 RWristYaw: 0.0}
+  collaborative_stiffness: {RShoulderPitch: 0.8, RShoulderRoll: 0.8, RElbowYaw: 0.8,
+                            RElbowRoll: 0.15, RWristYaw: 0.5}
+  # The red marker on the hand (the empathy experiment's target, Sec. 5.2.2).
+  marker: {radius: 0.018, rgba: [0.9, 0.05, 0.05, 1.0]}
+  sensor:
+    bits: 12                   # magnetic rotary encoder: a quantum of 2*pi/4096 rad
+    noise_std: 0.0             # rad; the safety benchmark turns it on
+    period_s: 0.52             # the thesis's sampling (Table 6.10); 0.01 is NAO's DCM cycle
+  physics:
+    timestep_s: 0.005
+    gravity: -9.81
+  # The human pushing the hand (Sec. 4.1.5): the hand of a person moving at `speed`
+  # along the push direction, horizontal (elbow roll in the horizontal plane) or
+  # vertical (the forearm turned up by RElbowYaw), pulling the robot's hand with a
+  # spring-damper whose force never exceeds the peak force. The speeds give elbow
+  # speeds of 0.3-1 rad/s, as in the thesis's pushes (Tables 6.8-6.11). Peak forces are
+  # ones a person uses on a NAO's hand: enough to move it at the collaborative stiffness
+  # (the elbow yields above 0.15 * 1.532 N m over the 0.11 m forearm, about 2 N) and not
+  # always enough to overpower full stiffness (about 13 N at the elbow, 9 N at the
+  # shoulder roll). The person lets go when the hand stops giving way.
+  human:
+    peak_force_n: [3.0, 6.0]
+    speed_m_s: [0.03, 0.12]
+    ramp_s: [0.2, 0.8]
+    onset_s: [0.3, 1.5]
+    duration_s: [3.0, 6.0]
+    jitter_n: 0.3              # standard deviation of the hand's tremor, N
+    directions: [horizontal, vertical]
+    vertical_elbow_yaw: -1.5708  # the forearm turned so that elbow roll moves the hand down
+    spring_n_m: 200.0          # the person's arm: stiffness (N/m) ...
+    damping_n_s_m: 10.0        # ... and damping (N s/m) of the pull on the robot's hand
+    resistance_speed: 0.01     # m/s: slower than this while pulling at the peak force,
+    resistance_time_s: 0.15    # for this long, and the person lets go
+    release_s: 0.2

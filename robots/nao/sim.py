@@ -1,0 +1,244 @@
+"""The simulated arm, its joint sensor and the human who pushes its hand.
+
+PyBullet, headless by default (DIRECT), fixed-base torso, explicit stepping. Stiffness
+is NAOqi's: a torque limit. Each joint is position-controlled towards its posture with
+at most ``stiffness * effort`` of torque, so a push below the limit holds and a push
+above it moves the arm (at the speed the motors' damping allows).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import pybullet as p
+
+from .urdf import ARM, marker_offset, right_arm
+
+
+class ArmSim:
+    def __init__(self, config: dict, model: str = "v3.2", gui: bool = False):
+        if model not in config["models"]:
+            raise ValueError(f"unknown NAO model {model!r}; choose {', '.join(config['models'])}")
+        self.config, self.model = config, model
+        self.client = p.connect(p.GUI if gui else p.DIRECT)
+        phys = config["physics"]
+        self.dt = float(phys["timestep_s"])
+        p.setTimeStep(self.dt, physicsClientId=self.client)
+        p.setGravity(0, 0, float(phys["gravity"]), physicsClientId=self.client)
+        self._dir = tempfile.TemporaryDirectory(prefix="asaf-nao-")
+        urdf = Path(self._dir.name) / f"nao_right_arm_{model.replace('.', '')}.urdf"
+        urdf.write_text(right_arm(config, model))
+        self.body = p.loadURDF(str(urdf), useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
+                               physicsClientId=self.client)
+        self.joint_index, self.effort = {}, {}
+        for i in range(p.getNumJoints(self.body, physicsClientId=self.client)):
+            info = p.getJointInfo(self.body, i, physicsClientId=self.client)
+            name = info[1].decode()
+            if name in ARM:
+                self.joint_index[name] = i
+                self.effort[name] = float(info[10])
+            if info[12].decode() == "r_wrist":
+                self.hand = i
+        self.offset = marker_offset(config, model)
+        self.axes = {j: tuple(config["joints"][j]["axis"]) for j in ARM}
+        self.lower = {j: config["models"][model]["limits"][j][0] for j in ARM}
+        self.upper = {j: config["models"][model]["limits"][j][1] for j in ARM}
+        self.time = 0.0
+        self.target: dict = {}
+        self.stiffness: dict = {}
+
+    # ---- posture and stiffness
+    def reset(self, pose: dict, stiffness: dict) -> None:
+        self.time = 0.0
+        for j, q in pose.items():
+            p.resetJointState(self.body, self.joint_index[j], q, 0.0, physicsClientId=self.client)
+        self.target = dict(pose)
+        self.stiffness = {j: 0.0 for j in ARM}
+        self.set_stiffness(stiffness)
+
+    def joints_of(self, names: str) -> list[str]:
+        chains = self.config["chains"]
+        if names in chains:
+            return list(chains[names])
+        if names == "Body":
+            return list(ARM)
+        if names in self.joint_index:
+            return [names]
+        raise ValueError(f"no joint or chain {names!r}; chains: {', '.join(chains)}, "
+                         f"joints: {', '.join(ARM)}")
+
+    def set_stiffness(self, values: dict) -> None:
+        """Joint -> stiffness in [0, 1]: the torque limit of each motor."""
+        for j, s in values.items():
+            self.stiffness[j] = min(1.0, max(0.0, float(s)))
+        idx = [self.joint_index[j] for j in ARM]
+        p.setJointMotorControlArray(
+            self.body, idx, p.POSITION_CONTROL, targetPositions=[self.target[j] for j in ARM],
+            forces=[self.stiffness[j] * self.effort[j] for j in ARM],
+            physicsClientId=self.client)
+
+    # ---- stepping and reading
+    def step(self, force: Optional[np.ndarray] = None) -> None:
+        if force is not None:
+            pos, _ = self.marker_state(velocity=False)
+            p.applyExternalForce(self.body, self.hand, force, pos, p.WORLD_FRAME,
+                                 physicsClientId=self.client)
+        p.stepSimulation(physicsClientId=self.client)
+        self.time += self.dt
+
+    def angle(self, joint: str) -> float:
+        return p.getJointState(self.body, self.joint_index[joint], physicsClientId=self.client)[0]
+
+    def marker_state(self, velocity: bool = True):
+        """The marker's world position and linear velocity, as tuples (plain arithmetic:
+        this runs every physics step)."""
+        st = p.getLinkState(self.body, self.hand, computeLinkVelocity=int(velocity),
+                            computeForwardKinematics=1, physicsClientId=self.client)
+        pos = _transform(st[4], st[5], self.offset)
+        if not velocity:
+            return pos, None
+        v, w, com = st[6], st[7], st[0]
+        r = (pos[0] - com[0], pos[1] - com[1], pos[2] - com[2])
+        return pos, (v[0] + w[1] * r[2] - w[2] * r[1], v[1] + w[2] * r[0] - w[0] * r[2],
+                     v[2] + w[0] * r[1] - w[1] * r[0])
+
+    def arc_tangent(self, pos, joint: str = "RElbowRoll"):
+        """The direction the marker moves in when ``joint`` turns positive: the joint's
+        axis in the world crossed with the arm from the joint to the marker."""
+        child = self.joint_index[joint]
+        st = p.getLinkState(self.body, child, computeForwardKinematics=1,
+                            physicsClientId=self.client)
+        origin, orn = st[4], st[5]
+        ax = _rotate(orn, self.axes[joint])
+        r = (pos[0] - origin[0], pos[1] - origin[1], pos[2] - origin[2])
+        t = (ax[1] * r[2] - ax[2] * r[1], ax[2] * r[0] - ax[0] * r[2], ax[0] * r[1] - ax[1] * r[0])
+        n = math.sqrt(t[0] ** 2 + t[1] ** 2 + t[2] ** 2)
+        return (t[0] / n, t[1] / n, t[2] / n)
+
+    def flex_direction(self, joint: str = "RElbowRoll") -> np.ndarray:
+        """The unit direction the hand moves in when ``joint`` turns positive."""
+        n = p.getNumJoints(self.body, physicsClientId=self.client)
+        states = p.getJointStates(self.body, range(n), physicsClientId=self.client)
+        movable = [i for i in range(n) if p.getJointInfo(self.body, i,
+                                                         physicsClientId=self.client)[2] != p.JOINT_FIXED]
+        q = [states[i][0] for i in movable]
+        zero = [0.0] * len(q)
+        com_frame = p.getLinkState(self.body, self.hand, physicsClientId=self.client)
+        local = self._marker_in_com_frame(com_frame)
+        lin, _ = p.calculateJacobian(self.body, self.hand, local, q, zero, zero,
+                                     physicsClientId=self.client)
+        col = np.array(lin)[:, movable.index(self.joint_index[joint])]
+        return col / np.linalg.norm(col)
+
+    def _marker_in_com_frame(self, st) -> list:
+        """calculateJacobian takes a point in the link's centre-of-mass frame."""
+        pos, _ = self.marker_state(velocity=False)
+        rot = np.array(p.getMatrixFromQuaternion(st[1])).reshape(3, 3)
+        return (rot.T @ (np.array(pos) - np.array(st[0]))).tolist()
+
+    def close(self) -> None:
+        if self.client is not None:
+            p.disconnect(physicsClientId=self.client)
+            self.client = None
+            self._dir.cleanup()
+
+
+def _rotate(q, v):
+    """Rotate vector v by the unit quaternion q = (x, y, z, w)."""
+    x, y, z, w = q
+    tx, ty, tz = 2 * (y * v[2] - z * v[1]), 2 * (z * v[0] - x * v[2]), 2 * (x * v[1] - y * v[0])
+    return (v[0] + w * tx + y * tz - z * ty, v[1] + w * ty + z * tx - x * tz,
+            v[2] + w * tz + x * ty - y * tx)
+
+
+def _transform(origin, q, v):
+    r = _rotate(q, v)
+    return (origin[0] + r[0], origin[1] + r[1], origin[2] + r[2])
+
+
+class JointSensor:
+    """A magnetic rotary encoder: ``bits`` of resolution, optional Gaussian noise."""
+
+    def __init__(self, sim: ArmSim, joint: str, bits: int, noise_std: float, rng):
+        self.sim, self.joint = sim, joint
+        self.quantum = 2 * math.pi / (2 ** bits)
+        self.noise_std, self.rng = noise_std, rng
+
+    def read(self) -> float:
+        v = self.sim.angle(self.joint)
+        if self.noise_std:
+            v += self.rng.gauss(0.0, self.noise_std)
+        return round(v / self.quantum) * self.quantum
+
+
+@dataclass
+class PushProfile:
+    direction: str  # horizontal | vertical
+    onset_s: float
+    ramp_s: float
+    speed_m_s: float
+    peak_force_n: float
+    duration_s: float
+    jitter_n: float
+
+    @classmethod
+    def draw(cls, human: dict, rng) -> "PushProfile":
+        def pick(key):
+            lo, hi = human[key]
+            return rng.uniform(lo, hi)
+        return cls(rng.choice(human["directions"]), pick("onset_s"), pick("ramp_s"),
+                   pick("speed_m_s"), pick("peak_force_n"), pick("duration_s"),
+                   float(human["jitter_n"]))
+
+
+class Human:
+    """A person moving the robot's hand (Sec. 4.1.5): their own hand goes at the profile's
+    speed along the arc the elbow bends in, and pulls the robot's through a spring-damper
+    with at most the peak force. When the robot's hand stops giving way while they pull at
+    the peak force (it resists), or the push's duration is over, they let go.
+    ``profile`` None is the rest scenario: no force at all."""
+
+    def __init__(self, profile: Optional[PushProfile], human: dict, rng):
+        self.profile, self.rng = profile, rng
+        self.k, self.b = float(human["spring_n_m"]), float(human["damping_n_s_m"])
+        self.resist_speed = float(human["resistance_speed"])
+        self.resist_time = float(human["resistance_time_s"])
+        self.release = float(human["release_s"])
+        self.travel = 0.0  # how far the person's own hand has gone along the arc
+        self.progress = 0.0  # how far the robot's hand has
+        self.still_for = 0.0
+        self.released_at: Optional[float] = None
+
+    @property
+    def done(self) -> bool:
+        return self.profile is None or self.released_at is not None
+
+    def force(self, t: float, direction, hand_velocity, dt: float):
+        pr = self.profile
+        if pr is None or t < pr.onset_s:
+            return None
+        ramp = min(1.0, (t - pr.onset_s) / pr.ramp_s)
+        speed = sum(a * b for a, b in zip(hand_velocity, direction))
+        self.progress += speed * dt
+        if self.released_at is None:
+            self.travel += pr.speed_m_s * ramp * dt
+        pull = min(pr.peak_force_n, max(0.0, self.k * (self.travel - self.progress) - self.b * speed))
+        if self.released_at is None:
+            if pull >= 0.95 * pr.peak_force_n and speed < self.resist_speed:
+                self.still_for += dt
+            else:
+                self.still_for = 0.0
+            if self.still_for >= self.resist_time or t - pr.onset_s >= pr.duration_s:
+                self.released_at = t
+        level = 1.0
+        if self.released_at is not None:
+            level = max(0.0, 1.0 - (t - self.released_at) / self.release)
+            if level == 0.0:
+                return None
+        magnitude = max(0.0, (pull + self.rng.gauss(0.0, pr.jitter_n)) * level)
+        return (direction[0] * magnitude, direction[1] * magnitude, direction[2] * magnitude)
