@@ -28,6 +28,7 @@ class AsafConfig:
     model: str
     c: int
     horizon: int
+    prediction_period_s: float
     eps: float
     smp_persistent: int
     booster: float
@@ -97,6 +98,7 @@ def from_program(program, model: Optional[str] = None, limits: Optional[dict] = 
         model=model,
         c=_param(params, "pattern_constant", int),
         horizon=_param(params, "prediction_horizon", int),
+        prediction_period_s=_param(params, "prediction_period_s", float, 0.52),
         eps=_param(params, "similarity_epsilon", float, 0),
         smp_persistent=_param(params, "smp_persistent", int, 3),
         booster=_param(params, "booster", float, 0) if model == "pain_matrix" else 0.0,

@@ -41,9 +41,13 @@ class JointState:
 
 class RobotMind:
     def __init__(self, agent, config: AsafConfig, predictor: str = "asaf",
-                 exteroceptive: bool = False, cdv: Optional[int] = None):
+                 exteroceptive: bool = False, cdv: Optional[int] = None,
+                 sampling_s: Optional[float] = None):
         self.agent = agent
         self.config = config
+        # readings per prediction period: 1 at the thesis's sampling
+        period = sampling_s if sampling_s else config.prediction_period_s
+        self.lag = max(1, round(config.prediction_period_s / period))
         self.predictor_name = predictor
         self.exteroceptive = exteroceptive
         self.joints: dict[str, JointState] = {}
@@ -97,11 +101,13 @@ class RobotMind:
         st.special_run = 0
         st.times.append(time)
         st.values.append(float(value))
+        if len(st.values) > 2 * self.lag + 2:  # keep what the predictors look back on
+            del st.times[0], st.values[0]
         st.pattern = st.pattern.observe(float(value))
         if not st.pattern.started:
             return rec  # the mind only collects data before the prediction start
         forecast = self.predictors[joint].predict(st.times, st.values, st.pattern.direction,
-                                                  cfg.horizon)
+                                                  cfg.horizon, self.lag)
         preds = forecast.values
         rec["predictions"] = [
             {"step": j, "value": p, "time": t, "region": pain_region(p, region),

@@ -55,6 +55,7 @@ class Pattern:
         self.count += 1
         self.last = value
         if not self.started and (self.same == self.c or self.diff == self.c):
+            # s = sign(d_m - d_1), +1 when it is zero: within eps, a change is no change
             s = value - self.first
-            self.started, self.direction = True, (1 if s >= 0 else -1)
+            self.started, self.direction = True, (1 if s >= -self.eps else -1)
         return self

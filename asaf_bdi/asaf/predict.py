@@ -5,6 +5,12 @@
 ``p_(k,j) = d_k + j * step`` at times ``t_k + j * (t_k - t_(k-1))``. A reading that moves
 against the direction is taken as noise: its magnitude keeps the direction.
 
+Predictions are one *prediction period* apart (the thesis's 0.52 s sampling, Table 6.10),
+whatever the sensor's rate: with ``lag`` readings per prediction period, the step is the
+change over the last ``lag`` readings (scaled up while fewer have come). At the thesis's
+sampling ``lag`` is 1 and this is the rule above; a 10 ms sensor decides 52 times as
+often with the same lookahead.
+
 Two others are there for comparison: ``velocity`` (constant velocity, signed step) and
 ``kalman`` (a constant-velocity Kalman filter over the trusted readings).
 """
@@ -28,12 +34,16 @@ class Predictor(Protocol):
 
     def reset(self) -> None: ...
 
-    def predict(self, times: list, values: list, direction: int, horizon: int) -> Forecast: ...
+    def predict(self, times: list, values: list, direction: int, horizon: int,
+                lag: int = 1) -> Forecast: ...
 
 
-def _times(times, horizon):
-    t, dt = times[-1], times[-1] - times[-2]
-    return tuple(t + j * dt for j in range(1, horizon + 1))
+def _span(times, values, lag):
+    """(change, time) over one prediction period: the last ``lag`` readings, scaled up
+    while fewer have come."""
+    i = min(lag, len(values) - 1)
+    scale = lag / i
+    return (values[-1] - values[-1 - i]) * scale, (times[-1] - times[-1 - i]) * scale
 
 
 class AsafPredictor:
@@ -42,24 +52,27 @@ class AsafPredictor:
     def reset(self) -> None:
         pass
 
-    def predict(self, times, values, direction, horizon) -> Forecast:
-        d_k = values[-1]
-        step = direction * abs(values[-1] - values[-2])
-        return Forecast(tuple(d_k + j * step for j in range(1, horizon + 1)), _times(times, horizon))
+    def predict(self, times, values, direction, horizon, lag=1) -> Forecast:
+        d_k, t_k = values[-1], times[-1]
+        change, dt = _span(times, values, lag)
+        step = direction * abs(change)
+        return Forecast(tuple(d_k + j * step for j in range(1, horizon + 1)),
+                        tuple(t_k + j * dt for j in range(1, horizon + 1)))
 
 
 class VelocityPredictor:
-    """Constant velocity: the signed last step, repeated."""
+    """Constant velocity: the signed change, repeated."""
 
     name = "velocity"
 
     def reset(self) -> None:
         pass
 
-    def predict(self, times, values, direction, horizon) -> Forecast:
-        d_k = values[-1]
-        step = values[-1] - values[-2]
-        return Forecast(tuple(d_k + j * step for j in range(1, horizon + 1)), _times(times, horizon))
+    def predict(self, times, values, direction, horizon, lag=1) -> Forecast:
+        d_k, t_k = values[-1], times[-1]
+        step, dt = _span(times, values, lag)
+        return Forecast(tuple(d_k + j * step for j in range(1, horizon + 1)),
+                        tuple(t_k + j * dt for j in range(1, horizon + 1)))
 
 
 class KalmanPredictor:
@@ -71,40 +84,44 @@ class KalmanPredictor:
 
     name = "kalman"
 
-    def __init__(self, q: float = 4.0, r: float = (2 * np.pi / 4096) ** 2 / 12):
+    def __init__(self, q: float = 0.05, r: float = (2 * np.pi / 4096) ** 2 / 12):
         self.q, self.r = q, r
         self.reset()
 
     def reset(self) -> None:
         self.x = None
         self.P = None
-        self.seen = 0
+
+    def _update(self, z: float, dt: float) -> None:
+        if self.x is None:
+            self.x = np.array([z, 0.0])
+            self.P = np.diag([self.r, 1.0])
+            return
+        dt = max(dt, 1e-6)
+        F = np.array([[1.0, dt], [0.0, 1.0]])
+        Q = self.q * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]])
+        x = F @ self.x
+        P = F @ self.P @ F.T + Q
+        K = P[:, 0] / (P[0, 0] + self.r)
+        self.x = x + K * (z - x[0])
+        self.P = P - np.outer(K, P[0, :])
 
     def _filter(self, times, values):
-        while self.seen < len(values):
-            i = self.seen
-            z = values[i]
-            if self.x is None:
-                self.x = np.array([z, 0.0])
-                self.P = np.diag([self.r, 1.0])
-            else:
-                dt = max(times[i] - times[i - 1], 1e-6)
-                F = np.array([[1.0, dt], [0.0, 1.0]])
-                Q = self.q * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]])
-                x = F @ self.x
-                P = F @ self.P @ F.T + Q
-                S = P[0, 0] + self.r
-                K = P[:, 0] / S
-                self.x = x + K * (z - x[0])
-                self.P = P - np.outer(K, P[0, :])
-            self.seen += 1
+        """Filter what came since the last call: all of ``values`` the first time, then
+        the newest (predict is called once per trusted reading)."""
+        if self.x is None:
+            for i, z in enumerate(values):
+                self._update(z, times[i] - times[i - 1] if i else 0.0)
+        else:
+            self._update(values[-1], times[-1] - times[-2])
 
-    def predict(self, times, values, direction, horizon) -> Forecast:
+    def predict(self, times, values, direction, horizon, lag=1) -> Forecast:
         self._filter(times, values)
-        dt = times[-1] - times[-2]
+        _, dt = _span(times, values, lag)
         angle, rate = self.x
+        t_k = times[-1]
         return Forecast(tuple(float(angle + rate * j * dt) for j in range(1, horizon + 1)),
-                        _times(times, horizon))
+                        tuple(t_k + j * dt for j in range(1, horizon + 1)))
 
 
 PREDICTORS = {"asaf": AsafPredictor, "velocity": VelocityPredictor, "kalman": KalmanPredictor}

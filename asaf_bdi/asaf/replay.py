@@ -103,7 +103,8 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     config = from_program(agent.program, model)
     if cdv is None and trial is not None:
         cdv = trial.get("initial_cdv")
-    mind = RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive, cdv=cdv)
+    mind = RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive, cdv=cdv,
+                     sampling_s=_sampling(source.readings))
     result = ReplayResult(source=source, model=model, plan=str(plan_path))
     if db is not None:
         result.run_id = db.start_run(source=source.name, trial_id=trial["id"] if trial else None,
@@ -130,6 +131,12 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     if db is not None:
         db.finish_run(result.run_id, "halted" if result.stop_seq else "completed", result.stop_seq)
     return result
+
+
+def _sampling(readings) -> Optional[float]:
+    """The recording's sampling period: the median interval between its readings."""
+    gaps = sorted(b.time - a.time for a, b in zip(readings, readings[1:]) if b.time > a.time)
+    return gaps[len(gaps) // 2] if gaps else None
 
 
 def _cdv(agent):

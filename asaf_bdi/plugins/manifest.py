@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import yaml
@@ -39,8 +40,25 @@ def _node_at(root, path, at_key=False):
     return node
 
 
+_CACHE: dict = {}
+
+
 def load_manifest(path: Path) -> dict:
+    """The checked manifest (cached per file and modification time)."""
     path = Path(path)
+    try:
+        stamp = (str(path.resolve()), path.stat().st_mtime_ns)
+    except OSError:
+        stamp = None
+    if stamp in _CACHE:
+        return copy.deepcopy(_CACHE[stamp])
+    data = _load_manifest(path)
+    if stamp is not None:
+        _CACHE[stamp] = copy.deepcopy(data)
+    return data
+
+
+def _load_manifest(path: Path) -> dict:
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:

@@ -87,6 +87,10 @@ config:
   sensor:
     bits: 12                   # magnetic rotary encoder: a quantum of 2*pi/4096 rad
     noise_std: 0.0             # rad; the safety benchmark turns it on
+    # A change within this many noise deviations counts as similar (the similarity
+    # epsilon of pattern data acquisition, Sec. 2 of the ASAF rules): at rest a noisy
+    # sensor then shows no direction, and prediction starts upwards (+1, by the rules).
+    similarity_sigmas: 3
     period_s: 0.52             # the thesis's sampling (Table 6.10); 0.01 is NAO's DCM cycle
   physics:
     timestep_s: 0.005
