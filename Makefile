@@ -1,12 +1,13 @@
 # make run   - set up .venv and run the main job
 # make test  - set up .venv and run the tests
 # make bench - the peer benchmark against python-agentspeak (own environment)
+# make safety - the NAO hand-push safety benchmark
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench check fmt clean
+.PHONY: run test bench safety check fmt clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,7 +15,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/asaf-bdi run plans/examples/elbow_guard.plan --sensor replay --data plans/examples/online-push-1.csv
+	$(BIN)/asaf-bdi run
+
+safety: $(STAMP)
+	$(BIN)/asaf-bdi bench safety --episodes 200 --out out/safety
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
@@ -30,4 +34,4 @@ bench: $(STAMP)
 	$(BIN)/python bench/peer.py
 
 clean:
-	rm -rf $(VENV) bench/.venv-peer build *.egg-info .pytest_cache .hypothesis
+	rm -rf $(VENV) bench/.venv-peer build *.egg-info .pytest_cache .hypothesis out reports

@@ -115,13 +115,22 @@ def cmd_actions(args) -> int:
 
 
 def cmd_run(args) -> int:
+    if args.sensor == "replay" or args.data:
+        return _run_replay_sensor(args)
+    return _run_scenario(args)
+
+
+def _run_replay_sensor(args) -> int:
+    """A plan on recorded readings (the replay sensor): the interpreter on its own."""
     from .core.agent import Agent
     from .plugins import replay
     from .program import load
-    if args.sensor != "replay":
-        raise UserError(f"unknown sensor {args.sensor!r}; this version runs the replay sensor")
+    plan_arg = args.plan_file or args.plan
+    if not plan_arg:
+        raise UserError("the replay sensor needs a plan: asaf-bdi run PLAN --sensor replay "
+                        "--data FILE.csv")
     registry = _registry(["replay"])
-    plan = Path(args.plan)
+    plan = Path(plan_arg)
     prog = load(plan, registry)
     if prog.diagnostics:
         print(render_all(prog.diagnostics), file=sys.stderr)
@@ -157,6 +166,93 @@ def cmd_run(args) -> int:
         if not agent.idle:
             print(f"  stopped with work left: a reading took more than {args.max_cycles} cycles",
                   file=sys.stderr)
+    return 0
+
+
+def _robot(name: str):
+    from .plugins.discovery import PluginError, discover
+    try:
+        robots = discover()
+    except PluginError as err:
+        raise UserError(str(err)) from None
+    if name not in robots:
+        raise UserError(f"this needs the {name!r} robot plugin, which is not installed "
+                        f"(installed: {', '.join(sorted(robots)) or 'none'})")
+    return robots[name]
+
+
+SUMMARY_KEYS = ("scenario", "seed", "model", "mind", "predictor", "nao_model", "sampling_s",
+                "entered_faulty_region", "faulty_region_entry_s", "first_warning_s", "stop_s",
+                "stiffened_s", "peak_elbow_rad", "real_time_factor")
+
+
+def _run_scenario(args) -> int:
+    from .asaf.config import ConfigError
+    nao = _robot("nao")
+    db = None if args.no_mind else _database(args)
+    out = sys.stdout
+    model = (args.model or "spd").replace("-", "_")
+    show = None
+    if args.json:
+        show = lambda rec: out.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
+    progress = None
+    if not args.json and sys.stderr.isatty():
+        from asaf_nao.scenario import progress_bar  # the NAO plugin's own progress bar
+        progress = progress_bar()
+    if not args.json:
+        print(f"asaf-bdi run: {args.scenario} on NAO {args.nao_model or 'v3.2'}, "
+              f"{'no mind (control)' if args.no_mind else f'model {model}, predictor {args.predictor}'}"
+              f", seed {args.seed}, sampling {args.period if args.period else 0.52:g} s")
+    out_dir = Path(args.out) if args.out else Path("out")
+    try:
+        outcome = nao.run_episode(
+            gui=args.gui, db=db, on_record=show, on_progress=progress,
+            speech_dir=out_dir / "speech", scenario=args.scenario, seed=args.seed,
+            mind=not args.no_mind, model=model, plan=args.plan_file or args.plan,
+            predictor=args.predictor, period_s=args.period, noise_std=args.noise,
+            nao_model=args.nao_model)
+    except (ValueError, ConfigError) as err:
+        raise UserError(str(err)) from None
+    s = outcome.summary
+    run_dir = out_dir / (f"run-{s['run_id']}" if s.get("run_id") else
+                         f"{args.scenario}-seed{args.seed}{'-no-mind' if args.no_mind else ''}")
+    files = nao.write_report(outcome, run_dir, db)
+    if args.json:
+        out.write(json.dumps({k: s[k] for k in SUMMARY_KEYS} | {
+            "push": s["push"], "person_let_go_s": s["person_let_go_s"],
+            "readings": s["readings"], "run_id": s["run_id"], "report": str(run_dir)}) + "\n")
+        return 0
+    push = s["push"]
+    if push:
+        print(f"  the person pushed {push['direction']}ly from {push['onset_s']:.2f} s, up to "
+              f"{push['peak_force_n']:.1f} N at {push['speed_m_s']:.2f} m/s")
+    else:
+        print("  nobody touched the arm")
+    if s["first_warning_s"] is not None:
+        first = next(r for r in outcome.records if r["warning"] != "none")
+        print(f"  the mind warned ({first['warning'].replace('_', ' ')}) at "
+              f"{s['first_warning_s']:.2f} s")
+    elif not args.no_mind:
+        print("  the mind saw no danger")
+    if s["stop_s"] is not None:
+        print(f"  Stop Now at {s['stop_s']:.2f} s; arm stiffened at {s['stiffened_s']:.2f} s"
+              if s["stiffened_s"] is not None else f"  Stop Now at {s['stop_s']:.2f} s")
+    if s["person_let_go_s"] is not None:
+        print(f"  the person let go at {s['person_let_go_s']:.2f} s")
+    where = (f"ENTERED the faulty region at {s['faulty_region_entry_s']:.2f} s"
+             if s["entered_faulty_region"] else "stayed out of the faulty region")
+    print(f"  peak elbow angle {s['peak_elbow_rad']:.4f} rad (region from "
+          f"{s['faulty_region_low_rad']:g} rad): {where}")
+    print(f"  simulated {s['sim_time_s']:.2f} s at {s['real_time_factor']:.0f}x real time"
+          + (f"; run {s['run_id']} stored in {db.path}" if s.get("run_id") else ""))
+    print(f"  report: {', '.join(str(f) for f in files)}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    nao = _robot("nao")
+    nao.bench_safety(episodes=args.episodes, seed=args.seed, model=args.model.replace("-", "_"),
+                     as_json=args.json, out=Path(args.out) if args.out else None)
     return 0
 
 
@@ -291,27 +387,57 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--stdout", action="store_true", help="print the result instead of writing")
     f.set_defaults(func=cmd_fmt)
 
-    r = sub.add_parser("run", help="run a plan on a sensor",
-                       formatter_class=argparse.RawDescriptionHelpFormatter,
-                       description="Run a plan in the reasoning cycle. With the replay sensor "
-                       "each recorded reading becomes a joint(Name, Value, Time) percept and "
-                       "the mind runs until idle before the next one.",
-                       epilog="example:\n  asaf-bdi run plans/examples/elbow_guard.plan "
-                              "--sensor replay --data plans/examples/online-push-1.csv")
-    r.add_argument("plan", metavar="PLAN", help="the .plan file to run")
-    r.add_argument("--sensor", default="replay", help="where percepts come from (default replay)")
-    r.add_argument("--data", metavar="FILE.csv",
-                   help="readings for the replay sensor: columns seq,time_s,value_rad "
-                        "(default: the thesis's online push trial 1)")
-    r.add_argument("--trial", metavar="ID", help="the trial to replay from a multi-trial CSV")
-    r.add_argument("--joint", metavar="NAME", help="joint name for the readings "
-                   "(default: the CSV's joint column, else 'joint')")
-    r.add_argument("--seed", type=int, default=0, help="seed of the agent's random generator")
+    r = sub.add_parser(
+        "run", help="run the Robot Mind on the simulated NAO arm (or a plan on a sensor)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="The online scenario: a person pushes the NAO's hand in PyBullet "
+        "(headless) while the Robot Mind watches the elbow's sensor and responds through its "
+        "plan: it warns, constrains itself and stiffens the arm before the elbow enters its "
+        "faulty region. Prints a summary, stores the run and writes a report with plots into "
+        "--out. With --sensor replay, runs PLAN on recorded readings instead.",
+        epilog="examples:\n  asaf-bdi run                              the hand push, defaults\n"
+               "  asaf-bdi run --no-mind                    the same push with no mind\n"
+               "  asaf-bdi run --period 0.01 --seed 7 --json\n"
+               "  asaf-bdi run --scenario rest --noise 0.002\n"
+               "  asaf-bdi run plans/examples/elbow_guard.plan --sensor replay "
+               "--data plans/examples/online-push-1.csv")
+    r.add_argument("plan", metavar="PLAN", nargs="?",
+                   help="the response plan (default: the shipped plan of --model)")
+    r.add_argument("--scenario", default="hand-push", choices=["hand-push", "rest"])
+    r.add_argument("--plan", dest="plan_file", metavar="FILE.plan", help="same as PLAN")
+    r.add_argument("--model", choices=["spd", "pain-matrix"], help="the pain model (default spd)")
+    r.add_argument("--predictor", default="asaf", choices=["asaf", "velocity", "kalman"])
+    r.add_argument("--seed", type=int, default=0, help="seeds the push, the sensor noise, the mind")
+    r.add_argument("--period", type=float, metavar="S",
+                   help="sensing period in seconds (default 0.52, the thesis's; 0.01 is NAO's DCM)")
+    r.add_argument("--noise", type=float, metavar="RAD", help="sensor noise (default 0)")
+    r.add_argument("--nao-model", choices=["v3.2", "v3.3"], help="the arm (default v3.2)")
+    r.add_argument("--gui", action="store_true", help="open PyBullet's window")
+    r.add_argument("--no-mind", action="store_true", help="the control: the push with no mind")
     r.add_argument("--json", action="store_true",
-                   help="stream one trace record per cycle as JSON lines, then a summary")
+                   help="one JSON reading record per line, then the summary object")
+    r.add_argument("--out", metavar="DIR", help="where the report goes (default out/)")
+    _db_options(r)
+    r.add_argument("--no-db", action="store_true", help="store nothing")
+    r.add_argument("--sensor", choices=["replay"], help="run PLAN on recorded readings")
+    r.add_argument("--data", metavar="FILE.csv",
+                   help="readings for the replay sensor: columns seq,time_s,value_rad")
+    r.add_argument("--trial", metavar="ID", help="the trial to replay from a multi-trial CSV")
+    r.add_argument("--joint", metavar="NAME", help="joint name for replayed readings")
     r.add_argument("--max-cycles", type=int, default=10_000, metavar="N",
-                   help="cycles allowed per reading before moving on (default 10000)")
+                   help="replay sensor: cycles allowed per reading (default 10000)")
     r.set_defaults(func=cmd_run)
+
+    b = sub.add_parser("bench", help="benchmarks: bench safety",
+                       description="asaf-bdi bench safety: seeded push and rest episodes with "
+                       "the mind and without, at 0.52 s and 10 ms sampling, for each predictor.")
+    b.add_argument("which", choices=["safety"])
+    b.add_argument("--episodes", type=int, default=200, help="push and rest episodes each")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--model", choices=["spd", "pain-matrix"], default="spd")
+    b.add_argument("--json", action="store_true", help="one JSON object per configuration")
+    b.add_argument("--out", metavar="DIR", help="write safety.json and lead_time.png here")
+    b.set_defaults(func=cmd_bench)
 
     t = sub.add_parser("trials", help="list the recorded trials of the thesis")
     _db_options(t)

@@ -25,6 +25,7 @@ def load_config() -> dict:
 class NaoPlugin:
     name = "nao"
     manifest_path = MANIFEST
+    scenarios = ("hand-push", "rest")
 
     def __init__(self):
         self.sim = None  # the ArmSim the actions drive; set by the scenario
@@ -39,6 +40,27 @@ class NaoPlugin:
         registry.bind("body.set_stiffness", self.set_stiffness)
         registry.bind("nao.set_stiffness", self.set_stiffness)
         registry.bind("nao.say", self.say)
+
+    # ---- what the command line runs (asaf-bdi run, asaf-bdi bench safety)
+    def run_episode(self, gui: bool = False, db=None, on_record=None, on_progress=None,
+                    speech_dir=None, **episode):
+        """One episode of a scenario; ``episode`` holds scenario.Episode's fields."""
+        from . import scenario
+        ctx = scenario.Context(gui=gui)
+        try:
+            return scenario.run_episode(scenario.Episode(**episode), ctx, db=db,
+                                        speech_dir=speech_dir, on_record=on_record,
+                                        on_progress=on_progress)
+        finally:
+            ctx.close()
+
+    def bench_safety(self, **options):
+        from .bench import safety
+        return safety(**options)
+
+    def write_report(self, outcome, out, db=None):
+        from .report import write_episode_report
+        return write_episode_report(outcome, out, db)
 
     # ---- the scenario attaches a simulation
     def attach(self, sim, speech_dir: Optional[Path] = None) -> None:
@@ -88,3 +110,4 @@ class NaoPlugin:
 
 
 plugin = NaoPlugin()
+

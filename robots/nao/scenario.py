@@ -48,7 +48,8 @@ class Episode:
 class Outcome:
     summary: dict
     records: list = field(default_factory=list)
-    angles: list = field(default_factory=list)
+    angles: list = field(default_factory=list)  # (time, true angle, reading) per sample
+    path: list = field(default_factory=list)  # (time, true angle) per physics step
 
 
 def _faulty_region(cfg: dict, nao_model: str) -> FaultyRegion:
@@ -152,6 +153,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
                if profile else ep.rest_s)
     records: list = []
     angles: list = []  # (time, true angle, sensor reading) at every sample
+    path: list = []  # (time, true angle) at every physics step
     peak, entry_s, first_warning_s, stop_s, stiffened_s = -math.inf, None, None, None, None
     next_sample, seq = 0.0, 0
     wall = time.perf_counter()
@@ -165,6 +167,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
             if ep.mind:
                 plugin.tick(sim.time)
             angle = sim.angle(JOINT)
+            path.append((sim.time, angle))
             peak = max(peak, angle)
             if entry_s is None and angle > entry_threshold:
                 entry_s = sim.time
@@ -225,7 +228,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
         "readings": seq,
         "run_id": run_id,
     }
-    return Outcome(summary, records, angles)
+    return Outcome(summary, records, angles, path)
 
 
 def progress_bar(stream=sys.stderr) -> Callable[[float], None]:

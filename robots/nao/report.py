@@ -1,0 +1,60 @@
+"""What `asaf-bdi run` writes into --out for an episode: the summary, a plot of the elbow
+(its true angle, the sensor's readings, the faulty region and what the mind did), and,
+when the run was stored, the thesis-style tables of asaf_bdi.report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def plot_episode(outcome, path: Path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s = outcome.summary
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+    ax.plot([a[0] for a in outcome.path], [a[1] for a in outcome.path], color="black", lw=1.5,
+            label="elbow (true angle)")
+    ax.plot([a[0] for a in outcome.angles], [a[2] for a in outcome.angles], ".", ms=4,
+            color="tab:blue", alpha=0.7, label="sensor readings")
+    warned = [(p["time"], p["value"]) for r in outcome.records if r["warning"] != "none"
+              for p in r["predictions"]]
+    if warned:
+        ax.plot(*zip(*warned), "x", color="tab:orange", ms=4, alpha=0.6,
+                label="predictions of the readings that warned")
+    lo = min(a[1] for a in outcome.path) if outcome.path else 0.0
+    hi = max(s["peak_elbow_rad"], s["faulty_region_low_rad"])
+    ax.set_ylim(lo - 0.15, hi + 0.3)
+    ax.axhline(s["faulty_region_low_rad"], color="red", lw=1,
+               label=f"faulty region from {s['faulty_region_low_rad']:g} rad")
+    for key, label, style in (("push_start_s", "push starts", "tab:green"),
+                              ("first_warning_s", "first warning", "tab:orange"),
+                              ("stiffened_s", "arm stiffened", "tab:purple"),
+                              ("faulty_region_entry_s", "entered the region", "red")):
+        if s.get(key) is not None:
+            ax.axvline(s[key], ls=":", color=style, label=f"{label} ({s[key]:.2f} s)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("RElbowRoll (rad)")
+    mind = f"mind on ({s['model']}, {s['predictor']})" if s["mind"] else "no mind"
+    ax.set_title(f"{s['scenario']}, seed {s['seed']}, sampling {s['sampling_s']:g} s, {mind}")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def write_episode_report(outcome, out: Path, db=None) -> list[Path]:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = [out / "summary.json"]
+    files[0].write_text(json.dumps(outcome.summary, indent=2))
+    files.append(plot_episode(outcome, out / "elbow.png"))
+    run_id = outcome.summary.get("run_id")
+    if db is not None and run_id is not None:
+        from asaf_bdi.report import write_report
+        files += write_report(db, db.run(str(run_id)), out)
+    return files

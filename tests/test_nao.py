@@ -1,0 +1,175 @@
+"""The NAO plugin: its URDF, stiffness as a torque limit, the encoder, the push model,
+and short end-to-end runs (headless, seconds)."""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+import xml.etree.ElementTree as ET
+
+import pytest
+
+pytest.importorskip("pybullet")
+
+from asaf_nao import load_config, plugin  # noqa: E402
+from asaf_nao.scenario import Context, Episode, run_episode  # noqa: E402
+from asaf_nao.sim import ArmSim, JointSensor, PushProfile  # noqa: E402
+from asaf_nao.urdf import ARM, right_arm  # noqa: E402
+
+from asaf_bdi.cli import main  # noqa: E402
+
+CFG = load_config()
+
+
+@pytest.fixture(scope="module")
+def sim():
+    s = ArmSim(CFG, "v3.2")
+    yield s
+    s.close()
+
+
+@pytest.mark.parametrize("model", ["v3.2", "v3.3"])
+def test_urdf_has_the_arm_of_appendix_b(model):
+    root = ET.fromstring(right_arm(CFG, model))
+    joints = {j.get("name"): j for j in root.iter("joint")}
+    assert set(ARM) <= set(joints)
+    limits = CFG["models"][model]["limits"]
+    for name in ARM:
+        lim = joints[name].find("limit")
+        assert (float(lim.get("lower")), float(lim.get("upper"))) == tuple(limits[name])
+        assert float(lim.get("effort")) == CFG["joints"][name]["effort"]
+    yaw = joints["RElbowYaw"].find("origin").get("xyz").split()
+    assert float(yaw[0]) == CFG["models"][model]["arm"]["upper_arm_length"]
+    masses = {link.get("name"): float(link.find("inertial/mass").get("value"))
+              for link in root.iter("link")}
+    assert masses["r_wrist"] == CFG["links"]["r_wrist"]["mass"]
+    colors = [c.get("rgba") for c in root.iter("color")]
+    assert any(c.startswith("0.9 0.05 0.05") for c in colors), "the red hand marker"
+    s = ArmSim(CFG, model)  # loads in PyBullet
+    assert set(s.joint_index) == set(ARM)
+    s.close()
+
+
+def test_the_faulty_region_lies_where_the_elbow_can_go():
+    for model, m in CFG["models"].items():
+        assert m["faulty_regions"]["RElbowRoll"]["low"] < m["limits"]["RElbowRoll"][1], model
+
+
+def _push(sim, force_n, seconds=1.0):
+    sim.reset(CFG["initial_pose"], CFG["collaborative_stiffness"])
+    start = sim.angle("RElbowRoll")
+    for _ in range(int(seconds / sim.dt)):
+        pos, _ = sim.marker_state(velocity=False)
+        d = sim.arc_tangent(pos)
+        sim.step(tuple(force_n * x for x in d))
+    return start, sim.angle("RElbowRoll")
+
+
+def test_stiffness_is_a_torque_limit(sim):
+    # the elbow's limit at the hand: stiffness * effort over the forearm's lever (~0.11 m)
+    s = CFG["collaborative_stiffness"]["RElbowRoll"]
+    lever = CFG["models"]["v3.2"]["arm"]["lower_arm_length"] + \
+        CFG["models"]["v3.2"]["arm"]["hand_offset_x"]
+    limit = s * CFG["joints"]["RElbowRoll"]["effort"] / lever
+    start, end = _push(sim, 0.7 * limit)
+    assert abs(end - start) < 1e-3, "a push below the limit holds"
+    start, end = _push(sim, 1.5 * limit)
+    assert end - start > 0.3, "a push above it moves the arm"
+    sim.reset(CFG["initial_pose"], {j: 1.0 for j in ARM})  # full stiffness resists it
+    start = sim.angle("RElbowRoll")
+    for _ in range(int(1.0 / sim.dt)):
+        pos, _ = sim.marker_state(velocity=False)
+        sim.step(tuple(1.5 * limit * x for x in sim.arc_tangent(pos)))
+    assert abs(sim.angle("RElbowRoll") - start) < 1e-2
+
+
+def test_the_encoder_quantises_to_12_bits(sim):
+    sim.reset(CFG["initial_pose"], CFG["collaborative_stiffness"])
+    q = 2 * math.pi / 4096
+    sensor = JointSensor(sim, "RElbowRoll", 12, 0.0, random.Random(0))
+    v = sensor.read()
+    assert abs(v / q - round(v / q)) < 1e-9 and abs(v - sim.angle("RElbowRoll")) <= q / 2
+    noisy = JointSensor(sim, "RElbowRoll", 12, 0.01, random.Random(0))
+    readings = {noisy.read() for _ in range(50)}
+    assert len(readings) > 5 and all(abs(r / q - round(r / q)) < 1e-9 for r in readings)
+
+
+def test_the_push_model_is_seeded():
+    a = PushProfile.draw(CFG["human"], random.Random("push-5"))
+    b = PushProfile.draw(CFG["human"], random.Random("push-5"))
+    c = PushProfile.draw(CFG["human"], random.Random("push-6"))
+    assert a == b != c
+    lo, hi = CFG["human"]["peak_force_n"]
+    assert lo <= a.peak_force_n <= hi
+
+
+def test_same_seed_same_episode():
+    ctx = Context()
+    try:
+        runs = [run_episode(Episode(seed=4, period_s=0.05), ctx) for _ in range(2)]
+    finally:
+        ctx.close()
+    keep = lambda s: {k: v for k, v in s.items() if k not in ("wall_time_s", "real_time_factor")}  # noqa: E731
+    assert keep(runs[0].summary) == keep(runs[1].summary)
+    assert runs[0].records == runs[1].records
+
+
+def test_the_mind_keeps_the_elbow_out_and_the_control_does_not():
+    ctx = Context()
+    try:
+        mind = run_episode(Episode(seed=0), ctx).summary
+        control = run_episode(Episode(seed=0, mind=False), ctx).summary
+        rest = run_episode(Episode(scenario="rest", seed=0, noise_std=0.002, period_s=0.05),
+                           ctx).summary
+    finally:
+        ctx.close()
+    assert mind["stop_s"] is not None and mind["stiffened_s"] is not None
+    assert not mind["entered_faulty_region"] and mind["peak_elbow_rad"] < 1.5521
+    assert control["entered_faulty_region"] and control["faulty_region_entry_s"] > control["push_start_s"]
+    assert rest["first_warning_s"] is None and rest["stop_s"] is None
+
+
+def test_nao_actions_are_asynchronous_and_checked(sim):
+    from asaf_bdi.plugins.registry import ActionError
+
+    class Ctx:
+        class agent:
+            @staticmethod
+            def believe(*a):
+                pass
+
+    plugin.attach(sim)
+    try:
+        sim.reset(CFG["initial_pose"], CFG["collaborative_stiffness"])
+        h = plugin.set_stiffness(Ctx, "RArm", 1.0)
+        assert not h.done and sim.stiffness["RElbowRoll"] == 1.0
+        sim.step()
+        plugin.tick(sim.time)
+        assert h.done and h.status == "succeeded"
+        with pytest.raises(ActionError, match="no joint or chain"):
+            plugin.set_stiffness(Ctx, "LLeg", 1.0)
+        with pytest.raises(ActionError, match="from 0 to 1"):
+            plugin.set_stiffness(Ctx, "RArm", 2.0)
+    finally:
+        plugin.attach(None)
+
+
+def test_run_json_ends_with_the_summary(tmp_path, capsys):
+    code = main(["run", "--seed", "0", "--json", "--out", str(tmp_path),
+                 "--db", str(tmp_path / "r.sqlite")])
+    lines = capsys.readouterr().out.splitlines()
+    assert code == 0
+    summary = json.loads(lines[-1])
+    for key in ("scenario", "seed", "model", "entered_faulty_region", "faulty_region_entry_s",
+                "first_warning_s", "stop_s", "peak_elbow_rad", "real_time_factor"):
+        assert key in summary
+    assert summary["entered_faulty_region"] is False
+    assert all("seq" in json.loads(line) for line in lines[:-1])
+    report = tmp_path / f"run-{summary['run_id']}"
+    assert (report / "elbow.png").exists() and (report / "report.md").exists()
+
+
+def test_run_no_mind_shows_the_elbow_entering(tmp_path, capsys):
+    assert main(["run", "--no-mind", "--out", str(tmp_path)]) == 0
+    assert "ENTERED the faulty region" in capsys.readouterr().out
