@@ -213,6 +213,10 @@ def _run_scenario(args) -> int:
             nao_model=args.nao_model)
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
+    except PlanError as err:
+        print(render_all(err.diagnostics), file=sys.stderr)
+        raise UserError(f"{args.plan_file or args.plan}: not run: {len(err.diagnostics)} "
+                        f"error(s)") from None
     s = outcome.summary
     run_dir = out_dir / (f"run-{s['run_id']}" if s.get("run_id") else
                          f"{args.scenario}-seed{args.seed}{'-no-mind' if args.no_mind else ''}")
