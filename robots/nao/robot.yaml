@@ -90,7 +90,7 @@ config:
     # A change within this many noise deviations counts as similar (the similarity
     # epsilon of pattern data acquisition, Sec. 2 of the ASAF rules): at rest a noisy
     # sensor then shows no direction, and prediction starts upwards (+1, by the rules).
-    similarity_sigmas: 3
+    similarity_sigmas: 5
     period_s: 0.52             # the thesis's sampling (Table 6.10); 0.01 is NAO's DCM cycle
   physics:
     timestep_s: 0.005
