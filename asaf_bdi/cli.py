@@ -238,6 +238,11 @@ def _run_scenario(args) -> int:
               f"{s['first_warning_s']:.2f} s")
     elif not args.no_mind:
         print("  the mind saw no danger")
+    said = [(r["time"], a) for r in outcome.records for a in r["alerts"]]
+    for t, a in said[:6]:
+        print(f"  t={t:.2f} s the mind said: {a['text']!r} ({(a['level'] or '').replace('_', ' ')})")
+    if len(said) > 6:
+        print(f"  ... and {len(said) - 6} more alerts")
     if s["stop_s"] is not None:
         print(f"  Stop Now at {s['stop_s']:.2f} s; arm stiffened at {s['stiffened_s']:.2f} s"
               if s["stiffened_s"] is not None else f"  Stop Now at {s['stop_s']:.2f} s")

@@ -68,13 +68,35 @@ def _gather(db, run_id: int):
     return beliefs, preds, pain, recs, goals, actions
 
 
+MAX_ROWS = 60  # a longer run shows its eventful readings and the ones just before them
+
+
+def _window(beliefs, preds, pain, recs, actions):
+    """The readings a table shows: all of a short run; of a long one, those with a
+    warning, pain or an action and the ten readings before the first of them."""
+    if len(beliefs) <= MAX_ROWS:
+        return beliefs, ""
+    eventful = [b["seq"] for b in beliefs if pain.get(b["seq"]) or actions.get(b["seq"])
+                or (recs.get(b["seq"], {}).get("warning") not in (None, "none"))]
+    first = eventful[0] if eventful else beliefs[-1]["seq"]
+    keep = set(eventful[:MAX_ROWS]) | set(range(first - 10, first + 1))
+    shown = [b for b in beliefs if b["seq"] in keep]
+    return shown, (f"{len(beliefs) - len(shown)} of {len(beliefs)} readings without warning, "
+                   f"pain or action are left out.")
+
+
 def tables(db, run: dict) -> list[Table]:
     beliefs, preds, pain, recs, goals, actions = _gather(db, run["id"])
+    beliefs, omitted = _window(beliefs, preds, pain, recs, actions)
+    shown = {b["seq"] for b in beliefs}
+    preds = {k: v for k, v in preds.items() if k in shown}
     data = {b["seq"]: b["value"] for b in beliefs}
     cycles = sorted(preds)
     last = max(list(data) + [k + len(preds[k]) for k in cycles] or [0])
     rows = []
     for seq in range(1, last + 1):
+        if seq not in shown and not any(k + p["step"] == seq for k in cycles for p in preds[k]):
+            continue
         row = [seq, _f(data.get(seq))]
         for k in cycles:
             p = next((p for p in preds[k] if k + p["step"] == seq), None)
@@ -111,7 +133,7 @@ def tables(db, run: dict) -> list[Table]:
                     r.get("consciousness_modifier") or "-", r.get("response") or "-",
                     ", ".join(p["danger"] for p in preds.get(seq, [])) or "-"]
         rows.append(row)
-    t3 = Table(("Pain Matrix" if pm else "SPD") + " activation", head, rows)
+    t3 = Table(("Pain Matrix" if pm else "SPD") + " activation", head, rows, omitted)
 
     rows = []
     for b in beliefs:
@@ -121,7 +143,8 @@ def tables(db, run: dict) -> list[Table]:
                      "; ".join(goals.get(seq, [])) or "-", "; ".join(actions.get(seq, [])) or "-",
                      "Stop Now" if r.get("stop_now") else ""])
     t4 = Table("Robot Mind recommendation (Goals and Intentions)",
-               ["N", "Mind state", "CDV", "Region", "Goals", "Intentions (actions)", ""], rows)
+               ["N", "Mind state", "CDV", "Region", "Goals", "Intentions (actions)", ""], rows,
+               omitted)
     return [t1, t2, t3, t4]
 
 
@@ -130,7 +153,10 @@ def plot(db, run: dict, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    beliefs, preds, _, _, _, _ = _gather(db, run["id"])
+    beliefs, preds, pain, recs, _, actions = _gather(db, run["id"])
+    shown, _ = _window(beliefs, preds, pain, recs, actions)
+    keep = {b["seq"] for b in shown}
+    preds = {k: v for k, v in preds.items() if k in keep}
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
     seqs = [b["seq"] for b in beliefs if b["value"] is not None]
     vals = [b["value"] for b in beliefs if b["value"] is not None]
