@@ -48,6 +48,7 @@ def _span(times, values, lag):
 
 class AsafPredictor:
     name = "asaf"
+    signed = False  # the rule's step: the magnitude of the change, in the fixed direction
 
     def reset(self) -> None:
         pass
@@ -55,24 +56,16 @@ class AsafPredictor:
     def predict(self, times, values, direction, horizon, lag=1) -> Forecast:
         d_k, t_k = values[-1], times[-1]
         change, dt = _span(times, values, lag)
-        step = direction * abs(change)
+        step = change if self.signed else direction * abs(change)
         return Forecast(tuple(d_k + j * step for j in range(1, horizon + 1)),
                         tuple(t_k + j * dt for j in range(1, horizon + 1)))
 
 
-class VelocityPredictor:
+class VelocityPredictor(AsafPredictor):
     """Constant velocity: the signed change, repeated."""
 
     name = "velocity"
-
-    def reset(self) -> None:
-        pass
-
-    def predict(self, times, values, direction, horizon, lag=1) -> Forecast:
-        d_k, t_k = values[-1], times[-1]
-        step, dt = _span(times, values, lag)
-        return Forecast(tuple(d_k + j * step for j in range(1, horizon + 1)),
-                        tuple(t_k + j * dt for j in range(1, horizon + 1)))
+    signed = True
 
 
 class KalmanPredictor:
