@@ -186,9 +186,52 @@ SUMMARY_KEYS = ("scenario", "seed", "model", "mind", "predictor", "nao_model", "
                 "stiffened_s", "peak_elbow_rad", "real_time_factor")
 
 
+EMPATHY_KEYS = ("direction", "model", "seed", "setting", "projection_rms_rad",
+                "projection_max_rad", "wrong_region_frames", "observer_stop_s",
+                "mediator_faulty_entry_s", "frame_cost_ms_median")
+
+
+def _run_empathy(args, nao) -> int:
+    model = (args.model or "spd").replace("-", "_")
+    out_dir = Path(args.out) if args.out else Path("out")
+    run_dir = out_dir / f"empathy-{args.direction}-{model}-seed{args.seed}"
+    try:
+        outcome = nao.run_empathy(gui=args.gui, db=_database(args), direction=args.direction,
+                                  model=model, seed=args.seed, setting=args.setting,
+                                  frames_dir=run_dir / "frames")
+    except ValueError as err:
+        raise UserError(str(err)) from None
+    s = outcome.summary
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "summary.json").write_text(json.dumps(s, indent=2))
+    if args.json:
+        for rec in outcome.observer:
+            sys.stdout.write(json.dumps(reading_json(rec)) + "\n")
+        sys.stdout.write(json.dumps({k: s[k] for k in EMPATHY_KEYS} | {
+            "observer_first_warning_s": s["observer_first_warning_s"],
+            "mediator_resisted_s": s["mediator_resisted_s"], "report": str(run_dir)}) + "\n")
+        return 0
+    print(f"asaf-bdi run: empathy ({s['setting']}), the Mediator's arm moved {s['direction']}, "
+          f"model {model}, seed {args.seed}")
+    print(f"  calibration: {s['calibration_rms_rad']:.4f} rad RMS over the known poses")
+    print(nao.empathy_timeline(outcome))
+    fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
+    print(f"  the Observer warned at {fmt(s['observer_first_warning_s'])}, decided Stop Now at "
+          f"{fmt(s['observer_stop_s'])}; the Mediator resisted at {fmt(s['mediator_resisted_s'])}")
+    print(f"  the Mediator's shoulder entered its faulty region ({s['faulty_region_rad']:+.4f} rad): "
+          f"{fmt(s['mediator_faulty_entry_s'])}")
+    print(f"  projection against the Mediator's own sensor: RMS {s['projection_rms_rad']:.4f} rad, "
+          f"max {s['projection_max_rad']:.4f} rad, {s['wrong_region_frames']} wrong-region frames, "
+          f"{s['special_frames']} special; {s['frame_cost_ms_median']:.2f} ms per frame")
+    print(f"  frames with the detected marker: {run_dir / 'frames'}")
+    return 0
+
+
 def _run_scenario(args) -> int:
     from .asaf.config import ConfigError
     nao = _robot("nao")
+    if args.scenario == "empathy":
+        return _run_empathy(args, nao)
     db = None if args.no_mind else _database(args)
     out = sys.stdout
     model = (args.model or "spd").replace("-", "_")
@@ -260,6 +303,10 @@ def _run_scenario(args) -> int:
 
 def cmd_bench(args) -> int:
     nao = _robot("nao")
+    if args.which == "empathy":
+        nao.bench_empathy(runs=args.episodes if args.episodes != 200 else 50, seed=args.seed,
+                          as_json=args.json)
+        return 0
     nao.bench_safety(episodes=args.episodes, seed=args.seed, model=args.model.replace("-", "_"),
                      as_json=args.json, out=Path(args.out) if args.out else None)
     return 0
@@ -412,7 +459,11 @@ def build_parser() -> argparse.ArgumentParser:
                "--data plans/examples/online-push-1.csv")
     r.add_argument("plan", metavar="PLAN", nargs="?",
                    help="the response plan (default: the shipped plan of --model)")
-    r.add_argument("--scenario", default="hand-push", choices=["hand-push", "rest"])
+    r.add_argument("--scenario", default="hand-push", choices=["hand-push", "rest", "empathy"])
+    r.add_argument("--direction", default="up", choices=["up", "down"],
+                   help="empathy: the person moves the Mediator's arm up or down")
+    r.add_argument("--setting", default="empathy", choices=["empathy", "self-reflection"],
+                   help="empathy: with the Observer's counter-responses, or without")
     r.add_argument("--plan", dest="plan_file", metavar="FILE.plan", help="same as PLAN")
     r.add_argument("--model", choices=["spd", "pain-matrix"], help="the pain model (default spd)")
     r.add_argument("--predictor", default="asaf", choices=["asaf", "velocity", "kalman"])
@@ -437,10 +488,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replay sensor: cycles allowed per reading (default 10000)")
     r.set_defaults(func=cmd_run)
 
-    b = sub.add_parser("bench", help="benchmarks: bench safety",
+    b = sub.add_parser("bench", help="benchmarks: bench safety, bench empathy",
                        description="asaf-bdi bench safety: seeded push and rest episodes with "
-                       "the mind and without, at 0.52 s and 10 ms sampling, for each predictor.")
-    b.add_argument("which", choices=["safety"])
+                       "the mind and without, at 0.52 s and 10 ms sampling, for each predictor. "
+                       "asaf-bdi bench empathy: seeded empathy runs per model and direction "
+                       "(--episodes runs each, default 50).")
+    b.add_argument("which", choices=["safety", "empathy"])
     b.add_argument("--episodes", type=int, default=200, help="push and rest episodes each")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--model", choices=["spd", "pain-matrix"], default="spd")

@@ -25,7 +25,7 @@ from typing import Optional
 
 from .resources import shipped
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 MIGRATIONS = {
     1: """
@@ -87,6 +87,12 @@ MIGRATIONS = {
     CREATE INDEX goals_run ON goals(run_id, seq);
     CREATE INDEX intentions_run ON intentions(run_id, seq);
     CREATE INDEX actions_run ON actions(run_id, seq);
+    """,
+    # 2: the empathy experiment's calibration stage stores its result
+    2: """
+    CREATE TABLE calibrations (
+        id INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT NOT NULL, made REAL NOT NULL,
+        result TEXT NOT NULL);
     """,
 }
 
@@ -295,6 +301,16 @@ class Database:
             self._queue.join()
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
+
+    def store_calibration(self, name: str, result: dict) -> int:
+        with self.conn:
+            return self.conn.execute("INSERT INTO calibrations (name, made, result) VALUES "
+                                     "(?,?,?)", (name, time.time(), json.dumps(result))).lastrowid
+
+    def calibration(self, name: str) -> Optional[dict]:
+        row = self.conn.execute("SELECT result FROM calibrations WHERE name = ? ORDER BY id DESC "
+                                "LIMIT 1", (name,)).fetchone()
+        return json.loads(row[0]) if row else None
 
     def finish_run(self, run_id: int, status: str, stop_seq: Optional[int]) -> None:
         self.flush()

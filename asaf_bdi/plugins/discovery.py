@@ -10,7 +10,7 @@ from __future__ import annotations
 from importlib.metadata import entry_points
 from typing import Iterable, Optional
 
-from . import asaf, mind
+from . import agents, asaf, mind
 from .registry import Registry
 
 GROUP = "asaf_bdi.robots"
@@ -39,7 +39,7 @@ def discover() -> dict:
 def build_registry(robots: Optional[Iterable[str]] = None, bind: bool = True) -> Registry:
     """The mind's actions plus the chosen robots' declarations (all installed robots
     when ``robots`` is None). With ``bind`` the robots' implementations are bound too."""
-    registry = asaf.register(mind.register(Registry()))
+    registry = agents.register(asaf.register(mind.register(Registry())))
     available = discover()
     names = list(available) if robots is None else list(robots)
     for name in names:

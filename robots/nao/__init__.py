@@ -25,10 +25,12 @@ def load_config() -> dict:
 class NaoPlugin:
     name = "nao"
     manifest_path = MANIFEST
-    scenarios = ("hand-push", "rest")
+    scenarios = ("hand-push", "rest", "empathy")
 
     def __init__(self):
         self.sim = None  # the ArmSim the actions drive; set by the scenario
+        self.bodies: dict = {}  # agent name -> ArmSim, when several robots share a world
+        self.walkers: dict = {}  # agent name -> walk(start time, handle) for nao.approach
         self.pending: list = []  # (due time, handle)
         self.speech_dir: Optional[Path] = None
         self.said: list = []
@@ -40,6 +42,7 @@ class NaoPlugin:
         registry.bind("body.set_stiffness", self.set_stiffness)
         registry.bind("nao.set_stiffness", self.set_stiffness)
         registry.bind("nao.say", self.say)
+        registry.bind("nao.approach", self.approach)
 
     # ---- what the command line runs (asaf-bdi run, asaf-bdi bench safety)
     def run_episode(self, gui: bool = False, db=None, on_record=None, on_progress=None,
@@ -54,6 +57,19 @@ class NaoPlugin:
         finally:
             ctx.close()
 
+    def run_empathy(self, gui: bool = False, db=None, **options):
+        """One run of the empathy scenario; ``options`` holds empathy.EmpathyRun's fields."""
+        from . import empathy
+        return empathy.run(empathy.EmpathyRun(**options), gui=gui, db=db)
+
+    def empathy_timeline(self, outcome) -> str:
+        from .empathy import timeline
+        return timeline(outcome)
+
+    def bench_empathy(self, **options):
+        from .empathy import bench
+        return bench(**options)
+
     def bench_safety(self, **options):
         from .bench import safety
         return safety(**options)
@@ -63,12 +79,21 @@ class NaoPlugin:
         return write_episode_report(outcome, out, db)
 
     # ---- the scenario attaches a simulation
-    def attach(self, sim, speech_dir: Optional[Path] = None) -> None:
+    def attach(self, sim, speech_dir: Optional[Path] = None, bodies: Optional[dict] = None) -> None:
+        """The simulation the actions act on; ``bodies`` maps agent names to their arm
+        when two robots share a world (the empathy scenario)."""
         self.sim, self.pending, self.said = sim, [], []
         self.speech_dir = speech_dir
+        self.bodies = bodies or {}
+        self.walkers = {}
+
+    def _body(self, ctx):
+        return self.bodies.get(getattr(ctx.agent, "name", None), self.sim)
 
     def tick(self, now: float) -> None:
         """Complete the actions whose time has come (called every physics step)."""
+        if self.walkers:
+            self._walk(now)
         if self.pending:
             due = [h for t, h in self.pending if t <= now]
             self.pending = [(t, h) for t, h in self.pending if t > now]
@@ -79,19 +104,45 @@ class NaoPlugin:
     def set_stiffness(self, ctx, names, stiffness):
         """NAOqi's setStiffnesses: a torque limit per joint. Applied at once; reported done
         after the next physics step."""
-        if self.sim is None:
+        sim = self._body(ctx)
+        if sim is None:
             raise ActionError("no NAO simulation is running")
         if not 0.0 <= stiffness <= 1.0:
             raise ActionError(f"stiffness must be from 0 to 1, not {stiffness}")
         try:
-            joints = self.sim.joints_of(str(names))
+            joints = sim.joints_of(str(names))
         except ValueError as err:
             raise ActionError(str(err)) from None
-        self.sim.set_stiffness({j: stiffness for j in joints})
+        sim.set_stiffness({j: stiffness for j in joints})
         ctx.agent.believe("stiffness", (str(names), float(stiffness)))
         handle = ActionHandle()
         self.pending.append((self.sim.time + self.sim.dt, handle))
         return handle
+
+    def approach(self, ctx, target):
+        """The Observer walks towards the scene: its base slides ``distance_m`` towards
+        the Mediator over ``duration_s`` (robot.yaml, empathy.approach); done on arrival."""
+        sim = self._body(ctx)
+        if sim is None or self.sim is None:
+            raise ActionError("no NAO simulation is running")
+        walk = load_config()["empathy"]["approach"]
+        handle = ActionHandle()
+        self.walkers[ctx.agent.name] = (sim, self.sim.time, walk, handle)
+        return handle
+
+    def _walk(self, now: float) -> None:
+        import pybullet as p
+        for name, (sim, start, walk, handle) in list(self.walkers.items()):
+            frac = min(1.0, (now - start) / float(walk["duration_s"]))
+            pos, orn = p.getBasePositionAndOrientation(sim.body, physicsClientId=sim.client)
+            base = sim.base
+            heading = p.getMatrixFromQuaternion(orn)[0:9:3]  # the torso's x axis
+            p.resetBasePositionAndOrientation(
+                sim.body, [base[i] + heading[i] * walk["distance_m"] * frac for i in range(3)],
+                orn, physicsClientId=sim.client)
+            if frac >= 1.0:
+                del self.walkers[name]
+                handle.succeed()
 
     def say(self, ctx, text):
         """Print the text; write a WAV with espeak-ng when it is installed. Done when the

@@ -25,6 +25,9 @@ actions:
   - name: nao.set_stiffness
     params: [{name: names, type: text}, {name: stiffness, type: number}]
     doc: "The same, under NAOqi's name for it."
+  - name: nao.approach
+    params: [{name: target, type: text}]
+    doc: "Walk towards the scene: the Observer's base moves, reported done on arrival."
   - name: nao.say
     params: [{name: text, type: string}]
     doc: "Say a text: printed, traced, and spoken to a WAV file when espeak-ng is installed."
@@ -118,3 +121,43 @@ config:
     resistance_speed: 0.01     # m/s: slower than this while pulling at the peak force,
     resistance_time_s: 0.15    # for this long, and the person lets go
     release_s: 0.2
+  # The empathy experiment (Sec. 5.2.2, 6.3; Fig. 5.3): an Observer NAO watches the red
+  # marker on the Mediator's hand while a person moves the Mediator's arm up or down by
+  # its fingertips. The Mediator's arm hangs straight in the plane of shoulder pitch.
+  empathy:
+    mediator_pose: {RShoulderPitch: 0.0, RShoulderRoll: -0.0087, RElbowYaw: 0.0,
+                    RElbowRoll: 0.0087, RWristYaw: 0.0}
+    mediator_stiffness: {RShoulderPitch: 0.6, RShoulderRoll: 1.0, RElbowYaw: 1.0,
+                         RElbowRoll: 1.0, RWristYaw: 1.0}
+    observer_base: [0.0, -0.80, 0.0]   # the Observer stands to the Mediator's right ...
+    observer_yaw: 1.5708               # ... facing it
+    camera:                            # the Observer's head camera (NAO V4/V5: 60.9 x 47.6 deg)
+      eye: [0.0, -0.68, 0.12]
+      target: [0.0, -0.098, 0.10]
+      width: 320
+      height: 240
+      vfov_deg: 47.6
+      hfov_deg: 60.9
+      near: 0.01
+      far: 5.0
+      period_s: 0.0333                 # 30 frames per second
+    calibration_poses: [-1.8, -1.2, -0.6, 0.0, 0.6, 1.2, 1.8]   # RShoulderPitch, rad
+    marker_rule: {min_red_share: 0.5, min_red: 25, min_pixels: 20}  # chromaticity r = R/(R+G+B)
+    lighting:                          # TinyRenderer light for the three test conditions
+      default: {direction: [0.5, -1.0, 1.0], color: [1.0, 1.0, 1.0], ambient: 0.6, diffuse: 0.35, shadow: 0}
+      dim: {direction: [0.5, -1.0, 1.0], color: [0.35, 0.35, 0.35], ambient: 0.25, diffuse: 0.2, shadow: 0}
+      shadow: {direction: [-1.0, 1.0, 0.6], color: [1.0, 1.0, 1.0], ambient: 0.3, diffuse: 0.6, shadow: 1}
+    human:                             # a person holding the Mediator's fingertips
+      peak_force_n: [6.0, 10.0]
+      speed_m_s: [0.08, 0.25]
+      ramp_s: [0.2, 0.6]
+      onset_s: [0.3, 1.0]
+      duration_s: [4.0, 6.0]
+      jitter_n: 0.2
+      spring_n_m: 200.0
+      damping_n_s_m: 10.0
+      resistance_speed: 0.01
+      resistance_time_s: 0.15
+      release_s: 0.2
+      reaction_s: 0.3                  # from hearing "Stop now" to letting go
+    approach: {distance_m: 0.2, duration_s: 2.0}   # the Observer's walk towards the scene

@@ -21,19 +21,26 @@ from .urdf import ARM, marker_offset, right_arm
 
 
 class ArmSim:
-    def __init__(self, config: dict, model: str = "v3.2", gui: bool = False):
+    def __init__(self, config: dict, model: str = "v3.2", gui: bool = False,
+                 client: Optional[int] = None, base=(0.0, 0.0, 0.0), yaw: float = 0.0):
+        """A new world, or (``client``) one more arm in an existing world, its torso at
+        ``base`` turned by ``yaw`` about the vertical."""
         if model not in config["models"]:
             raise ValueError(f"unknown NAO model {model!r}; choose {', '.join(config['models'])}")
         self.config, self.model = config, model
-        self.client = p.connect(p.GUI if gui else p.DIRECT)
+        self.owns_client = client is None
+        self.base = tuple(base)
+        self.client = p.connect(p.GUI if gui else p.DIRECT) if client is None else client
         phys = config["physics"]
         self.dt = float(phys["timestep_s"])
-        p.setTimeStep(self.dt, physicsClientId=self.client)
-        p.setGravity(0, 0, float(phys["gravity"]), physicsClientId=self.client)
+        if self.owns_client:
+            p.setTimeStep(self.dt, physicsClientId=self.client)
+            p.setGravity(0, 0, float(phys["gravity"]), physicsClientId=self.client)
         self._dir = tempfile.TemporaryDirectory(prefix="asaf-nao-")
         urdf = Path(self._dir.name) / f"nao_right_arm_{model.replace('.', '')}.urdf"
         urdf.write_text(right_arm(config, model))
-        self.body = p.loadURDF(str(urdf), useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
+        self.body = p.loadURDF(str(urdf), list(base), p.getQuaternionFromEuler((0, 0, yaw)),
+                               useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
                                physicsClientId=self.client)
         self.joint_index, self.effort = {}, {}
         for i in range(p.getNumJoints(self.body, physicsClientId=self.client)):
@@ -143,7 +150,8 @@ class ArmSim:
 
     def close(self) -> None:
         if self.client is not None:
-            p.disconnect(physicsClientId=self.client)
+            if self.owns_client:
+                p.disconnect(physicsClientId=self.client)
             self.client = None
             self._dir.cleanup()
 

@@ -1,0 +1,122 @@
+"""The empathy scenario: the marker under three lights, back-projection against known
+poses, the Observer's message to the Mediator, and a short end-to-end run."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pybullet")
+
+from asaf_nao import load_config  # noqa: E402
+from asaf_nao.empathy import EmpathyRun, World, run  # noqa: E402
+from asaf_nao.perception import find_marker  # noqa: E402
+
+from asaf_bdi.core.values import Atom  # noqa: E402
+from asaf_bdi.database import Database  # noqa: E402
+
+CFG = load_config()
+EMP = CFG["empathy"]
+
+
+@pytest.fixture(scope="module")
+def world():
+    w = World(CFG)
+    yield w
+    w.close()
+
+
+def test_the_marker_is_found_in_three_lights(world):
+    world.pose(0.4)
+    centres, brightness = [], []
+    for light in ("default", "dim", "shadow"):
+        rgb, centre = world.look(light)
+        assert centre is not None, light
+        centres.append(centre)
+        u, v = int(centre[0]), int(centre[1])
+        brightness.append(float(rgb[v - 3:v + 4, u - 3:u + 4, 0].mean()))  # the marker's red
+    assert brightness[1] < 0.7 * brightness[0], "dim light is dimmer on the marker"
+    assert max(abs(a[0] - b[0]) + abs(a[1] - b[1]) for a in centres for b in centres) < 1.5
+    # a fixed RGB threshold (R > 150, G < 80, B < 80) loses the marker in dim light
+    rgb, _ = world.look("dim")
+    fixed = (rgb[:, :, 0] > 150) & (rgb[:, :, 1] < 80) & (rgb[:, :, 2] < 80)
+    assert fixed.sum() < EMP["marker_rule"]["min_pixels"]
+
+
+def test_no_marker_no_centre():
+    assert find_marker(np.full((240, 320, 3), 90, dtype=np.uint8), EMP["marker_rule"]) is None
+
+
+def test_back_projection_against_known_poses(world):
+    cal = world.calibrate()
+    assert cal.rms_rad < 0.005 and cal.poses == len(EMP["calibration_poses"])
+    errors = []
+    for pitch in np.linspace(-2.0, 2.0, 17):
+        world.pose(float(pitch))
+        _, centre = world.look("shadow")
+        point = world.camera.on_plane_y(centre[0], centre[1], world.plane_y)
+        errors.append(cal.angle(point) - pitch)
+    assert max(abs(e) for e in errors) < 0.01
+
+
+def test_the_observer_tells_the_mediator_to_resist(world):
+    from asaf_bdi.plugins.agents import Society
+    from asaf_nao import plugin
+    from asaf_nao.empathy import _agent
+    from asaf_bdi.plugins.discovery import build_registry
+    registry = build_registry(["nao"])
+    society = Society()
+    observer, _ = _agent(registry, "observer_empathy.plan", "observer", "spd", 0, CFG, 0.0333,
+                         True, society, "velocity")
+    mediator, _ = _agent(registry, "mediator.plan", "mediator", "spd", 0, CFG, 0.0333,
+                         False, society, "velocity")
+    world.pose(0.0)
+    plugin.attach(world.mediator, bodies={"mediator": world.mediator,
+                                          "observer": world.observer})
+    try:
+        observer.push_percept("warning", ("RShoulderPitch", Atom("next_pain"), 1))
+        observer.run_until_idle()
+        assert mediator.inbox, "the message reached the Mediator"
+        mediator.run_until_idle()
+        assert world.mediator.stiffness["RShoulderPitch"] == 1.0
+        assert [o["text"] for o in observer.outputs] == ["Stop now"]
+    finally:
+        plugin.attach(None)
+
+
+def test_a_wild_frame_is_special_and_triggers_nothing():
+    from asaf_bdi.asaf.config import from_program
+    from asaf_bdi.asaf.mind import RobotMind
+    from asaf_bdi.asaf.special import SensorLimits
+    from asaf_bdi.core.agent import Agent
+    from asaf_bdi.plugins.discovery import build_registry
+    from asaf_bdi.program import load
+    from asaf_bdi.resources import shipped
+    registry = build_registry(["nao"])
+    agent = Agent(load(shipped("plans", "observer.plan"), registry).raise_on_errors(), registry)
+    config = from_program(agent.program, "spd")
+    config.limits = {"RShoulderPitch": SensorLimits(-2.0857, 2.0857, 0.05, 8.27)}
+    mind = RobotMind(agent, config, exteroceptive=True, sampling_s=0.0333)
+    first = mind.perceive("RShoulderPitch", 1, 0.0, 0.01)
+    wild = mind.perceive("RShoulderPitch", 2, 0.0333, -1.2)  # 36 rad/s: no shoulder moves so
+    lost = mind.perceive("RShoulderPitch", 3, 0.0666, None)  # the marker was not seen
+    assert first["belief"] == "current"
+    assert wild["belief"] == "special" and "faster" in wild["special"]
+    assert lost["belief"] == "special" and wild["actions"] == lost["actions"] == []
+    assert all(r["warning"] == "none" for r in (first, wild, lost))
+
+
+def test_an_empathy_run_end_to_end(tmp_path):
+    db = Database(tmp_path / "e.sqlite")
+    out = run(EmpathyRun(direction="down", model="spd", seed=1, frames_dir=tmp_path / "frames"),
+              db=db)
+    s = out.summary
+    assert s["observer_stop_s"] is not None and s["mediator_resisted_s"] is not None
+    assert s["mediator_faulty_entry_s"] is None or s["observer_stop_s"] < s["mediator_faulty_entry_s"]
+    assert s["projection_rms_rad"] < 0.02 and s["projection_max_rad"] < 0.05
+    assert s["wrong_region_frames"] == 0
+    assert all(r.get("exteroceptive") for r in out.observer)
+    assert list((tmp_path / "frames").glob("frame-*.png"))
+    assert math.isclose(db.calibration("observer-camera")["rms_rad"], out.calibration["rms_rad"])
