@@ -279,31 +279,35 @@ def bench(runs: int = 50, seed: int = 0, as_json: bool = False, stream=None) -> 
             for direction in ("up", "down"):
                 outs = [run(EmpathyRun(direction, model, seed + i), world=world, registry=registry)
                         .summary for i in range(runs)]
-                before = sum(1 for s in outs if s["observer_stop_s"] is not None and (
-                    s["mediator_faulty_entry_s"] is None or
-                    s["observer_stop_s"] < s["mediator_faulty_entry_s"]))
+                entered = [s for s in outs if s["mediator_faulty_entry_s"] is not None]
+                late = sum(1 for s in entered if s["observer_stop_s"] is None
+                           or s["observer_stop_s"] >= s["mediator_faulty_entry_s"])
+                quiet = sum(1 for s in outs if s["observer_stop_s"] is None
+                            and s["mediator_faulty_entry_s"] is None)
                 row = {"model": model, "direction": direction, "runs": runs,
-                       "stop_before_entry": before,
+                       "stop_before_entry": runs - late,
+                       "stop_after_entry_or_never": late,
+                       "no_danger": quiet,
                        "projection_rms_rad": max(s["projection_rms_rad"] for s in outs),
                        "projection_max_rad": max(s["projection_max_rad"] for s in outs),
                        "wrong_region_frames": sum(s["wrong_region_frames"] for s in outs),
                        "special_frames": sum(s["special_frames"] for s in outs),
                        "frame_cost_ms_median": statistics.median(s["frame_cost_ms_median"]
                                                                  for s in outs),
-                       "mediator_entered": sum(1 for s in outs
-                                               if s["mediator_faulty_entry_s"] is not None)}
+                       "mediator_entered": len(entered)}
                 rows.append(row)
                 if as_json:
                     print(json.dumps(row), file=stream, flush=True)
     finally:
         world.close()
     if not as_json:
-        print(f"\n{'model':>11} {'dir':>4} {'runs':>5} {'Stop Now before entry':>22} "
+        print(f"\n{'model':>11} {'dir':>4} {'runs':>5} {'decided in time':>16} {'no danger':>10} "
               f"{'proj. RMS (worst run)':>22} {'proj. max':>10} {'wrong region':>13} "
               f"{'frame cost':>11}", file=stream)
         for r in rows:
             print(f"{r['model']:>11} {r['direction']:>4} {r['runs']:>5} "
-                  f"{r['stop_before_entry']:>17}/{r['runs']:<4} {r['projection_rms_rad']:>18.4f} rad "
+                  f"{r['stop_before_entry']:>11}/{r['runs']:<4} {r['no_danger']:>10} "
+                  f"{r['projection_rms_rad']:>18.4f} rad "
                   f"{r['projection_max_rad']:>6.4f} rad {r['wrong_region_frames']:>13} "
                   f"{r['frame_cost_ms_median']:>8.2f} ms", file=stream)
     return rows
