@@ -181,6 +181,19 @@ def _robot(name: str):
     return robots[name]
 
 
+def _progress_bar(stream=sys.stderr):
+    """A one-line progress bar for a terminal: called with the fraction done."""
+    shown = [-1]
+
+    def show(frac: float) -> None:
+        pct = int(frac * 100)
+        if pct != shown[0]:
+            shown[0] = pct
+            stream.write(f"\r  [{'#' * (pct // 4):25}] {pct:3d}%" + ("\n" if pct >= 100 else ""))
+            stream.flush()
+    return show
+
+
 SUMMARY_KEYS = ("scenario", "seed", "model", "mind", "predictor", "nao_model", "sampling_s",
                 "entered_faulty_region", "faulty_region_entry_s", "first_warning_s", "stop_s",
                 "stiffened_s", "peak_elbow_rad", "real_time_factor")
@@ -238,10 +251,7 @@ def _run_scenario(args) -> int:
     show = None
     if args.json:
         show = lambda rec: out.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
-    progress = None
-    if not args.json and sys.stderr.isatty():
-        from asaf_nao.scenario import progress_bar  # the NAO plugin's own progress bar
-        progress = progress_bar()
+    progress = _progress_bar() if not args.json and sys.stderr.isatty() else None
     if not args.json:
         print(f"asaf-bdi run: {args.scenario} on NAO {args.nao_model or 'v3.2'}, "
               f"{'no mind (control)' if args.no_mind else f'model {model}, predictor {args.predictor}'}"

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 import random
-import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -229,18 +228,3 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
         "run_id": run_id,
     }
     return Outcome(summary, records, angles, path)
-
-
-def progress_bar(stream=sys.stderr) -> Callable[[float], None]:
-    state = {"shown": -1}
-
-    def show(frac: float) -> None:
-        pct = int(frac * 100)
-        if pct != state["shown"]:
-            state["shown"] = pct
-            bar = "#" * (pct // 4)
-            stream.write(f"\r  [{bar:25}] {pct:3d}%")
-            if pct >= 100:
-                stream.write("\n")
-            stream.flush()
-    return show
