@@ -181,3 +181,15 @@ def test_a_new_pain_response_in_a_plan_file_alone(tmp_path, capsys):
     assert fired[0]["pain"] == [{"class": "SMP", "code": "3.2", "level": "moderate"}]
     assert [a["name"] for a in fired[0]["actions"]] == ["mind.alert", "body.set_stiffness"]
     assert fired[0]["actions"][1]["args"] == ["RArm", 0.0]
+
+
+def test_a_version_1_database_is_migrated(tmp_path):
+    from asaf_bdi.database import MIGRATIONS
+    path = tmp_path / "old.sqlite"
+    con = sqlite3.connect(path)
+    con.executescript("BEGIN;" + MIGRATIONS[1] + "PRAGMA user_version = 1; COMMIT;")
+    con.close()
+    db = Database(path)
+    assert db.version == SCHEMA_VERSION >= 2
+    db.store_calibration("camera", {"rms_rad": 0.001})
+    assert db.calibration("camera") == {"rms_rad": 0.001}
