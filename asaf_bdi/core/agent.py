@@ -12,7 +12,7 @@ from ..lang.diagnostics import PlanError
 from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
-from .cycle import (applicable_plans, clear_finished, execute, match_events, perceive,
+from .cycle import (STEPS, applicable_plans, clear_finished, execute, match_events, perceive,
                     process_feedback, revise_beliefs, select_intention, select_pair)
 from .intentions import Executor, GoalFailure, Intention
 from .values import show_literal, to_json
@@ -67,6 +67,7 @@ class Agent:
             self.pairs_on[kind][key] = pairs
         self._on_changed = self.pairs_on["~"]
         self._on_adopted = self.pairs_on["+!"]
+        self._on_added, self._on_removed = self.pairs_on["+"], self.pairs_on["-"]
         self.percept_keys = {sig: spec.key for sig, spec in registry.percepts.items()}
         for (pname, arity), spec in registry.percepts.items():
             if spec.key:
@@ -81,8 +82,8 @@ class Agent:
         self.executor = Executor(self)
         self.cycle_no = 0
         self.time = 0.0
-        self.trace = trace
-        self.trace_beliefs = trace_beliefs
+        self._trace = None
+        self._trace_beliefs = trace_beliefs
         self.unhandled_failures: list[dict] = []
         self.outputs: list[dict] = []
         self.on_output: Optional[Callable[[dict], None]] = None
@@ -99,22 +100,23 @@ class Agent:
         self.beliefs.on_change = self._belief_changed
         self.beliefs.watch_add = set(self.pairs_on["+"])
         self.beliefs.watch_remove = set(self.pairs_on["-"])
-        self.beliefs.watch_all = trace is not None
         for start in registry.starters:
             start(self)
         for key, args in compiled.initial:
             self.beliefs.add(key, args, 0.0)
-        self.beliefs.watch_all = False
+        self.trace = trace
 
     # ---- what sensors, other agents and the ASAF call
     def push_percept(self, name: str, args, state: str = CURRENT, time: Optional[float] = None):
-        args = tuple(args)
-        key_args = self.percept_keys.get((name, len(args)))
+        if type(args) is not tuple:
+            args = tuple(args)
+        n = len(args)
+        key_args = self.percept_keys.get((name, n))
         if key_args is None:
-            raise ValueError(f"percept {name}/{len(args)} is not declared by any plugin")
-        if state not in STATES:
+            raise ValueError(f"percept {name}/{n} is not declared by any plugin")
+        if state is not CURRENT and state not in STATES:
             raise ValueError(f"unknown belief state {state!r}")
-        self.inbox.append(("percept", (state, name, len(args)), args, time, key_args))
+        self.inbox.append(("percept", (state, name, n), args, time, key_args))
 
     def tell(self, sender: str, name: str, args=()) -> None:
         """A message from another agent: raises ``message name(args) from sender``."""
@@ -153,37 +155,59 @@ class Agent:
     def idle(self) -> bool:
         return not (self.inbox or self.events or self.egpq or self.runnable or self.feedback)
 
+    @property
+    def trace(self):
+        return self._trace
+
+    @trace.setter
+    def trace(self, sink) -> None:
+        self._trace = sink
+        self.beliefs.watch_all = sink is not None and self.trace_beliefs
+
+    @property
+    def trace_beliefs(self) -> bool:
+        return self._trace_beliefs
+
+    @trace_beliefs.setter
+    def trace_beliefs(self, on: bool) -> None:
+        self._trace_beliefs = on
+        self.beliefs.watch_all = self._trace is not None and on
+
     def cycle(self) -> Optional[dict]:
         """One reasoning cycle: the steps of ``cycle.STEPS`` in order. A step with
         nothing to work on is skipped (no percepts, no feedback, no events, ...)."""
+        if self._trace is not None:
+            return self._traced_cycle()
         self.cycle_no += 1
-        rec = None
-        tracing = self.trace is not None
-        self.beliefs.watch_all = tracing and self.trace_beliefs
-        if tracing:
-            rec = {"schema": TRACE_SCHEMA, "agent": self.name, "cycle": self.cycle_no,
-                   "time": self.time, "percepts": [], "belief_changes": [], "events": [],
-                   "adopted": [], "selected": [], "steps": [], "actions": [], "failures": [],
-                   "finished": []}
-            self._rec = rec if self.trace_beliefs else None
         if self.inbox:
-            perceive(self, rec)
-            revise_beliefs(self, rec)
+            perceive(self, None)
+            revise_beliefs(self, None)
         if self.feedback:
-            process_feedback(self, rec)
+            process_feedback(self, None)
         if self.events:
-            match_events(self, rec)
+            match_events(self, None)
         if self.egpq:
-            select_pair(self, rec)
-            applicable_plans(self, rec)
+            select_pair(self, None)
+            applicable_plans(self, None)
         if self.runnable:
-            select_intention(self, rec)
-            execute(self, rec)
-            clear_finished(self, rec)
-        if tracing:
-            self._rec = None
-            rec["time"] = self.time
-            self.trace(rec)
+            select_intention(self, None)
+            execute(self, None)
+            clear_finished(self, None)
+        return None
+
+    def _traced_cycle(self) -> dict:
+        """The same steps, recording what each does into the cycle's trace record."""
+        self.cycle_no += 1
+        rec = {"schema": TRACE_SCHEMA, "agent": self.name, "cycle": self.cycle_no,
+               "time": self.time, "percepts": [], "belief_changes": [], "events": [],
+               "adopted": [], "selected": [], "steps": [], "actions": [], "failures": [],
+               "finished": []}
+        self._rec = rec if self._trace_beliefs else None
+        for step in STEPS:
+            step(self, rec)
+        self._rec = None
+        rec["time"] = self.time
+        self._trace(rec)
         return rec
 
     def run_until_idle(self, max_cycles: int = 10_000) -> int:
@@ -221,7 +245,7 @@ class Agent:
         rec = self._rec
         if rec is not None:
             rec["belief_changes"].append({"op": op, "belief": show_literal(key[0], key[1], args)})
-        if key in self.pairs_on[op]:
+        if key in (self._on_added if op == "+" else self._on_removed):
             self.events.append((op, key, args, None))
 
     def update_belief(self, op: str, key, spec, env) -> None:
