@@ -127,7 +127,7 @@ def test_impossible_readings_are_special_and_not_believed(model, values):
 def test_predictions_are_d_k_plus_j_step(values):
     # readings no faster than the motor: 0.52 s apart, steps under 8 * 0.52 rad
     _, records = feed("spd", values, with_agent=False)
-    first, direction = None, None
+    direction = None
     same = diff = 0
     for k, rec in enumerate(records):
         d_k = values[k]

@@ -25,7 +25,7 @@ from .values import FAST_TYPES, Atom, conforms, type_name
 
 UNBOUND = object()
 
-ALL, ANY = "all", "any"
+ALL = "all"  # a Block's mode; the other is "any"
 K_BLOCK, K_LET, K_UPDATE, K_ACTION, K_SUBGOAL, K_SUCCEED, K_FAIL, K_GUARD = range(8)
 DONE, FAILED = -1, -2  # jump targets past the end of a plan: it succeeded, it failed
 
@@ -753,7 +753,6 @@ def _goal_info(comp: Compiler, it: A.GoalDecl) -> GoalInfo:
             if p[0].isupper():
                 sc.slot(p)
                 sc.bound.add(p)
-        n = len(it.params)
         slots = [sc.slots.get(p) for p in it.params]
         cond = comp.condition(it.achieve, sc)
         size = len(sc.slots)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import heapq
 
-from .beliefs import CURRENT
 from .intentions import Intention
 from .values import show_literal
 

@@ -20,8 +20,6 @@ from ..resources import shipped
 from . import ast as A
 from .diagnostics import Diagnostic, SourceMap
 
-GRAMMAR_VERSION = 1
-
 TOP_KEYWORDS = ("include", "belief", "initial", "goal", "on", "plan", "param", "pain",
                 "faulty_region", "awareness_region")
 _RESYNC = re.compile(r"^(?:%s)\b" % "|".join(TOP_KEYWORDS), re.M)

@@ -116,7 +116,6 @@ class SensorSpec:
     plugin: str
     doc: str
     percepts: tuple[str, ...]
-    factory: Optional[Callable[..., Any]] = None
 
 
 @dataclass

@@ -25,7 +25,6 @@ def load_config() -> dict:
 class NaoPlugin:
     name = "nao"
     manifest_path = MANIFEST
-    scenarios = ("hand-push", "rest", "empathy")
 
     def __init__(self):
         self.sim = None  # the ArmSim the actions drive; set by the scenario

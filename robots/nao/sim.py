@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-import numpy as np
 import pybullet as p
 
 from .urdf import ARM, marker_offset, right_arm
@@ -90,7 +89,7 @@ class ArmSim:
             physicsClientId=self.client)
 
     # ---- stepping and reading
-    def step(self, force: Optional[np.ndarray] = None) -> None:
+    def step(self, force: Optional[tuple] = None) -> None:
         if force is not None:
             pos, _ = self.marker_state(velocity=False)
             p.applyExternalForce(self.body, self.hand, force, pos, p.WORLD_FRAME,
@@ -126,27 +125,6 @@ class ArmSim:
         t = (ax[1] * r[2] - ax[2] * r[1], ax[2] * r[0] - ax[0] * r[2], ax[0] * r[1] - ax[1] * r[0])
         n = math.sqrt(t[0] ** 2 + t[1] ** 2 + t[2] ** 2)
         return (t[0] / n, t[1] / n, t[2] / n)
-
-    def flex_direction(self, joint: str = "RElbowRoll") -> np.ndarray:
-        """The unit direction the hand moves in when ``joint`` turns positive."""
-        n = p.getNumJoints(self.body, physicsClientId=self.client)
-        states = p.getJointStates(self.body, range(n), physicsClientId=self.client)
-        movable = [i for i in range(n) if p.getJointInfo(self.body, i,
-                                                         physicsClientId=self.client)[2] != p.JOINT_FIXED]
-        q = [states[i][0] for i in movable]
-        zero = [0.0] * len(q)
-        com_frame = p.getLinkState(self.body, self.hand, physicsClientId=self.client)
-        local = self._marker_in_com_frame(com_frame)
-        lin, _ = p.calculateJacobian(self.body, self.hand, local, q, zero, zero,
-                                     physicsClientId=self.client)
-        col = np.array(lin)[:, movable.index(self.joint_index[joint])]
-        return col / np.linalg.norm(col)
-
-    def _marker_in_com_frame(self, st) -> list:
-        """calculateJacobian takes a point in the link's centre-of-mass frame."""
-        pos, _ = self.marker_state(velocity=False)
-        rot = np.array(p.getMatrixFromQuaternion(st[1])).reshape(3, 3)
-        return (rot.T @ (np.array(pos) - np.array(st[0]))).tolist()
 
     def close(self) -> None:
         if self.client is not None:
