@@ -173,3 +173,24 @@ def test_run_json_ends_with_the_summary(tmp_path, capsys):
 def test_run_no_mind_shows_the_elbow_entering(tmp_path, capsys):
     assert main(["run", "--no-mind", "--out", str(tmp_path)]) == 0
     assert "ENTERED the faulty region" in capsys.readouterr().out
+
+
+def test_say_prints_and_completes_when_spoken(sim, tmp_path, capsys):
+    import shutil
+
+    class Ctx:
+        agent = None
+
+    plugin.attach(sim, speech_dir=tmp_path)
+    try:
+        sim.reset(CFG["initial_pose"], CFG["collaborative_stiffness"])
+        h = plugin.say(Ctx, "Stop now")
+        assert "NAO says: Stop now" in capsys.readouterr().out
+        plugin.tick(sim.time + 0.1)
+        assert not h.done  # eight characters take longer than 0.1 s to say
+        plugin.tick(sim.time + 1.0)
+        assert h.done and plugin.said[-1][1] == "Stop now"
+        if shutil.which("espeak-ng"):
+            assert list(tmp_path.glob("say-*.wav"))
+    finally:
+        plugin.attach(None)
