@@ -120,3 +120,20 @@ def test_an_empathy_run_end_to_end(tmp_path):
     assert all(r.get("exteroceptive") for r in out.observer)
     assert list((tmp_path / "frames").glob("frame-*.png"))
     assert math.isclose(db.calibration("observer-camera")["rms_rad"], out.calibration["rms_rad"])
+
+
+def test_run_empathy_json_ends_with_its_summary(tmp_path, capsys):
+    import json
+    from asaf_bdi.cli import main
+    code = main(["run", "--scenario", "empathy", "--direction", "down", "--seed", "2", "--json",
+                 "--out", str(tmp_path), "--no-db"])
+    lines = capsys.readouterr().out.splitlines()
+    assert code == 0
+    summary = json.loads(lines[-1])
+    for key in ("direction", "model", "seed", "projection_rms_rad", "projection_max_rad",
+                "wrong_region_frames", "observer_stop_s", "mediator_faulty_entry_s",
+                "frame_cost_ms_median"):
+        assert key in summary
+    records = [json.loads(line) for line in lines[:-1]]
+    assert records and all(r["exteroceptive"] for r in records)
+    assert list((tmp_path / "empathy-down-spd-seed2" / "frames").glob("*.png"))
