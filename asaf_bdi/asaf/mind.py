@@ -170,13 +170,6 @@ class RobotMind:
         rec["stop_now"] = any(o.get("level") == STOP_LEVEL for o in said)
         rec["mind_state"] = ("constrained" if agent.believes("mind_state", (Atom("constrained"),))
                              else "unconstrained")
-        rec["cdv"] = _only(agent, "cdv")
-        rec["region"] = _only(agent, "attention")
+        rec["cdv"] = agent.value_of("cdv")
+        rec["region"] = agent.value_of("attention")
         return rec
-
-
-def _only(agent, name: str):
-    group = agent.beliefs.group(("current", name, 1))
-    for args in group:
-        return args[0]
-    return None

@@ -111,7 +111,8 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
                                      model=model, predictor=predictor,
                                      joint=source.readings[0].joint if source.readings else None,
                                      plan=str(plan_path), seed=seed,
-                                     initial_cdv=_cdv(agent), exteroceptive=exteroceptive)
+                                     initial_cdv=agent.value_of("cdv"),
+                                     exteroceptive=exteroceptive)
     try:
         for r in source.readings:
             rec = mind.perceive(r.joint, r.seq, r.time, r.value)
@@ -137,9 +138,3 @@ def _sampling(readings) -> Optional[float]:
     """The recording's sampling period: the median interval between its readings."""
     gaps = sorted(b.time - a.time for a, b in zip(readings, readings[1:]) if b.time > a.time)
     return gaps[len(gaps) // 2] if gaps else None
-
-
-def _cdv(agent):
-    for args in agent.beliefs.group(("current", "cdv", 1)):
-        return args[0]
-    return None

@@ -144,9 +144,7 @@ class Agent:
         args = tuple(args)
         key = (state, name, len(args))
         if replace:
-            old = self.beliefs.replace(key, args, self.time, 0)
-            if old is not None and key in self._on_changed:
-                self.events.append(("~", key, args, None))
+            self._replace(key, args, 0)
         else:
             self.beliefs.add(key, args, self.time)
 
@@ -231,9 +229,7 @@ class Agent:
             if rec is not None:
                 rec["percepts"].append({"belief": show_literal(key[0], key[1], args),
                                         "time": self.time})
-            old = self.beliefs.replace(key, args, self.time, extra)
-            if old is not None and key in self._on_changed:
-                self.events.append(("~", key, args, None))
+            self._replace(key, args, extra)
             return
         if rec is not None:
             rec["percepts"].append({"belief": f"{kind} {show_literal(CURRENT, key[0], args)}",
@@ -256,10 +252,20 @@ class Agent:
             for args in spec(bb, env):
                 bb.remove(key, args)
         else:
-            args = spec(env)
-            old = bb.replace(key, args, self.time, 0)
-            if old is not None and key in self._on_changed:
-                self.events.append(("~", key, args, None))
+            self._replace(key, spec(env), 0)
+
+    def _replace(self, key, args: tuple, key_args: int) -> None:
+        """Replace the beliefs ``args`` supersedes (see BeliefBase.replace) and raise
+        ``~b`` when one was there before."""
+        if self.beliefs.replace(key, args, self.time, key_args) is not None \
+                and key in self._on_changed:
+            self.events.append(("~", key, args, None))
+
+    def value_of(self, name: str, state: str = CURRENT):
+        """The argument of the one-argument belief ``name`` (e.g. cdv, attention), or None."""
+        for args in self.beliefs.group((state, name, 1)):
+            return args[0]
+        return None
 
     def match(self, event, rec) -> None:
         pairs = self.pairs_on[event[0]].get(event[1])
