@@ -11,6 +11,7 @@ import subprocess
 from pathlib import Path
 from typing import Optional
 
+from asaf_bdi.asaf.special import SensorLimits
 from asaf_bdi.plugins.manifest import declare, load_manifest
 from asaf_bdi.plugins.registry import ActionError, ActionHandle
 
@@ -20,6 +21,13 @@ SPEECH_S_PER_CHAR = 0.07  # how long speaking takes, for the completion of nao.s
 
 def load_config() -> dict:
     return load_manifest(MANIFEST)["config"]
+
+
+def sensor_limits(cfg: dict, model: str, tolerance: float) -> dict:
+    """Joint -> what its sensor can report: the model's range (Table B.8), ``tolerance``
+    beyond it, and the motor's speed limit."""
+    return {j: SensorLimits(lo, hi, float(tolerance), cfg["joints"][j]["velocity"])
+            for j, (lo, hi) in cfg["models"][model]["limits"].items()}
 
 
 class NaoPlugin:

@@ -23,14 +23,13 @@ from typing import Optional
 from asaf_bdi.asaf.config import from_program
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import pain_region
-from asaf_bdi.asaf.special import SensorLimits
 from asaf_bdi.core.agent import Agent
 from asaf_bdi.plugins.agents import Society
 from asaf_bdi.plugins.discovery import build_registry
 from asaf_bdi.program import load
 from asaf_bdi.resources import shipped
 
-from . import load_config, plugin
+from . import load_config, plugin, sensor_limits
 from .perception import Camera, calibrate, draw_marker, find_marker
 from .sim import ArmSim, Human, JointSensor, PushProfile
 
@@ -114,8 +113,7 @@ def _agent(registry, plan: str, name: str, model: str, seed: int, cfg: dict, per
     agent = Agent(program, registry, seed=seed, name=name)
     society.join(agent)
     config = from_program(agent.program, model)
-    lo, hi = cfg["models"]["v3.2"]["limits"][JOINT]
-    config.limits = {JOINT: SensorLimits(lo, hi, 0.05, cfg["joints"][JOINT]["velocity"])}
+    config.limits = sensor_limits(cfg, "v3.2", cfg["empathy"]["projection_tolerance"])
     return agent, RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive,
                             sampling_s=period)
 

@@ -95,6 +95,7 @@ config:
     # sensor then shows no direction, and prediction starts upwards (+1, by the rules).
     similarity_sigmas: 5
     period_s: 0.52             # the thesis's sampling (Table 6.10); 0.01 is NAO's DCM cycle
+    range_tolerance: 0.02      # rad past the joint's range a reading may still be true
   physics:
     timestep_s: 0.005
     gravity: -9.81
@@ -161,3 +162,4 @@ config:
       release_s: 0.2
       reaction_s: 0.3                  # from hearing "Stop now" to letting go
     approach: {distance_m: 0.2, duration_s: 2.0}   # the Observer's walk towards the scene
+    projection_tolerance: 0.05         # rad past the shoulder's range a projection may be true

@@ -14,13 +14,12 @@ from typing import Callable, Optional
 from asaf_bdi.asaf.config import from_program
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
-from asaf_bdi.asaf.special import SensorLimits
 from asaf_bdi.core.agent import Agent
 from asaf_bdi.plugins.discovery import build_registry
 from asaf_bdi.program import load
 from asaf_bdi.resources import shipped
 
-from . import load_config, plugin
+from . import load_config, plugin, sensor_limits
 from .sim import ArmSim, Human, JointSensor, PushProfile
 
 SCENARIOS = ("hand-push", "rest")
@@ -94,9 +93,7 @@ def _mind(ctx: Context, ep: Episode, nao_model: str, period: float):
     config = from_program(agent.program, ep.model)
     # The robot's own faulty region and sensor limits replace the replay defaults.
     config.regions[JOINT] = _faulty_region(cfg, nao_model)
-    limits = cfg["models"][nao_model]["limits"]
-    config.limits = {j: SensorLimits(lo, hi, 0.02, cfg["joints"][j]["velocity"])
-                     for j, (lo, hi) in limits.items()}
+    config.limits = sensor_limits(cfg, nao_model, cfg["sensor"]["range_tolerance"])
     noise = float(ep.noise_std if ep.noise_std is not None else cfg["sensor"]["noise_std"])
     config.eps = max(config.eps, float(cfg["sensor"]["similarity_sigmas"]) * noise)
     return agent, RobotMind(agent, config, predictor=ep.predictor, sampling_s=period), str(plan)
