@@ -23,6 +23,7 @@ from .config import from_program
 from .mind import RobotMind
 
 PLANS = {"spd": "spd.plan", "pain_matrix": "pain_matrix.plan"}
+DEFAULT_JOINT = "RElbowRoll"  # a CSV that names no joint: the thesis's non-empathy trials' joint
 
 
 class ReplayInputError(Exception):
@@ -66,12 +67,9 @@ def resolve(ref: str, joint: Optional[str], db=None) -> Source:
     path = Path(ref)
     if path.suffix.lower() == ".csv" or path.exists():
         try:
-            readings = replay_sensor.load_readings(path, joint=joint)
+            readings = replay_sensor.load_readings(path, joint=joint, default_joint=DEFAULT_JOINT)
         except replay_sensor.ReplayError as err:
             raise ReplayInputError(str(err)) from None
-        if not joint and readings and readings[0].joint == "joint":
-            readings = [replay_sensor.Reading(r.seq, r.time, r.value, "RElbowRoll", r.line)
-                        for r in readings]
         return Source(str(path), readings)
     if db is not None:
         trial = db.trial(ref)

@@ -67,7 +67,10 @@ def readings_from_rows(rows, joint: str) -> list[Reading]:
     return out
 
 
-def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None) -> list[Reading]:
+def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None,
+                  default_joint: str = "joint") -> list[Reading]:
+    """Readings of a CSV. The joint is ``joint``, else the row's joint column, else
+    ``default_joint``."""
     path = Path(path)
     try:
         handle = path.open(newline="", encoding="utf-8")
@@ -125,7 +128,7 @@ def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None
             t = nominal_time(seq, anchor)
         v_text = row[col["value_rad"]].strip()
         value = _number(v_text, "value_rad", where) if v_text else math.nan
-        name = joint or (row[col["joint"]].strip() if "joint" in col else "") or "joint"
+        name = joint or (row[col["joint"]].strip() if "joint" in col else "") or default_joint
         out.append(Reading(seq, t, value, name, lineno))
         last_seq, last_time = seq, t
     return out
