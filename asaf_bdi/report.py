@@ -85,8 +85,9 @@ def _window(beliefs, preds, pain, recs, actions):
                    f"pain or action are left out.")
 
 
-def tables(db, run: dict) -> list[Table]:
-    beliefs, preds, pain, recs, goals, actions = _gather(db, run["id"])
+def tables(db, run: dict, data=None) -> list[Table]:
+    """``data``: what _gather read, when the caller has it already."""
+    beliefs, preds, pain, recs, goals, actions = data or _gather(db, run["id"])
     beliefs, omitted = _window(beliefs, preds, pain, recs, actions)
     shown = {b["seq"] for b in beliefs}
     preds = {k: v for k, v in preds.items() if k in shown}
@@ -148,12 +149,12 @@ def tables(db, run: dict) -> list[Table]:
     return [t1, t2, t3, t4]
 
 
-def plot(db, run: dict, path: Path) -> Path:
+def plot(db, run: dict, path: Path, data=None) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    beliefs, preds, pain, recs, _, actions = _gather(db, run["id"])
+    beliefs, preds, pain, recs, _, actions = data or _gather(db, run["id"])
     shown, _ = _window(beliefs, preds, pain, recs, actions)
     keep = {b["seq"] for b in shown}
     preds = {k: v for k, v in preds.items() if k in keep}
@@ -188,12 +189,13 @@ def plot(db, run: dict, path: Path) -> Path:
 
 def write_report(db, run: dict, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    ts = tables(db, run)
+    data = _gather(db, run["id"])  # read once for the tables and the plot
+    ts = tables(db, run, data)
     title = f"Run {run['id']}: {run['source']}"
     meta = (f"model {run['model']}, predictor {run['predictor']}, plan {run['plan']}, seed "
             f"{run['seed']}, initial CDV {run['initial_cdv']}, status {run['status']}"
             + (f", Stop Now at seq {run['stop_seq']}" if run["stop_seq"] else ""))
-    png = plot(db, run, out / "joint_predictions.png")
+    png = plot(db, run, out / "joint_predictions.png", data)
     md = out / "report.md"
     md.write_text(f"# {title}\n\n{meta}\n\n![joint data and predictions]({png.name})\n\n"
                   + "\n".join(t.markdown() for t in ts))
