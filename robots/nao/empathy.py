@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
+import pybullet as p
+
 from asaf_bdi.asaf.config import from_program
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import pain_region
@@ -77,7 +79,6 @@ class World:
         pose[JOINT] = pitch
         self.mediator.reset(pose, self.emp["mediator_stiffness"])
         self.observer.reset(self.cfg["initial_pose"], self.cfg["collaborative_stiffness"])
-        import pybullet as p
         p.resetBasePositionAndOrientation(
             self.observer.body, self.observer.base,
             p.getQuaternionFromEuler((0, 0, float(self.emp["observer_yaw"]))),
@@ -199,12 +200,11 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
                 mediator_recs.append(mrec)
                 if any(a["name"] == "body.set_stiffness" for a in mrec["actions"]) and told_s is None:
                     told_s = mrec["time"]
-                if looking or projected is not None:
-                    if projected is not None:
-                        errors.append(projected - own)
-                        region = obs_mind.config.region(JOINT)
-                        if pain_region(projected, region) != pain_region(own, region):
-                            wrong_region += 1
+                if projected is not None:  # how well the Observer sees the Mediator's arm
+                    errors.append(projected - own)
+                    region = obs_mind.config.region(JOINT)
+                    if pain_region(projected, region) != pain_region(own, region):
+                        wrong_region += 1
             for agent in (obs_agent, med_agent):
                 if agent.feedback or agent.inbox:
                     agent.run_until_idle()
