@@ -94,6 +94,28 @@ def test_pain_matrix_elbow_example():
     assert pain_matrix.consciousness_modifier(2.2, 2.2, PM_ELBOW, -2.2) == "critical"
 
 
+def test_the_predicted_advance_booster():
+    bo = pain_matrix.Booster("predicted_advance")
+    # the first prediction expects the magnitude to grow by 0.2: that is what it injects
+    assert bo("current", -1.2, [-1.4, -1.6]) == pytest.approx(0.2)
+    assert bo("prediction", -1.2, [-1.4]) == 0.0  # a prediction is never boosted
+    assert bo("current", -1.2, [-1.0]) == 0.0  # moving away: nothing
+    assert bo("current", 0.3, []) == 0.0  # before prediction starts
+    # boosted, current data still below low acts once the advance carries sigdist past
+    # medium after a warning; the constant Booster waits for the data to get there
+    preds = [-1.6, -1.8, -2.0, -2.2]
+    early = pain_matrix.assess(-1.35, preds, PM_ELBOW, PAINS, bo, previously_warned=True)
+    assert early.boost == pytest.approx(0.25)
+    assert early.painorg == pytest.approx(1.6) and early.sigdist == pytest.approx(1.85)
+    assert (early.cm, early.acts, early.warning) == ("standard", True, "next_pain")
+    late = pain_matrix.assess(-1.35, preds, PM_ELBOW, PAINS, 0.000787, previously_warned=True)
+    assert late.cm is None and not late.acts and late.warning == "future_pain"
+    # no earlier warning: the boosted detection too is taken as possibly noisy
+    assert not pain_matrix.assess(-1.35, preds, PM_ELBOW, PAINS, bo, False).acts
+    with pytest.raises(ValueError, match="predicted_advance"):
+        pain_matrix.Booster("guess")
+
+
 def test_special_readings_and_diagnosis():
     lim = SensorLimits(0.0, 1.5621, 0.1, 8.0)
     assert why_special(math.nan, 1, 0.5, 0.5, lim) == "not a finite number"

@@ -144,3 +144,30 @@ def test_predictions_are_d_k_plus_j_step(values):
             continue
         step = direction * abs(d_k - values[k - 1])
         assert [p["value"] for p in rec["predictions"]] == [d_k + j * step for j in (1, 2, 3, 4)]
+
+
+# (7) the Pain Matrix's Booster: it acts only on current data in CM after a warning, its
+# predicted advance never delays a decision, and it never decides with both the reading
+# and the first prediction outside the faulty region ------------------------------------
+
+PM_REGION = FaultyRegion("RShoulderPitch", Thresholds(1.385669, 1.585669, 2.085669),
+                         Thresholds(1.38313, 1.58313, 2.08313))
+PM_PAINS = mind_for("pain_matrix").config.pains
+
+
+@SETTINGS
+@given(finite, st.lists(finite, min_size=1, max_size=4), st.booleans(), st.floats(0, 0.01))
+def test_the_booster_never_delays_and_never_acts_outside_the_region(current, preds, warned,
+                                                                     constant):
+    from asaf_bdi.asaf import pain_matrix
+    fixed = pain_matrix.assess(current, preds, PM_REGION, PM_PAINS, constant, warned)
+    ahead = pain_matrix.assess(current, preds, PM_REGION, PM_PAINS,
+                               pain_matrix.Booster("predicted_advance"), warned)
+    for r in (fixed, ahead):
+        assert not r.acts or (r.cm is not None and warned)
+    assert ahead.painorg >= abs(current) and ahead.boost >= 0
+    if fixed.acts and constant <= ahead.boost:
+        assert ahead.acts
+    if ahead.acts:
+        low = PM_REGION.side(current).low
+        assert abs(current) > low or abs(preds[0]) > low

@@ -13,6 +13,7 @@ import yaml
 from ..core.values import Atom
 from ..resources import shipped
 from .consciousness import AwarenessRegion, ConsciousnessDirection
+from .pain_matrix import Booster
 from .regions import FaultyRegion, PainDictionary, PainKind, Thresholds
 from .special import SensorLimits
 
@@ -31,7 +32,7 @@ class AsafConfig:
     prediction_period_s: float
     eps: float
     smp_persistent: int
-    booster: float
+    booster: Booster
     extero: tuple
     regions: dict  # joint -> FaultyRegion
     pains: PainDictionary
@@ -56,6 +57,22 @@ def _param(params: dict, name: str, kind, default=None):
     if kind is float and not isinstance(value, (int, float)):
         raise ConfigError(f"param {name} must be a number, not {value!r}")
     return kind(value)
+
+
+def parse_booster(value) -> Booster:
+    """The Pain Matrix Booster from ``param booster`` or a command line: a number (a
+    constant) or ``predicted_advance``."""
+    name = value.name if isinstance(value, Atom) else value
+    if isinstance(name, str):
+        if name == "predicted_advance":
+            return Booster("predicted_advance")
+        try:
+            return Booster("constant", float(name))
+        except ValueError:
+            pass
+    elif isinstance(name, (int, float)) and not isinstance(name, bool):
+        return Booster("constant", float(name))
+    raise ConfigError(f"the booster must be a number or predicted_advance, not {name!r}")
 
 
 def load_limits(path: Optional[Path] = None) -> dict:
@@ -101,7 +118,7 @@ def from_program(program, model: Optional[str] = None, limits: Optional[dict] = 
         prediction_period_s=_param(params, "prediction_period_s", float, 0.52),
         eps=_param(params, "similarity_epsilon", float, 0),
         smp_persistent=_param(params, "smp_persistent", int, 3),
-        booster=_param(params, "booster", float, 0) if model == "pain_matrix" else 0.0,
+        booster=parse_booster(params.get("booster", 0)) if model == "pain_matrix" else Booster(),
         extero=(_param(params, "booster_exteroceptive", float, 0),
                 _param(params, "signal_exteroceptive", float, 0)),
         regions=regions, pains=pains, awareness=awareness,

@@ -6,7 +6,8 @@ perceive -> special check -> belief (current or special) -> pattern data acquisi
 prediction -> pain activation (SPD or Pain Matrix) -> the model's warning and pain
 events into the agent -> the agent's cycles (event-goal pairs, plans, AND/OR intentions)
 -> primitive actions. :meth:`RobotMind.perceive` returns one record per reading (the
-keys of ``asaf-bdi replay --json``, documented in schema/reading.schema.json).
+keys of ``asaf-bdi replay --json``, documented as
+``reading`` in schema/trace.schema.json).
 """
 
 from __future__ import annotations
@@ -125,6 +126,7 @@ class RobotMind:
             st.previously_warned = res.warned
             rec.update(warning=res.warning, pain=list(res.pain))
             rec["pain_matrix"] = {"painorg": res.painorg, "sigdist": res.sigdist,
+                                  "booster": res.boost,
                                   "consciousness_modifier": res.cm, "response": res.response}
             for p, d in zip(rec["predictions"], res.danger):
                 p["danger"] = d

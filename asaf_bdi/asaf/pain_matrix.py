@@ -15,6 +15,14 @@ high "medium" (Future Pain); in this model they never drive an action (Sec. 7.1.
 The Matrix acts (Constrained, Next Pain, attention to region 1, Arm Resist) when CM is
 active on current data and the previous reading's predictions had already warned; a
 first detection with no warning before it is treated as possibly noisy (Sec. 6.3.2).
+
+The Booster is a configured function (Sec. 8: "a configured parameter or function"):
+``constant`` is the thesis's fixed value; ``predicted_advance`` is what Sec. 3.4.2
+describes ("when joint motions approach the faulty joint regions, the awareness framework
+detects and predicts the incoming information; the Booster is set to activate and modify
+the accumulated information"): it injects the growth in magnitude the mind's own first
+prediction expects over the next prediction period, and nothing when the joint rests or
+moves away. Predictions still only warn; the Booster changes how early current data count.
 """
 
 from __future__ import annotations
@@ -30,9 +38,31 @@ _CM_LEVEL = {"standard": "moderate", "critical": "severe"}
 _RESPONSE = {"moderate": "medium", "severe": "high"}
 
 
-def booster(belief_state: str, boost: float) -> float:
-    """Bo: adds to current data only; a prediction is not boosted (Sec. 8)."""
-    return boost if belief_state == "current" else 0.0
+BOOSTERS = ("constant", "predicted_advance")
+
+
+@dataclass(frozen=True)
+class Booster:
+    """Bo: what the Robot Mind injects into the Pain Originator with current data."""
+
+    kind: str = "constant"
+    value: float = 0.0  # the constant's value
+
+    def __post_init__(self):
+        if self.kind not in BOOSTERS:
+            raise ValueError(f"unknown Booster {self.kind!r}; use a number or predicted_advance")
+
+    def __call__(self, belief_state: str, current: float, predictions) -> float:
+        if belief_state != "current":  # a prediction is not boosted (Sec. 8)
+            return 0.0
+        if self.kind == "constant":
+            return self.value
+        if not predictions:
+            return 0.0
+        return max(0.0, abs(predictions[0]) - abs(current))
+
+    def describe(self) -> str:
+        return f"{self.value:g}" if self.kind == "constant" else self.kind
 
 
 def pain_originator(prio: float, boost: float, extero: float = 0.0) -> float:
@@ -63,6 +93,7 @@ def response_modifier(level: str) -> str:
 class PainMatrixResult:
     painorg: float
     sigdist: float
+    boost: float
     cm: Optional[str]
     danger: tuple  # per prediction: none | low | medium
     pain: tuple
@@ -76,8 +107,11 @@ class PainMatrixResult:
 
 
 def assess(current: float, predictions, region: FaultyRegion, pains: PainDictionary,
-           boost: float, previously_warned: bool, extero: tuple = (0.0, 0.0)) -> PainMatrixResult:
-    b = booster("current", boost)
+           boost, previously_warned: bool, extero: tuple = (0.0, 0.0)) -> PainMatrixResult:
+    """``boost`` is a :class:`Booster`, or a number for a constant one."""
+    if not isinstance(boost, Booster):
+        boost = Booster("constant", float(boost))
+    b = boost("current", current, predictions)
     painorg = pain_originator(current, b, extero[0])
     sigdist = signal_distributor(painorg, b, extero[1])
     cm = consciousness_modifier(painorg, sigdist, region, current)
@@ -93,4 +127,4 @@ def assess(current: float, predictions, region: FaultyRegion, pains: PainDiction
     acts = cm is not None and previously_warned
     warning = "next_pain" if acts else ("future_pain" if any(d != "none" for d in danger)
                                         else "none")
-    return PainMatrixResult(painorg, sigdist, cm, danger, tuple(pain), warning, acts, response)
+    return PainMatrixResult(painorg, sigdist, b, cm, danger, tuple(pain), warning, acts, response)
