@@ -75,6 +75,29 @@ def test_asaf_declarations_are_checked(probe):
         assert needle in msgs, needle
 
 
+def test_asaf_parameters_are_checked_where_they_are_written(probe):
+    diags = diagnostics("""
+        param model = pm;
+        param booster = maybe;
+        param pattern_constant = 2.5;
+        param prediction_period_s = 0;
+        param similarity_epsilon = "none";
+        param my_own = anything;
+    """, probe)
+    assert errors(diags) == [
+        (2, 23, "param model must be spd or pain_matrix"),
+        (3, 25, "param booster must be a number or predicted_advance"),
+        (4, 34, "param pattern_constant must be a whole number >= 1"),
+        (5, 37, "param prediction_period_s must be a number > 0"),
+        (6, 36, "param similarity_epsilon must be a number")]
+    ok = diagnostics("""
+        param model = pain_matrix;
+        param booster = predicted_advance;
+        param signal_exteroceptive = -0.001;
+    """, probe)
+    assert errors(ok) == []
+
+
 def test_include_resolves_confines_and_detects_cycles(tmp_path, probe):
     (tmp_path / "sub").mkdir()
     (tmp_path / "main.plan").write_text('include "sub/common.plan";\ngoal g;\n'

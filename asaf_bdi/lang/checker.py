@@ -11,6 +11,35 @@ PAIN_CLASSES = ("PP", "IP", "SMP")  # Criterion 2, Table 3.1
 PAIN_LEVELS = ("none", "slight", "moderate", "severe")  # Criterion 3
 REGION_SIDES = ("positive", "negative", "both")
 
+# The parameters the ASAF reads (asaf_bdi/asaf/config.py), and what each must be.
+WHOLE, POSITIVE, NUMBER = "a whole number >= 1", "a number > 0", "a number"
+ASAF_PARAMS = {
+    "model": ("spd", "pain_matrix"),
+    "pattern_constant": WHOLE, "prediction_horizon": WHOLE, "smp_persistent": WHOLE,
+    "prediction_period_s": POSITIVE,
+    "similarity_epsilon": NUMBER, "booster_exteroceptive": NUMBER,
+    "signal_exteroceptive": NUMBER,
+    "booster": (NUMBER, "predicted_advance"),
+}
+
+
+def _param_problem(it) -> str:
+    """What is wrong with a known ASAF parameter's value ("" when nothing)."""
+    want = ASAF_PARAMS[it.name]
+    value = _num(it.value)
+    atom = it.value.name if isinstance(it.value, A.Lit) and it.value.args is None else None
+    if isinstance(want, tuple):
+        if atom in want or (NUMBER in want and value is not None):
+            return ""
+        return " or ".join(want)
+    if value is None:
+        return want
+    if want == WHOLE and (not isinstance(value, int) or value < 1):
+        return want
+    if want == POSITIVE and value <= 0:
+        return want
+    return ""
+
 
 def _subgoals(body):
     for n in body:
@@ -67,6 +96,11 @@ def check_items(items, sources: SourceMap) -> list[Diagnostic]:
             first_seen(goals, (it.name, len(it.params)), it, f"goal {it.name}/{len(it.params)}")
         elif isinstance(it, A.Param):
             first_seen(params, it.name, it, f"param {it.name}")
+            if it.name in ASAF_PARAMS:
+                want = _param_problem(it)
+                if want:
+                    report("error", f"param {it.name} must be {want}", it.value.pos or it.pos,
+                           "see docs/asaf.md, the ASAF's parameters")
         elif isinstance(it, A.Initial):
             if it.belief in initials:
                 report("warning", "this initial belief is given twice", it.pos,
