@@ -115,7 +115,7 @@ def cmd_actions(args) -> int:
 
 
 def cmd_run(args) -> int:
-    if args.sensor == "replay" or args.data:
+    if args.scenario != "empathy" and (args.sensor == "replay" or args.data):
         return _run_replay_sensor(args)
     return _run_scenario(args)
 
@@ -204,25 +204,45 @@ EMPATHY_KEYS = ("direction", "model", "seed", "setting", "projection_rms_rad",
                 "mediator_faulty_entry_s", "frame_cost_ms_median")
 
 
+# options of `asaf-bdi run` that only the single-arm scenarios (hand-push, rest) take
+NOT_FOR_EMPATHY = (("plan", "PLAN"), ("plan_file", "--plan"), ("period", "--period"),
+                   ("noise", "--noise"), ("nao_model", "--nao-model"), ("no_mind", "--no-mind"),
+                   ("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"),
+                   ("joint", "--joint"))
+
+
 def _run_empathy(args, nao) -> int:
+    from .asaf.config import ConfigError
+    given = [flag for attr, flag in NOT_FOR_EMPATHY if getattr(args, attr, None)]
+    if given:
+        raise UserError(f"{', '.join(given)} cannot be used with --scenario empathy (the "
+                        f"Observer and the Mediator run their shipped plans; see docs/empathy.md)")
     model = (args.model or "spd").replace("-", "_")
+    if args.booster is not None and model != "pain_matrix":
+        raise UserError("--booster is the Pain Matrix's; add --model pain-matrix")
     out_dir = Path(args.out) if args.out else Path("out")
     run_dir = out_dir / f"empathy-{args.direction}-{model}-seed{args.seed}"
+    options = {"direction": args.direction, "model": model, "seed": args.seed,
+               "setting": args.setting, "frames_dir": run_dir / "frames",
+               "booster": args.booster}
+    if args.predictor is not None:
+        options["predictor"] = args.predictor
     try:
-        outcome = nao.run_empathy(gui=args.gui, db=_database(args), direction=args.direction,
-                                  model=model, seed=args.seed, setting=args.setting,
-                                  frames_dir=run_dir / "frames")
-    except ValueError as err:
+        outcome = nao.run_empathy(gui=args.gui, db=_database(args), **options)
+    except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
     s = outcome.summary
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "summary.json").write_text(json.dumps(s, indent=2))
+    plot = nao.plot_empathy(outcome, run_dir / "shoulder.png")
     if args.json:
         for rec in outcome.observer:
             sys.stdout.write(json.dumps(reading_json(rec)) + "\n")
         sys.stdout.write(json.dumps({k: s[k] for k in EMPATHY_KEYS} | {
             "observer_first_warning_s": s["observer_first_warning_s"],
-            "mediator_resisted_s": s["mediator_resisted_s"], "report": str(run_dir)}) + "\n")
+            "mediator_resisted_s": s["mediator_resisted_s"],
+            "unattended_entry_s": s["unattended_entry_s"], "lead_s": s["lead_s"],
+            "booster": s["booster"], "report": str(run_dir)}) + "\n")
         return 0
     print(f"asaf-bdi run: empathy ({s['setting']}), the Mediator's arm moved {s['direction']}, "
           f"model {model}, seed {args.seed}")
@@ -232,11 +252,12 @@ def _run_empathy(args, nao) -> int:
     print(f"  the Observer warned at {fmt(s['observer_first_warning_s'])}, decided Stop Now at "
           f"{fmt(s['observer_stop_s'])}; the Mediator resisted at {fmt(s['mediator_resisted_s'])}")
     print(f"  the Mediator's shoulder entered its faulty region ({s['faulty_region_rad']:+.4f} rad): "
-          f"{fmt(s['mediator_faulty_entry_s'])}")
+          f"{fmt(s['mediator_faulty_entry_s'])}; with nobody responding it would have: "
+          f"{fmt(s['unattended_entry_s'])}")
     print(f"  projection against the Mediator's own sensor: RMS {s['projection_rms_rad']:.4f} rad, "
           f"max {s['projection_max_rad']:.4f} rad, {s['wrong_region_frames']} wrong-region frames, "
           f"{s['special_frames']} special; {s['frame_cost_ms_median']:.2f} ms per frame")
-    print(f"  frames with the detected marker: {run_dir / 'frames'}")
+    print(f"  frames with the detected marker: {run_dir / 'frames'}; plot: {plot}")
     return 0
 
 
@@ -248,13 +269,17 @@ def _run_scenario(args) -> int:
     db = None if args.no_mind else _database(args)
     out = sys.stdout
     model = (args.model or "spd").replace("-", "_")
+    if args.booster is not None:
+        raise UserError("--booster belongs to --scenario empathy (a hand-push plan sets its "
+                        "Booster with `param booster`)")
+    predictor = args.predictor or "asaf"
     show = None
     if args.json:
         show = lambda rec: out.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
     progress = _progress_bar() if not args.json and sys.stderr.isatty() else None
     if not args.json:
         print(f"asaf-bdi run: {args.scenario} on NAO {args.nao_model or 'v3.2'}, "
-              f"{'no mind (control)' if args.no_mind else f'model {model}, predictor {args.predictor}'}"
+              f"{'no mind (control)' if args.no_mind else f'model {model}, predictor {predictor}'}"
               f", seed {args.seed}, sampling {args.period if args.period else 0.52:g} s")
     out_dir = Path(args.out) if args.out else Path("out")
     try:
@@ -262,7 +287,7 @@ def _run_scenario(args) -> int:
             gui=args.gui, db=db, on_record=show, on_progress=progress,
             speech_dir=out_dir / "speech", scenario=args.scenario, seed=args.seed,
             mind=not args.no_mind, model=model, plan=args.plan_file or args.plan,
-            predictor=args.predictor, period_s=args.period, noise_std=args.noise,
+            predictor=predictor, period_s=args.period, noise_std=args.noise,
             nao_model=args.nao_model)
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
@@ -313,12 +338,24 @@ def _run_scenario(args) -> int:
 
 def cmd_bench(args) -> int:
     nao = _robot("nao")
+    model = args.model.replace("-", "_") if args.model else None
+    out = Path(args.out) if args.out else None
     if args.which == "empathy":
+        from .asaf.config import ConfigError, parse_booster
+        if args.booster is not None:
+            if model == "spd":
+                raise UserError("--booster is the Pain Matrix's; use --model pain-matrix")
+            try:
+                parse_booster(args.booster)
+            except ConfigError as err:
+                raise UserError(str(err)) from None
         nao.bench_empathy(runs=args.episodes if args.episodes != 200 else 50, seed=args.seed,
-                          as_json=args.json)
+                          as_json=args.json, model=model, booster=args.booster, out=out)
         return 0
-    nao.bench_safety(episodes=args.episodes, seed=args.seed, model=args.model.replace("-", "_"),
-                     as_json=args.json, out=Path(args.out) if args.out else None)
+    if args.booster is not None:
+        raise UserError("--booster belongs to bench empathy")
+    nao.bench_safety(episodes=args.episodes, seed=args.seed, model=model or "spd",
+                     as_json=args.json, out=out)
     return 0
 
 
@@ -379,9 +416,13 @@ def cmd_replay(args) -> int:
     if args.json:
         show = lambda rec: out.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
     else:
-        print(f"{'seq':>4} {'value':>9}  {'predictions':47} {'warning':12} {'pain':22} "
-              f"{'mind state':13} {'cdv/region':>6}  actions")
-        show = lambda rec: print(_fmt_reading(rec))  # noqa: E731
+        header = [f"{'seq':>4} {'value':>9}  {'predictions':47} {'warning':12} {'pain':22} "
+                  f"{'mind state':13} {'cdv/region':>6}  actions"]
+
+        def show(rec):  # the header comes with the first reading, not before an error
+            if header:
+                print(header.pop())
+            print(_fmt_reading(rec))
     try:
         result = replay(args.source, model=model, plan=args.plan, joint=args.joint,
                         exteroceptive=args.exteroceptive, predictor=args.predictor,
@@ -476,7 +517,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="empathy: with the Observer's counter-responses, or without")
     r.add_argument("--plan", dest="plan_file", metavar="FILE.plan", help="same as PLAN")
     r.add_argument("--model", choices=["spd", "pain-matrix"], help="the pain model (default spd)")
-    r.add_argument("--predictor", default="asaf", choices=["asaf", "velocity", "kalman"])
+    r.add_argument("--predictor", choices=["asaf", "velocity", "kalman"],
+                   help="default asaf; velocity for --scenario empathy")
+    r.add_argument("--booster", metavar="VALUE",
+                   help="empathy, Pain Matrix: the Observer's Booster, a number or "
+                        "predicted_advance (default: its plan's, predicted_advance)")
     r.add_argument("--seed", type=int, default=0, help="seeds the push, the sensor noise, the mind")
     r.add_argument("--period", type=float, metavar="S",
                    help="sensing period in seconds (default 0.52, the thesis's; 0.01 is NAO's DCM)")
@@ -501,14 +546,20 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="benchmarks: bench safety, bench empathy",
                        description="asaf-bdi bench safety: seeded push and rest episodes with "
                        "the mind and without, at 0.52 s and 10 ms sampling, for each predictor. "
-                       "asaf-bdi bench empathy: seeded empathy runs per model and direction "
-                       "(--episodes runs each, default 50).")
+                       "asaf-bdi bench empathy: seeded empathy runs per model, Pain Matrix Booster and "
+                       "direction (--episodes runs each, default 50).")
     b.add_argument("which", choices=["safety", "empathy"])
     b.add_argument("--episodes", type=int, default=200, help="push and rest episodes each")
     b.add_argument("--seed", type=int, default=0)
-    b.add_argument("--model", choices=["spd", "pain-matrix"], default="spd")
+    b.add_argument("--model", choices=["spd", "pain-matrix"],
+                   help="safety: the model (default spd); empathy: only this model's rows")
+    b.add_argument("--booster", metavar="VALUE",
+                   help="empathy: only the Pain Matrix with this Booster (a number or "
+                        "predicted_advance)")
     b.add_argument("--json", action="store_true", help="one JSON object per configuration")
-    b.add_argument("--out", metavar="DIR", help="write safety.json and lead_time.png here")
+    b.add_argument("--out", metavar="DIR",
+                   help="write safety.json and lead_time.png (empathy: empathy.json, "
+                        "empathy.md) here")
     b.set_defaults(func=cmd_bench)
 
     t = sub.add_parser("trials", help="list the recorded trials of the thesis")
