@@ -122,6 +122,28 @@ def test_an_empathy_run_end_to_end(tmp_path):
     assert math.isclose(db.calibration("observer-camera")["rms_rad"], out.calibration["rms_rad"])
 
 
+def test_the_pain_matrix_observer_decides_before_the_arm_is_hurt(world):
+    # its Booster is the advance it predicts: it decides while the other arm is still out
+    # of its faulty region, where the thesis's constant Booster waits until it is inside
+    ahead = run(EmpathyRun(direction="up", model="pain_matrix", seed=3), world=world).summary
+    thesis = run(EmpathyRun(direction="up", model="pain_matrix", seed=3, booster="0.000787"),
+                 world=world).summary
+    assert ahead["booster"] == "predicted_advance" and thesis["booster"] == "0.000787"
+    assert ahead["unattended_entry_s"] == thesis["unattended_entry_s"] is not None
+    assert ahead["mediator_faulty_entry_s"] is None and ahead["lead_s"] > 0
+    assert abs(ahead["mediator_angle_at_stop_rad"]) < abs(ahead["faulty_region_rad"])
+    assert thesis["observer_stop_s"] > thesis["mediator_faulty_entry_s"]
+    assert abs(thesis["mediator_angle_at_stop_rad"]) > abs(thesis["faulty_region_rad"])
+
+
+def test_unattended_entry_is_the_same_push_with_nobody_responding(world):
+    from asaf_nao.empathy import unattended_entry
+    er = EmpathyRun(direction="down", model="spd", seed=4)
+    first = unattended_entry(er, world, 1.385669)
+    assert first is not None and unattended_entry(er, world, 1.385669) == first
+    assert unattended_entry(er, world, 3.0) is None  # past the joint's range: never
+
+
 def test_run_empathy_json_ends_with_its_summary(tmp_path, capsys):
     import json
     from asaf_bdi.cli import main
@@ -137,3 +159,33 @@ def test_run_empathy_json_ends_with_its_summary(tmp_path, capsys):
     records = [json.loads(line) for line in lines[:-1]]
     assert records and all(r["exteroceptive"] for r in records)
     assert list((tmp_path / "empathy-down-spd-seed2" / "frames").glob("*.png"))
+    assert (tmp_path / "empathy-down-spd-seed2" / "shoulder.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--noise", "0.1"], "--noise cannot be used with --scenario empathy"),
+    (["--booster", "0.001"], "--booster is the Pain Matrix's"),
+    (["--model", "pain-matrix", "--booster", "some"], "a number or predicted_advance"),
+])
+def test_run_empathy_refuses_options_it_cannot_honour(argv, needle, capsys):
+    from asaf_bdi.cli import main
+    code = main(["run", "--scenario", "empathy", "--no-db", *argv])
+    assert code == 1 and needle in capsys.readouterr().err
+
+
+def test_bench_empathy_writes_its_table(tmp_path, capsys):
+    from asaf_bdi.cli import main
+    code = main(["bench", "empathy", "--episodes", "1", "--seed", "3", "--model", "pain-matrix",
+                 "--out", str(tmp_path)])
+    assert code == 0
+    import json
+    rows = json.loads((tmp_path / "empathy.json").read_text())
+    assert [(r["booster"], r["direction"]) for r in rows] == [
+        ("predicted_advance", "up"), ("predicted_advance", "down"),
+        ("0.000787", "up"), ("0.000787", "down")]
+    for r in rows:
+        assert r["runs"] == 1 and r["decided"] <= r["runs"]
+        assert r["stop_before_entry"] + r["stop_after_entry_or_never"] == r["runs"]
+    table = (tmp_path / "empathy.md").read_text()
+    assert table.count("\n") == 6 and "| pain_matrix | 0.000787 | down |" in table
+    assert table in capsys.readouterr().out

@@ -73,6 +73,10 @@ class NaoPlugin:
         from .empathy import timeline
         return timeline(outcome)
 
+    def plot_empathy(self, outcome, path):
+        from .report import plot_empathy
+        return plot_empathy(outcome, path)
+
     def bench_empathy(self, **options):
         from .empathy import bench
         return bench(**options)

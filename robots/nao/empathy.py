@@ -22,7 +22,7 @@ from typing import Optional
 
 import pybullet as p
 
-from asaf_bdi.asaf.config import from_program
+from asaf_bdi.asaf.config import from_program, parse_booster
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import pain_region
 from asaf_bdi.core.agent import Agent
@@ -52,6 +52,8 @@ class EmpathyRun:
     predictor: str = "velocity"
     frames_dir: Optional[Path] = None  # save camera frames with the marker drawn
     settle_s: float = 0.5
+    # the Observer's Pain Matrix Booster, instead of its plan's: a number or predicted_advance
+    booster: Optional[str] = None
 
 
 @dataclass
@@ -60,6 +62,7 @@ class EmpathyOutcome:
     observer: list = field(default_factory=list)  # reading records
     mediator: list = field(default_factory=list)
     calibration: Optional[dict] = None
+    path: list = field(default_factory=list)  # (time, true shoulder angle) at every frame
 
 
 class World:
@@ -109,14 +112,54 @@ class World:
 
 
 def _agent(registry, plan: str, name: str, model: str, seed: int, cfg: dict, period: float,
-           exteroceptive: bool, society: Society, predictor: str):
+           exteroceptive: bool, society: Society, predictor: str, booster=None):
     program = load(shipped("plans", plan), registry).raise_on_errors()
     agent = Agent(program, registry, seed=seed, name=name)
     society.join(agent)
     config = from_program(agent.program, model)
+    if booster is not None and config.model == "pain_matrix":
+        config.booster = parse_booster(booster)
     config.limits = sensor_limits(cfg, "v3.2", cfg["empathy"]["projection_tolerance"])
     return agent, RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive,
                             sampling_s=period)
+
+
+class _Push:
+    """The person holding the Mediator's fingertips, drawn from the run's seed: the same
+    push for a run and for its unattended twin."""
+
+    def __init__(self, er: EmpathyRun, emp: dict):
+        rng = random.Random(f"empathy-{er.direction}-{er.seed}")
+        self.profile = PushProfile.draw({**emp["human"], "directions": [er.direction]}, rng)
+        self.human = Human(self.profile, emp["human"], rng)
+        self.sign = -1.0 if er.direction == "up" else 1.0
+        self.horizon = (self.profile.onset_s + self.profile.duration_s + self.human.release
+                        + er.settle_s)
+
+    def step(self, med: ArmSim) -> None:
+        force = None
+        if med.time >= self.profile.onset_s:
+            pos, vel = med.marker_state()
+            t = med.arc_tangent(pos, JOINT)
+            force = self.human.force(med.time, tuple(self.sign * x for x in t), vel, med.dt)
+        med.step(force)
+
+    def inside(self, angle: float, threshold: float) -> bool:
+        return self.sign * angle > abs(threshold)
+
+
+def unattended_entry(er: EmpathyRun, world: World, threshold: float) -> Optional[float]:
+    """When the same push would take the Mediator's shoulder past ``threshold`` if nobody
+    responded (no Observer, no Mediator mind, the person never told to stop): what a
+    decision is measured against."""
+    push = _Push(er, world.emp)
+    world.pose(0.0)
+    med = world.mediator
+    while med.time < push.horizon:
+        push.step(med)
+        if push.inside(med.angle(JOINT), threshold):
+            return med.time
+    return None
 
 
 def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = None,
@@ -127,51 +170,45 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
         raise ValueError(f"direction must be up or down, not {er.direction!r}")
     if er.setting not in SETTINGS:
         raise ValueError(f"setting must be empathy or self-reflection, not {er.setting!r}")
+    if er.booster is not None:
+        parse_booster(er.booster)  # a bad value is the caller's error, before any work
     own_world = world is None
     world = world or World(cfg, gui)
     registry = registry or build_registry(["nao"])
     try:
+        period = float(emp["camera"]["period_s"])
+        society = Society()
+        plan = "observer_empathy.plan" if er.setting == "empathy" else "observer.plan"
+        obs_agent, obs_mind = _agent(registry, plan, "observer", er.model, er.seed, cfg, period,
+                                     True, society, er.predictor, er.booster)
+        med_agent, med_mind = _agent(registry, "mediator.plan", "mediator", er.model, er.seed,
+                                     cfg, period, False, society, er.predictor)
+        region = obs_mind.config.region(JOINT)
+        entry_at = (region.negative if er.direction == "up" else region.positive).low
+        would_enter = unattended_entry(er, world, entry_at)
         # 1. calibration stage
         cal = world.calibrate()
         if db is not None:
             db.store_calibration("observer-camera", cal.as_dict())
         # 2. interaction
-        rng = random.Random(f"empathy-{er.direction}-{er.seed}")
-        profile = PushProfile.draw({**emp["human"], "directions": [er.direction]}, rng)
+        push = _Push(er, emp)
         world.pose(0.0)
         med = world.mediator
-        human = Human(profile, emp["human"], rng)
-        sign = -1.0 if er.direction == "up" else 1.0
-        period = float(emp["camera"]["period_s"])
-        society = Society()
-        plan = "observer_empathy.plan" if er.setting == "empathy" else "observer.plan"
-        obs_agent, obs_mind = _agent(registry, plan, "observer", er.model, er.seed, cfg, period,
-                                     True, society, er.predictor)
-        med_agent, med_mind = _agent(registry, "mediator.plan", "mediator", er.model, er.seed,
-                                     cfg, period, False, society, er.predictor)
+        human = push.human
         plugin.attach(med, bodies={"mediator": med, "observer": world.observer})
         encoder = JointSensor(med, JOINT, int(cfg["sensor"]["bits"]), 0.0,
                               random.Random(f"encoder-{er.seed}"))
-        low = obs_mind.config.region(JOINT)
-        side = low.negative if er.direction == "up" else low.positive
-        entry_at = side.low
-        observer_recs, mediator_recs = [], []
-        entry_s = stop_s = told_s = None
+        observer_recs, mediator_recs, path = [], [], []
+        entry_s = stop_s = told_s = stop_angle = None
         errors, wrong_region, frame_costs = [], 0, []
         seq, next_frame = 0, 0.0
-        horizon = profile.onset_s + profile.duration_s + human.release + er.settle_s
         heard = None
         looking = True
-        while med.time < horizon:
-            force = None
-            if med.time >= profile.onset_s:
-                pos, vel = med.marker_state()
-                t = med.arc_tangent(pos, JOINT)
-                force = human.force(med.time, tuple(sign * x for x in t), vel, med.dt)
-            med.step(force)
+        while med.time < push.horizon:
+            push.step(med)
             plugin.tick(med.time)
             angle = med.angle(JOINT)
-            if entry_s is None and sign * angle > abs(entry_at):
+            if entry_s is None and push.inside(angle, entry_at):
                 entry_s = med.time
             if heard is not None and human.released_at is None and \
                     med.time >= heard + float(emp["human"]["reaction_s"]):
@@ -179,6 +216,7 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
             if med.time + 1e-9 >= next_frame:
                 next_frame += period
                 seq += 1
+                path.append((round(med.time, 6), angle))
                 t0 = time.perf_counter()
                 projected = None
                 if looking:
@@ -192,7 +230,7 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
                         _save_frame(er.frames_dir, seq, draw_marker(rgb, centre))
                     observer_recs.append(rec)
                     if rec["stop_now"] and stop_s is None:
-                        stop_s = rec["time"]
+                        stop_s, stop_angle = rec["time"], angle
                         heard = med.time
                         looking = False  # its attention is on helping now, not watching
                 own = encoder.read()
@@ -202,18 +240,20 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
                     told_s = mrec["time"]
                 if projected is not None:  # how well the Observer sees the Mediator's arm
                     errors.append(projected - own)
-                    region = obs_mind.config.region(JOINT)
                     if pain_region(projected, region) != pain_region(own, region):
                         wrong_region += 1
             for agent in (obs_agent, med_agent):
                 if agent.feedback or agent.inbox:
                     agent.run_until_idle()
-            if human.released_at is not None and med.time > human.released_at + human.release + er.settle_s:
+            if human.released_at is not None and \
+                    med.time > human.released_at + human.release + er.settle_s:
                 break
         rms = math.sqrt(sum(e * e for e in errors) / len(errors)) if errors else None
+        profile = push.profile
         summary = {
             "direction": er.direction, "model": er.model, "seed": er.seed, "setting": er.setting,
-            "predictor": er.predictor,
+            "predictor": er.predictor, "booster": (obs_mind.config.booster.describe()
+                                                   if er.model == "pain_matrix" else None),
             "light": er.light, "calibration_rms_rad": cal.rms_rad,
             "projection_rms_rad": rms,
             "projection_max_rad": max(abs(e) for e in errors) if errors else None,
@@ -222,14 +262,18 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
             "observer_first_warning_s": next((r["time"] for r in observer_recs
                                               if r["warning"] != "none"), None),
             "observer_stop_s": stop_s,
+            "mediator_angle_at_stop_rad": stop_angle,
             "mediator_resisted_s": told_s,
             "mediator_faulty_entry_s": entry_s,
-            "faulty_region_rad": -abs(entry_at) if er.direction == "up" else abs(entry_at),
+            "unattended_entry_s": would_enter,
+            "lead_s": (would_enter - stop_s if would_enter is not None and stop_s is not None
+                       else None),
+            "faulty_region_rad": push.sign * entry_at,
             "frame_cost_ms_median": statistics.median(frame_costs) * 1e3 if frame_costs else None,
             "push": {"peak_force_n": profile.peak_force_n, "speed_m_s": profile.speed_m_s,
                      "onset_s": profile.onset_s},
         }
-        return EmpathyOutcome(summary, observer_recs, mediator_recs, cal.as_dict())
+        return EmpathyOutcome(summary, observer_recs, mediator_recs, cal.as_dict(), path)
     finally:
         plugin.attach(None)
         if own_world:
@@ -244,15 +288,25 @@ def _save_frame(folder: Path, seq: int, rgb) -> None:
     plt.imsave(folder / f"frame-{seq:04d}.png", rgb)
 
 
-def timeline(outcome: EmpathyOutcome, rows: int = 14) -> str:
-    """The Observer's and the Mediator's cycles side by side (Tables 6.69-6.70)."""
+def timeline(outcome: EmpathyOutcome, around: int = 3) -> str:
+    """The Observer's and the Mediator's cycles side by side (Tables 6.69-6.70): the
+    frames around the first warning, the Observer's decision and the Mediator's
+    resistance, with "..." where frames are left out."""
     head = (f"{'N':>4} | {'Observer: projected':>19} {'belief':>8} {'warning':>11} "
             f"{'actions':<28} | {'Mediator: own':>13} {'warning':>11} actions")
     lines = [head, "-" * len(head)]
     obs, med = outcome.observer, outcome.mediator
-    events = [i for i, r in enumerate(obs) if r["warning"] != "none" or r["actions"]] or [len(obs) - 1]
-    start = max(0, events[0] - rows // 2)
-    for i in range(start, min(len(med), start + rows)):
+    keys = [next((i for i, r in enumerate(obs) if r["warning"] != "none"), None),
+            next((i for i, r in enumerate(obs) if r["stop_now"]), None),
+            next((i for i, r in enumerate(med) if r["actions"]), None)]
+    keys = sorted({k for k in keys if k is not None}) or [len(med) - 1]
+    shown = sorted({i for k in keys for i in range(k - around, k + around + 1)
+                    if 0 <= i < len(med)})
+    last = None
+    for i in shown:
+        if last is not None and i > last + 1:
+            lines.append(f"{'...':>4} |")
+        last = i
         o = obs[i] if i < len(obs) else None
         m = med[i]
         ov = "-" if o is None else ("special" if o["belief"] == "special" else f"{o['value']:+.4f}")
@@ -260,52 +314,96 @@ def timeline(outcome: EmpathyOutcome, rows: int = 14) -> str:
             f"{m['seq']:>4} | {ov:>19} {(o or {}).get('belief', '-'):>8} "
             f"{(o or {}).get('warning', '-'):>11} "
             f"{', '.join(a['name'] for a in (o or {}).get('actions', [])) or '-':<28} | "
-            f"{m['value']:+13.4f} {m['warning']:>11} {', '.join(a['name'] for a in m['actions']) or '-'}")
+            f"{m['value']:+13.4f} {m['warning']:>11} "
+            f"{', '.join(a['name'] for a in m['actions']) or '-'}")
     return "\n".join(lines)
 
 
-def bench(runs: int = 50, seed: int = 0, as_json: bool = False, stream=None) -> list[dict]:
+VARIANTS = (("spd", None), ("pain_matrix", None), ("pain_matrix", "0.000787"))
+
+
+def _row(outs: list, model: str, direction: str) -> dict:
+    runs = len(outs)
+    entered = [s for s in outs if s["mediator_faulty_entry_s"] is not None]
+    late = sum(1 for s in entered if s["observer_stop_s"] is None
+               or s["observer_stop_s"] >= s["mediator_faulty_entry_s"])
+    decided = [s for s in outs if s["observer_stop_s"] is not None]
+    leads = [s["lead_s"] for s in decided if s["lead_s"] is not None]
+    margins = [abs(s["faulty_region_rad"]) - abs(s["mediator_angle_at_stop_rad"]) for s in decided]
+    return {"model": model, "booster": outs[0]["booster"], "direction": direction, "runs": runs,
+            "would_enter": sum(1 for s in outs if s["unattended_entry_s"] is not None),
+            "decided": len(decided),
+            "stop_before_entry": runs - late,
+            "stop_after_entry_or_never": late,
+            "mediator_entered": len(entered),
+            "decided_without_danger": sum(1 for s in decided if s["unattended_entry_s"] is None),
+            "lead_s_median": statistics.median(leads) if leads else None,
+            "lead_s_min": min(leads) if leads else None,
+            "margin_rad_min": min(margins) if margins else None,
+            "projection_rms_rad": max(s["projection_rms_rad"] for s in outs),
+            "projection_max_rad": max(s["projection_max_rad"] for s in outs),
+            "wrong_region_frames": sum(s["wrong_region_frames"] for s in outs),
+            "special_frames": sum(s["special_frames"] for s in outs),
+            "frame_cost_ms_median": statistics.median(s["frame_cost_ms_median"] for s in outs)}
+
+
+def bench(runs: int = 50, seed: int = 0, as_json: bool = False, stream=None,
+          model: Optional[str] = None, booster: Optional[str] = None,
+          out: Optional[Path] = None) -> list[dict]:
+    """``runs`` seeded runs per (model, Booster) variant and direction: all of VARIANTS,
+    those of ``model``, or the Pain Matrix with ``booster``. The target: the Observer
+    decides Stop Now before the Mediator's shoulder enters its faulty region. Each run is
+    also measured against its unattended twin (the same push, nobody responding): how
+    many pushes would have entered, and how long before that the Observer decided (the
+    lead). ``out``: write empathy.json and empathy.md there."""
     import json
     import sys
     stream = stream or sys.stdout
+    if booster is not None:
+        variants = (("pain_matrix", booster),)
+    else:
+        variants = tuple(v for v in VARIANTS if model in (None, v[0]))
     cfg = load_config()
     world = World(cfg)
     registry = build_registry(["nao"])
     rows = []
     try:
-        for model in ("spd", "pain_matrix"):
+        for model, booster in variants:
             for direction in ("up", "down"):
-                outs = [run(EmpathyRun(direction, model, seed + i), world=world, registry=registry)
-                        .summary for i in range(runs)]
-                entered = [s for s in outs if s["mediator_faulty_entry_s"] is not None]
-                late = sum(1 for s in entered if s["observer_stop_s"] is None
-                           or s["observer_stop_s"] >= s["mediator_faulty_entry_s"])
-                quiet = sum(1 for s in outs if s["observer_stop_s"] is None
-                            and s["mediator_faulty_entry_s"] is None)
-                row = {"model": model, "direction": direction, "runs": runs,
-                       "stop_before_entry": runs - late,
-                       "stop_after_entry_or_never": late,
-                       "no_danger": quiet,
-                       "projection_rms_rad": max(s["projection_rms_rad"] for s in outs),
-                       "projection_max_rad": max(s["projection_max_rad"] for s in outs),
-                       "wrong_region_frames": sum(s["wrong_region_frames"] for s in outs),
-                       "special_frames": sum(s["special_frames"] for s in outs),
-                       "frame_cost_ms_median": statistics.median(s["frame_cost_ms_median"]
-                                                                 for s in outs),
-                       "mediator_entered": len(entered)}
+                outs = [run(EmpathyRun(direction, model, seed + i, booster=booster),
+                            world=world, registry=registry).summary for i in range(runs)]
+                row = _row(outs, model, direction)
                 rows.append(row)
                 if as_json:
                     print(json.dumps(row), file=stream, flush=True)
+                else:
+                    print(f"  {model} (Booster {row['booster']}) {direction}: "
+                          f"{row['stop_before_entry']}/{runs} in time", file=sys.stderr, flush=True)
     finally:
         world.close()
     if not as_json:
-        print(f"\n{'model':>11} {'dir':>4} {'runs':>5} {'decided in time':>16} {'no danger':>10} "
-              f"{'proj. RMS (worst run)':>22} {'proj. max':>10} {'wrong region':>13} "
-              f"{'frame cost':>11}", file=stream)
-        for r in rows:
-            print(f"{r['model']:>11} {r['direction']:>4} {r['runs']:>5} "
-                  f"{r['stop_before_entry']:>11}/{r['runs']:<4} {r['no_danger']:>10} "
-                  f"{r['projection_rms_rad']:>18.4f} rad "
-                  f"{r['projection_max_rad']:>6.4f} rad {r['wrong_region_frames']:>13} "
-                  f"{r['frame_cost_ms_median']:>8.2f} ms", file=stream)
+        print(bench_table(rows), file=stream)
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "empathy.json").write_text(json.dumps(rows, indent=2))
+        (out / "empathy.md").write_text(bench_table(rows) + "\n")
     return rows
+
+
+def bench_table(rows: list) -> str:
+    def s(v, f="{:.2f}"):
+        return "-" if v is None else f.format(v)
+    head = ("| model | Booster | direction | in time | would enter | decided | lead median | "
+            "lead min | margin min | projection RMS (worst run) | projection max | "
+            "wrong-region frames | frame cost (median) |")
+    lines = [head, "|" + "---|" * head.count(" | ") + "---|"]
+    for r in rows:
+        lines.append(
+            f"| {r['model']} | {r['booster'] or '-'} | {r['direction']} | "
+            f"{r['stop_before_entry']}/{r['runs']} | {r['would_enter']} | {r['decided']} | "
+            f"{s(r['lead_s_median'])} s | {s(r['lead_s_min'])} s | "
+            f"{s(r['margin_rad_min'], '{:+.3f}')} rad | {r['projection_rms_rad']:.4f} rad | "
+            f"{r['projection_max_rad']:.4f} rad | {r['wrong_region_frames']} | "
+            f"{r['frame_cost_ms_median']:.2f} ms |")
+    return "\n".join(lines)

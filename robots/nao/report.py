@@ -58,3 +58,43 @@ def write_episode_report(outcome, out: Path, db=None) -> list[Path]:
         from asaf_bdi.report import write_report
         files += write_report(db, db.run(str(run_id)), out)
     return files
+
+
+def plot_empathy(outcome, path: Path) -> Path:
+    """The Mediator's shoulder as its own sensor read it, the Observer's projection of it,
+    the faulty region's thresholds, and when each robot warned, decided and resisted."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s = outcome.summary
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+    ax.plot([t for t, _ in outcome.path], [a for _, a in outcome.path], color="black", lw=1.5,
+            label="Mediator's shoulder (true angle)")
+    seen = [(r["time"], r["value"]) for r in outcome.observer if r["belief"] == "current"]
+    if seen:
+        ax.plot(*zip(*seen), ".", ms=4, color="tab:blue", alpha=0.7,
+                label="Observer's projection (camera)")
+    special = [r["time"] for r in outcome.observer if r["belief"] == "special"]
+    for i, t in enumerate(special):
+        ax.axvline(t, color="grey", lw=0.5, alpha=0.5, label="special frame" if i == 0 else None)
+    ax.axhline(s["faulty_region_rad"], color="red", lw=1,
+               label=f"faulty region from {s['faulty_region_rad']:+.4f} rad")
+    for key, label, style in (("observer_first_warning_s", "Observer warned", "tab:orange"),
+                              ("observer_stop_s", "Observer: Stop Now", "tab:purple"),
+                              ("mediator_resisted_s", "Mediator resisted", "tab:green"),
+                              ("mediator_faulty_entry_s", "Mediator entered the region", "red"),
+                              ("unattended_entry_s", "entry if nobody responded", "tab:pink")):
+        if s.get(key) is not None:
+            ax.axvline(s[key], ls=":", color=style, label=f"{label} ({s[key]:.2f} s)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("RShoulderPitch (rad)")
+    booster = f", Booster {s['booster']}" if s.get("booster") else ""
+    ax.set_title(f"empathy ({s['setting']}), arm moved {s['direction']}, {s['model']}{booster}, "
+                 f"seed {s['seed']}")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
