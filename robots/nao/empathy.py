@@ -164,7 +164,9 @@ def unattended_entry(er: EmpathyRun, world: World, threshold: float) -> Optional
 
 def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = None,
         registry=None) -> EmpathyOutcome:
-    cfg = load_config()
+    """One run; ``world`` (reused across runs, with its robot.yaml contents) saves the
+    set-up time."""
+    cfg = world.cfg if world is not None else load_config()
     emp = cfg["empathy"]
     if er.direction not in ("up", "down"):
         raise ValueError(f"direction must be up or down, not {er.direction!r}")
@@ -322,7 +324,8 @@ def timeline(outcome: EmpathyOutcome, around: int = 3) -> str:
 VARIANTS = (("spd", None), ("pain_matrix", None), ("pain_matrix", "0.000787"))
 
 
-def _row(outs: list, model: str, direction: str) -> dict:
+def summarise(outs: list, model: str, direction: str) -> dict:
+    """One benchmark row from the summaries of runs of one model and direction."""
     runs = len(outs)
     entered = [s for s in outs if s["mediator_faulty_entry_s"] is not None]
     late = sum(1 for s in entered if s["observer_stop_s"] is None
@@ -372,7 +375,7 @@ def bench(runs: int = 50, seed: int = 0, as_json: bool = False, stream=None,
             for direction in ("up", "down"):
                 outs = [run(EmpathyRun(direction, model, seed + i, booster=booster),
                             world=world, registry=registry).summary for i in range(runs)]
-                row = _row(outs, model, direction)
+                row = summarise(outs, model, direction)
                 rows.append(row)
                 if as_json:
                     print(json.dumps(row), file=stream, flush=True)
