@@ -2,12 +2,13 @@
 # make test  - set up .venv and run the tests
 # make bench - the peer benchmark against python-agentspeak (own environment)
 # make safety - the NAO hand-push safety benchmark
+# make empathy - the empathy benchmark (Observer and Mediator, 50 runs per row)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench safety check fmt clean
+.PHONY: run test bench safety empathy check fmt clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +20,10 @@ run: $(STAMP)
 
 safety: $(STAMP)
 	$(BIN)/asaf-bdi bench safety --episodes 200 --out out/safety
+
+empathy: $(STAMP)
+	$(BIN)/asaf-bdi bench empathy --out out/bench-empathy
+	$(BIN)/python bench/empathy_speeds.py
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
