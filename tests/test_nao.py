@@ -84,6 +84,37 @@ def test_stiffness_is_a_torque_limit(sim):
     assert abs(sim.angle("RElbowRoll") - start) < 1e-2
 
 
+def _raise_then_stiffen(cfg):
+    """The empathy scene's Mediator: its arm raised by a push at the hand, then stiffened
+    (Arm Resist) as the person lets go. The shoulder's path from then on."""
+    sim = ArmSim(cfg, "v3.2")
+    try:
+        emp = cfg["empathy"]
+        sim.reset(emp["mediator_pose"], emp["mediator_stiffness"])
+        for _ in range(int(1.5 / sim.dt)):
+            pos, _ = sim.marker_state(velocity=False)
+            sim.step(tuple(-8.0 * x for x in sim.arc_tangent(pos, "RShoulderPitch")))
+        raised = sim.angle("RShoulderPitch")
+        sim.set_stiffness({j: 1.0 for j in ARM})
+        path = []
+        for _ in range(int(2.0 / sim.dt)):
+            sim.step()
+            path.append(sim.angle("RShoulderPitch"))
+        return emp["mediator_pose"]["RShoulderPitch"], raised, path
+    finally:
+        sim.close()
+
+
+def test_a_stiffened_arm_returns_to_its_posture_without_overshoot():
+    posture, raised, path = _raise_then_stiffen(CFG)
+    assert raised < posture - 0.5
+    assert max(path) < posture + 0.02 and abs(path[-1] - posture) < 0.02
+    # PyBullet's default gain swings the heavy arm past its posture: why robot.yaml sets one
+    default = {**CFG, "physics": {**CFG["physics"], "position_gain": 0.1}}
+    posture, _, path = _raise_then_stiffen(default)
+    assert max(path) > posture + 0.3
+
+
 def test_the_encoder_quantises_to_12_bits(sim):
     sim.reset(CFG["initial_pose"], CFG["collaborative_stiffness"])
     q = 2 * math.pi / 4096

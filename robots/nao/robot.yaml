@@ -99,6 +99,12 @@ config:
   physics:
     timestep_s: 0.005
     gravity: -9.81
+    # The joint motors' position control: PyBullet's default position gain (0.1) swings
+    # the heavy (inertia x50) arm up to 0.9 rad past its posture when it is stiffened;
+    # NAO's controller returns without overshoot. 0.02 does too, and changes nothing
+    # before that (a push is torque-limited either way).
+    position_gain: 0.02
+    velocity_gain: 1.0
   # The human pushing the hand (Sec. 4.1.5): the hand of a person moving at `speed`
   # along the push direction, horizontal (elbow roll in the horizontal plane) or
   # vertical (the forearm turned up by RElbowYaw), pulling the robot's hand with a

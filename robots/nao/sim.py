@@ -32,6 +32,7 @@ class ArmSim:
         self.client = p.connect(p.GUI if gui else p.DIRECT) if client is None else client
         phys = config["physics"]
         self.dt = float(phys["timestep_s"])
+        self.gains = (float(phys["position_gain"]), float(phys["velocity_gain"]))
         if self.owns_client:
             p.setTimeStep(self.dt, physicsClientId=self.client)
             p.setGravity(0, 0, float(phys["gravity"]), physicsClientId=self.client)
@@ -86,6 +87,7 @@ class ArmSim:
         p.setJointMotorControlArray(
             self.body, idx, p.POSITION_CONTROL, targetPositions=[self.target[j] for j in ARM],
             forces=[self.stiffness[j] * self.effort[j] for j in ARM],
+            positionGains=[self.gains[0]] * len(idx), velocityGains=[self.gains[1]] * len(idx),
             physicsClientId=self.client)
 
     # ---- stepping and reading
