@@ -225,3 +225,12 @@ def test_say_prints_and_completes_when_spoken(sim, tmp_path, capsys):
             assert list(tmp_path.glob("say-*.wav"))
     finally:
         plugin.attach(None)
+
+
+@pytest.mark.parametrize("scenario", ["hand-push", "empathy"])
+def test_gui_without_a_display_is_a_clear_error(scenario, monkeypatch, tmp_path, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    code = main(["run", "--scenario", scenario, "--gui", "--no-db", "--out", str(tmp_path)])
+    assert code == 1 and "--gui needs a display" in capsys.readouterr().err

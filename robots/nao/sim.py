@@ -9,6 +9,8 @@ above it moves the arm (at the speed the motors' damping allows).
 from __future__ import annotations
 
 import math
+import os
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +19,14 @@ from typing import Optional
 import pybullet as p
 
 from .urdf import ARM, marker_offset, right_arm
+
+
+def _need_display() -> None:
+    """PyBullet's window needs a display; without one it ends the process itself."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                 or os.environ.get("WAYLAND_DISPLAY")):
+        raise ValueError("--gui needs a display, and DISPLAY is not set; "
+                         "run without --gui (headless)")
 
 
 class ArmSim:
@@ -29,6 +39,8 @@ class ArmSim:
         self.config, self.model = config, model
         self.owns_client = client is None
         self.base = tuple(base)
+        if gui and client is None:
+            _need_display()
         self.client = p.connect(p.GUI if gui else p.DIRECT) if client is None else client
         phys = config["physics"]
         self.dt = float(phys["timestep_s"])
