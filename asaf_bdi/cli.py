@@ -199,11 +199,6 @@ SUMMARY_KEYS = ("scenario", "seed", "model", "mind", "predictor", "nao_model", "
                 "stiffened_s", "peak_elbow_rad", "real_time_factor")
 
 
-EMPATHY_KEYS = ("direction", "model", "seed", "setting", "projection_rms_rad",
-                "projection_max_rad", "wrong_region_frames", "observer_stop_s",
-                "mediator_faulty_entry_s", "frame_cost_ms_median")
-
-
 # options of `asaf-bdi run` that only the single-arm scenarios (hand-push, rest) take
 NOT_FOR_EMPATHY = (("plan", "PLAN"), ("plan_file", "--plan"), ("period", "--period"),
                    ("noise", "--noise"), ("nao_model", "--nao-model"), ("no_mind", "--no-mind"),
@@ -224,7 +219,7 @@ def _run_empathy(args, nao) -> int:
     run_dir = out_dir / f"empathy-{args.direction}-{model}-seed{args.seed}"
     options = {"direction": args.direction, "model": model, "seed": args.seed,
                "setting": args.setting, "frames_dir": run_dir / "frames",
-               "booster": args.booster}
+               "booster": args.booster, "cdv": args.cdv}
     if args.predictor is not None:
         options["predictor"] = args.predictor
     try:
@@ -238,15 +233,13 @@ def _run_empathy(args, nao) -> int:
     if args.json:
         for rec in outcome.observer:
             sys.stdout.write(json.dumps(reading_json(rec)) + "\n")
-        sys.stdout.write(json.dumps({k: s[k] for k in EMPATHY_KEYS} | {
-            "observer_first_warning_s": s["observer_first_warning_s"],
-            "mediator_resisted_s": s["mediator_resisted_s"],
-            "unattended_entry_s": s["unattended_entry_s"], "lead_s": s["lead_s"],
-            "booster": s["booster"], "report": str(run_dir)}) + "\n")
+        sys.stdout.write(json.dumps(s | {"report": str(run_dir)}) + "\n")
         return 0
     print(f"asaf-bdi run: empathy ({s['setting']}), the Mediator's arm moved {s['direction']}, "
           f"model {model}, seed {args.seed}")
-    print(f"  calibration: {s['calibration_rms_rad']:.4f} rad RMS over the known poses")
+    print(f"  initiation: the Observer's CDV {s['observer_initial_cdv']} (awareness region "
+          f"{s['observer_initial_region']}); camera calibrated to "
+          f"{s['calibration_rms_rad']:.4f} rad RMS over the known poses")
     print(nao.empathy_timeline(outcome))
     fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
     print(f"  the Observer warned at {fmt(s['observer_first_warning_s'])}, decided Stop Now at "
@@ -288,7 +281,7 @@ def _run_scenario(args) -> int:
             speech_dir=out_dir / "speech", scenario=args.scenario, seed=args.seed,
             mind=not args.no_mind, model=model, plan=args.plan_file or args.plan,
             predictor=predictor, period_s=args.period, noise_std=args.noise,
-            nao_model=args.nao_model)
+            nao_model=args.nao_model, cdv=args.cdv)
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
     except PlanError as err:
@@ -523,6 +516,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="empathy, Pain Matrix: the Observer's Booster, a number or "
                         "predicted_advance (default: its plan's, predicted_advance)")
     r.add_argument("--seed", type=int, default=0, help="seeds the push, the sensor noise, the mind")
+    r.add_argument("--cdv", type=int, metavar="N",
+                   help="the initial consciousness direction value (default: seeded random; "
+                        "empathy: the thesis's, 2 for SPD, 95 up and 119 down for the Pain "
+                        "Matrix)")
     r.add_argument("--period", type=float, metavar="S",
                    help="sensing period in seconds (default 0.52, the thesis's; 0.01 is NAO's DCM)")
     r.add_argument("--noise", type=float, metavar="RAD", help="sensor noise (default 0)")

@@ -152,8 +152,7 @@ class Database:
     # ---- permanent data
     def seed(self) -> None:
         """The recorded trials and the pre-defined values of the shipped plans."""
-        import yaml
-
+        from .asaf.config import thesis_initial_cdvs
         from .core.compile import compile_program
         from .plugins.discovery import build_registry
         from .program import load
@@ -161,7 +160,7 @@ class Database:
         with self.conn:
             with shipped("data", "thesis_trials.csv").open(newline="") as fh:
                 rows = list(csv.DictReader(fh))
-            cdvs = yaml.safe_load(shipped("data", "trials.yaml").read_text())["initial_cdv"]
+            cdvs = thesis_initial_cdvs()
             trials = {}
             for r in rows:
                 trials.setdefault(r["trial"], (r["trial"], r["scenario"], r["interaction"],

@@ -120,6 +120,15 @@ def test_an_empathy_run_end_to_end(tmp_path):
     assert all(r.get("exteroceptive") for r in out.observer)
     assert list((tmp_path / "frames").glob("frame-*.png"))
     assert math.isclose(db.calibration("observer-camera")["rms_rad"], out.calibration["rms_rad"])
+    # the initiation stage: the Observer's awareness (the thesis's CDV 2 for SPD) and the
+    # faulty regions of both robots, Table 6.66
+    init = db.calibration("empathy-initiation")
+    assert (init["observer_cdv"], init["observer_region"]) == (2, 1) == (
+        s["observer_initial_cdv"], s["observer_initial_region"])
+    for robot in ("observer", "mediator"):
+        th = init["faulty_regions"][robot]
+        assert th["negative"] == {"low": 1.38313, "medium": 1.58313, "high": 2.08313}
+        assert th["positive"] == {"low": 1.385669, "medium": 1.585669, "high": 2.085669}
 
 
 def test_the_pain_matrix_observer_decides_before_the_arm_is_hurt(world):
@@ -134,6 +143,17 @@ def test_the_pain_matrix_observer_decides_before_the_arm_is_hurt(world):
     assert abs(ahead["mediator_angle_at_stop_rad"]) < abs(ahead["faulty_region_rad"])
     assert thesis["observer_stop_s"] > thesis["mediator_faulty_entry_s"]
     assert abs(thesis["mediator_angle_at_stop_rad"]) > abs(thesis["faulty_region_rad"])
+
+
+def test_the_observer_s_initial_awareness_is_set_at_the_initiation_stage(world):
+    from asaf_nao.empathy import initial_cdv
+    assert initial_cdv(EmpathyRun(direction="up", model="pain_matrix")) == 95  # the thesis's
+    assert initial_cdv(EmpathyRun(direction="down", model="pain_matrix")) == 119
+    assert initial_cdv(EmpathyRun(model="pain_matrix", cdv=130)) == 130
+    out = run(EmpathyRun(direction="down", model="spd", seed=5, cdv=130), world=world)
+    assert (out.summary["observer_initial_cdv"], out.summary["observer_initial_region"]) == (130, 6)
+    first = out.observer[0]
+    assert (first["cdv"], first["region"]) == (130, 6)
 
 
 def test_unattended_entry_is_the_same_push_with_nobody_responding(world):

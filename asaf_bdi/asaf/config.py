@@ -75,6 +75,12 @@ def parse_booster(value) -> Booster:
     raise ConfigError(f"the booster must be a number or predicted_advance, not {name!r}")
 
 
+def thesis_initial_cdvs() -> dict:
+    """Trial id -> the CDV the thesis's run started from (data/trials.yaml, Sec. 9)."""
+    data = yaml.safe_load(shipped("data", "trials.yaml").read_text())
+    return dict(data.get("initial_cdv") or {})
+
+
 def load_limits(path: Optional[Path] = None) -> dict:
     data = yaml.safe_load(Path(path or shipped("data", "joints.yaml")).read_text())
     tol = float(data.get("tolerance", 0.1))

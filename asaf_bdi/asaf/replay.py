@@ -12,14 +12,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
-import yaml
-
 from ..core.agent import Agent
 from ..plugins import replay as replay_sensor
 from ..plugins.discovery import build_registry
 from ..program import load
 from ..resources import shipped
-from .config import from_program
+from .config import from_program, thesis_initial_cdvs
 from .mind import RobotMind
 
 PLANS = {"spd": "spd.plan", "pain_matrix": "pain_matrix.plan"}
@@ -49,7 +47,7 @@ class ReplayResult:
 
 def shipped_trials() -> dict:
     """Trial id -> metadata and readings, from the data shipped in the package."""
-    cdvs = yaml.safe_load(shipped("data", "trials.yaml").read_text())["initial_cdv"]
+    cdvs = thesis_initial_cdvs()
     trials: dict = {}
     with shipped("data", "thesis_trials.csv").open(newline="") as fh:
         for r in csv.DictReader(fh):

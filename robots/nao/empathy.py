@@ -22,7 +22,7 @@ from typing import Optional
 
 import pybullet as p
 
-from asaf_bdi.asaf.config import from_program, parse_booster
+from asaf_bdi.asaf.config import from_program, parse_booster, thesis_initial_cdvs
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import pain_region
 from asaf_bdi.core.agent import Agent
@@ -54,6 +54,9 @@ class EmpathyRun:
     settle_s: float = 0.5
     # the Observer's Pain Matrix Booster, instead of its plan's: a number or predicted_advance
     booster: Optional[str] = None
+    # the Observer's initial consciousness direction, set at the initiation stage; None:
+    # the thesis's for this model and direction (2 for SPD, 95 and 119 for the Pain Matrix)
+    cdv: Optional[int] = None
 
 
 @dataclass
@@ -112,7 +115,7 @@ class World:
 
 
 def _agent(registry, plan: str, name: str, model: str, seed: int, cfg: dict, period: float,
-           exteroceptive: bool, society: Society, predictor: str, booster=None):
+           exteroceptive: bool, society: Society, predictor: str, booster=None, cdv=None):
     program = load(shipped("plans", plan), registry).raise_on_errors()
     agent = Agent(program, registry, seed=seed, name=name)
     society.join(agent)
@@ -121,7 +124,20 @@ def _agent(registry, plan: str, name: str, model: str, seed: int, cfg: dict, per
         config.booster = parse_booster(booster)
     config.limits = sensor_limits(cfg, "v3.2", cfg["empathy"]["projection_tolerance"])
     return agent, RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive,
-                            sampling_s=period)
+                            sampling_s=period, cdv=cdv)
+
+
+def initial_cdv(er: EmpathyRun) -> Optional[int]:
+    """The Observer's CDV at the initiation stage: the run's, else the thesis's."""
+    if er.cdv is not None:
+        return er.cdv
+    trial = f"empathy-{'spd' if er.model == 'spd' else 'pm'}-{er.direction}"
+    return thesis_initial_cdvs().get(trial)
+
+
+def _thresholds(region) -> dict:
+    return {side: None if th is None else {"low": th.low, "medium": th.medium, "high": th.high}
+            for side, th in (("negative", region.negative), ("positive", region.positive))}
 
 
 class _Push:
@@ -181,17 +197,24 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
         period = float(emp["camera"]["period_s"])
         society = Society()
         plan = "observer_empathy.plan" if er.setting == "empathy" else "observer.plan"
+        # 1. initiation stage: the Observer's awareness region (its CDV) and the faulty
+        # regions of both robots (Table 6.66, asaf.plan), then the camera's calibration
         obs_agent, obs_mind = _agent(registry, plan, "observer", er.model, er.seed, cfg, period,
-                                     True, society, er.predictor, er.booster)
+                                     True, society, er.predictor, er.booster, initial_cdv(er))
         med_agent, med_mind = _agent(registry, "mediator.plan", "mediator", er.model, er.seed,
                                      cfg, period, False, society, er.predictor)
         region = obs_mind.config.region(JOINT)
         entry_at = (region.negative if er.direction == "up" else region.positive).low
         would_enter = unattended_entry(er, world, entry_at)
-        # 1. calibration stage
         cal = world.calibrate()
+        initiation = {"observer_cdv": obs_agent.value_of("cdv"),
+                      "observer_region": obs_agent.value_of("attention"),
+                      "faulty_regions": {name: _thresholds(mind.config.region(JOINT))
+                                         for name, mind in (("observer", obs_mind),
+                                                            ("mediator", med_mind))}}
         if db is not None:
             db.store_calibration("observer-camera", cal.as_dict())
+            db.store_calibration("empathy-initiation", initiation)
         # 2. interaction
         push = _Push(er, emp)
         world.pose(0.0)
@@ -257,6 +280,8 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
             "predictor": er.predictor, "booster": (obs_mind.config.booster.describe()
                                                    if er.model == "pain_matrix" else None),
             "light": er.light, "calibration_rms_rad": cal.rms_rad,
+            "observer_initial_cdv": initiation["observer_cdv"],
+            "observer_initial_region": initiation["observer_region"],
             "projection_rms_rad": rms,
             "projection_max_rad": max(abs(e) for e in errors) if errors else None,
             "wrong_region_frames": wrong_region, "frames": len(observer_recs),

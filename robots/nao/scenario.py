@@ -38,6 +38,7 @@ class Episode:
     period_s: Optional[float] = None  # None: robot.yaml's sensor period (0.52 s)
     noise_std: Optional[float] = None  # None: robot.yaml's sensor noise
     nao_model: Optional[str] = None  # None: robot.yaml's default model (v3.2)
+    cdv: Optional[int] = None  # the initial consciousness direction; None: seeded random
     rest_s: float = 3.0  # how long a rest episode lasts
     settle_s: float = 0.5  # how long a push episode goes on after the person lets go
 
@@ -96,7 +97,8 @@ def _mind(ctx: Context, ep: Episode, nao_model: str, period: float):
     config.limits = sensor_limits(cfg, nao_model, cfg["sensor"]["range_tolerance"])
     noise = float(ep.noise_std if ep.noise_std is not None else cfg["sensor"]["noise_std"])
     config.eps = max(config.eps, float(cfg["sensor"]["similarity_sigmas"]) * noise)
-    return agent, RobotMind(agent, config, predictor=ep.predictor, sampling_s=period), str(plan)
+    return agent, RobotMind(agent, config, predictor=ep.predictor, sampling_s=period,
+                            cdv=ep.cdv), str(plan)
 
 
 def run_episode(ep: Episode, ctx: Optional[Context] = None, db=None,
