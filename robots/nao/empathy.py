@@ -203,8 +203,9 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
                                      True, society, er.predictor, er.booster, initial_cdv(er))
         med_agent, med_mind = _agent(registry, "mediator.plan", "mediator", er.model, er.seed,
                                      cfg, period, False, society, er.predictor)
-        region = obs_mind.config.region(JOINT)
-        entry_at = (region.negative if er.direction == "up" else region.positive).low
+        med_region = med_mind.config.region(JOINT)  # the Mediator's own faulty region
+        entry_at = (med_region.negative if er.direction == "up" else med_region.positive).low
+        region = obs_mind.config.region(JOINT)  # what the Observer believes of it
         would_enter = unattended_entry(er, world, entry_at)
         cal = world.calibrate()
         initiation = {"observer_cdv": obs_agent.value_of("cdv"),
