@@ -235,8 +235,8 @@ def _run_empathy(args, nao) -> int:
             sys.stdout.write(json.dumps(reading_json(rec)) + "\n")
         sys.stdout.write(json.dumps(s | {"report": str(run_dir)}) + "\n")
         return 0
-    print(f"asaf-bdi run: empathy ({s['setting']}), the Mediator's arm moved {s['direction']}, "
-          f"model {model}, seed {args.seed}")
+    print(f"asaf-bdi run: empathy, {s['setting']} setting, the Mediator's arm moved "
+          f"{s['direction']}, model {model}, seed {args.seed}")
     print(f"  initiation: the Observer's CDV {s['observer_initial_cdv']} (awareness region "
           f"{s['observer_initial_region']}); camera calibrated to "
           f"{s['calibration_rms_rad']:.4f} rad RMS over the known poses")

@@ -17,6 +17,8 @@ import json
 import statistics
 from pathlib import Path
 
+from .plot import figure, label
+
 
 def _f(v, digits: int = 5) -> str:
     if v is None:
@@ -150,15 +152,16 @@ def tables(db, run: dict, data=None) -> list[Table]:
 
 
 def plot(db, run: dict, path: Path, data=None) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     beliefs, preds, pain, recs, _, actions = data or _gather(db, run["id"])
     shown, _ = _window(beliefs, preds, pain, recs, actions)
     keep = {b["seq"] for b in shown}
     preds = {k: v for k, v in preds.items() if k in keep}
-    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+    with figure(path) as (_, ax):
+        _draw_run(ax, db, run, beliefs, preds)
+    return path
+
+
+def _draw_run(ax, db, run: dict, beliefs, preds) -> None:
     seqs = [b["seq"] for b in beliefs if b["value"] is not None]
     vals = [b["value"] for b in beliefs if b["value"] is not None]
     ax.plot(seqs, vals, "o-", color="black", label="joint data", zorder=3)
@@ -176,15 +179,8 @@ def plot(db, run: dict, path: Path, data=None) -> Path:
             ax.axhline(medium, color="red", lw=1, label=f"medium {medium:g}")
     if run.get("stop_seq"):
         ax.axvline(run["stop_seq"], color="grey", ls=":", label=f"Stop Now (seq {run['stop_seq']})")
-    ax.set_xlabel("sequence (reading)")
-    ax.set_ylabel(f"{run['joint']} (rad)")
-    ax.set_title(f"Run {run['id']}: {run['source']}, {run['model'].replace('_', ' ')} model")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    label(ax, "sequence (reading)", f"{run['joint']} (rad)",
+          f"Run {run['id']}: {run['source']}, {run['model'].replace('_', ' ')} model", legend=8)
 
 
 def write_report(db, run: dict, out: Path) -> list[Path]:

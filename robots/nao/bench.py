@@ -19,6 +19,8 @@ import sys
 from pathlib import Path
 from typing import Optional
 
+from asaf_bdi.plot import figure
+
 from .scenario import Context, Episode, run_episode
 
 SAMPLINGS = (0.52, 0.01)
@@ -121,20 +123,14 @@ def _table(rows, stream) -> None:
 
 
 def _plot(rows, path: Path) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, len(SAMPLINGS), figsize=(10, 4), dpi=110, sharey=True)
-    for ax, period in zip(axes, SAMPLINGS):
-        for r in rows:
-            if r["mind"] and r["sampling_s"] == period and r["lead_times_s"]:
-                ax.hist(r["lead_times_s"], bins=30, alpha=0.5, label=r["predictor"])
-        ax.set_title(f"sampling {period:g} s")
-        ax.set_xlabel("warning lead time before the faulty region (s)")
-        ax.legend(fontsize=8)
-    axes[0].set_ylabel("push episodes")
-    fig.suptitle("How long before the push would have hurt the elbow the mind warned")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    with figure(path, ncols=len(SAMPLINGS), figsize=(10, 4), sharey=True) as (fig, axes):
+        for ax, period in zip(axes, SAMPLINGS):
+            for r in rows:
+                if r["mind"] and r["sampling_s"] == period and r["lead_times_s"]:
+                    ax.hist(r["lead_times_s"], bins=30, alpha=0.5, label=r["predictor"])
+            ax.set_title(f"sampling {period:g} s")
+            ax.set_xlabel("warning lead time before the faulty region (s)")
+            ax.legend(fontsize=8)
+        axes[0].set_ylabel("push episodes")
+        fig.suptitle("How long before the push would have hurt the elbow the mind warned")
     return path

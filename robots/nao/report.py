@@ -7,14 +7,16 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from asaf_bdi.plot import figure, label, moments
+
 
 def plot_episode(outcome, path: Path) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    with figure(path) as (_, ax):
+        _draw_episode(ax, outcome.summary, outcome)
+    return path
 
-    s = outcome.summary
-    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+
+def _draw_episode(ax, s: dict, outcome) -> None:
     ax.plot([a[0] for a in outcome.path], [a[1] for a in outcome.path], color="black", lw=1.5,
             label="elbow (true angle)")
     ax.plot([a[0] for a in outcome.angles], [a[2] for a in outcome.angles], ".", ms=4,
@@ -29,22 +31,14 @@ def plot_episode(outcome, path: Path) -> Path:
     ax.set_ylim(lo - 0.15, hi + 0.3)
     ax.axhline(s["faulty_region_low_rad"], color="red", lw=1,
                label=f"faulty region from {s['faulty_region_low_rad']:g} rad")
-    for key, label, style in (("push_start_s", "push starts", "tab:green"),
-                              ("first_warning_s", "first warning", "tab:orange"),
-                              ("stiffened_s", "arm stiffened", "tab:purple"),
-                              ("faulty_region_entry_s", "entered the region", "red")):
-        if s.get(key) is not None:
-            ax.axvline(s[key], ls=":", color=style, label=f"{label} ({s[key]:.2f} s)")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("RElbowRoll (rad)")
+    moments(ax, s, (("push_start_s", "push starts", "tab:green"),
+                    ("first_warning_s", "first warning", "tab:orange"),
+                    ("stiffened_s", "arm stiffened", "tab:purple"),
+                    ("faulty_region_entry_s", "entered the region", "red")))
     mind = f"mind on ({s['model']}, {s['predictor']})" if s["mind"] else "no mind"
-    ax.set_title(f"{s['scenario']}, seed {s['seed']}, sampling {s['sampling_s']:g} s, {mind}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    label(ax, "time (s)", "RElbowRoll (rad)",
+          f"{s['scenario']}, seed {s['seed']}, sampling {s['sampling_s']:g} s, {mind}",
+          loc="lower right")
 
 
 def write_episode_report(outcome, out: Path, db=None) -> list[Path]:
@@ -63,12 +57,12 @@ def write_episode_report(outcome, out: Path, db=None) -> list[Path]:
 def plot_empathy(outcome, path: Path) -> Path:
     """The Mediator's shoulder as its own sensor read it, the Observer's projection of it,
     the faulty region's thresholds, and when each robot warned, decided and resisted."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    with figure(path) as (_, ax):
+        _draw_empathy(ax, outcome.summary, outcome)
+    return path
 
-    s = outcome.summary
-    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+
+def _draw_empathy(ax, s: dict, outcome) -> None:
     ax.plot([t for t, _ in outcome.path], [a for _, a in outcome.path], color="black", lw=1.5,
             label="Mediator's shoulder (true angle)")
     seen = [(r["time"], r["value"]) for r in outcome.observer if r["belief"] == "current"]
@@ -80,21 +74,12 @@ def plot_empathy(outcome, path: Path) -> Path:
         ax.axvline(t, color="grey", lw=0.5, alpha=0.5, label="special frame" if i == 0 else None)
     ax.axhline(s["faulty_region_rad"], color="red", lw=1,
                label=f"faulty region from {s['faulty_region_rad']:+.4f} rad")
-    for key, label, style in (("observer_first_warning_s", "Observer warned", "tab:orange"),
-                              ("observer_stop_s", "Observer: Stop Now", "tab:purple"),
-                              ("mediator_resisted_s", "Mediator resisted", "tab:green"),
-                              ("mediator_faulty_entry_s", "Mediator entered the region", "red"),
-                              ("unattended_entry_s", "entry if nobody responded", "tab:pink")):
-        if s.get(key) is not None:
-            ax.axvline(s[key], ls=":", color=style, label=f"{label} ({s[key]:.2f} s)")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("RShoulderPitch (rad)")
+    moments(ax, s, (("observer_first_warning_s", "Observer warned", "tab:orange"),
+                    ("observer_stop_s", "Observer: Stop Now", "tab:purple"),
+                    ("mediator_resisted_s", "Mediator resisted", "tab:green"),
+                    ("mediator_faulty_entry_s", "Mediator entered the region", "red"),
+                    ("unattended_entry_s", "entry if nobody responded", "tab:pink")))
     booster = f", Booster {s['booster']}" if s.get("booster") else ""
-    ax.set_title(f"empathy ({s['setting']}), arm moved {s['direction']}, {s['model']}{booster}, "
-                 f"seed {s['seed']}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    label(ax, "time (s)", "RShoulderPitch (rad)",
+          f"{s['setting']} setting, arm moved {s['direction']}, {s['model']}{booster}, "
+          f"seed {s['seed']}")
