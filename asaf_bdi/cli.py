@@ -213,8 +213,6 @@ def _run_empathy(args, nao) -> int:
         raise UserError(f"{', '.join(given)} cannot be used with --scenario empathy (the "
                         f"Observer and the Mediator run their shipped plans; see docs/empathy.md)")
     model = (args.model or "spd").replace("-", "_")
-    if args.booster is not None and model != "pain_matrix":
-        raise UserError("--booster is the Pain Matrix's; add --model pain-matrix")
     out_dir = Path(args.out) if args.out else Path("out")
     run_dir = out_dir / f"empathy-{args.direction}-{model}-seed{args.seed}"
     options = {"direction": args.direction, "model": model, "seed": args.seed,
@@ -262,9 +260,6 @@ def _run_scenario(args) -> int:
     db = None if args.no_mind else _database(args)
     out = sys.stdout
     model = (args.model or "spd").replace("-", "_")
-    if args.booster is not None:
-        raise UserError("--booster belongs to --scenario empathy (a hand-push plan sets its "
-                        "Booster with `param booster`)")
     predictor = args.predictor or "asaf"
     show = None
     if args.json:
@@ -281,7 +276,7 @@ def _run_scenario(args) -> int:
             speech_dir=out_dir / "speech", scenario=args.scenario, seed=args.seed,
             mind=not args.no_mind, model=model, plan=args.plan_file or args.plan,
             predictor=predictor, period_s=args.period, noise_std=args.noise,
-            nao_model=args.nao_model, cdv=args.cdv)
+            nao_model=args.nao_model, cdv=args.cdv, booster=args.booster)
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
     except PlanError as err:
@@ -333,20 +328,18 @@ def cmd_bench(args) -> int:
     nao = _robot("nao")
     model = args.model.replace("-", "_") if args.model else None
     out = Path(args.out) if args.out else None
+    if args.booster is not None:
+        from .asaf.config import ConfigError, booster_for
+        if args.which == "safety":
+            raise UserError("--booster belongs to bench empathy")
+        try:
+            booster_for(model or "pain_matrix", args.booster)
+        except ConfigError as err:
+            raise UserError(str(err)) from None
     if args.which == "empathy":
-        from .asaf.config import ConfigError, parse_booster
-        if args.booster is not None:
-            if model == "spd":
-                raise UserError("--booster is the Pain Matrix's; use --model pain-matrix")
-            try:
-                parse_booster(args.booster)
-            except ConfigError as err:
-                raise UserError(str(err)) from None
         nao.bench_empathy(runs=args.episodes if args.episodes != 200 else 50, seed=args.seed,
                           as_json=args.json, model=model, booster=args.booster, out=out)
         return 0
-    if args.booster is not None:
-        raise UserError("--booster belongs to bench empathy")
     nao.bench_safety(episodes=args.episodes, seed=args.seed, model=model or "spd",
                      as_json=args.json, out=out)
     return 0
@@ -385,9 +378,6 @@ def reading_json(rec: dict) -> dict:
     out = {k: rec[k] for k in READING_KEYS if k in rec}
     if isinstance(out["value"], float) and not math.isfinite(out["value"]):
         out["value"] = None
-    if "pain_matrix" in out:
-        out["pain_matrix"] = {k: out["pain_matrix"][k]
-                              for k in ("painorg", "sigdist", "consciousness_modifier", "response")}
     return out
 
 
@@ -419,6 +409,7 @@ def cmd_replay(args) -> int:
     try:
         result = replay(args.source, model=model, plan=args.plan, joint=args.joint,
                         exteroceptive=args.exteroceptive, predictor=args.predictor,
+                        booster=args.booster,
                         seed=args.seed, cdv=args.cdv, halt=not args.no_halt, db=db,
                         on_record=show)
     except (ReplayInputError, ConfigError, ValueError) as err:
@@ -513,8 +504,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--predictor", choices=["asaf", "velocity", "kalman"],
                    help="default asaf; velocity for --scenario empathy")
     r.add_argument("--booster", metavar="VALUE",
-                   help="empathy, Pain Matrix: the Observer's Booster, a number or "
-                        "predicted_advance (default: its plan's, predicted_advance)")
+                   help="Pain Matrix: the Booster, a number or predicted_advance (default: "
+                        "the plan's; empathy: the Observer's, predicted_advance)")
     r.add_argument("--seed", type=int, default=0, help="seeds the push, the sensor noise, the mind")
     r.add_argument("--cdv", type=int, metavar="N",
                    help="the initial consciousness direction value (default: seeded random; "
@@ -585,6 +576,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--exteroceptive", action="store_true",
                     help="the readings are what a camera projected of another robot (empathy)")
     rp.add_argument("--predictor", default="asaf", choices=["asaf", "velocity", "kalman"])
+    rp.add_argument("--booster", metavar="VALUE",
+                    help="Pain Matrix: the Booster instead of the plan's, a number or "
+                         "predicted_advance")
     rp.add_argument("--seed", type=int, default=0, help="seeds the initial CDV and the plans")
     rp.add_argument("--cdv", type=int, help="preset the initial consciousness direction value")
     rp.add_argument("--json", action="store_true", help="one JSON object per reading")

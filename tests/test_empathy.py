@@ -184,7 +184,7 @@ def test_run_empathy_json_ends_with_its_summary(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, needle", [
     (["--noise", "0.1"], "--noise cannot be used with --scenario empathy"),
-    (["--booster", "0.001"], "--booster is the Pain Matrix's"),
+    (["--booster", "0.001"], "a Booster belongs to the Pain Matrix model"),
     (["--model", "pain-matrix", "--booster", "some"], "a number or predicted_advance"),
 ])
 def test_run_empathy_refuses_options_it_cannot_honour(argv, needle, capsys):

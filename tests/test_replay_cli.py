@@ -55,6 +55,22 @@ def test_replay_pain_matrix_prints_its_values(capsys):
     assert recs[3]["pain_matrix"]["painorg"] == pytest.approx(0.2661966, abs=1e-7)
 
 
+def test_replay_with_another_booster(capsys):
+    # the predicted advance primes the Matrix one reading before the thesis's constant
+    code, out, _ = cli(capsys, "replay", "pm-push-up", "--model", "pain-matrix", "--booster",
+                       "predicted_advance", "--json", "--no-db")
+    recs = [json.loads(line) for line in out.splitlines()]
+    for r in recs:
+        jsonschema.validate(r, READING)
+    assert code == 0 and recs[-1]["seq"] == 12 and recs[-1]["warning"] == "next_pain"
+    assert recs[-1]["pain_matrix"]["booster"] == pytest.approx(1.68276 - 1.4772, abs=1e-9)
+    code, _, err = cli(capsys, "replay", "online-push-1", "--booster", "0.1", "--no-db")
+    assert code == 1 and "belongs to the Pain Matrix model" in err
+    code, _, err = cli(capsys, "replay", "pm-push-up", "--model", "pain-matrix", "--booster",
+                       "lots", "--no-db")
+    assert code == 1 and "a number or predicted_advance" in err
+
+
 def test_no_halt_goes_on_and_the_text_table(capsys):
     code, out, _ = cli(capsys, "replay", "offline-push-1", "--no-halt")
     assert code == 0 and "Stop Now at seq 8 (next pain)" in out

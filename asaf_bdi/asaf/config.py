@@ -75,6 +75,23 @@ def parse_booster(value) -> Booster:
     raise ConfigError(f"the booster must be a number or predicted_advance, not {name!r}")
 
 
+def booster_for(model: str, value) -> Optional[Booster]:
+    """A Booster asked for on a command line (None: the plan's), for a run of ``model``."""
+    if value is None:
+        return None
+    if model != "pain_matrix":
+        raise ConfigError("a Booster belongs to the Pain Matrix model; add --model pain-matrix")
+    return parse_booster(value)
+
+
+def apply_booster(config: AsafConfig, value) -> AsafConfig:
+    """Replace the plan's Booster with ``value`` when one is given."""
+    booster = booster_for(config.model, value)
+    if booster is not None:
+        config.booster = booster
+    return config
+
+
 def thesis_initial_cdvs() -> dict:
     """Trial id -> the CDV the thesis's run started from (data/trials.yaml, Sec. 9)."""
     data = yaml.safe_load(shipped("data", "trials.yaml").read_text())

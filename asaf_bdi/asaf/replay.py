@@ -17,7 +17,7 @@ from ..plugins import replay as replay_sensor
 from ..plugins.discovery import build_registry
 from ..program import load
 from ..resources import shipped
-from .config import from_program, thesis_initial_cdvs
+from .config import apply_booster, booster_for, from_program, thesis_initial_cdvs
 from .mind import RobotMind
 
 PLANS = {"spd": "spd.plan", "pain_matrix": "pain_matrix.plan"}
@@ -84,19 +84,23 @@ def resolve(ref: str, joint: Optional[str], db=None) -> Source:
 def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            joint: Optional[str] = None, exteroceptive: bool = False, predictor: str = "asaf",
            seed: int = 0, cdv: Optional[int] = None, halt: bool = True, db=None,
-           on_record: Optional[Callable[[dict], None]] = None) -> ReplayResult:
+           on_record: Optional[Callable[[dict], None]] = None,
+           booster: Optional[str] = None) -> ReplayResult:
+    """``booster``: the Pain Matrix's Booster instead of the plan's (a number or
+    predicted_advance)."""
     source = resolve(ref, joint, db)
     trial = source.trial
     model = (model or (trial["model"] if trial else "spd")).replace("-", "_")
     if model not in PLANS:
         raise ReplayInputError(f"unknown model {model!r}; use spd or pain-matrix")
+    booster_for(model, booster)  # refused before anything is stored
     plan_path = Path(plan) if plan else shipped("plans", PLANS[model])
     registry = build_registry(["replay"])
     program = load(plan_path, registry).raise_on_errors()
     cycles: list = []
     agent = Agent(program, registry, seed=seed, name="robot-mind",
                   trace=cycles.append if db is not None else None, trace_beliefs=False)
-    config = from_program(agent.program, model)
+    config = apply_booster(from_program(agent.program, model), booster)
     if cdv is None and trial is not None:
         cdv = trial.get("initial_cdv")
     mind = RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive, cdv=cdv,

@@ -22,7 +22,7 @@ from typing import Optional
 
 import pybullet as p
 
-from asaf_bdi.asaf.config import from_program, parse_booster, thesis_initial_cdvs
+from asaf_bdi.asaf.config import apply_booster, booster_for, from_program, thesis_initial_cdvs
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import pain_region
 from asaf_bdi.core.agent import Agent
@@ -119,9 +119,7 @@ def _agent(registry, plan: str, name: str, model: str, seed: int, cfg: dict, per
     program = load(shipped("plans", plan), registry).raise_on_errors()
     agent = Agent(program, registry, seed=seed, name=name)
     society.join(agent)
-    config = from_program(agent.program, model)
-    if booster is not None and config.model == "pain_matrix":
-        config.booster = parse_booster(booster)
+    config = apply_booster(from_program(agent.program, model), booster)
     config.limits = sensor_limits(cfg, "v3.2", cfg["empathy"]["projection_tolerance"])
     return agent, RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive,
                             sampling_s=period, cdv=cdv)
@@ -188,8 +186,7 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
         raise ValueError(f"direction must be up or down, not {er.direction!r}")
     if er.setting not in SETTINGS:
         raise ValueError(f"setting must be empathy or self-reflection, not {er.setting!r}")
-    if er.booster is not None:
-        parse_booster(er.booster)  # a bad value is the caller's error, before any work
+    booster_for(er.model, er.booster)  # a bad Booster is the caller's error, before any work
     own_world = world is None
     world = world or World(cfg, gui)
     registry = registry or build_registry(["nao"])

@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
-from asaf_bdi.asaf.config import from_program
+from asaf_bdi.asaf.config import apply_booster, from_program
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.core.agent import Agent
@@ -39,6 +39,7 @@ class Episode:
     noise_std: Optional[float] = None  # None: robot.yaml's sensor noise
     nao_model: Optional[str] = None  # None: robot.yaml's default model (v3.2)
     cdv: Optional[int] = None  # the initial consciousness direction; None: seeded random
+    booster: Optional[str] = None  # the Pain Matrix's Booster; None: the plan's
     rest_s: float = 3.0  # how long a rest episode lasts
     settle_s: float = 0.5  # how long a push episode goes on after the person lets go
 
@@ -91,7 +92,7 @@ def _mind(ctx: Context, ep: Episode, nao_model: str, period: float):
     cfg = ctx.cfg
     plan = Path(ep.plan) if ep.plan else shipped("plans", PLANS[ep.model])
     agent = Agent(ctx.program(plan), ctx.registry, seed=ep.seed, name="nao-mind")
-    config = from_program(agent.program, ep.model)
+    config = apply_booster(from_program(agent.program, ep.model), ep.booster)
     # The robot's own faulty region and sensor limits replace the replay defaults.
     config.regions[JOINT] = _faulty_region(cfg, nao_model)
     config.limits = sensor_limits(cfg, nao_model, cfg["sensor"]["range_tolerance"])
