@@ -328,18 +328,17 @@ def cmd_bench(args) -> int:
     nao = _robot("nao")
     model = args.model.replace("-", "_") if args.model else None
     out = Path(args.out) if args.out else None
-    if args.booster is not None:
-        from .asaf.config import ConfigError, booster_for
-        if args.which == "safety":
-            raise UserError("--booster belongs to bench empathy")
+    if args.which == "empathy":
+        from .asaf.config import ConfigError
         try:
-            booster_for(model or "pain_matrix", args.booster)
+            nao.bench_empathy(runs=args.episodes if args.episodes != 200 else 50,
+                              seed=args.seed, as_json=args.json, model=model,
+                              booster=args.booster, out=out)
         except ConfigError as err:
             raise UserError(str(err)) from None
-    if args.which == "empathy":
-        nao.bench_empathy(runs=args.episodes if args.episodes != 200 else 50, seed=args.seed,
-                          as_json=args.json, model=model, booster=args.booster, out=out)
         return 0
+    if args.booster is not None:
+        raise UserError("--booster belongs to bench empathy")
     nao.bench_safety(episodes=args.episodes, seed=args.seed, model=model or "spd",
                      as_json=args.json, out=out)
     return 0

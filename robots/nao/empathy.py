@@ -16,7 +16,7 @@ import math
 import random
 import statistics
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Optional
 
@@ -133,11 +133,6 @@ def initial_cdv(er: EmpathyRun) -> Optional[int]:
     return thesis_initial_cdvs().get(trial)
 
 
-def _thresholds(region) -> dict:
-    return {side: None if th is None else {"low": th.low, "medium": th.medium, "high": th.high}
-            for side, th in (("negative", region.negative), ("positive", region.positive))}
-
-
 class _Push:
     """The person holding the Mediator's fingertips, drawn from the run's seed: the same
     push for a run and for its unattended twin."""
@@ -207,7 +202,7 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
         cal = world.calibrate()
         initiation = {"observer_cdv": obs_agent.value_of("cdv"),
                       "observer_region": obs_agent.value_of("attention"),
-                      "faulty_regions": {name: _thresholds(mind.config.region(JOINT))
+                      "faulty_regions": {name: asdict(mind.config.region(JOINT))
                                          for name, mind in (("observer", obs_mind),
                                                             ("mediator", med_mind))}}
         if db is not None:
@@ -386,6 +381,7 @@ def bench(runs: int = 50, seed: int = 0, as_json: bool = False, stream=None,
     import sys
     stream = stream or sys.stdout
     if booster is not None:
+        booster_for(model or "pain_matrix", booster)  # refused before the world is built
         variants = (("pain_matrix", booster),)
     else:
         variants = tuple(v for v in VARIANTS if model in (None, v[0]))
