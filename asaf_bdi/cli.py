@@ -368,7 +368,8 @@ def cmd_trials(args) -> int:
 
 READING_KEYS = ("seq", "joint", "time", "value", "belief", "predictions", "warning", "interval",
                 "mind_state", "cdv", "region", "pain", "actions", "alerts", "stop_now",
-                "pain_matrix", "exteroceptive", "proprioceptive", "special", "diagnosis")
+                "pain_matrix", "exteroceptive", "proprioceptive", "special", "diagnosis",
+                "completed", "failures", "reach")
 
 
 def reading_json(rec: dict) -> dict:

@@ -25,7 +25,7 @@ from typing import Optional
 
 from .resources import shipped
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 MIGRATIONS = {
     1: """
@@ -93,6 +93,10 @@ MIGRATIONS = {
     CREATE TABLE calibrations (
         id INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT NOT NULL, made REAL NOT NULL,
         result TEXT NOT NULL);
+    """,
+    # 3: which profile's plans answered (asaf_bdi/profiles.py): thesis, protective, custom
+    3: """
+    ALTER TABLE runs ADD COLUMN profile TEXT;
     """,
 }
 
@@ -219,10 +223,11 @@ class Database:
         with self.conn:
             cur = self.conn.execute(
                 "INSERT INTO runs (started, source, trial_id, model, predictor, joint, plan, "
-                "seed, initial_cdv, exteroceptive, status) VALUES (?,?,?,?,?,?,?,?,?,?,?)",
+                "seed, initial_cdv, exteroceptive, status, profile) "
+                "VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
                 (time.time(), run["source"], run.get("trial_id"), run["model"], run["predictor"],
                  run.get("joint"), run["plan"], run["seed"], run.get("initial_cdv"),
-                 int(run.get("exteroceptive", False)), "running"))
+                 int(run.get("exteroceptive", False)), "running", run.get("profile")))
             return cur.lastrowid
 
     def record(self, run_id: int, rec: dict, cycles: list) -> None:

@@ -42,7 +42,8 @@ def test_replay_online_push_1_json(capsys):
     assert [r["seq"] for r in recs if r["warning"] == "future_pain"][0] == 7
     last = recs[-1]
     assert last["seq"] == 8 and last["warning"] == "next_pain"
-    assert {"name": "body.set_stiffness", "args": ["RArm", 1.0]} in last["actions"]
+    assert {"name": "body.set_stiffness", "args": ["RArm", 1.0], "status": "succeeded",
+            "time": last["time"]} in last["actions"]
     assert last["mind_state"] == "constrained" and (last["cdv"], last["region"]) == (24, 1)
     assert recs[0]["cdv"] == 6  # the thesis's initial CDV for trial 1
 

@@ -14,6 +14,7 @@ from ..core.values import Atom
 from ..resources import shipped
 from .consciousness import AwarenessRegion, ConsciousnessDirection
 from .pain_matrix import Booster
+from .reflex import ReachBounds
 from .regions import FaultyRegion, PainDictionary, PainKind, Thresholds
 from .special import SensorLimits
 
@@ -38,6 +39,7 @@ class AsafConfig:
     pains: PainDictionary
     awareness: ConsciousnessDirection
     limits: dict = field(default_factory=dict)  # joint -> SensorLimits
+    reach: Optional[ReachBounds] = None  # the reflex's bounds (plans/reflex.plan), if declared
 
     def region(self, joint: str) -> FaultyRegion:
         try:
@@ -57,6 +59,27 @@ def _param(params: dict, name: str, kind, default=None):
     if kind is float and not isinstance(value, (int, float)):
         raise ConfigError(f"param {name} must be a number, not {value!r}")
     return kind(value)
+
+
+REACH_PARAMS = ("reflex_acceleration", "reflex_speed", "actuation_latency_s", "reflex_margin",
+                "reflex_velocity_window_s")
+
+
+def reach_bounds(params: dict) -> Optional[ReachBounds]:
+    """The reflex's bounds when the program declares them (all or none)."""
+    given = [n for n in REACH_PARAMS if n in params]
+    if not given:
+        return None
+    missing = [n for n in REACH_PARAMS if n not in params]
+    if missing:
+        raise ConfigError(f"the reflex needs every one of its params; declare "
+                          f"{', '.join(f'`param {n} = ...;`' for n in missing)} "
+                          f"(or include asaf:reflex.plan)")
+    values = [_param(params, n, float) for n in REACH_PARAMS]
+    for name, v in zip(REACH_PARAMS, values):
+        if v < 0 and name != "reflex_margin":
+            raise ConfigError(f"param {name} must not be negative, not {v:g}")
+    return ReachBounds(*values)
 
 
 def parse_booster(value) -> Booster:
@@ -145,4 +168,5 @@ def from_program(program, model: Optional[str] = None, limits: Optional[dict] = 
         extero=(_param(params, "booster_exteroceptive", float, 0),
                 _param(params, "signal_exteroceptive", float, 0)),
         regions=regions, pains=pains, awareness=awareness,
-        limits=load_limits() if limits is None else limits)
+        limits=load_limits() if limits is None else limits,
+        reach=reach_bounds(params))

@@ -22,6 +22,7 @@ from . import pain_matrix, spd
 from .config import AsafConfig
 from .pattern import Pattern
 from .predict import make_predictor
+from .reflex import period_of, reach, velocity
 from .regions import pain_region, pm_danger
 from .special import SensorLimits, diagnose, why_special
 
@@ -49,21 +50,58 @@ class RobotMind:
         # readings per prediction period: 1 at the thesis's sampling
         period = sampling_s if sampling_s else config.prediction_period_s
         self.lag = max(1, round(config.prediction_period_s / period))
+        self.sampling_s = sampling_s
         self.predictor_name = predictor
         self.exteroceptive = exteroceptive
         self.joints: dict[str, JointState] = {}
         self.predictors: dict = {}
-        self.actions: list = []
-        agent.on_action = self._record_action
+        self.actions: list = []  # dispatched since the last record
+        self.completed: list = []  # asynchronous actions completed since the last record
+        self._pending: dict = {}  # handle id -> the action's entry, until it completes
+        self._outputs_seen = 0
+        self._failures_seen = 0
+        agent.on_action_done = self._record_action
         # a percept no plan mentions would change nothing: it is not pushed
         used = agent.program.used_beliefs
         self._push_joint = ("joint", 3) in used
         self._push_predicted = ("predicted", 4) in used
+        self._push_reach = ("reach", 4) in used
+        if self._push_reach and config.reach is None:
+            from .config import ConfigError
+            raise ConfigError("the program uses reach/4 but declares none of the reflex's "
+                              "params; include asaf:reflex.plan")
         if cdv is not None:
             mind_actions.set_cdv(agent, cdv)
 
-    def _record_action(self, intention: int, name: str, args: tuple) -> None:
-        self.actions.append({"name": name, "args": [to_json(a) for a in args]})
+    def now(self) -> float:
+        """When actions happen: the robot's clock (``agent.clock``, the simulator's between
+        readings too), else the last reading's time."""
+        return self.agent.now()
+
+    def _record_action(self, handle: int, intention: int, name: str, args: tuple,
+                       status: str, error: str) -> None:
+        """Every action's outcome: at dispatch when it completed at once; an asynchronous
+        one is listed as pending, and again under ``completed`` when its handle completes."""
+        entry = self._pending.pop(handle, None)
+        if entry is not None:
+            done = dict(entry, status=status, time=self.now())
+            if error:
+                done["error"] = error
+            self.completed.append(done)
+            return
+        entry = {"name": name, "args": [to_json(a) for a in args],
+                 "status": "pending" if status == "pending" else status, "time": self.now()}
+        if error:
+            entry["error"] = error
+        if status == "pending":
+            self._pending[handle] = {"name": entry["name"], "args": entry["args"]}
+        self.actions.append(entry)
+
+    def settle(self) -> None:
+        """Let the agent act on completed actions between two readings; what it does is
+        reported with the next reading."""
+        if self.agent.feedback:
+            self.agent.run_until_idle()
 
     def _state(self, joint: str) -> JointState:
         st = self.joints.get(joint)
@@ -102,8 +140,16 @@ class RobotMind:
         st.special_run = 0
         st.times.append(time)
         st.values.append(float(value))
-        if len(st.values) > 2 * self.lag + 2:  # keep what the predictors look back on
+        keep = 2 * self.lag + 2  # what the predictors look back on
+        if cfg.reach is not None and self.sampling_s:
+            keep = max(keep, int(cfg.reach.velocity_window_s / self.sampling_s) + 2)
+        if len(st.values) > keep:
             del st.times[0], st.values[0]
+        if cfg.reach is not None:  # the reflex's percept: from the first trusted reading on
+            r = reach(float(value), velocity(st.times, st.values, cfg.reach.velocity_window_s),
+                      cfg.reach, period_of(st.times, self.sampling_s), region)
+            rec["reach"] = {"angle": r.angle, "within_s": r.within_s, "region": r.region,
+                            "velocity": r.velocity}
         st.pattern = st.pattern.observe(float(value))
         if not st.pattern.started:
             return rec  # the mind only collects data before the prediction start
@@ -143,6 +189,7 @@ class RobotMind:
                  commanded_moving: bool = False) -> dict:
         """Assess a reading, let the agent respond, and return the reading's record."""
         agent = self.agent
+        mind_actions.tick(agent, time)  # words said by now are over (speaking/2)
         rec = self.assess(joint, seq, time, value, commanded_moving)
         state = rec["belief"]
         v = rec["value"]
@@ -152,6 +199,10 @@ class RobotMind:
             for p in rec["predictions"]:
                 agent.push_percept("predicted", (joint, p["step"], p["value"], p["time"]),
                                    state="prediction", time=time)
+        if self._push_reach and "reach" in rec:
+            r = rec["reach"]
+            agent.push_percept("reach", (joint, r["angle"], r["within_s"], r["region"]),
+                               time=time)
         agent.push_percept("warning", (joint, Atom(rec["warning"]), rec.get("interval", 0)),
                            time=time)
         for pain in rec["pain"]:
@@ -163,13 +214,21 @@ class RobotMind:
             else:
                 agent.evoke_pain("smp", (joint, pain["code"], Atom(pain["level"]),
                                          Atom(rec.get("diagnosis", "temporary"))))
-        self.actions = []
-        outputs = len(agent.outputs)
         rec["cycles"] = agent.run_until_idle()
-        rec["actions"] = self.actions
-        said = agent.outputs[outputs:]
-        rec["alerts"] = [{"level": o.get("level"), "text": o["text"]} for o in said]
+        # what happened since the last reading's record, this reading's responses included
+        rec["actions"], self.actions = self.actions, []
+        if self.completed:
+            rec["completed"], self.completed = self.completed, []
+        said = agent.outputs[self._outputs_seen:]
+        self._outputs_seen = len(agent.outputs)
+        rec["alerts"] = [{"level": o.get("level"), "text": o["text"],
+                          "time": o["time"]} for o in said]
         rec["stop_now"] = any(o.get("level") == STOP_LEVEL for o in said)
+        failed = agent.unhandled_failures[self._failures_seen:]
+        self._failures_seen = len(agent.unhandled_failures)
+        if failed:
+            rec["failures"] = [{k: f[k] for k in ("goal", "error", "message", "action", "at")}
+                               for f in failed]
         rec["mind_state"] = ("constrained" if agent.believes("mind_state", (Atom("constrained"),))
                              else "unconstrained")
         rec["cdv"] = agent.value_of("cdv")

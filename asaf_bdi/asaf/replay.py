@@ -15,12 +15,13 @@ from typing import Callable, Optional
 from ..core.agent import Agent
 from ..plugins import replay as replay_sensor
 from ..plugins.discovery import build_registry
+from ..profiles import profile as profile_named
 from ..program import load
 from ..resources import shipped
 from .config import apply_booster, booster_for, from_program, thesis_initial_cdvs
 from .mind import RobotMind
 
-PLANS = {"spd": "spd.plan", "pain_matrix": "pain_matrix.plan"}
+MODELS = ("spd", "pain_matrix")
 DEFAULT_JOINT = "RElbowRoll"  # a CSV that names no joint: the thesis's non-empathy trials' joint
 
 
@@ -43,6 +44,7 @@ class ReplayResult:
     source: Optional[Source] = None
     model: str = "spd"
     plan: str = ""
+    profile: str = "thesis"  # custom: the user's --plan
 
 
 def shipped_trials() -> dict:
@@ -85,16 +87,19 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            joint: Optional[str] = None, exteroceptive: bool = False, predictor: str = "asaf",
            seed: int = 0, cdv: Optional[int] = None, halt: bool = True, db=None,
            on_record: Optional[Callable[[dict], None]] = None,
-           booster: Optional[str] = None) -> ReplayResult:
+           booster: Optional[str] = None, profile: str = "thesis") -> ReplayResult:
     """``booster``: the Pain Matrix's Booster instead of the plan's (a number or
-    predicted_advance)."""
+    predicted_advance). ``profile``: whose plans answer (asaf_bdi/profiles.py); the
+    thesis's by default, because a replay is there to reproduce; ``plan`` replaces it."""
     source = resolve(ref, joint, db)
     trial = source.trial
     model = (model or (trial["model"] if trial else "spd")).replace("-", "_")
-    if model not in PLANS:
+    if model not in MODELS:
         raise ReplayInputError(f"unknown model {model!r}; use spd or pain-matrix")
     booster_for(model, booster)  # refused before anything is stored
-    plan_path = Path(plan) if plan else shipped("plans", PLANS[model])
+    chosen = profile_named(profile)
+    plan_path = Path(plan) if plan else chosen.plan(model)
+    profile = "custom" if plan else chosen.name
     registry = build_registry(["replay"])
     program = load(plan_path, registry).raise_on_errors()
     cycles: list = []
@@ -105,12 +110,12 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
         cdv = trial.get("initial_cdv")
     mind = RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive, cdv=cdv,
                      sampling_s=_sampling(source.readings))
-    result = ReplayResult(source=source, model=model, plan=str(plan_path))
+    result = ReplayResult(source=source, model=model, plan=str(plan_path), profile=profile)
     if db is not None:
         result.run_id = db.start_run(source=source.name, trial_id=trial["id"] if trial else None,
                                      model=model, predictor=predictor,
                                      joint=source.readings[0].joint if source.readings else None,
-                                     plan=str(plan_path), seed=seed,
+                                     plan=str(plan_path), profile=profile, seed=seed,
                                      initial_cdv=agent.value_of("cdv"),
                                      exteroceptive=exteroceptive)
     try:

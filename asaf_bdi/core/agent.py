@@ -87,12 +87,17 @@ class Agent:
         self.unhandled_failures: list[dict] = []
         self.outputs: list[dict] = []
         self.on_output: Optional[Callable[[dict], None]] = None
+        self.clock: Optional[Callable[[], float]] = None  # the robot's time, between percepts too
         self.on_unhandled: Optional[Callable[[dict], None]] = None
         # on_action(intention id, action name, args): every action dispatched
         self.on_action: Optional[Callable] = None
+        # on_action_done(handle id, intention id, name, args, status, error): every action's
+        # outcome, at dispatch when it completed at once, else when its handle completed
+        self.on_action_done: Optional[Callable] = None
         self._seq = 0
         self._next_intention = 0
         self._handle_ids = 0
+        self._reporting: dict = {}  # handle id -> intention id, for on_action_done
         self._rec = None
         self._percepts = ()
         self._selected = None
@@ -129,11 +134,15 @@ class Agent:
         self.inbox.append(("pain", (name, len(args)), args, None, None))
 
     def emit_output(self, kind: str, text: str, **extra) -> None:
-        entry = {"kind": kind, "text": text, "time": self.time, "cycle": self.cycle_no}
+        entry = {"kind": kind, "text": text, "time": self.now(), "cycle": self.cycle_no}
         entry.update(extra)
         self.outputs.append(entry)
         if self.on_output is not None:
             self.on_output(entry)
+
+    def now(self) -> float:
+        """The robot's clock when a plugin set one (``clock``), else the last percept's time."""
+        return self.clock() if self.clock is not None else self.time
 
     def believes(self, name: str, args=(), state: str = CURRENT) -> bool:
         args = tuple(args)
@@ -147,6 +156,11 @@ class Agent:
             self._replace(key, args, 0)
         else:
             self.beliefs.add(key, args, self.time)
+
+    def forget(self, name: str, args, state: str = CURRENT) -> None:
+        """Remove a belief from a plugin, raising ``-name(args)``."""
+        args = tuple(args)
+        self.beliefs.remove((state, name, len(args)), args)
 
     # ---- running
     @property
@@ -334,7 +348,10 @@ class Agent:
         except Exception as err:  # a plugin's bug: the action fails, the run goes on
             out = ActionHandle(spec.name, args)
             out.fail(f"{spec.name} raised {type(err).__name__}: {err}")
+        done = self.on_action_done
         if not isinstance(out, ActionHandle):
+            if done is not None:
+                done(self._handle_ids, intention.id, spec.name, args, ActionHandle.SUCCEEDED, "")
             if rec is not None:
                 entry = {"intention": intention.id, "name": spec.name,
                          "args": [to_json(a) for a in args], "status": "succeeded",
@@ -344,6 +361,11 @@ class Agent:
         out.id = self._handle_ids
         if not out.name:
             out.name, out.args = spec.name, args
+        if done is not None:
+            if out.done:
+                done(out.id, intention.id, spec.name, args, out.status, out.error)
+            else:
+                self._reporting[out.id] = intention.id
         if not out.done:
             out._feedback = self.feedback
             if rec is not None:
@@ -351,6 +373,13 @@ class Agent:
                                        "args": [to_json(a) for a in args],
                                        "status": "dispatched", "handle": out.id})
         return out
+
+    def action_completed(self, handle) -> None:
+        """An asynchronous action's handle completed (the cycle's feedback step)."""
+        iid = self._reporting.pop(handle.id, None)
+        if iid is not None and self.on_action_done is not None:
+            self.on_action_done(handle.id, iid, handle.name, handle.args, handle.status,
+                                handle.error)
 
     def unhandled(self, intention: Intention, goal: str, failure: GoalFailure) -> None:
         intention.failure = failure

@@ -13,6 +13,7 @@ REGION_SIDES = ("positive", "negative", "both")
 
 # The parameters the ASAF reads (asaf_bdi/asaf/config.py), and what each must be.
 WHOLE, POSITIVE, NUMBER = "a whole number >= 1", "a number > 0", "a number"
+NONNEGATIVE = "a number >= 0"
 ASAF_PARAMS = {
     "model": ("spd", "pain_matrix"),
     "pattern_constant": WHOLE, "prediction_horizon": WHOLE, "smp_persistent": WHOLE,
@@ -20,6 +21,9 @@ ASAF_PARAMS = {
     "similarity_epsilon": NUMBER, "booster_exteroceptive": NUMBER,
     "signal_exteroceptive": NUMBER,
     "booster": (NUMBER, "predicted_advance"),
+    "reflex_acceleration": POSITIVE, "reflex_speed": POSITIVE,
+    "actuation_latency_s": NONNEGATIVE, "reflex_velocity_window_s": NONNEGATIVE,
+    "reflex_margin": NUMBER, "speech_s_per_char": NONNEGATIVE,
 }
 
 
@@ -37,6 +41,8 @@ def _param_problem(it) -> str:
     if want == WHOLE and (not isinstance(value, int) or value < 1):
         return want
     if want == POSITIVE and value <= 0:
+        return want
+    if want == NONNEGATIVE and value < 0:
         return want
     return ""
 

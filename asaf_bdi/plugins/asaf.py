@@ -4,6 +4,9 @@ Beliefs (percepts of the mind itself):
 - ``predicted(Joint, Step, Value, Time)``, in the *prediction* state: the H predictions;
 - ``warning(Joint, Kind, Interval)``: the model's recommendation for the last reading,
   Kind none, future_pain, next_pain or in_pain; Interval the danger interval (0: none);
+- ``reach(Joint, Angle, Within_s, Region)``: where the joint can be, at worst, before the
+  mind can next act, and the SPD pain region of that angle (asaf/reflex.py; only when the
+  program declares the reflex's params, plans/reflex.plan);
 
 Pain events (``on pain ...``):
 - ``pp(Joint, Code, Level, Interval)``: proprioceptive pain from a prediction;
@@ -23,6 +26,10 @@ def register(registry: Registry) -> Registry:
                              "a predicted joint reading (prediction state)", PLUGIN, key=2)
     registry.declare_percept("warning", ("joint", "kind", "interval"),
                              "the pain model's warning for the joint's last reading", PLUGIN, key=1)
+    registry.declare_percept("reach", ("joint", "angle", "within_s", "region"),
+                             "the joint's worst-case reach before the mind can next act, and "
+                             "its pain region (1 outside, 2 past low, 3 past medium)", PLUGIN,
+                             key=1)
     registry.declare_pain("pp", ("joint", "code", "level", "interval"),
                           "proprioceptive pain: a prediction in the faulty region", PLUGIN)
     registry.declare_pain("ip", ("joint", "code", "level"),

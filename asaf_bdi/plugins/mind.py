@@ -5,8 +5,12 @@
 - ``mind.constrain()`` / ``mind.release()``: lock awareness on region 1 (the highest
   subjective level) or free it again (Sec. 9 of the rules: Constrained / Unconstrained).
 
-They change the beliefs ``attention/1``, ``cdv/1``, ``mind_state/1`` and ``last_alert/2``,
-which plans can test and react to. The awareness regions are the program's
+They change the beliefs ``attention/1``, ``cdv/1``, ``mind_state/1``, ``last_alert/2`` and
+``speaking/2``, which plans can test and react to. ``mind.alert`` completes at once (a
+plan never waits for the words), but the mind holds ``speaking(Level, Text)`` for as long
+as saying the text takes: ``param speech_s_per_char`` seconds a character, counted
+from the alert's time and ended by the first reading at or after it (``tick``). Plans
+use it to pace their alerts (plans/paced_alerts.plan). The awareness regions are the program's
 ``awareness_region`` declarations (Fig. 4.2's six when it declares none). The initial
 CDV is drawn from the agent's seeded generator, or preset with ``set_cdv``. Joint stiffness (atomic action iii) needs a body: robot
 plugins provide it.
@@ -20,6 +24,20 @@ from .registry import ActionError, Registry
 
 PLUGIN = "mind"
 CONSTRAINED, UNCONSTRAINED = Atom("constrained"), Atom("unconstrained")
+# NAO's text-to-speech at its default rate (about 170 words a minute): a program that
+# declares no `param speech_s_per_char` speaks at this rate.
+SPEECH_S_PER_CHAR = 0.07
+
+
+def tick(agent, now: float) -> None:
+    """End the ``speaking`` beliefs whose words are over by ``now`` (raises -speaking)."""
+    until = getattr(agent, "_speaking_until", None)
+    if not until:
+        return
+    for args, end in list(until.items()):
+        if end <= now + 1e-9:
+            del until[args]
+            agent.forget("speaking", args)
 
 
 def direction(agent) -> ConsciousnessDirection:
@@ -50,6 +68,8 @@ def register(registry: Registry) -> Registry:
     registry.declare_percept("last_alert", ("level", "text"), "the last verbal alert given",
                              PLUGIN, key=0)
     registry.declare_percept("cdv", ("value",), "the consciousness direction value", PLUGIN)
+    registry.declare_percept("speaking", ("level", "text"),
+                             "an alert the robot is still saying", PLUGIN)
 
     @registry.action("mind.alert", (("level", "atom"), ("text", "string")),
                      "Give a verbal alert to the people nearby, e.g. future or stop_now.")
@@ -57,6 +77,10 @@ def register(registry: Registry) -> Registry:
         agent = ctx.agent
         agent.emit_output("alert", text, level=level.name)
         agent.believe("last_alert", (level, text))
+        rate = agent.program.params.get("speech_s_per_char", SPEECH_S_PER_CHAR)
+        until = agent.__dict__.setdefault("_speaking_until", {})
+        until[(level, text)] = agent.now() + float(rate) * len(text)
+        agent.believe("speaking", (level, text), replace=False)
 
     @registry.action("mind.shift_attention", (("region", "number"),),
                      "Move the consciousness direction to an awareness region (1 = upper "
