@@ -31,6 +31,68 @@ class UserError(Exception):
     """A mistake the user can fix: printed without a traceback, exit status 1."""
 
 
+STRICT_EXIT = 3  # --strict: the run had unhandled failures
+
+
+class FailureReport:
+    """Unhandled failures on stderr: each distinct one once, with its file:line:col, the
+    failed action and its error; repeats are counted and summarised at the end."""
+
+    def __init__(self, stream=None):
+        self.stream = stream
+        self.seen: dict = {}
+        self.total = 0
+
+    def add(self, failure: dict, who: str = "") -> None:
+        self.total += 1
+        key = (who, failure["error"], failure["message"], failure["action"], failure["at"])
+        if key in self.seen:
+            self.seen[key] += 1
+            return
+        self.seen[key] = 1
+        where = failure["at"] or "<no location>"
+        action = f"{failure['action']} failed: " if failure["action"] else ""
+        agent = f" ({who})" if who else ""
+        print(f"{where}: unhandled failure of {failure['goal']}{agent}: {action}"
+              f"{failure['message']} [{failure['error']}]", file=self.stream or sys.stderr)
+
+    def add_records(self, records, who: str = "") -> None:
+        for rec in records:
+            for f in rec.get("failures", ()):
+                self.add(f, who)
+
+    def close(self) -> None:
+        for (who, kind, _, _, at), n in self.seen.items():
+            if n > 1:
+                print(f"{at or '<no location>'}: ... and {n - 1} more like it [{kind}]",
+                      file=self.stream or sys.stderr)
+
+    def exit_status(self, strict: bool) -> int:
+        self.close()
+        return STRICT_EXIT if strict and self.total else 0
+
+
+def _number_above(low: float, inclusive: bool, kind=float):
+    """An argparse type: a number above ``low`` (or at least, with ``inclusive``)."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a {'whole ' if kind is int else ''}"
+                                             f"number") from None
+        ok = value >= low if inclusive else value > low
+        if kind is float and value != value or not ok:
+            raise argparse.ArgumentTypeError(
+                f"must be {'at least' if inclusive else 'above'} {low:g}, not {text}")
+        return value
+    return parse
+
+
+POSITIVE = _number_above(0, False)
+NON_NEGATIVE = _number_above(0, True)
+COUNT = _number_above(1, True, int)
+
+
 def _registry(robots=None, bind=True):
     from .plugins.discovery import PluginError, build_registry
     from .plugins.manifest import ManifestError
@@ -148,10 +210,9 @@ def _run_replay_sensor(args) -> int:
     if not args.json:
         agent.on_output = lambda e: print(f"  t={e['time']:.2f}s  {e['kind']} "
                                           f"[{e.get('level', '')}] {e['text']}")
-        agent.on_unhandled = lambda e: print(
-            f"  unhandled failure of {e['goal']}: {e['error']}: {e['message']} ({e['at']})",
-            file=sys.stderr)
         print(f"asaf-bdi run: {plan} on {len(readings)} reading(s) from {data}, seed {args.seed}")
+    failures = FailureReport()
+    agent.on_unhandled = failures.add
     cycles = replay.feed(agent, readings, max_cycles=args.max_cycles)
     summary = {"plan": str(plan), "data": str(data), "seed": args.seed, "readings": len(readings),
                "cycles": cycles, "intentions": agent._next_intention,
@@ -166,7 +227,7 @@ def _run_replay_sensor(args) -> int:
         if not agent.idle:
             print(f"  stopped with work left: a reading took more than {args.max_cycles} cycles",
                   file=sys.stderr)
-    return 0
+    return failures.exit_status(args.strict)
 
 
 def _robot(name: str):
@@ -194,16 +255,19 @@ def _progress_bar(stream=sys.stderr):
     return show
 
 
-SUMMARY_KEYS = ("scenario", "seed", "model", "mind", "predictor", "nao_model", "sampling_s",
-                "entered_faulty_region", "faulty_region_entry_s", "first_warning_s", "stop_s",
-                "stiffened_s", "peak_elbow_rad", "real_time_factor")
+SUMMARY_KEYS = ("scenario", "seed", "model", "mind", "profile", "plan", "predictor", "nao_model",
+                "sampling_s", "entered_faulty_region", "faulty_region_entry_s",
+                "first_warning_s", "stop_s", "stiffened_s", "stiffen_error", "peak_elbow_rad",
+                "alerts", "alerts_by_level", "unhandled_failures", "fault", "fault_at_s",
+                "special_readings", "smp", "real_time_factor")
 
 
 # options of `asaf-bdi run` that only the single-arm scenarios (hand-push, rest) take
 NOT_FOR_EMPATHY = (("plan", "PLAN"), ("plan_file", "--plan"), ("period", "--period"),
                    ("noise", "--noise"), ("nao_model", "--nao-model"), ("no_mind", "--no-mind"),
                    ("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"),
-                   ("joint", "--joint"))
+                   ("joint", "--joint"), ("profile", "--profile"), ("fault", "--fault"),
+                   ("fault_at", "--fault-at"))
 
 
 def _run_empathy(args, nao) -> int:
@@ -225,6 +289,10 @@ def _run_empathy(args, nao) -> int:
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
     s = outcome.summary
+    failures = FailureReport()
+    failures.add_records(outcome.observer, "observer")
+    failures.add_records(outcome.mediator, "mediator")
+    s["unhandled_failures"] = failures.total
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "summary.json").write_text(json.dumps(s, indent=2))
     plot = nao.plot_empathy(outcome, run_dir / "shoulder.png")
@@ -232,9 +300,11 @@ def _run_empathy(args, nao) -> int:
         for rec in outcome.observer:
             sys.stdout.write(json.dumps(reading_json(rec)) + "\n")
         sys.stdout.write(json.dumps(s | {"report": str(run_dir)}) + "\n")
-        return 0
+        return failures.exit_status(args.strict)
     print(f"asaf-bdi run: empathy, {s['setting']} setting, the Mediator's arm moved "
-          f"{s['direction']}, model {model}, seed {args.seed}")
+          f"{s['direction']}, model {model}, seed {args.seed}; profile: the shipped empathy "
+          f"plans ({'observer_empathy.plan' if s['setting'] == 'empathy' else 'observer.plan'}, "
+          f"mediator.plan)")
     print(f"  initiation: the Observer's CDV {s['observer_initial_cdv']} (awareness region "
           f"{s['observer_initial_region']}); camera calibrated to "
           f"{s['calibration_rms_rad']:.4f} rad RMS over the known poses")
@@ -249,7 +319,9 @@ def _run_empathy(args, nao) -> int:
           f"max {s['projection_max_rad']:.4f} rad, {s['wrong_region_frames']} wrong-region frames, "
           f"{s['special_frames']} special; {s['frame_cost_ms_median']:.2f} ms per frame")
     print(f"  frames with the detected marker: {run_dir / 'frames'}; plot: {plot}")
-    return 0
+    if failures.total:
+        print(f"  {failures.total} unhandled failure(s), listed on stderr")
+    return failures.exit_status(args.strict)
 
 
 def _run_scenario(args) -> int:
@@ -265,18 +337,35 @@ def _run_scenario(args) -> int:
     if args.json:
         show = lambda rec: out.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
     progress = _progress_bar() if not args.json and sys.stderr.isatty() else None
-    if not args.json:
-        print(f"asaf-bdi run: {args.scenario} on NAO {args.nao_model or 'v3.2'}, "
-              f"{'no mind (control)' if args.no_mind else f'model {model}, predictor {predictor}'}"
-              f", seed {args.seed}, sampling {args.period if args.period else 0.52:g} s")
-    out_dir = Path(args.out) if args.out else Path("out")
+    episode = dict(scenario=args.scenario, seed=args.seed, mind=not args.no_mind, model=model,
+                   plan=args.plan_file or args.plan, profile=args.profile or "protective",
+                   predictor=predictor, period_s=args.period, noise_std=args.noise,
+                   nao_model=args.nao_model, cdv=args.cdv, booster=args.booster,
+                   fault=args.fault, fault_at_s=args.fault_at)
+    if args.fault_at is not None and args.fault is None:
+        raise UserError("--fault-at needs --fault")
     try:
-        outcome = nao.run_episode(
-            gui=args.gui, db=db, on_record=show, on_progress=progress,
-            speech_dir=out_dir / "speech", scenario=args.scenario, seed=args.seed,
-            mind=not args.no_mind, model=model, plan=args.plan_file or args.plan,
-            predictor=predictor, period_s=args.period, noise_std=args.noise,
-            nao_model=args.nao_model, cdv=args.cdv, booster=args.booster)
+        setup = nao.describe_episode(**episode)
+    except (ValueError, ConfigError) as err:
+        raise UserError(str(err)) from None
+    if not args.json:
+        mind = ("no mind (control)" if args.no_mind else
+                f"profile {setup['profile']} ({setup['plan']}), model {model}, "
+                f"predictor {predictor}")
+        fault = (f", fault {args.fault} at {setup['fault_at_s']:g} s" if args.fault else "")
+        print(f"asaf-bdi run: {args.scenario} on NAO {setup['nao_model']}, {mind}, seed "
+              f"{args.seed}, sampling {setup['sampling_s']:g} s{fault}")
+    out_dir = Path(args.out) if args.out else Path("out")
+    failures = FailureReport()
+
+    def on_record(rec):
+        for f in rec.get("failures", ()):
+            failures.add(f)
+        if show is not None:
+            show(rec)
+    try:
+        outcome = nao.run_episode(gui=args.gui, db=db, on_record=on_record, on_progress=progress,
+                                  speech_dir=out_dir / "speech", **episode)
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
     except PlanError as err:
@@ -291,7 +380,7 @@ def _run_scenario(args) -> int:
         out.write(json.dumps({k: s[k] for k in SUMMARY_KEYS} | {
             "push": s["push"], "person_let_go_s": s["person_let_go_s"],
             "readings": s["readings"], "run_id": s["run_id"], "report": str(run_dir)}) + "\n")
-        return 0
+        return failures.exit_status(args.strict)
     push = s["push"]
     if push:
         print(f"  the person pushed {push['direction']}ly from {push['onset_s']:.2f} s, up to "
@@ -304,14 +393,22 @@ def _run_scenario(args) -> int:
               f"{s['first_warning_s']:.2f} s")
     elif not args.no_mind:
         print("  the mind saw no danger")
-    said = [(r["time"], a) for r in outcome.records for a in r["alerts"]]
-    for t, a in said[:6]:
-        print(f"  t={t:.2f} s the mind said: {a['text']!r} ({(a['level'] or '').replace('_', ' ')})")
+    said = [a for r in outcome.records for a in r["alerts"]]
+    for a in said[:6]:
+        print(f"  t={a['time']:.2f} s the mind said: {a['text']!r} "
+              f"({(a['level'] or '').replace('_', ' ')})")
     if len(said) > 6:
         print(f"  ... and {len(said) - 6} more alerts")
+    if s["smp"]:
+        print("  the elbow sensor was diagnosed: " + ", ".join(
+            f"{d} at {t:.2f} s" for d, t in s["smp"].items())
+            + f" ({s['special_readings']} special reading(s))")
     if s["stop_s"] is not None:
-        print(f"  Stop Now at {s['stop_s']:.2f} s; arm stiffened at {s['stiffened_s']:.2f} s"
-              if s["stiffened_s"] is not None else f"  Stop Now at {s['stop_s']:.2f} s")
+        print(f"  Stop Now at {s['stop_s']:.2f} s")
+    if s["stiffened_s"] is not None:
+        print(f"  arm stiffened at {s['stiffened_s']:.2f} s")
+    elif s["stiffen_error"]:
+        print(f"  tried to stiffen the arm: {s['stiffen_error']}")
     if s["person_let_go_s"] is not None:
         print(f"  the person let go at {s['person_let_go_s']:.2f} s")
     where = (f"ENTERED the faulty region at {s['faulty_region_entry_s']:.2f} s"
@@ -321,26 +418,40 @@ def _run_scenario(args) -> int:
     print(f"  simulated {s['sim_time_s']:.2f} s at {s['real_time_factor']:.0f}x real time"
           + (f"; run {s['run_id']} stored in {db.path}" if s.get("run_id") else ""))
     print(f"  report: {', '.join(str(f) for f in files)}")
-    return 0
+    if failures.total:
+        print(f"  {failures.total} unhandled failure(s), listed on stderr")
+    return failures.exit_status(args.strict)
 
 
 def cmd_bench(args) -> int:
+    from .asaf.config import ConfigError
     nao = _robot("nao")
     model = args.model.replace("-", "_") if args.model else None
     out = Path(args.out) if args.out else None
-    if args.which == "empathy":
-        from .asaf.config import ConfigError
-        try:
-            nao.bench_empathy(runs=args.episodes if args.episodes != 200 else 50,
-                              seed=args.seed, as_json=args.json, model=model,
-                              booster=args.booster, out=out)
-        except ConfigError as err:
-            raise UserError(str(err)) from None
-        return 0
-    if args.booster is not None:
+    if args.which != "empathy" and args.booster is not None:
         raise UserError("--booster belongs to bench empathy")
-    nao.bench_safety(episodes=args.episodes, seed=args.seed, model=model or "spd",
-                     as_json=args.json, out=out)
+    if args.which != "safety" and (args.profile or args.margins):
+        raise UserError("--profile and --margins belong to bench safety")
+    try:
+        if args.which == "empathy":
+            nao.bench_empathy(runs=args.episodes or 50, seed=args.seed, as_json=args.json,
+                              model=model, booster=args.booster, out=out)
+        elif args.which == "faults":
+            nao.bench_faults(episodes=args.episodes or 20, seed=args.seed, as_json=args.json,
+                             model=model, out=out)
+        else:
+            margins = None
+            if args.margins:
+                try:
+                    margins = [float(m) for m in args.margins.split(",")]
+                except ValueError:
+                    raise UserError(f"--margins takes numbers separated by commas, not "
+                                    f"{args.margins!r}") from None
+            nao.bench_safety(episodes=args.episodes or 200, seed=args.seed, model=model,
+                             profile=args.profile, as_json=args.json, out=out,
+                             margins=margins)
+    except (ConfigError, ValueError) as err:
+        raise UserError(str(err)) from None
     return 0
 
 
@@ -403,15 +514,25 @@ def cmd_replay(args) -> int:
                   f"{'mind state':13} {'cdv/region':>6}  actions"]
 
         def show(rec):  # the header comes with the first reading, not before an error
-            if header:
-                print(header.pop())
+            while header:
+                print(header.pop(0))
             print(_fmt_reading(rec))
+    failures = FailureReport()
+
+    def on_record(rec):
+        for f in rec.get("failures", ()):
+            failures.add(f)
+        show(rec)
+    def on_start(res):
+        if not args.json:
+            header.insert(0, f"asaf-bdi replay: {res.source.name}, model {res.model}, profile "
+                             f"{res.profile} ({res.plan}), seed {args.seed}")
     try:
         result = replay(args.source, model=model, plan=args.plan, joint=args.joint,
                         exteroceptive=args.exteroceptive, predictor=args.predictor,
-                        booster=args.booster,
+                        booster=args.booster, profile=args.profile,
                         seed=args.seed, cdv=args.cdv, halt=not args.no_halt, db=db,
-                        on_record=show)
+                        on_record=on_record, on_start=on_start)
     except (ReplayInputError, ConfigError, ValueError) as err:
         raise UserError(str(err)) from None
     if not args.json:
@@ -425,7 +546,9 @@ def cmd_replay(args) -> int:
         if result.run_id is not None:
             print(f"run {result.run_id} stored in {db.path}; tables and plots: "
                   f"asaf-bdi report {result.run_id}")
-    return 0
+        if failures.total:
+            print(f"{failures.total} unhandled failure(s), listed on stderr")
+    return failures.exit_status(args.strict)
 
 
 def cmd_report(args) -> int:
@@ -494,7 +617,13 @@ def build_parser() -> argparse.ArgumentParser:
                "--data plans/examples/online-push-1.csv")
     r.add_argument("plan", metavar="PLAN", nargs="?",
                    help="the response plan (default: the shipped plan of --model)")
-    r.add_argument("--scenario", default="hand-push", choices=["hand-push", "rest", "empathy"])
+    r.add_argument("--scenario", default="hand-push",
+                   choices=["hand-push", "benign-push", "rest", "empathy"],
+                   help="hand-push: a push towards the faulty region (default); benign-push: "
+                        "one that stops well inside the safe range; rest: nobody touches it")
+    r.add_argument("--profile", choices=["protective", "thesis"],
+                   help="protective (default): the AND-OR reflex and paced alerts at NAO's "
+                        "10 ms sensing; thesis: the thesis's plans at its 0.52 s sampling")
     r.add_argument("--direction", default="up", choices=["up", "down"],
                    help="empathy: the person moves the Mediator's arm up or down")
     r.add_argument("--setting", default="empathy", choices=["empathy", "self-reflection"],
@@ -511,9 +640,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the initial consciousness direction value (default: seeded random; "
                         "empathy: the thesis's, 2 for SPD, 95 up and 119 down for the Pain "
                         "Matrix)")
-    r.add_argument("--period", type=float, metavar="S",
-                   help="sensing period in seconds (default 0.52, the thesis's; 0.01 is NAO's DCM)")
-    r.add_argument("--noise", type=float, metavar="RAD", help="sensor noise (default 0)")
+    r.add_argument("--period", type=POSITIVE, metavar="S",
+                   help="sensing period in seconds (default: 0.01, NAO's DCM; the thesis "
+                        "profile's 0.52)")
+    r.add_argument("--noise", type=NON_NEGATIVE, metavar="RAD", help="sensor noise (default 0)")
+    r.add_argument("--fault", choices=["nan", "stuck", "spike", "dropout", "noise"],
+                   help="corrupt the elbow sensor from --fault-at on (docs/nao.md, Faults)")
+    r.add_argument("--fault-at", type=NON_NEGATIVE, metavar="S",
+                   help="when the fault starts, simulated seconds (default 1.5)")
+    r.add_argument("--strict", action="store_true",
+                   help=f"exit {STRICT_EXIT} when an intention failed unhandled")
     r.add_argument("--nao-model", choices=["v3.2", "v3.3"], help="the arm (default v3.2)")
     r.add_argument("--gui", action="store_true", help="open PyBullet's window")
     r.add_argument("--no-mind", action="store_true", help="the control: the push with no mind")
@@ -527,20 +663,30 @@ def build_parser() -> argparse.ArgumentParser:
                    help="readings for the replay sensor: columns seq,time_s,value_rad")
     r.add_argument("--trial", metavar="ID", help="the trial to replay from a multi-trial CSV")
     r.add_argument("--joint", metavar="NAME", help="joint name for replayed readings")
-    r.add_argument("--max-cycles", type=int, default=10_000, metavar="N",
+    r.add_argument("--max-cycles", type=COUNT, default=10_000, metavar="N",
                    help="replay sensor: cycles allowed per reading (default 10000)")
     r.set_defaults(func=cmd_run)
 
-    b = sub.add_parser("bench", help="benchmarks: bench safety, bench empathy",
-                       description="asaf-bdi bench safety: seeded push and rest episodes with "
-                       "the mind and without, at 0.52 s and 10 ms sampling, for each predictor. "
-                       "asaf-bdi bench empathy: seeded empathy runs per model, Pain Matrix Booster and "
-                       "direction (--episodes runs each, default 50).")
-    b.add_argument("which", choices=["safety", "empathy"])
-    b.add_argument("--episodes", type=int, default=200, help="push and rest episodes each")
+    b = sub.add_parser("bench", help="benchmarks: bench safety, bench empathy, bench faults",
+                       description="asaf-bdi bench safety: seeded dangerous pushes, benign "
+                       "pushes and rests, without the mind and with it, per profile, model and "
+                       "sampling (0.52 s and 10 ms), and the reflex margin's trade-off curve. "
+                       "asaf-bdi bench empathy: seeded empathy runs per model, Pain Matrix "
+                       "Booster and direction. asaf-bdi bench faults: seeded pushes with each "
+                       "sensor fault injected, and how the mind classified it.")
+    b.add_argument("which", choices=["safety", "empathy", "faults"])
+    b.add_argument("--episodes", type=COUNT,
+                   help="safety: dangerous, benign and rest episodes each per row (default "
+                        "200); empathy: runs per row (default 50); faults: episodes per fault "
+                        "(default 20)")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--model", choices=["spd", "pain-matrix"],
-                   help="safety: the model (default spd); empathy: only this model's rows")
+                   help="only this model's rows (default: both)")
+    b.add_argument("--profile", choices=["protective", "thesis"],
+                   help="safety: only this profile's rows (default: both)")
+    b.add_argument("--margins", metavar="RAD,RAD,...",
+                   help="safety: the reflex margins of the trade-off curve (default "
+                        "-0.3,-0.2,-0.1,-0.05,0,0.01,0.05)")
     b.add_argument("--booster", metavar="VALUE",
                    help="empathy: only the Pain Matrix with this Booster (a number or "
                         "predicted_advance)")
@@ -580,6 +726,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="Pain Matrix: the Booster instead of the plan's, a number or "
                          "predicted_advance")
     rp.add_argument("--seed", type=int, default=0, help="seeds the initial CDV and the plans")
+    rp.add_argument("--profile", default="thesis", choices=["thesis", "protective"],
+                    help="thesis (default): the thesis's plans, to reproduce its trials; "
+                         "protective: the AND-OR reflex and paced alerts")
+    rp.add_argument("--strict", action="store_true",
+                    help=f"exit {STRICT_EXIT} when an intention failed unhandled")
     rp.add_argument("--cdv", type=int, help="preset the initial consciousness direction value")
     rp.add_argument("--json", action="store_true", help="one JSON object per reading")
     rp.add_argument("--no-halt", action="store_true", help="go on after Stop Now")

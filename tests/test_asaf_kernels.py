@@ -119,7 +119,7 @@ def test_the_predicted_advance_booster():
 def test_special_readings_and_diagnosis():
     lim = SensorLimits(0.0, 1.5621, 0.1, 8.0)
     assert why_special(math.nan, 1, 0.5, 0.5, lim) == "not a finite number"
-    assert why_special(None, 1, 0.5, 0.5, lim) == "not a finite number"
+    assert why_special(None, 1, 0.5, 0.5, lim) == "missing: the sensor gave no reading"
     assert "above" in why_special(1.7, 1, 1.5, 0.5, lim)
     assert "faster" in why_special(1.5, 0.1, 0.0, 0.0, lim)
     assert why_special(1.6, 1, 1.55, 0.5, lim) is None

@@ -87,10 +87,12 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            joint: Optional[str] = None, exteroceptive: bool = False, predictor: str = "asaf",
            seed: int = 0, cdv: Optional[int] = None, halt: bool = True, db=None,
            on_record: Optional[Callable[[dict], None]] = None,
-           booster: Optional[str] = None, profile: str = "thesis") -> ReplayResult:
+           booster: Optional[str] = None, profile: str = "thesis",
+           on_start: Optional[Callable] = None) -> ReplayResult:
     """``booster``: the Pain Matrix's Booster instead of the plan's (a number or
     predicted_advance). ``profile``: whose plans answer (asaf_bdi/profiles.py); the
-    thesis's by default, because a replay is there to reproduce; ``plan`` replaces it."""
+    thesis's by default, because a replay is there to reproduce; ``plan`` replaces it.
+    ``on_start`` is called with the result, before the first reading."""
     source = resolve(ref, joint, db)
     trial = source.trial
     model = (model or (trial["model"] if trial else "spd")).replace("-", "_")
@@ -118,6 +120,8 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
                                      plan=str(plan_path), profile=profile, seed=seed,
                                      initial_cdv=agent.value_of("cdv"),
                                      exteroceptive=exteroceptive)
+    if on_start is not None:
+        on_start(result)
     try:
         for r in source.readings:
             rec = mind.perceive(r.joint, r.seq, r.time, r.value)

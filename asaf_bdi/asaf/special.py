@@ -31,7 +31,9 @@ def why_special(value, time: float, last_value: Optional[float], last_time: Opti
                 limits: SensorLimits, commanded_moving: bool = False,
                 identical_run: int = 0) -> Optional[str]:
     """The reason a reading cannot be true, or None when it can."""
-    if value is None or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if value is None:
+        return "missing: the sensor gave no reading"
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
         return "not a finite number"
     if limits.lower is not None and value < limits.lower - limits.tolerance:
         return f"below the joint's range ({limits.lower:g} rad)"

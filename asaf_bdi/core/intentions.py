@@ -35,10 +35,12 @@ _EVAL_ERRORS = (ArithmeticError, TypeError, ValueError)
 class GoalFailure:
     """Why a goal failed: the content of a ``-!goal`` event."""
 
-    __slots__ = ("kind", "message", "action", "where")
+    __slots__ = ("kind", "message", "action", "where", "cause")
 
-    def __init__(self, kind: str, message: str, action: str = "", where: str = ""):
+    def __init__(self, kind: str, message: str, action: str = "", where: str = "",
+                 cause: str = ""):
         self.kind, self.message, self.action, self.where = kind, message, action, where
+        self.cause = cause or message  # the innermost failure's message
 
     def values(self) -> tuple:
         return (Atom(self.kind), self.message, self.action, self.where)
@@ -122,8 +124,12 @@ class Executor:
                 _advance(intention.frames[-1], True)
             return True
         if len(intention.frames) >= MAX_DEPTH:
+            parent = intention.frames[-1]
+            at = parent.code[parent.pc] if 0 <= parent.pc < len(parent.code) else None
             self.goal_failed(intention, sig, args, GoalFailure(
-                "too_deep", f"more than {MAX_DEPTH} nested goals: runaway recursion?"), rec, handles)
+                "too_deep", f"more than {MAX_DEPTH} nested goals: runaway recursion of "
+                f"{sig[0]}/{sig[1]}", "", _where(at.pos) if at is not None else ""),
+                rec, handles)
             return False
         plan, env = agent.select_plan(sig, args)
         if plan is None:
@@ -160,8 +166,10 @@ class Executor:
             return
         if intention.frames:
             parent = intention.frames[-1]
-            parent.error = GoalFailure(failure.kind, f"sub-goal {goal} failed: {failure.message}",
-                                       failure.action, failure.where)
+            # one level of "sub-goal ... failed", then the innermost cause: a deep chain
+            # (runaway recursion) stays one line
+            parent.error = GoalFailure(failure.kind, f"sub-goal {goal} failed: {failure.cause}",
+                                       failure.action, failure.where, failure.cause)
             _advance(parent, False)
         else:
             agent.unhandled(intention, goal, failure)

@@ -156,6 +156,15 @@ def check_items(items, sources: SourceMap) -> list[Diagnostic]:
             report("error", f"no plan achieves goal {sig[0]}/{sig[1]}", decl.pos,
                    f"add `plan {sig[0]}{_params(decl.params)} {{ ... }}`")
     for sig, group in plans_by_goal.items():
+        decl = goals.get(sig)
+        for p in group:
+            loop = None if decl is not None and decl.achieve is not None else _endless(p)
+            if loop is not None:
+                report("warning", f"plan for {sig[0]}/{sig[1]} calls its own goal with nothing "
+                       "before it that can end it: it recurses until the interpreter's depth "
+                       "limit fails it", loop.pos,
+                       "put a condition on the plan, a guard on the sub-goal, or an action or "
+                       "sub-goal before it that can fail")
         if sig not in adopted and sig in goals:
             for p in group:
                 report("warning", f"plan for {sig[0]}/{sig[1]} is unreachable: no event-goal "
@@ -168,6 +177,28 @@ def check_items(items, sources: SourceMap) -> list[Diagnostic]:
                            f"{p.pos} always applies first", later.pos)
                 break
     return diags
+
+
+def _endless(plan: A.Plan):
+    """The sub-goal through which ``plan`` calls its own goal unconditionally, when
+    nothing before it can end the plan (no plan condition, no argument patterns, only
+    unguarded lets and belief updates before it); None otherwise."""
+    if not _always_applicable(plan):
+        return None
+    sig = (plan.goal.name, plan.goal.arity)
+
+    def scan(body):
+        for node in body:
+            if getattr(node, "guard", None) is not None:
+                return None
+            if isinstance(node, A.SubGoal):
+                return node if (node.goal.name, node.goal.arity) == sig else None
+            if isinstance(node, A.Block) and node.kind == "all":
+                return scan(node.body)
+            if not isinstance(node, (A.Let, A.Update)):
+                return None
+        return None
+    return scan(plan.body)
 
 
 def _params(params) -> str:

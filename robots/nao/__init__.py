@@ -64,6 +64,12 @@ class NaoPlugin:
         finally:
             ctx.close()
 
+    def describe_episode(self, **episode) -> dict:
+        """What an episode will run with, for a run's header: its profile and plan, its
+        sampling, the NAO model and when a fault starts. Refuses what it cannot run."""
+        from . import scenario
+        return scenario.describe(scenario.Episode(**episode), load_config())
+
     def run_empathy(self, gui: bool = False, db=None, **options):
         """One run of the empathy scenario; ``options`` holds empathy.EmpathyRun's fields."""
         from . import empathy
@@ -84,6 +90,10 @@ class NaoPlugin:
     def bench_safety(self, **options):
         from .bench import safety
         return safety(**options)
+
+    def bench_faults(self, **options):
+        from .bench import faults
+        return faults(**options)
 
     def write_report(self, outcome, out, db=None):
         from .report import write_episode_report

@@ -94,8 +94,14 @@ config:
     # epsilon of pattern data acquisition, Sec. 2 of the ASAF rules): at rest a noisy
     # sensor then shows no direction, and prediction starts upwards (+1, by the rules).
     similarity_sigmas: 5
-    period_s: 0.52             # the thesis's sampling (Table 6.10); 0.01 is NAO's DCM cycle
+    # NAO's DCM reads its joint sensors every 10 ms; the thesis sampled every 0.52 s
+    # (Table 6.10), which is what the thesis profile runs at (asaf_bdi/profiles.py).
+    period_s: 0.01
     range_tolerance: 0.02      # rad past the joint's range a reading may still be true
+    # The motor's own measurement (the joint's velocity in the simulator; on a NAO its
+    # current and back-EMF) says the joint moves above this speed: the kernel's
+    # "stuck while it moves" check (docs/asaf.md, "Special readings") takes it.
+    moving_speed: 0.1          # rad/s
   physics:
     timestep_s: 0.005
     gravity: -9.81
@@ -128,6 +134,22 @@ config:
     resistance_speed: 0.01     # m/s: slower than this while pulling at the peak force,
     resistance_time_s: 0.15    # for this long, and the person lets go
     release_s: 0.2
+    # A benign push (--scenario benign-push): the person moves the hand only until the
+    # elbow reaches a target angle well inside its safe range (the region starts at
+    # 1.5521 rad), slowing down to stop there, holds it and lets go. It tells a mind
+    # that protects from one that stops every push (asaf-bdi bench safety).
+    benign:
+      target_rad: [0.95, 1.30]
+      decel_m_s2: 0.4          # how hard the person's hand slows down to stop
+      hold_s: 0.5              # how long they hold the hand there
+  # Sensor faults that `asaf-bdi run --fault` injects into the elbow's encoder from
+  # `at_s` on (robots/nao/faults.py): nan and stuck persist, spike is one reading,
+  # dropout loses `dropout_readings` readings, noise adds `noise_rad` of noise.
+  faults:
+    at_s: 1.5
+    spike_rad: 0.6
+    dropout_readings: 2
+    noise_rad: 0.3
   # The empathy experiment (Sec. 5.2.2, 6.3; Fig. 5.3): an Observer NAO watches the red
   # marker on the Mediator's hand while a person moves the Mediator's arm up or down by
   # its fingertips. The Mediator's arm hangs straight in the plane of shoulder pitch.

@@ -1,6 +1,8 @@
-"""The online scenarios: a person pushes the NAO's hand (``hand-push``) or leaves it
-alone (``rest``), with the Robot Mind in the loop on the live elbow sensor, or without
-it (``mind=False``, the control)."""
+"""The online scenarios: a person pushes the NAO's hand (``hand-push``), pushes it a
+little way and stops well inside its safe range (``benign-push``), or leaves it alone
+(``rest``), with the Robot Mind in the loop on the live elbow sensor, or without it
+(``mind=False``, the control). A fault (``fault``) corrupts the elbow sensor from
+``fault_at_s`` on (robots/nao/faults.py)."""
 
 from __future__ import annotations
 
@@ -16,15 +18,16 @@ from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.core.agent import Agent
 from asaf_bdi.plugins.discovery import build_registry
+from asaf_bdi.profiles import profile as profile_named
 from asaf_bdi.program import load
-from asaf_bdi.resources import shipped
 
 from . import load_config, plugin, sensor_limits
+from .faults import FAULTS, FaultySensor
 from .sim import ArmSim, Human, JointSensor, PushProfile
 
-SCENARIOS = ("hand-push", "rest")
+SCENARIOS = ("hand-push", "benign-push", "rest")
 JOINT = "RElbowRoll"
-PLANS = {"spd": "spd.plan", "pain_matrix": "pain_matrix.plan"}
+STIFF = 0.9  # a stiffness command at least this high on the elbow's chain stiffens the arm
 
 
 @dataclass
@@ -33,15 +36,18 @@ class Episode:
     seed: int = 0
     mind: bool = True
     model: str = "spd"
-    plan: Optional[str] = None
+    plan: Optional[str] = None  # replaces the profile's plan
+    profile: str = "protective"  # asaf_bdi/profiles.py: thesis or protective
     predictor: str = "asaf"
-    period_s: Optional[float] = None  # None: robot.yaml's sensor period (0.52 s)
+    period_s: Optional[float] = None  # None: the profile's (thesis 0.52 s), else robot.yaml's
     noise_std: Optional[float] = None  # None: robot.yaml's sensor noise
     nao_model: Optional[str] = None  # None: robot.yaml's default model (v3.2)
     cdv: Optional[int] = None  # the initial consciousness direction; None: seeded random
     booster: Optional[str] = None  # the Pain Matrix's Booster; None: the plan's
     rest_s: float = 3.0  # how long a rest episode lasts
     settle_s: float = 0.5  # how long a push episode goes on after the person lets go
+    fault: Optional[str] = None  # faults.FAULTS: nan, stuck, spike, dropout, noise
+    fault_at_s: Optional[float] = None  # None: robot.yaml's faults.at_s
 
 
 @dataclass
@@ -50,6 +56,7 @@ class Outcome:
     records: list = field(default_factory=list)
     angles: list = field(default_factory=list)  # (time, true angle, reading) per sample
     path: list = field(default_factory=list)  # (time, true angle) per physics step
+    failures: list = field(default_factory=list)  # unhandled failures, as reading records carry
 
 
 def _faulty_region(cfg: dict, nao_model: str) -> FaultyRegion:
@@ -90,7 +97,7 @@ class Context:
 
 def _mind(ctx: Context, ep: Episode, nao_model: str, period: float):
     cfg = ctx.cfg
-    plan = Path(ep.plan) if ep.plan else shipped("plans", PLANS[ep.model])
+    plan = Path(ep.plan) if ep.plan else profile_named(ep.profile).plan(ep.model)
     agent = Agent(ctx.program(plan), ctx.registry, seed=ep.seed, name="nao-mind")
     config = apply_booster(from_program(agent.program, ep.model), ep.booster)
     # The robot's own faulty region and sensor limits replace the replay defaults.
@@ -114,46 +121,89 @@ def run_episode(ep: Episode, ctx: Optional[Context] = None, db=None,
             ctx.close()
 
 
-def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> Outcome:
-    cfg = ctx.cfg
+def describe(ep: Episode, cfg: dict) -> dict:
+    """The episode's profile, plan, sampling, NAO model and fault time; a ValueError for
+    what it could not run."""
     if ep.scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {ep.scenario!r}; choose {', '.join(SCENARIOS)}")
     nao_model = ep.nao_model or cfg["default_model"]
     if nao_model not in cfg["models"]:
         raise ValueError(f"unknown NAO model {nao_model!r}; choose {', '.join(cfg['models'])}")
+    if ep.fault is not None and ep.fault not in FAULTS:
+        raise ValueError(f"unknown fault {ep.fault!r}; choose {', '.join(FAULTS)}")
+    if ep.model not in ("spd", "pain_matrix"):
+        raise ValueError(f"unknown model {ep.model!r}; use spd or pain-matrix")
+    period = sampling_of(ep, cfg)
+    noise = float(ep.noise_std if ep.noise_std is not None else cfg["sensor"]["noise_std"])
+    if not (period > 0 and math.isfinite(period)):
+        raise ValueError(f"the sensing period must be a number of seconds above 0, not {period:g}")
+    if not (noise >= 0 and math.isfinite(noise)):
+        raise ValueError(f"the sensor noise must be a number of radians of 0 or more, not "
+                         f"{noise:g}")
+    chosen = profile_named(ep.profile)
+    return {"profile": "custom" if ep.plan else chosen.name,
+            "plan": str(Path(ep.plan) if ep.plan else chosen.plan(ep.model)),
+            "sampling_s": period, "noise_std": noise, "nao_model": nao_model,
+            "fault_at_s": (float(ep.fault_at_s if ep.fault_at_s is not None
+                                 else cfg["faults"]["at_s"]) if ep.fault else None)}
+
+
+def sampling_of(ep: Episode, cfg: dict) -> float:
+    """The episode's sensing period: asked for, else its profile's, else the robot's."""
+    if ep.period_s is not None:
+        return float(ep.period_s)
+    own = profile_named(ep.profile).sampling_s if ep.plan is None else None
+    return float(own if own is not None else cfg["sensor"]["period_s"])
+
+
+def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> Outcome:
+    cfg = ctx.cfg
+    setup = describe(ep, cfg)
     sensor_cfg = cfg["sensor"]
-    period = float(ep.period_s if ep.period_s is not None else sensor_cfg["period_s"])
-    noise = float(ep.noise_std if ep.noise_std is not None else sensor_cfg["noise_std"])
+    nao_model, period, noise = setup["nao_model"], setup["sampling_s"], setup["noise_std"]
+    profile_name, fault_at = setup["profile"], setup["fault_at_s"]
     push_rng = random.Random(f"push-{ep.seed}")
     sense_rng = random.Random(f"sensor-{ep.seed}")
-    profile = PushProfile.draw(cfg["human"], push_rng) if ep.scenario == "hand-push" else None
+    pushing = ep.scenario != "rest"
+    profile = PushProfile.draw(cfg["human"], push_rng) if pushing else None
+    if profile is not None and ep.scenario == "benign-push":
+        lo, hi = cfg["human"]["benign"]["target_rad"]
+        profile.target_rad = push_rng.uniform(lo, hi)
 
     sim = ctx.sim(nao_model)
     pose = dict(cfg["initial_pose"])
     if profile is not None and profile.direction == "vertical":
         pose["RElbowYaw"] = float(cfg["human"]["vertical_elbow_yaw"])
     sim.reset(pose, cfg["collaborative_stiffness"])
-    human = Human(profile, cfg["human"], push_rng)
+    human = Human(profile, cfg["human"], push_rng, reach_m=sim.lever(JOINT),
+                  start_rad=sim.angle(JOINT))
     sensor = JointSensor(sim, JOINT, int(sensor_cfg["bits"]), noise, sense_rng)
+    if ep.fault is not None:
+        sensor = FaultySensor(sensor, ep.fault, fault_at, cfg["faults"], period,
+                              random.Random(f"fault-{ep.seed}"))
     region = _faulty_region(cfg, nao_model)
     entry_threshold = region.positive.low if region.positive else math.inf
+    moving_speed = float(sensor_cfg["moving_speed"])
 
     agent = mind = plan = run_id = None
     cycles: list = []
     if ep.mind:
         agent, mind, plan = _mind(ctx, ep, nao_model, period)
+        agent.clock = lambda: round(sim.time, 6)
         plugin.attach(sim, speech_dir)
         if db is not None:
             agent.trace, agent.trace_beliefs = cycles.append, False
             run_id = db.start_run(source=f"sim:{ep.scenario}", model=ep.model,
                                   predictor=ep.predictor, joint=JOINT, plan=plan, seed=ep.seed,
-                                  initial_cdv=None, exteroceptive=False)
+                                  initial_cdv=None, exteroceptive=False, profile=profile_name)
     horizon = (profile.onset_s + profile.duration_s + human.release + ep.settle_s
                if profile else ep.rest_s)
     records: list = []
     angles: list = []  # (time, true angle, sensor reading) at every sample
     path: list = []  # (time, true angle) at every physics step
-    peak, entry_s, first_warning_s, stop_s, stiffened_s = -math.inf, None, None, None, None
+    peak, entry_s, first_warning_s, stop_s = -math.inf, None, None, None
+    stiffened_s, stiffen_error = None, None
+    failures: list = []
     next_sample, seq = 0.0, 0
     wall = time.perf_counter()
     try:
@@ -174,25 +224,32 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
                 next_sample += period
                 seq += 1
                 reading = sensor.read()
-                angles.append((sim.time, angle, reading))
+                angles.append((sim.time, angle, math.nan if reading is None else reading))
                 if mind is not None:
-                    rec = mind.perceive(JOINT, seq, round(sim.time, 6), reading)
+                    # the motor's own measurement says whether the joint moves (the
+                    # kernel's "stuck while it moves" check, docs/asaf.md)
+                    moving = abs(sim.speed(JOINT)) > moving_speed
+                    rec = mind.perceive(JOINT, seq, round(sim.time, 6), reading,
+                                        commanded_moving=moving)
                     records.append(rec)
                     if first_warning_s is None and rec["warning"] != "none":
                         first_warning_s = rec["time"]
                     if stop_s is None and rec["stop_now"]:
-                        stop_s = rec["time"]
-                    if stiffened_s is None and any(
-                            a["name"] in ("body.set_stiffness", "nao.set_stiffness")
-                            and a["args"][1] >= 0.9 for a in rec["actions"]):
-                        stiffened_s = rec["time"]
+                        stop_s = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
+                    for a in rec["actions"] + rec.get("completed", []):
+                        if a["name"] in STIFFENING and a["args"][1] >= STIFF:
+                            if a["status"] == "succeeded" and stiffened_s is None:
+                                stiffened_s = a["time"]
+                            elif a["status"] == "failed" and stiffened_s is None:
+                                stiffen_error = a.get("error", "failed")
+                    failures += rec.get("failures", [])
                     if db is not None:
                         db.record(run_id, rec, cycles)
                         cycles.clear()
                     if on_record is not None:
                         on_record(rec)
-            elif agent is not None and agent.feedback:
-                agent.run_until_idle()  # completed actions let the plans go on
+            elif mind is not None:
+                mind.settle()  # completed actions let the plans go on
             if human.released_at is not None and \
                     sim.time > human.released_at + human.release + ep.settle_s:
                 break
@@ -207,8 +264,10 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
     if db is not None and run_id is not None:
         db.finish_run(run_id, "halted" if stop_s is not None else "completed",
                       next((r["seq"] for r in records if r["stop_now"]), None))
+    alerts = [a for r in records for a in r["alerts"]]
     summary = {
         "scenario": ep.scenario, "seed": ep.seed, "model": ep.model, "mind": ep.mind,
+        "profile": profile_name if ep.mind else None, "plan": plan,
         "predictor": ep.predictor, "nao_model": nao_model, "sampling_s": period,
         "sensor_noise_rad": noise,
         "push": asdict(profile) if profile else None,
@@ -219,12 +278,39 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
         "first_warning_s": first_warning_s,
         "stop_s": stop_s,
         "stiffened_s": stiffened_s,
+        "stiffen_error": stiffen_error if stiffened_s is None else None,
+        "alerts": len(alerts),
+        "alerts_by_level": _count(a["level"] for a in alerts),
+        "unhandled_failures": len(failures),
         "person_let_go_s": human.released_at,
         "peak_elbow_rad": peak,
+        "fault": ep.fault, "fault_at_s": fault_at,
+        "special_readings": sum(1 for r in records if r["belief"] == "special"),
+        "smp": _smp(records),
         "sim_time_s": sim.time,
         "wall_time_s": wall,
         "real_time_factor": sim.time / wall if wall > 0 else math.inf,
         "readings": seq,
         "run_id": run_id,
     }
-    return Outcome(summary, records, angles, path)
+    return Outcome(summary, records, angles, path, failures)
+
+
+STIFFENING = ("body.set_stiffness", "nao.set_stiffness")
+
+
+def _count(items) -> dict:
+    out: dict = {}
+    for k in items:
+        out[k] = out.get(k, 0) + 1
+    return out
+
+
+def _smp(records: list) -> dict:
+    """How the mind classified the special readings: the first time of each diagnosis."""
+    out: dict = {}
+    for r in records:
+        d = r.get("diagnosis")
+        if d is not None and d not in out:
+            out[d] = r["time"]
+    return out

@@ -114,6 +114,22 @@ class ArmSim:
     def angle(self, joint: str) -> float:
         return p.getJointState(self.body, self.joint_index[joint], physicsClientId=self.client)[0]
 
+    def speed(self, joint: str) -> float:
+        """The joint's velocity, rad/s: what the motor itself measures."""
+        return p.getJointState(self.body, self.joint_index[joint], physicsClientId=self.client)[1]
+
+    def lever(self, joint: str) -> float:
+        """The distance from ``joint``'s axis to the marker, m: how far the hand goes along
+        its arc when the joint turns one radian."""
+        pos, _ = self.marker_state(velocity=False)
+        st = p.getLinkState(self.body, self.joint_index[joint], computeForwardKinematics=1,
+                            physicsClientId=self.client)
+        origin, orn = st[4], st[5]
+        ax = _rotate(orn, self.axes[joint])
+        r = [pos[i] - origin[i] for i in range(3)]
+        along = sum(r[i] * ax[i] for i in range(3))
+        return math.sqrt(max(0.0, sum(x * x for x in r) - along * along))
+
     def marker_state(self, velocity: bool = True):
         """The marker's world position and linear velocity, as tuples (plain arithmetic:
         this runs every physics step)."""
@@ -185,6 +201,7 @@ class PushProfile:
     peak_force_n: float
     duration_s: float
     jitter_n: float
+    target_rad: Optional[float] = None  # a benign push: the person stops at this elbow angle
 
     @classmethod
     def draw(cls, human: dict, rng) -> "PushProfile":
@@ -201,10 +218,22 @@ class Human:
     speed along the arc the elbow bends in, and pulls the robot's through a spring-damper
     with at most the peak force. When the robot's hand stops giving way while they pull at
     the peak force (it resists), or the push's duration is over, they let go.
+    A benign push (``profile.target_rad``) moves the hand only as far as that elbow angle:
+    the person slows down at ``benign.decel_m_s2`` so that their hand stops there, holds
+    it for ``benign.hold_s`` and lets go. ``reach_m`` is the marker's distance from the
+    elbow's axis, which turns the angle into a distance along the arc.
     ``profile`` None is the rest scenario: no force at all."""
 
-    def __init__(self, profile: Optional[PushProfile], human: dict, rng):
+    def __init__(self, profile: Optional[PushProfile], human: dict, rng,
+                 reach_m: Optional[float] = None, start_rad: Optional[float] = None):
         self.profile, self.rng = profile, rng
+        self.limit_m = None
+        if profile is not None and profile.target_rad is not None:
+            benign = human["benign"]
+            self.limit_m = max(0.0, (profile.target_rad - float(start_rad)) * float(reach_m))
+            self.decel = float(benign["decel_m_s2"])
+            self.hold = float(benign["hold_s"])
+            self.stopped_at: Optional[float] = None
         self.k, self.b = float(human["spring_n_m"]), float(human["damping_n_s_m"])
         self.resist_speed = float(human["resistance_speed"])
         self.resist_time = float(human["resistance_time_s"])
@@ -226,14 +255,22 @@ class Human:
         speed = sum(a * b for a, b in zip(hand_velocity, direction))
         self.progress += speed * dt
         if self.released_at is None:
-            self.travel += pr.speed_m_s * ramp * dt
+            speed_now = pr.speed_m_s * ramp
+            if self.limit_m is not None:  # slow down to stop at the benign target
+                left = max(0.0, self.limit_m - self.travel)
+                speed_now = min(speed_now, math.sqrt(2 * self.decel * left))
+                if left <= 1e-6 and self.stopped_at is None:
+                    self.stopped_at = t
+            self.travel += speed_now * dt
         pull = min(pr.peak_force_n, max(0.0, self.k * (self.travel - self.progress) - self.b * speed))
         if self.released_at is None:
             if pull >= 0.95 * pr.peak_force_n and speed < self.resist_speed:
                 self.still_for += dt
             else:
                 self.still_for = 0.0
-            if self.still_for >= self.resist_time or t - pr.onset_s >= pr.duration_s:
+            held = self.limit_m is not None and self.stopped_at is not None \
+                and t - self.stopped_at >= self.hold
+            if self.still_for >= self.resist_time or t - pr.onset_s >= pr.duration_s or held:
                 self.released_at = t
         level = 1.0
         if self.released_at is not None:
