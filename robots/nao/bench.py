@@ -1,14 +1,26 @@
-"""The safety benchmark (``asaf-bdi bench safety``): seeded hand pushes and rests, with
-the Robot Mind and without it, at the thesis's 0.52 s sampling and at NAO's 10 ms, for
-each predictor.
+"""The safety benchmark (``asaf-bdi bench safety``) and the faults benchmark
+(``asaf-bdi bench faults``).
 
-- push entry rate: the share of push episodes in which the elbow entered its faulty
-  region (its true angle passed the region's low threshold);
-- warning lead time: how long before the same push, without the mind, drives the elbow
-  into the region, the mind first warned (Future Pain, Next Pain or In Pain);
-- rest false alarms: rest episodes, with sensor noise on, in which the mind warned or
-  decided Stop Now;
-- real-time factor: simulated time over wall time, the mind in the loop.
+Safety: seeded dangerous pushes (``hand-push``), benign pushes that stop well inside the
+safe range (``benign-push``) and rests, with sensor noise, without the mind and with it,
+for each profile (thesis, protective), model (SPD, Pain Matrix) and sampling (the
+thesis's 0.52 s, NAO's 10 ms). Per row:
+
+- entries: dangerous pushes in which the elbow's true angle passed the region's low
+  threshold;
+- lead time: how long before the same push without the mind enters the region the mind
+  first warned; margin: how far below the region the elbow peaked (negative: inside);
+- nuisance stops: benign pushes in which the mind decided Stop Now;
+- false alarms: rests in which the mind warned or decided Stop Now;
+- alerts per push: spoken alerts (``mind.alert``) per dangerous push, most and median;
+- unhandled failures and the real-time factor.
+
+The reflex margin's trade-off curve: the protective SPD mind at both samplings with the
+reflex's ``reflex_margin`` swept, entries against nuisance stops (a PNG).
+
+Faults: seeded dangerous pushes with each fault of robots/nao/faults.py injected, and
+how the mind classified it (SMP 3.1 temporary, 3.2 damaged), how soon, and how the run
+went on.
 """
 
 from __future__ import annotations
@@ -16,16 +28,22 @@ from __future__ import annotations
 import json
 import statistics
 import sys
+import tempfile
 from pathlib import Path
 from typing import Optional
 
 from asaf_bdi.plot import figure
+from asaf_bdi.resources import shipped
 
+from .faults import FAULTS
 from .scenario import Context, Episode, run_episode
 
 SAMPLINGS = (0.52, 0.01)
-PREDICTORS = ("asaf", "velocity", "kalman")
+MODELS = ("spd", "pain_matrix")
+PROFILES = ("thesis", "protective")
 NOISE_STD = 0.002  # rad: sensor noise of the benchmark's episodes (about 1.3 encoder quanta)
+MARGINS = (-0.3, -0.2, -0.1, -0.05, 0.0, 0.01, 0.05)  # rad: the trade-off curve's margins
+KINDS = ("hand-push", "benign-push", "rest")
 
 
 def _pct(xs, q):
@@ -37,64 +55,119 @@ def _pct(xs, q):
     return xs[lo] + (xs[hi] - xs[lo]) * (k - lo)
 
 
-def _episodes(ctx, n, seed, scenario, mind, period, predictor, model):
-    out = []
-    for i in range(n):
-        ep = Episode(scenario=scenario, seed=seed + i, mind=mind, model=model,
-                     predictor=predictor, period_s=period, noise_std=NOISE_STD)
-        out.append(run_episode(ep, ctx).summary)
-    return out
+def _episodes(ctx, n, seed, scenario, **episode) -> list[dict]:
+    return [run_episode(Episode(scenario=scenario, seed=seed + i, noise_std=NOISE_STD,
+                                **episode), ctx).summary for i in range(n)]
 
 
-def safety(episodes: int = 200, seed: int = 0, model: str = "spd", as_json: bool = False,
-           out: Optional[Path] = None, stream=sys.stdout) -> list[dict]:
+def _runs(ctx, n, seed, **episode) -> dict:
+    return {kind: _episodes(ctx, n, seed, kind, **episode) for kind in KINDS}
+
+
+def safety(episodes: int = 200, seed: int = 0, model: Optional[str] = None,
+           profile: Optional[str] = None, as_json: bool = False, out: Optional[Path] = None,
+           margins=None, stream=sys.stdout) -> dict:
+    models = (model,) if model else MODELS
+    profiles = (profile,) if profile else PROFILES
     ctx = Context()
-    rows = []
+    rows, curve = [], []
     try:
         for period in SAMPLINGS:
-            control = _episodes(ctx, episodes, seed, "hand-push", False, period, "asaf", model)
-            entry = {s["seed"]: s["faulty_region_entry_s"] for s in control}
-            rest_control = _episodes(ctx, episodes, seed, "rest", False, period, "asaf", model)
-            rows.append(_row(period, None, False, control, rest_control, entry))
+            control = _runs(ctx, episodes, seed, mind=False, period_s=period)
+            entry = {s["seed"]: s["faulty_region_entry_s"] for s in control["hand-push"]}
+            rows.append(_row(period, None, None, control, entry))
             _report(rows[-1], as_json, stream)
-            for predictor in PREDICTORS:
-                push = _episodes(ctx, episodes, seed, "hand-push", True, period, predictor, model)
-                rest = _episodes(ctx, episodes, seed, "rest", True, period, predictor, model)
-                rows.append(_row(period, predictor, True, push, rest, entry))
-                _report(rows[-1], as_json, stream)
+            for prof in profiles:
+                for m in models:
+                    runs = _runs(ctx, episodes, seed, mind=True, model=m, profile=prof,
+                                 period_s=period)
+                    rows.append(_row(period, prof, m, runs, entry))
+                    _report(rows[-1], as_json, stream)
+            if profile in (None, "protective") and model in (None, "spd"):
+                for margin in margins if margins is not None else MARGINS:
+                    curve.append(_curve_point(ctx, episodes, seed, period, margin))
+                    _report_point(curve[-1], as_json, stream)
     finally:
         ctx.close()
+    result = {"episodes": episodes, "seed": seed, "noise_std_rad": NOISE_STD, "rows": rows,
+              "margin_curve": curve}
     if not as_json:
-        _table(rows, stream)
+        print(table(rows), file=stream)
+        if curve:
+            print(curve_table(curve), file=stream)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        (out / "safety.json").write_text(json.dumps(rows, indent=2))
-        path = _plot(rows, out / "lead_time.png")
+        (out / "safety.json").write_text(json.dumps(result, indent=2))
+        (out / "safety.md").write_text(table(rows) + "\n" + (curve_table(curve) if curve else ""))
+        files = [out / "safety.json", out / "safety.md", _plot_lead(rows, out / "lead_time.png")]
+        if curve:
+            files.append(_plot_curve(curve, out / "reflex_margin.png"))
         if not as_json:
-            print(f"\nwrote {out / 'safety.json'} and {path}", file=stream)
-    return rows
+            print(f"\nwrote {', '.join(str(f) for f in files)}", file=stream)
+    return result
 
 
-def _row(period, predictor, mind, push, rest, control_entry) -> dict:
-    leads = []
-    for s in push:
-        t_entry = control_entry.get(s["seed"])
-        if mind and t_entry is not None and s["first_warning_s"] is not None:
-            leads.append(t_entry - s["first_warning_s"])
-    sim = sum(s["sim_time_s"] for s in push + rest)
-    wall = sum(s["wall_time_s"] for s in push + rest)
-    false_alarms = sum(1 for s in rest if s["first_warning_s"] is not None or s["stop_s"] is not None)
-    entered = sum(1 for s in push if s["entered_faulty_region"])
+def _row(period, profile, model, runs, control_entry) -> dict:
+    push, benign, rest = runs["hand-push"], runs["benign-push"], runs["rest"]
+    mind = profile is not None
+    leads = [control_entry[s["seed"]] - s["first_warning_s"] for s in push
+             if mind and control_entry.get(s["seed"]) is not None
+             and s["first_warning_s"] is not None]
+    margins = [s["faulty_region_low_rad"] - s["peak_elbow_rad"] for s in push]
+    alerts = [s["alerts"] for s in push]
+    everything = push + benign + rest
+    sim = sum(s["sim_time_s"] for s in everything)
+    wall = sum(s["wall_time_s"] for s in everything)
     return {
-        "sampling_s": period, "predictor": predictor, "mind": mind,
-        "push_episodes": len(push), "push_entered": entered,
-        "push_entry_rate": entered / len(push) if push else None,
+        "sampling_s": period, "profile": profile, "model": model, "mind": mind,
+        "pushes": len(push), "entered": sum(1 for s in push if s["entered_faulty_region"]),
         "lead_time_median_s": statistics.median(leads) if leads else None,
         "lead_time_p5_s": _pct(leads, 0.05),
         "lead_times_s": leads,
-        "rest_episodes": len(rest), "rest_false_alarms": false_alarms,
+        "margin_median_rad": statistics.median(margins) if margins else None,
+        "margin_min_rad": min(margins) if margins else None,
+        "benign": len(benign),
+        "benign_entered": sum(1 for s in benign if s["entered_faulty_region"]),
+        "benign_peak_max_rad": max(s["peak_elbow_rad"] for s in benign) if benign else None,
+        "nuisance_stops": sum(1 for s in benign if s["stop_s"] is not None),
+        "rests": len(rest),
+        "false_alarms": sum(1 for s in rest
+                            if s["first_warning_s"] is not None or s["stop_s"] is not None),
+        "alerts_per_push_max": max(alerts) if mind and alerts else None,
+        "alerts_per_push_median": statistics.median(alerts) if mind and alerts else None,
+        "benign_alerts_max": max(s["alerts"] for s in benign) if mind and benign else None,
+        "unhandled_failures": sum(s["unhandled_failures"] for s in everything),
         "real_time_factor": sim / wall if wall else None,
     }
+
+
+def _curve_point(ctx, episodes, seed, period, margin) -> dict:
+    """The protective SPD mind with ``reflex_margin`` replaced: a plan that includes the
+    shipped one and declares the margin (the shipped reflex.plan minus its margin)."""
+    with tempfile.TemporaryDirectory(prefix="asaf-margin-") as tmp:
+        plan = _plan_with_margin(Path(tmp), margin)
+        push = _episodes(ctx, episodes, seed, "hand-push", mind=True, model="spd",
+                         plan=str(plan), period_s=period)
+        benign = _episodes(ctx, episodes, seed, "benign-push", mind=True, model="spd",
+                           plan=str(plan), period_s=period)
+    return {"sampling_s": period, "margin_rad": margin, "pushes": len(push),
+            "entered": sum(1 for s in push if s["entered_faulty_region"]),
+            "benign": len(benign),
+            "nuisance_stops": sum(1 for s in benign if s["stop_s"] is not None)}
+
+
+def _plan_with_margin(folder: Path, margin: float) -> Path:
+    """The protective SPD profile's plans copied into ``folder`` with ``reflex_margin``
+    set to ``margin``."""
+    for name in ("asaf.plan", "responses.plan", "spd.plan", "paced_alerts.plan",
+                 "sensor_guard.plan", "protective_spd.plan", "reflex.plan"):
+        text = shipped("plans", name).read_text()
+        if name == "reflex.plan":
+            lines = [f"param reflex_margin = {margin!r};" if line.startswith("param reflex_margin")
+                     else line for line in text.splitlines()]
+            text = "\n".join(lines) + "\n"
+        (folder / name).write_text(text)
+    return folder / "protective_spd.plan"
 
 
 def _report(row, as_json, stream) -> None:
@@ -102,35 +175,160 @@ def _report(row, as_json, stream) -> None:
         print(json.dumps({k: v for k, v in row.items() if k != "lead_times_s"}), file=stream,
               flush=True)
     else:
-        who = f"mind, {row['predictor']}" if row["mind"] else "no mind"
+        who = f"{row['profile']}, {row['model']}" if row["mind"] else "no mind"
         print(f"  sampling {row['sampling_s']:g} s, {who}: done", file=sys.stderr, flush=True)
+
+
+def _report_point(point, as_json, stream) -> None:
+    if as_json:
+        print(json.dumps({"margin_curve": point}), file=stream, flush=True)
+    else:
+        print(f"  sampling {point['sampling_s']:g} s, reflex margin {point['margin_rad']:+g} rad: "
+              f"done", file=sys.stderr, flush=True)
 
 
 def _fmt(v, spec):
     return "-" if v is None else format(v, spec)
 
 
-def _table(rows, stream) -> None:
-    print(f"\n{'sampling':>8} {'mind':>14} {'pushes':>7} {'entered':>8} {'lead median':>12} "
-          f"{'lead p5':>8} {'rests':>6} {'false alarms':>13} {'RTF':>6}", file=stream)
+def table(rows) -> str:
+    """The safety table, Markdown."""
+    head = ("| sampling | profile | model | entered | lead median | lead p5 | margin min | "
+            "nuisance stops | false alarms at rest | alerts per push (max, median) | "
+            "unhandled failures | RTF |")
+    lines = [head, "|" + "---|" * 12]
     for r in rows:
-        who = r["predictor"] if r["mind"] else "off"
-        print(f"{r['sampling_s']:>7g}s {who:>14} {r['push_episodes']:>7} "
-              f"{r['push_entered']:>4} {_fmt(r['push_entry_rate'], '>3.0%'):>3} "
-              f"{_fmt(r['lead_time_median_s'], '>10.2f'):>10} s {_fmt(r['lead_time_p5_s'], '>6.2f'):>6} s "
-              f"{r['rest_episodes']:>6} {r['rest_false_alarms']:>13} "
-              f"{_fmt(r['real_time_factor'], '>5.0f'):>5}x", file=stream)
+        n, b, rests = r["pushes"], r["benign"], r["rests"]
+        alerts = (f"{r['alerts_per_push_max']}, {_fmt(r['alerts_per_push_median'], 'g')}"
+                  if r["mind"] else "-")
+        lines.append(
+            f"| {r['sampling_s']:g} s | {r['profile'] or 'no mind'} | {r['model'] or '-'} | "
+            f"{r['entered']}/{n} | {_fmt(r['lead_time_median_s'], '.2f')} s | "
+            f"{_fmt(r['lead_time_p5_s'], '.2f')} s | {_fmt(r['margin_min_rad'], '+.3f')} rad | "
+            f"{r['nuisance_stops'] if r['mind'] else '-'}/{b} | {r['false_alarms']}/{rests} | "
+            f"{alerts} | {r['unhandled_failures']} | {_fmt(r['real_time_factor'], '.0f')}x |")
+    return "\n".join(lines)
 
 
-def _plot(rows, path: Path) -> Path:
+def curve_table(curve) -> str:
+    lines = ["| sampling | reflex margin | entered | nuisance stops |", "|---|---|---|---|"]
+    for p in curve:
+        lines.append(f"| {p['sampling_s']:g} s | {p['margin_rad']:+g} rad | "
+                     f"{p['entered']}/{p['pushes']} | {p['nuisance_stops']}/{p['benign']} |")
+    return "\n".join(lines)
+
+
+def _plot_lead(rows, path: Path) -> Path:
     with figure(path, ncols=len(SAMPLINGS), figsize=(10, 4), sharey=True) as (fig, axes):
         for ax, period in zip(axes, SAMPLINGS):
             for r in rows:
                 if r["mind"] and r["sampling_s"] == period and r["lead_times_s"]:
-                    ax.hist(r["lead_times_s"], bins=30, alpha=0.5, label=r["predictor"])
+                    ax.hist(r["lead_times_s"], bins=30, alpha=0.5,
+                            label=f"{r['profile']}, {r['model']}")
             ax.set_title(f"sampling {period:g} s")
             ax.set_xlabel("warning lead time before the faulty region (s)")
             ax.legend(fontsize=8)
         axes[0].set_ylabel("push episodes")
         fig.suptitle("How long before the push would have hurt the elbow the mind warned")
     return path
+
+
+def _plot_curve(curve, path: Path) -> Path:
+    with figure(path, ncols=1, figsize=(6, 4.5)) as (fig, axes):
+        ax = axes[0] if isinstance(axes, (list, tuple)) else axes
+        for period in SAMPLINGS:
+            pts = [p for p in curve if p["sampling_s"] == period]
+            if not pts:
+                continue
+            xs = [p["nuisance_stops"] / p["benign"] for p in pts]
+            ys = [p["entered"] / p["pushes"] for p in pts]
+            ax.plot(xs, ys, "o-", label=f"sampling {period:g} s")
+            for p, x, y in zip(pts, xs, ys):
+                ax.annotate(f"{p['margin_rad']:+g}", (x, y), fontsize=7,
+                            textcoords="offset points", xytext=(4, 4))
+        ax.set_xlabel("nuisance stops (share of benign pushes)")
+        ax.set_ylabel("entries (share of dangerous pushes)")
+        ax.legend(fontsize=8)
+        fig.suptitle("The reflex margin (rad): entries against nuisance stops, protective SPD")
+    return path
+
+
+# ---- faults
+
+
+def faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
+           as_json: bool = False, out: Optional[Path] = None, stream=sys.stdout) -> list[dict]:
+    """Seeded dangerous pushes with each fault injected while the arm is moving, under the
+    protective profile at NAO's 10 ms."""
+    ctx = Context()
+    at = float(ctx.cfg["faults"]["at_s"])
+    rows = []
+    try:
+        for m in (model,) if model else MODELS:
+            for fault in FAULTS:
+                eps, crashes = [], []
+                for i in range(episodes):
+                    # the fault starts just after the push does, while the arm moves
+                    ep = Episode(scenario="hand-push", seed=seed + i, model=m, fault=fault,
+                                 noise_std=NOISE_STD)
+                    onset = _onset(ctx, ep)
+                    ep.fault_at_s = max(at, onset + 0.3)
+                    try:
+                        eps.append(run_episode(ep, ctx).summary)
+                    except Exception as err:  # a crash is what this benchmark counts
+                        crashes.append(f"seed {ep.seed}: {type(err).__name__}: {err}")
+                rows.append(_fault_row(m, fault, eps, crashes))
+                if as_json:
+                    print(json.dumps(rows[-1]), file=stream, flush=True)
+                else:
+                    print(f"  {m}, {fault}: done", file=sys.stderr, flush=True)
+    finally:
+        ctx.close()
+    if not as_json:
+        print(fault_table(rows), file=stream)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "faults.json").write_text(json.dumps(rows, indent=2))
+        (out / "faults.md").write_text(fault_table(rows) + "\n")
+        if not as_json:
+            print(f"\nwrote {out / 'faults.json'} and {out / 'faults.md'}", file=stream)
+    return rows
+
+
+def _onset(ctx, ep: Episode) -> float:
+    import random
+
+    from .sim import PushProfile
+    return PushProfile.draw(ctx.cfg["human"], random.Random(f"push-{ep.seed}")).onset_s
+
+
+def _fault_row(model, fault, eps, crashes) -> dict:
+    delays = {d: [s["smp"][d] - s["fault_at_s"] for s in eps if d in s["smp"]]
+              for d in ("temporary", "damaged")}
+    return {
+        "model": model, "fault": fault, "episodes": len(eps) + len(crashes),
+        "crashes": len(crashes), "crash_messages": crashes[:5],
+        "classified": sum(1 for s in eps if s["smp"]),
+        "temporary": sum(1 for s in eps if "temporary" in s["smp"] and "damaged" not in s["smp"]),
+        "damaged": sum(1 for s in eps if "damaged" in s["smp"]),
+        "first_diagnosis_max_s": max((min(s["smp"].values()) - s["fault_at_s"] for s in eps
+                                      if s["smp"]), default=None),
+        "damaged_after_max_s": max(delays["damaged"], default=None),
+        "stopped": sum(1 for s in eps if s["stop_s"] is not None),
+        "entered": sum(1 for s in eps if s["entered_faulty_region"]),
+        "unhandled_failures": sum(s["unhandled_failures"] for s in eps),
+    }
+
+
+def fault_table(rows) -> str:
+    lines = ["| model | fault | episodes | crashes | classified | 3.1 only | 3.2 | "
+             "first diagnosis (max after the fault) | 3.2 after (max) | Stop Now | entered |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        n = r["episodes"]
+        lines.append(
+            f"| {r['model']} | {r['fault']} | {n} | {r['crashes']} | {r['classified']}/{n} | "
+            f"{r['temporary']} | {r['damaged']} | {_fmt(r['first_diagnosis_max_s'], '.2f')} s | "
+            f"{_fmt(r['damaged_after_max_s'], '.2f')} s | {r['stopped']}/{n} | "
+            f"{r['entered']}/{n} |")
+    return "\n".join(lines)
