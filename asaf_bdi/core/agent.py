@@ -362,9 +362,8 @@ class Agent:
         if not out.name:
             out.name, out.args = spec.name, args
         if done is not None:
-            if out.done:
-                done(out.id, intention.id, spec.name, args, out.status, out.error)
-            else:
+            done(out.id, intention.id, spec.name, args, out.status, out.error)
+            if not out.done:
                 self._reporting[out.id] = intention.id
         if not out.done:
             out._feedback = self.feedback

@@ -9,7 +9,8 @@ thesis's 0.52 s, NAO's 10 ms). Per row:
 - entries: dangerous pushes in which the elbow's true angle passed the region's low
   threshold;
 - lead time: how long before the same push without the mind enters the region the mind
-  first warned; margin: how far below the region the elbow peaked (negative: inside);
+  first warned or decided Stop Now; margin: how far below the region the elbow peaked
+  (negative: inside);
 - nuisance stops: benign pushes in which the mind decided Stop Now;
 - false alarms: rests in which the mind warned or decided Stop Now;
 - alerts per push: spoken alerts (``mind.alert``) per dangerous push, most and median;
@@ -110,9 +111,9 @@ def safety(episodes: int = 200, seed: int = 0, model: Optional[str] = None,
 def _row(period, profile, model, runs, control_entry) -> dict:
     push, benign, rest = runs["hand-push"], runs["benign-push"], runs["rest"]
     mind = profile is not None
-    leads = [control_entry[s["seed"]] - s["first_warning_s"] for s in push
+    leads = [control_entry[s["seed"]] - _first_alarm(s) for s in push
              if mind and control_entry.get(s["seed"]) is not None
-             and s["first_warning_s"] is not None]
+             and _first_alarm(s) is not None]
     margins = [s["faulty_region_low_rad"] - s["peak_elbow_rad"] for s in push]
     alerts = [s["alerts"] for s in push]
     everything = push + benign + rest
@@ -141,6 +142,13 @@ def _row(period, profile, model, runs, control_entry) -> dict:
     }
 
 
+def _first_alarm(s: dict):
+    """When the mind first warned or decided Stop Now (the reflex decides without a
+    model's warning)."""
+    times = [t for t in (s["first_warning_s"], s["stop_s"]) if t is not None]
+    return min(times) if times else None
+
+
 def _curve_point(ctx, episodes, seed, period, margin) -> dict:
     """The protective SPD mind with ``reflex_margin`` replaced: a plan that includes the
     shipped one and declares the margin (the shipped reflex.plan minus its margin)."""
@@ -159,9 +167,8 @@ def _curve_point(ctx, episodes, seed, period, margin) -> dict:
 def _plan_with_margin(folder: Path, margin: float) -> Path:
     """The protective SPD profile's plans copied into ``folder`` with ``reflex_margin``
     set to ``margin``."""
-    for name in ("asaf.plan", "responses.plan", "spd.plan", "paced_alerts.plan",
-                 "sensor_guard.plan", "protective_spd.plan", "reflex.plan"):
-        text = shipped("plans", name).read_text()
+    for source in shipped("plans").glob("*.plan"):
+        name, text = source.name, source.read_text()
         if name == "reflex.plan":
             lines = [f"param reflex_margin = {margin!r};" if line.startswith("param reflex_margin")
                      else line for line in text.splitlines()]
