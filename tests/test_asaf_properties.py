@@ -171,3 +171,42 @@ def test_the_booster_never_delays_and_never_acts_outside_the_region(current, pre
     if ahead.acts:
         low = PM_REGION.side(current).low
         assert abs(current) > low or abs(preds[0]) > low
+
+
+# (the reflex) the worst-case reach covers every motion the bounds allow ---------------
+
+from asaf_bdi.asaf.reflex import ReachBounds, reach, worst_travel  # noqa: E402
+
+bounds = st.builds(ReachBounds, acceleration=st.floats(0.1, 50), speed=st.floats(0.1, 10),
+                   latency_s=st.floats(0, 0.2), margin=st.floats(0, 0.1),
+                   velocity_window_s=st.just(0.05))
+
+
+@SETTINGS
+@given(st.floats(0, 10), st.floats(0.1, 50), st.floats(0.1, 10), st.floats(0, 1),
+       st.floats(0, 1), st.floats(0, 1))
+def test_worst_travel_bounds_any_allowed_motion(v, a, top, within, frac_a, frac_t):
+    """A joint that speeds up more gently, or for less time, never goes further."""
+    full = worst_travel(v, a, top, within)
+    assert full >= v * within - 1e-9 or v > top  # at least keeping its speed
+    assert worst_travel(v, a * frac_a, top, within) <= full + 1e-9
+    assert worst_travel(v, a, top, within * frac_t) <= full + 1e-9
+    assert full <= max(v, top) * within + 1e-9  # never faster than the top speed
+
+
+@SETTINGS
+@given(finite, st.floats(-5, 5), bounds, st.sampled_from([0.01, 0.1, 0.52]), thresholds)
+def test_reach_is_at_least_as_far_as_the_motion_goes(value, v, b, period, th):
+    """The reach is never nearer the region than keeping the current velocity would take
+    the joint, so a region the joint could enter at its speed is always seen."""
+    region = FaultyRegion("j", Thresholds(*th), Thresholds(*th))
+    r = reach(value, v, b, period, region)
+    within = period + b.latency_s
+    ahead = value + v * within
+    if r.angle >= value:
+        assert r.angle >= ahead - 1e-9 or v < 0
+    else:
+        assert r.angle <= ahead + 1e-9 or v > 0
+    from asaf_bdi.asaf.regions import pain_region
+    assert r.region == pain_region(r.angle, region)
+    assert r.region >= pain_region(ahead, region)
