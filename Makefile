@@ -2,13 +2,14 @@
 # make test  - set up .venv and run the tests
 # make bench - the peer benchmark against python-agentspeak (own environment)
 # make safety - the NAO hand-push safety benchmark
+# make faults - sensor faults injected into the simulated NAO, and how the mind classified them
 # make empathy - the empathy benchmark (Observer and Mediator, 50 runs per row)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench safety empathy check fmt clean
+.PHONY: run test bench safety faults empathy check fmt clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +21,9 @@ run: $(STAMP)
 
 safety: $(STAMP)
 	$(BIN)/asaf-bdi bench safety --episodes 200 --out out/safety
+
+faults: $(STAMP)
+	$(BIN)/asaf-bdi bench faults --out out/faults
 
 empathy: $(STAMP)
 	$(BIN)/asaf-bdi bench empathy --out out/bench-empathy

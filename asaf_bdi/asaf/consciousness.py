@@ -42,7 +42,8 @@ class ConsciousnessDirection:
         for r in self.regions:
             if r.cdv_from <= cdv <= r.cdv_to:
                 return r.number
-        raise ValueError(f"CDV {cdv} is in no awareness region")
+        spans = ", ".join(f"{r.cdv_from}-{r.cdv_to}" for r in self.regions)
+        raise ValueError(f"CDV {cdv} is in no awareness region (the regions cover {spans})")
 
     def random_cdv(self, rng) -> int:
         lo, hi = self.cdv_range

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from ..core.agent import Agent
+from ..lang.loader import display_name
 from ..plugins import replay as replay_sensor
 from ..plugins.discovery import build_registry
 from ..profiles import profile as profile_named
@@ -112,7 +113,8 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
         cdv = trial.get("initial_cdv")
     mind = RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive, cdv=cdv,
                      sampling_s=_sampling(source.readings))
-    result = ReplayResult(source=source, model=model, plan=str(plan_path), profile=profile)
+    result = ReplayResult(source=source, model=model, plan=display_name(plan_path),
+                          profile=profile)
     if db is not None:
         result.run_id = db.start_run(source=source.name, trial_id=trial["id"] if trial else None,
                                      model=model, predictor=predictor,

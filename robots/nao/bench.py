@@ -250,8 +250,11 @@ def _plot_curve(curve, path: Path) -> Path:
             xs = [p["nuisance_stops"] / p["benign"] for p in pts]
             ys = [p["entered"] / p["pushes"] for p in pts]
             ax.plot(xs, ys, "o-", label=f"sampling {period:g} s")
+            labels: dict = {}  # margins that landed on the same point share one label
             for p, x, y in zip(pts, xs, ys):
-                ax.annotate(f"{p['margin_rad']:+g}", (x, y), fontsize=7,
+                labels.setdefault((x, y), []).append(f"{p['margin_rad']:+g}")
+            for (x, y), names in labels.items():
+                ax.annotate(", ".join(names), (x, y), fontsize=7,
                             textcoords="offset points", xytext=(4, 4))
         ax.set_xlabel("nuisance stops (share of benign pushes)")
         ax.set_ylabel("entries (share of dangerous pushes)")

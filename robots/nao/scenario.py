@@ -18,6 +18,7 @@ from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.core.agent import Agent
 from asaf_bdi.plugins.discovery import build_registry
+from asaf_bdi.lang.loader import display_name
 from asaf_bdi.profiles import profile as profile_named
 from asaf_bdi.program import load
 
@@ -142,7 +143,7 @@ def describe(ep: Episode, cfg: dict) -> dict:
                          f"{noise:g}")
     chosen = profile_named(ep.profile)
     return {"profile": "custom" if ep.plan else chosen.name,
-            "plan": str(Path(ep.plan) if ep.plan else chosen.plan(ep.model)),
+            "plan": display_name(Path(ep.plan) if ep.plan else chosen.plan(ep.model)),
             "sampling_s": period, "noise_std": noise, "nao_model": nao_model,
             "fault_at_s": (float(ep.fault_at_s if ep.fault_at_s is not None
                                  else cfg["faults"]["at_s"]) if ep.fault else None)}
