@@ -108,7 +108,8 @@ def test_the_reflex_params_come_together(tmp_path):
     replay(str(csv(tmp_path, [0.7] * 5)), plan=plan)  # the whole set: runs
     partial = write(tmp_path, "partial.plan", 'include "asaf:spd.plan";\n'
                     'param reflex_speed = 1.0;\n')
-    with pytest.raises(Exception, match="reflex_acceleration"):
+    from asaf_bdi.asaf.config import ConfigError
+    with pytest.raises(ConfigError, match="reflex_acceleration"):
         replay(str(csv(tmp_path, [0.7] * 5)), plan=partial)
 
 
@@ -258,4 +259,4 @@ def test_a_fault_time_needs_a_fault(capsys):
 def test_special_readings_from_nothing_are_missing():
     from asaf_bdi.asaf.special import SensorLimits, why_special
     assert why_special(None, 1.0, 0.5, 0.5, SensorLimits()).startswith("missing")
-    assert math.isnan(float("nan"))
+    assert why_special(math.nan, 1.0, 0.5, 0.5, SensorLimits()) == "not a finite number"
