@@ -535,19 +535,25 @@ def cmd_replay(args) -> int:
                         on_record=on_record, on_start=on_start)
     except (ReplayInputError, ConfigError, ValueError) as err:
         raise UserError(str(err)) from None
-    if not args.json:
-        recs = result.records
-        if result.stop_seq is not None:
-            stop = next(r for r in recs if r["seq"] == result.stop_seq)
-            print(f"Stop Now at seq {stop['seq']} ({stop['warning'].replace('_', ' ')}): "
-                  f"{', '.join(a['name'] for a in stop['actions'])}")
-        else:
-            print(f"no Stop Now in {len(recs)} reading(s)")
-        if result.run_id is not None:
-            print(f"run {result.run_id} stored in {db.path}; tables and plots: "
-                  f"asaf-bdi report {result.run_id}")
-        if failures.total:
-            print(f"{failures.total} unhandled failure(s), listed on stderr")
+    if args.json:
+        out.write(json.dumps({"summary": {
+            "source": result.source.name, "model": result.model, "profile": result.profile,
+            "plan": result.plan, "seed": args.seed, "readings": len(result.records),
+            "stop_seq": result.stop_seq, "unhandled_failures": failures.total,
+            "run_id": result.run_id}}) + "\n")
+        return failures.exit_status(args.strict)
+    recs = result.records
+    if result.stop_seq is not None:
+        stop = next(r for r in recs if r["seq"] == result.stop_seq)
+        print(f"Stop Now at seq {stop['seq']} ({stop['warning'].replace('_', ' ')}): "
+              f"{', '.join(a['name'] for a in stop['actions'])}")
+    else:
+        print(f"no Stop Now in {len(recs)} reading(s)")
+    if result.run_id is not None:
+        print(f"run {result.run_id} stored in {db.path}; tables and plots: "
+              f"asaf-bdi report {result.run_id}")
+    if failures.total:
+        print(f"{failures.total} unhandled failure(s), listed on stderr")
     return failures.exit_status(args.strict)
 
 
@@ -732,7 +738,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--strict", action="store_true",
                     help=f"exit {STRICT_EXIT} when an intention failed unhandled")
     rp.add_argument("--cdv", type=int, help="preset the initial consciousness direction value")
-    rp.add_argument("--json", action="store_true", help="one JSON object per reading")
+    rp.add_argument("--json", action="store_true",
+                    help="one JSON object per reading, then a summary object")
     rp.add_argument("--no-halt", action="store_true", help="go on after Stop Now")
     _db_options(rp)
     rp.add_argument("--no-db", action="store_true", help="store nothing")

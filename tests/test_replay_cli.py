@@ -25,6 +25,14 @@ def cli(capsys, *argv):
     return code, out.out, out.err
 
 
+def readings(out: str) -> list:
+    """The reading records of ``replay --json``; its last line is the summary."""
+    lines = [json.loads(line) for line in out.splitlines()]
+    assert set(lines[-1]) == {"summary"}
+    assert lines[-1]["summary"]["readings"] == len(lines) - 1
+    return lines[:-1]
+
+
 def test_trials_lists_every_recorded_trial(capsys):
     code, out, _ = cli(capsys, "trials")
     assert code == 0
@@ -35,7 +43,7 @@ def test_trials_lists_every_recorded_trial(capsys):
 def test_replay_online_push_1_json(capsys):
     code, out, _ = cli(capsys, "replay", "online-push-1", "--json")
     assert code == 0
-    recs = [json.loads(line) for line in out.splitlines()]
+    recs = readings(out)
     for r in recs:
         jsonschema.validate(r, READING)
     assert [r["seq"] for r in recs if r["predictions"]][0] == 4
@@ -50,7 +58,7 @@ def test_replay_online_push_1_json(capsys):
 
 def test_replay_pain_matrix_prints_its_values(capsys):
     code, out, _ = cli(capsys, "replay", "pm-push-up", "--model", "pain-matrix", "--json")
-    recs = [json.loads(line) for line in out.splitlines()]
+    recs = readings(out)
     assert code == 0 and recs[-1]["seq"] == 13
     assert recs[-1]["pain_matrix"]["consciousness_modifier"] == "standard"
     assert recs[3]["pain_matrix"]["painorg"] == pytest.approx(0.2661966, abs=1e-7)
@@ -60,7 +68,7 @@ def test_replay_with_another_booster(capsys):
     # the predicted advance primes the Matrix one reading before the thesis's constant
     code, out, _ = cli(capsys, "replay", "pm-push-up", "--model", "pain-matrix", "--booster",
                        "predicted_advance", "--json", "--no-db")
-    recs = [json.loads(line) for line in out.splitlines()]
+    recs = readings(out)
     for r in recs:
         jsonschema.validate(r, READING)
     assert code == 0 and recs[-1]["seq"] == 12 and recs[-1]["warning"] == "next_pain"
@@ -83,7 +91,7 @@ def test_no_halt_goes_on_and_the_text_table(capsys):
 def test_predictor_and_exteroceptive_options(capsys):
     code, out, _ = cli(capsys, "replay", "empathy-spd-up", "--exteroceptive", "--json",
                        "--predictor", "velocity")
-    recs = [json.loads(line) for line in out.splitlines()]
+    recs = readings(out)
     assert code == 0 and recs[0]["exteroceptive"] is True and recs[0]["proprioceptive"] is False
     for r in recs:
         jsonschema.validate(r, READING)
@@ -137,7 +145,7 @@ def test_nan_inside_a_trial_is_a_special_belief(tmp_path, capsys):
     f = tmp_path / "nan.csv"
     f.write_text("seq,time_s,value_rad\n1,0,0.1\n2,0.52,NaN\n3,1.04,0.2\n")
     code, out, _ = cli(capsys, "replay", f, "--json", "--no-db")
-    recs = [json.loads(line) for line in out.splitlines()]
+    recs = readings(out)
     assert code == 0 and recs[1]["belief"] == "special" and recs[1]["value"] is None
     assert recs[1]["pain"] == [{"class": "SMP", "code": "3.1", "level": "slight"}]
 
@@ -191,7 +199,7 @@ def test_a_new_pain_response_in_a_plan_file_alone(tmp_path, capsys):
                  "6,2.6,nan\n")
     code, out, _ = cli(capsys, "replay", f, "--plan", REPO / "plans/examples/smp_maintenance.plan",
                        "--json", "--no-db")
-    recs = [json.loads(line) for line in out.splitlines()]
+    recs = readings(out)
     assert code == 0
     fired = [r for r in recs if r["actions"]]
     assert [r["seq"] for r in fired] == [5]  # the third special reading in a row: SMP 3.2
