@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import sqlite3
 import sys
 from pathlib import Path
 
@@ -32,6 +34,7 @@ class UserError(Exception):
 
 
 STRICT_EXIT = 3  # --strict: the run had unhandled failures
+INTERNAL_EXIT = 70  # an unexpected error: a bug in asaf-bdi (EX_SOFTWARE)
 
 
 class FailureReport:
@@ -91,6 +94,18 @@ def _number_above(low: float, inclusive: bool, kind=float):
 POSITIVE = _number_above(0, False)
 NON_NEGATIVE = _number_above(0, True)
 COUNT = _number_above(1, True, int)
+MAX_SEED = 2 ** 63 - 1  # a seed is stored with its run (SQLite INTEGER)
+
+
+def SEED(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be a whole number from 0 to {MAX_SEED}, "
+                                         f"not {text}")
+    return value
 
 
 def _registry(robots=None, bind=True):
@@ -641,7 +656,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--booster", metavar="VALUE",
                    help="Pain Matrix: the Booster, a number or predicted_advance (default: "
                         "the plan's; empathy: the Observer's, predicted_advance)")
-    r.add_argument("--seed", type=int, default=0, help="seeds the push, the sensor noise, the mind")
+    r.add_argument("--seed", type=SEED, default=0, help="seeds the push, the sensor noise, the mind")
     r.add_argument("--cdv", type=int, metavar="N",
                    help="the initial consciousness direction value (default: seeded random; "
                         "empathy: the thesis's, 2 for SPD, 95 up and 119 down for the Pain "
@@ -685,7 +700,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="safety: dangerous, benign and rest episodes each per row (default "
                         "200); empathy: runs per row (default 50); faults: episodes per fault "
                         "(default 20)")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=SEED, default=0)
     b.add_argument("--model", choices=["spd", "pain-matrix"],
                    help="only this model's rows (default: both)")
     b.add_argument("--profile", choices=["protective", "thesis"],
@@ -731,7 +746,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--booster", metavar="VALUE",
                     help="Pain Matrix: the Booster instead of the plan's, a number or "
                          "predicted_advance")
-    rp.add_argument("--seed", type=int, default=0, help="seeds the initial CDV and the plans")
+    rp.add_argument("--seed", type=SEED, default=0, help="seeds the initial CDV and the plans")
     rp.add_argument("--profile", default="thesis", choices=["thesis", "protective"],
                     help="thesis (default): the thesis's plans, to reproduce its trials; "
                          "protective: the AND-OR reflex and paced alerts")
@@ -772,6 +787,7 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     _stop_on_sigterm()
+    from .database import DatabaseError
     try:
         return args.func(args)
     except KeyboardInterrupt:
@@ -785,6 +801,26 @@ def main(argv=None) -> int:
         return 1
     except BrokenPipeError:
         return 0
+    except OSError as err:  # a file or folder the command was pointed at
+        where = f" {err.filename}" if err.filename else ""
+        print(f"asaf-bdi: cannot use{where}: {err.strerror or err}", file=sys.stderr)
+        return 1
+    except DatabaseError as err:
+        print(f"asaf-bdi: {err}; if the database is damaged, move it away (asaf-bdi makes a "
+              "new one) or name another with --db", file=sys.stderr)
+        return 1
+    except sqlite3.DatabaseError as err:
+        print(f"asaf-bdi: the database is damaged or is not an asaf-bdi database ({err}); "
+              "move it away (asaf-bdi makes a new one) or name another with --db",
+              file=sys.stderr)
+        return 1
+    except Exception as err:  # noqa: BLE001 - the last line of defence, not the fix
+        print(f"asaf-bdi: internal error: {type(err).__name__}: {err}. This is a bug in "
+              f"asaf-bdi {__version__}; please report it with the command that caused it "
+              f"(run it with ASAF_BDI_TRACEBACK=1 to see where it happened)", file=sys.stderr)
+        if os.environ.get("ASAF_BDI_TRACEBACK"):
+            raise
+        return INTERNAL_EXIT
 
 
 if __name__ == "__main__":

@@ -292,7 +292,8 @@ class Database:
                         for sql, params in rows:
                             if params:
                                 self.conn.executemany(sql, params)
-            except sqlite3.Error as err:
+            except Exception as err:  # noqa: BLE001 - the writer must never die silently
+                # kept for record() and flush(), which raise it: nobody waits on a dead thread
                 self._failure = err
             for _ in batch:
                 q.task_done()
@@ -330,7 +331,7 @@ class Database:
         else:
             try:
                 row = self.conn.execute("SELECT * FROM runs WHERE id = ?", (int(ref),)).fetchone()
-            except ValueError:
+            except (ValueError, OverflowError):  # not a number, or no run could have that id
                 return None
         if row is None:
             return None

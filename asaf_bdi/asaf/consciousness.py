@@ -46,11 +46,18 @@ class ConsciousnessDirection:
         raise ValueError(f"CDV {cdv} is in no awareness region (the regions cover {spans})")
 
     def random_cdv(self, rng) -> int:
+        """A CDV drawn uniformly from the values the regions cover (one draw, however
+        far apart declared regions lie)."""
         lo, hi = self.cdv_range
-        while True:  # declared regions may leave gaps
-            cdv = rng.randint(lo, hi)
-            if any(r.cdv_from <= cdv <= r.cdv_to for r in self.regions):
-                return cdv
+        sizes = [r.cdv_to - r.cdv_from + 1 for r in self.regions]
+        if sum(sizes) == hi - lo + 1:  # no gaps: one draw over the whole range
+            return rng.randint(lo, hi)
+        k = rng.randrange(sum(sizes))
+        for r, size in zip(self.regions, sizes):
+            if k < size:
+                return r.cdv_from + k
+            k -= size
+        raise AssertionError("unreachable: k < sum(sizes)")
 
     def cdv_for(self, region: int) -> int:
         """The CDV that focuses a region: its upper end (Table 6.82 sets 24 for region 1)."""

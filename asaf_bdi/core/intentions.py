@@ -28,6 +28,9 @@ from .values import Atom, conforms, show, show_literal, to_json
 
 MAX_OPS = 256  # mental operations one step may run before it yields to other intentions
 MAX_DEPTH = 1000  # goal frames one intention may stack (runaway recursion fails the goal)
+# plan attempts of an achieve goal declared without `retry N`: its plans are selected
+# again while its condition does not hold, at most this many times
+MAX_ATTEMPTS = 10_000
 
 _EVAL_ERRORS = (ArithmeticError, TypeError, ValueError)
 
@@ -186,6 +189,7 @@ class Executor:
             pc = frame.pc
             if pc < 0:
                 self._frame_done(intention, frame, rec)
+                ops += 1  # a plan that ends at once and is selected again still costs
                 continue
             instr = frame.code[pc]
             kind = instr.kind
@@ -266,14 +270,15 @@ class Executor:
             # the plan ended; the goal holds only if its condition does
             if not info.achieve(frame.args):
                 frame.attempts += 1
-                if info.retry is None or frame.attempts <= info.retry:
+                if frame.attempts <= (MAX_ATTEMPTS if info.retry is None else info.retry):
                     plan, env = self.agent.select_plan(frame.sig, frame.args)
                     if plan is not None:
                         frame.restart(plan, env)
                         return
                 ok = False
                 frame.error = GoalFailure("not_achieved", f"{frame.goal_text()} was not achieved "
-                                          f"after {frame.attempts} attempt(s)")
+                                          f"after {frame.attempts} attempt(s)", "",
+                                          _where(frame.plan.pos))
         frames.pop()
         if info is not None and info.achieve is not None:
             intention.achieving -= 1

@@ -155,6 +155,13 @@ def check_items(items, sources: SourceMap) -> list[Diagnostic]:
         if sig not in plans_by_goal:
             report("error", f"no plan achieves goal {sig[0]}/{sig[1]}", decl.pos,
                    f"add `plan {sig[0]}{_params(decl.params)} {{ ... }}`")
+    for sig, decl in goals.items():
+        if decl.achieve is not None and sig in plans_by_goal and \
+                not _can_change(sig, _names(decl.achieve), plans_by_goal):
+            report("error", f"achieve goal {sig[0]}/{sig[1]}: no plan for it runs an action "
+                   "or changes a belief of its condition, so the condition cannot come to "
+                   "hold and its plans would be selected again and again", decl.pos,
+                   "give a plan an action or a belief update that can make the condition hold")
     for sig, group in plans_by_goal.items():
         decl = goals.get(sig)
         for p in group:
@@ -177,6 +184,45 @@ def check_items(items, sources: SourceMap) -> list[Diagnostic]:
                            f"{p.pos} always applies first", later.pos)
                 break
     return diags
+
+
+def _names(expr) -> set:
+    """The names of the literals in an expression (the beliefs a condition queries)."""
+    out: set = set()
+    stack = [expr]
+    while stack:
+        e = stack.pop()
+        if isinstance(e, A.Lit):
+            out.add(e.name)
+            stack.extend(e.args or ())
+        elif isinstance(e, A.Unary):
+            stack.append(e.operand)
+        elif isinstance(e, A.Binary):
+            stack.extend((e.left, e.right))
+    return out
+
+
+def _can_change(sig, names: set, plans_by_goal: dict) -> bool:
+    """Whether a plan for goal ``sig``, or for a sub-goal it adopts (transitively), runs an
+    action or updates a belief named in ``names``."""
+    seen, todo = set(), [sig]
+    while todo:
+        goal = todo.pop()
+        if goal in seen:
+            continue
+        seen.add(goal)
+        for plan in plans_by_goal.get(goal, ()):
+            stack = list(plan.body)
+            while stack:
+                node = stack.pop()
+                if isinstance(node, A.Action) or \
+                        isinstance(node, A.Update) and node.belief.name in names:
+                    return True
+                if isinstance(node, A.Block):
+                    stack.extend(node.body)
+                elif isinstance(node, A.SubGoal):
+                    todo.append((node.goal.name, node.goal.arity))
+    return False
 
 
 def _endless(plan: A.Plan):

@@ -9,6 +9,7 @@ plan order (which decides the first applicable plan) reads top to bottom.
 
 from __future__ import annotations
 
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -38,16 +39,25 @@ def display_name(path: Path) -> str:
         return str(path)
 
 
+MAX_SOURCE_BYTES = 10_000_000  # a .plan file larger than this is refused, not read
+
+
 def read_source(path: Path) -> tuple[Optional[str], Optional[str]]:
-    """(text, None) or (None, reason)."""
+    """(text, None) or (None, reason). Only a regular file is read: a FIFO or a device
+    would block or never end."""
     try:
+        mode = path.stat().st_mode
+        if stat.S_ISDIR(mode):
+            return None, "is a folder, not a .plan file"
+        if not stat.S_ISREG(mode):
+            return None, "is not a regular file (a FIFO, socket or device is not read)"
+        if path.stat().st_size > MAX_SOURCE_BYTES:
+            return None, f"is larger than {MAX_SOURCE_BYTES // 1_000_000} MB"
         data = path.read_bytes()
     except FileNotFoundError:
         return None, "no such file"
-    except IsADirectoryError:
-        return None, "is a folder, not a .plan file"
-    except OSError as err:
-        return None, err.strerror or str(err)
+    except (OSError, ValueError) as err:  # ValueError: a NUL byte in the path
+        return None, getattr(err, "strerror", None) or str(err)
     try:
         return data.decode("utf-8"), None
     except UnicodeDecodeError as err:
@@ -104,7 +114,11 @@ def _include(out: Loaded, item: A.Include, folder: Optional[Path], stack: list, 
     if folder is None:
         report(f"cannot include {item.path!r}: this program has no folder to resolve it in")
         return
-    target = (folder / path).resolve()
+    try:
+        target = (folder / path).resolve()
+    except (OSError, ValueError) as err:  # ValueError: a NUL byte in the path
+        report(f"cannot include {item.path!r}: {err}")
+        return
     if not target.is_relative_to(folder):
         report(f"include {item.path!r} leaves the folder of the including file",
                f"includes are confined to {folder}")
@@ -114,6 +128,14 @@ def _include(out: Loaded, item: A.Include, folder: Optional[Path], stack: list, 
         report(f"include cycle: {chain}")
         return
     if target in seen:
+        return
+    try:
+        links = target.stat().st_nlink
+    except OSError:
+        links = 1  # read_source says what is wrong with it
+    if links > 1:
+        report(f"cannot include {item.path!r}: it has {links} hard links, so it may be a file "
+               "from outside the include tree", "include a plain copy of the file")
         return
     text, why = read_source(target)
     if text is None:

@@ -66,6 +66,57 @@ class _SyntaxProblem(Exception):
         self.message, self.line, self.column = message, line, column
 
 
+MAX_DIGITS = 18  # a whole number has at most this many digits (it fits in 64 bits)
+MAX_NESTING = 64  # blocks, brackets and unary operators nest at most this deep
+
+
+def _whole(token) -> int:
+    """A whole-number token as an int, refused past MAX_DIGITS digits."""
+    text = str(token)
+    if len(text) > MAX_DIGITS:
+        raise _SyntaxProblem(f"the number {text[:12]}... has {len(text)} digits; a whole "
+                             f"number has at most {MAX_DIGITS}", token.line, token.column)
+    return int(text)
+
+
+_NEST_OPEN, _NEST_CLOSE = "{([", "})]"
+
+
+def _too_deep(text: str) -> Optional[tuple[int, int, int]]:
+    """(line, column, depth) where the text first nests deeper than MAX_NESTING, counting
+    brackets and runs of unary minus or `not` (strings and comments skipped); None when it
+    does not. Checked before parsing, so that no recursive pass meets a deeper tree."""
+    depth, run, line, col = 0, 0, 1, 0
+    i, n = 0, len(text)
+    while i < n:
+        ch = text[i]
+        col += 1
+        if ch == "\n":
+            line, col = line + 1, 0
+        elif ch == "#":
+            while i + 1 < n and text[i + 1] != "\n":
+                i += 1
+        elif ch == '"':
+            i += 1
+            while i < n and text[i] not in '"\n':
+                i += 2 if text[i] == "\\" else 1
+            col = 0 if i >= n else col  # columns past a string are approximate
+        elif ch in _NEST_OPEN:
+            depth += 1
+            if depth > MAX_NESTING:
+                return line, col, depth
+        elif ch in _NEST_CLOSE:
+            depth = max(0, depth - 1)
+        if ch == "-" or text.startswith("not", i) and (i + 3 >= n or not text[i + 3].isalnum()):
+            run += 1
+            if depth + run > MAX_NESTING:
+                return line, col, depth + run
+        elif not ch.isspace():
+            run = 0
+        i += 1
+    return None
+
+
 def _describe_expected(expected) -> str:
     words = []
     for name in sorted(expected):
@@ -135,7 +186,7 @@ class _ToAst(Transformer):
         return A.Initial(c[0], pos=self._p(meta))
 
     def retry(self, c):
-        return ("retry", int(c[0]))
+        return ("retry", _whole(c[0]))
 
     def achieve(self, c):
         return ("achieve", c[0], c[1][1] if len(c) > 1 else None)
@@ -264,7 +315,8 @@ class _ToAst(Transformer):
 
     @v_args(meta=True)
     def awareness_region(self, meta, c):
-        return A.AwarenessRegion(int(c[0]), c[1], int(c[2]), int(c[3]), pos=self._p(meta))
+        return A.AwarenessRegion(_whole(c[0]), c[1], _whole(c[2]), _whole(c[3]),
+                                 pos=self._p(meta))
 
     # ---- literals and expressions
     @v_args(meta=True)
@@ -285,7 +337,7 @@ class _ToAst(Transformer):
     def number(self, meta, c):
         text = str(c[0])
         if re.fullmatch(r"[0-9]+", text):
-            value = int(text)
+            value = _whole(c[0])
         else:
             value = float(text)
             if not math.isfinite(value):
@@ -380,6 +432,12 @@ def parse(text: str, file: str = "<string>", sources: Optional[SourceMap] = None
     sources = sources if sources is not None else SourceMap()
     sources.add(file, text)
     diags: list[Diagnostic] = []
+    deep = _too_deep(text)
+    if deep is not None:
+        line, col, depth = deep
+        return None, [Diagnostic("error", f"the text nests {depth} deep here; blocks, "
+                                 f"brackets and unary operators nest at most {MAX_NESTING} "
+                                 "deep", file, line, col, sources.line(file, line))]
     work = text
     for _ in range(MAX_SYNTAX_ERRORS):
         try:
@@ -394,9 +452,12 @@ def parse(text: str, file: str = "<string>", sources: Optional[SourceMap] = None
             msg, line, col = _syntax_message(err)
         except VisitError as err:
             inner = err.orig_exc
-            if not isinstance(inner, _SyntaxProblem):
+            if isinstance(inner, RecursionError):
+                msg, line, col = "the text nests too deeply to parse", 1, 1
+            elif not isinstance(inner, _SyntaxProblem):
                 raise
-            msg, line, col = inner.message, inner.line, inner.column
+            else:
+                msg, line, col = inner.message, inner.line, inner.column
         except RecursionError:
             msg, line, col = "the text nests too deeply to parse", 1, 1
         diags.append(Diagnostic("error", msg, file, line, col, sources.line(file, line)))

@@ -94,17 +94,21 @@ def _load_manifest(path: Path) -> dict:
     for i, p in enumerate(data["percepts"]):
         if not isinstance(p, dict) or not isinstance(p.get("name"), str):
             fail("a percept needs a name", "percepts", i)
-        if not isinstance(p.get("params", []), list):
+        params = p.get("params", [])
+        if not isinstance(params, list) or not all(isinstance(x, str) for x in params):
             fail("params must be a list of names", "percepts", i, "params")
         key = p.get("key", 0)
-        if not isinstance(key, int) or not 0 <= key <= len(p.get("params", [])):
+        if not isinstance(key, int) or isinstance(key, bool) or \
+                not 0 <= key <= len(p.get("params", [])):
             fail("key must be a whole number from 0 to the number of params", "percepts", i, "key")
     names = {p["name"] for p in data["percepts"]}
     for i, s in enumerate(data["sensors"]):
         if not isinstance(s, dict) or not isinstance(s.get("name"), str):
             fail("a sensor needs a name", "sensors", i)
+        if not isinstance(s.get("percepts", []), list):
+            fail("a sensor's percepts must be a list of percept names", "sensors", i, "percepts")
         for j, pname in enumerate(s.get("percepts", [])):
-            if pname not in names:
+            if not isinstance(pname, str) or pname not in names:
                 fail(f"sensor {s['name']} pushes {pname!r}, which no percept declares",
                      "sensors", i, "percepts", j)
     for i, a in enumerate(data["actions"]):
@@ -114,6 +118,9 @@ def _load_manifest(path: Path) -> dict:
             fail(f"action {a['name']!r} must be named {data['robot']}.<action> or "
                  f"{BODY}<action> (the body interface every robot may provide)",
                  "actions", i, "name")
+        if not isinstance(a.get("params", []) or [], list):
+            fail("an action's params must be a list of {name: ..., type: ...}", "actions", i,
+                 "params")
         for j, prm in enumerate(a.get("params", []) or []):
             if not isinstance(prm, dict) or prm.get("type") not in ARG_TYPES or "name" not in prm:
                 fail(f"an action parameter is {{name: ..., type: {'|'.join(ARG_TYPES)}}}",

@@ -10,7 +10,9 @@ its ``file:line``.
 from __future__ import annotations
 
 import csv
+import io
 import math
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Optional
@@ -20,6 +22,7 @@ from .manifest import declare, load_manifest
 
 NOMINAL_PERIOD_S = 0.52  # Table 6.10: the thesis's average sampling interval
 REQUIRED = ("seq", "time_s", "value_rad")
+MAX_SEQ = 2 ** 63 - 1  # what the database (SQLite's INTEGER) can store
 MANIFEST = Path(__file__).with_name("replay.yaml")
 
 
@@ -73,14 +76,26 @@ def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None
     ``default_joint``."""
     path = Path(path)
     try:
-        handle = path.open(newline="", encoding="utf-8")
-    except OSError as err:
-        raise ReplayError(f"{path}: cannot read: {err.strerror or err}") from None
-    with handle:
-        try:
-            rows = list(csv.reader(handle))
-        except (csv.Error, UnicodeDecodeError) as err:
-            raise ReplayError(f"{path}:1: not a readable CSV file: {err}") from None
+        if not stat.S_ISREG(path.stat().st_mode):
+            raise ReplayError(f"{path}: not a regular file (a folder, FIFO or device is not "
+                              f"read); expected a CSV file")
+        data = path.read_bytes()
+    except (OSError, ValueError) as err:
+        raise ReplayError(f"{path}: cannot read: {getattr(err, 'strerror', None) or err}") \
+            from None
+    try:
+        text = data.decode("utf-8-sig")  # a byte order mark is not part of the header
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        raise ReplayError(f"{path}:{line}: not UTF-8 text (byte {err.start}); save the CSV "
+                          f"as UTF-8") from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    rows = []
+    try:
+        for row in reader:
+            rows.append(row)
+    except csv.Error as err:
+        raise ReplayError(f"{path}:{reader.line_num}: not a readable CSV line: {err}") from None
     if not rows or not any(cell.strip() for cell in rows[0]):
         raise ReplayError(f"{path}:1: the file is empty; expected a header with "
                           f"{','.join(REQUIRED)}")
@@ -112,9 +127,12 @@ def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None
             raise ReplayError(f"{where}: {len(row)} field(s), the header has {len(header)}")
         seq_text = row[col["seq"]].strip()
         try:
-            seq = int(seq_text)
+            seq = int(seq_text) if len(seq_text) <= 20 else None
         except ValueError:
             raise ReplayError(f"{where}: seq {seq_text!r} is not a whole number") from None
+        if seq is None or not 0 <= seq <= MAX_SEQ:
+            raise ReplayError(f"{where}: seq {seq_text[:24]!r} is out of range: a seq is a "
+                              f"whole number from 0 to {MAX_SEQ}")
         if last_seq is not None and seq <= last_seq:
             word = "repeats" if seq == last_seq else "goes back from"
             raise ReplayError(f"{where}: seq {seq} {word} seq {last_seq}; seq must increase")

@@ -174,8 +174,9 @@ class NaoPlugin:
         if self.speech_dir is not None and shutil.which("espeak-ng"):
             self.speech_dir.mkdir(parents=True, exist_ok=True)
             wav = self.speech_dir / f"say-{len(self.said):03d}.wav"
-            subprocess.run(["espeak-ng", "-w", str(wav), text], check=False,
-                           capture_output=True)
+            # the words go on standard input: a plan's text is never read as an option
+            subprocess.run(["espeak-ng", "-w", str(wav), "--stdin"], input=text.encode("utf-8"),
+                           check=False, capture_output=True)
         handle = ActionHandle()
         self.pending.append((now + SPEECH_S_PER_CHAR * len(text), handle))
         return handle

@@ -1,0 +1,251 @@
+"""Hardening: inputs that used to hang or end in a traceback now end in a located
+message and a non-zero exit (or a reported failure of the intention)."""
+
+from __future__ import annotations
+
+import os
+import random
+import time
+from pathlib import Path
+
+import pytest
+
+from asaf_bdi.asaf.consciousness import AwarenessRegion, ConsciousnessDirection
+from asaf_bdi.cli import INTERNAL_EXIT, main
+from asaf_bdi.database import Database, DatabaseError
+from asaf_bdi.plugins.discovery import build_registry
+from asaf_bdi.plugins.replay import ReplayError, load_readings
+from asaf_bdi.program import load
+
+from conftest import make_agent
+
+
+def cli(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def write(folder: Path, name: str, text, mode="w") -> Path:
+    path = folder / name
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
+    return path
+
+
+def diags(path: Path):
+    return load(path, build_registry(bind=False)).diagnostics
+
+
+# ---- nothing hangs
+
+
+def test_an_achieve_goal_whose_plans_cannot_change_it_is_refused(tmp_path):
+    plan = write(tmp_path, "a.plan", "belief done;\ngoal g achieve done;\n"
+                 "on +done => g;\nplan g { }\n")
+    [d] = [d for d in diags(plan) if d.is_error]
+    assert (d.line, d.column) == (2, 1) and "achieve goal g/0" in d.message
+
+
+def test_an_achieve_goal_that_never_holds_fails_after_its_attempts(probe):
+    agent = make_agent("belief done;\ngoal g achieve done;\non +reading(V) => g;\n"
+                       "plan g { test.ok(1); }\n", probe)
+    agent.push_percept("reading", (1,))
+    start = time.perf_counter()
+    agent.run_until_idle(max_cycles=30_000)  # one attempt a cycle: the action ends each step
+    assert time.perf_counter() - start < 30
+    assert agent.idle
+    [failure] = agent.unhandled_failures
+    assert failure["error"] == "not_achieved" and "10001 attempt(s)" in failure["message"]
+    assert failure["at"] == "test.plan:4:1"
+
+
+def test_awareness_regions_far_apart_draw_at_once():
+    cd = ConsciousnessDirection((AwarenessRegion(1, "a", 1, 1),
+                                 AwarenessRegion(2, "b", 10 ** 12, 10 ** 12)))
+    rng = random.Random(0)
+    draws = {cd.random_cdv(rng) for _ in range(200)}
+    assert draws == {1, 10 ** 12}
+    # regions without gaps draw as they always did (seeded runs repeat)
+    assert ConsciousnessDirection().random_cdv(random.Random(5)) == random.Random(5).randint(1, 144)
+
+
+def test_a_csv_seq_past_64_bits_is_refused_with_its_line(tmp_path):
+    data = write(tmp_path, "big.csv", "seq,time_s,value_rad\n1,0,0.5\n"
+                 "99999999999999999999,0.52,0.5\n")
+    with pytest.raises(ReplayError, match=r"big.csv:3: seq '99999999999999999999' is out of range"):
+        load_readings(data)
+
+
+def test_the_database_writer_failing_ends_the_run_with_the_error(tmp_path):
+    db = Database(tmp_path / "w.sqlite")
+    run = db.start_run(source="t", model="spd", predictor="asaf", plan="p", seed=0)
+    rec = {"seq": 2 ** 64, "joint": "j", "time": 0.0, "value": 0.1, "belief": "current",
+           "predictions": [], "pain": [], "warning": "none", "mind_state": "unconstrained",
+           "cdv": 1, "region": 1}
+    db.record(run, rec, [])
+    with pytest.raises(DatabaseError, match="writing failed"):
+        db.flush()  # returns: nobody waits on a dead writer
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_a_fifo_is_refused_as_a_plan_an_include_and_a_csv(tmp_path, capsys):
+    os.mkfifo(tmp_path / "f.plan")
+    os.mkfifo(tmp_path / "f.csv")
+    main_plan = write(tmp_path, "main.plan", 'include "f.plan";\n')
+    code, out, _ = cli(capsys, "check", main_plan)
+    assert code == 1 and "cannot include 'f.plan': is not a regular file" in out
+    code, out, _ = cli(capsys, "check", tmp_path / "f.plan")
+    assert code == 1 and "is not a regular file" in out
+    code, _, err = cli(capsys, "replay", tmp_path / "f.csv", "--no-db")
+    assert code == 1 and "not a regular file" in err
+
+
+def test_a_hard_link_inside_the_include_tree_is_refused(tmp_path, capsys):
+    outside = write(tmp_path, "secret.plan", "this is not for you\n")
+    tree = tmp_path / "tree"
+    tree.mkdir()
+    os.link(outside, tree / "inner.plan")
+    main_plan = write(tree, "main.plan", 'include "inner.plan";\n')
+    code, out, _ = cli(capsys, "check", main_plan)
+    assert code == 1 and "it has 2 hard links" in out and "not for you" not in out
+
+
+# ---- no traceback
+
+
+@pytest.mark.parametrize("text, where", [
+    ("param pattern_constant = " + "9" * 5000 + ";\n", (1, 26)),
+    ("belief done;\ngoal g achieve done retry " + "9" * 5000 + ";\nplan g { +done; }\n", (2, 27)),
+    ('awareness_region 1 "a" cdv 1 to ' + "1" * 4400 + ";\n", (1, 33)),
+])
+def test_a_huge_whole_number_is_a_located_error(tmp_path, text, where):
+    [d] = diags(write(tmp_path, "n.plan", text))
+    assert (d.line, d.column) == where and "digits; a whole number has at most 18" in d.message
+
+
+@pytest.mark.parametrize("body", [
+    "all { " * 244 + "succeed; " + "} " * 244,
+    "let X = " + "abs(" * 170 + "1" + ")" * 170 + "; +b(X);",
+    "let X = " + "-" * 100_000 + "1; +b(X);",
+])
+def test_deep_nesting_is_a_located_error_in_check_and_fmt(tmp_path, capsys, body):
+    plan = write(tmp_path, "deep.plan", "belief b(x);\ngoal g;\nplan g { " + body + " }\n")
+    code, out, _ = cli(capsys, "check", plan)
+    assert code == 1 and f"{plan}:3:" in out and "nest at most 64 deep" in out
+    code, _, err = cli(capsys, "fmt", "--stdout", plan)
+    assert code == 1 and "nest at most 64 deep" in err and "Traceback" not in err
+
+
+def test_nesting_up_to_the_bound_checks_and_formats(tmp_path, capsys):
+    plan = write(tmp_path, "ok.plan", "goal g;\nplan g { " + "all { " * 63 + "succeed; "
+                 + "} " * 63 + "}\n")
+    assert not [d for d in diags(plan) if d.is_error]
+    code, out, _ = cli(capsys, "fmt", "--stdout", plan)
+    assert code == 0 and out.count("all {") == 63
+
+
+def test_a_nul_byte_in_an_include_is_an_error(tmp_path, capsys):
+    plan = write(tmp_path, "nul.plan", b'include "a\x00b.plan";\n')
+    code, out, _ = cli(capsys, "check", plan)
+    assert code == 1 and f"{plan}:1:" in out
+
+
+@pytest.mark.parametrize("manifest, says", [
+    ("robot: x\nsensors:\n  - {name: s, percepts: 5}\n",
+     "3:25: a sensor's percepts must be a list of percept names"),
+    ("robot: x\nactions:\n  - {name: x.a, params: 5}\n",
+     "3:25: an action's params must be a list of {name: ..., type: ...}"),
+    ("robot: x\npercepts: [{name: p, params: [1, 2]}]\n", "params must be a list of names"),
+    ("robot: x\npercepts: [{name: p}]\nsensors:\n  - {name: s, percepts: [[1]]}\n",
+     "sensor s pushes [1], which no percept declares"),
+])
+def test_a_malformed_manifest_is_a_located_error(tmp_path, capsys, manifest, says):
+    m = write(tmp_path, "robot.yaml", manifest)
+    plan = write(tmp_path, "ok.plan", "goal g;\nplan g { succeed; }\n")
+    code, _, err = cli(capsys, "check", "--manifest", m, plan)
+    assert code == 1 and says in err and str(m) in err
+
+
+def test_a_damaged_database_is_a_message(tmp_path, capsys):
+    import sqlite3
+    path = tmp_path / "d.sqlite"
+    assert cli(capsys, "replay", "online-push-1", "--db", path)[0] == 0
+    con = sqlite3.connect(path)
+    con.execute("DROP TABLE beliefs")
+    con.commit()
+    con.close()
+    code, _, err = cli(capsys, "report", "last", "--db", path, "--out", tmp_path / "r")
+    assert code == 1 and "the database is damaged or is not an asaf-bdi database" in err
+    code, _, err = cli(capsys, "replay", "online-push-1", "--db", path)
+    assert code == 1 and "writing failed: no such table: beliefs" in err and "--db" in err
+    garbage = write(tmp_path, "g.sqlite", b"\x00" * 100 + b"not a database" * 300)
+    code, _, err = cli(capsys, "trials", "--db", garbage)
+    assert code == 1 and "asaf-bdi:" in err and "Traceback" not in err
+
+
+def test_numbers_past_what_a_run_can_store_are_refused(capsys, tmp_path):
+    with pytest.raises(SystemExit) as exc:
+        main(["replay", "online-push-1", "--seed", "99999999999999999999"])
+    assert exc.value.code == 2
+    assert "must be a whole number from 0 to 9223372036854775807" in capsys.readouterr().err
+    code, _, err = cli(capsys, "report", "99999999999999999999", "--db", tmp_path / "x.sqlite")
+    assert code == 1 and "no run '99999999999999999999'" in err
+
+
+def test_an_unwritable_report_folder_is_a_message(capsys):
+    code, _, err = cli(capsys, "run", "--no-db", "--out", "/dev/null/x")
+    assert code == 1 and err.startswith("asaf-bdi: cannot use /dev/null/x") \
+        and "Not a directory" in err
+
+
+def test_an_unexpected_error_is_one_line_and_a_distinct_exit(monkeypatch, capsys):
+    import asaf_bdi.cli as cli_module
+
+    def broken(args):
+        raise RuntimeError("a bug")
+    monkeypatch.setattr(cli_module, "cmd_trials", broken)
+    monkeypatch.delenv("ASAF_BDI_TRACEBACK", raising=False)
+    code, _, err = cli(capsys, "trials")
+    assert code == INTERNAL_EXIT
+    assert err.startswith("asaf-bdi: internal error: RuntimeError: a bug. This is a bug")
+    assert len(err.strip().splitlines()) == 1
+
+
+# ---- smaller defects
+
+
+def test_a_csv_with_a_byte_order_mark_reads(tmp_path):
+    data = write(tmp_path, "bom.csv", b"\xef\xbb\xbfseq,time_s,value_rad\n1,0,0.5\n2,0.52,0.6\n")
+    assert [r.value for r in load_readings(data)] == [0.5, 0.6]
+
+
+@pytest.mark.parametrize("content, line", [
+    (b"seq,time_s,value_rad\n1,0,0.5\n2,0.52,\xe9\n", 3),
+    (b"seq,time_s,value_rad\n1,0,0.5\n2,0.52,0.5\n3,1.04,\"" + b"x" * 200_000 + b"\"\n", 4),
+])
+def test_csv_errors_name_their_line(tmp_path, content, line):
+    data = write(tmp_path, "bad.csv", content)
+    with pytest.raises(ReplayError, match=rf"bad.csv:{line}: "):
+        load_readings(data)
+
+
+def test_nao_say_passes_the_words_on_standard_input(monkeypatch, tmp_path):
+    pytest.importorskip("pybullet")
+    import asaf_nao
+
+    calls = []
+    monkeypatch.setattr(asaf_nao.shutil, "which", lambda name: "/usr/bin/espeak-ng")
+    monkeypatch.setattr(asaf_nao.subprocess, "run",
+                        lambda argv, **kw: calls.append((argv, kw.get("input"))))
+    nao = asaf_nao.NaoPlugin()
+    nao.speech_dir = tmp_path
+
+    class Ctx:
+        agent = None
+    nao.say(Ctx(), "--version please")
+    [(argv, words)] = calls
+    assert "--version please" not in argv and words == b"--version please"
+    assert argv[-1] == "--stdin"
