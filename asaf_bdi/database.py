@@ -16,6 +16,7 @@ import csv
 import json
 import os
 import queue
+import socket
 import sqlite3
 import sys
 import threading
@@ -25,7 +26,8 @@ from typing import Optional
 
 from .resources import shipped
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
+BUSY_TIMEOUT_S = 30.0  # how long a writer waits for another process's write lock
 
 MIGRATIONS = {
     1: """
@@ -98,11 +100,28 @@ MIGRATIONS = {
     3: """
     ALTER TABLE runs ADD COLUMN profile TEXT;
     """,
+    # 4: which process ran a run, so that a run left "running" by a killed process is
+    # found and marked "interrupted" when the database is next opened
+    4: """
+    ALTER TABLE runs ADD COLUMN pid INTEGER;
+    ALTER TABLE runs ADD COLUMN host TEXT;
+    """,
 }
 
 
 class DatabaseError(Exception):
     pass
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process of this host with this id exists."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return True  # it exists (another user's), or it is not ours to judge
+    return True
 
 
 def default_path() -> Path:
@@ -119,7 +138,11 @@ def default_path() -> Path:
 
 
 class Database:
-    QUEUE = 256  # readings waiting for the writer before the cycle waits for it
+    # readings waiting for the writer before the cycle waits for it. With the writer's
+    # batches of up to BATCH, at most QUEUE + BATCH readings are queued and not yet
+    # committed at any moment: what a hard kill can lose (docs/asaf.md, "The database")
+    QUEUE = 16
+    BATCH = 32
 
     def __init__(self, path: Optional[Path] = None):
         self.path = Path(path) if path is not None else default_path()
@@ -128,8 +151,10 @@ class Database:
         self._failure: Optional[BaseException] = None
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.conn = sqlite3.connect(str(self.path), check_same_thread=False)
-            self.conn.execute("PRAGMA journal_mode=WAL")
+            self.conn = sqlite3.connect(str(self.path), check_same_thread=False,
+                                        timeout=BUSY_TIMEOUT_S)
+            self.conn.execute(f"PRAGMA busy_timeout = {int(BUSY_TIMEOUT_S * 1000)}")
+            self._wal()
             self.conn.execute("PRAGMA synchronous=NORMAL")
             self.conn.execute("PRAGMA foreign_keys=ON")
             self.migrate()
@@ -137,6 +162,21 @@ class Database:
             raise DatabaseError(f"{self.path}: cannot open the database: {err}") from None
         if not self.conn.execute("SELECT 1 FROM trials LIMIT 1").fetchone():
             self.seed()
+        self.mark_stale_runs()
+
+    def _wal(self) -> None:
+        """Switch to WAL. SQLite does not wait for a lock on a journal mode change (no busy
+        handler), so a database that another process is creating is retried until
+        BUSY_TIMEOUT_S."""
+        deadline = time.monotonic() + BUSY_TIMEOUT_S
+        while True:
+            try:
+                self.conn.execute("PRAGMA journal_mode=WAL")
+                return
+            except sqlite3.OperationalError as err:
+                if "locked" not in str(err) or time.monotonic() > deadline:
+                    raise
+                time.sleep(0.02)
 
     # ---- schema
     @property
@@ -144,14 +184,34 @@ class Database:
         return self.conn.execute("PRAGMA user_version").fetchone()[0]
 
     def migrate(self) -> None:
+        """Bring the schema to SCHEMA_VERSION. Under the write lock (BEGIN IMMEDIATE) the
+        version is read again, so two processes opening a new database at once create it
+        once: the second waits for the first and finds it done."""
+        if self._check_version() == SCHEMA_VERSION:
+            return
+        conn = self.conn
+        level, conn.isolation_level = conn.isolation_level, None  # transactions by hand
+        try:
+            conn.execute("BEGIN IMMEDIATE")
+            try:
+                for version in range(self._check_version() + 1, SCHEMA_VERSION + 1):
+                    for statement in MIGRATIONS[version].split(";"):
+                        if statement.strip():
+                            conn.execute(statement)
+                    conn.execute(f"PRAGMA user_version = {version}")
+                conn.execute("COMMIT")
+            except BaseException:
+                conn.execute("ROLLBACK")
+                raise
+        finally:
+            conn.isolation_level = level
+
+    def _check_version(self) -> int:
         current = self.version
         if current > SCHEMA_VERSION:
             raise DatabaseError(f"{self.path}: schema version {current} is newer than this "
                                 f"asaf-bdi ({SCHEMA_VERSION}); upgrade asaf-bdi")
-        for version in range(current + 1, SCHEMA_VERSION + 1):
-            with self.conn:
-                self.conn.executescript("BEGIN;" + MIGRATIONS[version] +
-                                        f"PRAGMA user_version = {version}; COMMIT;")
+        return current
 
     # ---- permanent data
     def seed(self) -> None:
@@ -223,11 +283,12 @@ class Database:
         with self.conn:
             cur = self.conn.execute(
                 "INSERT INTO runs (started, source, trial_id, model, predictor, joint, plan, "
-                "seed, initial_cdv, exteroceptive, status, profile) "
-                "VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
+                "seed, initial_cdv, exteroceptive, status, profile, pid, host) "
+                "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
                 (time.time(), run["source"], run.get("trial_id"), run["model"], run["predictor"],
                  run.get("joint"), run["plan"], run["seed"], run.get("initial_cdv"),
-                 int(run.get("exteroceptive", False)), "running", run.get("profile")))
+                 int(run.get("exteroceptive", False)), "running", run.get("profile"),
+                 os.getpid(), socket.gethostname()))
             return cur.lastrowid
 
     def record(self, run_id: int, rec: dict, cycles: list) -> None:
@@ -278,7 +339,7 @@ class Database:
         q = self._queue
         while True:
             batch = [q.get()]
-            while len(batch) < 32:  # group what is waiting: fewer commits when behind
+            while len(batch) < self.BATCH:  # group what is waiting: fewer commits when behind
                 try:
                     batch.append(q.get_nowait())
                 except queue.Empty:
@@ -316,6 +377,19 @@ class Database:
         row = self.conn.execute("SELECT result FROM calibrations WHERE name = ? ORDER BY id DESC "
                                 "LIMIT 1", (name,)).fetchone()
         return json.loads(row[0]) if row else None
+
+    def mark_stale_runs(self) -> int:
+        """Runs left "running" by a process of this host that no longer exists (killed
+        with kill -9, or a crash) become "interrupted". Returns how many."""
+        host = socket.gethostname()
+        stale = [rid for rid, pid in self.conn.execute(
+            "SELECT id, pid FROM runs WHERE status = 'running' AND host = ?", (host,))
+            if pid is None or not _alive(pid)]
+        if stale:
+            with self.conn:
+                self.conn.executemany("UPDATE runs SET status = 'interrupted' WHERE id = ?",
+                                      [(rid,) for rid in stale])
+        return len(stale)
 
     def finish_run(self, run_id: int, status: str, stop_seq: Optional[int]) -> None:
         self.flush()

@@ -249,3 +249,37 @@ def test_nao_say_passes_the_words_on_standard_input(monkeypatch, tmp_path):
     [(argv, words)] = calls
     assert "--version please" not in argv and words == b"--version please"
     assert argv[-1] == "--stdin"
+
+
+def _create(path, results):
+    try:
+        Database(Path(path)).close()
+        results.put("ok")
+    except BaseException as err:  # noqa: BLE001 - what the other process saw
+        results.put(f"{type(err).__name__}: {err}")
+
+
+def test_two_processes_creating_a_new_database_at_once_both_succeed(tmp_path):
+    import multiprocessing as mp
+    ctx = mp.get_context("spawn")  # not fork: other tests leave database writer threads
+    for round_ in range(4):
+        path = tmp_path / f"new-{round_}.sqlite"
+        results = ctx.Queue()
+        procs = [ctx.Process(target=_create, args=(path, results)) for _ in range(3)]
+        for p in procs:
+            p.start()
+        for p in procs:
+            p.join(60)
+        assert sorted(results.get() for _ in procs) == ["ok"] * 3
+        assert Database(path).version > 0
+
+
+def test_a_line_separator_inside_a_string_keeps_lines_and_comments_in_place(tmp_path, capsys):
+    plan = write(tmp_path, "u.plan", 'goal g;\n# one\nplan g { fail("a\u2028b"); }\n# two\n'
+                 "plan h { succeed; }\n")
+    code, out, _ = cli(capsys, "check", plan)
+    assert f"{plan}:5:6: error: unknown goal h/0" in out
+    assert "    plan h { succeed; }" in out
+    code, out, _ = cli(capsys, "fmt", "--stdout", plan)
+    assert out.index("# two") < out.index("plan h")
+    assert out.index("# one") < out.index("plan g")

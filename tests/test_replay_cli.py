@@ -170,7 +170,7 @@ def test_a_run_killed_mid_way_keeps_its_completed_readings(tmp_path):
     db.close()
     again = Database(tmp_path / "k.sqlite")
     run = again.run("last")
-    assert run["status"] == "running"
+    assert run["status"] == "interrupted"
     assert [b["seq"] for b in again.rows("beliefs", run["id"])] == [1, 2, 3, 4, 5]
     assert len(again.rows("predictions", run["id"])) == 2 * 4
 

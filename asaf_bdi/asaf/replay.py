@@ -137,6 +137,10 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
                 result.stop_seq = rec["seq"] if result.stop_seq is None else result.stop_seq
                 if halt:
                     break
+    except BaseException:  # Ctrl-C, SIGTERM (asaf-bdi unwinds on it), an error
+        if db is not None:
+            db.finish_run(result.run_id, "interrupted", result.stop_seq)
+        raise
     finally:
         if db is not None:
             db.flush()  # a stopped run keeps every completed reading

@@ -52,7 +52,7 @@ class SourceMap:
         self._lines: dict[str, list[str]] = {}
 
     def add(self, file: str, text: str) -> None:
-        self._lines[file] = text.splitlines()
+        self._lines[file] = text.split("\n")  # only \n ends a line (not U+2028), as in the parser
 
     def line(self, file: str, line: int) -> str:
         lines = self._lines.get(file)

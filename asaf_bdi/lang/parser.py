@@ -483,7 +483,7 @@ _COMMENT = re.compile(r'"(?:\\.|[^"\\\n])*"|(#[^\n]*)')
 def _comments(text: str) -> list[tuple[int, int, str]]:
     """(line, column, text) of every comment, skipping '#' inside strings."""
     out = []
-    for lineno, line in enumerate(text.splitlines(), 1):
+    for lineno, line in enumerate(text.split("\n"), 1):  # as the parser counts lines
         for m in _COMMENT.finditer(line):
             if m.group(1):
                 out.append((lineno, m.start(1) + 1, m.group(1)))

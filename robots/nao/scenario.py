@@ -256,6 +256,10 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
                 break
             if on_progress is not None:
                 on_progress(min(1.0, sim.time / horizon))
+    except BaseException:  # Ctrl-C, SIGTERM (asaf-bdi unwinds on it), an error
+        if db is not None and run_id is not None:
+            db.finish_run(run_id, "interrupted", None)
+        raise
     finally:
         if ep.mind:
             plugin.attach(None)

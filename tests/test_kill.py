@@ -1,0 +1,105 @@
+"""What a hard kill (kill -9) can lose, tested for real: `asaf-bdi replay` and
+`asaf-bdi run` are killed at seeded random moments while they print readings; then the
+database must pass SQLite's integrity check, hold every printed reading but at most
+Database.QUEUE + Database.BATCH of them, and show the run as interrupted once reopened."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import sqlite3
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from asaf_bdi.database import Database
+
+BOUND = Database.QUEUE + Database.BATCH  # readings printed but not yet committed, at most
+
+
+def _long_csv(path: Path, n: int = 6000) -> Path:
+    rows = ["seq,time_s,value_rad"] + [f"{i},{(i - 1) * 0.01:.2f},{0.5 + 0.2 * ((i // 50) % 2)}"
+                                       for i in range(1, n + 1)]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def _kill_after(argv, lines: int, is_reading, env) -> list:
+    """Start the command, kill -9 it once it has printed ``lines`` reading lines, and
+    return every reading line it printed."""
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "asaf_bdi.cli", *map(str, argv)],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            env=env)
+    seen = []
+    try:
+        for line in proc.stdout:
+            if is_reading(line):
+                seen.append(line)
+                if len(seen) >= lines:
+                    proc.send_signal(signal.SIGKILL)
+                    break
+    finally:
+        proc.wait(timeout=60)
+    seen += [line for line in proc.stdout.read().splitlines() if is_reading(line)]
+    assert proc.returncode == -signal.SIGKILL, "the command ended before it was killed"
+    return seen
+
+
+def _check(db_path: Path, printed: int) -> None:
+    con = sqlite3.connect(db_path)
+    assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    con.close()
+    db = Database(db_path)  # the stale-run check runs on open
+    run = db.run("last")
+    stored = len(db.rows("beliefs", run["id"]))
+    assert run["status"] == "interrupted"
+    assert printed - BOUND <= stored, f"printed {printed}, stored {stored}"
+    db.close()
+
+
+def _env(tmp_path):
+    env = dict(os.environ)
+    env["ASAF_BDI_DB"] = str(tmp_path / "unused.sqlite")
+    return env
+
+
+@pytest.mark.parametrize("kill_seed", [1, 2, 3])
+def test_kill_9_of_a_replay_loses_at_most_the_bound(tmp_path, kill_seed):
+    data = _long_csv(tmp_path / "long.csv")
+    db = tmp_path / "k.sqlite"
+    lines = random.Random(kill_seed).randint(50, 4000)
+    seen = _kill_after(["replay", data, "--db", db, "--no-halt"], lines,
+                       lambda line: line[:4].strip().isdigit(), _env(tmp_path))
+    _check(db, len(seen))
+
+
+@pytest.mark.parametrize("kill_seed", [1, 2])
+def test_kill_9_of_a_simulated_run_loses_at_most_the_bound(tmp_path, kill_seed):
+    pytest.importorskip("pybullet")
+    db = tmp_path / "r.sqlite"
+    lines = random.Random(kill_seed).randint(20, 200)
+    seen = _kill_after(["run", "--json", "--db", db, "--out", tmp_path, "--seed", kill_seed],
+                       lines, lambda line: line.startswith('{"seq"'), _env(tmp_path))
+    assert all(json.loads(line)["seq"] for line in seen)
+    _check(db, len(seen))
+
+
+def test_sigterm_marks_the_run_interrupted_at_once(tmp_path):
+    data = _long_csv(tmp_path / "long.csv")
+    db = tmp_path / "t.sqlite"
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "asaf_bdi.cli", "replay", str(data),
+                             "--db", str(db), "--no-halt"], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True, env=_env(tmp_path))
+    for n, line in enumerate(proc.stdout):
+        if n > 100:
+            proc.send_signal(signal.SIGTERM)
+            break
+    proc.stdout.read()
+    proc.wait(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM
+    con = sqlite3.connect(db)  # read as it is: no stale-run check
+    assert con.execute("SELECT status FROM runs ORDER BY id DESC").fetchone()[0] == "interrupted"
