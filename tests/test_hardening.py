@@ -283,3 +283,22 @@ def test_a_line_separator_inside_a_string_keeps_lines_and_comments_in_place(tmp_
     code, out, _ = cli(capsys, "fmt", "--stdout", plan)
     assert out.index("# two") < out.index("plan h")
     assert out.index("# one") < out.index("plan g")
+
+
+def test_error_recovery_reads_the_file_about_twice_however_many_errors(monkeypatch):
+    from asaf_bdi.lang import parser as P
+    good = "belief b{i}(x);\ngoal g{i}(X);\non +b{i}(X) => g{i}(X);\nplan g{i}(X) {{ -b{i}(X); }}\n"
+    text = "".join(good.format(i=i).replace("=>", "=>>" if i % 10 == 0 else "=>")
+                   for i in range(1000))
+    read = []
+    real = P._lark()
+
+    class Counting:
+        def parse(self, t):
+            read.append(len(t))
+            return real.parse(t)
+    monkeypatch.setattr(P, "_lark", lambda: Counting())
+    module, diags = P.parse(text, "many.plan")
+    assert module is None and len(diags) == 100  # 100 items with an error, each once
+    assert diags[0].line == 3 and diags[1].line == 43
+    assert sum(read) <= 2 * len(text) + 1

@@ -23,7 +23,7 @@ from .diagnostics import Diagnostic, SourceMap
 TOP_KEYWORDS = ("include", "belief", "initial", "goal", "on", "plan", "param", "pain",
                 "faulty_region", "awareness_region")
 _RESYNC = re.compile(r"^(?:%s)\b" % "|".join(TOP_KEYWORDS), re.M)
-MAX_SYNTAX_ERRORS = 50
+MAX_SYNTAX_ERRORS = 100  # distinct syntax errors listed for one file
 
 # What a user should read for each terminal Lark may expect.
 _TOKEN_WORDS = {
@@ -142,14 +142,15 @@ def _describe_token(tok: Token) -> str:
 class _ToAst(Transformer):
     """One method per grammar rule; each returns a frozen dataclass with its position."""
 
-    def __init__(self, file: str):
+    def __init__(self, file: str, line0: int = 0):
         super().__init__()
-        self.file = file
+        self.file, self.line0 = file, line0  # line0: lines of the file before this text
 
     def _p(self, meta) -> Optional[A.Pos]:
         if getattr(meta, "empty", True):
             return None
-        return A.Pos(self.file, meta.line, meta.column, meta.end_line, meta.end_column)
+        return A.Pos(self.file, meta.line + self.line0, meta.column,
+                     meta.end_line + self.line0, meta.end_column)
 
     # tokens
     def STRING(self, tok):
@@ -410,71 +411,79 @@ def _syntax_message(err: UnexpectedInput) -> tuple[str, int, int]:
     return str(err), getattr(err, "line", 1) or 1, getattr(err, "column", 1) or 1
 
 
-def _blank(text: str, start: int, end: int) -> str:
-    """Replace text[start:end] by spaces, keeping newlines so positions stay right."""
-    chunk = "".join("\n" if ch == "\n" else " " for ch in text[start:end])
-    return text[:start] + chunk + text[end:]
+def _parse_once(text: str, file: str, line0: int = 0):
+    """Parse ``text``, whose first line is line ``line0 + 1`` of ``file``: (items, None),
+    or (None, (message, line, column)) for its first error."""
+    try:
+        return _ToAst(file, line0).transform(_lark().parse(text)), None
+    except UnexpectedInput as err:
+        msg, line, col = _syntax_message(err)
+    except VisitError as err:
+        inner = err.orig_exc
+        if isinstance(inner, RecursionError):
+            msg, line, col = "the text nests too deeply to parse", 1, 1
+        elif not isinstance(inner, _SyntaxProblem):
+            raise
+        else:
+            msg, line, col = inner.message, inner.line, inner.column
+    except RecursionError:
+        msg, line, col = "the text nests too deeply to parse", 1, 1
+    return None, (msg, line + line0, col)
 
 
-def _offset(text: str, line: int, column: int) -> int:
-    pos = 0
-    for _ in range(line - 1):
-        nl = text.find("\n", pos)
-        if nl < 0:
-            return len(text)
-        pos = nl + 1
-    return min(pos + max(column - 1, 0), len(text))
+_AT_END = "unexpected end of file"
+
+
+def _pieces(text: str):
+    """(start, end, lines before start) of each top-level item: the text from one line
+    that starts with a top-level keyword to the next."""
+    starts = [m.start() for m in _RESYNC.finditer(text)]
+    if not starts or starts[0] > 0:
+        starts.insert(0, 0)
+    line0, last = 0, 0
+    for a, b in zip(starts, starts[1:] + [len(text)]):
+        line0 += text.count("\n", last, a)
+        last = a
+        yield a, b, line0
 
 
 def parse(text: str, file: str = "<string>", sources: Optional[SourceMap] = None,
           comments: Optional[list] = None) -> tuple[Optional[A.Module], list[Diagnostic]]:
-    """Parse one file. Returns (module or None, diagnostics). Never raises on bad text."""
+    """Parse one file. Returns (module or None, diagnostics). Never raises on bad text.
+
+    A file with syntax errors is parsed again item by item (each top-level item from its
+    keyword to the next), so that every item's first error is reported and the cost stays
+    one pass over the file however many errors it has. Each distinct error is listed
+    once, at most MAX_SYNTAX_ERRORS of them."""
     sources = sources if sources is not None else SourceMap()
     sources.add(file, text)
-    diags: list[Diagnostic] = []
     deep = _too_deep(text)
     if deep is not None:
         line, col, depth = deep
         return None, [Diagnostic("error", f"the text nests {depth} deep here; blocks, "
                                  f"brackets and unary operators nest at most {MAX_NESTING} "
                                  "deep", file, line, col, sources.line(file, line))]
-    work = text
-    for _ in range(MAX_SYNTAX_ERRORS):
-        try:
-            tree = _lark().parse(work)
-            items = _ToAst(file).transform(tree)
-            if diags:
-                return None, diags
-            if comments is not None:
-                comments.extend(_comments(text))
-            return A.Module(tuple(items), file=file), diags
-        except UnexpectedInput as err:
-            msg, line, col = _syntax_message(err)
-        except VisitError as err:
-            inner = err.orig_exc
-            if isinstance(inner, RecursionError):
-                msg, line, col = "the text nests too deeply to parse", 1, 1
-            elif not isinstance(inner, _SyntaxProblem):
-                raise
-            else:
-                msg, line, col = inner.message, inner.line, inner.column
-        except RecursionError:
-            msg, line, col = "the text nests too deeply to parse", 1, 1
-        diags.append(Diagnostic("error", msg, file, line, col, sources.line(file, line)))
-        # Resynchronise: blank from the start of the item holding the error to the next
-        # line that starts with a top-level keyword.
-        at = _offset(work, line, col)
-        starts = [m.start() for m in _RESYNC.finditer(work)]
-        before = [s for s in starts if s < at]
-        after = [s for s in starts if s >= at]
-        begin = before[-1] if before else 0
-        end = after[0] if after else len(work)
-        if end <= begin:
-            break
-        work = _blank(work, begin, end)
-        if not work.strip():
-            break
-    return None, diags
+    items, first = _parse_once(text, file)
+    if first is None:
+        if comments is not None:
+            comments.extend(_comments(text))
+        return A.Module(tuple(items), file=file), []
+    problems: list = []
+    for a, b, line0 in _pieces(text):
+        _, problem = _parse_once(text[a:b], file, line0)
+        if problem is not None and problem[0].startswith(_AT_END) and b < len(text):
+            # the item runs on into the next one: say so where the next one starts
+            word = _RESYNC.match(text, b).group(0)
+            problem = (f"unexpected {word!r}" + problem[0][len(_AT_END):],
+                       line0 + text.count("\n", a, b) + 1, 1)
+        if problem is not None and problem not in problems:
+            problems.append(problem)
+            if len(problems) >= MAX_SYNTAX_ERRORS:
+                break
+    if not problems:  # an error no single item shows (e.g. one that spans two)
+        problems.append(first)
+    return None, [Diagnostic("error", msg, file, line, col, sources.line(file, line))
+                  for msg, line, col in problems]
 
 
 _COMMENT = re.compile(r'"(?:\\.|[^"\\\n])*"|(#[^\n]*)')
