@@ -45,6 +45,7 @@ class FailureReport:
         self.stream = stream
         self.seen: dict = {}
         self.total = 0
+        self.busy = 0  # readings whose cycles ran out with work left
 
     def add(self, failure: dict, who: str = "") -> None:
         self.total += 1
@@ -61,10 +62,25 @@ class FailureReport:
 
     def add_records(self, records, who: str = "") -> None:
         for rec in records:
-            for f in rec.get("failures", ()):
-                self.add(f, who)
+            self.add_record(rec, who)
+
+    def add_record(self, rec: dict, who: str = "") -> None:
+        """A reading record's failures, and whether its cycles ran out with work left."""
+        for f in rec.get("failures", ()):
+            self.add(f, who)
+        left = rec.get("work_left")
+        if left is not None:
+            self.busy += 1
+            if self.busy == 1:
+                print(f"asaf-bdi: seq {rec['seq']}{f' ({who})' if who else ''}: the mind stopped "
+                      f"after {left['cycles']} cycles with work left ({left['queued']} goals "
+                      f"queued, {left['runnable']} intentions runnable, {left['events']} "
+                      f"events): a plan keeps it busy", file=self.stream or sys.stderr)
 
     def close(self) -> None:
+        if self.busy > 1:
+            print(f"asaf-bdi: ... and {self.busy - 1} more readings left work undone",
+                  file=self.stream or sys.stderr)
         for (who, kind, _, _, at), n in self.seen.items():
             if n > 1:
                 print(f"{at or '<no location>'}: ... and {n - 1} more like it [{kind}]",
@@ -374,8 +390,7 @@ def _run_scenario(args) -> int:
     failures = FailureReport()
 
     def on_record(rec):
-        for f in rec.get("failures", ()):
-            failures.add(f)
+        failures.add_record(rec)
         if show is not None:
             show(rec)
     try:
@@ -495,7 +510,7 @@ def cmd_trials(args) -> int:
 READING_KEYS = ("seq", "joint", "time", "value", "belief", "predictions", "warning", "interval",
                 "mind_state", "cdv", "region", "pain", "actions", "alerts", "stop_now",
                 "pain_matrix", "exteroceptive", "proprioceptive", "special", "diagnosis",
-                "completed", "failures", "reach")
+                "completed", "failures", "reach", "work_left")
 
 
 def reading_json(rec: dict) -> dict:
@@ -535,8 +550,7 @@ def cmd_replay(args) -> int:
     failures = FailureReport()
 
     def on_record(rec):
-        for f in rec.get("failures", ()):
-            failures.add(f)
+        failures.add_record(rec)
         show(rec)
     def on_start(res):
         if not args.json:

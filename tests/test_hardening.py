@@ -302,3 +302,46 @@ def test_error_recovery_reads_the_file_about_twice_however_many_errors(monkeypat
     assert module is None and len(diags) == 100  # 100 items with an error, each once
     assert diags[0].line == 3 and diags[1].line == 43
     assert sum(read) <= 2 * len(text) + 1
+
+
+# ---- bounded memory and time
+
+
+def _replay_plan(tmp_path, capsys, body: str, *extra):
+    plan = write(tmp_path, "p.plan", 'include "asaf:spd.plan";\nbelief s(x);\n' + body)
+    return plan, cli(capsys, "replay", "online-push-1", "--plan", plan, "--no-db", *extra)
+
+
+@pytest.mark.parametrize("expr, says", [
+    ('"a" * 10000000000', "a string of 10000000000 characters; strings have at most 1000000"),
+    ('"%999999999s" % J', "% takes numbers; strings have no formatting operator"),
+])
+def test_string_operations_are_bounded(tmp_path, capsys, expr, says):
+    plan, (code, _, err) = _replay_plan(
+        tmp_path, capsys, "goal g(Joint);\non +warning(J, future_pain, _) => g(J);\n"
+        f"plan g(J) {{ let X = {expr}; +s(X); }}\n")
+    assert code == 0 and f"{plan}:5:13: unhandled failure of g(" in err and says in err
+    assert not [d for d in diags(plan) if d.is_error]  # the checker folds nothing huge
+
+
+def test_the_belief_base_is_bounded(probe, monkeypatch):
+    import asaf_bdi.core.agent as agent_module
+    monkeypatch.setattr(agent_module, "MAX_BELIEFS", 500)  # the same rule as at 100,000
+    agent = make_agent("belief n(x);\ngoal g(N);\non +reading(V) => g(0);\n"
+                       "on +n(N) => g(N + 1);\nplan g(N) { +n(N); }\n", probe)
+    agent.push_percept("reading", (1,))
+    agent.run_until_idle(max_cycles=50_000)
+    assert agent.idle and len(agent.beliefs) == 500
+    [full] = agent.unhandled_failures
+    assert full["error"] == "eval" and full["at"] == "test.plan:5:13"
+    assert "the belief base is full: it holds 500 beliefs" in full["message"]
+
+
+def test_an_event_storm_is_refused_and_reported_with_the_work_left(tmp_path, capsys):
+    plan, (code, out, err) = _replay_plan(
+        tmp_path, capsys, "belief n(x);\ngoal g(X);\non +warning(J, future_pain, _) => g(0);\n"
+        "on +n(X) => g(X) priority 20;\nplan g(X) { +n(X * 2 + 1); +n(X * 2 + 2); }\n")
+    assert code == 0
+    assert "not adopted: the Event-Goal Pair Queue holds 10000 goals [overload]" in err
+    assert "the mind stopped after 10000 cycles with work left" in err
+    assert "unhandled failure of stop_now(" in err  # the starved response is named

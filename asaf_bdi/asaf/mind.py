@@ -60,6 +60,7 @@ class RobotMind:
         self._pending: dict = {}  # handle id -> the action's entry, until it completes
         self._outputs_seen = 0
         self._failures_seen = 0
+        self.max_cycles = 10_000  # reasoning cycles one reading may take
         agent.on_action_done = self._record_action
         # a percept no plan mentions would change nothing: it is not pushed
         used = agent.program.used_beliefs
@@ -214,7 +215,10 @@ class RobotMind:
             else:
                 agent.evoke_pain("smp", (joint, pain["code"], Atom(pain["level"]),
                                          Atom(rec.get("diagnosis", "temporary"))))
-        rec["cycles"] = agent.run_until_idle()
+        rec["cycles"] = agent.run_until_idle(self.max_cycles)
+        if not agent.idle:  # the reading's cycles ran out with work left (an event storm?)
+            rec["work_left"] = {"cycles": rec["cycles"], "events": len(agent.events),
+                                "queued": len(agent.egpq), "runnable": len(agent.runnable)}
         # what happened since the last reading's record, this reading's responses included
         rec["actions"], self.actions = self.actions, []
         if self.completed:

@@ -18,6 +18,8 @@ from .intentions import Executor, GoalFailure, Intention
 from .values import show_literal, to_json
 
 TRACE_SCHEMA = "asaf-bdi.trace/1"
+MAX_BELIEFS = 100_000  # beliefs an agent may hold; a `+b` past it fails its step
+MAX_QUEUED = 10_000  # goals waiting in the Event-Goal Pair Queue; more are refused, reported
 _EVAL_ERRORS = (ArithmeticError, TypeError, ValueError)
 
 
@@ -261,6 +263,8 @@ class Agent:
     def update_belief(self, op: str, key, spec, env) -> None:
         bb = self.beliefs
         if op == "+":
+            if bb.count >= MAX_BELIEFS:  # the plan's step fails, at its location
+                raise ValueError(f"the belief base is full: it holds {MAX_BELIEFS} beliefs")
             bb.add(key, spec(env), self.time)
         elif op == "-":
             for args in spec(bb, env):
@@ -299,12 +303,27 @@ class Agent:
                 continue
             if args is None:
                 continue
+            if len(self.egpq) >= MAX_QUEUED:
+                self._overload(pair, args)
+                continue
             self._seq += 1
             heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, text))
             if rec is not None:
                 rec["adopted"].append({"pair": str(pair.pos) if pair.pos else "",
                                        "goal": show_literal(CURRENT, pair.goal[0], args),
                                        "priority": pair.priority, "trigger": text})
+
+    def _overload(self, pair, args) -> None:
+        """An event storm filled the Event-Goal Pair Queue: the goal is not adopted, and
+        that is reported as an unhandled failure at the pair's location."""
+        goal = show_literal(CURRENT, pair.goal[0], args)
+        entry = {"agent": self.name, "cycle": self.cycle_no, "intention": 0, "goal": goal,
+                 "error": "overload", "message": f"not adopted: the Event-Goal Pair Queue "
+                 f"holds {MAX_QUEUED} goals", "action": "",
+                 "at": str(pair.pos) if pair.pos else ""}
+        self.unhandled_failures.append(entry)
+        if self.on_unhandled is not None:
+            self.on_unhandled(entry)
 
     def select_plan(self, sig, args):
         for plan in self._plans.get(sig, ()):

@@ -18,7 +18,8 @@ STATES = (CURRENT, PREDICTION, SPECIAL)
 
 
 class BeliefBase:
-    __slots__ = ("_groups", "_first", "on_change", "watch_add", "watch_remove", "watch_all")
+    __slots__ = ("_groups", "_first", "on_change", "watch_add", "watch_remove", "watch_all",
+                 "count")
 
     def __init__(self) -> None:
         self._groups: dict[Key, dict[tuple, float]] = {}
@@ -30,6 +31,7 @@ class BeliefBase:
         self.watch_add: set = set()
         self.watch_remove: set = set()
         self.watch_all = False
+        self.count = 0  # beliefs held
 
     def index(self, key: Key) -> None:
         """Keep a first-argument index for ``key`` from now on."""
@@ -61,7 +63,7 @@ class BeliefBase:
                 yield key, args
 
     def __len__(self) -> int:
-        return sum(len(g) for g in self._groups.values())
+        return self.count
 
     # ---- changes
     def add(self, key: Key, args: tuple, time: float = 0.0) -> bool:
@@ -71,6 +73,7 @@ class BeliefBase:
         elif args in group:
             return False
         group[args] = time
+        self.count += 1
         index = self._first.get(key)
         if index is not None:
             bucket = index.get(args[0])
@@ -87,6 +90,7 @@ class BeliefBase:
         if group is None or args not in group:
             return False
         del group[args]
+        self.count -= 1
         index = self._first.get(key)
         if index is not None:
             bucket = index[args[0]]

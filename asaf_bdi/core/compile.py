@@ -29,8 +29,38 @@ ALL = "all"  # a Block's mode; the other is "any"
 K_BLOCK, K_LET, K_UPDATE, K_ACTION, K_SUBGOAL, K_SUCCEED, K_FAIL, K_GUARD = range(8)
 DONE, FAILED = -1, -2  # jump targets past the end of a plan: it succeeded, it failed
 
-_ARITH = {"+": operator.add, "-": operator.sub, "*": operator.mul, "/": operator.truediv,
-          "%": operator.mod}
+MAX_STRING = 1_000_000  # characters a string value may have (docs/plan-language.md, Limits)
+
+
+def _too_long(n: int) -> ValueError:
+    return ValueError(f"a string of {n} characters; strings have at most {MAX_STRING}")
+
+
+def _add(a, b):
+    out = a + b
+    if out.__class__ is str and len(out) > MAX_STRING:
+        raise _too_long(len(out))
+    return out
+
+
+def _mul(a, b):
+    """``*``; a string repeated is refused before it is built when it would be too long."""
+    if a.__class__ is str or b.__class__ is str:
+        text, times = (a, b) if a.__class__ is str else (b, a)
+        if isinstance(times, int) and len(text) * max(times, 0) > MAX_STRING:
+            raise _too_long(len(text) * times)
+    return a * b
+
+
+def _mod(a, b):
+    """``%`` on numbers. On a string it would be printf-style formatting, whose widths
+    (``"%999999999s"``) allocate at will: it is refused."""
+    if a.__class__ is str:
+        raise TypeError("% takes numbers; strings have no formatting operator")
+    return a % b
+
+
+_ARITH = {"+": _add, "-": operator.sub, "*": _mul, "/": operator.truediv, "%": _mod}
 _COMPARE = {"==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
             ">": operator.gt, ">=": operator.ge}
 
