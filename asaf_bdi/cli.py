@@ -510,7 +510,7 @@ def cmd_trials(args) -> int:
 READING_KEYS = ("seq", "joint", "time", "value", "belief", "predictions", "warning", "interval",
                 "mind_state", "cdv", "region", "pain", "actions", "alerts", "stop_now",
                 "pain_matrix", "exteroceptive", "proprioceptive", "special", "diagnosis",
-                "completed", "failures", "reach", "work_left")
+                "completed", "failures", "reach", "work_left", "gap")
 
 
 def reading_json(rec: dict) -> dict:
@@ -546,6 +546,8 @@ def cmd_replay(args) -> int:
         def show(rec):  # the header comes with the first reading, not before an error
             while header:
                 print(header.pop(0))
+            if rec.get("gap"):
+                print(f"{'':>4} ({rec['gap']['missing']} reading(s) missing: a dropout)")
             print(_fmt_reading(rec))
     failures = FailureReport()
 

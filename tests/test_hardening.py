@@ -3,6 +3,7 @@ message and a non-zero exit (or a reported failure of the intention)."""
 
 from __future__ import annotations
 
+import json
 import os
 import random
 import time
@@ -345,3 +346,43 @@ def test_an_event_storm_is_refused_and_reported_with_the_work_left(tmp_path, cap
     assert "not adopted: the Event-Goal Pair Queue holds 10000 goals [overload]" in err
     assert "the mind stopped after 10000 cycles with work left" in err
     assert "unhandled failure of stop_now(" in err  # the starved response is named
+
+
+# ---- sensor faults on recorded readings
+
+
+def _spike_csv(tmp_path):
+    return write(tmp_path, "spike.csv", "seq,time_s,value_rad\n" + "".join(
+        f"{i},{(i - 1) * 0.52:.2f},{1.5 if i == 6 else 0.5}\n" for i in range(1, 10)))
+
+
+def test_an_impossible_spike_at_0_52_s_is_special_and_stops_nothing(tmp_path):
+    from asaf_bdi.asaf.replay import replay
+    data = _spike_csv(tmp_path)
+    assert replay(str(data), profile="thesis").stop_seq == 6  # the thesis's mind believes it
+    result = replay(str(data), profile="protective", halt=False)
+    assert result.stop_seq is None
+    spike = result.records[5]
+    assert spike["belief"] == "special" and spike["special"].startswith("moved 1.000 rad in")
+    assert spike["pain"] == [{"class": "SMP", "code": "3.1", "level": "slight"}]
+    assert all(r["belief"] == "current" for r in result.records if r["seq"] != 6)
+
+
+def test_a_fast_real_push_at_0_52_s_is_not_special(tmp_path):
+    from asaf_bdi.asaf.replay import replay
+    # online push trial 4 jumps 0.99 rad in two readings (Table 6.13): still a true push
+    result = replay("online-push-4", profile="protective", halt=False)
+    assert [r["seq"] for r in result.records if r["belief"] == "special"] == []
+
+
+def test_a_dropout_gets_its_own_note(tmp_path, capsys):
+    data = write(tmp_path, "gap.csv", "seq,time_s,value_rad\n1,0,0.5\n2,0.52,0.5\n3,1.04,0.5\n"
+                 "4,1.56,0.5\n9,4.16,0.5\n10,4.68,0.5\n")
+    code, out, _ = cli(capsys, "replay", data, "--no-db")
+    assert code == 0 and "(4 reading(s) missing: a dropout)" in out
+    lines = out.splitlines()
+    assert lines[lines.index(next(x for x in lines if "missing: a dropout" in x)) + 1] \
+        .strip().startswith("9 ")
+    code, out, _ = cli(capsys, "replay", data, "--no-db", "--json")
+    recs = [json.loads(x) for x in out.splitlines()[:-1]]
+    assert [r.get("gap") for r in recs] == [None, None, None, None, {"missing": 4}, None]

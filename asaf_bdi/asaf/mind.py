@@ -22,7 +22,7 @@ from . import pain_matrix, spd
 from .config import AsafConfig
 from .pattern import Pattern
 from .predict import make_predictor
-from .reflex import period_of, reach, velocity
+from .reflex import period_of, reach, velocity, worst_travel
 from .regions import pain_region, pm_danger
 from .special import SensorLimits, diagnose, why_special
 
@@ -39,6 +39,8 @@ class JointState:
     special_run: int = 0
     identical_run: int = 0
     previously_warned: bool = False  # the last reading's predictions were in a danger zone
+    last_seq: Optional[int] = None  # of the last reading, trusted or not
+    last_time: Optional[float] = None
 
 
 class RobotMind:
@@ -127,9 +129,15 @@ class RobotMind:
             st.identical_run = 0
         reason = why_special(value, time, last_v, last_t, cfg.limits.get(joint, SensorLimits()),
                              commanded_moving, st.identical_run)
+        if reason is None and cfg.reach is not None and last_t is not None and time > last_t:
+            reason = self._beyond_reach(st, float(value), time, region)
         rec = {"seq": seq, "joint": joint, "time": time,
                "value": value if isinstance(value, (int, float)) else math.nan,
                "belief": "current", "predictions": [], "warning": "none", "pain": []}
+        gap = self._gap(st, seq, time)
+        if gap:
+            rec["gap"] = {"missing": gap}
+        st.last_seq, st.last_time = seq, time
         if self.exteroceptive:
             rec["exteroceptive"], rec["proprioceptive"] = True, False
         if reason is not None:
@@ -180,6 +188,32 @@ class RobotMind:
             if res.warning == "future_pain":
                 rec["interval"] = next(j for j, d in enumerate(res.danger, 1) if d != "none")
         return rec
+
+    def _gap(self, st: JointState, seq: int, time: float) -> int:
+        """Readings missing before this one (a dropout): by seq, and by time when the
+        sampling period is known."""
+        if st.last_seq is None:
+            return 0
+        missing = max(0, seq - st.last_seq - 1)
+        if self.sampling_s and st.last_time is not None:
+            missing = max(missing, round((time - st.last_time) / self.sampling_s) - 1)
+        return missing
+
+    def _beyond_reach(self, st: JointState, value: float, time: float, region):
+        """Why a reading is impossible given the trusted ones before it: further from the
+        last than the joint can travel in the time between, at the reflex's bounds
+        (docs/asaf.md, "Special readings"); None when it is possible."""
+        b = self.config.reach
+        dt = time - st.times[-1]
+        v = velocity(st.times, st.values, b.velocity_window_s)
+        last = st.values[-1]
+        slack = b.margin + b.impossible_margin
+        up = last + worst_travel(v, b.acceleration, b.speed, dt) + slack
+        down = last - worst_travel(-v, b.acceleration, b.speed, dt) - slack
+        if down <= value <= up:
+            return None
+        return (f"moved {abs(value - last):.3f} rad in {dt:g} s, further than a push can move "
+                f"the joint ({(up if value > up else down) - last:+.3f} rad at most)")
 
     def _danger(self, p: float, region) -> str:
         if self.config.model == "pain_matrix":

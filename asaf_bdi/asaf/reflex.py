@@ -31,6 +31,9 @@ class ReachBounds:
     latency_s: float  # s: from the stiffness command to the joint held
     margin: float  # rad: added to the reach (sensor quantum, noise)
     velocity_window_s: float  # s: the velocity is taken over at least this long
+    # rad beyond the worst-case travel from the last trusted reading at which a reading is
+    # impossible, and so special (a spike); None: no such check
+    impossible_margin: float = 0.05
 
 
 @dataclass(frozen=True)

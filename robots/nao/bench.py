@@ -14,6 +14,8 @@ thesis's 0.52 s, NAO's 10 ms). Per row:
 - nuisance stops: benign pushes in which the mind decided Stop Now;
 - false alarms: rests in which the mind warned or decided Stop Now;
 - alerts per push: spoken alerts (``mind.alert``) per dangerous push, most and median;
+- special readings: true readings (no fault is injected here) that the mind took for
+  impossible ones;
 - unhandled failures and the real-time factor.
 
 The reflex margin's trade-off curve: the protective SPD mind at both samplings with the
@@ -138,6 +140,8 @@ def _row(period, profile, model, runs, control_entry) -> dict:
         "alerts_per_push_median": statistics.median(alerts) if mind and alerts else None,
         "benign_alerts_max": max(s["alerts"] for s in benign) if mind and benign else None,
         "unhandled_failures": sum(s["unhandled_failures"] for s in everything),
+        # readings of a true sensor the mind took as impossible (there is no fault here)
+        "special_readings": sum(s["special_readings"] for s in everything),
         "real_time_factor": sim / wall if wall else None,
     }
 
@@ -202,8 +206,8 @@ def table(rows) -> str:
     """The safety table, Markdown."""
     head = ("| sampling | profile | model | entered | lead median | lead p5 | margin min | "
             "nuisance stops | false alarms at rest | alerts per push (max, median) | "
-            "unhandled failures | RTF |")
-    lines = [head, "|" + "---|" * 12]
+            "unhandled failures | special readings | RTF |")
+    lines = [head, "|" + "---|" * 13]
     for r in rows:
         n, b, rests = r["pushes"], r["benign"], r["rests"]
         alerts = (f"{r['alerts_per_push_max']}, {_fmt(r['alerts_per_push_median'], 'g')}"
@@ -213,7 +217,8 @@ def table(rows) -> str:
             f"{r['entered']}/{n} | {_fmt(r['lead_time_median_s'], '.2f')} s | "
             f"{_fmt(r['lead_time_p5_s'], '.2f')} s | {_fmt(r['margin_min_rad'], '+.3f')} rad | "
             f"{r['nuisance_stops'] if r['mind'] else '-'}/{b} | {r['false_alarms']}/{rests} | "
-            f"{alerts} | {r['unhandled_failures']} | {_fmt(r['real_time_factor'], '.0f')}x |")
+            f"{alerts} | {r['unhandled_failures']} | {r['special_readings']} | "
+            f"{_fmt(r['real_time_factor'], '.0f')}x |")
     return "\n".join(lines)
 
 

@@ -98,10 +98,15 @@ config:
     # (Table 6.10), which is what the thesis profile runs at (asaf_bdi/profiles.py).
     period_s: 0.01
     range_tolerance: 0.02      # rad past the joint's range a reading may still be true
-    # The motor's own measurement (the joint's velocity in the simulator; on a NAO its
-    # current and back-EMF) says the joint moves above this speed: the kernel's
-    # "stuck while it moves" check (docs/asaf.md, "Special readings") takes it.
+    # The motor's own measurement (in the simulator, the joint's true net motion over the
+    # last 5 readings; on a NAO its current and back-EMF) says the joint moves faster
+    # than this: the kernel's "stuck while it moves" check (docs/asaf.md, "Special
+    # readings") takes it.
     moving_speed: 0.1          # rad/s
+    # ... and by at least this much: a slow joint can show the same noisy, quantised
+    # reading 5 times over 3 quanta (measured), never over 0.01 rad (6.5 quanta, 5 noise
+    # deviations of the benchmark's sensor)
+    moving_rad: 0.01
   physics:
     timestep_s: 0.005
     gravity: -9.81

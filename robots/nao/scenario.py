@@ -185,6 +185,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
     region = _faulty_region(cfg, nao_model)
     entry_threshold = region.positive.low if region.positive else math.inf
     moving_speed = float(sensor_cfg["moving_speed"])
+    moving_rad = float(sensor_cfg["moving_rad"])
 
     agent = mind = plan = run_id = None
     cycles: list = []
@@ -228,8 +229,11 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
                 angles.append((sim.time, angle, math.nan if reading is None else reading))
                 if mind is not None:
                     # the motor's own measurement says whether the joint moves (the
-                    # kernel's "stuck while it moves" check, docs/asaf.md)
-                    moving = abs(sim.speed(JOINT)) > moving_speed
+                    # kernel's "stuck while it moves" check, docs/asaf.md): its net motion
+                    # over the last readings, so that a joint shaking in place is not moving
+                    back = angles[-6] if len(angles) > 5 else angles[0]
+                    moving = abs(angle - back[1]) > max(moving_speed * (sim.time - back[0]),
+                                                        moving_rad)
                     rec = mind.perceive(JOINT, seq, round(sim.time, 6), reading,
                                         commanded_moving=moving)
                     records.append(rec)
