@@ -3,13 +3,14 @@
 # make bench - the peer benchmark against python-agentspeak (own environment)
 # make safety - the NAO hand-push safety benchmark
 # make faults - sensor faults injected into the simulated NAO, and how the mind classified them
+# make fuzz  - the fuzzing harness, 1,000,000 mutated plans, manifests and CSVs
 # make empathy - the empathy benchmark (Observer and Mediator, 50 runs per row)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench safety faults empathy check fmt clean
+.PHONY: run test bench safety faults fuzz empathy check fmt clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +25,9 @@ safety: $(STAMP)
 
 faults: $(STAMP)
 	$(BIN)/asaf-bdi bench faults --out out/faults
+
+fuzz: $(STAMP)
+	$(BIN)/python bench/fuzz.py --inputs 1000000 --seed 0
 
 empathy: $(STAMP)
 	$(BIN)/asaf-bdi bench empathy --out out/bench-empathy

@@ -1,0 +1,3 @@
+robot: x
+actions:
+  - {name: x.a, params: 5}

@@ -1,0 +1,4 @@
+robot: x
+percepts: [{name: p}]
+sensors:
+  - {name: s, percepts: [[1]]}

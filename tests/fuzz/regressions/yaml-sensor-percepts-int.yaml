@@ -1,0 +1,3 @@
+robot: x
+sensors:
+  - {name: s, percepts: 5}
