@@ -26,6 +26,7 @@ from .reflex import period_of, reach, velocity, worst_travel
 from .regions import pain_region, pm_danger
 from .special import SensorLimits, diagnose, why_special
 
+CONSTRAINED = Atom("constrained")
 STOP_LEVEL = "stop_now"  # an alert at this level stops the interaction (Table 3.2: Stop Now)
 
 
@@ -129,7 +130,10 @@ class RobotMind:
             st.identical_run = 0
         reason = why_special(value, time, last_v, last_t, cfg.limits.get(joint, SensorLimits()),
                              commanded_moving, st.identical_run)
-        if reason is None and cfg.reach is not None and last_t is not None and time > last_t:
+        if reason is None and cfg.reach is not None and last_t is not None and time > last_t \
+                and not self.agent.believes("mind_state", (CONSTRAINED,)):
+            # a push's bounds hold while a person moves the joint; once the mind has
+            # constrained itself, its own stiffened motors move the arm, and faster
             reason = self._beyond_reach(st, float(value), time, region)
         rec = {"seq": seq, "joint": joint, "time": time,
                "value": value if isinstance(value, (int, float)) else math.nan,
@@ -207,7 +211,7 @@ class RobotMind:
         dt = time - st.times[-1]
         v = velocity(st.times, st.values, b.velocity_window_s)
         last = st.values[-1]
-        slack = b.margin + b.impossible_margin
+        slack = b.impossible_margin  # physical: reflex_margin is the reflex's choice, not this
         up = last + worst_travel(v, b.acceleration, b.speed, dt) + slack
         down = last - worst_travel(-v, b.acceleration, b.speed, dt) - slack
         if down <= value <= up:
