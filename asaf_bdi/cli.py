@@ -231,7 +231,7 @@ def _run_replay_sensor(args) -> int:
         raise UserError(f"{plan}: not run: {len(prog.errors)} error(s)")
     data = Path(args.data) if args.data else replay.default_data()
     try:
-        readings = replay.load_readings(data, trial=args.trial, joint=args.joint)
+        readings = replay.CsvReadings(data, trial=args.trial, joint=args.joint)  # streamed
     except replay.ReplayError as err:
         raise UserError(str(err)) from None
 
@@ -563,13 +563,13 @@ def cmd_replay(args) -> int:
                         exteroceptive=args.exteroceptive, predictor=args.predictor,
                         booster=args.booster, profile=args.profile,
                         seed=args.seed, cdv=args.cdv, halt=not args.no_halt, db=db,
-                        on_record=on_record, on_start=on_start)
+                        on_record=on_record, on_start=on_start, keep_records=False)
     except (ReplayInputError, ConfigError, ValueError) as err:
         raise UserError(str(err)) from None
     if args.json:
         out.write(json.dumps({"summary": {
             "source": result.source.name, "model": result.model, "profile": result.profile,
-            "plan": result.plan, "seed": args.seed, "readings": len(result.records),
+            "plan": result.plan, "seed": args.seed, "readings": result.count,
             "stop_seq": result.stop_seq, "unhandled_failures": failures.total,
             "run_id": result.run_id}}) + "\n")
         return failures.exit_status(args.strict)
@@ -579,7 +579,7 @@ def cmd_replay(args) -> int:
         print(f"Stop Now at seq {stop['seq']} ({stop['warning'].replace('_', ' ')}): "
               f"{', '.join(a['name'] for a in stop['actions'])}")
     else:
-        print(f"no Stop Now in {len(recs)} reading(s)")
+        print(f"no Stop Now in {result.count} reading(s)")
     if result.run_id is not None:
         print(f"run {result.run_id} stored in {db.path}; tables and plots: "
               f"asaf-bdi report {result.run_id}")

@@ -386,3 +386,16 @@ def test_a_dropout_gets_its_own_note(tmp_path, capsys):
     code, out, _ = cli(capsys, "replay", data, "--no-db", "--json")
     recs = [json.loads(x) for x in out.splitlines()[:-1]]
     assert [r.get("gap") for r in recs] == [None, None, None, None, {"missing": 4}, None]
+
+
+def test_a_long_replay_keeps_only_what_it_reports(tmp_path):
+    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay import CsvReadings
+    data = write(tmp_path, "long.csv", "seq,time_s,value_rad\n" + "".join(
+        f"{i},{(i - 1) * 0.01:.2f},{0.5 + 0.001 * (i % 7)}\n" for i in range(1, 3001)))
+    readings = CsvReadings(data)
+    assert len(readings) == 3000 and readings.sampling_s == pytest.approx(0.01)
+    assert not hasattr(readings, "readings")  # streamed from the file, not held
+    result = replay(str(data), halt=False, keep_records=False)
+    assert result.count == 3000 and len(result.records) == 1
+    assert result.records[0]["seq"] == 3000

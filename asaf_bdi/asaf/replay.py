@@ -46,6 +46,7 @@ class ReplayResult:
     model: str = "spd"
     plan: str = ""
     profile: str = "thesis"  # custom: the user's --plan
+    count: int = 0  # readings replayed
 
 
 def shipped_trials() -> dict:
@@ -68,7 +69,7 @@ def resolve(ref: str, joint: Optional[str], db=None) -> Source:
     path = Path(ref)
     if path.suffix.lower() == ".csv" or path.exists():
         try:
-            readings = replay_sensor.load_readings(path, joint=joint, default_joint=DEFAULT_JOINT)
+            readings = replay_sensor.CsvReadings(path, joint=joint, default_joint=DEFAULT_JOINT)
         except replay_sensor.ReplayError as err:
             raise ReplayInputError(str(err)) from None
         return Source(str(path), readings)
@@ -89,11 +90,13 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            seed: int = 0, cdv: Optional[int] = None, halt: bool = True, db=None,
            on_record: Optional[Callable[[dict], None]] = None,
            booster: Optional[str] = None, profile: str = "thesis",
-           on_start: Optional[Callable] = None) -> ReplayResult:
+           on_start: Optional[Callable] = None, keep_records: bool = True) -> ReplayResult:
     """``booster``: the Pain Matrix's Booster instead of the plan's (a number or
     predicted_advance). ``profile``: whose plans answer (asaf_bdi/profiles.py); the
     thesis's by default, because a replay is there to reproduce; ``plan`` replaces it.
-    ``on_start`` is called with the result, before the first reading."""
+    ``on_start`` is called with the result, before the first reading. With
+    ``keep_records`` False the result keeps only the last record and the Stop Now one, so
+    that a replay of any length runs in flat memory (the readings stream from the CSV)."""
     source = resolve(ref, joint, db)
     trial = source.trial
     model = (model or (trial["model"] if trial else "spd")).replace("-", "_")
@@ -112,13 +115,16 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     if cdv is None and trial is not None:
         cdv = trial.get("initial_cdv")
     mind = RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive, cdv=cdv,
-                     sampling_s=_sampling(source.readings))
+                     sampling_s=source.readings.sampling_s
+                     if isinstance(source.readings, replay_sensor.CsvReadings)
+                     else _sampling(source.readings))
     result = ReplayResult(source=source, model=model, plan=display_name(plan_path),
                           profile=profile)
     if db is not None:
         result.run_id = db.start_run(source=source.name, trial_id=trial["id"] if trial else None,
                                      model=model, predictor=predictor,
-                                     joint=source.readings[0].joint if source.readings else None,
+                                     joint=next(iter(source.readings)).joint
+                                     if len(source.readings) else None,
                                      plan=str(plan_path), profile=profile, seed=seed,
                                      initial_cdv=agent.value_of("cdv"),
                                      exteroceptive=exteroceptive)
@@ -127,7 +133,11 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     try:
         for r in source.readings:
             rec = mind.perceive(r.joint, r.seq, r.time, r.value)
-            result.records.append(rec)
+            result.count += 1
+            records = result.records
+            if not keep_records and records and records[-1]["seq"] != result.stop_seq:
+                records.pop()  # only the Stop Now record and the last one are kept
+            records.append(rec)
             if db is not None:
                 db.record(result.run_id, rec, cycles)
                 cycles.clear()

@@ -10,7 +10,6 @@ its ``file:line``.
 from __future__ import annotations
 
 import csv
-import io
 import math
 import stat
 from dataclasses import dataclass
@@ -73,83 +72,147 @@ def readings_from_rows(rows, joint: str) -> list[Reading]:
 def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None,
                   default_joint: str = "joint") -> list[Reading]:
     """Readings of a CSV. The joint is ``joint``, else the row's joint column, else
-    ``default_joint``."""
-    path = Path(path)
-    try:
-        if not stat.S_ISREG(path.stat().st_mode):
-            raise ReplayError(f"{path}: not a regular file (a folder, FIFO or device is not "
-                              f"read); expected a CSV file")
-        data = path.read_bytes()
-    except (OSError, ValueError) as err:
-        raise ReplayError(f"{path}: cannot read: {getattr(err, 'strerror', None) or err}") \
-            from None
-    try:
-        text = data.decode("utf-8-sig")  # a byte order mark is not part of the header
-    except UnicodeDecodeError as err:
-        line = data.count(b"\n", 0, err.start) + 1
-        raise ReplayError(f"{path}:{line}: not UTF-8 text (byte {err.start}); save the CSV "
-                          f"as UTF-8") from None
-    reader = csv.reader(io.StringIO(text, newline=""))
-    rows = []
-    try:
-        for row in reader:
-            rows.append(row)
-    except csv.Error as err:
-        raise ReplayError(f"{path}:{reader.line_num}: not a readable CSV line: {err}") from None
-    if not rows or not any(cell.strip() for cell in rows[0]):
-        raise ReplayError(f"{path}:1: the file is empty; expected a header with "
-                          f"{','.join(REQUIRED)}")
-    header = [h.strip() for h in rows[0]]
-    missing = [c for c in REQUIRED if c not in header]
-    if missing:
-        raise ReplayError(f"{path}:1: missing column(s) {', '.join(missing)}; "
-                          f"expected at least {','.join(REQUIRED)}")
-    col = {name: header.index(name) for name in header}
-    body = [(n, r) for n, r in enumerate(rows[1:], start=2) if any(c.strip() for c in r)]
-    if "trial" in col:
-        trials = list(dict.fromkeys(r[col["trial"]] for _, r in body if len(r) > col["trial"]))
-        if trial is None and len(trials) > 1:
-            raise ReplayError(f"{path}:1: the file holds {len(trials)} trials; choose one with "
-                              f"--trial ({', '.join(trials[:6])}{', ...' if len(trials) > 6 else ''})")
-        if trial is not None:
-            if trial not in trials:
-                raise ReplayError(f"{path}: no trial {trial!r} in the file")
-            body = [(n, r) for n, r in body if r[col["trial"]] == trial]
-    elif trial is not None:
-        raise ReplayError(f"{path}:1: --trial given but the file has no trial column")
-    if not body:
-        raise ReplayError(f"{path}:2: the file has a header but no readings")
-    out: list[Reading] = []
-    last_seq, last_time, anchor = None, None, None
-    for lineno, row in body:
-        where = f"{path}:{lineno}"
-        if len(row) < len(header):
-            raise ReplayError(f"{where}: {len(row)} field(s), the header has {len(header)}")
-        seq_text = row[col["seq"]].strip()
+    ``default_joint``. Every error names its ``file:line``."""
+    return list(CsvReadings(path, trial, joint, default_joint))
+
+
+class CsvReadings:
+    """The readings of a CSV, read as a stream: memory stays flat however long the file.
+    Creating it reads the file once to check it whole (every error is raised before
+    the first reading is used) and to count it; iterating reads it again."""
+
+    SAMPLE = 10_000  # readings whose intervals give the sampling period
+
+    def __init__(self, path, trial: Optional[str] = None, joint: Optional[str] = None,
+                 default_joint: str = "joint"):
+        self.path = Path(path)
+        self.trial, self.joint, self.default_joint = trial, joint, default_joint
         try:
-            seq = int(seq_text) if len(seq_text) <= 20 else None
-        except ValueError:
-            raise ReplayError(f"{where}: seq {seq_text!r} is not a whole number") from None
-        if seq is None or not 0 <= seq <= MAX_SEQ:
-            raise ReplayError(f"{where}: seq {seq_text[:24]!r} is out of range: a seq is a "
-                              f"whole number from 0 to {MAX_SEQ}")
-        if last_seq is not None and seq <= last_seq:
-            word = "repeats" if seq == last_seq else "goes back from"
-            raise ReplayError(f"{where}: seq {seq} {word} seq {last_seq}; seq must increase")
-        t_text = row[col["time_s"]].strip()
-        if t_text:
-            t = _number(t_text, "time_s", where)
-            if not math.isfinite(t) or (last_time is not None and t < last_time):
-                raise ReplayError(f"{where}: time_s {t_text} goes back in time or is not finite")
-            anchor = (seq, t)
-        else:
-            t = nominal_time(seq, anchor)
-        v_text = row[col["value_rad"]].strip()
-        value = _number(v_text, "value_rad", where) if v_text else math.nan
-        name = joint or (row[col["joint"]].strip() if "joint" in col else "") or default_joint
-        out.append(Reading(seq, t, value, name, lineno))
-        last_seq, last_time = seq, t
-    return out
+            if not stat.S_ISREG(self.path.stat().st_mode):
+                raise ReplayError(f"{self.path}: not a regular file (a folder, FIFO or device "
+                                  f"is not read); expected a CSV file")
+        except (OSError, ValueError) as err:
+            raise ReplayError(f"{self.path}: cannot read: "
+                              f"{getattr(err, 'strerror', None) or err}") from None
+        trials = self._trials()
+        if trial is None and len(trials) > 1:
+            names = list(trials)
+            raise ReplayError(f"{self.path}:1: the file holds {len(trials)} trials; choose one "
+                              f"with --trial ({', '.join(names[:6])}"
+                              f"{', ...' if len(trials) > 6 else ''})")
+        if trial is not None and trial not in trials:
+            raise ReplayError(f"{self.path}: no trial {trial!r} in the file")
+        self.count, gaps = 0, []
+        last = None
+        for r in self:
+            self.count += 1
+            if last is not None and self.count <= self.SAMPLE and r.time > last:
+                gaps.append(r.time - last)
+            last = r.time
+        if not self.count:
+            raise ReplayError(f"{self.path}:2: the file has a header but no readings")
+        gaps.sort()
+        self.sampling_s = gaps[len(gaps) // 2] if gaps else None  # the median interval
+
+    def __len__(self) -> int:
+        return self.count
+
+    def _lines(self):
+        """(line number, row) of the body, after the header; and the column map first."""
+        try:
+            handle = self.path.open(newline="", encoding="utf-8-sig")  # a BOM is no header
+        except OSError as err:
+            raise ReplayError(f"{self.path}: cannot read: {err.strerror or err}") from None
+        with handle:
+            reader = csv.reader(handle)
+            try:
+                header = next(reader, None)
+                if header is None or not any(cell.strip() for cell in header):
+                    raise ReplayError(f"{self.path}:1: the file is empty; expected a header "
+                                      f"with {','.join(REQUIRED)}")
+                header = [h.strip() for h in header]
+                missing = [c for c in REQUIRED if c not in header]
+                if missing:
+                    raise ReplayError(f"{self.path}:1: missing column(s) {', '.join(missing)}; "
+                                      f"expected at least {','.join(REQUIRED)}")
+                yield None, header
+                for row in reader:
+                    if any(c.strip() for c in row):
+                        yield reader.line_num, row
+            except UnicodeDecodeError as err:
+                raise ReplayError(f"{self.path}:{_bad_line(self.path)}: not UTF-8 text "
+                                  f"({err.reason}); save the CSV as UTF-8") from None
+            except csv.Error as err:
+                raise ReplayError(f"{self.path}:{reader.line_num}: not a readable CSV line: "
+                                  f"{err}") from None
+
+    def _trials(self) -> dict:
+        lines = self._lines()
+        _, header = next(lines)
+        if "trial" not in header:
+            if self.trial is not None:
+                raise ReplayError(f"{self.path}:1: --trial given but the file has no trial "
+                                  f"column")
+            for _ in lines:  # read it through: decoding and CSV errors come now
+                pass
+            return {}
+        k = header.index("trial")
+        return dict.fromkeys(r[k] for _, r in lines if len(r) > k)
+
+    def __iter__(self):
+        lines = self._lines()
+        _, header = next(lines)
+        col = {name: header.index(name) for name in header}
+        k = col.get("trial")
+        last_seq, last_time, anchor = None, None, None
+        for lineno, row in lines:
+            if self.trial is not None and (len(row) <= k or row[k] != self.trial):
+                continue
+            where = f"{self.path}:{lineno}"
+            if len(row) < len(header):
+                raise ReplayError(f"{where}: {len(row)} field(s), the header has {len(header)}")
+            seq = _seq(row[col["seq"]].strip(), where)
+            if last_seq is not None and seq <= last_seq:
+                word = "repeats" if seq == last_seq else "goes back from"
+                raise ReplayError(f"{where}: seq {seq} {word} seq {last_seq}; seq must "
+                                  f"increase")
+            t_text = row[col["time_s"]].strip()
+            if t_text:
+                t = _number(t_text, "time_s", where)
+                if not math.isfinite(t) or (last_time is not None and t < last_time):
+                    raise ReplayError(f"{where}: time_s {t_text} goes back in time or is not "
+                                      f"finite")
+                anchor = (seq, t)
+            else:
+                t = nominal_time(seq, anchor)
+            v_text = row[col["value_rad"]].strip()
+            value = _number(v_text, "value_rad", where) if v_text else math.nan
+            name = self.joint or (row[col["joint"]].strip() if "joint" in col else "") \
+                or self.default_joint
+            yield Reading(seq, t, value, name, lineno)
+            last_seq, last_time = seq, t
+
+
+def _seq(text: str, where: str) -> int:
+    try:
+        seq = int(text) if len(text) <= 20 else None
+    except ValueError:
+        raise ReplayError(f"{where}: seq {text!r} is not a whole number") from None
+    if seq is None or not 0 <= seq <= MAX_SEQ:
+        raise ReplayError(f"{where}: seq {text[:24]!r} is out of range: a seq is a whole "
+                          f"number from 0 to {MAX_SEQ}")
+    return seq
+
+
+def _bad_line(path: Path) -> int:
+    """The line of the first byte that is not UTF-8 (read in binary, line by line)."""
+    with path.open("rb") as fh:
+        for n, raw in enumerate(fh, start=1):
+            try:
+                raw.decode("utf-8")
+            except UnicodeDecodeError:
+                return n
+    return 1
 
 
 def feed(agent, readings: Iterable[Reading], max_cycles: int = 10_000, on_reading=None) -> int:
