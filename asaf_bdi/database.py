@@ -412,15 +412,38 @@ class Database:
         cols = [d[0] for d in self.conn.execute("SELECT * FROM runs LIMIT 0").description]
         return dict(zip(cols, row))
 
-    def rows(self, table: str, run_id: int) -> list[dict]:
+    READING_TABLES = ("beliefs", "predictions", "pain", "recommendations", "goals",
+                      "intentions", "actions")
+
+    def rows(self, table: str, run_id: int, seqs=None) -> list[dict]:
+        """A run's rows of one table, in reading order; only those of ``seqs`` if given."""
         self.flush()
-        if table not in ("beliefs", "predictions", "pain", "recommendations", "goals",
-                         "intentions", "actions"):
+        if table not in self.READING_TABLES:
             raise ValueError(table)
-        cur = self.conn.execute(f"SELECT * FROM {table} WHERE run_id = ? ORDER BY seq, rowid",
-                                (run_id,))
+        where, params = "run_id = ?", [run_id]
+        if seqs is not None:
+            seqs = sorted(seqs)
+            where += f" AND seq IN ({','.join('?' * len(seqs))})"
+            params += seqs
+        cur = self.conn.execute(f"SELECT * FROM {table} WHERE {where} ORDER BY seq, rowid",
+                                params)
         cols = [d[0] for d in cur.description]
         return [dict(zip(cols, r)) for r in cur]
+
+    def readings(self, run_id: int) -> tuple[int, Optional[int]]:
+        """(how many readings a run stored, the seq of its last)."""
+        self.flush()
+        return self.conn.execute("SELECT count(*), max(seq) FROM beliefs WHERE run_id = ?",
+                                 (run_id,)).fetchone()
+
+    def eventful(self, run_id: int, limit: int) -> list[int]:
+        """The first ``limit`` seqs of a run with pain, an action or a warning."""
+        self.flush()
+        return [seq for (seq,) in self.conn.execute(
+            "SELECT seq FROM pain WHERE run_id = ?1 UNION "
+            "SELECT seq FROM actions WHERE run_id = ?1 AND status != 'dispatched' UNION "
+            "SELECT seq FROM recommendations WHERE run_id = ?1 AND warning != 'none' "
+            "ORDER BY seq LIMIT ?2", (run_id, limit))]
 
     def close(self) -> None:
         """Commit what is queued, stop the writer, close the file."""

@@ -50,47 +50,45 @@ class Table:
         return f"<h2>{html.escape(self.title)}</h2>{note}<table><tr>{head}</tr>{body}</table>"
 
 
-def _gather(db, run_id: int):
-    beliefs = db.rows("beliefs", run_id)
-    preds: dict = {}
-    for p in db.rows("predictions", run_id):
-        preds.setdefault(p["seq"], []).append(p)
-    pain: dict = {}
-    for p in db.rows("pain", run_id):
-        pain.setdefault(p["seq"], []).append(f"{p['class']} {p['code']} {p['level']}")
-    recs = {r["seq"]: r for r in db.rows("recommendations", run_id)}
-    goals: dict = {}
-    for g in db.rows("goals", run_id):
-        goals.setdefault(g["seq"], []).append(g["goal"])
-    actions: dict = {}
-    for a in db.rows("actions", run_id):
-        if a["status"] != "dispatched":
-            args = ", ".join(json.dumps(x) for x in json.loads(a["args"]))
-            actions.setdefault(a["seq"], []).append(f"{a['name']}({args})")
-    return beliefs, preds, pain, recs, goals, actions
-
-
 MAX_ROWS = 60  # a longer run shows its eventful readings and the ones just before them
 
 
-def _window(beliefs, preds, pain, recs, actions):
-    """The readings a table shows: all of a short run; of a long one, those with a
-    warning, pain or an action and the ten readings before the first of them."""
-    if len(beliefs) <= MAX_ROWS:
-        return beliefs, ""
-    eventful = [b["seq"] for b in beliefs if pain.get(b["seq"]) or actions.get(b["seq"])
-                or (recs.get(b["seq"], {}).get("warning") not in (None, "none"))]
-    first = eventful[0] if eventful else beliefs[-1]["seq"]
-    keep = set(eventful[:MAX_ROWS]) | set(range(first - 10, first + 1))
-    shown = [b for b in beliefs if b["seq"] in keep]
-    return shown, (f"{len(beliefs) - len(shown)} of {len(beliefs)} readings without warning, "
-                   f"pain or action are left out.")
+def _gather(db, run_id: int):
+    """What the tables and the plot show, read from the database: all of a short run; of
+    a long one, the readings with a warning, pain or an action (the first MAX_ROWS) and
+    the ten before the first of them. Only those are read, so a report of any length
+    fits in memory."""
+    total, last = db.readings(run_id)
+    seqs, omitted = None, ""
+    if total > MAX_ROWS:
+        eventful = db.eventful(run_id, MAX_ROWS)
+        first = eventful[0] if eventful else last
+        seqs = set(eventful) | set(range(first - 10, first + 1))
+    beliefs = db.rows("beliefs", run_id, seqs)
+    if seqs is not None:
+        omitted = (f"{total - len(beliefs)} of {total} readings without warning, pain or "
+                   f"action are left out.")
+    preds: dict = {}
+    for p in db.rows("predictions", run_id, seqs):
+        preds.setdefault(p["seq"], []).append(p)
+    pain: dict = {}
+    for p in db.rows("pain", run_id, seqs):
+        pain.setdefault(p["seq"], []).append(f"{p['class']} {p['code']} {p['level']}")
+    recs = {r["seq"]: r for r in db.rows("recommendations", run_id, seqs)}
+    goals: dict = {}
+    for g in db.rows("goals", run_id, seqs):
+        goals.setdefault(g["seq"], []).append(g["goal"])
+    actions: dict = {}
+    for a in db.rows("actions", run_id, seqs):
+        if a["status"] != "dispatched":
+            args = ", ".join(json.dumps(x) for x in json.loads(a["args"]))
+            actions.setdefault(a["seq"], []).append(f"{a['name']}({args})")
+    return beliefs, preds, pain, recs, goals, actions, omitted
 
 
 def tables(db, run: dict, data=None) -> list[Table]:
     """``data``: what _gather read, when the caller has it already."""
-    beliefs, preds, pain, recs, goals, actions = data or _gather(db, run["id"])
-    beliefs, omitted = _window(beliefs, preds, pain, recs, actions)
+    beliefs, preds, pain, recs, goals, actions, omitted = data or _gather(db, run["id"])
     shown = {b["seq"] for b in beliefs}
     preds = {k: v for k, v in preds.items() if k in shown}
     data = {b["seq"]: b["value"] for b in beliefs}
@@ -152,10 +150,7 @@ def tables(db, run: dict, data=None) -> list[Table]:
 
 
 def plot(db, run: dict, path: Path, data=None) -> Path:
-    beliefs, preds, pain, recs, _, actions = data or _gather(db, run["id"])
-    shown, _ = _window(beliefs, preds, pain, recs, actions)
-    keep = {b["seq"] for b in shown}
-    preds = {k: v for k, v in preds.items() if k in keep}
+    beliefs, preds, *_ = data or _gather(db, run["id"])
     with figure(path) as (_, ax):
         _draw_run(ax, db, run, beliefs, preds)
     return path
@@ -165,9 +160,10 @@ def _draw_run(ax, db, run: dict, beliefs, preds) -> None:
     seqs = [b["seq"] for b in beliefs if b["value"] is not None]
     vals = [b["value"] for b in beliefs if b["value"] is not None]
     ax.plot(seqs, vals, "o-", color="black", label="joint data", zorder=3)
+    value = {b["seq"]: b["value"] for b in beliefs}
     for i, k in enumerate(sorted(preds)):
         xs = [k] + [k + p["step"] for p in preds[k]]
-        d_k = next((b["value"] for b in beliefs if b["seq"] == k), None)
+        d_k = value.get(k)
         ys = [d_k] + [p["value"] for p in preds[k]]
         ax.plot(xs, ys, "--", marker=".", alpha=0.7, label="predictions" if i == 0 else None)
     sign = -1 if vals and min(vals) < 0 and abs(min(vals)) > abs(max(vals)) else 1
