@@ -399,3 +399,16 @@ def test_a_long_replay_keeps_only_what_it_reports(tmp_path):
     result = replay(str(data), halt=False, keep_records=False)
     assert result.count == 3000 and len(result.records) == 1
     assert result.records[0]["seq"] == 3000
+
+
+def test_live_intentions_are_bounded(probe, monkeypatch):
+    import asaf_bdi.core.cycle as cycle
+    monkeypatch.setattr(cycle, "MAX_INTENTIONS", 5)
+    agent = make_agent("goal wait(V);\non +reading(V) => wait(V);\n"
+                       "plan wait(V) { test.later(V); }\n", probe)
+    for v in range(8):
+        agent.push_percept("reading", (v,))
+        agent.run_until_idle()
+    assert len(agent.waiting) == 5  # five wait for their actions; three were refused
+    refused = [f for f in agent.unhandled_failures if f["error"] == "overload"]
+    assert len(refused) == 3 and "already pursues 5 intentions" in refused[0]["message"]

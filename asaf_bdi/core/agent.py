@@ -313,13 +313,13 @@ class Agent:
                                        "goal": show_literal(CURRENT, pair.goal[0], args),
                                        "priority": pair.priority, "trigger": text})
 
-    def _overload(self, pair, args) -> None:
-        """An event storm filled the Event-Goal Pair Queue: the goal is not adopted, and
-        that is reported as an unhandled failure at the pair's location."""
+    def _overload(self, pair, args, why: str = "") -> None:
+        """An event storm filled the Event-Goal Pair Queue (or the agent's intentions): the
+        goal is not adopted, and that is reported as an unhandled failure at the pair."""
         goal = show_literal(CURRENT, pair.goal[0], args)
+        why = why or f"the Event-Goal Pair Queue holds {MAX_QUEUED} goals"
         entry = {"agent": self.name, "cycle": self.cycle_no, "intention": 0, "goal": goal,
-                 "error": "overload", "message": f"not adopted: the Event-Goal Pair Queue "
-                 f"holds {MAX_QUEUED} goals", "action": "",
+                 "error": "overload", "message": f"not adopted: {why}", "action": "",
                  "at": str(pair.pos) if pair.pos else ""}
         self.unhandled_failures.append(entry)
         if self.on_unhandled is not None:

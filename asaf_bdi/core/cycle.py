@@ -69,6 +69,9 @@ def applicable_plans(agent, rec) -> None:
     if chosen is None:
         return
     _, _, pair, args, trigger = chosen
+    if len(agent.runnable) + len(agent.waiting) >= MAX_INTENTIONS:
+        agent._overload(pair, args, f"the agent already pursues {MAX_INTENTIONS} intentions")
+        return
     agent._next_intention += 1
     intention = Intention(agent._next_intention, (pair.goal[0], args))
     if rec is not None:
@@ -108,6 +111,8 @@ def clear_finished(agent, rec) -> None:
         agent.finished(intention, rec)
     agent._current = None
 
+
+MAX_INTENTIONS = 10_000  # live intentions (runnable or waiting); a pair past it is refused
 
 STEPS = (perceive, revise_beliefs, process_feedback, match_events, select_pair,
          applicable_plans, select_intention, execute, clear_finished)
