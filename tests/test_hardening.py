@@ -412,3 +412,20 @@ def test_live_intentions_are_bounded(probe, monkeypatch):
     assert len(agent.waiting) == 5  # five wait for their actions; three were refused
     refused = [f for f in agent.unhandled_failures if f["error"] == "overload"]
     assert len(refused) == 3 and "already pursues 5 intentions" in refused[0]["message"]
+
+
+def test_a_stuck_sensor_in_recorded_readings_is_found_from_the_readings(tmp_path):
+    from asaf_bdi.asaf.replay import replay
+    rows = [f"{i},{(i - 1) * 0.01:.2f},{0.5 + 0.8 * min(i - 1, 19) * 0.01:.5f}"
+            for i in range(1, 41)]  # moving at 0.8 rad/s, then the same value on and on
+    data = write(tmp_path, "stuck.csv", "seq,time_s,value_rad\n" + "\n".join(rows) + "\n")
+    result = replay(str(data), profile="protective", halt=False)
+    special = [r for r in result.records if r["belief"] == "special"]
+    assert special[0]["seq"] == 25 and special[0]["special"].startswith("stuck: the same reading")
+    assert special[2]["diagnosis"] == "damaged"
+    # a joint that slows down and stops, and one at its mechanical stop, are not stuck
+    slowing = [f"{i},{(i - 1) * 0.52:.2f},{v}" for i, v in
+               enumerate([0.5, 0.6, 0.7, 0.75, 0.78, 0.79, 0.79, 0.79, 0.79, 0.79, 0.79], 1)]
+    data = write(tmp_path, "stop.csv", "seq,time_s,value_rad\n" + "\n".join(slowing) + "\n")
+    assert all(r["belief"] == "current" for r in replay(str(data), profile="protective",
+                                                        halt=False).records)

@@ -135,6 +135,9 @@ class RobotMind:
             # a push's bounds hold while a person moves the joint; once the mind has
             # constrained itself, its own stiffened motors move the arm, and faster
             reason = self._beyond_reach(st, float(value), time, region)
+            if reason is None and st.identical_run >= \
+                    cfg.limits.get(joint, SensorLimits()).stuck_after:
+                reason = self._stuck(st, float(value), time, cfg.limits.get(joint))
         rec = {"seq": seq, "joint": joint, "time": time,
                "value": value if isinstance(value, (int, float)) else math.nan,
                "belief": "current", "predictions": [], "warning": "none", "pain": []}
@@ -218,6 +221,34 @@ class RobotMind:
             return None
         return (f"moved {abs(value - last):.3f} rad in {dt:g} s, further than a push can move "
                 f"the joint ({(up if value > up else down) - last:+.3f} rad at most)")
+
+    def _stuck(self, st: JointState, value: float, time: float, limits) -> Optional[str]:
+        """Why the same reading again cannot be true: the readings before showed the joint
+        moving so fast that, slowing down at no more than a push can (the reflex's
+        acceleration bound), it must have gone further than ``reflex_margin`` since. Not
+        at the joint's mechanical stops, where a joint does stop at once."""
+        b = self.config.reach
+        if limits is not None and any(
+                lim is not None and abs(value - lim) <= limits.tolerance
+                for lim in (limits.lower, limits.upper)):
+            return None
+        i = len(st.values) - 1
+        while i >= 0 and st.values[i] == value:
+            i -= 1
+        if i < 0:
+            return None  # it never moved: a joint at rest reads the same value
+        first = i + 1  # the first of the identical readings
+        v = abs(velocity(st.times[:first + 1], st.values[:first + 1], b.velocity_window_s))
+        since = time - st.times[first]
+        if v <= 0 or since <= 0:
+            return None
+        stop = v / b.acceleration
+        least = v * v / (2 * b.acceleration) if since >= stop else v * since - \
+            0.5 * b.acceleration * since * since
+        if least <= b.margin:
+            return None
+        return (f"stuck: the same reading for {since:g} s, where a joint moving at "
+                f"{v:.2f} rad/s goes at least {least:.3f} rad")
 
     def _danger(self, p: float, region) -> str:
         if self.config.model == "pain_matrix":
