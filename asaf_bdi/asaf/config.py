@@ -62,7 +62,7 @@ def _param(params: dict, name: str, kind, default=None):
 
 
 REACH_PARAMS = ("reflex_acceleration", "reflex_speed", "actuation_latency_s", "reflex_margin",
-                "reflex_velocity_window_s", "impossible_margin")
+                "reflex_velocity_window_s", "impossible_margin", "stuck_margin")
 
 
 def reach_bounds(params: dict) -> Optional[ReachBounds]:

@@ -225,7 +225,7 @@ class RobotMind:
     def _stuck(self, st: JointState, value: float, time: float, limits) -> Optional[str]:
         """Why the same reading again cannot be true: the readings before showed the joint
         moving so fast that, slowing down at no more than a push can (the reflex's
-        acceleration bound), it must have gone further than ``reflex_margin`` since. Not
+        acceleration bound), it must have gone further than ``stuck_margin`` since. Not
         at the joint's mechanical stops, where a joint does stop at once."""
         b = self.config.reach
         if limits is not None and any(
@@ -245,7 +245,7 @@ class RobotMind:
         stop = v / b.acceleration
         least = v * v / (2 * b.acceleration) if since >= stop else v * since - \
             0.5 * b.acceleration * since * since
-        if least <= b.margin:
+        if least <= b.stuck_margin:
             return None
         return (f"stuck: the same reading for {since:g} s, where a joint moving at "
                 f"{v:.2f} rad/s goes at least {least:.3f} rad")

@@ -32,8 +32,10 @@ class ReachBounds:
     margin: float  # rad: added to the reach (sensor quantum, noise)
     velocity_window_s: float  # s: the velocity is taken over at least this long
     # rad beyond the worst-case travel from the last trusted reading at which a reading is
-    # impossible, and so special (a spike); None: no such check
+    # impossible, and so special (a spike)
     impossible_margin: float = 0.05
+    # rad: the least motion a reading that stays the same can hide (noise, a quantum)
+    stuck_margin: float = 0.01
 
 
 @dataclass(frozen=True)

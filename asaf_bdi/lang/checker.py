@@ -24,6 +24,7 @@ ASAF_PARAMS = {
     "reflex_acceleration": POSITIVE, "reflex_speed": POSITIVE,
     "actuation_latency_s": NONNEGATIVE, "reflex_velocity_window_s": NONNEGATIVE,
     "reflex_margin": NUMBER, "speech_s_per_char": NONNEGATIVE, "impossible_margin": NONNEGATIVE,
+    "stuck_margin": NONNEGATIVE,
 }
 
 
