@@ -93,8 +93,8 @@ class RobotMind:
                 done["error"] = error
             self.completed.append(done)
             return
-        entry = {"name": name, "args": [to_json(a) for a in args],
-                 "status": "pending" if status == "pending" else status, "time": self.now()}
+        entry = {"name": name, "args": [to_json(a) for a in args], "status": status,
+                 "time": self.now()}
         if error:
             entry["error"] = error
         if status == "pending":
@@ -118,7 +118,8 @@ class RobotMind:
     # ---- one reading
     def assess(self, joint: str, seq: int, time: float, value,
                commanded_moving: bool = False) -> dict:
-        """The kernels' view of one reading (no agent involved)."""
+        """The kernels' view of one reading. The agent is only asked whether the mind has
+        constrained itself (then a push's bounds no longer judge the readings)."""
         cfg = self.config
         st = self._state(joint)
         region = cfg.region(joint)
@@ -134,7 +135,7 @@ class RobotMind:
                 and not self.agent.believes("mind_state", (CONSTRAINED,)):
             # a push's bounds hold while a person moves the joint; once the mind has
             # constrained itself, its own stiffened motors move the arm, and faster
-            reason = self._beyond_reach(st, float(value), time, region)
+            reason = self._beyond_reach(st, float(value), time)
             if reason is None and st.identical_run >= \
                     cfg.limits.get(joint, SensorLimits()).stuck_after:
                 reason = self._stuck(st, float(value), time, cfg.limits.get(joint))
@@ -206,7 +207,7 @@ class RobotMind:
             missing = max(missing, round((time - st.last_time) / self.sampling_s) - 1)
         return missing
 
-    def _beyond_reach(self, st: JointState, value: float, time: float, region):
+    def _beyond_reach(self, st: JointState, value: float, time: float) -> Optional[str]:
         """Why a reading is impossible given the trusted ones before it: further from the
         last than the joint can travel in the time between, at the reflex's bounds
         (docs/asaf.md, "Special readings"); None when it is possible."""
