@@ -82,39 +82,40 @@ def _whole(token) -> int:
 _NEST_OPEN, _NEST_CLOSE = "{([", "})]"
 
 
+_NESTING_TOKENS = re.compile(r'"(?:\\.|[^"\\\n])*"?|#[^\n]*|[{(\[]|[})\]]|-|\bnot\b|'
+                             r'[^\s{}()\[\]"#-]+')
+
+
 def _too_deep(text: str) -> Optional[tuple[int, int, int]]:
     """(line, column, depth) where the text first nests deeper than MAX_NESTING, counting
     brackets and runs of unary minus or `not` (strings and comments skipped); None when it
     does not. Checked before parsing, so that no recursive pass meets a deeper tree."""
-    depth, run, line, col = 0, 0, 1, 0
-    i, n = 0, len(text)
-    while i < n:
-        ch = text[i]
-        col += 1
-        if ch == "\n":
-            line, col = line + 1, 0
-        elif ch == "#":
-            while i + 1 < n and text[i + 1] != "\n":
-                i += 1
-        elif ch == '"':
-            i += 1
-            while i < n and text[i] not in '"\n':
-                i += 2 if text[i] == "\\" else 1
-            col = 0 if i >= n else col  # columns past a string are approximate
-        elif ch in _NEST_OPEN:
+    depth = run = 0
+    for m in _NESTING_TOKENS.finditer(text):
+        tok = m.group()
+        first = tok[0]
+        if first in _NEST_OPEN:
             depth += 1
+            run = 0
             if depth > MAX_NESTING:
-                return line, col, depth
-        elif ch in _NEST_CLOSE:
+                return _line_col(text, m.start()) + (depth,)
+        elif first in _NEST_CLOSE:
             depth = max(0, depth - 1)
-        if ch == "-" or text.startswith("not", i) and (i + 3 >= n or not text[i + 3].isalnum()):
+            run = 0
+        elif tok == "-" or tok == "not":
             run += 1
             if depth + run > MAX_NESTING:
-                return line, col, depth + run
-        elif not ch.isspace():
+                return _line_col(text, m.start()) + (depth + run,)
+        elif first not in '"#':
             run = 0
-        i += 1
+        else:
+            run = 0
     return None
+
+
+def _line_col(text: str, offset: int) -> tuple[int, int]:
+    line = text.count("\n", 0, offset) + 1
+    return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
 
 
 def _describe_expected(expected) -> str:
