@@ -42,10 +42,14 @@ class FailureReport:
     failed action and its error; repeats are counted and summarised at the end."""
 
     def __init__(self, stream=None):
-        self.stream = stream
+        self._stream = stream  # None: sys.stderr as it is when printing (tests capture it)
         self.seen: dict = {}
         self.total = 0
         self.busy = 0  # readings whose cycles ran out with work left
+
+    @property
+    def stream(self):
+        return self._stream or sys.stderr
 
     def add(self, failure: dict, who: str = "") -> None:
         self.total += 1
@@ -58,7 +62,7 @@ class FailureReport:
         action = f"{failure['action']} failed: " if failure["action"] else ""
         agent = f" ({who})" if who else ""
         print(f"{where}: unhandled failure of {failure['goal']}{agent}: {action}"
-              f"{failure['message']} [{failure['error']}]", file=self.stream or sys.stderr)
+              f"{failure['message']} [{failure['error']}]", file=self.stream)
 
     def add_records(self, records, who: str = "") -> None:
         for rec in records:
@@ -75,16 +79,16 @@ class FailureReport:
                 print(f"asaf-bdi: seq {rec['seq']}{f' ({who})' if who else ''}: the mind stopped "
                       f"after {left['cycles']} cycles with work left ({left['queued']} goals "
                       f"queued, {left['runnable']} intentions runnable, {left['events']} "
-                      f"events): a plan keeps it busy", file=self.stream or sys.stderr)
+                      f"events): a plan keeps it busy", file=self.stream)
 
     def close(self) -> None:
         if self.busy > 1:
             print(f"asaf-bdi: ... and {self.busy - 1} more readings left work undone",
-                  file=self.stream or sys.stderr)
+                  file=self.stream)
         for (who, kind, _, _, at), n in self.seen.items():
             if n > 1:
                 print(f"{at or '<no location>'}: ... and {n - 1} more like it [{kind}]",
-                      file=self.stream or sys.stderr)
+                      file=self.stream)
 
     def exit_status(self, strict: bool) -> int:
         self.close()

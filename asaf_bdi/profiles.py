@@ -52,7 +52,3 @@ def profile(name: str) -> Profile:
     except KeyError:
         raise ProfileError(f"unknown profile {name!r}; choose {', '.join(PROFILES)}") from None
 
-
-def describe(name: str, plan: Optional[str]) -> str:
-    """How a run's header names its profile: ``protective (plans/protective_spd.plan)``."""
-    return f"{name} ({plan})" if plan else name

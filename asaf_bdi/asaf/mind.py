@@ -26,7 +26,6 @@ from .reflex import period_of, reach, velocity, worst_travel
 from .regions import pain_region, pm_danger
 from .special import SensorLimits, diagnose, why_special
 
-CONSTRAINED = Atom("constrained")
 STOP_LEVEL = "stop_now"  # an alert at this level stops the interaction (Table 3.2: Stop Now)
 
 
@@ -77,24 +76,19 @@ class RobotMind:
         if cdv is not None:
             mind_actions.set_cdv(agent, cdv)
 
-    def now(self) -> float:
-        """When actions happen: the robot's clock (``agent.clock``, the simulator's between
-        readings too), else the last reading's time."""
-        return self.agent.now()
-
     def _record_action(self, handle: int, intention: int, name: str, args: tuple,
                        status: str, error: str) -> None:
         """Every action's outcome: at dispatch when it completed at once; an asynchronous
         one is listed as pending, and again under ``completed`` when its handle completes."""
         entry = self._pending.pop(handle, None)
         if entry is not None:
-            done = dict(entry, status=status, time=self.now())
+            done = dict(entry, status=status, time=self.agent.now())
             if error:
                 done["error"] = error
             self.completed.append(done)
             return
         entry = {"name": name, "args": [to_json(a) for a in args], "status": status,
-                 "time": self.now()}
+                 "time": self.agent.now()}
         if error:
             entry["error"] = error
         if status == "pending":
@@ -132,7 +126,7 @@ class RobotMind:
         reason = why_special(value, time, last_v, last_t, cfg.limits.get(joint, SensorLimits()),
                              commanded_moving, st.identical_run)
         if reason is None and cfg.reach is not None and last_t is not None and time > last_t \
-                and not self.agent.believes("mind_state", (CONSTRAINED,)):
+                and not mind_actions.is_constrained(self.agent):
             # a push's bounds hold while a person moves the joint; once the mind has
             # constrained itself, its own stiffened motors move the arm, and faster
             reason = self._beyond_reach(st, float(value), time)
@@ -303,8 +297,7 @@ class RobotMind:
         if failed:
             rec["failures"] = [{k: f[k] for k in ("goal", "error", "message", "action", "at")}
                                for f in failed]
-        rec["mind_state"] = ("constrained" if agent.believes("mind_state", (Atom("constrained"),))
-                             else "unconstrained")
+        rec["mind_state"] = "constrained" if mind_actions.is_constrained(agent) else "unconstrained"
         rec["cdv"] = agent.value_of("cdv")
         rec["region"] = agent.value_of("attention")
         return rec

@@ -48,6 +48,10 @@ def direction(agent) -> ConsciousnessDirection:
     return cd
 
 
+def is_constrained(agent) -> bool:
+    return agent.believes("mind_state", (CONSTRAINED,))
+
+
 def set_cdv(agent, cdv: int) -> None:
     """Point the consciousness direction at ``cdv``; attention follows its region."""
     region = direction(agent).region_of(cdv)
@@ -91,7 +95,7 @@ def register(registry: Registry) -> Registry:
         if region != int(region) or int(region) not in cd.by_number:
             raise ActionError(f"no awareness region {region}; regions: "
                               f"{', '.join(map(str, sorted(cd.by_number)))}")
-        if agent.believes("mind_state", (CONSTRAINED,)) and region != 1:
+        if is_constrained(agent) and region != 1:
             raise ActionError("the mind is constrained: attention stays on region 1")
         set_cdv(agent, cd.cdv_for(int(region)))
 

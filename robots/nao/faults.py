@@ -31,10 +31,6 @@ class FaultySensor:
         self.frozen: Optional[float] = None
         self.faulty_readings = 0  # readings the fault changed
 
-    @property
-    def quantum(self) -> float:
-        return self.sensor.quantum
-
     def read(self) -> Optional[float]:
         true = self.sensor.read()
         if self.sensor.sim.time + 1e-9 < self.at_s:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections import Counter
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -289,7 +290,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
         "stiffened_s": stiffened_s,
         "stiffen_error": stiffen_error if stiffened_s is None else None,
         "alerts": len(alerts),
-        "alerts_by_level": _count(a["level"] for a in alerts),
+        "alerts_by_level": dict(Counter(a["level"] for a in alerts)),
         "unhandled_failures": len(failures),
         "person_let_go_s": human.released_at,
         "peak_elbow_rad": peak,
@@ -306,13 +307,6 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
 
 
 STIFFENING = ("body.set_stiffness", "nao.set_stiffness")
-
-
-def _count(items) -> dict:
-    out: dict = {}
-    for k in items:
-        out[k] = out.get(k, 0) + 1
-    return out
 
 
 def _smp(records: list) -> dict:

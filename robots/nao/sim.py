@@ -114,10 +114,6 @@ class ArmSim:
     def angle(self, joint: str) -> float:
         return p.getJointState(self.body, self.joint_index[joint], physicsClientId=self.client)[0]
 
-    def speed(self, joint: str) -> float:
-        """The joint's velocity, rad/s: what the motor itself measures."""
-        return p.getJointState(self.body, self.joint_index[joint], physicsClientId=self.client)[1]
-
     def lever(self, joint: str) -> float:
         """The distance from ``joint``'s axis to the marker, m: how far the hand goes along
         its arc when the joint turns one radian."""
