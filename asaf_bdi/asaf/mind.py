@@ -22,7 +22,7 @@ from . import pain_matrix, spd
 from .config import AsafConfig
 from .pattern import Pattern
 from .predict import make_predictor
-from .reflex import period_of, reach, velocity, worst_travel
+from .reflex import period_of, reach, span, velocity
 from .regions import pain_region, pm_danger
 from .special import SensorLimits, diagnose, why_special
 
@@ -53,6 +53,10 @@ class RobotMind:
         period = sampling_s if sampling_s else config.prediction_period_s
         self.lag = max(1, round(config.prediction_period_s / period))
         self.sampling_s = sampling_s
+        # trusted readings kept per joint: what the predictors and the velocity look back on
+        self.keep = 2 * self.lag + 2
+        if config.reach is not None and sampling_s:
+            self.keep = max(self.keep, int(config.reach.velocity_window_s / sampling_s) + 2)
         self.predictor_name = predictor
         self.exteroceptive = exteroceptive
         self.joints: dict[str, JointState] = {}
@@ -151,10 +155,7 @@ class RobotMind:
         st.special_run = 0
         st.times.append(time)
         st.values.append(float(value))
-        keep = 2 * self.lag + 2  # what the predictors look back on
-        if cfg.reach is not None and self.sampling_s:
-            keep = max(keep, int(cfg.reach.velocity_window_s / self.sampling_s) + 2)
-        if len(st.values) > keep:
+        if len(st.values) > self.keep:
             del st.times[0], st.values[0]
         if cfg.reach is not None:  # the reflex's percept: from the first trusted reading on
             r = reach(float(value), velocity(st.times, st.values, cfg.reach.velocity_window_s),
@@ -209,9 +210,8 @@ class RobotMind:
         dt = time - st.times[-1]
         v = velocity(st.times, st.values, b.velocity_window_s)
         last = st.values[-1]
-        slack = b.impossible_margin  # physical: reflex_margin is the reflex's choice, not this
-        up = last + worst_travel(v, b.acceleration, b.speed, dt) + slack
-        down = last - worst_travel(-v, b.acceleration, b.speed, dt) - slack
+        # the slack is physical: reflex_margin is the reflex's choice, not this
+        down, up = span(last, v, b, dt, b.impossible_margin)
         if down <= value <= up:
             return None
         return (f"moved {abs(value - last):.3f} rad in {dt:g} s, further than a push can move "

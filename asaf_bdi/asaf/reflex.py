@@ -71,13 +71,20 @@ def velocity(times: list, values: list, window_s: float) -> float:
     return (v_end - v) / dt if dt > 0 else 0.0
 
 
+def span(value: float, v: float, bounds: ReachBounds, within: float,
+         slack: float) -> tuple[float, float]:
+    """(lowest, highest) a joint at ``value`` moving at ``v`` can be after ``within``
+    seconds at the bounds, widened by ``slack`` on each side."""
+    return (value - worst_travel(-v, bounds.acceleration, bounds.speed, within) - slack,
+            value + worst_travel(v, bounds.acceleration, bounds.speed, within) + slack)
+
+
 def reach(value: float, v: float, bounds: ReachBounds, period_s: float,
           region: FaultyRegion) -> Reach:
     """The worst-case reach of a joint at ``value`` moving at ``v`` within one sampling
     period plus the actuation latency."""
     within = period_s + bounds.latency_s
-    up = value + worst_travel(v, bounds.acceleration, bounds.speed, within) + bounds.margin
-    down = value - worst_travel(-v, bounds.acceleration, bounds.speed, within) - bounds.margin
+    down, up = span(value, v, bounds, within, bounds.margin)
     r_up, r_down = pain_region(up, region), pain_region(down, region)
     if r_up > r_down or (r_up == r_down and v >= 0):
         return Reach(up, within, r_up, v)

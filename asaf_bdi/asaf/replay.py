@@ -117,7 +117,7 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     mind = RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive, cdv=cdv,
                      sampling_s=source.readings.sampling_s
                      if isinstance(source.readings, replay_sensor.CsvReadings)
-                     else _sampling(source.readings))
+                     else replay_sensor.median_interval(r.time for r in source.readings))
     result = ReplayResult(source=source, model=model, plan=display_name(plan_path),
                           profile=profile)
     if db is not None:
@@ -157,9 +157,3 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     if db is not None:
         db.finish_run(result.run_id, "halted" if result.stop_seq else "completed", result.stop_seq)
     return result
-
-
-def _sampling(readings) -> Optional[float]:
-    """The recording's sampling period: the median interval between its readings."""
-    gaps = sorted(b.time - a.time for a, b in zip(readings, readings[1:]) if b.time > a.time)
-    return gaps[len(gaps) // 2] if gaps else None

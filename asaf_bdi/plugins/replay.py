@@ -102,17 +102,14 @@ class CsvReadings:
                               f"{', ...' if len(trials) > 6 else ''})")
         if trial is not None and trial not in trials:
             raise ReplayError(f"{self.path}: no trial {trial!r} in the file")
-        self.count, gaps = 0, []
-        last = None
+        self.count, sample = 0, []
         for r in self:
             self.count += 1
-            if last is not None and self.count <= self.SAMPLE and r.time > last:
-                gaps.append(r.time - last)
-            last = r.time
+            if self.count <= self.SAMPLE:
+                sample.append(r.time)
         if not self.count:
             raise ReplayError(f"{self.path}:2: the file has a header but no readings")
-        gaps.sort()
-        self.sampling_s = gaps[len(gaps) // 2] if gaps else None  # the median interval
+        self.sampling_s = median_interval(sample)
 
     def __len__(self) -> int:
         return self.count
@@ -191,6 +188,18 @@ class CsvReadings:
                 or self.default_joint
             yield Reading(seq, t, value, name, lineno)
             last_seq, last_time = seq, t
+
+
+def median_interval(times) -> Optional[float]:
+    """The median interval between successive times that move on (the sampling period of
+    a recording); None with fewer than two."""
+    gaps, last = [], None
+    for t in times:
+        if last is not None and t > last:
+            gaps.append(t - last)
+        last = t
+    gaps.sort()
+    return gaps[len(gaps) // 2] if gaps else None
 
 
 def _seq(text: str, where: str) -> int:
