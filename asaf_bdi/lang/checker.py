@@ -48,12 +48,16 @@ def _param_problem(it) -> str:
     return ""
 
 
-def _subgoals(body):
+def _nodes(body):
+    """Every node of a plan body, blocks' children included."""
     for n in body:
-        if isinstance(n, A.SubGoal):
-            yield n.goal
-        elif isinstance(n, A.Block):
-            yield from _subgoals(n.body)
+        yield n
+        if isinstance(n, A.Block):
+            yield from _nodes(n.body)
+
+
+def _subgoals(body):
+    return (n.goal for n in _nodes(body) if isinstance(n, A.SubGoal))
 
 
 def _always_applicable(plan: A.Plan) -> bool:
@@ -213,16 +217,11 @@ def _can_change(sig, names: set, plans_by_goal: dict) -> bool:
             continue
         seen.add(goal)
         for plan in plans_by_goal.get(goal, ()):
-            stack = list(plan.body)
-            while stack:
-                node = stack.pop()
+            for node in _nodes(plan.body):
                 if isinstance(node, A.Action) or \
                         isinstance(node, A.Update) and node.belief.name in names:
                     return True
-                if isinstance(node, A.Block):
-                    stack.extend(node.body)
-                elif isinstance(node, A.SubGoal):
-                    todo.append((node.goal.name, node.goal.arity))
+            todo.extend((g.name, g.arity) for g in _subgoals(plan.body))
     return False
 
 

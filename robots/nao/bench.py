@@ -39,7 +39,7 @@ from asaf_bdi.plot import figure
 from asaf_bdi.resources import shipped
 
 from .faults import FAULTS
-from .scenario import Context, Episode, run_episode
+from .scenario import Context, Episode, draw_push, run_episode
 
 SAMPLINGS = (0.52, 0.01)
 MODELS = ("spd", "pain_matrix")
@@ -286,7 +286,7 @@ def faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
                     # the fault starts just after the push does, while the arm moves
                     ep = Episode(scenario="hand-push", seed=seed + i, model=m, fault=fault,
                                  noise_std=NOISE_STD)
-                    onset = _onset(ctx, ep)
+                    onset = draw_push(ep, ctx.cfg)[0].onset_s
                     ep.fault_at_s = max(at, onset + 0.3)
                     try:
                         eps.append(run_episode(ep, ctx).summary)
@@ -308,13 +308,6 @@ def faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
         if not as_json:
             print(f"\nwrote {out / 'faults.json'} and {out / 'faults.md'}", file=stream)
     return rows
-
-
-def _onset(ctx, ep: Episode) -> float:
-    import random
-
-    from .sim import PushProfile
-    return PushProfile.draw(ctx.cfg["human"], random.Random(f"push-{ep.seed}")).onset_s
 
 
 def _fault_row(model, fault, eps, crashes) -> dict:

@@ -150,6 +150,19 @@ def describe(ep: Episode, cfg: dict) -> dict:
                                  else cfg["faults"]["at_s"]) if ep.fault else None)}
 
 
+def draw_push(ep: Episode, cfg: dict):
+    """The episode's push (None for a rest), drawn from its seed, and the generator the
+    person goes on drawing from (their tremor)."""
+    rng = random.Random(f"push-{ep.seed}")
+    if ep.scenario == "rest":
+        return None, rng
+    profile = PushProfile.draw(cfg["human"], rng)
+    if ep.scenario == "benign-push":
+        lo, hi = cfg["human"]["benign"]["target_rad"]
+        profile.target_rad = rng.uniform(lo, hi)
+    return profile, rng
+
+
 def sampling_of(ep: Episode, cfg: dict) -> float:
     """The episode's sensing period: asked for, else its profile's, else the robot's."""
     if ep.period_s is not None:
@@ -164,13 +177,8 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
     sensor_cfg = cfg["sensor"]
     nao_model, period, noise = setup["nao_model"], setup["sampling_s"], setup["noise_std"]
     profile_name, fault_at = setup["profile"], setup["fault_at_s"]
-    push_rng = random.Random(f"push-{ep.seed}")
+    profile, push_rng = draw_push(ep, cfg)
     sense_rng = random.Random(f"sensor-{ep.seed}")
-    pushing = ep.scenario != "rest"
-    profile = PushProfile.draw(cfg["human"], push_rng) if pushing else None
-    if profile is not None and ep.scenario == "benign-push":
-        lo, hi = cfg["human"]["benign"]["target_rad"]
-        profile.target_rad = push_rng.uniform(lo, hi)
 
     sim = ctx.sim(nao_model)
     pose = dict(cfg["initial_pose"])
