@@ -91,8 +91,6 @@ class Agent:
         self.on_output: Optional[Callable[[dict], None]] = None
         self.clock: Optional[Callable[[], float]] = None  # the robot's time, between percepts too
         self.on_unhandled: Optional[Callable[[dict], None]] = None
-        # on_action(intention id, action name, args): every action dispatched
-        self.on_action: Optional[Callable] = None
         # on_action_done(handle id, intention id, name, args, status, error): every action's
         # outcome, at dispatch when it completed at once, else when its handle completed
         self.on_action_done: Optional[Callable] = None
@@ -356,8 +354,6 @@ class Agent:
         """Start an action. Returns None when it completed at once with success, else its
         handle (possibly already completed)."""
         self._handle_ids += 1
-        if self.on_action is not None:
-            self.on_action(intention.id, spec.name, args)
         impl = self.registry.impls[spec.name]
         try:
             out = impl(ActionContext(self, intention.id, spec), *args)

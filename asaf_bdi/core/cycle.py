@@ -38,8 +38,7 @@ def process_feedback(agent, rec) -> None:
     feedback = agent.feedback
     while feedback:
         handle = feedback.popleft()
-        if agent._reporting:
-            agent.action_completed(handle)
+        agent.action_completed(handle)
         entry = agent.waiting.pop(handle.id, None)
         if entry is None:
             continue  # completed before it was waited for: already handled at dispatch

@@ -78,8 +78,9 @@ def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None
 
 class CsvReadings:
     """The readings of a CSV, read as a stream: memory stays flat however long the file.
-    Creating it reads the file once to check it whole (every error is raised before
-    the first reading is used) and to count it; iterating reads it again."""
+    Creating it reads the file to check it whole (every error is raised before the first
+    reading is used) and to count it, once more first for its trial ids when it has a
+    trial column; iterating reads it again."""
 
     SAMPLE = 10_000  # readings whose intervals give the sampling period
 
@@ -150,9 +151,7 @@ class CsvReadings:
             if self.trial is not None:
                 raise ReplayError(f"{self.path}:1: --trial given but the file has no trial "
                                   f"column")
-            for _ in lines:  # read it through: decoding and CSV errors come now
-                pass
-            return {}
+            return {}  # the counting pass reads the rest, and raises what is wrong in it
         k = header.index("trial")
         return dict.fromkeys(r[k] for _, r in lines if len(r) > k)
 
