@@ -58,6 +58,24 @@ def make_agent(text: str, probe: Probe, seed: int = 0, trace=None, name="t") -> 
     return Agent(prog, reg, seed=seed, trace=trace, name=name)
 
 
+def cli(capsys, *argv):
+    """Run the command line: (exit status, stdout, stderr)."""
+    from asaf_bdi.cli import main
+    code = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def write(folder, name: str, text):
+    """A file in ``folder`` with ``text`` (str or bytes)."""
+    path = folder / name
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
+    return path
+
+
 def diagnostics(text: str, probe: Probe):
     return load_string(text, probe.registry(), file="test.plan").diagnostics
 

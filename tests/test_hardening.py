@@ -18,22 +18,7 @@ from asaf_bdi.plugins.discovery import build_registry
 from asaf_bdi.plugins.replay import ReplayError, load_readings
 from asaf_bdi.program import load
 
-from conftest import make_agent
-
-
-def cli(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def write(folder: Path, name: str, text, mode="w") -> Path:
-    path = folder / name
-    if isinstance(text, bytes):
-        path.write_bytes(text)
-    else:
-        path.write_text(text)
-    return path
+from conftest import cli, make_agent, write
 
 
 def diags(path: Path):

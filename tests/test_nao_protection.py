@@ -14,7 +14,7 @@ pytest.importorskip("pybullet")
 from asaf_nao.faults import FAULTS  # noqa: E402
 from asaf_nao.scenario import Context, Episode, run_episode  # noqa: E402
 
-from asaf_bdi.cli import main  # noqa: E402
+from conftest import cli  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -22,12 +22,6 @@ def ctx():
     c = Context()
     yield c
     c.close()
-
-
-def cli(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 @pytest.mark.parametrize("model", ["spd", "pain_matrix"])

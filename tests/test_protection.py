@@ -16,15 +16,11 @@ from asaf_bdi.asaf.replay import replay
 from asaf_bdi.cli import main
 from asaf_bdi.database import Database
 
+from conftest import cli, write
+
 ELBOW = FaultyRegion("RElbowRoll", Thresholds(1.5521, 1.5621, 1.6621), None)
 BOUNDS = ReachBounds(acceleration=9.5, speed=1.4, latency_s=0.01, margin=0.01,
                      velocity_window_s=0.05)
-
-
-def cli(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 def csv(tmp_path: Path, values, period=0.52, name="r.csv") -> Path:
@@ -32,12 +28,6 @@ def csv(tmp_path: Path, values, period=0.52, name="r.csv") -> Path:
     rows = ["seq,time_s,value_rad"] + [f"{i},{(i - 1) * period:.6f},{v}"
                                        for i, v in enumerate(values, start=1)]
     path.write_text("\n".join(rows) + "\n")
-    return path
-
-
-def write(tmp_path: Path, name: str, text: str) -> Path:
-    path = tmp_path / name
-    path.write_text(text)
     return path
 
 
