@@ -5,12 +5,13 @@
 # make faults - sensor faults injected into the simulated NAO, and how the mind classified them
 # make fuzz  - the fuzzing harness, 1,000,000 mutated plans, manifests and CSVs
 # make empathy - the empathy benchmark (Observer and Mediator, 50 runs per row)
+# make bench-check - asaf-bdi check on 1 MB plan files, clean and with 100 errors
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench safety faults fuzz empathy check fmt clean
+.PHONY: run test bench bench-check safety faults fuzz empathy check fmt clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -48,3 +49,6 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) bench/.venv-peer build *.egg-info .pytest_cache .hypothesis out reports
+
+bench-check: $(STAMP)
+	$(BIN)/python bench/check_speed.py

@@ -252,13 +252,19 @@ def _run_replay_sensor(args) -> int:
     summary = {"plan": str(plan), "data": str(data), "seed": args.seed, "readings": len(readings),
                "cycles": cycles, "intentions": agent._next_intention,
                "outputs": agent.outputs, "unhandled_failures": agent.unhandled_failures,
-               "idle": agent.idle}
+               "outputs_total": agent.outputs.total,
+               "unhandled_failures_total": agent.unhandled_failures.total, "idle": agent.idle}
     if args.json:
         out.write(json.dumps({"summary": summary}) + "\n")
     else:
         print(f"done: {cycles} cycle(s), {agent._next_intention} intention(s), "
-              f"{len(agent.outputs)} output(s), {len(agent.unhandled_failures)} unhandled "
+              f"{agent.outputs.total} output(s), {agent.unhandled_failures.total} unhandled "
               f"failure(s)")
+        for name, kept in (("outputs", agent.outputs),
+                           ("unhandled failures", agent.unhandled_failures)):
+            if kept.dropped:
+                print(f"  the summary keeps the last {len(kept)} {name} of {kept.total}",
+                      file=sys.stderr)
         if not agent.idle:
             print(f"  stopped with work left: a reading took more than {args.max_cycles} cycles",
                   file=sys.stderr)

@@ -15,6 +15,7 @@ from .core.compile import compile_program
 from .lang.checker import check_items
 from .lang.diagnostics import Diagnostic, PlanError, SourceMap
 from .lang.loader import Loaded, load_file, load_text
+from .lang.lalr import gc_paused
 from .plugins.registry import Registry
 
 
@@ -42,8 +43,9 @@ class Program:
 def _check(loaded: Loaded, registry: Registry) -> Program:
     diags = list(loaded.diagnostics)
     if loaded.ok:
-        diags += check_items(loaded.items, loaded.sources)
-        _, clause = compile_program(loaded.items, registry, loaded.sources, runtime=None)
+        with gc_paused():
+            diags += check_items(loaded.items, loaded.sources)
+            _, clause = compile_program(loaded.items, registry, loaded.sources, runtime=None)
         diags += clause
     diags = sorted(set(diags), key=Diagnostic.sort_key)
     return Program(loaded.items, loaded.sources, diags, loaded)

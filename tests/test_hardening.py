@@ -277,17 +277,20 @@ def test_error_recovery_reads_the_file_about_twice_however_many_errors(monkeypat
     text = "".join(good.format(i=i).replace("=>", "=>>" if i % 10 == 0 else "=>")
                    for i in range(1000))
     read = []
-    real = P._lark()
+    real = P._engine()
 
     class Counting:
-        def parse(self, t):
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+        def parse(self, t, make_pos):
             read.append(len(t))
-            return real.parse(t)
-    monkeypatch.setattr(P, "_lark", lambda: Counting())
+            return real.parse(t, make_pos)
+    monkeypatch.setattr(P, "_engine", lambda: Counting())
     module, diags = P.parse(text, "many.plan")
     assert module is None and len(diags) == 100  # 100 items with an error, each once
     assert diags[0].line == 3 and diags[1].line == 43
-    assert sum(read) <= 2 * len(text) + 1
+    assert len(read) > 100 and sum(read) <= 2 * len(text) + 1
 
 
 # ---- bounded memory and time
@@ -414,3 +417,20 @@ def test_a_stuck_sensor_in_recorded_readings_is_found_from_the_readings(tmp_path
     data = write(tmp_path, "stop.csv", "seq,time_s,value_rad\n" + "\n".join(slowing) + "\n")
     assert all(r["belief"] == "current" for r in replay(str(data), profile="protective",
                                                         halt=False).records)
+
+
+def test_outputs_and_failures_of_a_long_run_are_bounded_and_counted(probe):
+    from asaf_bdi.core.agent import Kept
+    agent = make_agent("goal g(V);\non +reading(V) => g(V);\n"
+                       "plan g(V) { test.bad(V); }\n", probe)
+    agent.unhandled_failures = Kept(limit=5)
+    seen, new = 0, []
+    for i in range(60):
+        agent.push_percept("reading", (i,))
+        agent.run_until_idle()
+        new += agent.unhandled_failures.since(seen)
+        seen = agent.unhandled_failures.total
+        assert len(agent.unhandled_failures) <= 10
+    assert agent.unhandled_failures.total == 60 and agent.unhandled_failures.dropped >= 50
+    assert len(new) == 60 and new[-1]["goal"] == "g(59)"  # every failure was seen once
+    assert agent.unhandled_failures[-1]["goal"] == "g(59)"

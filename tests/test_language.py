@@ -152,3 +152,28 @@ def test_shipped_plans_check_clean_and_are_formatted(path):
     text = path.read_text()
     module, _ = parse(text, str(path), comments=comments)
     assert fmt(module, comments) == text, f"{path} is not in canonical form: run make fmt"
+
+
+def test_the_engine_reads_every_shipped_plan_as_lark_does():
+    from lark_reference import engine, outcome, reference
+    for path in PLANS:
+        text = path.read_text(encoding="utf-8")
+        ours = outcome(engine, text)
+        assert ours[0] == "ok" and ours == outcome(reference, text), path
+
+
+def test_a_keyword_glued_to_a_name_is_one_word_not_two():
+    for text, word in [("beliefb;", "beliefb"), ("goal g; planx { }", "planx"),
+                       ('faulty_region "e" elbow low 1 medium 2 high3;', "high3")]:
+        module, diags = parse(text, "glued.plan")
+        assert module is None and f"unexpected {word!r}" in diags[0].message, diags
+    module, diags = parse("belief b; goal g; plan g { succeed; }", "spaced.plan")
+    assert diags == [] and len(module.items) == 3
+
+
+def test_syntax_errors_name_symbols_by_their_text():
+    _, diags = parse("on +a(X) b;", "sym.plan")
+    assert diags[0].message == "unexpected 'b'; expected 'if', '=>'"
+    _, diags = parse("plan p { mind.alert(1, 2) }", "sym.plan")
+    assert "'}'" in diags[0].message and "expected ';'" in diags[0].message
+    assert "ANON" not in diags[0].message

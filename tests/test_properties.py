@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 
 from conftest import Probe, make_agent
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from strategies import modules
+from strategies import KEYWORDS, modules
 
 from asaf_bdi.lang import ast as A
 from asaf_bdi.lang.formatter import fmt
@@ -215,3 +216,34 @@ def test_checker_never_crashes_on_mutated_programs(edits):
     prog = load_string(text, Probe().registry(), file="mutated.plan")
     for d in prog.diagnostics:
         assert d.render()
+
+
+# (7) the fast LALR engine reads every text as Lark's parser does ---------------------
+
+@SETTINGS
+@given(modules)
+def test_engine_and_lark_agree_on_every_generated_program(module):
+    from lark_reference import engine, outcome, reference
+    text = fmt(module)
+    assert outcome(engine, text) == outcome(reference, text)
+
+
+@SETTINGS
+@given(st.lists(st.tuples(st.integers(0, len(VALID)), st.integers(0, 5),
+                          st.text(alphabet="(){};[]!+-~=><.,\"#aZ_1 \n", max_size=3)),
+                max_size=4))
+def test_engine_and_lark_agree_on_mutated_programs(edits):
+    """The same items and positions when both accept a text, the first error at the same
+    place when both refuse it. The one difference by design: the engine reads a keyword
+    glued to a name (`beliefb`) as one word and refuses it, where Lark reads `belief b`."""
+    from lark_reference import engine, outcome, reference
+    text = VALID
+    for at, cut, insert in edits:
+        at = min(at, len(text))
+        text = text[:at] + insert + text[at + cut:]
+    ours, lark = outcome(engine, text), outcome(reference, text)
+    if ours != lark:  # then the engine refused a word that Lark split in two
+        assert ours[0] == "error", (text, ours, lark)
+        word = re.match(r"[A-Za-z0-9_.]*", text.split("\n")[ours[1] - 1][ours[2] - 1:]).group()
+        assert "." in word or any(word.startswith(k) and word != k for k in KEYWORDS), \
+            (text, ours, lark)

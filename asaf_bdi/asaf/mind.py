@@ -287,13 +287,13 @@ class RobotMind:
         rec["actions"], self.actions = self.actions, []
         if self.completed:
             rec["completed"], self.completed = self.completed, []
-        said = agent.outputs[self._outputs_seen:]
-        self._outputs_seen = len(agent.outputs)
+        said = agent.outputs.since(self._outputs_seen)
+        self._outputs_seen = agent.outputs.total
         rec["alerts"] = [{"level": o.get("level"), "text": o["text"],
                           "time": o["time"]} for o in said]
         rec["stop_now"] = any(o.get("level") == STOP_LEVEL for o in said)
-        failed = agent.unhandled_failures[self._failures_seen:]
-        self._failures_seen = len(agent.unhandled_failures)
+        failed = agent.unhandled_failures.since(self._failures_seen)
+        self._failures_seen = agent.unhandled_failures.total
         if failed:
             rec["failures"] = [{k: f[k] for k in ("goal", "error", "message", "action", "at")}
                                for f in failed]

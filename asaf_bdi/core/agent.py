@@ -20,6 +20,32 @@ from .values import show_literal, to_json
 TRACE_SCHEMA = "asaf-bdi.trace/1"
 MAX_BELIEFS = 100_000  # beliefs an agent may hold; a `+b` past it fails its step
 MAX_QUEUED = 10_000  # goals waiting in the Event-Goal Pair Queue; more are refused, reported
+MAX_KEPT = 10_000  # outputs and unhandled failures an agent keeps; older ones are counted only
+
+
+class Kept(list):
+    """The most recent entries of a stream that may be endless (an agent's outputs, its
+    unhandled failures), at least ``limit`` of them and never more than twice that, with
+    ``total``, how many there ever were. A list, so that it reads as one; ``since(n)``
+    gives the entries added after ``total`` was ``n``."""
+
+    def __init__(self, limit: int = MAX_KEPT):
+        super().__init__()
+        self.limit, self.total = limit, 0
+
+    def append(self, entry) -> None:
+        super().append(entry)
+        self.total += 1
+        if len(self) > 2 * self.limit:  # drop the oldest in one go: amortised O(1)
+            del self[:len(self) - self.limit]
+
+    @property
+    def dropped(self) -> int:
+        return self.total - len(self)
+
+    def since(self, total: int) -> list:
+        new = min(self.total - total, len(self))
+        return self[len(self) - new:] if new > 0 else []
 _EVAL_ERRORS = (ArithmeticError, TypeError, ValueError)
 
 
@@ -86,8 +112,8 @@ class Agent:
         self.time = 0.0
         self._trace = None
         self._trace_beliefs = trace_beliefs
-        self.unhandled_failures: list[dict] = []
-        self.outputs: list[dict] = []
+        self.unhandled_failures: Kept = Kept()
+        self.outputs: Kept = Kept()
         self.on_output: Optional[Callable[[dict], None]] = None
         self.clock: Optional[Callable[[], float]] = None  # the robot's time, between percepts too
         self.on_unhandled: Optional[Callable[[dict], None]] = None

@@ -213,6 +213,7 @@ class Compiler:
                  sources: SourceMap, runtime=None):
         self.registry = registry
         self.beliefs_declared = beliefs_declared  # (name, arity) -> pos or spec
+        self._arities: Optional[dict] = None
         self.goals_declared = goals_declared  # (name, arity) -> GoalDecl
         self.sources = sources
         self.rt = runtime  # provides .beliefs and .rng at run time; None when only checking
@@ -485,7 +486,11 @@ class Compiler:
         self.used_beliefs.add(sig)
         if sig in self.beliefs_declared:
             return
-        arities = sorted(a for (n, a) in self.beliefs_declared if n == lit.name)
+        if self._arities is None:  # name -> its declared arities, built at the first miss
+            self._arities = {}
+            for n, a in self.beliefs_declared:
+                self._arities.setdefault(n, []).append(a)
+        arities = sorted(self._arities.get(lit.name, ()))
         if arities:
             self.error(f"belief {lit.name} takes {' or '.join(map(str, arities))} argument(s), "
                        f"not {lit.arity}", lit.pos)

@@ -1,4 +1,5 @@
-"""Text -> AST. Lark LALR parser plus a transformer into the frozen dataclasses of ``ast``.
+"""Text -> AST: Lark's LALR tables for ``grammar/asaf.lark``, run by ``lalr.Engine``, with
+one callback per grammar rule that builds the frozen dataclasses of ``ast``.
 
 Syntax errors are reported with ``file:line:col`` and what was expected. After an
 error the parser resynchronises at the next top-level keyword that starts a line, so
@@ -12,13 +13,12 @@ import re
 from functools import lru_cache
 from typing import Optional
 
-from lark import Lark, Token, Transformer, v_args
-from lark.exceptions import (UnexpectedCharacters, UnexpectedEOF, UnexpectedInput,
-                             UnexpectedToken, VisitError)
+from lark import Lark
 
 from ..resources import shipped
 from . import ast as A
 from .diagnostics import Diagnostic, SourceMap
+from .lalr import Engine, SyntaxProblem as _SyntaxProblem
 
 TOP_KEYWORDS = ("include", "belief", "initial", "goal", "on", "plan", "param", "pain",
                 "faulty_region", "awareness_region")
@@ -56,14 +56,17 @@ def grammar_text() -> str:
 
 @lru_cache(maxsize=1)
 def _lark() -> Lark:
+    """Lark's parser for the grammar: the source of the engine's tables (and, in the tests,
+    the reference the engine is compared with)."""
     return Lark(grammar_text(), parser="lalr", lexer="contextual", propagate_positions=True,
                 maybe_placeholders=False)
 
 
-class _SyntaxProblem(Exception):
-    def __init__(self, message: str, line: int, column: int):
-        super().__init__(message)
-        self.message, self.line, self.column = message, line, column
+@lru_cache(maxsize=1)
+def _engine() -> Engine:
+    build = _Build()
+    callbacks = {name: getattr(build, name) for name in dir(build) if not name.startswith("_")}
+    return Engine(_lark(), callbacks)
 
 
 MAX_DIGITS = 18  # a whole number has at most this many digits (it fits in 64 bits)
@@ -82,33 +85,37 @@ def _whole(token) -> int:
 _NEST_OPEN, _NEST_CLOSE = "{([", "})]"
 
 
-_NESTING_TOKENS = re.compile(r'"(?:\\.|[^"\\\n])*"?|#[^\n]*|[{(\[]|[})\]]|-|\bnot\b|'
-                             r'[^\s{}()\[\]"#-]+')
+_NESTING_TOKENS = re.compile(r'"(?:\\.|[^"\\\n])*"?|#[^\n]*|[{(\[})\]]|-|\bnot\b')
 
 
 def _too_deep(text: str) -> Optional[tuple[int, int, int]]:
     """(line, column, depth) where the text first nests deeper than MAX_NESTING, counting
     brackets and runs of unary minus or `not` (strings and comments skipped); None when it
-    does not. Checked before parsing, so that no recursive pass meets a deeper tree."""
+    does not. Checked before parsing, so that no recursive pass meets a deeper tree.
+
+    Only brackets, minus signs, `not`, strings and comments are matched; any other text
+    between two of them ends a run of unary operators."""
     depth = run = 0
+    after = 0  # where the previous match ended
     for m in _NESTING_TOKENS.finditer(text):
-        tok = m.group()
-        first = tok[0]
+        start = m.start()
+        if run and start > after and not text[after:start].isspace():
+            run = 0
+        after = m.end()
+        first = text[start]
         if first in _NEST_OPEN:
             depth += 1
             run = 0
             if depth > MAX_NESTING:
-                return _line_col(text, m.start()) + (depth,)
+                return _line_col(text, start) + (depth,)
         elif first in _NEST_CLOSE:
             depth = max(0, depth - 1)
             run = 0
-        elif tok == "-" or tok == "not":
+        elif first == "-" or first == "n":
             run += 1
             if depth + run > MAX_NESTING:
-                return _line_col(text, m.start()) + (depth + run,)
-        elif first not in '"#':
-            run = 0
-        else:
+                return _line_col(text, start) + (depth + run,)
+        else:  # a string or a comment
             run = 0
     return None
 
@@ -119,13 +126,13 @@ def _line_col(text: str, offset: int) -> tuple[int, int]:
 
 
 def _describe_expected(expected) -> str:
+    texts = _engine().texts
     words = []
     for name in sorted(expected):
         if name in _TOKEN_WORDS:
             words.append(_TOKEN_WORDS[name])
-        elif name.isupper() and "__ANON" not in name:
-            # keyword terminals are named after their text by Lark, e.g. PLAN
-            words.append(f"'{name.lower()}'")
+        elif name in texts:  # a keyword or a symbol, e.g. PLAN or "=>"
+            words.append(f"'{texts[name]}'")
         else:
             words.append(name)
     words = list(dict.fromkeys(words))
@@ -134,83 +141,48 @@ def _describe_expected(expected) -> str:
     return ", ".join(words)
 
 
-def _describe_token(tok: Token) -> str:
-    if tok.type == "$END":
-        return "end of file"
-    return repr(str(tok))
-
-
-class _ToAst(Transformer):
-    """One method per grammar rule; each returns a frozen dataclass with its position."""
-
-    def __init__(self, file: str, line0: int = 0):
-        super().__init__()
-        self.file, self.line0 = file, line0  # line0: lines of the file before this text
-
-    def _p(self, meta) -> Optional[A.Pos]:
-        if getattr(meta, "empty", True):
-            return None
-        return A.Pos(self.file, meta.line + self.line0, meta.column,
-                     meta.end_line + self.line0, meta.end_column)
-
-    # tokens
-    def STRING(self, tok):
-        body = str(tok)[1:-1]
-        out, i = [], 0
-        while i < len(body):
-            ch = body[i]
-            if ch == "\\":
-                nxt = body[i + 1]
-                out.append({"n": "\n", "t": "\t"}.get(nxt, nxt))
-                i += 2
-            else:
-                out.append(ch)
-                i += 1
-        return "".join(out)
+class _Build:
+    """One method per grammar rule (named after its alias, else the rule): each takes the
+    rule's position and its kept children and returns a frozen AST dataclass."""
 
     # ---- top level
-    def start(self, items):
-        return list(items)
+    def start(self, pos, c):
+        return list(c)
 
-    @v_args(meta=True)
-    def include(self, meta, c):
-        return A.Include(c[0], pos=self._p(meta))
+    def include(self, pos, c):
+        return A.Include(c[0], pos=pos)
 
-    def params(self, c):
-        return tuple(str(t) for t in c)
+    def params(self, pos, c):
+        return tuple(c)
 
-    @v_args(meta=True)
-    def belief_decl(self, meta, c):
-        return A.BeliefDecl(str(c[0]), c[1] if len(c) > 1 else (), pos=self._p(meta))
+    def belief_decl(self, pos, c):
+        return A.BeliefDecl(c[0], c[1] if len(c) > 1 else (), pos=pos)
 
-    @v_args(meta=True)
-    def initial(self, meta, c):
-        return A.Initial(c[0], pos=self._p(meta))
+    def initial(self, pos, c):
+        return A.Initial(c[0], pos=pos)
 
-    def retry(self, c):
+    def retry(self, pos, c):
         return ("retry", _whole(c[0]))
 
-    def achieve(self, c):
+    def achieve(self, pos, c):
         return ("achieve", c[0], c[1][1] if len(c) > 1 else None)
 
-    @v_args(meta=True)
-    def goal_decl(self, meta, c):
-        name, params, achieve, retry = str(c[0]), (), None, None
+    def goal_decl(self, pos, c):
+        name, params, achieve, retry = c[0], (), None, None
         for x in c[1:]:
             if isinstance(x, tuple) and x and x[0] == "achieve":
                 achieve, retry = x[1], x[2]
             else:
                 params = x
-        return A.GoalDecl(name, params, achieve, retry, pos=self._p(meta))
+        return A.GoalDecl(name, params, achieve, retry, pos=pos)
 
-    def condition(self, c):
+    def condition(self, pos, c):
         return ("condition", c[0])
 
-    def priority(self, c):
+    def priority(self, pos, c):
         return ("priority", c[0])
 
-    @v_args(meta=True)
-    def pair(self, meta, c):
+    def pair(self, pos, c):
         trigger, goal = c[0], None
         condition = priority = None
         for x in c[1:]:
@@ -220,171 +192,144 @@ class _ToAst(Transformer):
                 priority = x[1]
             else:
                 goal = x
-        return A.Pair(trigger, goal, condition, priority, pos=self._p(meta))
+        return A.Pair(trigger, goal, condition, priority, pos=pos)
 
-    def belief_op(self, c):
-        return str(c[0])
+    def belief_op(self, pos, c):
+        return c[0]
 
     goal_op = update_op = state = cmp_op = add_op = mul_op = belief_op
 
-    @v_args(meta=True)
-    def belief_trigger(self, meta, c):
-        return A.Trigger(c[0], c[1], pos=self._p(meta))
+    def belief_trigger(self, pos, c):
+        return A.Trigger(c[0], c[1], pos=pos)
 
-    def failure(self, c):
+    def failure(self, pos, c):
         return ("error", c[0])
 
-    def sender(self, c):
-        return ("sender", str(c[0]))
+    def sender(self, pos, c):
+        return ("sender", c[0])
 
-    @v_args(meta=True)
-    def goal_trigger(self, meta, c):
+    def goal_trigger(self, pos, c):
         error = c[2][1] if len(c) > 2 else None
-        return A.Trigger(c[0], c[1], error=error, pos=self._p(meta))
+        return A.Trigger(c[0], c[1], error=error, pos=pos)
 
-    @v_args(meta=True)
-    def pain_trigger(self, meta, c):
-        return A.Trigger("pain", c[0], pos=self._p(meta))
+    def pain_trigger(self, pos, c):
+        return A.Trigger("pain", c[0], pos=pos)
 
-    @v_args(meta=True)
-    def message_trigger(self, meta, c):
+    def message_trigger(self, pos, c):
         sender = c[1][1] if len(c) > 1 else None
-        return A.Trigger("message", c[0], sender=sender, pos=self._p(meta))
+        return A.Trigger("message", c[0], sender=sender, pos=pos)
 
-    @v_args(meta=True)
-    def plan(self, meta, c):
+    def plan(self, pos, c):
         goal, condition, body = c[0], None, c[-1]
         if len(c) == 3:
             condition = c[1][1]
-        return A.Plan(goal, body, condition, pos=self._p(meta))
+        return A.Plan(goal, body, condition, pos=pos)
 
-    def block(self, c):
+    def block(self, pos, c):
         return tuple(c)
 
     # ---- nodes
-    @v_args(meta=True)
-    def guarded(self, meta, c):
+    def guarded(self, pos, c):
         guard, node = c
-        return _with_guard(node, guard, self._p(meta))
+        return _with_guard(node, guard, pos)
 
-    @v_args(meta=True)
-    def all_node(self, meta, c):
-        return A.Block("all", c[0], pos=self._p(meta))
+    def all_node(self, pos, c):
+        return A.Block("all", c[0], pos=pos)
 
-    @v_args(meta=True)
-    def any_node(self, meta, c):
-        return A.Block("any", c[0], pos=self._p(meta))
+    def any_node(self, pos, c):
+        return A.Block("any", c[0], pos=pos)
 
-    @v_args(meta=True)
-    def subgoal(self, meta, c):
-        return A.SubGoal(c[0], pos=self._p(meta))
+    def subgoal(self, pos, c):
+        return A.SubGoal(c[0], pos=pos)
 
-    @v_args(meta=True)
-    def update(self, meta, c):
-        return A.Update(c[0], c[1], pos=self._p(meta))
+    def update(self, pos, c):
+        return A.Update(c[0], c[1], pos=pos)
 
-    @v_args(meta=True)
-    def action(self, meta, c):
-        return A.Action(str(c[0]), c[1], pos=self._p(meta))
+    def action(self, pos, c):
+        return A.Action(c[0], c[1], pos=pos)
 
-    @v_args(meta=True)
-    def let(self, meta, c):
-        return A.Let(str(c[0]), c[1], pos=self._p(meta))
+    def let(self, pos, c):
+        return A.Let(c[0], c[1], pos=pos)
 
-    @v_args(meta=True)
-    def succeed(self, meta, c):
-        return A.Succeed(pos=self._p(meta))
+    def succeed(self, pos, c):
+        return A.Succeed(pos=pos)
 
-    @v_args(meta=True)
-    def fail(self, meta, c):
-        return A.Fail(c[0] if c else None, pos=self._p(meta))
+    def fail(self, pos, c):
+        return A.Fail(c[0] if c else None, pos=pos)
 
     # ---- ASAF declarations
-    @v_args(meta=True)
-    def param(self, meta, c):
-        return A.Param(str(c[0]), c[1], pos=self._p(meta))
+    def param(self, pos, c):
+        return A.Param(c[0], c[1], pos=pos)
 
-    def level_names(self, c):
-        return tuple(str(t) for t in c)
-
-    @v_args(meta=True)
-    def pain_decl(self, meta, c):
-        return A.PainDecl(c[0], str(c[1]), c[2], c[3], pos=self._p(meta))
-
-    @v_args(meta=True)
-    def faulty_region(self, meta, c):
-        return A.FaultyRegion(c[0], str(c[1]), c[2], c[3], c[4], pos=self._p(meta))
-
-    @v_args(meta=True)
-    def awareness_region(self, meta, c):
-        return A.AwarenessRegion(_whole(c[0]), c[1], _whole(c[2]), _whole(c[3]),
-                                 pos=self._p(meta))
-
-    # ---- literals and expressions
-    @v_args(meta=True)
-    def literal(self, meta, c):
-        state = args = None
-        rest = list(c)
-        if not isinstance(rest[0], Token):  # the state rule gives a plain str
-            state = rest.pop(0)
-        name = str(rest.pop(0))
-        if rest:
-            args = rest[0]
-        return A.Lit(name, args, state, pos=self._p(meta))
-
-    def args(self, c):
+    def level_names(self, pos, c):
         return tuple(c)
 
-    @v_args(meta=True)
-    def number(self, meta, c):
-        text = str(c[0])
-        if re.fullmatch(r"[0-9]+", text):
-            value = _whole(c[0])
+    def pain_decl(self, pos, c):
+        return A.PainDecl(c[0], c[1], c[2], c[3], pos=pos)
+
+    def faulty_region(self, pos, c):
+        return A.FaultyRegion(c[0], c[1], c[2], c[3], c[4], pos=pos)
+
+    def awareness_region(self, pos, c):
+        return A.AwarenessRegion(_whole(c[0]), c[1], _whole(c[2]), _whole(c[3]),
+                                 pos=pos)
+
+    # ---- literals and expressions
+    def literal(self, pos, c):
+        # state? NAME args?: args is a tuple, the state and the name are strings
+        state = args = None
+        if len(c) == 3:
+            state, name, args = c
+        elif len(c) == 2 and isinstance(c[1], tuple):
+            name, args = c
+        elif len(c) == 2:
+            state, name = c
+        else:
+            name = c[0]
+        return A.Lit(name, args, state, pos=pos)
+
+    def args(self, pos, c):
+        return tuple(c)
+
+    def number(self, pos, c):
+        text = c[0]
+        if text.isdigit():
+            value = _whole(text)
         else:
             value = float(text)
             if not math.isfinite(value):
-                raise _SyntaxProblem(f"the number {text} is too large", meta.line, meta.column)
-        return A.Num(value, pos=self._p(meta))
+                raise _SyntaxProblem(f"the number {text} is too large", text.line, text.column)
+        return A.Num(value, pos=pos)
 
-    @v_args(meta=True)
-    def string(self, meta, c):
-        return A.Str(c[0], pos=self._p(meta))
+    def string(self, pos, c):
+        return A.Str(c[0], pos=pos)
 
-    @v_args(meta=True)
-    def var(self, meta, c):
-        return A.Var(str(c[0]), pos=self._p(meta))
+    def var(self, pos, c):
+        return A.Var(c[0], pos=pos)
 
-    @v_args(meta=True)
-    def anon(self, meta, c):
-        return A.Var("_", pos=self._p(meta))
+    def anon(self, pos, c):
+        return A.Var("_", pos=pos)
 
-    @v_args(meta=True)
-    def true(self, meta, c):
-        return A.Bool(True, pos=self._p(meta))
+    def true(self, pos, c):
+        return A.Bool(True, pos=pos)
 
-    @v_args(meta=True)
-    def false(self, meta, c):
-        return A.Bool(False, pos=self._p(meta))
+    def false(self, pos, c):
+        return A.Bool(False, pos=pos)
 
-    @v_args(meta=True)
-    def neg(self, meta, c):
-        return A.Unary("-", c[0], pos=self._p(meta))
+    def neg(self, pos, c):
+        return A.Unary("-", c[0], pos=pos)
 
-    @v_args(meta=True)
-    def not_op(self, meta, c):
-        return A.Unary("not", c[0], pos=self._p(meta))
+    def not_op(self, pos, c):
+        return A.Unary("not", c[0], pos=pos)
 
-    @v_args(meta=True)
-    def binary(self, meta, c):
-        return A.Binary(c[1], c[0], c[2], pos=self._p(meta))
+    def binary(self, pos, c):
+        return A.Binary(c[1], c[0], c[2], pos=pos)
 
-    @v_args(meta=True)
-    def or_op(self, meta, c):
-        return A.Binary("or", c[0], c[1], pos=self._p(meta))
+    def or_op(self, pos, c):
+        return A.Binary("or", c[0], c[1], pos=pos)
 
-    @v_args(meta=True)
-    def and_op(self, meta, c):
-        return A.Binary("and", c[0], c[1], pos=self._p(meta))
+    def and_op(self, pos, c):
+        return A.Binary("and", c[0], c[1], pos=pos)
 
 
 def _with_guard(node, guard, pos):
@@ -392,41 +337,16 @@ def _with_guard(node, guard, pos):
     return replace(node, guard=guard, pos=pos)
 
 
-def _syntax_message(err: UnexpectedInput) -> tuple[str, int, int]:
-    if isinstance(err, UnexpectedCharacters):
-        ch = err.char
-        shown = repr(ch) if ch.isprintable() else f"U+{ord(ch):04X}"
-        return f"unexpected character {shown}", err.line, err.column
-    if isinstance(err, UnexpectedToken):
-        tok = err.token
-        expected = _describe_expected(err.accepts or err.expected)
-        msg = f"unexpected {_describe_token(tok)}; expected {expected}"
-        line = tok.line if tok.line is not None else getattr(err, "line", 1)
-        col = tok.column if tok.column is not None else getattr(err, "column", 1)
-        if tok.type == "$END":
-            line, col = err.line if err.line and err.line > 0 else line, err.column
-        return msg, line or 1, col or 1
-    if isinstance(err, UnexpectedEOF):
-        return f"unexpected end of file; expected {_describe_expected(err.expected)}", \
-            err.line if err.line > 0 else 1, err.column if err.column > 0 else 1
-    return str(err), getattr(err, "line", 1) or 1, getattr(err, "column", 1) or 1
-
-
 def _parse_once(text: str, file: str, line0: int = 0):
     """Parse ``text``, whose first line is line ``line0 + 1`` of ``file``: (items, None),
     or (None, (message, line, column)) for its first error."""
+    def make_pos(line, column, end_line, end_column):
+        return A.Pos(file, line + line0, column, end_line + line0, end_column)
     try:
-        return _ToAst(file, line0).transform(_lark().parse(text)), None
-    except UnexpectedInput as err:
-        msg, line, col = _syntax_message(err)
-    except VisitError as err:
-        inner = err.orig_exc
-        if isinstance(inner, RecursionError):
-            msg, line, col = "the text nests too deeply to parse", 1, 1
-        elif not isinstance(inner, _SyntaxProblem):
-            raise
-        else:
-            msg, line, col = inner.message, inner.line, inner.column
+        return _engine().parse(text, make_pos), None
+    except _SyntaxProblem as err:
+        msg = err.message or f"unexpected {err.found}; expected {_describe_expected(err.expected)}"
+        line, col = err.line, err.column
     except RecursionError:
         msg, line, col = "the text nests too deeply to parse", 1, 1
     return None, (msg, line + line0, col)
