@@ -1,4 +1,4 @@
-"""The Database (Table 4.1; Sec. 11 of the ASAF rules): one SQLite file, WAL mode.
+"""The Database (Table 4.1; docs/rules.md, section 11): one SQLite file, WAL mode.
 
 Permanent data: the pre-defined values (pain dictionary, faulty joint regions, awareness
 regions, parameters, primitive actions) and every recorded trial of the thesis, seeded

@@ -8,7 +8,7 @@ from __future__ import annotations
 import random
 
 N = 20_000
-PROTECT_LIMIT = 1.5621  # RElbowRoll medium threshold (Sec. 5 of the rules)
+PROTECT_LIMIT = 1.5621  # RElbowRoll medium threshold (docs/rules.md, section 5)
 ALERT_LIMIT = 1.3857
 
 

@@ -1,4 +1,4 @@
-"""The ASAF kernels on the thesis's own examples (Sec. 2-9 of the ASAF rules)."""
+"""The ASAF kernels on the thesis's own examples (docs/rules.md, sections 2-9)."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ PAINS = PainDictionary([PainKind("1.0", "PP", ("none", "slight"), ""),
 
 
 def test_counts_are_cumulative_and_start_prediction_at_c():
-    # offline push trial 2: S, D, S, D, D -> the third D at seq 6 (Sec. 2)
+    # offline push trial 2: S, D, S, D, D -> the third D at seq 6 (docs/rules.md §2)
     values = [0.02919, 0.02919, 0.03072, 0.03072, 0.13043, 0.45871]
     same, diff = pattern_counts(values)
     assert list(same) == [0, 1, 1, 2, 2, 2] and list(diff) == [0, 0, 1, 1, 2, 3]
@@ -37,7 +37,7 @@ def test_counts_are_cumulative_and_start_prediction_at_c():
 
 
 def test_a_reading_against_the_direction_keeps_the_direction():
-    # the rules' own example: 0.5 x4, then 0.49847 predicts upwards
+    # a reading against the direction keeps it (docs/rules.md §3): 0.5 x4, then 0.49847
     p = Pattern(3)
     for v in (0.5, 0.5, 0.5, 0.5):
         p = p.observe(v)

@@ -1,4 +1,4 @@
-"""Every trial in golden.yaml comes out as the ASAF rules say, from the data in the repo:
+"""Every trial in golden.yaml comes out as docs/rules.md says, from the data in the repo:
 prediction start, every prediction, first Future Pain, the Stop Now reading and warning,
 and the Pain Matrix values. The rules are implemented; nothing here is read back."""
 
@@ -58,3 +58,22 @@ def test_the_database_copy_of_the_trials_gives_the_same_records(tmp_path):
     for trial_id in ("online-push-1", "pm-push-up", "empathy-spd-down"):
         exp = GOLDEN[trial_id]
         assert run(trial_id, exp, db) == run(trial_id, exp)
+
+
+@pytest.mark.parametrize("trial_id, booster", [("pm-push-up", 0.000856642),
+                                               ("pm-rest", 0.001029),
+                                               ("empathy-pm-up", 0.000343),
+                                               ("empathy-pm-down", 0.000343)])
+def test_each_pain_matrix_trial_replays_with_the_booster_the_thesis_printed_for_it(
+        trial_id, booster):
+    result = replay(trial_id, halt=False, exteroceptive=trial_id.startswith("empathy"))
+    def boosts(res):
+        return [(r.get("pain_matrix") or {}).get("booster") for r in res.records
+                if r.get("pain_matrix")]
+    if trial_id == "empathy-pm-down":  # its projections are special: nothing is reasoned
+        assert boosts(result) == []
+        return
+    assert boosts(result) and set(boosts(result)) == {booster}
+    own = replay(trial_id, halt=False, booster="0.0005",
+                 exteroceptive=trial_id.startswith("empathy"))
+    assert set(boosts(own)) == {0.0005}

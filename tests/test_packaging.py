@@ -41,3 +41,34 @@ def test_wheel_installs_and_works_outside_the_source_tree(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "ok:" in proc.stdout
+
+
+def _tracked(*suffixes):
+    files = subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True,
+                           check=True).stdout.split()
+    return [REPO / f for f in files if f.endswith(suffixes) and (REPO / f).is_file()]
+
+
+def test_no_doc_or_docstring_points_outside_the_repository():
+    import re
+    outside = re.compile(r"\.\./(shared|spec|seed|data)\b|asaf-rules|ASAF rules|"
+                         r"\bof the rules\b")
+    found = [f"{p.relative_to(REPO)}:{n}: {line.strip()}"
+             for p in _tracked(".py", ".md", ".plan", ".yaml", ".json", ".lark", ".toml")
+             for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+             if outside.search(line) and p.name != "test_packaging.py"]
+    assert found == []
+
+
+def test_every_relative_link_in_the_docs_leads_to_a_file_in_the_repository():
+    import re
+    link = re.compile(r"\]\(([^)#\s]+)(#[^)]*)?\)")
+    broken = []
+    for page in _tracked(".md"):
+        for target, _ in link.findall(page.read_text(encoding="utf-8")):
+            if "://" in target or target.startswith("mailto:"):
+                continue
+            path = (page.parent / target).resolve()
+            if not path.exists() or REPO not in path.parents and path != REPO:
+                broken.append(f"{page.relative_to(REPO)}: {target}")
+    assert broken == []

@@ -116,9 +116,16 @@ def apply_booster(config: AsafConfig, value) -> AsafConfig:
 
 
 def thesis_initial_cdvs() -> dict:
-    """Trial id -> the CDV the thesis's run started from (data/trials.yaml, Sec. 9)."""
+    """Trial id -> the CDV the thesis's run started from (data/trials.yaml, docs/rules.md §9)."""
     data = yaml.safe_load(shipped("data", "trials.yaml").read_text())
     return dict(data.get("initial_cdv") or {})
+
+
+def thesis_boosters() -> dict:
+    """Trial id -> the Booster the thesis's tables print for that Pain Matrix trial
+    (data/trials.yaml)."""
+    data = yaml.safe_load(shipped("data", "trials.yaml").read_text())
+    return {trial: float(value) for trial, value in (data.get("booster") or {}).items()}
 
 
 def load_limits(path: Optional[Path] = None) -> dict:

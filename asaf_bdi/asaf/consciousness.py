@@ -1,4 +1,4 @@
-"""Consciousness direction (Sec. 4.1.1, Fig. 4.2; Sec. 9 of the ASAF rules).
+"""Consciousness direction (Sec. 4.1.1, Fig. 4.2; docs/rules.md, section 9).
 
 The CDV is an integer; awareness regions are CDV ranges (six of width 24 by default:
 1-3 subjective, body parts; 4-6 objective, the robot and the world). Initially the CDV

@@ -1,5 +1,5 @@
 """The Robot Mind: the ASAF kernels on one side, a BDI agent running the response plans
-on the other (Fig. 4.3-4.4; Sec. 1 of the ASAF rules).
+on the other (Fig. 4.3-4.4; docs/rules.md, section 1).
 
 For every reading of a monitored joint:
 perceive -> special check -> belief (current or special) -> pattern data acquisition ->
@@ -49,7 +49,7 @@ class RobotMind:
                  sampling_s: Optional[float] = None):
         self.agent = agent
         self.config = config
-        # readings per prediction period: 1 at the thesis's sampling
+        # readings per prediction period: 1 at 0.52 s sampling (the thesis's first intervals)
         period = sampling_s if sampling_s else config.prediction_period_s
         self.lag = max(1, round(config.prediction_period_s / period))
         self.sampling_s = sampling_s

@@ -1,4 +1,4 @@
-"""The Pain Matrix (Sec. 3.4.2, 3.5.1, Table 3.3; Sec. 8 of the ASAF rules).
+"""The Pain Matrix (Sec. 3.4.2, 3.5.1, Table 3.3; docs/rules.md, section 8).
 
 Modules: the Pain Originator (PO), the Booster (Bo), the Signal Distributor (SD), the
 Consciousness Modifier (CM) and the Response Modifier (RM). Per reading (Eq. 3.1-3.3):
@@ -16,7 +16,7 @@ The Matrix acts (Constrained, Next Pain, attention to region 1, Arm Resist) when
 active on current data and the previous reading's predictions had already warned; a
 first detection with no warning before it is treated as possibly noisy (Sec. 6.3.2).
 
-The Booster is a configured function (Sec. 8: "a configured parameter or function"):
+The Booster is a configured function (docs/rules.md §8: the thesis prints a number per trial):
 ``constant`` is the thesis's fixed value; ``predicted_advance`` is what Sec. 3.4.2
 describes ("when joint motions approach the faulty joint regions, the awareness framework
 detects and predicts the incoming information; the Booster is set to activate and modify
@@ -53,7 +53,7 @@ class Booster:
             raise ValueError(f"unknown Booster {self.kind!r}; use a number or predicted_advance")
 
     def __call__(self, belief_state: str, current: float, predictions) -> float:
-        if belief_state != "current":  # a prediction is not boosted (Sec. 8)
+        if belief_state != "current":  # a prediction is not boosted (docs/rules.md §8)
             return 0.0
         if self.kind == "constant":
             return self.value

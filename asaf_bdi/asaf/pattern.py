@@ -1,4 +1,4 @@
-"""Pattern data acquisition (Sec. 4.2.1, Criteria 6-7; Sec. 2 of the ASAF rules).
+"""Pattern data acquisition (Sec. 4.2.1, Criteria 6-7; docs/rules.md, section 2).
 
 A reading is *similar* when it differs from the previous one by at most ``eps``, else
 *different*. The counts are cumulative from the first reading, not runs. Prediction

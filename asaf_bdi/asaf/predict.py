@@ -1,4 +1,4 @@
-"""Prediction (Eq. 4.1, 4.2; Sec. 3 of the ASAF rules), behind a predictor interface.
+"""Prediction (Eq. 4.1, 4.2; docs/rules.md, section 3), behind a predictor interface.
 
 ``asaf`` (the default) reproduces every prediction the thesis printed: with the direction
 ``s`` fixed when prediction starts and ``step = s * |d_k - d_(k-1)|``, it predicts

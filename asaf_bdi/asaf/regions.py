@@ -1,5 +1,5 @@
 """Faulty joint regions, pain regions and intensity levels (Sec. 3.3-3.4, Criterion 3;
-Sec. 4-5 of the ASAF rules), and the dictionary of synthetic pain (Table 3.1)."""
+docs/rules.md, sections 4-5), and the dictionary of synthetic pain (Table 3.1)."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ class FaultyRegion:
 
 
 def pain_region(x: float, region: FaultyRegion) -> int:
-    """SPD pain region (Sec. 5): 1 if |x| <= low, 2 above low, 3 above medium."""
+    """SPD pain region (docs/rules.md §5): 1 if |x| <= low, 2 above low, 3 above medium."""
     th = region.side(x)
     if th is None:
         return 1
@@ -55,7 +55,7 @@ def intensity(x: float, region: FaultyRegion) -> str:
 
 
 def pm_danger(x: float, region: FaultyRegion) -> str:
-    """Pain Matrix danger zone of a prediction (Sec. 8): low in (medium, high], medium above."""
+    """Pain Matrix danger zone of a prediction (docs/rules.md §8): low in (medium, high], medium above."""
     th = region.side(x)
     if th is None:
         return "none"

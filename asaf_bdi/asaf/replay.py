@@ -19,7 +19,8 @@ from ..plugins.discovery import build_registry
 from ..profiles import profile as profile_named
 from ..program import load
 from ..resources import shipped
-from .config import apply_booster, booster_for, from_program, thesis_initial_cdvs
+from .config import (apply_booster, booster_for, from_program, thesis_boosters,
+                     thesis_initial_cdvs)
 from .mind import RobotMind
 
 MODELS = ("spd", "pain_matrix")
@@ -51,14 +52,15 @@ class ReplayResult:
 
 def shipped_trials() -> dict:
     """Trial id -> metadata and readings, from the data shipped in the package."""
-    cdvs = thesis_initial_cdvs()
+    cdvs, boosters = thesis_initial_cdvs(), thesis_boosters()
     trials: dict = {}
     with shipped("data", "thesis_trials.csv").open(newline="") as fh:
         for r in csv.DictReader(fh):
             t = trials.setdefault(r["trial"], {
                 "id": r["trial"], "scenario": r["scenario"], "interaction": r["interaction"],
                 "model": r["model"], "joint": r["joint"], "source": r["source"],
-                "initial_cdv": cdvs.get(r["trial"]), "rows": []})
+                "initial_cdv": cdvs.get(r["trial"]), "booster": boosters.get(r["trial"]),
+                "rows": []})
             t["rows"].append((int(r["seq"]), float(r["time_s"]) if r["time_s"] else None,
                               float(r["value_rad"])))
     return trials
@@ -92,7 +94,8 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            booster: Optional[str] = None, profile: str = "thesis",
            on_start: Optional[Callable] = None, keep_records: bool = True) -> ReplayResult:
     """``booster``: the Pain Matrix's Booster instead of the plan's (a number or
-    predicted_advance). ``profile``: whose plans answer (asaf_bdi/profiles.py); the
+    predicted_advance); a thesis trial replayed with the thesis's plans uses the Booster
+    the thesis printed for it, when it printed one. ``profile``: whose plans answer (asaf_bdi/profiles.py); the
     thesis's by default, because a replay is there to reproduce; ``plan`` replaces it.
     ``on_start`` is called with the result, before the first reading. With
     ``keep_records`` False the result keeps only the last record and the Stop Now one, so
@@ -104,6 +107,9 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
         raise ReplayInputError(f"unknown model {model!r}; use spd or pain-matrix")
     booster_for(model, booster)  # refused before anything is stored
     chosen = profile_named(profile)
+    if (booster is None and plan is None and chosen.name == "thesis" and trial is not None
+            and trial.get("booster") is not None and model == "pain_matrix"):
+        booster = repr(trial["booster"])
     plan_path = Path(plan) if plan else chosen.plan(model)
     profile = "custom" if plan else chosen.name
     registry = build_registry(["replay"])

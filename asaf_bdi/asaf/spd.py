@@ -1,4 +1,4 @@
-"""Simplified Pain Detection (Sec. 3.4.1, Table 3.2; Sec. 6 of the ASAF rules).
+"""Simplified Pain Detection (Sec. 3.4.1, Table 3.2; docs/rules.md, section 6).
 
 For each reading from the prediction start on:
 1. the current reading in pain region >= 2: Inflammatory Pain, warning In Pain;

@@ -1,5 +1,5 @@
 """Special beliefs and Sensory Malfunction Pain (Sec. 3.2.3, Table 3.2 "Special Cases";
-Sec. 7 of the ASAF rules).
+docs/rules.md, section 7).
 
 A reading is *special* when the sensor could not have produced it: not a finite number
 or missing, outside the joint's mechanical range by more than a tolerance, faster than

@@ -1,5 +1,5 @@
 # What each joint sensor can report, for telling a true reading from a special one
-# (Sec. 7 of the ASAF rules). Ranges: NAO V3.2, Table B.8 (right arm), in radians.
+# (docs/rules.md, section 7). Ranges: NAO V3.2, Table B.8 (right arm), in radians.
 #
 # tolerance: how far beyond the mechanical range a reading still counts as a reading.
 #   The thesis's own elbow data reaches 1.61526 rad in magnitude (Table 6.59), 0.053 rad

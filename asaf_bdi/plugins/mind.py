@@ -3,7 +3,7 @@
 - ``mind.alert(level, text)``: a verbal alert to the people nearby (atomic action i);
 - ``mind.shift_attention(region)``: move awareness to a region (atomic action ii);
 - ``mind.constrain()`` / ``mind.release()``: lock awareness on region 1 (the highest
-  subjective level) or free it again (Sec. 9 of the rules: Constrained / Unconstrained).
+  subjective level) or free it again (docs/rules.md, section 9: Constrained / Unconstrained).
 
 They change the beliefs ``attention/1``, ``cdv/1``, ``mind_state/1``, ``last_alert/2`` and
 ``speaking/2``, which plans can test and react to. ``mind.alert`` completes at once (a

@@ -42,7 +42,7 @@ config:
       limits: {RShoulderPitch: [-2.0857, 2.0857], RShoulderRoll: [-1.6494, -0.0087],
                RElbowYaw: [-2.0857, 2.0857], RElbowRoll: [0.0087, 1.5621],
                RWristYaw: [-1.8238, 1.8238]}
-      # The thesis's elbow region (Sec. 5 of the ASAF rules) sits at the V3.2 stop, 1.5621.
+      # The thesis's elbow region (docs/rules.md, section 5) sits at the V3.2 stop, 1.5621.
       faulty_regions:
         RElbowRoll: {side: positive, low: 1.5521, medium: 1.5621, high: 1.6621}
     v3.3:
@@ -91,8 +91,8 @@ config:
     bits: 12                   # magnetic rotary encoder: a quantum of 2*pi/4096 rad
     noise_std: 0.0             # rad; the safety benchmark turns it on
     # A change within this many noise deviations counts as similar (the similarity
-    # epsilon of pattern data acquisition, Sec. 2 of the ASAF rules): at rest a noisy
-    # sensor then shows no direction, and prediction starts upwards (+1, by the rules).
+    # epsilon of pattern data acquisition, docs/rules.md, section 2): at rest a noisy
+    # sensor then shows no direction, and prediction starts upwards (+1, docs/rules.md §3).
     similarity_sigmas: 5
     # NAO's DCM reads its joint sensors every 10 ms; the thesis sampled every 0.52 s
     # (Table 6.10), which is what the thesis profile runs at (asaf_bdi/profiles.py).
