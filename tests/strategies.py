@@ -74,7 +74,7 @@ params = st.lists(st.one_of(names, var_names), max_size=3).map(tuple)
 def goal_decls(draw):
     achieve = draw(st.one_of(st.none(), exprs))
     retry = draw(st.one_of(st.none(), st.integers(0, 9))) if achieve is not None else None
-    return A.GoalDecl(draw(names), draw(params), achieve, retry)
+    return A.GoalDecl(draw(names), draw(params), achieve, retry, maintain=draw(guards))
 
 
 @st.composite
@@ -95,7 +95,8 @@ items = st.one_of(
     st.builds(A.Initial, literals),
     goal_decls(),
     st.builds(A.Pair, triggers(), plain_literals, guards, st.one_of(st.none(), exprs)),
-    st.builds(A.Plan, plain_literals, st.lists(nodes, max_size=4).map(tuple), guards),
+    st.builds(A.Plan, plain_literals, st.lists(nodes, max_size=4).map(tuple), guards,
+              maintain=guards),
     st.builds(A.Param, names, exprs),
     st.builds(A.PainDecl, texts, st.one_of(names, var_names), st.lists(names, min_size=1,
                                                                         max_size=3).map(tuple),

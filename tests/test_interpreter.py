@@ -1,6 +1,6 @@
 """The reasoning cycle: events, event-goal pairs, AND/OR intentions, failures, actions."""
 
-from conftest import make_agent
+from conftest import diagnostics, make_agent
 
 from asaf_bdi.core.beliefs import BeliefBase
 from asaf_bdi.core.values import Atom
@@ -350,3 +350,48 @@ def test_runaway_recursion_fails_the_goal(probe):
     a = make_agent("goal g; on +reading(_) => g; plan g { !g; }", probe)
     run(a, [0], max_cycles=100_000)
     assert a.unhandled_failures[0]["error"] == "too_deep"
+
+
+def test_a_goal_maintenance_condition_drops_a_sub_goal_and_the_parent_recovers(probe):
+    records: list = []
+    agent = make_agent("""
+        goal top(V); goal hold(V) while reading(X) and X == V;
+        on +reading(V) if V > 0 => top(V);
+        plan top(V) { any { !hold(V); test.ok("recovered"); } }
+        plan hold(V) { test.later(V); test.ok("held"); }
+    """, probe, trace=records.append)
+    agent.push_percept("reading", (1,))
+    agent.run_until_idle()
+    assert [c[:2] for c in probe.calls] == [("later", 1)]
+    agent.push_percept("reading", (0,))  # hold(1)'s condition no longer holds
+    agent.run_until_idle()
+    probe.pending[0].succeed()  # the abandoned action completes: nothing resumes
+    agent.run_until_idle()
+    assert [c[:2] for c in probe.calls] == [("later", 1), ("ok", "recovered")]
+    [dropped] = [f for r in records for f in r["failures"] if f["error"] == "dropped"]
+    assert dropped["goal"] == "hold(1)" and dropped["at"] == "test.plan:2:41"
+    assert agent.unhandled_failures == [] and agent.idle
+
+
+def test_a_dropped_goal_can_be_handed_to_a_failure_plan(probe):
+    agent = make_agent("""
+        goal warn(V); goal note(M);
+        on +reading(V) if V > 0 => warn(V);
+        on -!warn(V) with error(dropped, M, _, _) => note(M);
+        plan warn(V) while reading(V) { test.later(V); test.ok("said"); }
+        plan note(M) { test.ok(M); }
+    """, probe)
+    agent.push_percept("reading", (5,))
+    agent.run_until_idle()
+    agent.push_percept("reading", (6,))
+    agent.run_until_idle()
+    notes = [c[1] for c in probe.calls if c[0] == "ok"]
+    assert notes[0] == ("warn(5) dropped: its maintenance condition `reading(V)` no longer "
+                        "holds")
+    assert "said" not in notes
+
+
+def test_a_maintenance_condition_is_checked_like_a_context(probe):
+    diags = diagnostics("goal g; on +reading(_) => g;\nplan g while nothere(X) { succeed; }\n",
+                        probe)
+    assert any(d.message == "unknown belief nothere/1" and d.line == 2 for d in diags)

@@ -247,3 +247,81 @@ def test_engine_and_lark_agree_on_mutated_programs(edits):
         word = re.match(r"[A-Za-z0-9_.]*", text.split("\n")[ours[1] - 1][ours[2] - 1:]).group()
         assert "." in word or any(word.startswith(k) and word != k for k in KEYWORDS), \
             (text, ours, lark)
+
+
+# (8) maintenance conditions: reassessed whenever the beliefs they read change ----------
+
+MAINTAINED = """
+goal work(N);
+on +reading(V) if V > 0 => work(V);
+plan work(N) while reading(X) and X > 0 {
+    test.ok(N);
+    test.later(N);
+    any { test.bad(N); test.ok(N); }
+    test.later(N);
+    test.ok(N);
+}
+"""
+
+
+@SETTINGS
+@given(st.lists(st.one_of(st.integers(-2, 3).map(lambda v: ("reading", v)),
+                          st.integers(1, 4).map(lambda n: ("cycles", n)),
+                          st.sampled_from([("succeed", None), ("fail", None)])),
+                max_size=14))
+def test_no_intention_steps_while_its_maintenance_condition_is_false(schedule):
+    """Percepts arrive while intentions run or wait, in any order; every action a
+    maintained plan starts is started while its condition holds."""
+    seen = []  # the reading each action saw, read from the agent when it was called
+
+    class Watching(Probe):
+        def registry(self):
+            reg = super().registry()
+            for name in ("test.ok", "test.bad", "test.later"):
+                def watched(ctx, i, real=reg.impls[name]):
+                    seen.append(ctx.agent.value_of("reading"))
+                    return real(ctx, i)
+                reg.impls[name] = watched
+            return reg
+    probe = Watching()
+    records: list = []
+    agent = make_agent(MAINTAINED, probe, trace=records.append)
+    for what, value in schedule:
+        if what == "reading":
+            agent.push_percept("reading", (value,))
+        elif what == "cycles":
+            for _ in range(value):
+                agent.cycle()
+        else:  # the oldest pending action completes
+            for h in probe.pending:
+                if not h.done:
+                    h.succeed() if what == "succeed" else h.fail("no")
+                    break
+    agent.run_until_idle()
+    assert all(v is not None and v > 0 for v in seen), (schedule, seen)
+    reading = agent.value_of("reading")
+    live = {i for i, _ in agent.waiting.values()} | set(agent.runnable)
+    if reading is None or reading <= 0:
+        assert not live  # nothing is left pursuing a goal whose condition is false
+    dropped = [f for r in records for f in r["failures"] if f["error"] == "dropped"]
+    assert all("maintenance condition `reading(X) and X > 0` no longer holds" in f["message"]
+               for f in dropped)
+
+
+@SETTINGS
+@given(st.lists(and_or_trees(), min_size=0, max_size=4))
+def test_a_maintenance_condition_that_holds_throughout_changes_nothing(trees):
+    def run(maintain):
+        counter = [0]
+        body = tuple(to_ast(t, counter) for t in trees)
+        plan = A.Plan(A.Lit("g"), body, maintain=maintain)
+        program = A.Module((A.GoalDecl("g"),
+                            A.Pair(A.Trigger("+", A.Lit("reading", (A.Var("_"),))), A.Lit("g")),
+                            plan))
+        probe, records = Probe(), []
+        agent = make_agent(fmt(program), probe, trace=records.append)
+        agent.push_percept("reading", (1,))
+        agent.run_until_idle()
+        return probe.calls, list(agent.unhandled_failures), json.dumps(records)
+    held = A.Lit("reading", (A.Var("_"),))
+    assert run(held) == run(None)

@@ -250,3 +250,31 @@ def test_special_readings_from_nothing_are_missing():
     from asaf_bdi.asaf.special import SensorLimits, why_special
     assert why_special(None, 1.0, 0.5, 0.5, SensorLimits()).startswith("missing")
     assert why_special(math.nan, 1.0, 0.5, 0.5, SensorLimits()) == "not a finite number"
+
+
+def test_a_future_pain_alert_whose_warning_is_gone_before_it_is_said_is_dropped():
+    """responses.plan's alert_future carries `while warning(J, future_pain, _)`: a newer
+    reading's warning, arriving before the alert was said, drops it (Sec. 4.1.3)."""
+    from asaf_bdi.core.agent import Agent
+    from asaf_bdi.core.values import Atom
+    from asaf_bdi.plugins.discovery import build_registry
+    from asaf_bdi.program import load
+    from asaf_bdi.resources import shipped
+
+    registry = build_registry(["replay"])
+    program = load(shipped("plans", "spd.plan"), registry).raise_on_errors()
+
+    def said(warnings):
+        records: list = []
+        agent = Agent(program, registry, trace=records.append)
+        for kind in warnings:  # in one batch: read in the same cycle
+            agent.push_percept("warning", ("RElbowRoll", Atom(kind), 3))
+        agent.run_until_idle()
+        finished = [f["result"] for r in records for f in r["finished"]]
+        return [o["text"] for o in agent.outputs], finished, list(agent.unhandled_failures)
+
+    texts, finished, failures = said(["future_pain"])
+    assert texts == ["Careful: my arm is moving towards a position that hurts"]
+    assert finished == ["success"]
+    texts, finished, failures = said(["future_pain", "none"])
+    assert texts == [] and finished == ["dropped"] and failures == []

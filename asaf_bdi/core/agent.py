@@ -13,7 +13,8 @@ from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registr
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
 from .cycle import (STEPS, applicable_plans, clear_finished, execute, match_events, perceive,
-                    process_feedback, revise_beliefs, select_intention, select_pair)
+                    process_feedback, reassess, revise_beliefs, select_intention,
+                    select_pair)
 from .intentions import Executor, GoalFailure, Intention
 from .values import show_literal, to_json
 
@@ -129,8 +130,13 @@ class Agent:
         self._selected = None
         self._current = None
         self.beliefs.on_change = self._belief_changed
-        self.beliefs.watch_add = set(self.pairs_on["+"])
-        self.beliefs.watch_remove = set(self.pairs_on["-"])
+        # maintenance conditions (`while`): a change to a belief one reads bumps
+        # belief_version, and intentions are reassessed against it before they go on
+        self._maint_keys = frozenset(compiled.maintained_keys)
+        self.belief_version = 0
+        self._reassessed = 0  # the belief_version the waiting intentions were checked at
+        self.beliefs.watch_add = set(self.pairs_on["+"]) | self._maint_keys
+        self.beliefs.watch_remove = set(self.pairs_on["-"]) | self._maint_keys
         for start in registry.starters:
             start(self)
         for key, args in compiled.initial:
@@ -222,6 +228,8 @@ class Agent:
             revise_beliefs(self, None)
         if self.feedback:
             process_feedback(self, None)
+        if self.waiting and self.belief_version != self._reassessed:
+            reassess(self, None)
         if self.events:
             match_events(self, None)
         if self.egpq:
@@ -278,6 +286,8 @@ class Agent:
             self.events.append((kind, key, args, extra))
 
     def _belief_changed(self, op: str, key, args) -> None:
+        if key in self._maint_keys:
+            self.belief_version += 1
         rec = self._rec
         if rec is not None:
             rec["belief_changes"].append({"op": op, "belief": show_literal(key[0], key[1], args)})
@@ -432,8 +442,11 @@ class Agent:
 
     def finished(self, intention: Intention, rec) -> None:
         if rec is not None:
+            failure = intention.failure
+            result = "success" if failure is None else \
+                "dropped" if failure.kind == "dropped" else "failure"
             rec["finished"].append({"intention": intention.id, "goal": intention.root,
-                                    "result": "failure" if intention.failure else "success"})
+                                    "result": result})
 
 
 def _pair_goal(pair, event):

@@ -147,6 +147,10 @@ class CompiledPlan:
     text: str
     code: list = field(default_factory=list)  # the body as linked instructions
     entry: int = DONE
+    # `while`: env -> bool, on a copy of the frame's variables; None without one
+    maintain: Optional[Callable] = None
+    maintain_text: str = ""
+    maintain_pos: Optional[A.Pos] = None
 
 
 @dataclass
@@ -172,6 +176,9 @@ class GoalInfo:
     achieve: Optional[Callable] = None  # (args) -> bool
     retry: Optional[int] = None
     pos: Optional[A.Pos] = None
+    maintain: Optional[Callable] = None  # `while`: (args) -> bool
+    maintain_text: str = ""
+    maintain_pos: Optional[A.Pos] = None
 
 
 @dataclass
@@ -187,6 +194,9 @@ class CompiledProgram:
     faulty_regions: list = field(default_factory=list)  # (joint, side, low, medium, high)
     awareness: list = field(default_factory=list)  # (number, name, cdv_from, cdv_to)
     used_beliefs: set = field(default_factory=set)  # (name, arity) the program mentions
+    # belief keys that maintenance conditions (`while`) read: a change to one of them
+    # has the agent reassess its intentions
+    maintained_keys: set = field(default_factory=set)
 
 
 # ---- scopes ---------------------------------------------------------------------------
@@ -752,6 +762,8 @@ def compile_program(items, registry, sources: SourceMap, runtime=None):
     for it in items:
         if isinstance(it, A.GoalDecl):
             prog.goals[(it.name, len(it.params))] = _goal_info(comp, it)
+            if it.maintain is not None:
+                prog.maintained_keys |= _belief_keys(it.maintain)
         elif isinstance(it, A.Initial):
             comp.check_belief(it.belief)
             vals = tuple(comp.constant(a, "an initial belief's argument")
@@ -769,6 +781,8 @@ def compile_program(items, registry, sources: SourceMap, runtime=None):
         elif isinstance(it, A.Plan):
             plan = _plan(comp, it, fmt_literal(it.goal))
             prog.plans.setdefault(plan.goal, []).append(plan)
+            if it.maintain is not None:
+                prog.maintained_keys |= _belief_keys(it.maintain)
         elif isinstance(it, A.PainDecl):
             prog.pains.append((it.code, it.pain_class, it.levels, it.meaning))
         elif isinstance(it, A.FaultyRegion):
@@ -781,29 +795,55 @@ def compile_program(items, registry, sources: SourceMap, runtime=None):
 
 
 def _goal_info(comp: Compiler, it: A.GoalDecl) -> GoalInfo:
+    from ..lang.formatter import fmt_expr
+
     info = GoalInfo(it.name, len(it.params), None, it.retry, it.pos)
     if it.achieve is not None:
-        sc = Scope()
-        for p in it.params:
-            if p[0].isupper():
-                sc.slot(p)
-                sc.bound.add(p)
-        slots = [sc.slots.get(p) for p in it.params]
-        cond = comp.condition(it.achieve, sc)
-        size = len(sc.slots)
-        def achieved(args, cond=cond, slots=slots):
-            env = [UNBOUND] * max(size, len(sc.slots))
-            for s, v in zip(slots, args):
-                if s is not None:
-                    env[s] = v
-            try:
-                return cond(env)
-            except (ArithmeticError, TypeError, ValueError):
-                return False  # a condition that cannot be evaluated does not hold
-        info.achieve = achieved
+        info.achieve = _args_condition(comp, it.params, it.achieve)
         if it.retry is not None and it.retry < 0:
             comp.error("retry must be 0 or more", it.pos)
+    if it.maintain is not None:
+        info.maintain = _args_condition(comp, it.params, it.maintain)
+        info.maintain_text, info.maintain_pos = fmt_expr(it.maintain), it.maintain.pos
     return info
+
+
+def _args_condition(comp: Compiler, params, expr) -> Callable:
+    """A condition over a goal's declared parameters: (args) -> bool. One that cannot be
+    evaluated does not hold."""
+    sc = Scope()
+    for p in params:
+        if p[0].isupper():
+            sc.slot(p)
+            sc.bound.add(p)
+    slots = [sc.slots.get(p) for p in params]
+    cond = comp.condition(expr, sc)
+
+    def holds(args, cond=cond, slots=slots):
+        env = [UNBOUND] * len(sc.slots)
+        for s, v in zip(slots, args):
+            if s is not None:
+                env[s] = v
+        try:
+            return cond(env)
+        except (ArithmeticError, TypeError, ValueError):
+            return False
+    return holds
+
+
+def _belief_keys(expr) -> set:
+    """The belief keys (state, name, arity) of every literal in an expression."""
+    keys, todo = set(), [expr]
+    while todo:
+        e = todo.pop()
+        if isinstance(e, A.Lit):
+            keys.add((e.state or CURRENT, e.name, e.arity))
+            todo.extend(e.args or ())
+        elif isinstance(e, A.Unary):
+            todo.append(e.operand)
+        elif isinstance(e, A.Binary):
+            todo += (e.left, e.right)
+    return keys
 
 
 def _trigger_key(comp: Compiler, t: A.Trigger):
@@ -852,12 +892,28 @@ def _pair(comp: Compiler, it: A.Pair, index: int, text: str) -> Optional[Compile
 
 
 def _plan(comp: Compiler, it: A.Plan, text: str) -> CompiledPlan:
+    from ..lang.formatter import fmt_expr
+
     sc = Scope()
     comp.check_goal(it.goal)
     match = comp.pattern(it.goal.args, sc)
     context = comp.condition(it.condition, sc) if it.condition is not None else None
+    maintain = None
+    if it.maintain is not None:
+        cond = comp.condition(it.maintain, sc.fork())
+
+        def maintain(env, cond=cond):
+            # on a copy: variables the condition binds stay its own, not the body's
+            try:
+                return cond(list(env))
+            except (ArithmeticError, TypeError, ValueError):
+                return False  # a condition that cannot be evaluated does not hold
     children = tuple(comp.node(n, sc) for n in it.body)
     body = Block(ALL, children, it.pos)
     code, entry = link(body)
-    return CompiledPlan((it.goal.name, it.goal.arity), match, context, body, len(sc.slots),
+    plan = CompiledPlan((it.goal.name, it.goal.arity), match, context, body, len(sc.slots),
                         it.pos, text, code, entry)
+    if maintain is not None:
+        plan.maintain = maintain
+        plan.maintain_text, plan.maintain_pos = fmt_expr(it.maintain), it.maintain.pos
+    return plan

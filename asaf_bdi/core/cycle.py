@@ -4,9 +4,9 @@ Each step is a small function of the agent and the cycle's trace record (None wh
 one is tracing). ``STEPS`` is the cycle, in order; ``Agent.cycle`` runs them, skipping
 a step whose input is empty.
 
-    perceive -> revise beliefs -> action feedback -> events -> select event-goal pair
-    -> applicable plans -> select intention (round robin) -> execute one step
-    -> clear finished intentions
+    perceive -> revise beliefs -> action feedback -> reassess waiting intentions -> events
+    -> select event-goal pair -> applicable plans -> select intention (round robin)
+    -> execute one step -> clear finished intentions
 """
 
 from __future__ import annotations
@@ -45,6 +45,25 @@ def process_feedback(agent, rec) -> None:
         intention, leaf = entry
         agent.executor.resume(intention, handle, leaf, rec)
         agent.runnable.append(intention)
+
+
+def reassess(agent, rec) -> None:
+    """The belief state changed: an intention waiting for an action whose maintenance
+    condition (`while`) no longer holds is dropped now, not when its action completes
+    (thesis Sec. 4.1.3: the first recommendation is reassessed whenever the beliefs
+    change). Runnable intentions are reassessed before each of their steps."""
+    if agent.belief_version == agent._reassessed:
+        return
+    agent._reassessed = agent.belief_version
+    executor = agent.executor
+    for handle_id, (intention, _leaf) in list(agent.waiting.items()):
+        if not executor.reassess(intention, rec):
+            continue
+        del agent.waiting[handle_id]  # its action's outcome no longer matters to it
+        if intention.frames:
+            agent.runnable.append(intention)
+        elif rec is not None:
+            agent.finished(intention, rec)
 
 
 def match_events(agent, rec) -> None:
@@ -113,5 +132,5 @@ def clear_finished(agent, rec) -> None:
 
 MAX_INTENTIONS = 10_000  # live intentions (runnable or waiting); a pair past it is refused
 
-STEPS = (perceive, revise_beliefs, process_feedback, match_events, select_pair,
+STEPS = (perceive, revise_beliefs, process_feedback, reassess, match_events, select_pair,
          applicable_plans, select_intention, execute, clear_finished)

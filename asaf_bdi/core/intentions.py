@@ -18,12 +18,19 @@ Semantics (docs/plan-language.md, "Intentions"):
   intention whose root goal fails unhandled is reported, never dropped in silence.
 - An achieve goal succeeds as soon as its condition holds, even mid-plan; when its plan
   ends without the condition holding, a plan is selected again (``retry N`` bounds it).
+- A plan or goal with a maintenance condition (``while``) is reassessed whenever a belief
+  that condition reads has changed, before the intention's next operation (and, while it
+  waits for an action, in the cycle's ``reassess`` step). When the condition no longer
+  holds, that frame and every frame above it are dropped and its goal fails with
+  ``dropped``: a ``-!goal`` handler may take over, else the failure passes to the parent
+  frame; a root goal dropped without a handler ends the intention (``finished`` result
+  ``dropped``), and that is not reported as an unhandled failure.
 """
 
 from __future__ import annotations
 
-from .compile import (DONE, K_ACTION, K_FAIL, K_GUARD, K_LET, K_SUBGOAL, K_SUCCEED, K_UPDATE,
-                      UNBOUND)
+from .compile import (DONE, FAILED, K_ACTION, K_FAIL, K_GUARD, K_LET, K_SUBGOAL, K_SUCCEED,
+                      K_UPDATE, UNBOUND)
 from .values import Atom, conforms, show, show_literal, to_json
 
 MAX_OPS = 256  # mental operations one step may run before it yields to other intentions
@@ -74,9 +81,10 @@ class Frame:
 
 
 class Intention:
-    __slots__ = ("id", "frames", "waiting", "goal", "achieving", "failure")
+    __slots__ = ("id", "frames", "waiting", "goal", "achieving", "failure", "checked")
 
     def __init__(self, iid: int, goal: tuple):
+        self.checked = -1  # the agent's belief_version its maintenance conditions last held at
         self.id, self.goal = iid, goal  # goal: (name, args) of the root goal
         self.failure = None  # the GoalFailure that ended it, when it failed unhandled
         self.frames: list[Frame] = []
@@ -174,8 +182,43 @@ class Executor:
             parent.error = GoalFailure(failure.kind, f"sub-goal {goal} failed: {failure.cause}",
                                        failure.action, failure.where, failure.cause)
             _advance(parent, False)
+        elif failure.kind == "dropped":
+            # the reason for the intention is gone and no failure plan took over: it
+            # ends, which is not a failure of the plans; the trace says why
+            intention.failure = failure
         else:
             agent.unhandled(intention, goal, failure)
+
+    # ---- reassessment
+    def reassess(self, intention: Intention, rec) -> bool:
+        """Check the maintenance conditions of the intention's frames, outermost first.
+        The first that no longer holds is dropped with every frame above it, and its
+        goal fails with ``dropped``. True when a frame was dropped."""
+        intention.checked = self.agent.belief_version
+        frames = intention.frames
+        for depth, frame in enumerate(frames):
+            plan, info = frame.plan, frame.info
+            if plan.maintain is not None and not plan.maintain(frame.env):
+                text, pos = plan.maintain_text, plan.maintain_pos
+            elif info is not None and info.maintain is not None and not info.maintain(frame.args):
+                text, pos = info.maintain_text, info.maintain_pos
+            else:
+                continue
+            for gone in frames[depth + 1:]:
+                if gone.info is not None and gone.info.achieve is not None:
+                    intention.achieving -= 1
+            del frames[depth + 1:]
+            intention.waiting = None
+            frame.error = GoalFailure("dropped", f"{frame.goal_text()} dropped: its "
+                                      f"maintenance condition `{text}` no longer holds",
+                                      "", _where(pos))
+            frame.pc = FAILED
+            if rec is not None:
+                rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
+                                     "node": f"while {text}", "at": _where(pos)})
+            self._frame_done(intention, frame, rec)
+            return True
+        return False
 
     # ---- one step
     def step(self, intention: Intention, rec) -> None:
@@ -183,6 +226,9 @@ class Executor:
         frames = intention.frames
         ops = 0
         while frames and ops < MAX_OPS:
+            if intention.checked != agent.belief_version and agent._maint_keys \
+                    and self.reassess(intention, rec):
+                continue
             if intention.achieving and self._achieved(intention):
                 continue
             frame = frames[-1]

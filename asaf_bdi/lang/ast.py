@@ -179,6 +179,7 @@ class GoalDecl:
     achieve: Optional[Expr] = None  # declarative goal: held until this condition holds
     retry: Optional[int] = None  # extra plan attempts for an achieve goal (None: no limit)
     pos: Optional[Pos] = _pos()
+    maintain: Optional[Expr] = None  # `while`: must hold while the goal is pursued
 
 
 @dataclass(frozen=True)
@@ -205,6 +206,7 @@ class Plan:
     body: tuple[Node, ...]
     condition: Optional[Expr] = None
     pos: Optional[Pos] = _pos()
+    maintain: Optional[Expr] = None  # `while`: must hold while the plan runs
 
 
 @dataclass(frozen=True)

@@ -61,7 +61,7 @@ def _subgoals(body):
 
 
 def _always_applicable(plan: A.Plan) -> bool:
-    if plan.condition is not None:
+    if plan.condition is not None or plan.maintain is not None:
         return False
     names = []
     for a in plan.goal.args or ():

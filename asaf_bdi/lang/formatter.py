@@ -203,6 +203,8 @@ def fmt_item(w: _Writer, item: A.Item) -> None:
             text += f" achieve {fmt_expr(item.achieve)}"
             if item.retry is not None:
                 text += f" retry {item.retry}"
+        if item.maintain is not None:
+            text += f" while {fmt_expr(item.maintain)}"
         w.emit(0, text + ";")
     elif isinstance(item, A.Pair):
         text = f"on {fmt_trigger(item.trigger)}"
@@ -216,6 +218,8 @@ def fmt_item(w: _Writer, item: A.Item) -> None:
         head = f"plan {fmt_literal(item.goal)}"
         if item.condition is not None:
             head += f" if {fmt_expr(item.condition)}"
+        if item.maintain is not None:
+            head += f" while {fmt_expr(item.maintain)}"
         w.emit(0, head + " {")
         w.opened(pos)
         _body(w, item.body, 1, pos)

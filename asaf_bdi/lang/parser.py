@@ -168,13 +168,18 @@ class _Build:
         return ("achieve", c[0], c[1][1] if len(c) > 1 else None)
 
     def goal_decl(self, pos, c):
-        name, params, achieve, retry = c[0], (), None, None
+        name, params, achieve, retry, maintain = c[0], (), None, None, None
         for x in c[1:]:
             if isinstance(x, tuple) and x and x[0] == "achieve":
                 achieve, retry = x[1], x[2]
+            elif isinstance(x, tuple) and x and x[0] == "maintain":
+                maintain = x[1]
             else:
                 params = x
-        return A.GoalDecl(name, params, achieve, retry, pos=pos)
+        return A.GoalDecl(name, params, achieve, retry, pos=pos, maintain=maintain)
+
+    def maintain(self, pos, c):
+        return ("maintain", c[0])
 
     def condition(self, pos, c):
         return ("condition", c[0])
@@ -220,10 +225,10 @@ class _Build:
         return A.Trigger("message", c[0], sender=sender, pos=pos)
 
     def plan(self, pos, c):
-        goal, condition, body = c[0], None, c[-1]
-        if len(c) == 3:
-            condition = c[1][1]
-        return A.Plan(goal, body, condition, pos=pos)
+        goal, body = c[0], c[-1]
+        parts = dict(c[1:-1])  # ("condition", expr), ("maintain", expr)
+        return A.Plan(goal, body, parts.get("condition"), pos=pos,
+                      maintain=parts.get("maintain"))
 
     def block(self, pos, c):
         return tuple(c)
