@@ -225,8 +225,9 @@ class Executor:
         agent = self.agent
         frames = intention.frames
         ops = 0
+        maintains = bool(agent._maint_keys)  # the program has maintenance conditions
         while frames and ops < MAX_OPS:
-            if intention.checked != agent.belief_version and agent._maint_keys \
+            if maintains and intention.checked != agent.belief_version \
                     and self.reassess(intention, rec):
                 continue
             if intention.achieving and self._achieved(intention):
