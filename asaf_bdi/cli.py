@@ -308,7 +308,7 @@ NOT_FOR_EMPATHY = (("plan", "PLAN"), ("plan_file", "--plan"), ("period", "--peri
                    ("noise", "--noise"), ("nao_model", "--nao-model"), ("no_mind", "--no-mind"),
                    ("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"),
                    ("joint", "--joint"), ("profile", "--profile"), ("fault", "--fault"),
-                   ("fault_at", "--fault-at"))
+                   ("fault_at", "--fault-at"), ("joints", "--joints"), ("settle", "--settle"))
 
 
 def _run_empathy(args, nao) -> int:
@@ -383,6 +383,10 @@ def _run_scenario(args) -> int:
                    predictor=predictor, period_s=args.period, noise_std=args.noise,
                    nao_model=args.nao_model, cdv=args.cdv, booster=args.booster,
                    fault=args.fault, fault_at_s=args.fault_at)
+    if args.joints:
+        episode["joints"] = tuple(j.strip() for j in args.joints.split(",") if j.strip())
+    if args.settle is not None:
+        episode["settle_s"] = args.settle
     if args.fault_at is not None and args.fault is None:
         raise UserError("--fault-at needs --fault")
     try:
@@ -394,8 +398,9 @@ def _run_scenario(args) -> int:
                 f"profile {setup['profile']} ({setup['plan']}), model {model}, "
                 f"predictor {predictor}")
         fault = (f", fault {args.fault} at {setup['fault_at_s']:g} s" if args.fault else "")
+        joints = (f", joints {', '.join(setup['joints'])}" if len(setup["joints"]) > 1 else "")
         print(f"asaf-bdi run: {args.scenario} on NAO {setup['nao_model']}, {mind}, seed "
-              f"{args.seed}, sampling {setup['sampling_s']:g} s{fault}")
+              f"{args.seed}, sampling {setup['sampling_s']:g} s{fault}{joints}")
     out_dir = Path(args.out) if args.out else Path("out")
     failures = FailureReport()
 
@@ -697,6 +702,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="when the fault starts, simulated seconds (default 1.5)")
     r.add_argument("--strict", action="store_true",
                    help=f"exit {STRICT_EXIT} when an intention failed unhandled")
+    r.add_argument("--joints", metavar="NAME,NAME",
+                   help="the joints the mind monitors, each with its own encoder (default "
+                        "RElbowRoll; e.g. RElbowRoll,RShoulderPitch)")
+    r.add_argument("--settle", type=NON_NEGATIVE, metavar="S",
+                   help="how long the run goes on after the person lets go (default 0.5 s)")
     r.add_argument("--nao-model", choices=["v3.2", "v3.3"], help="the arm (default v3.2)")
     r.add_argument("--gui", action="store_true", help="open PyBullet's window")
     r.add_argument("--no-mind", action="store_true", help="the control: the push with no mind")

@@ -8,12 +8,12 @@ from pathlib import Path
 
 
 @contextmanager
-def figure(path: Path, ncols: int = 1, figsize=(8, 4.5), **subplots):
+def figure(path: Path, ncols: int = 1, figsize=(8, 4.5), nrows: int = 1, **subplots):
     """``with figure(path) as (fig, ax): ...`` draws, then saves to ``path``."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(1, ncols, figsize=figsize, dpi=110, **subplots)
+    fig, ax = plt.subplots(nrows, ncols, figsize=figsize, dpi=110, **subplots)
     try:
         yield fig, ax
         fig.tight_layout()

@@ -234,3 +234,33 @@ def test_gui_without_a_display_is_a_clear_error(scenario, monkeypatch, tmp_path,
     monkeypatch.setattr("sys.platform", "linux")
     code = main(["run", "--scenario", scenario, "--gui", "--no-db", "--out", str(tmp_path)])
     assert code == 1 and "--gui needs a display" in capsys.readouterr().err
+
+
+def test_a_two_joint_run_shows_attention_moving(tmp_path, capsys):
+    """Both joints monitored: the mind explores before the push, focuses and constrains
+    on the elbow's danger, releases itself after it and explores again; the report's
+    plot has the attention panel."""
+    ctx = Context()
+    try:
+        out = run_episode(Episode(seed=0, joints=("RElbowRoll", "RShoulderPitch"),
+                                  settle_s=3.0), ctx)
+    finally:
+        ctx.close()
+    assert {r["joint"] for r in out.others} == {"RShoulderPitch"}
+    assert len(out.others) == len(out.records)  # one shoulder reading per elbow reading
+    records = sorted(out.records + out.others, key=lambda r: r["time"])
+    acts = [(a["name"], a["time"]) for r in records for a in r["actions"]
+            if a["name"].startswith("mind.") and a["name"] != "mind.alert"]
+    names = [n for n, _ in acts]
+    stop = out.summary["stop_s"]
+    assert stop is not None and not out.summary["entered_faulty_region"]
+    assert "mind.explore" in names[:names.index("mind.constrain")]  # explored first
+    released = next(t for n, t in acts if n == "mind.release")
+    assert released >= stop + 2.0  # release_after_s after the last danger
+    assert "mind.explore" in names[names.index("mind.release"):]  # and explores again
+    assert all(r["region"] == 1 for r in records
+               if r["mind_state"] == "constrained")
+    from asaf_nao.report import plot_episode
+    assert plot_episode(out, tmp_path / "elbow.png").stat().st_size > 10_000
+    code = main(["run", "--no-db", "--joints", "RElbowRoll,RBicep", "--out", str(tmp_path)])
+    assert code == 1 and "unknown joint 'RBicep'" in capsys.readouterr().err

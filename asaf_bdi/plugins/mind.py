@@ -2,11 +2,14 @@
 
 - ``mind.alert(level, text)``: a verbal alert to the people nearby (atomic action i);
 - ``mind.shift_attention(region)``: move awareness to a region (atomic action ii);
+- ``mind.explore()``: move awareness to another region drawn from the agent's seeded
+  generator: the unconstrained mind exploring its regions (Sec. 4.1.1, 4.2.2);
 - ``mind.constrain()`` / ``mind.release()``: lock awareness on region 1 (the highest
   subjective level) or free it again (docs/rules.md, section 9: Constrained / Unconstrained).
 
-They change the beliefs ``attention/1``, ``cdv/1``, ``mind_state/1``, ``last_alert/2`` and
-``speaking/2``, which plans can test and react to. ``mind.alert`` completes at once (a
+They change the beliefs ``attention/1``, ``cdv/1``, ``attention_since/1`` (the robot's
+time of the last shift), ``mind_state/1``, ``last_alert/2`` and ``speaking/2``, which plans
+can test and react to (plans/attention.plan moves attention with them). ``mind.alert`` completes at once (a
 plan never waits for the words), but the mind holds ``speaking(Level, Text)`` for as long
 as saying the text takes: ``param speech_s_per_char`` seconds a character, counted
 from the alert's time and ended by the first reading at or after it (``tick``). Plans
@@ -53,10 +56,14 @@ def is_constrained(agent) -> bool:
 
 
 def set_cdv(agent, cdv: int) -> None:
-    """Point the consciousness direction at ``cdv``; attention follows its region."""
+    """Point the consciousness direction at ``cdv``; attention follows its region, and
+    ``attention_since`` says when it last moved to another region."""
     region = direction(agent).region_of(cdv)
+    moved = not agent.believes("attention", (region,))
     agent.believe("cdv", (int(cdv),))
     agent.believe("attention", (region,))
+    if moved or agent.value_of("attention_since") is None:
+        agent.believe("attention_since", (float(agent.now()),))
 
 
 def _start(agent) -> None:
@@ -74,6 +81,9 @@ def register(registry: Registry) -> Registry:
     registry.declare_percept("cdv", ("value",), "the consciousness direction value", PLUGIN)
     registry.declare_percept("speaking", ("level", "text"),
                              "an alert the robot is still saying", PLUGIN)
+    registry.declare_percept("attention_since", ("time",),
+                             "the robot's time when attention last moved to another region",
+                             PLUGIN, key=0)
 
     @registry.action("mind.alert", (("level", "atom"), ("text", "string")),
                      "Give a verbal alert to the people nearby, e.g. future or stop_now.")
@@ -98,6 +108,19 @@ def register(registry: Registry) -> Registry:
         if is_constrained(agent) and region != 1:
             raise ActionError("the mind is constrained: attention stays on region 1")
         set_cdv(agent, cd.cdv_for(int(region)))
+
+    @registry.action("mind.explore", (),
+                     "Move attention to another awareness region, drawn from the seeded "
+                     "generator: the unconstrained mind exploring (Sec. 4.1.1).")
+    def explore(ctx):
+        agent = ctx.agent
+        if is_constrained(agent):
+            raise ActionError("the mind is constrained: attention stays on region 1")
+        cd = direction(agent)
+        here = agent.value_of("attention")
+        others = [r for r in cd.regions if r.number != here] or list(cd.regions)
+        region = agent.rng.choice(others)
+        set_cdv(agent, agent.rng.randint(region.cdv_from, region.cdv_to))
 
     @registry.action("mind.constrain", (), "Constrain the mind: attention locks on region 1.")
     def constrain(ctx):

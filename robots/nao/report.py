@@ -1,6 +1,7 @@
 """What `asaf-bdi run` writes into --out for an episode: the summary, a plot of the elbow
-(its true angle, the sensor's readings, the faulty region and what the mind did), and,
-when the run was stored, the thesis-style tables of asaf_bdi.report."""
+(its true angle, the sensor's readings, the faulty region and what the mind did) above
+the mind's attention over time (its CDV, the awareness region and when it was
+constrained), and, when the run was stored, the thesis-style tables of asaf_bdi.report."""
 
 from __future__ import annotations
 
@@ -11,9 +12,57 @@ from asaf_bdi.plot import figure, label, moments
 
 
 def plot_episode(outcome, path: Path) -> Path:
-    with figure(path) as (_, ax):
+    if not outcome.records:  # no mind: nothing attended
+        with figure(path) as (_, ax):
+            _draw_episode(ax, outcome.summary, outcome)
+        return path
+    with figure(path, nrows=2, figsize=(8, 6.5), sharex=True,
+                gridspec_kw={"height_ratios": [2.2, 1]}) as (_, (ax, att)):
         _draw_episode(ax, outcome.summary, outcome)
+        ax.set_xlabel("")
+        _draw_attention(att, outcome)
     return path
+
+
+def _draw_attention(ax, outcome) -> None:
+    """The CDV after every reading of every monitored joint, its region on the right,
+    the constrained stretches shaded, and the shifts the plans made marked."""
+    records = sorted(outcome.records + outcome.others, key=lambda r: (r["time"], r["joint"]))
+    times = [r["time"] for r in records]
+    ax.step(times, [r["cdv"] for r in records], where="post", color="tab:blue", lw=1.2,
+            label="CDV")
+    start = None
+    for r in records + [None]:
+        constrained = r is not None and r["mind_state"] == "constrained"
+        if constrained and start is None:
+            start = r["time"]
+        elif not constrained and start is not None:
+            end = r["time"] if r is not None else times[-1]
+            ax.axvspan(start, end, color="tab:red", alpha=0.12,
+                       label="constrained" if not any(
+                           p.get_label() == "constrained" for p in ax.patches) else None)
+            start = None
+    marks = {"mind.explore": ("o", "tab:green", "explored"),
+             "mind.shift_attention": ("s", "tab:orange", "focused on a body part"),
+             "mind.constrain": ("v", "tab:red", "constrained"),
+             "mind.release": ("^", "tab:purple", "released")}
+    for name, (marker, color, text) in marks.items():
+        at = [(a["time"], r["cdv"]) for r in records for a in r["actions"] if a["name"] == name]
+        if at:
+            ax.plot(*zip(*at), marker, color=color, ms=5, ls="none", label=text)
+    top = 215  # room above the six regions for the legend
+    ax.set_ylim(0, top)
+    for edge in range(24, 145, 24):
+        ax.axhline(edge + 0.5, color="grey", lw=0.4, alpha=0.5)
+    right = ax.twinx()
+    right.set_ylim(0, top)
+    right.set_yticks([12 + 24 * k for k in range(6)], [f"region {k + 1}" for k in range(6)],
+                     fontsize=7)
+    joints = sorted({r["joint"] for r in records})
+    label(ax, "time (s)", "CDV", f"attention (joints monitored: {', '.join(joints)})",
+          legend=6, loc="upper left")
+    ax.legend(fontsize=6, loc="upper left", ncol=3)
+    ax.set_yticks([0, 48, 96, 144])
 
 
 def _draw_episode(ax, s: dict, outcome) -> None:

@@ -50,6 +50,9 @@ class Episode:
     settle_s: float = 0.5  # how long a push episode goes on after the person lets go
     fault: Optional[str] = None  # faults.FAULTS: nan, stuck, spike, dropout, noise
     fault_at_s: Optional[float] = None  # None: robot.yaml's faults.at_s
+    # the joints the mind monitors, each through its own encoder; the elbow, which the
+    # person pushes and the faults corrupt, always among them
+    joints: tuple = (JOINT,)
 
 
 @dataclass
@@ -59,6 +62,7 @@ class Outcome:
     angles: list = field(default_factory=list)  # (time, true angle, reading) per sample
     path: list = field(default_factory=list)  # (time, true angle) per physics step
     failures: list = field(default_factory=list)  # unhandled failures, as reading records carry
+    others: list = field(default_factory=list)  # records of the other monitored joints
 
 
 def _faulty_region(cfg: dict, nao_model: str) -> FaultyRegion:
@@ -107,6 +111,8 @@ def _mind(ctx: Context, ep: Episode, nao_model: str, period: float):
     config.limits = sensor_limits(cfg, nao_model, cfg["sensor"]["range_tolerance"])
     noise = float(ep.noise_std if ep.noise_std is not None else cfg["sensor"]["noise_std"])
     config.eps = max(config.eps, float(cfg["sensor"]["similarity_sigmas"]) * noise)
+    for joint in ep.joints:
+        config.region(joint)  # refused before the run: no faulty region for this joint
     return agent, RobotMind(agent, config, predictor=ep.predictor, sampling_s=period,
                             cdv=ep.cdv), str(plan)
 
@@ -136,6 +142,16 @@ def describe(ep: Episode, cfg: dict) -> dict:
     if ep.model not in ("spd", "pain_matrix"):
         raise ValueError(f"unknown model {ep.model!r}; use spd or pain-matrix")
     period = sampling_of(ep, cfg)
+    joints = tuple(ep.joints)
+    known = cfg["models"][nao_model]["limits"]
+    for joint in joints:
+        if joint not in known:
+            raise ValueError(f"unknown joint {joint!r}; the simulated arm has "
+                             f"{', '.join(known)}")
+    if JOINT not in joints:
+        raise ValueError(f"--joints must include {JOINT}: the person pushes the elbow")
+    if len(set(joints)) != len(joints):
+        raise ValueError("--joints names a joint twice")
     noise = float(ep.noise_std if ep.noise_std is not None else cfg["sensor"]["noise_std"])
     if not (period > 0 and math.isfinite(period)):
         raise ValueError(f"the sensing period must be a number of seconds above 0, not {period:g}")
@@ -145,7 +161,7 @@ def describe(ep: Episode, cfg: dict) -> dict:
     chosen = profile_named(ep.profile)
     return {"profile": "custom" if ep.plan else chosen.name,
             "plan": display_name(Path(ep.plan) if ep.plan else chosen.plan(ep.model)),
-            "sampling_s": period, "noise_std": noise, "nao_model": nao_model,
+            "sampling_s": period, "noise_std": noise, "nao_model": nao_model, "joints": joints,
             "fault_at_s": (float(ep.fault_at_s if ep.fault_at_s is not None
                                  else cfg["faults"]["at_s"]) if ep.fault else None)}
 
@@ -191,6 +207,11 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
     if ep.fault is not None:
         sensor = FaultySensor(sensor, ep.fault, fault_at, cfg["faults"], period,
                               random.Random(f"fault-{ep.seed}"))
+    # the other monitored joints, each with an encoder and a noise of its own
+    others = {j: JointSensor(sim, j, int(sensor_cfg["bits"]), noise,
+                             random.Random(f"sensor-{j}-{ep.seed}"))
+              for j in setup["joints"] if j != JOINT}
+    other_angles: dict = {j: [] for j in others}  # (time, true angle) of each sample
     region = _faulty_region(cfg, nao_model)
     entry_threshold = region.positive.low if region.positive else math.inf
     moving_speed = float(sensor_cfg["moving_speed"])
@@ -209,13 +230,35 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
                                   initial_cdv=None, exteroceptive=False, profile=profile_name)
     horizon = (profile.onset_s + profile.duration_s + human.release + ep.settle_s
                if profile else ep.rest_s)
-    records: list = []
+    records: list = []  # the elbow's
+    joint_records: list = []  # the other monitored joints'
     angles: list = []  # (time, true angle, sensor reading) at every sample
     path: list = []  # (time, true angle) at every physics step
-    peak, entry_s, first_warning_s, stop_s = -math.inf, None, None, None
-    stiffened_s, stiffen_error = None, None
+    peak, entry_s = -math.inf, None
     failures: list = []
     next_sample, seq = 0.0, 0
+    seen_first = {}  # first warning, Stop Now, stiffening, over every monitored joint
+
+    def observe(rec) -> None:
+        """What a reading's record says of the whole run; then it is stored and shown."""
+        nonlocal failures
+        if "warning" not in seen_first and rec["warning"] != "none":
+            seen_first["warning"] = rec["time"]
+        if "stop" not in seen_first and rec["stop_now"]:
+            seen_first["stop"] = next(a["time"] for a in rec["alerts"]
+                                      if a["level"] == "stop_now")
+        for a in rec["actions"] + rec.get("completed", []):
+            if a["name"] in STIFFENING and a["args"][1] >= STIFF and "stiffened" not in seen_first:
+                if a["status"] == "succeeded":
+                    seen_first["stiffened"] = a["time"]
+                elif a["status"] == "failed":
+                    seen_first.setdefault("stiffen_error", a.get("error", "failed"))
+        failures += rec.get("failures", [])
+        if db is not None:
+            db.record(run_id, rec, cycles)
+            cycles.clear()
+        if on_record is not None:
+            on_record(rec)
     wall = time.perf_counter()
     try:
         while sim.time < horizon - 1e-9:
@@ -246,22 +289,17 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
                     rec = mind.perceive(JOINT, seq, round(sim.time, 6), reading,
                                         commanded_moving=moving)
                     records.append(rec)
-                    if first_warning_s is None and rec["warning"] != "none":
-                        first_warning_s = rec["time"]
-                    if stop_s is None and rec["stop_now"]:
-                        stop_s = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
-                    for a in rec["actions"] + rec.get("completed", []):
-                        if a["name"] in STIFFENING and a["args"][1] >= STIFF:
-                            if a["status"] == "succeeded" and stiffened_s is None:
-                                stiffened_s = a["time"]
-                            elif a["status"] == "failed" and stiffened_s is None:
-                                stiffen_error = a.get("error", "failed")
-                    failures += rec.get("failures", [])
-                    if db is not None:
-                        db.record(run_id, rec, cycles)
-                        cycles.clear()
-                    if on_record is not None:
-                        on_record(rec)
+                    observe(rec)
+                    for joint, other in others.items():
+                        seen = other_angles[joint]
+                        seen.append((sim.time, sim.angle(joint)))
+                        del seen[:-6]
+                        moved = abs(seen[-1][1] - seen[0][1]) > max(
+                            moving_speed * (sim.time - seen[0][0]), moving_rad)
+                        extra = mind.perceive(joint, seq, round(sim.time, 6), other.read(),
+                                              commanded_moving=moved)
+                        joint_records.append(extra)
+                        observe(extra)
             elif mind is not None:
                 mind.settle()  # completed actions let the plans go on
             if human.released_at is not None and \
@@ -279,10 +317,12 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
     wall = time.perf_counter() - wall
     if on_progress is not None:
         on_progress(1.0)
+    first_warning_s, stop_s = seen_first.get("warning"), seen_first.get("stop")
+    stiffened_s, stiffen_error = seen_first.get("stiffened"), seen_first.get("stiffen_error")
     if db is not None and run_id is not None:
         db.finish_run(run_id, "halted" if stop_s is not None else "completed",
-                      next((r["seq"] for r in records if r["stop_now"]), None))
-    alerts = [a for r in records for a in r["alerts"]]
+                      next((r["seq"] for r in records + joint_records if r["stop_now"]), None))
+    alerts = [a for r in records + joint_records for a in r["alerts"]]
     summary = {
         "scenario": ep.scenario, "seed": ep.seed, "model": ep.model, "mind": ep.mind,
         "profile": profile_name if ep.mind else None, "plan": plan,
@@ -309,9 +349,10 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
         "wall_time_s": wall,
         "real_time_factor": sim.time / wall if wall > 0 else math.inf,
         "readings": seq,
+        "joints": list(setup["joints"]),
         "run_id": run_id,
     }
-    return Outcome(summary, records, angles, path, failures)
+    return Outcome(summary, records, angles, path, failures, joint_records)
 
 
 STIFFENING = ("body.set_stiffness", "nao.set_stiffness")
