@@ -26,7 +26,7 @@ from typing import Optional
 
 from .resources import shipped
 
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 BUSY_TIMEOUT_S = 30.0  # how long a writer waits for another process's write lock
 
 MIGRATIONS = {
@@ -105,6 +105,48 @@ MIGRATIONS = {
     4: """
     ALTER TABLE runs ADD COLUMN pid INTEGER;
     ALTER TABLE runs ADD COLUMN host TEXT;
+    """,
+    # 5: a run may monitor several joints (asaf-bdi run --joints): every reading's rows
+    # carry their joint, and a reading is (run, seq, joint). Older runs watched one joint,
+    # the run's own.
+    5: """
+    CREATE TABLE beliefs_v5 (
+        run_id INTEGER NOT NULL REFERENCES runs(id), seq INTEGER NOT NULL, joint TEXT NOT NULL,
+        time_s REAL NOT NULL, value REAL, state TEXT NOT NULL, special TEXT,
+        exteroceptive INTEGER NOT NULL, PRIMARY KEY (run_id, seq, joint));
+    INSERT INTO beliefs_v5 SELECT run_id, seq, joint, time_s, value, state, special,
+        exteroceptive FROM beliefs;
+    DROP TABLE beliefs;
+    ALTER TABLE beliefs_v5 RENAME TO beliefs;
+    CREATE TABLE predictions_v5 (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, joint TEXT NOT NULL, step INTEGER NOT NULL,
+        value REAL NOT NULL, time_s REAL NOT NULL, region INTEGER NOT NULL, danger TEXT NOT NULL,
+        PRIMARY KEY (run_id, seq, joint, step));
+    INSERT INTO predictions_v5 SELECT p.run_id, p.seq,
+        COALESCE((SELECT r.joint FROM runs r WHERE r.id = p.run_id), ''), p.step, p.value,
+        p.time_s, p.region, p.danger FROM predictions p;
+    DROP TABLE predictions;
+    ALTER TABLE predictions_v5 RENAME TO predictions;
+    CREATE INDEX predictions_run ON predictions(run_id, seq);
+    CREATE TABLE recommendations_v5 (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, joint TEXT NOT NULL,
+        warning TEXT NOT NULL, interval INTEGER, mind_state TEXT NOT NULL, cdv INTEGER,
+        region INTEGER, painorg REAL, sigdist REAL, consciousness_modifier TEXT, response TEXT,
+        stop_now INTEGER NOT NULL, PRIMARY KEY (run_id, seq, joint));
+    INSERT INTO recommendations_v5 SELECT c.run_id, c.seq,
+        COALESCE((SELECT r.joint FROM runs r WHERE r.id = c.run_id), ''), c.warning,
+        c.interval, c.mind_state, c.cdv, c.region, c.painorg, c.sigdist,
+        c.consciousness_modifier, c.response, c.stop_now FROM recommendations c;
+    DROP TABLE recommendations;
+    ALTER TABLE recommendations_v5 RENAME TO recommendations;
+    ALTER TABLE pain ADD COLUMN joint TEXT;
+    ALTER TABLE goals ADD COLUMN joint TEXT;
+    ALTER TABLE intentions ADD COLUMN joint TEXT;
+    ALTER TABLE actions ADD COLUMN joint TEXT;
+    UPDATE pain SET joint = (SELECT r.joint FROM runs r WHERE r.id = pain.run_id);
+    UPDATE goals SET joint = (SELECT r.joint FROM runs r WHERE r.id = goals.run_id);
+    UPDATE intentions SET joint = (SELECT r.joint FROM runs r WHERE r.id = intentions.run_id);
+    UPDATE actions SET joint = (SELECT r.joint FROM runs r WHERE r.id = actions.run_id);
     """,
 }
 
@@ -305,34 +347,41 @@ class Database:
 
     @staticmethod
     def _rows(run_id: int, rec: dict, cycles: list) -> list:
-        seq = rec["seq"]
+        seq, joint = rec["seq"], rec["joint"]
         pm = rec.get("pain_matrix") or {}
         goals, steps, actions = [], [], []
         for cy in cycles:
             n = cy["cycle"]
-            goals += [(run_id, seq, n, s["intention"], s["goal"], s.get("trigger"), s["pair"],
-                       s["priority"]) for s in cy["selected"]]
-            steps += [(run_id, seq, n, s["intention"], s["goal"], s["node"], s["at"])
+            goals += [(run_id, seq, joint, n, s["intention"], s["goal"], s.get("trigger"),
+                       s["pair"], s["priority"]) for s in cy["selected"]]
+            steps += [(run_id, seq, joint, n, s["intention"], s["goal"], s["node"], s["at"])
                       for s in cy["steps"]]
-            actions += [(run_id, seq, n, a["intention"], a["name"], json.dumps(a["args"]),
+            actions += [(run_id, seq, joint, n, a["intention"], a["name"], json.dumps(a["args"]),
                          a["status"], a.get("error")) for a in cy["actions"]]
         return [
-            ("INSERT INTO beliefs VALUES (?,?,?,?,?,?,?,?)",
-             [(run_id, seq, rec["joint"], rec["time"], _real(rec["value"]), rec["belief"],
+            ("INSERT INTO beliefs (run_id, seq, joint, time_s, value, state, special, "
+             "exteroceptive) VALUES (?,?,?,?,?,?,?,?)",
+             [(run_id, seq, joint, rec["time"], _real(rec["value"]), rec["belief"],
                rec.get("special"), int(rec.get("exteroceptive", False)))]),
-            ("INSERT INTO predictions VALUES (?,?,?,?,?,?,?)",
-             [(run_id, seq, p["step"], p["value"], p["time"], p["region"], p["danger"])
+            ("INSERT INTO predictions (run_id, seq, joint, step, value, time_s, region, danger) "
+             "VALUES (?,?,?,?,?,?,?,?)",
+             [(run_id, seq, joint, p["step"], p["value"], p["time"], p["region"], p["danger"])
               for p in rec["predictions"]]),
-            ("INSERT INTO pain VALUES (?,?,?,?,?)",
-             [(run_id, seq, p["class"], p["code"], p["level"]) for p in rec["pain"]]),
-            ("INSERT INTO recommendations VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
-             [(run_id, seq, rec["warning"], rec.get("interval"), rec["mind_state"], rec["cdv"],
-               rec["region"], pm.get("painorg"), pm.get("sigdist"),
+            ("INSERT INTO pain (run_id, seq, joint, class, code, level) VALUES (?,?,?,?,?,?)",
+             [(run_id, seq, joint, p["class"], p["code"], p["level"]) for p in rec["pain"]]),
+            ("INSERT INTO recommendations (run_id, seq, joint, warning, interval, mind_state, "
+             "cdv, region, painorg, sigdist, consciousness_modifier, response, stop_now) "
+             "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)",
+             [(run_id, seq, joint, rec["warning"], rec.get("interval"), rec["mind_state"],
+               rec["cdv"], rec["region"], pm.get("painorg"), pm.get("sigdist"),
                pm.get("consciousness_modifier"), pm.get("response"),
                int(rec.get("stop_now", False)))]),
-            ("INSERT INTO goals VALUES (?,?,?,?,?,?,?,?)", goals),
-            ("INSERT INTO intentions VALUES (?,?,?,?,?,?,?)", steps),
-            ("INSERT INTO actions VALUES (?,?,?,?,?,?,?,?)", actions),
+            ("INSERT INTO goals (run_id, seq, joint, cycle, intention, goal, trigger, pair, "
+             "priority) VALUES (?,?,?,?,?,?,?,?,?)", goals),
+            ("INSERT INTO intentions (run_id, seq, joint, cycle, intention, goal, node, at) "
+             "VALUES (?,?,?,?,?,?,?,?)", steps),
+            ("INSERT INTO actions (run_id, seq, joint, cycle, intention, name, args, status, "
+             "error) VALUES (?,?,?,?,?,?,?,?,?)", actions),
         ]
 
     def _write_loop(self) -> None:
@@ -415,12 +464,16 @@ class Database:
     READING_TABLES = ("beliefs", "predictions", "pain", "recommendations", "goals",
                       "intentions", "actions")
 
-    def rows(self, table: str, run_id: int, seqs=None) -> list[dict]:
-        """A run's rows of one table, in reading order; only those of ``seqs`` if given."""
+    def rows(self, table: str, run_id: int, seqs=None, joint: Optional[str] = None) -> list[dict]:
+        """A run's rows of one table, in reading order; only those of ``seqs`` and of
+        ``joint`` if given."""
         self.flush()
         if table not in self.READING_TABLES:
             raise ValueError(table)
         where, params = "run_id = ?", [run_id]
+        if joint is not None:
+            where += " AND joint = ?"
+            params.append(joint)
         if seqs is not None:
             seqs = sorted(seqs)
             where += f" AND seq IN ({','.join('?' * len(seqs))})"
@@ -430,20 +483,28 @@ class Database:
         cols = [d[0] for d in cur.description]
         return [dict(zip(cols, r)) for r in cur]
 
-    def readings(self, run_id: int) -> tuple[int, Optional[int]]:
-        """(how many readings a run stored, the seq of its last)."""
+    def readings(self, run_id: int, joint: Optional[str] = None) -> tuple[int, Optional[int]]:
+        """(how many readings a run stored, the seq of its last), of one joint if given."""
         self.flush()
-        return self.conn.execute("SELECT count(*), max(seq) FROM beliefs WHERE run_id = ?",
-                                 (run_id,)).fetchone()
+        return self.conn.execute("SELECT count(*), max(seq) FROM beliefs WHERE run_id = ?1 "
+                                 "AND (?2 IS NULL OR joint = ?2)", (run_id, joint)).fetchone()
 
-    def eventful(self, run_id: int, limit: int) -> list[int]:
-        """The first ``limit`` seqs of a run with pain, an action or a warning."""
+    def joints(self, run_id: int) -> list[str]:
+        """The joints a run stored readings of."""
+        self.flush()
+        return [j for (j,) in self.conn.execute(
+            "SELECT DISTINCT joint FROM beliefs WHERE run_id = ? ORDER BY joint", (run_id,))]
+
+    def eventful(self, run_id: int, limit: int, joint: Optional[str] = None) -> list[int]:
+        """The first ``limit`` seqs of a run with pain, an action or a warning (of one
+        joint if given)."""
         self.flush()
         return [seq for (seq,) in self.conn.execute(
-            "SELECT seq FROM pain WHERE run_id = ?1 UNION "
-            "SELECT seq FROM actions WHERE run_id = ?1 AND status != 'dispatched' UNION "
+            "SELECT seq FROM pain WHERE run_id = ?1 AND (?3 IS NULL OR joint = ?3) UNION "
+            "SELECT seq FROM actions WHERE run_id = ?1 AND status != 'dispatched' "
+            "AND (?3 IS NULL OR joint = ?3) UNION "
             "SELECT seq FROM recommendations WHERE run_id = ?1 AND warning != 'none' "
-            "ORDER BY seq LIMIT ?2", (run_id, limit))]
+            "AND (?3 IS NULL OR joint = ?3) ORDER BY seq LIMIT ?2", (run_id, limit, joint))]
 
     def close(self) -> None:
         """Commit what is queued, stop the writer, close the file."""

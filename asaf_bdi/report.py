@@ -53,33 +53,41 @@ class Table:
 MAX_ROWS = 60  # a longer run shows its eventful readings and the ones just before them
 
 
-def _gather(db, run_id: int):
+def _gather(db, run: dict):
     """What the tables and the plot show, read from the database: all of a short run; of
     a long one, the readings with a warning, pain or an action (the first MAX_ROWS) and
     the ten before the first of them. Only those are read, so a report of any length
-    fits in memory."""
-    total, last = db.readings(run_id)
+    fits in memory. A run that monitored several joints shows its own joint's readings
+    (runs.joint) and says which others it stored."""
+    run_id = run["id"]
+    joints = db.joints(run_id)
+    joint = run.get("joint") if len(joints) > 1 else None
+    total, last = db.readings(run_id, joint)
     seqs, omitted = None, ""
     if total > MAX_ROWS:
-        eventful = db.eventful(run_id, MAX_ROWS)
+        eventful = db.eventful(run_id, MAX_ROWS, joint)
         first = eventful[0] if eventful else last
         seqs = set(eventful) | set(range(first - 10, first + 1))
-    beliefs = db.rows("beliefs", run_id, seqs)
+    beliefs = db.rows("beliefs", run_id, seqs, joint)
     if seqs is not None:
         omitted = (f"{total - len(beliefs)} of {total} readings without warning, pain or "
                    f"action are left out.")
+    if joint is not None:
+        others = ", ".join(j for j in joints if j != joint)
+        omitted = (omitted + " " if omitted else "") + (
+            f"The run also monitored {others}; these tables show {joint}.")
     preds: dict = {}
-    for p in db.rows("predictions", run_id, seqs):
+    for p in db.rows("predictions", run_id, seqs, joint):
         preds.setdefault(p["seq"], []).append(p)
     pain: dict = {}
-    for p in db.rows("pain", run_id, seqs):
+    for p in db.rows("pain", run_id, seqs, joint):
         pain.setdefault(p["seq"], []).append(f"{p['class']} {p['code']} {p['level']}")
-    recs = {r["seq"]: r for r in db.rows("recommendations", run_id, seqs)}
+    recs = {r["seq"]: r for r in db.rows("recommendations", run_id, seqs, joint)}
     goals: dict = {}
-    for g in db.rows("goals", run_id, seqs):
+    for g in db.rows("goals", run_id, seqs, joint):
         goals.setdefault(g["seq"], []).append(g["goal"])
     actions: dict = {}
-    for a in db.rows("actions", run_id, seqs):
+    for a in db.rows("actions", run_id, seqs, joint):
         if a["status"] != "dispatched":
             args = ", ".join(json.dumps(x) for x in json.loads(a["args"]))
             actions.setdefault(a["seq"], []).append(f"{a['name']}({args})")
@@ -88,7 +96,7 @@ def _gather(db, run_id: int):
 
 def tables(db, run: dict, data=None) -> list[Table]:
     """``data``: what _gather read, when the caller has it already."""
-    beliefs, preds, pain, recs, goals, actions, omitted = data or _gather(db, run["id"])
+    beliefs, preds, pain, recs, goals, actions, omitted = data or _gather(db, run)
     shown = {b["seq"] for b in beliefs}
     preds = {k: v for k, v in preds.items() if k in shown}
     data = {b["seq"]: b["value"] for b in beliefs}
@@ -150,7 +158,7 @@ def tables(db, run: dict, data=None) -> list[Table]:
 
 
 def plot(db, run: dict, path: Path, data=None) -> Path:
-    beliefs, preds, *_ = data or _gather(db, run["id"])
+    beliefs, preds, *_ = data or _gather(db, run)
     with figure(path) as (_, ax):
         _draw_run(ax, db, run, beliefs, preds)
     return path
@@ -181,7 +189,7 @@ def _draw_run(ax, db, run: dict, beliefs, preds) -> None:
 
 def write_report(db, run: dict, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    data = _gather(db, run["id"])  # read once for the tables and the plot
+    data = _gather(db, run)  # read once for the tables and the plot
     ts = tables(db, run, data)
     title = f"Run {run['id']}: {run['source']}"
     meta = (f"model {run['model']}, predictor {run['predictor']}, plan {run['plan']}, seed "

@@ -264,3 +264,18 @@ def test_a_two_joint_run_shows_attention_moving(tmp_path, capsys):
     assert plot_episode(out, tmp_path / "elbow.png").stat().st_size > 10_000
     code = main(["run", "--no-db", "--joints", "RElbowRoll,RBicep", "--out", str(tmp_path)])
     assert code == 1 and "unknown joint 'RBicep'" in capsys.readouterr().err
+
+
+def test_a_two_joint_run_is_stored_and_reported(tmp_path, capsys):
+    db = tmp_path / "two.sqlite"
+    assert main(["run", "--joints", "RElbowRoll,RShoulderPitch", "--db", str(db),
+                 "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    from asaf_bdi.database import Database
+    store = Database(db)
+    run = store.run("last")
+    assert store.joints(run["id"]) == ["RElbowRoll", "RShoulderPitch"]
+    assert store.readings(run["id"], "RElbowRoll") == store.readings(run["id"], "RShoulderPitch")
+    report = (tmp_path / f"run-{run['id']}" / "report.md").read_text()
+    assert "The run also monitored RShoulderPitch; these tables show RElbowRoll." in report
+    store.close()

@@ -218,3 +218,33 @@ def test_a_version_1_database_is_migrated(tmp_path):
     assert db.version == SCHEMA_VERSION >= 2
     db.store_calibration("camera", {"rms_rad": 0.001})
     assert db.calibration("camera") == {"rms_rad": 0.001}
+
+
+def test_a_version_4_database_keeps_its_readings_and_takes_several_joints(tmp_path):
+    from asaf_bdi.database import MIGRATIONS
+    path = tmp_path / "v4.sqlite"
+    con = sqlite3.connect(path)
+    con.executescript("BEGIN;" + "".join(MIGRATIONS[v] for v in (1, 2, 3, 4)) +
+                      "PRAGMA user_version = 4; COMMIT;")
+    con.execute("INSERT INTO runs (id, started, source, model, predictor, joint, plan, seed, "
+                "exteroceptive, status) VALUES (1, 0, 'x', 'spd', 'asaf', 'RElbowRoll', 'p', 0, "
+                "0, 'completed')")
+    con.execute("INSERT INTO beliefs VALUES (1, 1, 'RElbowRoll', 0.0, 0.5, 'current', NULL, 0)")
+    con.execute("INSERT INTO predictions VALUES (1, 1, 1, 0.6, 0.5, 1, 'none')")
+    con.execute("INSERT INTO recommendations VALUES (1, 1, 'none', NULL, 'unconstrained', 5, 1, "
+                "NULL, NULL, NULL, NULL, 0)")
+    con.execute("INSERT INTO actions VALUES (1, 1, 3, 1, 'mind.alert', '[]', 'succeeded', NULL)")
+    con.commit()
+    con.close()
+    db = Database(path)
+    assert db.version == SCHEMA_VERSION == 5
+    assert db.rows("predictions", 1)[0]["joint"] == "RElbowRoll"
+    assert db.rows("recommendations", 1)[0]["cdv"] == 5
+    assert db.rows("actions", 1, joint="RElbowRoll")[0]["name"] == "mind.alert"
+    rec = {"seq": 1, "joint": "RShoulderPitch", "time": 0.0, "value": 0.1, "belief": "current",
+           "predictions": [], "pain": [], "warning": "none", "mind_state": "unconstrained",
+           "cdv": 5, "region": 1}
+    db.record(1, rec, [])  # the same seq, another joint
+    assert db.joints(1) == ["RElbowRoll", "RShoulderPitch"]
+    assert db.readings(1, "RShoulderPitch") == (1, 1)
+    assert db.conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
