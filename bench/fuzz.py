@@ -11,8 +11,9 @@ splices of two files. Then:
 - a CSV is loaded; the only acceptable failure is a located ReplayError; one that loads
   is replayed (its first readings) through the thesis's SPD mind.
 
-Anything else is a crash; an input that takes longer than ``--timeout`` seconds is a
-hang. Both are kept as regression files in ``tests/fuzz/regressions/`` (the tests replay
+Anything else is a crash; an input that takes longer than ``--timeout`` seconds of CPU
+time is a hang (CPU time, so that a loaded machine does not make a slow input look like
+a hang), and so is one that blocks for ``WALL_FACTOR`` times as long in wall time. Both are kept as regression files in ``tests/fuzz/regressions/`` (the tests replay
 every file kept there). The report: inputs, inputs per second, crashes, hangs and
 non-idempotent formats.
 
@@ -43,6 +44,10 @@ TOKENS = [
     "body.set_stiffness(\"RArm\", 2);", "9" * 30, "1e999", "-0.0", "\u2028", "\x00", "\ufeff",
     "é", "_", "X", "asaf:", "{ " * 70, "(" * 70, "-" * 70, "not " * 70, "!g(X);",
 ]
+
+
+WALL_FACTOR = 15  # an input that blocks without using CPU is a hang after this many timeouts
+PROGRESS_EVERY = 50_000  # inputs between two progress lines on stderr
 
 
 class Hang(Exception):
@@ -96,15 +101,19 @@ class Harness:
 
     # ---- one input
     def run(self, kind: str, data: bytes, n: int) -> None:
+        signal.signal(signal.SIGPROF, _alarm)
         signal.signal(signal.SIGALRM, _alarm)
-        signal.setitimer(signal.ITIMER_REAL, self.timeout)
+        signal.setitimer(signal.ITIMER_PROF, self.timeout)  # CPU time of this process
+        signal.setitimer(signal.ITIMER_REAL, self.timeout * WALL_FACTOR)
         try:
             getattr(self, f"_{kind}")(data, n)
         except Hang:
-            self._keep(self.hangs, kind, data, f"longer than {self.timeout:g} s")
+            self._keep(self.hangs, kind, data, f"longer than {self.timeout:g} s of CPU time "
+                       f"(or {self.timeout * WALL_FACTOR:g} s blocked)")
         except Exception:  # noqa: BLE001 - any other exception is what we look for
             self._keep(self.crashes, kind, data, traceback.format_exc(limit=3))
         finally:
+            signal.setitimer(signal.ITIMER_PROF, 0)
             signal.setitimer(signal.ITIMER_REAL, 0)
 
     def _plan(self, data: bytes, n: int) -> None:
@@ -183,6 +192,10 @@ def fuzz(inputs: int, seed: int = 0, timeout: float = 2.0, stream=sys.stdout) ->
         kind = rng.choice(kinds)
         data = mutate(rng.choice(files[kind]), rng.choice(files[rng.choice(kinds)]), rng)
         harness.run(kind, data, n)
+        if n and n % PROGRESS_EVERY == 0:
+            print(f"fuzz: {n} inputs, {time.perf_counter() - start:.0f} s; crashes "
+                  f"{len(harness.crashes)}, hangs {len(harness.hangs)}, non-idempotent "
+                  f"{len(harness.unstable)}", file=sys.stderr, flush=True)
     took = time.perf_counter() - start
     report = {"inputs": inputs, "seed": seed, "seconds": took,
               "inputs_per_s": inputs / took if took else None,
@@ -202,7 +215,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--inputs", type=int, default=100_000)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--timeout", type=float, default=2.0, help="seconds before an input hangs")
+    p.add_argument("--timeout", type=float, default=2.0,
+                   help="seconds of CPU time before an input hangs")
     args = p.parse_args(argv)
     report = fuzz(args.inputs, args.seed, args.timeout)
     return 1 if report["crashes"] or report["hangs"] or report["non_idempotent_formats"] else 0

@@ -40,3 +40,24 @@ def test_the_harness_catches_a_crash(tmp_path, monkeypatch):
     monkeypatch.setattr(harness, "_csv", lambda data, n: 1 / 0)
     harness.run("csv", b"seq\n", 0)
     assert len(harness.crashes) == 1 and len(list((tmp_path / "found").iterdir())) == 1
+
+
+def test_a_hang_is_cpu_time_past_the_timeout_or_a_long_block(tmp_path, monkeypatch):
+    import time
+    monkeypatch.setattr(fuzz, "REGRESSIONS", tmp_path / "found")
+    monkeypatch.setattr(fuzz, "WALL_FACTOR", 3)
+    harness = fuzz.Harness(timeout=0.2)
+
+    def spin(data, n):
+        while True:
+            pass
+    harness._plan = spin
+    harness.run("plan", b"spin", 0)
+    harness._plan = lambda data, n: time.sleep(5)  # blocked: no CPU used
+    t0 = time.perf_counter()
+    harness.run("plan", b"block", 1)
+    assert time.perf_counter() - t0 < 1.5
+    harness._plan = lambda data, n: time.sleep(0.3)  # slower than the timeout, but idle
+    harness.run("plan", b"idle", 2)
+    assert [why for _, _, why in harness.hangs] == [
+        "longer than 0.2 s of CPU time (or 0.6 s blocked)"] * 2
