@@ -370,7 +370,7 @@ def _run_scenario(args) -> int:
     nao = _robot("nao")
     if args.scenario == "empathy":
         return _run_empathy(args, nao)
-    db = None if args.no_mind else _database(args)
+    db = _database(args)  # without the mind, the readings are stored as a trial
     out = sys.stdout
     model = (args.model or "spd").replace("-", "_")
     predictor = args.predictor or "asaf"
@@ -424,7 +424,8 @@ def _run_scenario(args) -> int:
     if args.json:
         out.write(json.dumps({k: s[k] for k in SUMMARY_KEYS} | {
             "push": s["push"], "person_let_go_s": s["person_let_go_s"],
-            "readings": s["readings"], "run_id": s["run_id"], "report": str(run_dir)}) + "\n")
+            "readings": s["readings"], "run_id": s["run_id"], "report": str(run_dir),
+            "recorded_trial": s.get("recorded_trial")}) + "\n")
         return failures.exit_status(args.strict)
     push = s["push"]
     if push:
@@ -462,6 +463,9 @@ def _run_scenario(args) -> int:
           f"{s['faulty_region_low_rad']:g} rad): {where}")
     print(f"  simulated {s['sim_time_s']:.2f} s at {s['real_time_factor']:.0f}x real time"
           + (f"; run {s['run_id']} stored in {db.path}" if s.get("run_id") else ""))
+    if s.get("recorded_trial"):
+        print(f"  the {s['readings']} readings are stored as trial {s['recorded_trial']} in "
+              f"{db.path}: asaf-bdi replay {s['recorded_trial']} feeds them to the mind")
     print(f"  report: {', '.join(str(f) for f in files)}")
     if failures.total:
         print(f"  {failures.total} unhandled failure(s), listed on stderr")
@@ -573,8 +577,22 @@ def cmd_replay(args) -> int:
         if not args.json:
             header.insert(0, f"asaf-bdi replay: {res.source.name}, model {res.model}, profile "
                              f"{res.profile} ({res.plan}), seed {args.seed}")
+    plan = args.plan
+    if args.plan_of is not None:
+        from .asaf.replay import plan_of
+        if args.plan:
+            raise UserError("--plan and --plan-of name two plans; give one")
+        if db is None:
+            raise UserError("--plan-of reads the stored run's plans from the database "
+                            "(not --no-db)")
+        import tempfile
+        keep = tempfile.TemporaryDirectory(prefix="asaf-plan-of-")
+        try:
+            plan = plan_of(args.plan_of, db, Path(keep.name))
+        except ReplayInputError as err:
+            raise UserError(str(err)) from None
     try:
-        result = replay(args.source, model=model, plan=args.plan, joint=args.joint,
+        result = replay(args.source, model=model, plan=plan, joint=args.joint,
                         exteroceptive=args.exteroceptive, predictor=args.predictor,
                         booster=args.booster, profile=args.profile,
                         seed=args.seed, cdv=args.cdv, halt=not args.no_halt, db=db,
@@ -770,12 +788,16 @@ def build_parser() -> argparse.ArgumentParser:
                "  asaf-bdi replay my_trial.csv --joint RElbowRoll --predictor kalman\n"
                "A CSV needs the columns seq,time_s,value_rad; an empty time_s means 0.52 s after "
                "the reading before.")
-    rp.add_argument("source", metavar="TRIAL_ID|FILE.csv")
+    rp.add_argument("source", metavar="TRIAL_ID|run:N|FILE.csv",
+                    help="a trial (`asaf-bdi trials`: the thesis's and those recorded with "
+                         "`run --no-mind`), the readings of stored run N, or a CSV")
     rp.add_argument("--model", choices=["spd", "pain-matrix"],
                     help="the pain model (default: the trial's, else spd)")
     rp.add_argument("--plan", metavar="FILE.plan",
                     help="the response plan (default: the shipped plan of the model)")
     rp.add_argument("--joint", metavar="NAME", help="the joint the readings come from")
+    rp.add_argument("--plan-of", metavar="RUN",
+                    help="rerun with the plans stored run RUN ran with (its plan library)")
     rp.add_argument("--exteroceptive", action="store_true",
                     help="the readings are what a camera projected of another robot (empathy)")
     rp.add_argument("--predictor", default="asaf", choices=["asaf", "velocity", "kalman"])

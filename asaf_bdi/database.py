@@ -26,7 +26,7 @@ from typing import Optional
 
 from .resources import shipped
 
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 6
 BUSY_TIMEOUT_S = 30.0  # how long a writer waits for another process's write lock
 
 MIGRATIONS = {
@@ -147,6 +147,19 @@ MIGRATIONS = {
     UPDATE goals SET joint = (SELECT r.joint FROM runs r WHERE r.id = goals.run_id);
     UPDATE intentions SET joint = (SELECT r.joint FROM runs r WHERE r.id = intentions.run_id);
     UPDATE actions SET joint = (SELECT r.joint FROM runs r WHERE r.id = actions.run_id);
+    """,
+    # 6: each run's plan library (Sec. 4.1.4, Table 4.1): every source file with its hash,
+    # the whole program as one self-contained text (what `replay --plan-of N` reruns), and
+    # its event-goal pairs
+    6: """
+    ALTER TABLE runs ADD COLUMN program TEXT;
+    ALTER TABLE runs ADD COLUMN program_sha256 TEXT;
+    CREATE TABLE run_plans (
+        run_id INTEGER NOT NULL REFERENCES runs(id), file TEXT NOT NULL, sha256 TEXT NOT NULL,
+        text TEXT NOT NULL, PRIMARY KEY (run_id, file));
+    CREATE TABLE run_pairs (
+        run_id INTEGER NOT NULL REFERENCES runs(id), idx INTEGER NOT NULL, pair TEXT NOT NULL,
+        at TEXT, priority REAL NOT NULL, PRIMARY KEY (run_id, idx));
     """,
 }
 
@@ -333,6 +346,52 @@ class Database:
                  os.getpid(), socket.gethostname()))
             return cur.lastrowid
 
+    def store_program(self, run_id: int, program) -> None:
+        """A run's plan library: its source files with their hashes, the whole program as
+        one text, and its event-goal pairs (``program``: a checked ``program.Program``)."""
+        from .program import flattened, pairs_of
+        whole = flattened(program)
+        with self.conn:
+            self.conn.execute("UPDATE runs SET program = ?, program_sha256 = ? WHERE id = ?",
+                              (whole, _sha256(whole), run_id))
+            self.conn.executemany(
+                "INSERT OR REPLACE INTO run_plans VALUES (?,?,?,?)",
+                [(run_id, file, _sha256(text), text) for file, text in program.files().items()])
+            self.conn.executemany("INSERT OR REPLACE INTO run_pairs VALUES (?,?,?,?,?)",
+                                  [(run_id, i, text, at, priority) for i, (text, at, priority)
+                                   in enumerate(pairs_of(program))])
+
+    def plan_library(self, run_id: int) -> dict:
+        """What a run stored of its plans: {"files": [(file, sha256, lines)], "pairs":
+        [(pair, at, priority)], "program": text or None, "sha256": ...}."""
+        row = self.conn.execute("SELECT program, program_sha256 FROM runs WHERE id = ?",
+                                (run_id,)).fetchone()
+        files = [(f, h, text.count("\n") + (not text.endswith("\n") and bool(text)))
+                 for f, h, text in self.conn.execute(
+                     "SELECT file, sha256, text FROM run_plans WHERE run_id = ? ORDER BY rowid",
+                     (run_id,))]
+        pairs = self.conn.execute("SELECT pair, at, priority FROM run_pairs WHERE run_id = ? "
+                                  "ORDER BY idx", (run_id,)).fetchall()
+        return {"program": row[0] if row else None, "sha256": row[1] if row else None,
+                "files": files, "pairs": [tuple(p) for p in pairs]}
+
+    def store_trial(self, trial: dict, rows: list) -> None:
+        """A recorded interaction as a trial: its metadata (the keys of ``trials()``) and
+        its (seq, time_s, value_rad) rows."""
+        with self.conn:
+            self.conn.execute("INSERT INTO trials VALUES (?,?,?,?,?,?,?)",
+                              (trial["id"], trial["scenario"], trial["interaction"],
+                               trial["model"], trial["joint"], trial["source"],
+                               trial.get("initial_cdv")))
+            self.conn.executemany("INSERT INTO trial_readings VALUES (?,?,?,?)",
+                                  [(trial["id"], seq, t, _real(v)) for seq, t, v in rows])
+
+    def run_readings(self, run_id: int, joint: str) -> list[tuple]:
+        """The (seq, time_s, value) readings a run stored of one joint."""
+        self.flush()
+        return self.conn.execute("SELECT seq, time_s, value FROM beliefs WHERE run_id = ? AND "
+                                 "joint = ? ORDER BY seq", (run_id, joint)).fetchall()
+
     def record(self, run_id: int, rec: dict, cycles: list) -> None:
         """Queue one reading and the agent cycles it caused; written as one transaction."""
         rows = self._rows(run_id, rec, cycles)
@@ -513,6 +572,11 @@ class Database:
             self._writer.join()
             self._writer = None
         self.conn.close()
+
+
+def _sha256(text: str) -> str:
+    import hashlib
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _real(v):

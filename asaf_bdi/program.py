@@ -34,6 +34,10 @@ class Program:
     def ok(self) -> bool:
         return not self.errors
 
+    def files(self) -> dict[str, str]:
+        """Every source file of the program (the root and what it includes) -> its text."""
+        return self.sources.files()
+
     def raise_on_errors(self) -> "Program":
         if not self.ok:
             raise PlanError(self.errors)
@@ -58,3 +62,27 @@ def load(path, registry: Registry) -> Program:
 def load_string(text: str, registry: Registry, file: str = "<string>",
                 base: Optional[Path] = None) -> Program:
     return _check(load_text(text, file, base), registry)
+
+
+def flattened(program: "Program") -> str:
+    """The whole program as one self-contained text: every included item in the place of
+    its include, in canonical form. Loading it gives the same items in the same order."""
+    from .lang import ast as A
+    from .lang.formatter import fmt
+    return fmt(A.Module(tuple(i for i in program.items if not isinstance(i, A.Include))))
+
+
+def pairs_of(program: "Program") -> list[tuple]:
+    """(text, file:line:col, priority) of each event-goal pair, in program order."""
+    from .lang import ast as A
+    from .lang.formatter import fmt_expr, fmt_literal, fmt_trigger
+    out = []
+    for it in program.items:
+        if isinstance(it, A.Pair):
+            text = f"on {fmt_trigger(it.trigger)}"
+            if it.condition is not None:
+                text += f" if {fmt_expr(it.condition)}"
+            text += f" => {fmt_literal(it.goal)}"
+            prio = it.priority.value if isinstance(it.priority, A.Num) else 0
+            out.append((text, str(it.pos) if it.pos else "", float(prio)))
+    return out

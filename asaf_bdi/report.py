@@ -16,6 +16,7 @@ import html
 import json
 import statistics
 from pathlib import Path
+from typing import Optional
 
 from .plot import figure, label
 
@@ -187,6 +188,20 @@ def _draw_run(ax, db, run: dict, beliefs, preds) -> None:
           f"Run {run['id']}: {run['source']}, {run['model'].replace('_', ' ')} model", legend=8)
 
 
+def plan_library_table(db, run: dict) -> Optional["Table"]:
+    """The plans the run ran with (Sec. 4.1.4, Table 4.1): each source file and its
+    SHA-256, then every event-goal pair; None for a run that stored none."""
+    library = db.plan_library(run["id"])
+    if not library["files"]:
+        return None
+    rows = [["file", f, f"{lines} lines", h[:16]] for f, h, lines in library["files"]]
+    rows += [["pair", text, at, f"priority {priority:g}"]
+             for text, at, priority in library["pairs"]]
+    note = (f"The whole program (SHA-256 {library['sha256'][:16]}) is stored with the run: "
+            f"`asaf-bdi replay SOURCE --plan-of {run['id']}` reruns it.")
+    return Table("Plan library and event-goal pairs", ("", "what", "where", "hash"), rows, note)
+
+
 def write_report(db, run: dict, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     data = _gather(db, run)  # read once for the tables and the plot
@@ -196,6 +211,9 @@ def write_report(db, run: dict, out: Path) -> list[Path]:
             f"{run['seed']}, initial CDV {run['initial_cdv']}, status {run['status']}"
             + (f", Stop Now at seq {run['stop_seq']}" if run["stop_seq"] else ""))
     png = plot(db, run, out / "joint_predictions.png", data)
+    library = plan_library_table(db, run)
+    if library is not None:
+        ts.append(library)
     md = out / "report.md"
     md.write_text(f"# {title}\n\n{meta}\n\n![joint data and predictions]({png.name})\n\n"
                   + "\n".join(t.markdown() for t in ts))

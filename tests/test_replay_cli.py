@@ -237,7 +237,7 @@ def test_a_version_4_database_keeps_its_readings_and_takes_several_joints(tmp_pa
     con.commit()
     con.close()
     db = Database(path)
-    assert db.version == SCHEMA_VERSION == 5
+    assert db.version == SCHEMA_VERSION >= 5
     assert db.rows("predictions", 1)[0]["joint"] == "RElbowRoll"
     assert db.rows("recommendations", 1)[0]["cdv"] == 5
     assert db.rows("actions", 1, joint="RElbowRoll")[0]["name"] == "mind.alert"

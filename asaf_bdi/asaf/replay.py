@@ -66,8 +66,16 @@ def shipped_trials() -> dict:
     return trials
 
 
+RUN_PREFIX, TRIAL_PREFIX = "run:", "trial:"
+
+
 def resolve(ref: str, joint: Optional[str], db=None) -> Source:
-    """A trial id or a CSV path."""
+    """A trial id (``trial:NAME`` too), ``run:N`` (the readings stored run N perceived),
+    or a CSV path."""
+    if ref.startswith(RUN_PREFIX):
+        return _stored_run(ref, joint, db)
+    if ref.startswith(TRIAL_PREFIX):
+        ref = ref[len(TRIAL_PREFIX):]
     path = Path(ref)
     if path.suffix.lower() == ".csv" or path.exists():
         try:
@@ -87,6 +95,39 @@ def resolve(ref: str, joint: Optional[str], db=None) -> Source:
     return Source(ref, replay_sensor.readings_from_rows(rows, joint or trial["joint"]), trial)
 
 
+def _stored_run(ref: str, joint: Optional[str], db) -> Source:
+    if db is None:
+        raise ReplayInputError(f"{ref}: a stored run needs the database (not --no-db)")
+    run = db.run(ref[len(RUN_PREFIX):])
+    if run is None:
+        raise ReplayInputError(f"no run {ref[len(RUN_PREFIX):]!r} in {db.path}")
+    joints = db.joints(run["id"])
+    joint = joint or run["joint"] or (joints[0] if joints else None)
+    if joint not in joints:
+        raise ReplayInputError(f"run {run['id']} stored no readings of {joint!r}"
+                               + (f"; it has {', '.join(joints)}" if joints else ""))
+    rows = db.run_readings(run["id"], joint)
+    model = run["model"] if run["model"] in MODELS else "spd"
+    trial = {"id": None, "joint": joint, "model": model, "initial_cdv": None,
+             "source": f"run {run['id']}"}
+    return Source(f"run:{run['id']}", replay_sensor.readings_from_rows(rows, joint), trial)
+
+
+def plan_of(run_ref: str, db, folder: Path) -> Path:
+    """The program stored run ``run_ref`` ran with, written to ``folder`` as one
+    self-contained .plan file (``replay --plan-of N``)."""
+    run = db.run(run_ref)
+    if run is None:
+        raise ReplayInputError(f"no run {run_ref!r} in {db.path}")
+    library = db.plan_library(run["id"])
+    if not library["program"]:
+        raise ReplayInputError(f"run {run['id']} stored no plan library (it ran before "
+                               "asaf-bdi kept them, or with no mind)")
+    path = Path(folder) / f"run-{run['id']}-{library['sha256'][:12]}.plan"
+    path.write_text(library["program"], encoding="utf-8")
+    return path
+
+
 def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            joint: Optional[str] = None, exteroceptive: bool = False, predictor: str = "asaf",
            seed: int = 0, cdv: Optional[int] = None, halt: bool = True, db=None,
@@ -102,7 +143,8 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     that a replay of any length runs in flat memory (the readings stream from the CSV)."""
     source = resolve(ref, joint, db)
     trial = source.trial
-    model = (model or (trial["model"] if trial else "spd")).replace("-", "_")
+    own = (trial["model"] or "").replace("-", "_") if trial else ""
+    model = (model or (own if own in MODELS else "spd")).replace("-", "_")
     if model not in MODELS:
         raise ReplayInputError(f"unknown model {model!r}; use spd or pain-matrix")
     booster_for(model, booster)  # refused before anything is stored
@@ -127,13 +169,15 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     result = ReplayResult(source=source, model=model, plan=display_name(plan_path),
                           profile=profile)
     if db is not None:
-        result.run_id = db.start_run(source=source.name, trial_id=trial["id"] if trial else None,
+        result.run_id = db.start_run(source=source.name,
+                                     trial_id=trial["id"] if trial else None,
                                      model=model, predictor=predictor,
                                      joint=next(iter(source.readings)).joint
                                      if len(source.readings) else None,
                                      plan=str(plan_path), profile=profile, seed=seed,
                                      initial_cdv=agent.value_of("cdv"),
                                      exteroceptive=exteroceptive)
+        db.store_program(result.run_id, program)
     if on_start is not None:
         on_start(result)
     try:

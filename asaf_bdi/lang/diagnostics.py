@@ -54,6 +54,10 @@ class SourceMap:
     def add(self, file: str, text: str) -> None:
         self._lines[file] = text.split("\n")  # only \n ends a line (not U+2028), as in the parser
 
+    def files(self) -> dict[str, str]:
+        """file -> its whole text, in the order the files were loaded."""
+        return {file: "\n".join(lines) for file, lines in self._lines.items()}
+
     def line(self, file: str, line: int) -> str:
         lines = self._lines.get(file)
         if not lines or line < 1 or line > len(lines):

@@ -228,6 +228,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
             run_id = db.start_run(source=f"sim:{ep.scenario}", model=ep.model,
                                   predictor=ep.predictor, joint=JOINT, plan=plan, seed=ep.seed,
                                   initial_cdv=None, exteroceptive=False, profile=profile_name)
+            db.store_program(run_id, ctx.program(Path(plan)))
     horizon = (profile.onset_s + profile.duration_s + human.release + ep.settle_s
                if profile else ep.rest_s)
     records: list = []  # the elbow's
@@ -322,6 +323,9 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
     if db is not None and run_id is not None:
         db.finish_run(run_id, "halted" if stop_s is not None else "completed",
                       next((r["seq"] for r in records + joint_records if r["stop_now"]), None))
+    recorded = None
+    if db is not None and not ep.mind:  # the offline pipeline: record now, replay later
+        recorded = _store_recording(db, ep, setup, angles)
     alerts = [a for r in records + joint_records for a in r["alerts"]]
     summary = {
         "scenario": ep.scenario, "seed": ep.seed, "model": ep.model, "mind": ep.mind,
@@ -351,11 +355,30 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
         "readings": seq,
         "joints": list(setup["joints"]),
         "run_id": run_id,
+        "recorded_trial": recorded,
     }
     return Outcome(summary, records, angles, path, failures, joint_records)
 
 
 STIFFENING = ("body.set_stiffness", "nao.set_stiffness")
+
+
+def _store_recording(db, ep: Episode, setup: dict, angles: list) -> str:
+    """A run without the mind stores the elbow's readings as a trial, ``run-N``, that
+    ``asaf-bdi replay run-N`` feeds into the mind (Sec. 5.2.1: record first, then replay)."""
+    run_id = db.start_run(source=f"sim:{ep.scenario}", model="none", predictor="none",
+                          joint=JOINT, plan="", seed=ep.seed, initial_cdv=None,
+                          exteroceptive=False, profile=None)
+    trial_id = f"run-{run_id}"
+    interaction = "rest" if ep.scenario == "rest" else "push"
+    db.store_trial({"id": trial_id, "scenario": "online", "interaction": interaction,
+                    "model": "none", "joint": JOINT,
+                    "source": f"asaf-bdi run --no-mind --scenario {ep.scenario} --seed "
+                              f"{ep.seed} (NAO {setup['nao_model']}, every "
+                              f"{setup['sampling_s']:g} s)"},
+                   [(seq, round(t, 6), reading) for seq, (t, _, reading) in enumerate(angles, 1)])
+    db.finish_run(run_id, "completed", None)
+    return trial_id
 
 
 def _smp(records: list) -> dict:
