@@ -12,6 +12,7 @@ Tables:
 
 from __future__ import annotations
 
+import bisect
 import html
 import json
 import statistics
@@ -155,7 +156,94 @@ def tables(db, run: dict, data=None) -> list[Table]:
     t4 = Table("Robot Mind recommendation (Goals and Intentions)",
                ["N", "Mind state", "CDV", "Region", "Goals", "Intentions (actions)", ""], rows,
                omitted)
-    return [t1, t2, t3, t4]
+    printed = thesis_figures()
+    return [t1, t2, t3, t4] + interval_tables(beliefs, preds, run.get("trial_id"), printed)
+
+
+def thesis_figures() -> dict:
+    """What the thesis printed of its trials (data/thesis_figures.yaml)."""
+    import yaml
+
+    from .resources import shipped
+    return yaml.safe_load(shipped("data", "thesis_figures.yaml").read_text()) or {}
+
+
+def interval_tables(beliefs, preds, trial_id, printed: dict) -> list:
+    """The thesis's timing measures (Tables 6.10-6.11): each reading's interval time, and
+    per reading the prediction errors of the cycles that predicted it with the standard
+    deviation of its predicted times. The thesis's own figures stand beside them for the
+    trials it printed them for."""
+    times = {b["seq"]: b["time_s"] for b in beliefs}
+    values = {b["seq"]: b["value"] for b in beliefs}
+    thesis_int = (printed.get("interval_s") or {}).get(trial_id)
+    rows, intervals = [], []
+    for seq in sorted(times):
+        if seq - 1 not in times:
+            continue
+        dt = times[seq] - times[seq - 1]
+        intervals.append(dt)
+        row = [seq, _f(dt, 2)]
+        if thesis_int is not None:
+            k = seq - 2
+            row.append(_f(thesis_int[k], 2) if 0 <= k < len(thesis_int) else "")
+        rows.append(row)
+    if not rows:
+        return []
+    avg = ["Average", _f(statistics.fmean(intervals), 2)]
+    if thesis_int is not None:
+        avg.append(_f(statistics.fmean(thesis_int), 2))
+    rows.append(avg)
+    head = ["N", "Interval time (s)"] + (["thesis, Table 6.10"] if thesis_int else [])
+    t_int = Table("Interval time", head, rows,
+                  "The time between a reading and the one before it (Table 6.10).")
+    # by reading: the predictions made for it at earlier cycles, and the reading itself. A
+    # prediction belongs to the reading sensed nearest its predicted time (within half an
+    # interval): one period ahead is one reading at the thesis's sampling, several at 10 ms.
+    made: dict = {}  # seq -> [(cycle, value, time)]
+    order = sorted(times, key=times.get)
+    stamps = [times[q] for q in order]
+    half = statistics.median(intervals) / 2
+    for k, ps in preds.items():
+        for p in ps:
+            i = bisect.bisect_left(stamps, p["time_s"])
+            near = min((j for j in (i - 1, i) if 0 <= j < len(stamps)),
+                       key=lambda j: abs(stamps[j] - p["time_s"]))
+            if abs(stamps[near] - p["time_s"]) <= half + 1e-9:
+                made.setdefault(order[near], []).append((k, p["value"], p["time_s"]))
+    cycles = sorted(preds)
+    thesis_sd = {int(k): v for k, v in ((printed.get("time_std_s") or {}).get(trial_id)
+                                        or {}).items()}
+    depth = max((len(v) + 1 for v in made.values()), default=1)
+    wide = len(cycles) > 12
+    rows = []
+    for seq in sorted(s for s in times if s in preds or s in made):
+        got = {k: (v, t) for k, v, t in made.get(seq, [])}
+        if seq in preds:  # a cycle of its own: the reading, with no error
+            got[seq] = (values[seq], times[seq])
+        errs = {k: 100 * abs(v - values[seq]) for k, (v, _) in got.items()
+                if values.get(seq) is not None}
+        ts = [t for _, t in got.values()]
+        if wide:  # too many cycles for a column each: the nearest first
+            ranked = sorted(errs, reverse=True)
+            row = [seq] + [f"{errs[k]:.2f}%" if k in errs else ""
+                           for k in (ranked + [None] * depth)[:depth]]
+        else:
+            row = [seq] + [f"{errs[k]:.2f}%" if k in errs else "" for k in cycles]
+        row.append(_f(statistics.stdev(errs.values()), 2) if len(errs) > 1 else "")
+        row.append(_f(statistics.stdev(ts), 2) if len(ts) > 1 else "")
+        if thesis_sd:
+            row.append(_f(thesis_sd.get(seq), 2) if seq in thesis_sd else "")
+        rows.append(row)
+    columns = ([("its own cycle" if j == 0 else f"earlier prediction {j}")
+                for j in range(depth)] if wide else [str(k) for k in cycles])
+    head = (["Data"] + columns + ["Std D(σ)", "Time Std D(σ)"]
+            + (["thesis, Table 6.11"] if thesis_sd else []))
+    t_pred = Table("Prediction error and predicted-time deviation by reading", head, rows,
+                   "Each row is a reading; each column a prediction cycle that predicted it "
+                   "(and its own cycle, the reading itself). Time Std D(σ): the sample "
+                   "standard deviation of the reading's time and the times predicted for it "
+                   "(Table 6.11).")
+    return [t_int, t_pred]
 
 
 def plot(db, run: dict, path: Path, data=None) -> Path:

@@ -77,3 +77,23 @@ def test_each_pain_matrix_trial_replays_with_the_booster_the_thesis_printed_for_
     own = replay(trial_id, halt=False, booster="0.0005",
                  exteroceptive=trial_id.startswith("empathy"))
     assert set(boosts(own)) == {0.0005}
+
+
+def test_the_report_lays_out_the_thesiss_timing_measures_beside_its_own_figures(tmp_path):
+    """Table 6.10's interval times and Table 6.11's deviation of predicted times, measured
+    from the replay of offline rest trial 1, next to what the thesis printed."""
+    from asaf_bdi.report import tables
+    db = Database(tmp_path / "t.sqlite")
+    result = replay("offline-rest-1", halt=False, db=db)
+    run = db.run(str(result.run_id))
+    by_title = {t.title: t for t in tables(db, run)}
+    intervals = by_title["Interval time"]
+    assert intervals.header == ["N", "Interval time (s)", "thesis, Table 6.10"]
+    assert all(row[1] == row[2] for row in intervals.rows)  # every interval, and the average
+    assert intervals.rows[-1] == ["Average", "0.56", "0.56"]
+    deviation = by_title["Prediction error and predicted-time deviation by reading"]
+    ours = {row[0]: (row[-2], row[-1]) for row in deviation.rows}
+    assert all(ours[n][0] == ours[n][1] for n in range(5, 12))  # 0.02 0.03 0.05 0.05 0.01 ...
+    assert [ours[n][1] for n in range(5, 12)] == ["0.02", "0.03", "0.05", "0.05", "0.01",
+                                                  "0.01", "0.02"]
+    db.close()
