@@ -67,9 +67,9 @@ def test_the_database_copy_of_the_trials_gives_the_same_records(tmp_path):
 def test_each_pain_matrix_trial_replays_with_the_booster_the_thesis_printed_for_it(
         trial_id, booster):
     result = replay(trial_id, halt=False, exteroceptive=trial_id.startswith("empathy"))
-    def boosts(res):
-        return [(r.get("pain_matrix") or {}).get("booster") for r in res.records
-                if r.get("pain_matrix")]
+    def boosts(res):  # of the readings the Pain Matrix assessed (not its idle ones)
+        return [r["pain_matrix"]["booster"] for r in res.records
+                if r.get("pain_matrix") and r["pain_matrix"]["painorg"] is not None]
     if trial_id == "empathy-pm-down":  # its projections are special: nothing is reasoned
         assert boosts(result) == []
         return

@@ -40,6 +40,9 @@ class AsafConfig:
     awareness: ConsciousnessDirection
     limits: dict = field(default_factory=dict)  # joint -> SensorLimits
     reach: Optional[ReachBounds] = None  # the reflex's bounds (plans/reflex.plan), if declared
+    # the Pain Matrix Booster's counter-feedback: a reading further than this from the
+    # mind's own first prediction of it is false information (0: off, as in the thesis)
+    booster_false_rad: float = 0.0
 
     def region(self, joint: str) -> FaultyRegion:
         try:
@@ -176,4 +179,5 @@ def from_program(program, model: Optional[str] = None, limits: Optional[dict] = 
                 _param(params, "signal_exteroceptive", float, 0)),
         regions=regions, pains=pains, awareness=awareness,
         limits=load_limits() if limits is None else limits,
-        reach=reach_bounds(params))
+        reach=reach_bounds(params),
+        booster_false_rad=_param(params, "booster_false_rad", float, 0))

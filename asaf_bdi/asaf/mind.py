@@ -29,6 +29,13 @@ from .special import SensorLimits, diagnose, why_special
 STOP_LEVEL = "stop_now"  # an alert at this level stops the interaction (Table 3.2: Stop Now)
 
 
+def _pm_idle(initiation: str) -> dict:
+    """A Pain Matrix record whose modules did not run (Table 3.3: Ignored)."""
+    return {"painorg": None, "sigdist": None, "booster": None, "consciousness_modifier": None,
+            "response": None, "initiation": initiation, "routes": [], "response_kind": None,
+            "booster_feedback": None}
+
+
 @dataclass
 class JointState:
     """What the mind keeps per monitored joint."""
@@ -41,6 +48,8 @@ class JointState:
     previously_warned: bool = False  # the last reading's predictions were in a danger zone
     last_seq: Optional[int] = None  # of the last reading, trusted or not
     last_time: Optional[float] = None
+    # (time, value) of the first predictions made, for the Booster's counter-feedback
+    expected: list = field(default_factory=list)
 
 
 class RobotMind:
@@ -73,6 +82,7 @@ class RobotMind:
         self._push_joint = ("joint", 3) in used
         self._push_predicted = ("predicted", 4) in used
         self._push_reach = ("reach", 4) in used
+        self._push_pm_response = ("pm_response", 3) in used
         if self._push_reach and config.reach is None:
             from .config import ConfigError
             raise ConfigError("the program uses reach/4 but declares none of the reflex's "
@@ -146,11 +156,14 @@ class RobotMind:
         st.last_seq, st.last_time = seq, time
         if self.exteroceptive:
             rec["exteroceptive"], rec["proprioceptive"] = True, False
+        source = "exteroceptive" if self.exteroceptive else "proprioceptive"
         if reason is not None:
             st.special_run += 1
             smp = diagnose(st.special_run, cfg.smp_persistent)
             rec.update(belief="special", special=reason, diagnosis=smp.diagnosis)
             rec["pain"] = [cfg.pains.evoke(smp.code, smp.level)]
+            if cfg.model == "pain_matrix":  # external data, but nothing for PO to trust
+                rec["pain_matrix"] = _pm_idle(source)
             return rec
         st.special_run = 0
         st.times.append(time)
@@ -164,6 +177,8 @@ class RobotMind:
                             "velocity": r.velocity}
         st.pattern = st.pattern.observe(float(value))
         if not st.pattern.started:
+            if cfg.model == "pain_matrix":  # Table 3.3: initiated internally, PM idle
+                rec["pain_matrix"] = _pm_idle("internal")
             return rec  # the mind only collects data before the prediction start
         forecast = self.predictors[joint].predict(st.times, st.values, st.pattern.direction,
                                                   cfg.horizon, self.lag)
@@ -180,17 +195,34 @@ class RobotMind:
         else:
             ext = cfg.extero if self.exteroceptive else (0.0, 0.0)
             res = pain_matrix.assess(float(value), preds, region, cfg.pains, cfg.booster,
-                                     st.previously_warned, ext)
+                                     st.previously_warned, ext, initiation=source,
+                                     expected=self._expected(st, time),
+                                     false_rad=cfg.booster_false_rad)
             st.previously_warned = res.warned
+            if preds:
+                st.expected.append((forecast.times[0], preds[0]))
+                del st.expected[:-(self.lag + 2)]
             rec.update(warning=res.warning, pain=list(res.pain))
             rec["pain_matrix"] = {"painorg": res.painorg, "sigdist": res.sigdist,
                                   "booster": res.boost,
-                                  "consciousness_modifier": res.cm, "response": res.response}
+                                  "consciousness_modifier": res.cm, "response": res.response,
+                                  "initiation": res.initiation, "routes": list(res.routes),
+                                  "response_kind": res.response_kind,
+                                  "booster_feedback": res.feedback}
             for p, d in zip(rec["predictions"], res.danger):
                 p["danger"] = d
             if res.warning == "future_pain":
                 rec["interval"] = next(j for j, d in enumerate(res.danger, 1) if d != "none")
         return rec
+
+    def _expected(self, st: JointState, time: float) -> Optional[float]:
+        """The first prediction an earlier reading made for this one's time (within half
+        a sampling period), if any."""
+        tol = (self.sampling_s or self.config.prediction_period_s) / 2 + 1e-9
+        for t, v in reversed(st.expected):
+            if abs(t - time) <= tol:
+                return v
+        return None
 
     def _gap(self, st: JointState, seq: int, time: float) -> int:
         """Readings missing before this one (a dropout): by seq, and by time when the
@@ -270,6 +302,10 @@ class RobotMind:
                                time=time)
         agent.push_percept("warning", (joint, Atom(rec["warning"]), rec.get("interval", 0)),
                            time=time)
+        pm = rec.get("pain_matrix")
+        if self._push_pm_response and pm and pm["response_kind"]:
+            agent.push_percept("pm_response", (joint, Atom(pm["response_kind"]),
+                                               Atom(pm["response"])), time=time)
         for pain in rec["pain"]:
             if pain["class"] == "PP":
                 agent.evoke_pain("pp", (joint, pain["code"], Atom(pain["level"]),

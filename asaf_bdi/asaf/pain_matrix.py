@@ -89,6 +89,25 @@ def response_modifier(level: str) -> str:
     return _RESPONSE[level]
 
 
+INITIATIONS = ("internal", "proprioceptive", "exteroceptive")  # Table 3.3's columns
+
+
+def counter_feedback(current: float, expected: Optional[float], false_rad: float) -> Optional[float]:
+    """The Booster's counter-feedback (Sec. 3.4.2: "if the information obtained contains
+    false information, the Consciousness Direction will activate the Booster and provide
+    counter feedback, reducing the values of the accumulated information"). False
+    information: a reading further than ``false_rad`` from what the mind's own last first
+    prediction expected of it, and larger in magnitude. The feedback takes back the
+    unexpected part, so that the Pain Originator sees what was expected. None when there is
+    nothing to counter (or ``false_rad`` is 0: off, as in the thesis's tables)."""
+    if false_rad <= 0 or expected is None:
+        return None
+    excess = abs(current) - abs(expected)
+    if abs(current - expected) > false_rad and excess > 0:
+        return -excess
+    return None
+
+
 @dataclass(frozen=True)
 class PainMatrixResult:
     painorg: float
@@ -100,6 +119,10 @@ class PainMatrixResult:
     warning: str  # none | future_pain | next_pain
     acts: bool
     response: Optional[str]  # RM's proposal: medium | high
+    initiation: str = "proprioceptive"  # Table 3.3: how the data came in
+    routes: tuple = ()  # where SD sent the signal: consciousness_modifier, response_modifier
+    response_kind: Optional[str] = None  # RM: self (own joint) | empathic (a projection)
+    feedback: Optional[str] = None  # the Booster's: boost | counter
 
     @property
     def warned(self) -> bool:
@@ -107,11 +130,22 @@ class PainMatrixResult:
 
 
 def assess(current: float, predictions, region: FaultyRegion, pains: PainDictionary,
-           boost, previously_warned: bool, extero: tuple = (0.0, 0.0)) -> PainMatrixResult:
-    """``boost`` is a :class:`Booster`, or a number for a constant one."""
+           boost, previously_warned: bool, extero: tuple = (0.0, 0.0),
+           initiation: str = "proprioceptive", expected: Optional[float] = None,
+           false_rad: float = 0.0) -> PainMatrixResult:
+    """``boost`` is a :class:`Booster`, or a number for a constant one. ``initiation`` is
+    proprioceptive for the robot's own joint, exteroceptive for a projection (empathy).
+    ``expected``: the first prediction the last reading made of this one, for the
+    Booster's counter-feedback (``false_rad`` > 0)."""
+    if initiation not in INITIATIONS[1:]:
+        raise ValueError(f"the Pain Matrix assesses external data, not {initiation!r}")
     if not isinstance(boost, Booster):
         boost = Booster("constant", float(boost))
     b = boost("current", current, predictions)
+    feedback = "boost" if b else None
+    counter = counter_feedback(current, expected, false_rad)
+    if counter is not None:
+        b, feedback = counter, "counter"
     painorg = pain_originator(current, b, extero[0])
     sigdist = signal_distributor(painorg, b, extero[1])
     cm = consciousness_modifier(painorg, sigdist, region, current)
@@ -125,6 +159,13 @@ def assess(current: float, predictions, region: FaultyRegion, pains: PainDiction
     if any(d != "none" for d in danger):
         pain.append(pains.evoke(PREDICTED_PAIN, "slight"))
     acts = cm is not None and previously_warned
+    # SD: an internal reaction (the Consciousness Modifier changes where attention is) as
+    # soon as CM is active; an external one (the Response Modifier acts) once the data is
+    # confirmed by the previous reading's warning (docs/rules.md §8)
+    routes = (("consciousness_modifier",) if cm is not None else ()) + (
+        ("response_modifier",) if acts else ())
+    kind = ("empathic" if initiation == "exteroceptive" else "self") if acts else None
     warning = "next_pain" if acts else ("future_pain" if any(d != "none" for d in danger)
                                         else "none")
-    return PainMatrixResult(painorg, sigdist, b, cm, danger, tuple(pain), warning, acts, response)
+    return PainMatrixResult(painorg, sigdist, b, cm, danger, tuple(pain), warning, acts,
+                            response, initiation, routes, kind, feedback)

@@ -23,7 +23,8 @@ ASAF_PARAMS = {
     "booster": (NUMBER, "predicted_advance"),
     "reflex_acceleration": POSITIVE, "reflex_speed": POSITIVE,
     "actuation_latency_s": NONNEGATIVE, "reflex_velocity_window_s": NONNEGATIVE,
-    "reflex_margin": NUMBER, "speech_s_per_char": NONNEGATIVE, "impossible_margin": NONNEGATIVE,
+    "reflex_margin": NUMBER, "speech_s_per_char": NONNEGATIVE,
+    "booster_false_rad": NONNEGATIVE, "impossible_margin": NONNEGATIVE,
     "stuck_margin": NONNEGATIVE,
 }
 

@@ -26,6 +26,10 @@ def register(registry: Registry) -> Registry:
                              "a predicted joint reading (prediction state)", PLUGIN, key=2)
     registry.declare_percept("warning", ("joint", "kind", "interval"),
                              "the pain model's warning for the joint's last reading", PLUGIN, key=1)
+    registry.declare_percept("pm_response", ("joint", "kind", "level"),
+                             "the Pain Matrix Response Modifier's choice for the joint's last "
+                             "reading: kind self or empathic, level medium or high", PLUGIN,
+                             key=1)
     registry.declare_percept("reach", ("joint", "angle", "within_s", "region"),
                              "the joint's worst-case reach before the mind can next act, and "
                              "its pain region (1 outside, 2 past low, 3 past medium)", PLUGIN,
