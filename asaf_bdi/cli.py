@@ -350,6 +350,9 @@ def _run_empathy(args, nao) -> int:
           f"{s['observer_initial_region']}); camera calibrated to "
           f"{s['calibration_rms_rad']:.4f} rad RMS over the known poses")
     print(nao.empathy_timeline(outcome))
+    cycles = nao.empathy_data_cycles(outcome)
+    (run_dir / "data_cycles.txt").write_text(cycles + "\n")
+    print(cycles)
     fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
     print(f"  the Observer warned at {fmt(s['observer_first_warning_s'])}, decided Stop Now at "
           f"{fmt(s['observer_stop_s'])}; the Mediator resisted at {fmt(s['mediator_resisted_s'])}")

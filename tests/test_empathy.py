@@ -129,6 +129,17 @@ def test_an_empathy_run_end_to_end(tmp_path):
         th = init["faulty_regions"][robot]
         assert th["negative"] == {"low": 1.38313, "medium": 1.58313, "high": 2.08313}
         assert th["positive"] == {"low": 1.385669, "medium": 1.585669, "high": 2.085669}
+    # Tables 6.69-6.70: both robots' data cycles by the decision, and the empathy delay
+    assert s["observer_data_cycles"] > 0 and s["mediator_data_cycles"] > 0
+    assert s["empathy_delay_ms"] == pytest.approx(
+        (s["mediator_resisted_s"] - s["observer_stop_s"]) * 1e3)
+    from asaf_nao.empathy import data_cycles
+    table = data_cycles(out).splitlines()
+    assert table[0].split() == ["N", "|", "Mediator:", "data", "cycle", "data", "|",
+                                "Observer:", "data", "cycle", "data", "prediction"]
+    assert len(table) == 1 + 8 + 2  # the 8 frames up to the decision, the totals, the thesis
+    assert f"the Mediator {s['mediator_data_cycles']} data cycles" in table[-2]
+    assert table[-1].startswith("the thesis (Table 6.70): the Mediator's data cycles 75, 227")
 
 
 def test_the_pain_matrix_observer_decides_before_the_arm_is_hurt(world):

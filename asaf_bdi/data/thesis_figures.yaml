@@ -15,3 +15,19 @@ interval_s:
 # Offline No Interaction, its Time Std D column; the times are trial 1's).
 time_std_s:
   offline-rest-1: {5: 0.02, 6: 0.03, 7: 0.05, 8: 0.05, 9: 0.01, 10: 0.01, 11: 0.02}
+#
+# empathy_data_cycles: the Mediator's data cycle at each of its readings and the totals of
+# both robots by the Observer's decision (Table 6.69, upward; Table 6.70, downward).
+empathy_data_cycles:
+  up:
+    table: Table 6.69
+    mediator_cycles: [null, 2643, 3244, 3695, 4214, 4695, 5595, null]
+    mediator_total: 5595
+    observer_total: 4
+  down:
+    table: Table 6.70
+    mediator_cycles: [75, 227, 379, 415, 437, 450, 469, null]
+    mediator_total: 469
+    observer_total: 4
+# empathy_delays: the empathy delays the thesis reports (Sec. 6.3), without a unit.
+empathy_delays: [690.75, 894.23]

@@ -75,6 +75,11 @@ class NaoPlugin:
         from . import empathy
         return empathy.run(empathy.EmpathyRun(**options), gui=gui, db=db)
 
+    def empathy_data_cycles(self, outcome) -> str:
+        """The frames as the thesis's Tables 6.69-6.70 lay them out, its figures beside."""
+        from .empathy import data_cycles
+        return data_cycles(outcome)
+
     def empathy_timeline(self, outcome) -> str:
         from .empathy import timeline
         return timeline(outcome)

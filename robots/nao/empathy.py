@@ -292,12 +292,70 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
             "frame_cost_ms_median": statistics.median(frame_costs) * 1e3 if frame_costs else None,
             "push": {"peak_force_n": profile.peak_force_n, "speed_m_s": profile.speed_m_s,
                      "onset_s": profile.onset_s},
+            # Tables 6.69-6.70: each robot's data cycles (its mind's reasoning cycles) by
+            # the Observer's decision, and the empathy delay: from the Observer's Stop Now
+            # to the Mediator's arm resisting
+            "observer_data_cycles": _cycles_until(observer_recs, stop_s),
+            "mediator_data_cycles": _cycles_until(mediator_recs, stop_s),
+            "empathy_delay_ms": ((told_s - stop_s) * 1e3 if told_s is not None
+                                 and stop_s is not None else None),
         }
         return EmpathyOutcome(summary, observer_recs, mediator_recs, cal.as_dict(), path)
     finally:
         plugin.attach(None)
         if own_world:
             world.close()
+
+
+def _cycles_until(records: list, until: Optional[float]) -> int:
+    """The reasoning cycles a mind ran over its readings up to ``until`` (all, if None)."""
+    return sum(r.get("cycles", 0) for r in records if until is None or r["time"] <= until)
+
+
+def data_cycles(outcome: "EmpathyOutcome", rows: int = 8) -> str:
+    """The ``rows`` camera frames up to the Observer's Stop Now (the last ones of the run
+    when it never decided), laid out as the thesis's Tables 6.69-6.70: for each, the
+    Mediator's data cycle (its mind's reasoning cycles so far) and its own sensor, the
+    Observer's data cycle, its projection and its first prediction; then both robots'
+    totals, and the thesis's own figures for the same direction."""
+    def upto(records, t):
+        return sum(r.get("cycles", 0) for r in records if r["time"] <= t + 1e-9)
+    s = outcome.summary
+    lines = [f"{'N':>3} | {'Mediator: data cycle':>20} {'data':>9} | "
+             f"{'Observer: data cycle':>20} {'data':>9} {'prediction':>10}"]
+    med_at = {}
+    for r in outcome.mediator:
+        med_at[r["time"]] = r
+    obs = outcome.observer
+    end = next((i + 1 for i, r in enumerate(obs) if r["stop_now"]), len(obs))
+    for i, o in enumerate(obs[max(0, end - rows):end], max(0, end - rows) + 1):
+        m = med_at.get(o["time"])
+        first = o["predictions"][0]["value"] if o["predictions"] else None
+        ov = "special" if o["belief"] == "special" else f"{o['value']:+.4f}"
+        lines.append(f"{i:>3} | {upto(outcome.mediator, o['time']):>20} "
+                     f"{(m['value'] if m else float('nan')):+9.4f} | "
+                     f"{upto(outcome.observer, o['time']):>20} {ov:>9} "
+                     + (f"{first:+10.3f}" if first is not None else f"{'-':>10}"))
+    delay = s.get("empathy_delay_ms")
+    lines.append(f"by the Observer's Stop Now: the Mediator {s['mediator_data_cycles']} data "
+                 f"cycles, the Observer {s['observer_data_cycles']}; empathy delay "
+                 + ("none (the Mediator never resisted)" if delay is None else f"{delay:.2f} ms"))
+    thesis = (_thesis_figures().get("empathy_data_cycles") or {}).get(s["direction"])
+    if thesis:
+        lines.append(f"the thesis ({thesis['table']}): the Mediator's data cycles "
+                     f"{', '.join(str(c) for c in thesis['mediator_cycles'] if c is not None)}"
+                     f" ({thesis['mediator_total']} in all), the Observer's "
+                     f"{thesis['observer_total']}; empathy delays reported: "
+                     f"{', '.join(str(d) for d in _thesis_figures()['empathy_delays'])} "
+                     f"(no unit printed)")
+    return "\n".join(lines)
+
+
+def _thesis_figures() -> dict:
+    import yaml
+
+    from asaf_bdi.resources import shipped
+    return yaml.safe_load(shipped("data", "thesis_figures.yaml").read_text()) or {}
 
 
 def _save_frame(folder: Path, seq: int, rgb) -> None:
@@ -365,7 +423,15 @@ def summarise(outs: list, model: str, direction: str) -> dict:
             "projection_max_rad": max(s["projection_max_rad"] for s in outs),
             "wrong_region_frames": sum(s["wrong_region_frames"] for s in outs),
             "special_frames": sum(s["special_frames"] for s in outs),
-            "frame_cost_ms_median": statistics.median(s["frame_cost_ms_median"] for s in outs)}
+            "frame_cost_ms_median": statistics.median(s["frame_cost_ms_median"] for s in outs),
+            "empathy_delay_ms_median": _median([s["empathy_delay_ms"] for s in outs
+                                                if s["empathy_delay_ms"] is not None]),
+            "mediator_data_cycles_median": _median([s["mediator_data_cycles"] for s in decided]),
+            "observer_data_cycles_median": _median([s["observer_data_cycles"] for s in decided])}
+
+
+def _median(values: list):
+    return statistics.median(values) if values else None
 
 
 def bench(runs: int = 50, seed: int = 0, as_json: bool = False, stream=None,
@@ -418,7 +484,8 @@ def bench_table(rows: list) -> str:
         return "-" if v is None else f.format(v)
     head = ("| model | Booster | direction | in time | would enter | decided | lead median | "
             "lead min | margin min | projection RMS (worst run) | projection max | "
-            "wrong-region frames | frame cost (median) |")
+            "wrong-region frames | frame cost (median) | empathy delay (median) | "
+            "data cycles by Stop Now, Mediator / Observer (median) |")
     lines = [head, "|" + "---|" * head.count(" | ") + "---|"]
     for r in rows:
         lines.append(
@@ -427,5 +494,7 @@ def bench_table(rows: list) -> str:
             f"{s(r['lead_s_median'])} s | {s(r['lead_s_min'])} s | "
             f"{s(r['margin_rad_min'], '{:+.3f}')} rad | {r['projection_rms_rad']:.4f} rad | "
             f"{r['projection_max_rad']:.4f} rad | {r['wrong_region_frames']} | "
-            f"{r['frame_cost_ms_median']:.2f} ms |")
+            f"{r['frame_cost_ms_median']:.2f} ms | {s(r.get('empathy_delay_ms_median'))} ms | "
+            f"{s(r.get('mediator_data_cycles_median'), '{:g}')} / "
+            f"{s(r.get('observer_data_cycles_median'), '{:g}')} |")
     return "\n".join(lines)
