@@ -96,6 +96,21 @@ def _gather(db, run: dict):
     return beliefs, preds, pain, recs, goals, actions, omitted
 
 
+def _ahead(beliefs, preds):
+    """A function (cycle k, prediction) -> the seq of the reading it predicts: k plus its
+    time ahead in sampling intervals (one prediction period is one reading at the thesis's
+    0.52 s, several at 10 ms)."""
+    times = {b["seq"]: b["time_s"] for b in beliefs}
+    gaps = [times[q] - times[q - 1] for q in times if q - 1 in times]
+    dt = statistics.median(gaps) if gaps else None
+
+    def seq_of(k, p):
+        if dt is None or dt <= 0 or k not in times:
+            return k + p["step"]
+        return k + max(1, round((p["time_s"] - times[k]) / dt))
+    return seq_of
+
+
 def tables(db, run: dict, data=None) -> list[Table]:
     """``data``: what _gather read, when the caller has it already."""
     beliefs, preds, pain, recs, goals, actions, omitted = data or _gather(db, run)
@@ -103,14 +118,14 @@ def tables(db, run: dict, data=None) -> list[Table]:
     preds = {k: v for k, v in preds.items() if k in shown}
     data = {b["seq"]: b["value"] for b in beliefs}
     cycles = sorted(preds)
-    last = max(list(data) + [k + len(preds[k]) for k in cycles] or [0])
+    seq_of = _ahead(beliefs, preds)
+    aimed = {(k, seq_of(k, p)): p for k in cycles for p in preds[k]}
+    targets = {q for _, q in aimed}
     rows = []
-    for seq in range(1, last + 1):
-        if seq not in shown and not any(k + p["step"] == seq for k in cycles for p in preds[k]):
-            continue
+    for seq in sorted(shown | targets):
         row = [seq, _f(data.get(seq))]
         for k in cycles:
-            p = next((p for p in preds[k] if k + p["step"] == seq), None)
+            p = aimed.get((k, seq))
             row.append(_f(p["value"]) if p else "")
         rows.append(row)
     t1 = Table("Joint and prediction data", ["N", "Data"] + [str(k) for k in cycles], rows,
@@ -118,8 +133,8 @@ def tables(db, run: dict, data=None) -> list[Table]:
 
     err_rows = []
     for k in cycles:
-        errs = [100 * abs(p["value"] - data[k + p["step"]]) for p in preds[k]
-                if data.get(k + p["step"]) is not None]
+        errs = [100 * abs(p["value"] - data[seq_of(k, p)]) for p in preds[k]
+                if data.get(seq_of(k, p)) is not None]
         sd = statistics.stdev(errs) if len(errs) > 1 else None
         err_rows.append([k] + [f"{e:.2f}%" for e in errs] + [""] * (len(preds[k]) - len(errs))
                         + [_f(sd, 2)])
@@ -247,9 +262,24 @@ def interval_tables(beliefs, preds, trial_id, printed: dict) -> list:
 
 
 def plot(db, run: dict, path: Path, data=None) -> Path:
-    beliefs, preds, *_ = data or _gather(db, run)
-    with figure(path) as (_, ax):
+    """The joint data and predictions above the mind's attention (its CDV and region after
+    each shown reading, the constrained ones marked)."""
+    beliefs, preds, _pain, recs, *_ = data or _gather(db, run)
+    with figure(path, nrows=2, figsize=(8, 6.5), sharex=True,
+                gridspec_kw={"height_ratios": [2.2, 1]}) as (_, (ax, att)):
         _draw_run(ax, db, run, beliefs, preds)
+        ax.set_xlabel("")
+        shown = [(seq, r) for seq, r in sorted(recs.items()) if r.get("cdv") is not None]
+        if shown:
+            att.step([q for q, _ in shown], [r["cdv"] for _, r in shown], where="post",
+                     color="tab:blue", label="CDV")
+            tight = [(q, r["cdv"]) for q, r in shown if r["mind_state"] == "constrained"]
+            if tight:
+                att.plot(*zip(*tight), "v", color="tab:red", ms=4, ls="none",
+                         label="constrained")
+        att.set_ylim(0, 150)
+        att.set_yticks([12 + 24 * k for k in range(6)], [f"{k + 1}" for k in range(6)])
+        label(att, "sequence (reading)", "awareness region", "attention", legend=7)
     return path
 
 
@@ -258,8 +288,9 @@ def _draw_run(ax, db, run: dict, beliefs, preds) -> None:
     vals = [b["value"] for b in beliefs if b["value"] is not None]
     ax.plot(seqs, vals, "o-", color="black", label="joint data", zorder=3)
     value = {b["seq"]: b["value"] for b in beliefs}
+    seq_of = _ahead(beliefs, preds)
     for i, k in enumerate(sorted(preds)):
-        xs = [k] + [k + p["step"] for p in preds[k]]
+        xs = [k] + [seq_of(k, p) for p in preds[k]]
         d_k = value.get(k)
         ys = [d_k] + [p["value"] for p in preds[k]]
         ax.plot(xs, ys, "--", marker=".", alpha=0.7, label="predictions" if i == 0 else None)
