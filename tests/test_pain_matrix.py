@@ -156,3 +156,30 @@ def test_the_counter_feedback_is_a_param_of_the_plan(tmp_path):
     assert on[7]["pain_matrix"]["booster_feedback"] == "counter"
     assert on[7]["pain_matrix"]["consciousness_modifier"] is None
     assert on[8]["pain_matrix"]["booster_feedback"] != "counter"  # 1.70 again: expected now
+
+
+@pytest.mark.parametrize("confirm, acts_at", [(0, 13), (1, 13), (4, 13), (5, None)])
+def test_how_many_warned_readings_the_matrix_waits_for_is_a_param(tmp_path, confirm, acts_at):
+    """param pm_confirm: the readings in a row whose predictions must have warned before
+    the Signal Distributor routes to the Response Modifier (1, the thesis's). In the elbow
+    trial CM is first active at 13, after warnings at 9-12: up to 4 it acts there, at 5
+    never (the trial ends)."""
+    plan = tmp_path / "confirm.plan"
+    plan.write_text(f'include "asaf:pain_matrix.plan";\nparam pm_confirm = {confirm};\n')
+    recs = replay("pm-push-up", plan=plan, halt=False).records
+    first = next((r["seq"] for r in recs if "response_modifier" in r["pain_matrix"]["routes"]),
+                 None)
+    assert first == acts_at
+
+
+def test_without_confirmation_the_matrix_acts_on_its_first_detection(tmp_path):
+    plan = tmp_path / "at-once.plan"
+    plan.write_text('include "asaf:pain_matrix.plan";\nparam pm_confirm = 0;\n')
+    def acting(**kw):
+        recs = replay("empathy-pm-up", halt=False, exteroceptive=True, **kw).records
+        return next(r["seq"] for r in recs if "response_modifier" in r["pain_matrix"]["routes"])
+    assert acting() == 5 and acting(plan=plan) == 4
+    bad = tmp_path / "bad.plan"
+    bad.write_text('include "asaf:pain_matrix.plan";\nparam pm_confirm = -1;\n')
+    from asaf_bdi.cli import main
+    assert main(["check", str(bad)]) == 1

@@ -43,6 +43,9 @@ class AsafConfig:
     # the Pain Matrix Booster's counter-feedback: a reading further than this from the
     # mind's own first prediction of it is false information (0: off, as in the thesis)
     booster_false_rad: float = 0.0
+    # readings in a row whose predictions must have warned before the Pain Matrix acts on
+    # current data (1: the thesis's, the previous reading; 0: act on the first detection)
+    pm_confirm: int = 1
 
     def region(self, joint: str) -> FaultyRegion:
         try:
@@ -180,4 +183,5 @@ def from_program(program, model: Optional[str] = None, limits: Optional[dict] = 
         regions=regions, pains=pains, awareness=awareness,
         limits=load_limits() if limits is None else limits,
         reach=reach_bounds(params),
-        booster_false_rad=_param(params, "booster_false_rad", float, 0))
+        booster_false_rad=_param(params, "booster_false_rad", float, 0),
+        pm_confirm=_param(params, "pm_confirm", int, 1))

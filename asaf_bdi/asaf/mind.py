@@ -46,6 +46,7 @@ class JointState:
     special_run: int = 0
     identical_run: int = 0
     previously_warned: bool = False  # the last reading's predictions were in a danger zone
+    warned_run: int = 0  # readings in a row, up to the last, whose predictions warned
     last_seq: Optional[int] = None  # of the last reading, trusted or not
     last_time: Optional[float] = None
     # (time, value) of the first predictions made, for the Booster's counter-feedback
@@ -195,10 +196,12 @@ class RobotMind:
         else:
             ext = cfg.extero if self.exteroceptive else (0.0, 0.0)
             res = pain_matrix.assess(float(value), preds, region, cfg.pains, cfg.booster,
-                                     st.previously_warned, ext, initiation=source,
+                                     st.warned_run >= cfg.pm_confirm, ext,
+                                     initiation=source,
                                      expected=self._expected(st, time),
                                      false_rad=cfg.booster_false_rad)
             st.previously_warned = res.warned
+            st.warned_run = st.warned_run + 1 if res.warned else 0
             if preds:
                 st.expected.append((forecast.times[0], preds[0]))
                 del st.expected[:-(self.lag + 2)]

@@ -14,6 +14,7 @@ REGION_SIDES = ("positive", "negative", "both")
 # The parameters the ASAF reads (asaf_bdi/asaf/config.py), and what each must be.
 WHOLE, POSITIVE, NUMBER = "a whole number >= 1", "a number > 0", "a number"
 NONNEGATIVE = "a number >= 0"
+COUNT = "a whole number >= 0"
 ASAF_PARAMS = {
     "model": ("spd", "pain_matrix"),
     "pattern_constant": WHOLE, "prediction_horizon": WHOLE, "smp_persistent": WHOLE,
@@ -24,7 +25,7 @@ ASAF_PARAMS = {
     "reflex_acceleration": POSITIVE, "reflex_speed": POSITIVE,
     "actuation_latency_s": NONNEGATIVE, "reflex_velocity_window_s": NONNEGATIVE,
     "reflex_margin": NUMBER, "speech_s_per_char": NONNEGATIVE,
-    "booster_false_rad": NONNEGATIVE, "impossible_margin": NONNEGATIVE,
+    "booster_false_rad": NONNEGATIVE, "pm_confirm": COUNT, "impossible_margin": NONNEGATIVE,
     "stuck_margin": NONNEGATIVE,
 }
 
@@ -41,6 +42,8 @@ def _param_problem(it) -> str:
     if value is None:
         return want
     if want == WHOLE and (not isinstance(value, int) or value < 1):
+        return want
+    if want == COUNT and (not isinstance(value, int) or isinstance(value, bool) or value < 0):
         return want
     if want == POSITIVE and value <= 0:
         return want
