@@ -212,9 +212,112 @@ def cmd_actions(args) -> int:
 
 
 def cmd_run(args) -> int:
+    if args.robot_url:
+        return _run_naoqi(args)
     if args.scenario != "empathy" and (args.sensor == "replay" or args.data):
         return _run_replay_sensor(args)
     return _run_scenario(args)
+
+
+# options of `asaf-bdi run` that a robot over NAOqi cannot take: the robot is the world
+NOT_FOR_NAOQI = (("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"),
+                 ("fault", "--fault"), ("fault_at", "--fault-at"), ("noise", "--noise"),
+                 ("gui", "--gui"), ("settle", "--settle"), ("cdv", "--cdv"))
+
+
+def _run_naoqi(args) -> int:
+    """The mind on a NAO over NAOqi (robots/nao/naoqi.py): a real one, or `sim serve`."""
+    from .asaf.config import ConfigError
+    given = [flag for attr, flag in NOT_FOR_NAOQI if getattr(args, attr, None)]
+    if args.scenario not in ("hand-push",):
+        given.append("--scenario (the person at the robot decides what happens)")
+    if given:
+        raise UserError(f"{', '.join(given)} cannot be used with --robot-url")
+    try:
+        from asaf_nao import naoqi
+    except ImportError as err:
+        raise UserError(f"the NAO plugin is not installed: {err}") from None
+    db = _database(args)
+    model = (args.model or "spd").replace("-", "_")
+    joints = tuple(j.strip() for j in (args.joints or "RElbowRoll").split(",") if j.strip())
+    show = None
+    if args.json:
+        show = lambda rec: sys.stdout.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
+    failures = FailureReport()
+
+    def on_record(rec):
+        failures.add_record(rec)
+        if show is not None:
+            show(rec)
+    say = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    if not args.json:
+        mind = ("no mind" if args.no_mind else
+                f"profile {args.profile or 'protective'}, model {model}")
+        print(f"asaf-bdi run: the NAO at {args.robot_url} over NAOqi, {mind}, sampling "
+              f"{args.period or 0.01:g} s" + (f", for {args.duration:g} s" if args.duration
+                                               else ""))
+    try:
+        out = naoqi.run(args.robot_url, mind_on=not args.no_mind, model=model,
+                        profile=args.profile or "protective", plan=args.plan_file or args.plan,
+                        predictor=args.predictor or "asaf", period_s=args.period,
+                        seed=args.seed, duration_s=args.duration, joints=joints,
+                        nao_model=args.nao_model, db=db, on_record=on_record, say=say)
+    except naoqi.NaoqiError as err:
+        raise UserError(str(err)) from None
+    except (ValueError, ConfigError) as err:
+        raise UserError(str(err)) from None
+    except PlanError as err:
+        print(render_all(err.diagnostics), file=sys.stderr)
+        raise UserError(f"{args.plan_file or args.plan}: not run") from None
+    s = out.summary
+    if args.no_mind and db is not None and out.raw:
+        s["recorded_trial"] = naoqi.store_recording(db, args.robot_url, out.raw, joints)
+    if args.json:
+        sys.stdout.write(json.dumps({k: v for k, v in s.items() if k != "robot"}) + "\n")
+        return failures.exit_status(args.strict)
+    fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
+    print(f"  {s['readings']} samples, median interval {s['interval_ms_median'] or 0:.2f} ms, "
+          f"{s['late_samples']} late, {s['skipped_samples']} skipped, largest period error "
+          f"{s['largest_period_error_ms']:.2f} ms; {s['outage_readings']} during link outages")
+    if not args.no_mind:
+        print(f"  the mind warned at {fmt(s['first_warning_s'])}, decided Stop Now at "
+              f"{fmt(s['stop_s'])}, the arm stiffened at {fmt(s['stiffened_s'])}; "
+              f"{s['alerts']} alert(s), {s['special_readings']} special reading(s)")
+    if s.get("entered_faulty_region") is not None:
+        where = (f"ENTERED the faulty region at {s['faulty_region_entry_s']:.2f} s"
+                 if s["entered_faulty_region"] else "stayed out of the faulty region")
+        print(f"  the virtual NAO: peak elbow angle {s['peak_elbow_rad']:.4f} rad (region "
+              f"from {s['faulty_region_low_rad']:g} rad): {where}")
+    if s.get("run_id"):
+        print(f"  run {s['run_id']} stored in {db.path}")
+    if s.get("recorded_trial"):
+        print(f"  the samples are stored as trial {s['recorded_trial']}: asaf-bdi replay "
+              f"{s['recorded_trial']} feeds them to the mind")
+    return failures.exit_status(args.strict)
+
+
+def cmd_sim(args) -> int:
+    """asaf-bdi sim serve: a virtual NAO that speaks NAOqi."""
+    try:
+        from asaf_nao import naoqi_server
+        import qi  # noqa: F401
+    except ImportError as err:
+        raise UserError(f"sim serve needs libqi's Python bindings: pip install "
+                        f"'asaf-bdi[naoqi]' ({err})") from None
+
+    def ready(url):
+        print(f"virtual NAO: serving NAOqi at {url} (scenario {args.scenario}, seed "
+              f"{args.seed}, {args.rate:g}x real time); Ctrl-C stops it", flush=True)
+    try:
+        status = naoqi_server.serve(port=args.port, host=args.host, scenario=args.scenario,
+                                    seed=args.seed, rate=args.rate, start_now=args.start_now,
+                                    on_ready=ready)
+    except KeyboardInterrupt:
+        return 0
+    except (ValueError, RuntimeError) as err:
+        raise UserError(str(err)) from None
+    print(json.dumps(status))
+    return 0
 
 
 def _run_replay_sensor(args) -> int:
@@ -723,6 +826,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="when the fault starts, simulated seconds (default 1.5)")
     r.add_argument("--strict", action="store_true",
                    help=f"exit {STRICT_EXIT} when an intention failed unhandled")
+    r.add_argument("--robot-url", metavar="tcp://HOST:9559",
+                   help="run the mind on a NAO over NAOqi: a real robot, or `asaf-bdi sim "
+                        "serve` (docs/naoqi.md)")
+    r.add_argument("--duration", type=POSITIVE, metavar="S",
+                   help="with --robot-url: stop after S seconds (default: when the virtual "
+                        "NAO's scenario ends, or Ctrl-C)")
     r.add_argument("--joints", metavar="NAME,NAME",
                    help="the joints the mind monitors, each with its own encoder (default "
                         "RElbowRoll; e.g. RElbowRoll,RShoulderPitch)")
@@ -826,6 +935,24 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", metavar="DIR", help="where to write (default reports/run-N)")
     _db_options(rep)
     rep.set_defaults(func=cmd_report)
+
+    sm = sub.add_parser("sim", help="sim serve: a virtual NAO that speaks NAOqi",
+                        description="asaf-bdi sim serve: the simulated NAO arm, its encoders "
+                        "and the person pushing its hand, served as NAOqi services (ALMotion, "
+                        "ALMemory, ALTextToSpeech) over TCP with libqi, in real time. Any "
+                        "NAOqi client can connect; `asaf-bdi run --robot-url URL` runs the "
+                        "mind on it (docs/naoqi.md).")
+    sm.add_argument("what", choices=["serve"])
+    sm.add_argument("--port", type=int, default=9559, help="TCP port (0: any free one)")
+    sm.add_argument("--host", default="127.0.0.1", help="address to listen on")
+    sm.add_argument("--scenario", choices=["hand-push", "benign-push", "rest"],
+                    default="hand-push")
+    sm.add_argument("--seed", type=SEED, default=0)
+    sm.add_argument("--rate", type=POSITIVE, default=1.0,
+                    help="simulated seconds per real second (default 1)")
+    sm.add_argument("--start-now", action="store_true",
+                    help="start the scenario at once, not at the first client call")
+    sm.set_defaults(func=cmd_sim)
 
     a = sub.add_parser("actions", help="list the actions and percepts plugins register")
     a.add_argument("--robot", action="append", metavar="NAME")

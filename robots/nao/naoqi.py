@@ -1,0 +1,422 @@
+"""The mind on a NAO over NAOqi: a real robot, or the virtual NAO of ``asaf-bdi sim serve``.
+
+``asaf-bdi run --robot-url tcp://HOST:9559`` runs it. Through libqi (``qi``):
+
+- **sensors**: ``ALMotion.getAngles(joints, True)`` on a fixed schedule, one sample every
+  ``period_s`` from the start (a slow call never shifts the samples after it); each reading
+  carries the time it was really read; a sample that comes late is counted as late, and
+  one whose slot had already passed is skipped and shows in the mind as a dropout;
+- **actions**: ``body.set_stiffness`` / ``nao.set_stiffness`` -> ``ALMotion.setStiffnesses``,
+  ``nao.say`` -> ``ALTextToSpeech.say``, ``nao.approach`` -> ``ALMotion.moveTo``, each
+  asynchronous (a qi future), so its action handle reports what the robot's call did;
+- **a broken link is a sensor fault**: a read that fails or times out is a missing
+  reading (special: SMP 3.1, then 3.2 while the link stays down); the link is reconnected
+  in the background with backoff, and the run says when it was lost and when it was back;
+- **safety on connect**: the arm's stiffness and the elbow's angle are read before the
+  mind acts; a run is refused when the arm is already held stiff or the elbow already sits
+  in its faulty region. When the run ends, however it ends, the arm's stiffness goes back
+  to what it was on connect.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+from asaf_bdi.plugins.registry import ActionError, ActionHandle
+
+from .scenario import JOINT, STIFF, STIFFENING
+
+CHAIN = "RArm"
+CONNECT_TIMEOUT_S = 3.0
+CALL_TIMEOUT_S = 0.5  # a sensor call longer than this is a broken link
+BACKOFF_S = (0.1, 0.2, 0.5, 1.0, 2.0)  # waits between reconnection attempts
+
+
+class NaoqiError(Exception):
+    """What keeps a run from starting on the robot; the message says what to do."""
+
+
+def _qi():
+    try:
+        import qi
+    except ImportError:
+        raise NaoqiError("the NAOqi backend needs libqi's Python bindings: pip install "
+                         "'asaf-bdi[naoqi]' (wheels for CPython 3.11 and 3.12)") from None
+    quiet(qi)
+    return qi
+
+
+def quiet(qi) -> None:
+    """libqi logs every service it registers and every path it deduces: only its errors
+    are shown (ASAF_BDI_QI_LOG=info shows the rest)."""
+    import os
+    level = os.environ.get("ASAF_BDI_QI_LOG", "error").upper()
+    qi.logging.setLevel(getattr(qi.logging, level, qi.logging.ERROR))
+
+
+class Link:
+    """One NAOqi session and the services the mind uses, reconnected on failure."""
+
+    def __init__(self, url: str, call_timeout_s: float = CALL_TIMEOUT_S):
+        self.url = url
+        self.call_timeout_ms = int(call_timeout_s * 1000)
+        self.qi = _qi()
+        self.session = None
+        self.motion = self.tts = self.scenario = None
+        self.up = False
+        self._lock = threading.Lock()
+        self._reconnecting: Optional[threading.Thread] = None
+        self.events: list = []  # (monotonic time, "lost" | "back", detail)
+
+    def connect(self, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
+        qi = self.qi
+        session = qi.Session()
+        future = session.connect(self.url, _async=True)
+        if future.wait(int(timeout_s * 1000)) != qi.FutureState.FinishedWithValue:
+            detail = future.error() if future.hasError() else f"no answer in {timeout_s:g} s"
+            session.close()
+            raise NaoqiError(f"cannot reach a NAO at {self.url}: {detail}; is the robot on "
+                             "(or `asaf-bdi sim serve` running) and the URL right?")
+        try:
+            motion, tts = session.service("ALMotion"), session.service("ALTextToSpeech")
+        except RuntimeError as err:
+            session.close()
+            raise NaoqiError(f"{self.url} is not a NAO: {err}") from None
+        try:
+            scenario = session.service("ASAFScenario")  # only the virtual NAO has it
+        except RuntimeError:
+            scenario = None
+        with self._lock:
+            old, self.session = self.session, session
+            self.motion, self.tts, self.scenario = motion, tts, scenario
+            self.up = True
+        if old is not None:
+            old.close()
+
+    def call(self, service: str, method: str, *args, timeout_ms: Optional[int] = None):
+        """A synchronous call with a timeout; raises ConnectionError when the link fails."""
+        obj = getattr(self, service)
+        if obj is None or not self.up:
+            raise ConnectionError("the link is down")
+        future = getattr(obj, method)(*args, _async=True)
+        state = future.wait(timeout_ms if timeout_ms is not None else self.call_timeout_ms)
+        if state != self.qi.FutureState.FinishedWithValue:
+            why = future.error() if future.hasError() else "timed out"
+            raise ConnectionError(f"{method}: {why}")
+        return future.value()
+
+    def call_async(self, service: str, method: str, *args, handle: ActionHandle) -> ActionHandle:
+        """Start a call; its future completes the action handle."""
+        obj = getattr(self, service)
+        if obj is None or not self.up:
+            handle.fail(f"the link to {self.url} is down")
+            return handle
+
+        def done(future):
+            if future.hasError():
+                handle.fail(f"{method}: {future.error()}")
+            else:
+                handle.succeed()
+        try:
+            getattr(obj, method)(*args, _async=True).addCallback(done)
+        except RuntimeError as err:
+            handle.fail(f"{method}: {err}")
+        return handle
+
+    def lost(self, why: str) -> None:
+        """The link failed: reconnect in the background, with backoff."""
+        with self._lock:
+            if not self.up:
+                return
+            self.up = False
+            self.events.append((time.monotonic(), "lost", why))
+            self._reconnecting = threading.Thread(target=self._reconnect, daemon=True,
+                                                  name="naoqi-reconnect")
+            self._reconnecting.start()
+
+    def _reconnect(self) -> None:
+        attempt = 0
+        while True:
+            time.sleep(BACKOFF_S[min(attempt, len(BACKOFF_S) - 1)])
+            attempt += 1
+            try:
+                self.connect(timeout_s=1.0)
+            except NaoqiError:
+                continue
+            self.events.append((time.monotonic(), "back", f"after {attempt} attempt(s)"))
+            return
+
+    def close(self) -> None:
+        with self._lock:
+            session, self.session, self.up = self.session, None, False
+        if session is not None:
+            session.close()
+
+
+class Actions:
+    """The robot's actions, bound into the registry in place of the simulator's."""
+
+    def __init__(self, link: Link, clock: Callable[[], float]):
+        self.link, self.clock = link, clock
+
+    def bind(self, registry) -> None:
+        registry.bind("body.set_stiffness", self.set_stiffness)
+        registry.bind("nao.set_stiffness", self.set_stiffness)
+        registry.bind("nao.say", self.say)
+        registry.bind("nao.approach", self.approach)
+
+    def set_stiffness(self, ctx, names, stiffness):
+        if not 0.0 <= stiffness <= 1.0:
+            raise ActionError(f"stiffness must be from 0 to 1, not {stiffness}")
+        ctx.agent.believe("stiffness", (str(names), float(stiffness)))
+        return self.link.call_async("motion", "setStiffnesses", str(names), float(stiffness),
+                                    handle=ActionHandle())
+
+    def say(self, ctx, text):
+        return self.link.call_async("tts", "say", str(text), handle=ActionHandle())
+
+    def approach(self, ctx, target):
+        return self.link.call_async("motion", "moveTo", 0.2, 0.0, 0.0, handle=ActionHandle())
+
+
+@dataclass
+class RemoteOutcome:
+    summary: dict
+    records: list = field(default_factory=list)
+    others: list = field(default_factory=list)
+    failures: list = field(default_factory=list)
+    raw: list = field(default_factory=list)  # (seq, time, values or None) of every sample
+
+
+def check_posture(link: Link, region_low: float) -> dict:
+    """The arm's state before the mind acts; refused (NaoqiError) when the scenario cannot
+    start from it."""
+    try:
+        stiffness = link.call("motion", "getStiffnesses", CHAIN)
+        elbow = link.call("motion", "getAngles", [JOINT], True)[0]
+    except ConnectionError as err:
+        raise NaoqiError(f"cannot read the arm's state from {link.url}: {err}") from None
+    try:
+        names = link.call("motion", "getBodyNames", CHAIN)
+    except (ConnectionError, AttributeError, RuntimeError):
+        names = None
+    by_joint = dict(zip(names, stiffness)) if names and len(names) == len(stiffness) else {}
+    elbow_stiff = by_joint.get(JOINT, max(stiffness) if stiffness else 0.0)
+    if elbow_stiff >= STIFF:
+        raise NaoqiError(f"the arm is held stiff ({JOINT} stiffness {elbow_stiff:.2f}); the "
+                         "hand-push needs a compliant arm: set it with "
+                         f"ALMotion.setStiffnesses('{CHAIN}', 0.15) and run again")
+    if elbow > region_low:
+        raise NaoqiError(f"the elbow already stands at {elbow:.4f} rad, in its faulty region "
+                         f"(from {region_low:g} rad): move the arm out of it first")
+    return {"stiffness": stiffness, "names": names, "elbow_rad": elbow}
+
+
+def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "protective",
+        plan: Optional[str] = None, predictor: str = "asaf", period_s: Optional[float] = None,
+        seed: int = 0, duration_s: Optional[float] = None, joints: tuple = (JOINT,),
+        nao_model: Optional[str] = None, db=None, on_record: Optional[Callable] = None,
+        say: Callable[[str], None] = print) -> RemoteOutcome:
+    """The hand-push, or whatever the person does, on the NAO at ``url``, until
+    ``duration_s`` has passed or the virtual NAO's scenario is over."""
+    from asaf_bdi.asaf.config import apply_booster, from_program
+    from asaf_bdi.asaf.mind import RobotMind
+    from asaf_bdi.core.agent import Agent
+    from asaf_bdi.plugins.discovery import build_registry
+    from asaf_bdi.profiles import profile as profile_named
+    from asaf_bdi.program import load
+
+    from . import load_config, sensor_limits
+    from .scenario import _faulty_region
+
+    cfg = load_config()
+    model_name = nao_model or cfg["default_model"]
+    region = _faulty_region(cfg, model_name)
+    period = float(period_s if period_s is not None else cfg["sensor"]["period_s"])
+    link = Link(url)
+    link.connect()
+    start = time.monotonic()
+    clock = lambda: round(time.monotonic() - start, 6)  # noqa: E731
+    agent = mind = None
+    run_id = None
+    cycles: list = []  # the agent's trace records of the reading being stored
+    chosen = profile_named(profile)
+    plan_path = Path(plan) if plan else chosen.plan(model)
+    try:
+        posture = check_posture(link, region.positive.low if region.positive else math.inf)
+        if mind_on:
+            registry = build_registry(["nao"], bind=False)
+            Actions(link, clock).bind(registry)
+            program = load(plan_path, registry).raise_on_errors()
+            agent = Agent(program, registry, seed=seed, name="nao-mind")
+            agent.clock = clock
+            config = apply_booster(from_program(agent.program, model), None)
+            config.regions[JOINT] = region
+            config.limits = sensor_limits(cfg, model_name, cfg["sensor"]["range_tolerance"])
+            for joint in joints:
+                config.region(joint)
+            mind = RobotMind(agent, config, predictor=predictor, sampling_s=period)
+            if db is not None:
+                agent.trace, agent.trace_beliefs = cycles.append, False
+                run_id = db.start_run(source=f"naoqi:{url}", model=model, predictor=predictor,
+                                      joint=JOINT, plan=str(plan_path), seed=seed,
+                                      initial_cdv=agent.value_of("cdv"), exteroceptive=False,
+                                      profile="custom" if plan else chosen.name)
+                db.store_program(run_id, program)
+        if link.scenario is not None:
+            link.call("scenario", "start")
+        out = _loop(link, mind, joints, period, duration_s, start, db, run_id, cycles,
+                    on_record, say)
+        out.summary.update(initial_posture=posture, profile=("custom" if plan else chosen.name)
+                           if mind_on else None, plan=str(plan_path) if mind_on else None,
+                           model=model, mind=mind_on, url=url, sampling_s=period,
+                           run_id=run_id, joints=list(joints))
+        if db is not None and run_id is not None:
+            db.finish_run(run_id, "halted" if out.summary["stop_s"] is not None else "completed",
+                          None)
+        return out
+    except BaseException:
+        if db is not None and run_id is not None:
+            db.finish_run(run_id, "interrupted", None)
+        raise
+    finally:
+        restored = _restore(link, locals().get("posture"))
+        if restored:
+            say(f"  the arm's stiffness is back to what it was on connect ({restored})")
+        link.close()
+
+
+def _restore(link: Link, posture: Optional[dict]) -> str:
+    """Never leave the chain stiff: give it back its stiffness from connect time."""
+    if posture is None or not link.up:
+        return ""
+    names = posture.get("names") or []
+    values = posture["stiffness"]
+    try:
+        if names and len(names) == len(values):
+            link.call("motion", "setStiffnesses", list(names), list(values), timeout_ms=2000)
+        else:
+            link.call("motion", "setStiffnesses", CHAIN, min(values), timeout_ms=2000)
+    except ConnectionError:
+        return ""
+    return ", ".join(f"{v:g}" for v in values)
+
+
+def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycles,
+          on_record, say) -> RemoteOutcome:
+    records, others, failures, raw = [], [], [], []
+    first = {}
+    late, skipped, worst = 0, 0, 0.0
+    intervals: list = []
+    outage_readings = 0
+    seq = 0
+    last_status_poll, status = 0.0, None
+    last_read = None
+    reported_events = 0
+    while True:
+        seq += 1
+        due = start + seq * period
+        now = time.monotonic()
+        if now > due + period:  # this slot passed while the last one ran: skip it
+            missed = int((now - due) // period)
+            seq += missed
+            skipped += missed
+            due = start + seq * period
+        pause = due - time.monotonic()
+        if pause > 0:
+            time.sleep(pause)
+        t_read = time.monotonic()
+        error = t_read - due
+        worst = max(worst, abs(error))
+        if error > period / 2:
+            late += 1
+        try:
+            values = link.call("motion", "getAngles", list(joints), True)
+        except ConnectionError as err:
+            values = None
+            link.lost(str(err))
+        if values is None:
+            outage_readings += 1
+        if last_read is not None:
+            intervals.append(t_read - last_read)
+        last_read = t_read
+        t = round(t_read - start, 6)
+        raw.append((seq, t, values))
+        while reported_events < len(link.events):
+            when, what, why = link.events[reported_events]
+            reported_events += 1
+            say(f"  t={when - start:.2f} s the link to {link.url} was "
+                + ("lost: " + why if what == "lost" else "back, " + why))
+        if mind is not None:
+            for i, joint in enumerate(joints):
+                value = None if values is None else float(values[i])
+                rec = mind.perceive(joint, seq, t, value)
+                (records if joint == JOINT else others).append(rec)
+                _first(first, rec)
+                failures += rec.get("failures", [])
+                if db is not None and run_id is not None:
+                    db.record(run_id, rec, cycles)
+                    cycles.clear()
+                if on_record is not None:
+                    on_record(rec)
+            mind.settle()
+        if time.monotonic() - last_status_poll > 0.5 and link.scenario is not None and link.up:
+            last_status_poll = time.monotonic()
+            try:
+                status = link.call("scenario", "status")
+            except ConnectionError:
+                pass
+            if status and status.get("done"):
+                break
+        if duration_s is not None and t >= duration_s:
+            break
+    summary = {
+        "readings": len(raw),
+        "late_samples": late, "skipped_samples": skipped,
+        "largest_period_error_ms": worst * 1e3,
+        "interval_ms_median": (sorted(intervals)[len(intervals) // 2] * 1e3
+                               if intervals else None),
+        "outage_readings": outage_readings,
+        "link_events": [(round(w - start, 3), what, why) for w, what, why in link.events],
+        "first_warning_s": first.get("warning"), "stop_s": first.get("stop"),
+        "stiffened_s": first.get("stiffened"),
+        "alerts": sum(len(r["alerts"]) for r in records + others),
+        "special_readings": sum(1 for r in records + others if r["belief"] == "special"),
+        "unhandled_failures": len(failures),
+        "robot": status,
+    }
+    if status:
+        summary.update(entered_faulty_region=status.get("entered_faulty_region"),
+                       faulty_region_entry_s=status.get("faulty_region_entry_s"),
+                       peak_elbow_rad=status.get("peak_elbow_rad"),
+                       faulty_region_low_rad=status.get("faulty_region_low_rad"))
+    return RemoteOutcome(summary, records, others, failures, raw)
+
+
+def _first(first: dict, rec: dict) -> None:
+    if "warning" not in first and rec["warning"] != "none":
+        first["warning"] = rec["time"]
+    if "stop" not in first and rec["stop_now"]:
+        first["stop"] = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
+    for a in rec["actions"] + rec.get("completed", []):
+        if a["name"] in STIFFENING and a["args"][1] >= STIFF and a["status"] == "succeeded":
+            first.setdefault("stiffened", a["time"])
+
+
+def store_recording(db, url: str, raw: list, joints: tuple) -> str:
+    """A run without the mind stores the elbow's samples as a trial (``run-N``)."""
+    i = list(joints).index(JOINT) if JOINT in joints else 0
+    run_id = db.start_run(source=f"naoqi:{url}", model="none", predictor="none",
+                          joint=joints[i], plan="", seed=0, initial_cdv=None,
+                          exteroceptive=False, profile=None)
+    trial = f"run-{run_id}"
+    db.store_trial({"id": trial, "scenario": "online", "interaction": "push", "model": "none",
+                    "joint": joints[i], "source": f"asaf-bdi run --no-mind --robot-url {url}"},
+                   [(seq, t, None if values is None else values[i]) for seq, t, values in raw])
+    db.finish_run(run_id, "completed", None)
+    return trial

@@ -1,0 +1,174 @@
+"""The mind over NAOqi: `asaf-bdi sim serve` in another process, the NAOqi backend in this
+one, libqi between them over TCP on 127.0.0.1. No mock in the path."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+qi = pytest.importorskip("qi")
+pytest.importorskip("pybullet")
+
+from asaf_bdi.cli import main  # noqa: E402
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Server:
+    """`asaf-bdi sim serve` as a child process."""
+
+    def __init__(self, *args, port: int = 0):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--port", str(port), *args],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        deadline = time.monotonic() + 30
+        self.url = None
+        while time.monotonic() < deadline:
+            line = self.proc.stdout.readline()
+            m = re.search(r"serving NAOqi at (tcp://\S+)", line)
+            if m:
+                self.url = m.group(1)
+                break
+            if not line and self.proc.poll() is not None:
+                break
+        assert self.url, "the virtual NAO did not start"
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGKILL)
+        self.proc.wait(10)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+
+
+@pytest.fixture
+def server():
+    started = []
+
+    def start(*args, port: int = 0):
+        s = Server(*args, port=port)
+        started.append(s)
+        return s
+    yield start
+    for s in started:
+        s.stop()
+
+
+def _summary(out: str) -> dict:
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def test_a_plain_qi_script_reads_the_elbow_and_stiffens_the_arm(server):
+    """The ten lines of docs/naoqi.md, as they stand there."""
+    url = server().url
+    session = qi.Session()
+    session.connect(url)
+    motion = session.service("ALMotion")
+    elbow = motion.getAngles(["RElbowRoll"], True)[0]
+    motion.setStiffnesses("RArm", 1.0)
+    print(f"elbow {elbow:.4f} rad, stiffness", motion.getStiffnesses("RArm"))
+    assert 0.6 < elbow < 0.8 and motion.getStiffnesses("RArm") == [1.0] * 5
+    memory = session.service("ALMemory")
+    assert memory.getData("Device/SubDeviceList/RElbowRoll/Position/Sensor/Value") == \
+        pytest.approx(elbow, abs=0.01)
+    with pytest.raises(RuntimeError):
+        memory.getData("Device/SubDeviceList/RBicep/Position/Sensor/Value")
+    with pytest.raises(AttributeError):
+        motion.wakeUpAndDance()
+    session.close()
+
+
+def test_over_naoqi_the_mind_keeps_the_elbow_out_and_without_it_the_elbow_enters(
+        server, capsys):
+    url = server().url
+    code = main(["run", "--robot-url", url, "--no-db", "--json"])
+    s = _summary(capsys.readouterr().out)
+    assert code == 0 and s["mind"] and s["stop_s"] is not None
+    assert s["entered_faulty_region"] is False and s["peak_elbow_rad"] < 1.5521
+    assert s["skipped_samples"] <= s["readings"] // 20  # the schedule held
+    url = server().url  # the same push, nobody minding the arm
+    code = main(["run", "--robot-url", url, "--no-mind", "--no-db", "--json"])
+    s = _summary(capsys.readouterr().out)
+    assert code == 0 and s["entered_faulty_region"] is True
+
+
+def test_a_stiff_arm_is_refused_on_connect_and_the_run_leaves_the_arm_as_it_found_it(
+        server, capsys):
+    url = server().url
+    session = qi.Session()
+    session.connect(url)
+    motion = session.service("ALMotion")
+    motion.setStiffnesses("RArm", 1.0)
+    code = main(["run", "--robot-url", url, "--no-db"])
+    err = capsys.readouterr().err
+    assert code == 1 and "the arm is held stiff (RElbowRoll stiffness 1.00)" in err
+    motion.setStiffnesses("RArm", 0.15)
+    assert main(["run", "--robot-url", url, "--no-db", "--duration", "3"]) == 0
+    assert motion.getStiffnesses("RArm") == [0.15] * 5  # stiffened by the mind, then given back
+    session.close()
+
+
+def test_nobody_at_the_url_is_a_message(capsys):
+    code = main(["run", "--robot-url", f"tcp://127.0.0.1:{_free_port()}", "--no-db"])
+    assert code == 1 and "cannot reach a NAO at tcp://127.0.0.1:" in capsys.readouterr().err
+
+
+def test_a_lost_link_is_a_sensor_fault_and_the_run_goes_on_when_it_is_back(server, tmp_path):
+    """The server is killed mid-run: the mind gets missing readings (SMP 3.1, then 3.2),
+    the database keeps every reading, and the run goes on once a server is back."""
+    from asaf_nao import naoqi
+
+    from asaf_bdi.database import Database
+    port = _free_port()
+    first = server("--scenario", "rest", port=port)
+    db = Database(tmp_path / "link.sqlite")
+    box: dict = {}
+    said: list = []
+
+    def client():
+        box["out"] = naoqi.run(first.url, duration_s=5.0, db=db, say=said.append)
+    t = threading.Thread(target=client)
+    t.start()
+    time.sleep(1.5)
+    first.kill()
+    time.sleep(1.0)
+    server("--scenario", "rest", "--start-now", port=port)
+    t.join(30)
+    s = box["out"].summary
+    assert s["outage_readings"] >= 50  # a second or more without the robot
+    kinds = [what for _, what, _ in s["link_events"]]
+    assert kinds[:2] == ["lost", "back"]
+    assert any("was lost" in line for line in said) and any("was back" in line for line in said)
+    recs = box["out"].records
+    diagnoses = {r.get("diagnosis") for r in recs if r["belief"] == "special"}
+    assert {"temporary", "damaged"} <= diagnoses  # SMP 3.1, then 3.2 while it stays down
+    assert recs[-1]["belief"] == "current"  # readings again after the link came back
+    db.close()
+    con = sqlite3.connect(tmp_path / "link.sqlite")
+    assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    stored = con.execute("SELECT count(*) FROM beliefs").fetchone()[0]
+    assert stored == len(recs)  # every reading that arrived, and every missing one
+    # a joint the mind cannot see stops the interaction (plans/sensor_guard.plan)
+    assert s["stop_s"] is not None
+    assert con.execute("SELECT status FROM runs").fetchone()[0] == "halted"
