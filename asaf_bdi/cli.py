@@ -588,7 +588,18 @@ def cmd_bench(args) -> int:
     if args.which != "safety" and (args.profile or args.margins):
         raise UserError("--profile and --margins belong to bench safety")
     try:
-        if args.which == "empathy":
+        if args.which == "naoqi":
+            from asaf_nao import naoqi_bench
+            from asaf_nao.naoqi import NaoqiError
+            try:
+                report = naoqi_bench.bench(seconds=args.seconds, as_json=args.json)
+            except NaoqiError as err:
+                raise UserError(str(err)) from None
+            if out is not None:
+                out.mkdir(parents=True, exist_ok=True)
+                (out / "naoqi.json").write_text(json.dumps(report, indent=2))
+                (out / "naoqi.md").write_text(naoqi_bench.table(report) + "\n")
+        elif args.which == "empathy":
             nao.bench_empathy(runs=args.episodes or 50, seed=args.seed, as_json=args.json,
                               model=model, booster=args.booster, out=out)
         elif args.which == "faults":
@@ -854,14 +865,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replay sensor: cycles allowed per reading (default 10000)")
     r.set_defaults(func=cmd_run)
 
-    b = sub.add_parser("bench", help="benchmarks: bench safety, bench empathy, bench faults",
+    b = sub.add_parser("bench", help="benchmarks: bench safety, bench empathy, bench faults, "
+                       "bench naoqi",
                        description="asaf-bdi bench safety: seeded dangerous pushes, benign "
                        "pushes and rests, without the mind and with it, per profile, model and "
                        "sampling (0.52 s and 10 ms), and the reflex margin's trade-off curve. "
                        "asaf-bdi bench empathy: seeded empathy runs per model, Pain Matrix "
                        "Booster and direction. asaf-bdi bench faults: seeded pushes with each "
                        "sensor fault injected, and how the mind classified it.")
-    b.add_argument("which", choices=["safety", "empathy", "faults"])
+    b.add_argument("which", choices=["safety", "empathy", "faults", "naoqi"])
+    b.add_argument("--seconds", type=POSITIVE, default=60.0,
+                   help="naoqi: how long the 10 ms sampling runs, alone and with the mind "
+                        "(default 60)")
     b.add_argument("--episodes", type=COUNT,
                    help="safety: dangerous, benign and rest episodes each per row (default "
                         "200); empathy: runs per row (default 50); faults: episodes per fault "

@@ -172,3 +172,33 @@ def test_a_lost_link_is_a_sensor_fault_and_the_run_goes_on_when_it_is_back(serve
     # a joint the mind cannot see stops the interaction (plans/sensor_guard.plan)
     assert s["stop_s"] is not None
     assert con.execute("SELECT status FROM runs").fetchone()[0] == "halted"
+
+
+def test_bench_naoqi_reports_round_trips_and_the_sampling_schedule(tmp_path, capsys):
+    code = main(["bench", "naoqi", "--seconds", "1", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert code == 0 and "ALMotion.getAngles round trip" in out
+    report = json.loads((tmp_path / "naoqi.json").read_text())
+    assert report["sampler"]["slots"] == 100 and report["with_mind"]["readings"] > 0
+    for call in ("getAngles", "setStiffnesses"):
+        assert 0 < report["round_trips"][call]["median_ms"] <= report["round_trips"][call]["p99_ms"]
+
+
+def test_sigterm_mid_run_gives_the_arm_back_its_stiffness(server):
+    url = server().url
+    session = qi.Session()
+    session.connect(url)
+    motion, scenario = session.service("ALMotion"), session.service("ASAFScenario")
+    before = motion.getStiffnesses("RArm")
+    client = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "run", "--robot-url", url,
+                               "--no-db"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              text=True)
+    deadline = time.monotonic() + 20
+    while scenario.status()["stiffened_s"] is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert max(motion.getStiffnesses("RArm")) == 1.0  # the mind is holding the arm
+    client.send_signal(signal.SIGTERM)
+    out, _ = client.communicate(timeout=20)
+    assert "stiffness is back to what it was on connect" in out
+    assert motion.getStiffnesses("RArm") == before
+    session.close()

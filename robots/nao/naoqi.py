@@ -32,9 +32,20 @@ from asaf_bdi.plugins.registry import ActionError, ActionHandle
 from .scenario import JOINT, STIFF, STIFFENING
 
 CHAIN = "RArm"
+SPIN_S = 0.0005  # the last half millisecond before a sample is waited for by spinning
 CONNECT_TIMEOUT_S = 3.0
 CALL_TIMEOUT_S = 0.5  # a sensor call longer than this is a broken link
 BACKOFF_S = (0.1, 0.2, 0.5, 1.0, 2.0)  # waits between reconnection attempts
+
+
+def wait_until(due: float) -> None:
+    """Sleep until ``due`` (time.monotonic), the last SPIN_S of it spinning: a plain sleep
+    wakes up to a millisecond late on a loaded machine."""
+    pause = due - time.monotonic() - SPIN_S
+    if pause > 0:
+        time.sleep(pause)
+    while time.monotonic() < due:
+        pass
 
 
 class NaoqiError(Exception):
@@ -221,9 +232,9 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
         plan: Optional[str] = None, predictor: str = "asaf", period_s: Optional[float] = None,
         seed: int = 0, duration_s: Optional[float] = None, joints: tuple = (JOINT,),
         nao_model: Optional[str] = None, db=None, on_record: Optional[Callable] = None,
-        say: Callable[[str], None] = print) -> RemoteOutcome:
+        say: Callable[[str], None] = print, until_done: bool = True) -> RemoteOutcome:
     """The hand-push, or whatever the person does, on the NAO at ``url``, until
-    ``duration_s`` has passed or the virtual NAO's scenario is over."""
+    ``duration_s`` has passed or (``until_done``) the virtual NAO's scenario is over."""
     from asaf_bdi.asaf.config import apply_booster, from_program
     from asaf_bdi.asaf.mind import RobotMind
     from asaf_bdi.core.agent import Agent
@@ -240,8 +251,8 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
     period = float(period_s if period_s is not None else cfg["sensor"]["period_s"])
     link = Link(url)
     link.connect()
-    start = time.monotonic()
-    clock = lambda: round(time.monotonic() - start, 6)  # noqa: E731
+    epoch = [time.monotonic()]  # the run's time 0: reset when the sampling starts
+    clock = lambda: round(time.monotonic() - epoch[0], 6)  # noqa: E731
     agent = mind = None
     run_id = None
     cycles: list = []  # the agent's trace records of the reading being stored
@@ -270,8 +281,9 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
                 db.store_program(run_id, program)
         if link.scenario is not None:
             link.call("scenario", "start")
-        out = _loop(link, mind, joints, period, duration_s, start, db, run_id, cycles,
-                    on_record, say)
+        epoch[0] = time.monotonic()
+        out = _loop(link, mind, joints, period, duration_s, epoch[0], db, run_id, cycles,
+                    on_record, say, until_done)
         out.summary.update(initial_posture=posture, profile=("custom" if plan else chosen.name)
                            if mind_on else None, plan=str(plan_path) if mind_on else None,
                            model=model, mind=mind_on, url=url, sampling_s=period,
@@ -308,7 +320,7 @@ def _restore(link: Link, posture: Optional[dict]) -> str:
 
 
 def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycles,
-          on_record, say) -> RemoteOutcome:
+          on_record, say, until_done=True) -> RemoteOutcome:
     records, others, failures, raw = [], [], [], []
     first = {}
     late, skipped, worst = 0, 0, 0.0
@@ -327,9 +339,7 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
             seq += missed
             skipped += missed
             due = start + seq * period
-        pause = due - time.monotonic()
-        if pause > 0:
-            time.sleep(pause)
+        wait_until(due)
         t_read = time.monotonic()
         error = t_read - due
         worst = max(worst, abs(error))
@@ -365,7 +375,8 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
                 if on_record is not None:
                     on_record(rec)
             mind.settle()
-        if time.monotonic() - last_status_poll > 0.5 and link.scenario is not None and link.up:
+        if until_done and time.monotonic() - last_status_poll > 0.5 and \
+                link.scenario is not None and link.up:
             last_status_poll = time.monotonic()
             try:
                 status = link.call("scenario", "status")

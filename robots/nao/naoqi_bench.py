@@ -1,0 +1,145 @@
+"""asaf-bdi bench naoqi: the NAOqi link on loopback, measured against a virtual NAO in a
+process of its own (``asaf-bdi sim serve``).
+
+- the round trip of ``ALMotion.getAngles`` and of ``ALMotion.setStiffnesses``: median, p99;
+- the sampler alone on its 10 ms schedule (the backend's: an absolute schedule, one
+  ``getAngles`` per slot): how late each sample was read (median, p99, the largest), and
+  samples lost (a slot skipped, or a read that failed);
+- the whole backend with the protective mind for the same time, on the rest scenario:
+  late, skipped and missing samples, and the largest period error.
+
+Targets (issue 12): p99 of a sensor round trip <= 2 ms; sample jitter p99 <= 1 ms at
+10 ms; 0 lost samples over 60 s.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import statistics
+import subprocess
+import sys
+import time
+from typing import Optional
+
+from .naoqi import Link, wait_until
+
+
+def _pct(values: list, q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+def _server(scenario: str = "rest"):
+    proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--port", "0",
+                             "--scenario", scenario, "--start-now"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        m = re.search(r"serving NAOqi at (tcp://\S+)", line)
+        if m:
+            return proc, m.group(1)
+        if not line and proc.poll() is not None:
+            break
+    proc.kill()
+    raise RuntimeError("the virtual NAO did not start")
+
+
+def round_trips(link: Link, n: int) -> dict:
+    out = {}
+    for name, call in (("getAngles", lambda: link.call("motion", "getAngles", ["RElbowRoll"], True)),
+                       ("setStiffnesses", lambda: link.call("motion", "setStiffnesses", "RArm",
+                                                            0.15))):
+        for _ in range(50):  # warm up
+            call()
+        times = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            call()
+            times.append((time.perf_counter() - t0) * 1e3)
+        out[name] = {"median_ms": statistics.median(times), "p99_ms": _pct(times, 0.99),
+                     "max_ms": max(times), "calls": n}
+    return out
+
+
+def sampler(link: Link, seconds: float, period: float = 0.01) -> dict:
+    start = time.monotonic()
+    slots = int(seconds / period)
+    late, lost, seq = [], 0, 0
+    while seq < slots:
+        seq += 1
+        due = start + seq * period
+        now = time.monotonic()
+        if now > due + period:
+            missed = int((now - due) // period)
+            lost += missed
+            seq += missed
+            continue
+        wait_until(due)
+        t = time.monotonic()
+        late.append((t - due) * 1e3)
+        try:
+            link.call("motion", "getAngles", ["RElbowRoll"], True)
+        except ConnectionError:
+            lost += 1
+    return {"slots": slots, "samples": len(late), "lost": lost,
+            "late_median_ms": statistics.median(late), "late_p99_ms": _pct(late, 0.99),
+            "late_max_ms": max(late)}
+
+
+def bench(seconds: float = 60.0, calls: int = 2000, as_json: bool = False,
+          stream=None) -> dict:
+    stream = stream or sys.stdout
+    proc, url = _server("rest")
+    try:
+        link = Link(url)
+        link.connect()
+        trips = round_trips(link, calls)
+        alone = sampler(link, seconds)
+        link.close()
+        from .naoqi import run
+        said: list = []
+        full = run(url, duration_s=seconds, say=said.append, until_done=False).summary
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    report = {"url": url, "round_trips": trips, "sampler": alone,
+              "with_mind": {k: full[k] for k in ("readings", "late_samples", "skipped_samples",
+                                                 "outage_readings", "largest_period_error_ms",
+                                                 "interval_ms_median")},
+              "seconds": seconds}
+    if as_json:
+        print(json.dumps(report), file=stream)
+    else:
+        print(table(report), file=stream)
+    return report
+
+
+def table(r: dict) -> str:
+    t, s, m = r["round_trips"], r["sampler"], r["with_mind"]
+    lines = [f"NAOqi on loopback ({r['url']}), the virtual NAO in its own process",
+             "", "| call | median | p99 | max | calls |", "|---|---:|---:|---:|---:|"]
+    for name, v in t.items():
+        lines.append(f"| ALMotion.{name} round trip | {v['median_ms']:.3f} ms | "
+                     f"{v['p99_ms']:.3f} ms | {v['max_ms']:.3f} ms | {v['calls']} |")
+    lines += ["", f"| {r['seconds']:g} s at 10 ms | samples | lost | late median | late p99 | "
+              "late max / largest period error |", "|---|---:|---:|---:|---:|---:|",
+              f"| the sampler alone | {s['samples']} of {s['slots']} | {s['lost']} | "
+              f"{s['late_median_ms']:.3f} ms | {s['late_p99_ms']:.3f} ms | "
+              f"{s['late_max_ms']:.3f} ms |",
+              f"| the backend with the protective mind | {m['readings']} | "
+              f"{m['skipped_samples'] + m['outage_readings']} | - | - | "
+              f"{m['largest_period_error_ms']:.3f} ms ({m['late_samples']} late) |"]
+    return "\n".join(lines)
+
+
+def main(argv: Optional[list] = None) -> int:
+    bench()
+    return 0
