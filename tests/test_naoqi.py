@@ -202,3 +202,41 @@ def test_sigterm_mid_run_gives_the_arm_back_its_stiffness(server):
     assert "stiffness is back to what it was on connect" in out
     assert motion.getStiffnesses("RArm") == before
     session.close()
+
+
+def test_the_empathy_scene_serves_two_naos_and_the_observers_camera():
+    """`sim serve --robots 2`: the Observer's ALVideoDevice sends frames in NAOqi's image
+    array, in which the Mediator's red marker is found; a resolution the camera does not
+    give is refused."""
+    import numpy as np
+    from asaf_nao import load_config
+    from asaf_nao.perception import find_marker
+    proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--robots",
+                             "2", "--port", "0"], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        line = ""
+        while "serving NAOqi" not in line:
+            line = proc.stdout.readline()
+            assert line or proc.poll() is None
+        mediator_url, observer_url = re.findall(r"tcp://[0-9.]+:\d+", line)
+        session = qi.Session()
+        session.connect(observer_url)
+        video = session.service("ALVideoDevice")
+        handle = video.subscribeCamera("test", 0, 1, 11, 30)  # kQVGA, kRGBColorSpace
+        image = video.getImageRemote(handle)
+        width, height, layers, space = image[:4]
+        assert (width, height, layers, space) == (320, 240, 3, 11)
+        rgb = np.frombuffer(bytes(image[6]), dtype=np.uint8).reshape(height, width, 3)
+        assert find_marker(rgb, load_config()["empathy"]["marker_rule"]) is not None
+        assert video.unsubscribe(handle)
+        with pytest.raises(RuntimeError):
+            video.subscribeCamera("test", 0, 2, 11, 30)  # VGA: not this camera
+        mediator = qi.Session()
+        mediator.connect(mediator_url)
+        assert mediator.service("ALMotion").getStiffnesses("RShoulderPitch") == [0.6]
+        session.close()
+        mediator.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(10)

@@ -6,7 +6,9 @@ process of its own (``asaf-bdi sim serve``).
   ``getAngles`` per slot): how late each sample was read (median, p99, the largest), and
   samples lost (a slot skipped, or a read that failed);
 - the whole backend with the protective mind for the same time, on the rest scenario:
-  late, skipped and missing samples, and the largest period error.
+  late, skipped and missing samples, and the largest period error;
+- a camera frame through ``ALVideoDevice.getImageRemote`` on the Observer of the empathy
+  scene (``sim serve --robots 2``): 320 x 240 RGB, rendered and sent per call.
 
 Targets (issue 12): p99 of a sensor round trip <= 2 ms; sample jitter p99 <= 1 ms at
 10 ms; 0 lost samples over 60 s.
@@ -32,21 +34,54 @@ def _pct(values: list, q: float) -> float:
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
-def _server(scenario: str = "rest"):
+def _server(*args: str):
+    """`asaf-bdi sim serve ARGS` as a child process: (process, the URLs it printed)."""
     proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--port", "0",
-                             "--scenario", scenario, "--start-now"],
+                             "--start-now", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=dict(os.environ, PYTHONUNBUFFERED="1"))
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         line = proc.stdout.readline()
-        m = re.search(r"serving NAOqi at (tcp://\S+)", line)
-        if m:
-            return proc, m.group(1)
+        urls = re.findall(r"tcp://[0-9.]+:\d+", line)
+        if "serving NAOqi" in line and urls:
+            return proc, urls
         if not line and proc.poll() is not None:
             break
     proc.kill()
     raise RuntimeError("the virtual NAO did not start")
+
+
+def _stop(proc) -> None:
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+def camera(frames: int = 200) -> dict:
+    """ALVideoDevice.getImageRemote on the Observer of `sim serve --robots 2`: a 320 x 240
+    RGB frame rendered and sent per call."""
+    import qi
+    proc, urls = _server("--robots", "2")
+    try:
+        session = qi.Session()
+        session.connect(urls[1])
+        video = session.service("ALVideoDevice")
+        handle = video.subscribeCamera("asaf-bench", 0, 1, 11, 30)
+        times, size = [], 0
+        for _ in range(frames):
+            t0 = time.perf_counter()
+            image = video.getImageRemote(handle)
+            times.append((time.perf_counter() - t0) * 1e3)
+            size = len(image[6])
+        video.unsubscribe(handle)
+        session.close()
+    finally:
+        _stop(proc)
+    return {"frames": frames, "bytes": size, "median_ms": statistics.median(times),
+            "p99_ms": _pct(times, 0.99), "max_ms": max(times)}
 
 
 def round_trips(link: Link, n: int) -> dict:
@@ -94,7 +129,8 @@ def sampler(link: Link, seconds: float, period: float = 0.01) -> dict:
 def bench(seconds: float = 60.0, calls: int = 2000, as_json: bool = False,
           stream=None) -> dict:
     stream = stream or sys.stdout
-    proc, url = _server("rest")
+    proc, urls = _server("--scenario", "rest")
+    url = urls[0]
     try:
         link = Link(url)
         link.connect()
@@ -105,12 +141,9 @@ def bench(seconds: float = 60.0, calls: int = 2000, as_json: bool = False,
         said: list = []
         full = run(url, duration_s=seconds, say=said.append, until_done=False).summary
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-    report = {"url": url, "round_trips": trips, "sampler": alone,
+        _stop(proc)
+    frame = camera()
+    report = {"url": url, "round_trips": trips, "sampler": alone, "camera": frame,
               "with_mind": {k: full[k] for k in ("readings", "late_samples", "skipped_samples",
                                                  "outage_readings", "largest_period_error_ms",
                                                  "interval_ms_median")},
@@ -129,6 +162,11 @@ def table(r: dict) -> str:
     for name, v in t.items():
         lines.append(f"| ALMotion.{name} round trip | {v['median_ms']:.3f} ms | "
                      f"{v['p99_ms']:.3f} ms | {v['max_ms']:.3f} ms | {v['calls']} |")
+    c = r.get("camera")
+    if c:
+        lines.append(f"| ALVideoDevice.getImageRemote, {c['bytes']:,} bytes | "
+                     f"{c['median_ms']:.3f} ms | {c['p99_ms']:.3f} ms | {c['max_ms']:.3f} ms | "
+                     f"{c['frames']} |")
     lines += ["", f"| {r['seconds']:g} s at 10 ms | samples | lost | late median | late p99 | "
               "late max / largest period error |", "|---|---:|---:|---:|---:|---:|",
               f"| the sampler alone | {s['samples']} of {s['slots']} | {s['lost']} | "

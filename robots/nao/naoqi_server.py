@@ -251,6 +251,316 @@ class ASAFScenario:
         return True
 
 
+class VirtualPair:
+    """The empathy scene (robots/nao/empathy.py): the Mediator, whose arm a person moves by
+    its fingertips, and the Observer, whose head camera watches the Mediator's hand, in one
+    world. Each robot is served as a NAO of its own; the Observer's also has a camera."""
+
+    def __init__(self, direction: str = "up", seed: int = 0, rate: float = 1.0,
+                 light: str = "default"):
+        from .empathy import JOINT as SHOULDER
+        from .empathy import EmpathyRun, World, _Push
+        if direction not in ("up", "down"):
+            raise ValueError(f"direction must be up or down, not {direction!r}")
+        if not (rate > 0 and math.isfinite(rate)):
+            raise ValueError(f"the rate must be a number above 0, not {rate:g}")
+        self.cfg = cfg = load_config()
+        self.emp = cfg["empathy"]
+        self.world = World(cfg)
+        self.world.pose(0.0)
+        self.shoulder = SHOULDER
+        self.push = _Push(EmpathyRun(direction=direction, seed=seed), self.emp)
+        self.direction, self.seed, self.rate, self.light = direction, seed, float(rate), light
+        self.lock = threading.RLock()
+        bits = int(cfg["sensor"]["bits"])
+        self.sims = {"mediator": self.world.mediator, "observer": self.world.observer}
+        self.sensors = {name: {j: JointSensor(sim, j, bits, 0.0, random.Random(f"{name}-{j}-{seed}"))
+                               for j in cfg["models"]["v3.2"]["limits"]}
+                        for name, sim in self.sims.items()}
+        self.started: Optional[float] = None
+        self.heard: Optional[float] = None  # when the person heard "Stop now"
+        self.said: list = []
+        self.calls = 0
+        self.frames = 0
+        self.peak = 0.0
+        self._stop = threading.Event()
+        self._thread: Optional[threading.Thread] = None
+        self.subscribers: dict = {}
+
+    def start(self) -> None:
+        with self.lock:
+            if self.started is None:
+                self.started = time.monotonic()
+
+    def touched(self) -> None:
+        self.calls += 1
+        if self.started is None:
+            self.start()
+
+    def run(self) -> None:
+        self._thread = threading.Thread(target=self._loop, name="virtual-nao-pair", daemon=True)
+        self._thread.start()
+
+    def _loop(self) -> None:
+        med = self.world.mediator
+        human = self.push.human
+        reaction = float(self.emp["human"]["reaction_s"])
+        while not self._stop.is_set():
+            with self.lock:
+                due = 0.0 if self.started is None else (time.monotonic() - self.started) * self.rate
+                steps = 0
+                while med.time + med.dt <= due + 1e-12 and steps < 200:
+                    if med.time < self.push.horizon:
+                        self.push.step(med)
+                    else:
+                        med.step(None)
+                    if self.heard is not None and human.released_at is None and \
+                            med.time >= self.heard + reaction:
+                        human.released_at = med.time  # the person heard "Stop now"
+                    self.peak = max(self.peak, abs(med.angle(self.shoulder)))
+                    steps += 1
+            time.sleep(med.dt / self.rate / 2)
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2)
+        self.world.close()
+
+    # ---- per robot
+    def angles(self, robot: str, names, use_sensors: bool) -> list:
+        with self.lock:
+            self.touched()
+            sim = self.sims[robot]
+            joints = [j for n in _names(names) for j in sim.joints_of(n)]
+            if use_sensors:
+                return [float(self.sensors[robot][j].read()) for j in joints]
+            return [float(sim.target[j]) for j in joints]
+
+    def set_angles(self, robot: str, names, angles) -> None:
+        with self.lock:
+            self.touched()
+            sim = self.sims[robot]
+            names = _names(names)
+            values = angles if isinstance(angles, (list, tuple)) else [angles] * len(names)
+            for n, v in zip(names, values):
+                for j in sim.joints_of(n):
+                    sim.target[j] = float(v)
+            sim.set_stiffness({})  # the motors take the new targets
+
+    def set_stiffness(self, robot: str, names, stiffnesses) -> None:
+        with self.lock:
+            self.touched()
+            sim = self.sims[robot]
+            names = _names(names)
+            values = stiffnesses if isinstance(stiffnesses, (list, tuple)) else \
+                [stiffnesses] * len(names)
+            per_joint = {}
+            for n, v in zip(names, values):
+                if not 0.0 <= float(v) <= 1.0:
+                    raise RuntimeError(f"setStiffnesses: a stiffness is from 0 to 1, not {v}")
+                for j in sim.joints_of(n):
+                    per_joint[j] = float(v)
+            sim.set_stiffness(per_joint)
+
+    def stiffnesses(self, robot: str, names) -> list:
+        with self.lock:
+            self.touched()
+            sim = self.sims[robot]
+            return [float(sim.stiffness[j]) for n in _names(names) for j in sim.joints_of(n)]
+
+    def memory(self, robot: str, key: str):
+        for template, sensed in ((KEY_SENSOR, True), (KEY_ACTUATOR, False)):
+            head, tail = template.split("{}")
+            if key.startswith(head) and key.endswith(tail):
+                joint = key[len(head):len(key) - len(tail)]
+                if joint in self.sims[robot].joint_index:
+                    return self.angles(robot, [joint], sensed)[0]
+        raise RuntimeError(f"ALMemory.getData: no data for key {key!r}")
+
+    def say(self, robot: str, text: str) -> None:
+        with self.lock:
+            self.touched()
+            self.said.append((self.world.mediator.time, robot, text))
+            if robot == "observer" and "stop" in text.lower() and self.heard is None:
+                self.heard = self.world.mediator.time
+
+    def image(self) -> list:
+        """One camera frame as ALVideoDevice.getImageRemote returns it: [width, height,
+        layers, colour space, seconds, microseconds, pixels, camera id, left, top, right,
+        bottom angle (rad)]."""
+        with self.lock:
+            self.touched()
+            rgb = self.world.camera.render(self.emp["lighting"][self.light])
+            stamp = self.world.mediator.time
+            self.frames += 1
+        cam = self.emp["camera"]
+        h, w = rgb.shape[:2]
+        half_h, half_v = math.radians(float(cam["hfov_deg"])) / 2, \
+            math.radians(float(cam["vfov_deg"])) / 2
+        sec = int(stamp)
+        return [w, h, 3, K_RGB, sec, int((stamp - sec) * 1e6), rgb.tobytes(), 0,
+                half_h, -half_v, -half_h, half_v]
+
+    def status(self) -> dict:
+        with self.lock:
+            med = self.world.mediator
+            human = self.push.human
+            return {"scenario": f"empathy-{self.direction}", "seed": self.seed,
+                    "time_s": med.time, "started": self.started is not None,
+                    "push_start_s": self.push.profile.onset_s,
+                    "person_let_go_s": human.released_at,
+                    "mediator_shoulder_rad": med.angle(self.shoulder),
+                    "peak_shoulder_rad": self.peak,
+                    "heard_stop_s": self.heard, "frames": self.frames,
+                    "said": [f"{robot}: {text}" for _, robot, text in self.said],
+                    "done": med.time >= self.push.horizon, "calls": self.calls}
+
+
+K_RGB = 11  # NAOqi's kRGBColorSpace
+RESOLUTIONS = {0: (160, 120), 1: (320, 240), 2: (640, 480), 3: (1280, 960)}  # kQQVGA .. k4VGA
+
+
+class _PairMotion:
+    def __init__(self, pair: VirtualPair, robot: str):
+        self._pair, self._robot = pair, robot
+
+    def getAngles(self, names, useSensors):
+        return self._pair.angles(self._robot, names, bool(useSensors))
+
+    def setAngles(self, names, angles, fractionMaxSpeed):
+        self._pair.set_angles(self._robot, names, angles)
+
+    def setStiffnesses(self, names, stiffnesses):
+        self._pair.set_stiffness(self._robot, names, stiffnesses)
+
+    def getStiffnesses(self, names):
+        return self._pair.stiffnesses(self._robot, names)
+
+    def getBodyNames(self, name):
+        return self._pair.sims[self._robot].joints_of(str(name))
+
+    def moveTo(self, x, y, theta):
+        self._pair.touched()
+        walk = self._pair.emp["approach"]
+        time.sleep(float(walk["duration_s"]) / self._pair.rate)
+        return True
+
+
+class _PairMemory:
+    def __init__(self, pair: VirtualPair, robot: str):
+        self._pair, self._robot = pair, robot
+
+    def getData(self, key):
+        return self._pair.memory(self._robot, str(key))
+
+    def getListData(self, keys):
+        return [self._pair.memory(self._robot, str(k)) for k in keys]
+
+
+class _PairSpeech:
+    def __init__(self, pair: VirtualPair, robot: str, echo: bool):
+        self._pair, self._robot, self._echo = pair, robot, echo
+
+    def say(self, text):
+        self._pair.say(self._robot, str(text))
+        if self._echo:
+            print(f"  virtual {self._robot} says: {text}", flush=True)
+        time.sleep(SPEECH_S_PER_CHAR * len(str(text)) / self._pair.rate)
+
+
+def _bind(signature: str):
+    """libqi's type annotation of a method's return value (a raw buffer must be declared,
+    or it is sent as text)."""
+    import qi
+    return qi.bind(signature)
+
+
+class ALVideoDevice:
+    """The Observer's head camera. The frame size is the camera's (robot.yaml,
+    empathy.camera); a subscription asking for another resolution or colour space is
+    refused, as a NAO refuses what its camera cannot do."""
+
+    def __init__(self, pair: VirtualPair):
+        self._pair = pair
+
+    def subscribeCamera(self, name, cameraIndex, resolution, colorSpace, fps):
+        cam = self._pair.emp["camera"]
+        want = RESOLUTIONS.get(int(resolution))
+        if want != (int(cam["width"]), int(cam["height"])):
+            raise RuntimeError(f"subscribeCamera: resolution {resolution} is not served; this "
+                               f"camera gives {cam['width']}x{cam['height']} (kQVGA, 1)")
+        if int(colorSpace) != K_RGB:
+            raise RuntimeError(f"subscribeCamera: colour space {colorSpace} is not served; "
+                               f"use kRGBColorSpace ({K_RGB})")
+        handle = f"{name}_{len(self._pair.subscribers)}"
+        self._pair.subscribers[handle] = (int(cameraIndex), int(fps))
+        return handle
+
+    # NAOqi's image array: width, height, layers, colour space, seconds, microseconds, the
+    # pixels as a binary buffer, camera id, and the field of view's four angles
+    @_bind("(iiiiiiriffff)")
+    def getImageRemote(self, handle):
+        if str(handle) not in self._pair.subscribers:
+            raise RuntimeError(f"getImageRemote: no subscriber {handle!r}")
+        return self._pair.image()
+
+    def unsubscribe(self, handle):
+        return self._pair.subscribers.pop(str(handle), None) is not None
+
+
+class _PairScenario:
+    def __init__(self, pair: VirtualPair):
+        self._pair = pair
+
+    def status(self):
+        return self._pair.status()
+
+    def start(self):
+        self._pair.start()
+        return True
+
+
+def serve_pair(port: int = 9559, observer_port: int = 9560, host: str = "127.0.0.1",
+               direction: str = "up", seed: int = 0, rate: float = 1.0,
+               start_now: bool = False, echo: bool = True, on_ready=None,
+               stop: Optional[threading.Event] = None) -> dict:
+    """The empathy scene as two NAOs: the Mediator at ``port``, the Observer (with its
+    camera) at ``observer_port``. ``on_ready(mediator_url, observer_url)``."""
+    import qi
+
+    from .naoqi import quiet
+    quiet(qi)
+    pair = VirtualPair(direction, seed, rate)
+    sessions, urls = [], []
+    for robot, p_ in (("mediator", port), ("observer", observer_port)):
+        session = qi.Session()
+        session.listenStandalone(f"tcp://{host}:{p_}")
+        session.registerService("ALMotion", _PairMotion(pair, robot))
+        session.registerService("ALMemory", _PairMemory(pair, robot))
+        session.registerService("ALTextToSpeech", _PairSpeech(pair, robot, echo))
+        session.registerService("ASAFScenario", _PairScenario(pair))
+        if robot == "observer":
+            session.registerService("ALVideoDevice", ALVideoDevice(pair))
+        sessions.append(session)
+        urls.append(next(e for e in session.endpoints() if e.startswith("tcp://")))
+    pair.run()
+    if start_now:
+        pair.start()
+    try:
+        if on_ready is not None:
+            on_ready(*urls)
+        stop = stop or threading.Event()
+        while not stop.wait(0.1):
+            pass
+    finally:
+        status = pair.status()
+        for session in sessions:
+            session.close()
+        pair.close()
+    return status
+
+
 def serve(port: int = 9559, host: str = "127.0.0.1", scenario: str = "hand-push",
           seed: int = 0, rate: float = 1.0, start_now: bool = False, echo: bool = True,
           on_ready=None, stop: Optional[threading.Event] = None) -> dict:
