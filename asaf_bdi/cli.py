@@ -225,9 +225,54 @@ NOT_FOR_NAOQI = (("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"
                  ("gui", "--gui"), ("settle", "--settle"), ("cdv", "--cdv"))
 
 
+def _run_naoqi_empathy(args) -> int:
+    """The empathy scenario over NAOqi: the Observer's and the Mediator's minds here, each
+    robot through its own link (robots/nao/naoqi_empathy.py)."""
+    try:
+        from asaf_nao.empathy import EmpathyRun
+        from asaf_nao.naoqi import NaoqiError
+        from asaf_nao.naoqi_empathy import run
+    except ImportError as err:
+        raise UserError(f"the NAO plugin is not installed: {err}") from None
+    model = (args.model or "spd").replace("-", "_")
+    er = EmpathyRun(direction=args.direction, model=model, seed=args.seed,
+                    setting=args.setting, booster=args.booster, cdv=args.cdv,
+                    **({"predictor": args.predictor} if args.predictor else {}))
+    say = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    if not args.json:
+        print(f"asaf-bdi run: empathy over NAOqi, the Mediator at {args.robot_url}, the "
+              f"Observer at {args.observer_url}, model {model}, {args.setting} setting, seed "
+              f"{args.seed}")
+    try:
+        out = run(args.robot_url, args.observer_url, er, say=say)
+    except NaoqiError as err:
+        raise UserError(str(err)) from None
+    s = out.summary
+    failures = FailureReport()
+    failures.add_records(out.observer, "observer")
+    failures.add_records(out.mediator, "mediator")
+    if args.json:
+        sys.stdout.write(json.dumps(s) + "\n")
+        return failures.exit_status(args.strict)
+    fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
+    print(f"  {s['frames']} camera frames through ALVideoDevice; projection RMS "
+          f"{s['projection_rms_rad'] or 0:.4f} rad against the Mediator's own sensor")
+    print(f"  the Observer decided Stop Now at {fmt(s['observer_stop_s'])}; the Mediator "
+          f"resisted at {fmt(s['mediator_resisted_s'])}")
+    print(f"  the Mediator's shoulder entered its faulty region ({s['faulty_region_rad']:+.4f} "
+          f"rad): {fmt(s['mediator_faulty_entry_s'])}; with nobody responding it would have: "
+          f"{fmt(s['unattended_entry_s'])}")
+    return failures.exit_status(args.strict)
+
+
 def _run_naoqi(args) -> int:
     """The mind on a NAO over NAOqi (robots/nao/naoqi.py): a real one, or `sim serve`."""
     from .asaf.config import ConfigError
+    if args.scenario == "empathy":
+        if not args.observer_url:
+            raise UserError("the empathy scenario over NAOqi needs --observer-url too: the "
+                            "Mediator is --robot-url (asaf-bdi sim serve --robots 2)")
+        return _run_naoqi_empathy(args)
     given = [flag for attr, flag in NOT_FOR_NAOQI if getattr(args, attr, None)]
     if args.scenario not in ("hand-push",):
         given.append("--scenario (the person at the robot decides what happens)")
@@ -853,6 +898,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--robot-url", metavar="tcp://HOST:9559",
                    help="run the mind on a NAO over NAOqi: a real robot, or `asaf-bdi sim "
                         "serve` (docs/naoqi.md)")
+    r.add_argument("--observer-url", metavar="tcp://HOST:9560",
+                   help="--scenario empathy with --robot-url: the Observer, whose camera "
+                        "watches the Mediator at --robot-url")
     r.add_argument("--duration", type=POSITIVE, metavar="S",
                    help="with --robot-url: stop after S seconds (default: when the virtual "
                         "NAO's scenario ends, or Ctrl-C)")

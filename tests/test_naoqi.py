@@ -240,3 +240,33 @@ def test_the_empathy_scene_serves_two_naos_and_the_observers_camera():
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(10)
+
+
+def test_the_empathy_scenario_over_naoqi_stops_before_the_mediator_is_hurt(capsys):
+    """Two virtual NAOs in one world; the minds here: the Observer calibrates its camera
+    over NAOqi, watches through ALVideoDevice, decides Stop Now before the Mediator's
+    shoulder enters its faulty region, says so aloud (the person lets go) and tells the
+    Mediator, which stiffens its arm through its own ALMotion."""
+    proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--robots",
+                             "2", "--port", "0", "--direction", "down", "--seed", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        line = ""
+        while "serving NAOqi" not in line:
+            line = proc.stdout.readline()
+            assert line or proc.poll() is None
+        mediator_url, observer_url = re.findall(r"tcp://[0-9.]+:\d+", line)
+        code = main(["run", "--scenario", "empathy", "--direction", "down", "--seed", "1",
+                     "--robot-url", mediator_url, "--observer-url", observer_url, "--json"])
+        s = _summary(capsys.readouterr().out)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(10)
+    assert code == 0 and s["over"] == "naoqi"
+    assert s["calibration_rms_rad"] < 0.02 and s["served_frames"] >= s["frames"] > 30
+    assert s["projection_rms_rad"] < 0.05
+    assert s["observer_stop_s"] is not None and s["mediator_resisted_s"] is not None
+    assert s["heard_stop_s"] is not None  # said aloud on the Observer's ALTextToSpeech
+    assert s["mediator_faulty_entry_s"] is None or \
+        s["observer_stop_s"] < s["mediator_faulty_entry_s"]
+    assert s["unattended_entry_s"] is not None  # the same push, unminded, would have hurt it

@@ -169,6 +169,22 @@ class Link:
             session.close()
 
 
+def speaker(link: Link, then: Optional[Callable] = None) -> Callable:
+    """An agent's ``on_output``: every ``mind.alert`` is said aloud through the robot's
+    ``ALTextToSpeech`` (the people near it hear the warning), then ``then`` sees it."""
+    def out(entry: dict) -> None:
+        if entry.get("kind") == "alert":
+            if entry.get("level") == "stop_now":  # it goes before whatever is being said
+                try:
+                    link.call("tts", "stopAll")
+                except (ConnectionError, AttributeError):
+                    pass
+            link.call_async("tts", "say", str(entry["text"]), handle=ActionHandle())
+        if then is not None:
+            then(entry)
+    return out
+
+
 class Actions:
     """The robot's actions, bound into the registry in place of the simulator's."""
 
@@ -272,6 +288,7 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
             for joint in joints:
                 config.region(joint)
             mind = RobotMind(agent, config, predictor=predictor, sampling_s=period)
+            agent.on_output = speaker(link, agent.on_output)
             if db is not None:
                 agent.trace, agent.trace_beliefs = cycles.append, False
                 run_id = db.start_run(source=f"naoqi:{url}", model=model, predictor=predictor,

@@ -26,7 +26,7 @@ import math
 import random
 import threading
 import time
-from typing import Optional
+from typing import Callable, Optional
 
 from . import load_config
 from .scenario import JOINT, Episode, _faulty_region, draw_push
@@ -225,18 +225,45 @@ class ALMemory:
         return [self._nao.memory(str(k)) for k in keys]
 
 
-class ALTextToSpeech:
-    def __init__(self, nao: VirtualNao, echo: bool = True):
-        self._nao, self._echo = nao, echo
+class _Speech:
+    """ALTextToSpeech: ``say`` returns once the words would have been said, one utterance
+    at a time; ``stopAll`` cuts the one being said and drops those waiting, as a NAO's does.
+    Served multi-threaded, so that stopAll reaches it while a say is running."""
+
+    def __init__(self, rate: float, echo: bool, label: str, heard: Callable[[str], None]):
+        self._rate, self._echo, self._label, self._heard = rate, echo, label, heard
+        self._turn = threading.Lock()
+        self._cut = threading.Event()
+        self._generation = 0
 
     def say(self, text):
-        nao = self._nao
+        text = str(text)
+        generation = self._generation
+        with self._turn:
+            if generation != self._generation:  # stopAll came after this was asked for
+                return
+            self._cut.clear()
+            self._heard(text)
+            if self._echo:
+                print(f"  virtual {self._label} says: {text}", flush=True)
+            self._cut.wait(SPEECH_S_PER_CHAR * len(text) / self._rate)
+
+    def stopAll(self):
+        self._generation += 1
+        self._cut.set()
+
+
+def _speech(rate: float, echo: bool, label: str, heard) -> "_Speech":
+    import qi
+    return qi.multiThreaded()(_Speech)(rate, echo, label, heard)
+
+
+def ALTextToSpeech(nao: VirtualNao, echo: bool = True):
+    def heard(text: str) -> None:
         with nao.lock:
             nao.touched()
-            nao.said.append((nao.sim.time, str(text)))
-        if self._echo:
-            print(f"  virtual NAO says: {text}", flush=True)
-        time.sleep(SPEECH_S_PER_CHAR * len(str(text)) / nao.rate)
+            nao.said.append((nao.sim.time, text))
+    return _speech(nao.rate, echo, "NAO", heard)
 
 
 class ASAFScenario:
@@ -249,6 +276,20 @@ class ASAFScenario:
     def start(self):
         self._nao.start()
         return True
+
+
+class _Shifted:
+    """An arm whose clock reads from ``t0``: the push's times count from its start."""
+
+    def __init__(self, sim, t0: float):
+        self._sim, self._t0 = sim, t0
+
+    @property
+    def time(self) -> float:
+        return self._sim.time - self._t0
+
+    def __getattr__(self, name):
+        return getattr(self._sim, name)
 
 
 class VirtualPair:
@@ -288,14 +329,14 @@ class VirtualPair:
         self.subscribers: dict = {}
 
     def start(self) -> None:
+        """The person starts: their push's onset counts from now. Before it the physics runs
+        (a client can pose the arm, e.g. for the camera's calibration) and nobody pushes."""
         with self.lock:
             if self.started is None:
-                self.started = time.monotonic()
+                self.started = self.world.mediator.time
 
     def touched(self) -> None:
         self.calls += 1
-        if self.started is None:
-            self.start()
 
     def run(self) -> None:
         self._thread = threading.Thread(target=self._loop, name="virtual-nao-pair", daemon=True)
@@ -305,18 +346,19 @@ class VirtualPair:
         med = self.world.mediator
         human = self.push.human
         reaction = float(self.emp["human"]["reaction_s"])
+        epoch = time.monotonic()
         while not self._stop.is_set():
             with self.lock:
-                due = 0.0 if self.started is None else (time.monotonic() - self.started) * self.rate
+                due = (time.monotonic() - epoch) * self.rate
                 steps = 0
                 while med.time + med.dt <= due + 1e-12 and steps < 200:
-                    if med.time < self.push.horizon:
-                        self.push.step(med)
+                    if self.started is not None and med.time - self.started < self.push.horizon:
+                        self.push.step(_Shifted(med, self.started))
                     else:
                         med.step(None)
                     if self.heard is not None and human.released_at is None and \
                             med.time >= self.heard + reaction:
-                        human.released_at = med.time  # the person heard "Stop now"
+                        human.released_at = med.time - (self.started or 0.0)
                     self.peak = max(self.peak, abs(med.angle(self.shoulder)))
                     steps += 1
             time.sleep(med.dt / self.rate / 2)
@@ -406,15 +448,19 @@ class VirtualPair:
         with self.lock:
             med = self.world.mediator
             human = self.push.human
+            since = med.time - self.started if self.started is not None else 0.0
             return {"scenario": f"empathy-{self.direction}", "seed": self.seed,
-                    "time_s": med.time, "started": self.started is not None,
+                    "time_s": since, "started": self.started is not None,
                     "push_start_s": self.push.profile.onset_s,
                     "person_let_go_s": human.released_at,
                     "mediator_shoulder_rad": med.angle(self.shoulder),
                     "peak_shoulder_rad": self.peak,
-                    "heard_stop_s": self.heard, "frames": self.frames,
+                    "heard_stop_s": (self.heard - self.started if self.heard is not None
+                                     and self.started is not None else None),
+                    "frames": self.frames,
                     "said": [f"{robot}: {text}" for _, robot, text in self.said],
-                    "done": med.time >= self.push.horizon, "calls": self.calls}
+                    "done": self.started is not None and since >= self.push.horizon,
+                    "calls": self.calls}
 
 
 K_RGB = 11  # NAOqi's kRGBColorSpace
@@ -458,15 +504,8 @@ class _PairMemory:
         return [self._pair.memory(self._robot, str(k)) for k in keys]
 
 
-class _PairSpeech:
-    def __init__(self, pair: VirtualPair, robot: str, echo: bool):
-        self._pair, self._robot, self._echo = pair, robot, echo
-
-    def say(self, text):
-        self._pair.say(self._robot, str(text))
-        if self._echo:
-            print(f"  virtual {self._robot} says: {text}", flush=True)
-        time.sleep(SPEECH_S_PER_CHAR * len(str(text)) / self._pair.rate)
+def _pair_speech(pair: VirtualPair, robot: str, echo: bool) -> "_Speech":
+    return _speech(pair.rate, echo, robot, lambda text: pair.say(robot, text))
 
 
 def _bind(signature: str):
@@ -538,7 +577,7 @@ def serve_pair(port: int = 9559, observer_port: int = 9560, host: str = "127.0.0
         session.listenStandalone(f"tcp://{host}:{p_}")
         session.registerService("ALMotion", _PairMotion(pair, robot))
         session.registerService("ALMemory", _PairMemory(pair, robot))
-        session.registerService("ALTextToSpeech", _PairSpeech(pair, robot, echo))
+        session.registerService("ALTextToSpeech", _pair_speech(pair, robot, echo))
         session.registerService("ASAFScenario", _PairScenario(pair))
         if robot == "observer":
             session.registerService("ALVideoDevice", ALVideoDevice(pair))
