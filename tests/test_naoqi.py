@@ -75,6 +75,27 @@ def server():
         s.stop()
 
 
+class Pair:
+    """`asaf-bdi sim serve --robots 2 ARGS` as a child process: the empathy scene."""
+
+    def __init__(self, *args):
+        self.proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve",
+                                      "--robots", "2", "--port", "0", *args],
+                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        line = ""
+        while "serving NAOqi" not in line:
+            line = self.proc.stdout.readline()
+            assert line or self.proc.poll() is None, "the virtual NAOs did not start"
+        self.mediator_url, self.observer_url = re.findall(r"tcp://[0-9.]+:\d+", line)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.proc.send_signal(signal.SIGINT)
+        self.proc.wait(10)
+
+
 def _summary(out: str) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
@@ -211,15 +232,8 @@ def test_the_empathy_scene_serves_two_naos_and_the_observers_camera():
     import numpy as np
     from asaf_nao import load_config
     from asaf_nao.perception import find_marker
-    proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--robots",
-                             "2", "--port", "0"], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    try:
-        line = ""
-        while "serving NAOqi" not in line:
-            line = proc.stdout.readline()
-            assert line or proc.poll() is None
-        mediator_url, observer_url = re.findall(r"tcp://[0-9.]+:\d+", line)
+    with Pair() as pair:
+        mediator_url, observer_url = pair.mediator_url, pair.observer_url
         session = qi.Session()
         session.connect(observer_url)
         video = session.service("ALVideoDevice")
@@ -237,9 +251,6 @@ def test_the_empathy_scene_serves_two_naos_and_the_observers_camera():
         assert mediator.service("ALMotion").getStiffnesses("RShoulderPitch") == [0.6]
         session.close()
         mediator.close()
-    finally:
-        proc.send_signal(signal.SIGINT)
-        proc.wait(10)
 
 
 def test_the_empathy_scenario_over_naoqi_stops_before_the_mediator_is_hurt(capsys):
@@ -247,21 +258,11 @@ def test_the_empathy_scenario_over_naoqi_stops_before_the_mediator_is_hurt(capsy
     over NAOqi, watches through ALVideoDevice, decides Stop Now before the Mediator's
     shoulder enters its faulty region, says so aloud (the person lets go) and tells the
     Mediator, which stiffens its arm through its own ALMotion."""
-    proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--robots",
-                             "2", "--port", "0", "--direction", "down", "--seed", "1"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        line = ""
-        while "serving NAOqi" not in line:
-            line = proc.stdout.readline()
-            assert line or proc.poll() is None
-        mediator_url, observer_url = re.findall(r"tcp://[0-9.]+:\d+", line)
+    with Pair("--direction", "down", "--seed", "1") as pair:
         code = main(["run", "--scenario", "empathy", "--direction", "down", "--seed", "1",
-                     "--robot-url", mediator_url, "--observer-url", observer_url, "--json"])
+                     "--robot-url", pair.mediator_url, "--observer-url", pair.observer_url,
+                     "--json"])
         s = _summary(capsys.readouterr().out)
-    finally:
-        proc.send_signal(signal.SIGINT)
-        proc.wait(10)
     assert code == 0 and s["over"] == "naoqi"
     assert s["calibration_rms_rad"] < 0.02 and s["served_frames"] >= s["frames"] > 30
     assert s["projection_rms_rad"] < 0.05

@@ -37,6 +37,18 @@ KEY_SENSOR = "Device/SubDeviceList/{}/Position/Sensor/Value"
 KEY_ACTUATOR = "Device/SubDeviceList/{}/Position/Actuator/Value"
 
 
+def memory_key(key: str, joints) -> tuple:
+    """(joint, sensed) of an ALMemory key this simulator serves: True for the encoder's
+    Sensor/Value, False for the Actuator/Value the motor holds; RuntimeError otherwise."""
+    for template, sensed in ((KEY_SENSOR, True), (KEY_ACTUATOR, False)):
+        head, tail = template.split("{}")
+        if key.startswith(head) and key.endswith(tail):
+            joint = key[len(head):len(key) - len(tail)]
+            if joint in joints:
+                return joint, sensed
+    raise RuntimeError(f"ALMemory.getData: no data for key {key!r}")
+
+
 def _names(names) -> list:
     return [str(n) for n in names] if isinstance(names, (list, tuple)) else [str(names)]
 
@@ -161,15 +173,8 @@ class VirtualNao:
                     for j in self.sim.joints_of(n)]
 
     def memory(self, key: str):
-        with self.lock:
-            self.touched()
-            for template, sensed in ((KEY_SENSOR, True), (KEY_ACTUATOR, False)):
-                head, tail = template.split("{}")
-                if key.startswith(head) and key.endswith(tail):
-                    joint = key[len(head):len(key) - len(tail)]
-                    if joint in self.sim.joint_index:
-                        return self.angles([joint], sensed)[0]
-            raise RuntimeError(f"ALMemory.getData: no data for key {key!r}")
+        joint, sensed = memory_key(key, self.sim.joint_index)
+        return self.angles([joint], sensed)[0]
 
     def status(self) -> dict:
         with self.lock:
@@ -267,14 +272,16 @@ def ALTextToSpeech(nao: VirtualNao, echo: bool = True):
 
 
 class ASAFScenario:
-    def __init__(self, nao: VirtualNao):
-        self._nao = nao
+    """This simulator's own service: what the scenario did so far, and its start."""
+
+    def __init__(self, world):
+        self._world = world  # a VirtualNao or a VirtualPair
 
     def status(self):
-        return self._nao.status()
+        return self._world.status()
 
     def start(self):
-        self._nao.start()
+        self._world.start()
         return True
 
 
@@ -412,13 +419,8 @@ class VirtualPair:
             return [float(sim.stiffness[j]) for n in _names(names) for j in sim.joints_of(n)]
 
     def memory(self, robot: str, key: str):
-        for template, sensed in ((KEY_SENSOR, True), (KEY_ACTUATOR, False)):
-            head, tail = template.split("{}")
-            if key.startswith(head) and key.endswith(tail):
-                joint = key[len(head):len(key) - len(tail)]
-                if joint in self.sims[robot].joint_index:
-                    return self.angles(robot, [joint], sensed)[0]
-        raise RuntimeError(f"ALMemory.getData: no data for key {key!r}")
+        joint, sensed = memory_key(key, self.sims[robot].joint_index)
+        return self.angles(robot, [joint], sensed)[0]
 
     def say(self, robot: str, text: str) -> None:
         with self.lock:
@@ -548,18 +550,6 @@ class ALVideoDevice:
         return self._pair.subscribers.pop(str(handle), None) is not None
 
 
-class _PairScenario:
-    def __init__(self, pair: VirtualPair):
-        self._pair = pair
-
-    def status(self):
-        return self._pair.status()
-
-    def start(self):
-        self._pair.start()
-        return True
-
-
 def serve_pair(port: int = 9559, observer_port: int = 9560, host: str = "127.0.0.1",
                direction: str = "up", seed: int = 0, rate: float = 1.0,
                start_now: bool = False, echo: bool = True, on_ready=None,
@@ -578,7 +568,7 @@ def serve_pair(port: int = 9559, observer_port: int = 9560, host: str = "127.0.0
         session.registerService("ALMotion", _PairMotion(pair, robot))
         session.registerService("ALMemory", _PairMemory(pair, robot))
         session.registerService("ALTextToSpeech", _pair_speech(pair, robot, echo))
-        session.registerService("ASAFScenario", _PairScenario(pair))
+        session.registerService("ASAFScenario", ASAFScenario(pair))
         if robot == "observer":
             session.registerService("ALVideoDevice", ALVideoDevice(pair))
         sessions.append(session)
