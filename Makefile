@@ -6,12 +6,13 @@
 # make fuzz  - the fuzzing harness, 1,000,000 mutated plans, manifests and CSVs
 # make empathy - the empathy benchmark (Observer and Mediator, 50 runs per row)
 # make bench-check - asaf-bdi check on 1 MB plan files, clean and with 100 errors
+# make bench-naoqi - the NAOqi link on loopback, and end-to-end runs over it
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench bench-check safety faults fuzz empathy check fmt clean
+.PHONY: run test bench bench-check bench-naoqi safety faults fuzz empathy check fmt clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -52,3 +53,7 @@ clean:
 
 bench-check: $(STAMP)
 	$(BIN)/python bench/check_speed.py
+
+bench-naoqi: $(STAMP)
+	$(BIN)/asaf-bdi bench naoqi --out out/bench-naoqi
+	$(BIN)/python bench/naoqi_runs.py --seeds 10
