@@ -306,7 +306,8 @@ def _run_naoqi(args) -> int:
                         profile=args.profile or "protective", plan=args.plan_file or args.plan,
                         predictor=args.predictor or "asaf", period_s=args.period,
                         seed=args.seed, duration_s=args.duration, joints=joints,
-                        nao_model=args.nao_model, db=db, on_record=on_record, say=say)
+                        nao_model=args.nao_model, db=db, on_record=on_record, say=say,
+                        keep_records=False)
     except naoqi.NaoqiError as err:
         raise UserError(str(err)) from None
     except (ValueError, ConfigError) as err:

@@ -33,6 +33,7 @@ from .scenario import JOINT, STIFF, STIFFENING
 
 CHAIN = "RArm"
 SPIN_S = 0.0005  # the last half millisecond before a sample is waited for by spinning
+SPIN_CALL_S = 0.005  # how long a call's reply is waited for by spinning, before sleeping
 CONNECT_TIMEOUT_S = 3.0
 CALL_TIMEOUT_S = 0.5  # a sensor call longer than this is a broken link
 BACKOFF_S = (0.1, 0.2, 0.5, 1.0, 2.0)  # waits between reconnection attempts
@@ -110,12 +111,18 @@ class Link:
             old.close()
 
     def call(self, service: str, method: str, *args, timeout_ms: Optional[int] = None):
-        """A synchronous call with a timeout; raises ConnectionError when the link fails."""
+        """A synchronous call with a timeout; raises ConnectionError when the link fails.
+        The first SPIN_CALL_S of the wait spins: a core that sleeps while it waits wakes
+        up late for the reply (on loopback it halves the round trip)."""
         obj = getattr(self, service)
         if obj is None or not self.up:
             raise ConnectionError("the link is down")
         future = getattr(obj, method)(*args, _async=True)
-        state = future.wait(timeout_ms if timeout_ms is not None else self.call_timeout_ms)
+        limit = timeout_ms if timeout_ms is not None else self.call_timeout_ms
+        spin_until = time.monotonic() + min(SPIN_CALL_S, limit / 1000)
+        while not future.isFinished() and time.monotonic() < spin_until:
+            pass
+        state = future.wait(limit) if not future.isFinished() else future.wait(0)
         if state != self.qi.FutureState.FinishedWithValue:
             why = future.error() if future.hasError() else "timed out"
             raise ConnectionError(f"{method}: {why}")
@@ -248,9 +255,12 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
         plan: Optional[str] = None, predictor: str = "asaf", period_s: Optional[float] = None,
         seed: int = 0, duration_s: Optional[float] = None, joints: tuple = (JOINT,),
         nao_model: Optional[str] = None, db=None, on_record: Optional[Callable] = None,
-        say: Callable[[str], None] = print, until_done: bool = True) -> RemoteOutcome:
+        say: Callable[[str], None] = print, until_done: bool = True,
+        keep_records: bool = True) -> RemoteOutcome:
     """The hand-push, or whatever the person does, on the NAO at ``url``, until
-    ``duration_s`` has passed or (``until_done``) the virtual NAO's scenario is over."""
+    ``duration_s`` has passed or (``until_done``) the virtual NAO's scenario is over.
+    Without ``keep_records`` the outcome keeps no reading records (they go to ``on_record``
+    and the database), so that a run of any length runs in flat memory."""
     from asaf_bdi.asaf.config import apply_booster, from_program
     from asaf_bdi.asaf.mind import RobotMind
     from asaf_bdi.core.agent import Agent
@@ -298,9 +308,10 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
                 db.store_program(run_id, program)
         if link.scenario is not None:
             link.call("scenario", "start")
+        realtime()
         epoch[0] = time.monotonic()
         out = _loop(link, mind, joints, period, duration_s, epoch[0], db, run_id, cycles,
-                    on_record, say, until_done)
+                    on_record, say, until_done, keep_records)
         out.summary.update(initial_posture=posture, profile=("custom" if plan else chosen.name)
                            if mind_on else None, plan=str(plan_path) if mind_on else None,
                            model=model, mind=mind_on, url=url, sampling_s=period,
@@ -336,9 +347,22 @@ def _restore(link: Link, posture: Optional[dict]) -> str:
     return ", ".join(f"{v:g}" for v in values)
 
 
+def realtime() -> None:
+    """Settle the process for a real-time loop: what was allocated so far is frozen out of
+    the garbage collector's generations (no collection walks it again), and a thread that
+    waits for the interpreter lock gets it within 0.2 ms, not the default 5 ms (libqi's
+    threads deliver the replies)."""
+    import gc
+    import sys
+    gc.collect()
+    gc.freeze()
+    sys.setswitchinterval(0.0002)
+
+
 def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycles,
-          on_record, say, until_done=True) -> RemoteOutcome:
+          on_record, say, until_done=True, keep_records=True) -> RemoteOutcome:
     records, others, failures, raw = [], [], [], []
+    counts = {"readings": 0, "alerts": 0, "special": 0}
     first = {}
     late, skipped, worst = 0, 0, 0.0
     intervals: list = []
@@ -373,7 +397,8 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
             intervals.append(t_read - last_read)
         last_read = t_read
         t = round(t_read - start, 6)
-        raw.append((seq, t, values))
+        if mind is None:  # recording: every sample, for the trial it is stored as
+            raw.append((seq, t, values))
         while reported_events < len(link.events):
             when, what, why = link.events[reported_events]
             reported_events += 1
@@ -383,7 +408,11 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
             for i, joint in enumerate(joints):
                 value = None if values is None else float(values[i])
                 rec = mind.perceive(joint, seq, t, value)
-                (records if joint == JOINT else others).append(rec)
+                if keep_records:
+                    (records if joint == JOINT else others).append(rec)
+                counts["readings"] += joint == JOINT
+                counts["alerts"] += len(rec["alerts"])
+                counts["special"] += rec["belief"] == "special"
                 _first(first, rec)
                 failures += rec.get("failures", [])
                 if db is not None and run_id is not None:
@@ -404,7 +433,7 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
         if duration_s is not None and t >= duration_s:
             break
     summary = {
-        "readings": len(raw),
+        "readings": counts["readings"] if mind is not None else len(raw),
         "late_samples": late, "skipped_samples": skipped,
         "largest_period_error_ms": worst * 1e3,
         "interval_ms_median": (sorted(intervals)[len(intervals) // 2] * 1e3
@@ -413,8 +442,8 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
         "link_events": [(round(w - start, 3), what, why) for w, what, why in link.events],
         "first_warning_s": first.get("warning"), "stop_s": first.get("stop"),
         "stiffened_s": first.get("stiffened"),
-        "alerts": sum(len(r["alerts"]) for r in records + others),
-        "special_readings": sum(1 for r in records + others if r["belief"] == "special"),
+        "alerts": counts["alerts"],
+        "special_readings": counts["special"],
         "unhandled_failures": len(failures),
         "robot": status,
     }

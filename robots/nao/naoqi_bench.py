@@ -139,7 +139,8 @@ def bench(seconds: float = 60.0, calls: int = 2000, as_json: bool = False,
         link.close()
         from .naoqi import run
         said: list = []
-        full = run(url, duration_s=seconds, say=said.append, until_done=False).summary
+        full = run(url, duration_s=seconds, say=said.append, until_done=False,
+                   keep_records=False).summary
     finally:
         _stop(proc)
     frame = camera()

@@ -558,9 +558,10 @@ def serve_pair(port: int = 9559, observer_port: int = 9560, host: str = "127.0.0
     camera) at ``observer_port``. ``on_ready(mediator_url, observer_url)``."""
     import qi
 
-    from .naoqi import quiet
+    from .naoqi import quiet, realtime
     quiet(qi)
     pair = VirtualPair(direction, seed, rate)
+    realtime()
     sessions, urls = [], []
     for robot, p_ in (("mediator", port), ("observer", observer_port)):
         session = qi.Session()
@@ -597,9 +598,10 @@ def serve(port: int = 9559, host: str = "127.0.0.1", scenario: str = "hand-push"
     ``on_ready(url)`` is called once the services are listening. Returns the last status."""
     import qi
 
-    from .naoqi import quiet
+    from .naoqi import quiet, realtime
     quiet(qi)
     nao = VirtualNao(scenario, seed, rate)
+    realtime()
     session = qi.Session()
     session.listenStandalone(f"tcp://{host}:{port}")
     for name, service in (("ALMotion", ALMotion(nao)), ("ALMemory", ALMemory(nao)),
