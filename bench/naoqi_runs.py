@@ -13,23 +13,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
-import signal
 import statistics
 import subprocess
 import sys
 import time
 
-
-def _serve(*args):
-    proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--port", "0",
-                             *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    line = ""
-    while "serving NAOqi" not in line:
-        line = proc.stdout.readline()
-        if not line and proc.poll() is not None:
-            raise RuntimeError("the virtual NAO did not start")
-    return proc, re.findall(r"tcp://[0-9.]+:\d+", line)
+from asaf_nao.naoqi_server import Served
 
 
 def _client(*args) -> dict:
@@ -38,30 +27,16 @@ def _client(*args) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def _stop(proc) -> None:
-    proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-
-
 def hand_push(seed: int, mind: bool) -> dict:
-    proc, (url,) = _serve("--seed", str(seed))
-    try:
-        return _client("--robot-url", url, "--seed", str(seed), *([] if mind else ["--no-mind"]))
-    finally:
-        _stop(proc)
+    with Served("--seed", str(seed)) as nao:
+        return _client("--robot-url", nao.url, "--seed", str(seed),
+                       *([] if mind else ["--no-mind"]))
 
 
 def empathy(seed: int, direction: str) -> dict:
-    proc, (mediator, observer) = _serve("--robots", "2", "--seed", str(seed), "--direction",
-                                        direction)
-    try:
+    with Served("--robots", "2", "--seed", str(seed), "--direction", direction) as scene:
         return _client("--scenario", "empathy", "--direction", direction, "--seed", str(seed),
-                       "--robot-url", mediator, "--observer-url", observer)
-    finally:
-        _stop(proc)
+                       "--robot-url", scene.mediator_url, "--observer-url", scene.observer_url)
 
 
 def _median(values):

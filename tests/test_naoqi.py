@@ -4,8 +4,6 @@ one, libqi between them over TCP on 127.0.0.1. No mock in the path."""
 from __future__ import annotations
 
 import json
-import os
-import re
 import signal
 import socket
 import sqlite3
@@ -20,6 +18,7 @@ qi = pytest.importorskip("qi")
 pytest.importorskip("pybullet")
 
 from asaf_bdi.cli import main  # noqa: E402
+from asaf_nao.naoqi_server import Served  # noqa: E402
 
 
 def _free_port() -> int:
@@ -28,72 +27,17 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-class Server:
-    """`asaf-bdi sim serve` as a child process."""
-
-    def __init__(self, *args, port: int = 0):
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--port", str(port), *args],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-            env=dict(os.environ, PYTHONUNBUFFERED="1"))
-        deadline = time.monotonic() + 30
-        self.url = None
-        while time.monotonic() < deadline:
-            line = self.proc.stdout.readline()
-            m = re.search(r"serving NAOqi at (tcp://\S+)", line)
-            if m:
-                self.url = m.group(1)
-                break
-            if not line and self.proc.poll() is not None:
-                break
-        assert self.url, "the virtual NAO did not start"
-
-    def kill(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGKILL)
-        self.proc.wait(10)
-
-    def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-
-
 @pytest.fixture
 def server():
     started = []
 
     def start(*args, port: int = 0):
-        s = Server(*args, port=port)
+        s = Served(*args, port=port)
         started.append(s)
         return s
     yield start
     for s in started:
         s.stop()
-
-
-class Pair:
-    """`asaf-bdi sim serve --robots 2 ARGS` as a child process: the empathy scene."""
-
-    def __init__(self, *args):
-        self.proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve",
-                                      "--robots", "2", "--port", "0", *args],
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        line = ""
-        while "serving NAOqi" not in line:
-            line = self.proc.stdout.readline()
-            assert line or self.proc.poll() is None, "the virtual NAOs did not start"
-        self.mediator_url, self.observer_url = re.findall(r"tcp://[0-9.]+:\d+", line)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.proc.send_signal(signal.SIGINT)
-        self.proc.wait(10)
 
 
 def _summary(out: str) -> dict:
@@ -232,7 +176,7 @@ def test_the_empathy_scene_serves_two_naos_and_the_observers_camera():
     import numpy as np
     from asaf_nao import load_config
     from asaf_nao.perception import find_marker
-    with Pair() as pair:
+    with Served("--robots", "2") as pair:
         mediator_url, observer_url = pair.mediator_url, pair.observer_url
         session = qi.Session()
         session.connect(observer_url)
@@ -258,7 +202,7 @@ def test_the_empathy_scenario_over_naoqi_stops_before_the_mediator_is_hurt(capsy
     over NAOqi, watches through ALVideoDevice, decides Stop Now before the Mediator's
     shoulder enters its faulty region, says so aloud (the person lets go) and tells the
     Mediator, which stiffens its arm through its own ALMotion."""
-    with Pair("--direction", "down", "--seed", "1") as pair:
+    with Served("--robots", "2", "--direction", "down", "--seed", "1") as pair:
         code = main(["run", "--scenario", "empathy", "--direction", "down", "--seed", "1",
                      "--robot-url", pair.mediator_url, "--observer-url", pair.observer_url,
                      "--json"])

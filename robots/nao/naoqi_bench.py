@@ -17,16 +17,12 @@ Targets (issue 12): p99 of a sensor round trip <= 2 ms; sample jitter p99 <= 1 m
 from __future__ import annotations
 
 import json
-import os
-import re
-import signal
 import statistics
-import subprocess
 import sys
 import time
-from typing import Optional
 
 from .naoqi import Link, wait_until
+from .naoqi_server import Served
 
 
 def _pct(values: list, q: float) -> float:
@@ -34,40 +30,13 @@ def _pct(values: list, q: float) -> float:
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
-def _server(*args: str):
-    """`asaf-bdi sim serve ARGS` as a child process: (process, the URLs it printed)."""
-    proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--port", "0",
-                             "--start-now", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        urls = re.findall(r"tcp://[0-9.]+:\d+", line)
-        if "serving NAOqi" in line and urls:
-            return proc, urls
-        if not line and proc.poll() is not None:
-            break
-    proc.kill()
-    raise RuntimeError("the virtual NAO did not start")
-
-
-def _stop(proc) -> None:
-    proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-
-
 def camera(frames: int = 200) -> dict:
     """ALVideoDevice.getImageRemote on the Observer of `sim serve --robots 2`: a 320 x 240
     RGB frame rendered and sent per call."""
     import qi
-    proc, urls = _server("--robots", "2")
-    try:
+    with Served("--robots", "2", "--start-now") as scene:
         session = qi.Session()
-        session.connect(urls[1])
+        session.connect(scene.observer_url)
         video = session.service("ALVideoDevice")
         handle = video.subscribeCamera("asaf-bench", 0, 1, 11, 30)
         times, size = [], 0
@@ -78,8 +47,6 @@ def camera(frames: int = 200) -> dict:
             size = len(image[6])
         video.unsubscribe(handle)
         session.close()
-    finally:
-        _stop(proc)
     return {"frames": frames, "bytes": size, "median_ms": statistics.median(times),
             "p99_ms": _pct(times, 0.99), "max_ms": max(times)}
 
@@ -129,9 +96,8 @@ def sampler(link: Link, seconds: float, period: float = 0.01) -> dict:
 def bench(seconds: float = 60.0, calls: int = 2000, as_json: bool = False,
           stream=None) -> dict:
     stream = stream or sys.stdout
-    proc, urls = _server("--scenario", "rest")
-    url = urls[0]
-    try:
+    with Served("--scenario", "rest", "--start-now") as nao:
+        url = nao.url
         link = Link(url)
         link.connect()
         trips = round_trips(link, calls)
@@ -141,8 +107,6 @@ def bench(seconds: float = 60.0, calls: int = 2000, as_json: bool = False,
         said: list = []
         full = run(url, duration_s=seconds, say=said.append, until_done=False,
                    keep_records=False).summary
-    finally:
-        _stop(proc)
     frame = camera()
     report = {"url": url, "round_trips": trips, "sampler": alone, "camera": frame,
               "with_mind": {k: full[k] for k in ("readings", "late_samples", "skipped_samples",
@@ -177,8 +141,3 @@ def table(r: dict) -> str:
               f"{m['skipped_samples'] + m['outage_readings']} | - | - | "
               f"{m['largest_period_error_ms']:.3f} ms ({m['late_samples']} late) |"]
     return "\n".join(lines)
-
-
-def main(argv: Optional[list] = None) -> int:
-    bench()
-    return 0

@@ -591,6 +591,57 @@ def serve_pair(port: int = 9559, observer_port: int = 9560, host: str = "127.0.0
     return status
 
 
+class Served:
+    """`asaf-bdi sim serve ARGS` in a child process, for benchmarks and tests: its URLs as
+    it printed them (``url``; with ``--robots 2``, ``mediator_url`` and ``observer_url``).
+    A context manager: leaving it stops the server (SIGINT, then SIGKILL)."""
+
+    def __init__(self, *args: str, port: int = 0, timeout_s: float = 30.0):
+        import os
+        import re
+        import subprocess
+        import sys
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "asaf_bdi.cli", "sim", "serve", "--port", str(port), *args],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        deadline = time.monotonic() + timeout_s
+        self.urls: list = []
+        while time.monotonic() < deadline:
+            line = self.proc.stdout.readline()
+            if "serving NAOqi" in line:
+                self.urls = re.findall(r"tcp://[0-9.]+:\d+", line)
+                break
+            if not line and self.proc.poll() is not None:
+                break
+        if not self.urls:
+            self.kill()
+            raise RuntimeError("the virtual NAO did not start")
+        self.url = self.mediator_url = self.urls[0]
+        self.observer_url = self.urls[1] if len(self.urls) > 1 else None
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait(10)
+
+    def stop(self) -> None:
+        import signal
+        import subprocess
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.kill()
+
+    def __enter__(self) -> "Served":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
 def serve(port: int = 9559, host: str = "127.0.0.1", scenario: str = "hand-push",
           seed: int = 0, rate: float = 1.0, start_now: bool = False, echo: bool = True,
           on_ready=None, stop: Optional[threading.Event] = None) -> dict:
