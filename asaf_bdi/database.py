@@ -386,6 +386,20 @@ class Database:
             self.conn.executemany("INSERT INTO trial_readings VALUES (?,?,?,?)",
                                   [(trial["id"], seq, t, _real(v)) for seq, t, v in rows])
 
+    def store_recording(self, source: str, joint: str, seed: int, interaction: str,
+                        described: str, rows: list) -> str:
+        """A run without the mind (the offline pipeline: record first, replay later): a
+        run row, and its (seq, time_s, value) rows as the trial ``run-N``, whose id it
+        returns."""
+        run_id = self.start_run(source=source, model="none", predictor="none", joint=joint,
+                                plan="", seed=seed, initial_cdv=None, exteroceptive=False,
+                                profile=None)
+        trial = f"run-{run_id}"
+        self.store_trial({"id": trial, "scenario": "online", "interaction": interaction,
+                          "model": "none", "joint": joint, "source": described}, rows)
+        self.finish_run(run_id, "completed", None)
+        return trial
+
     def run_readings(self, run_id: int, joint: str) -> list[tuple]:
         """The (seq, time_s, value) readings a run stored of one joint."""
         self.flush()

@@ -19,6 +19,7 @@ import statistics
 from pathlib import Path
 from typing import Optional
 
+from .asaf.config import thesis_figures
 from .plot import figure, label
 
 
@@ -173,14 +174,6 @@ def tables(db, run: dict, data=None) -> list[Table]:
                omitted)
     printed = thesis_figures()
     return [t1, t2, t3, t4] + interval_tables(beliefs, preds, run.get("trial_id"), printed)
-
-
-def thesis_figures() -> dict:
-    """What the thesis printed of its trials (data/thesis_figures.yaml)."""
-    import yaml
-
-    from .resources import shipped
-    return yaml.safe_load(shipped("data", "thesis_figures.yaml").read_text()) or {}
 
 
 def interval_tables(beliefs, preds, trial_id, printed: dict) -> list:

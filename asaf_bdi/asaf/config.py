@@ -121,17 +121,26 @@ def apply_booster(config: AsafConfig, value) -> AsafConfig:
     return config
 
 
+def _shipped_yaml(name: str) -> dict:
+    return yaml.safe_load(shipped("data", name).read_text()) or {}
+
+
 def thesis_initial_cdvs() -> dict:
     """Trial id -> the CDV the thesis's run started from (data/trials.yaml, docs/rules.md §9)."""
-    data = yaml.safe_load(shipped("data", "trials.yaml").read_text())
-    return dict(data.get("initial_cdv") or {})
+    return dict(_shipped_yaml("trials.yaml").get("initial_cdv") or {})
 
 
 def thesis_boosters() -> dict:
     """Trial id -> the Booster the thesis's tables print for that Pain Matrix trial
     (data/trials.yaml)."""
-    data = yaml.safe_load(shipped("data", "trials.yaml").read_text())
-    return {trial: float(value) for trial, value in (data.get("booster") or {}).items()}
+    return {trial: float(value)
+            for trial, value in (_shipped_yaml("trials.yaml").get("booster") or {}).items()}
+
+
+def thesis_figures() -> dict:
+    """What the thesis printed of its trials, shown beside our measures
+    (data/thesis_figures.yaml)."""
+    return _shipped_yaml("thesis_figures.yaml")
 
 
 def load_limits(path: Optional[Path] = None) -> dict:

@@ -22,7 +22,8 @@ from typing import Optional
 
 import pybullet as p
 
-from asaf_bdi.asaf.config import apply_booster, booster_for, from_program, thesis_initial_cdvs
+from asaf_bdi.asaf.config import (apply_booster, booster_for, from_program, thesis_figures,
+                                  thesis_initial_cdvs)
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import pain_region
 from asaf_bdi.core.agent import Agent
@@ -318,8 +319,6 @@ def data_cycles(outcome: "EmpathyOutcome", rows: int = 8) -> str:
     Mediator's data cycle (its mind's reasoning cycles so far) and its own sensor, the
     Observer's data cycle, its projection and its first prediction; then both robots'
     totals, and the thesis's own figures for the same direction."""
-    def upto(records, t):
-        return sum(r.get("cycles", 0) for r in records if r["time"] <= t + 1e-9)
     s = outcome.summary
     lines = [f"{'N':>3} | {'Mediator: data cycle':>20} {'data':>9} | "
              f"{'Observer: data cycle':>20} {'data':>9} {'prediction':>10}"]
@@ -332,30 +331,24 @@ def data_cycles(outcome: "EmpathyOutcome", rows: int = 8) -> str:
         m = med_at.get(o["time"])
         first = o["predictions"][0]["value"] if o["predictions"] else None
         ov = "special" if o["belief"] == "special" else f"{o['value']:+.4f}"
-        lines.append(f"{i:>3} | {upto(outcome.mediator, o['time']):>20} "
+        lines.append(f"{i:>3} | {_cycles_until(outcome.mediator, o['time']):>20} "
                      f"{(m['value'] if m else float('nan')):+9.4f} | "
-                     f"{upto(outcome.observer, o['time']):>20} {ov:>9} "
+                     f"{_cycles_until(outcome.observer, o['time']):>20} {ov:>9} "
                      + (f"{first:+10.3f}" if first is not None else f"{'-':>10}"))
     delay = s.get("empathy_delay_ms")
     lines.append(f"by the Observer's Stop Now: the Mediator {s['mediator_data_cycles']} data "
                  f"cycles, the Observer {s['observer_data_cycles']}; empathy delay "
                  + ("none (the Mediator never resisted)" if delay is None else f"{delay:.2f} ms"))
-    thesis = (_thesis_figures().get("empathy_data_cycles") or {}).get(s["direction"])
+    printed = thesis_figures()
+    thesis = (printed.get("empathy_data_cycles") or {}).get(s["direction"])
     if thesis:
         lines.append(f"the thesis ({thesis['table']}): the Mediator's data cycles "
                      f"{', '.join(str(c) for c in thesis['mediator_cycles'] if c is not None)}"
                      f" ({thesis['mediator_total']} in all), the Observer's "
                      f"{thesis['observer_total']}; empathy delays reported: "
-                     f"{', '.join(str(d) for d in _thesis_figures()['empathy_delays'])} "
+                     f"{', '.join(str(d) for d in printed['empathy_delays'])} "
                      f"(no unit printed)")
     return "\n".join(lines)
-
-
-def _thesis_figures() -> dict:
-    import yaml
-
-    from asaf_bdi.resources import shipped
-    return yaml.safe_load(shipped("data", "thesis_figures.yaml").read_text()) or {}
 
 
 def _save_frame(folder: Path, seq: int, rgb) -> None:

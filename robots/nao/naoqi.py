@@ -468,12 +468,7 @@ def _first(first: dict, rec: dict) -> None:
 def store_recording(db, url: str, raw: list, joints: tuple) -> str:
     """A run without the mind stores the elbow's samples as a trial (``run-N``)."""
     i = list(joints).index(JOINT) if JOINT in joints else 0
-    run_id = db.start_run(source=f"naoqi:{url}", model="none", predictor="none",
-                          joint=joints[i], plan="", seed=0, initial_cdv=None,
-                          exteroceptive=False, profile=None)
-    trial = f"run-{run_id}"
-    db.store_trial({"id": trial, "scenario": "online", "interaction": "push", "model": "none",
-                    "joint": joints[i], "source": f"asaf-bdi run --no-mind --robot-url {url}"},
-                   [(seq, t, None if values is None else values[i]) for seq, t, values in raw])
-    db.finish_run(run_id, "completed", None)
-    return trial
+    return db.store_recording(f"naoqi:{url}", joints[i], 0, "push",
+                              f"asaf-bdi run --no-mind --robot-url {url}",
+                              [(seq, t, None if values is None else values[i])
+                               for seq, t, values in raw])

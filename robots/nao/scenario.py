@@ -366,19 +366,11 @@ STIFFENING = ("body.set_stiffness", "nao.set_stiffness")
 def _store_recording(db, ep: Episode, setup: dict, angles: list) -> str:
     """A run without the mind stores the elbow's readings as a trial, ``run-N``, that
     ``asaf-bdi replay run-N`` feeds into the mind (Sec. 5.2.1: record first, then replay)."""
-    run_id = db.start_run(source=f"sim:{ep.scenario}", model="none", predictor="none",
-                          joint=JOINT, plan="", seed=ep.seed, initial_cdv=None,
-                          exteroceptive=False, profile=None)
-    trial_id = f"run-{run_id}"
-    interaction = "rest" if ep.scenario == "rest" else "push"
-    db.store_trial({"id": trial_id, "scenario": "online", "interaction": interaction,
-                    "model": "none", "joint": JOINT,
-                    "source": f"asaf-bdi run --no-mind --scenario {ep.scenario} --seed "
-                              f"{ep.seed} (NAO {setup['nao_model']}, every "
-                              f"{setup['sampling_s']:g} s)"},
-                   [(seq, round(t, 6), reading) for seq, (t, _, reading) in enumerate(angles, 1)])
-    db.finish_run(run_id, "completed", None)
-    return trial_id
+    return db.store_recording(
+        f"sim:{ep.scenario}", JOINT, ep.seed, "rest" if ep.scenario == "rest" else "push",
+        f"asaf-bdi run --no-mind --scenario {ep.scenario} --seed {ep.seed} (NAO "
+        f"{setup['nao_model']}, every {setup['sampling_s']:g} s)",
+        [(seq, round(t, 6), reading) for seq, (t, _, reading) in enumerate(angles, 1)])
 
 
 def _smp(records: list) -> dict:
