@@ -29,7 +29,7 @@ from typing import Callable, Optional
 
 from asaf_bdi.plugins.registry import ActionError, ActionHandle
 
-from .scenario import JOINT, STIFF, STIFFENING
+from .scenario import JOINT, STIFF, first_moments
 
 CHAIN = "RArm"
 SPIN_S = 0.0005  # the last half millisecond before a sample is waited for by spinning
@@ -193,10 +193,12 @@ def speaker(link: Link, then: Optional[Callable] = None) -> Callable:
 
 
 class Actions:
-    """The robot's actions, bound into the registry in place of the simulator's."""
+    """The robot's actions, bound into the registry in place of the simulator's: each on
+    the link of the agent that runs it (``links``: agent name -> Link), or on ``link`` for
+    every agent."""
 
-    def __init__(self, link: Link, clock: Callable[[], float]):
-        self.link, self.clock = link, clock
+    def __init__(self, link: Optional[Link] = None, links: Optional[dict] = None):
+        self.link, self.links = link, links or {}
 
     def bind(self, registry) -> None:
         registry.bind("body.set_stiffness", self.set_stiffness)
@@ -204,18 +206,25 @@ class Actions:
         registry.bind("nao.say", self.say)
         registry.bind("nao.approach", self.approach)
 
+    def _link(self, ctx) -> Link:
+        link = self.links.get(ctx.agent.name, self.link)
+        if link is None:
+            raise ActionError(f"no NAOqi link for {ctx.agent.name}")
+        return link
+
     def set_stiffness(self, ctx, names, stiffness):
         if not 0.0 <= stiffness <= 1.0:
             raise ActionError(f"stiffness must be from 0 to 1, not {stiffness}")
         ctx.agent.believe("stiffness", (str(names), float(stiffness)))
-        return self.link.call_async("motion", "setStiffnesses", str(names), float(stiffness),
-                                    handle=ActionHandle())
+        return self._link(ctx).call_async("motion", "setStiffnesses", str(names),
+                                          float(stiffness), handle=ActionHandle())
 
     def say(self, ctx, text):
-        return self.link.call_async("tts", "say", str(text), handle=ActionHandle())
+        return self._link(ctx).call_async("tts", "say", str(text), handle=ActionHandle())
 
     def approach(self, ctx, target):
-        return self.link.call_async("motion", "moveTo", 0.2, 0.0, 0.0, handle=ActionHandle())
+        return self._link(ctx).call_async("motion", "moveTo", 0.2, 0.0, 0.0,
+                                          handle=ActionHandle())
 
 
 @dataclass
@@ -282,13 +291,14 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
     agent = mind = None
     run_id = None
     cycles: list = []  # the agent's trace records of the reading being stored
+    posture = None  # the arm's state on connect, given back at the end
     chosen = profile_named(profile)
     plan_path = Path(plan) if plan else chosen.plan(model)
     try:
         posture = check_posture(link, region.positive.low if region.positive else math.inf)
         if mind_on:
             registry = build_registry(["nao"], bind=False)
-            Actions(link, clock).bind(registry)
+            Actions(link).bind(registry)
             program = load(plan_path, registry).raise_on_errors()
             agent = Agent(program, registry, seed=seed, name="nao-mind")
             agent.clock = clock
@@ -325,7 +335,7 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
             db.finish_run(run_id, "interrupted", None)
         raise
     finally:
-        restored = _restore(link, locals().get("posture"))
+        restored = _restore(link, posture)
         if restored:
             say(f"  the arm's stiffness is back to what it was on connect ({restored})")
         link.close()
@@ -413,7 +423,7 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
                 counts["readings"] += joint == JOINT
                 counts["alerts"] += len(rec["alerts"])
                 counts["special"] += rec["belief"] == "special"
-                _first(first, rec)
+                first_moments(first, rec)
                 failures += rec.get("failures", [])
                 if db is not None and run_id is not None:
                     db.record(run_id, rec, cycles)
@@ -453,16 +463,6 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
                        peak_elbow_rad=status.get("peak_elbow_rad"),
                        faulty_region_low_rad=status.get("faulty_region_low_rad"))
     return RemoteOutcome(summary, records, others, failures, raw)
-
-
-def _first(first: dict, rec: dict) -> None:
-    if "warning" not in first and rec["warning"] != "none":
-        first["warning"] = rec["time"]
-    if "stop" not in first and rec["stop_now"]:
-        first["stop"] = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
-    for a in rec["actions"] + rec.get("completed", []):
-        if a["name"] in STIFFENING and a["args"][1] >= STIFF and a["status"] == "succeeded":
-            first.setdefault("stiffened", a["time"])
 
 
 def store_recording(db, url: str, raw: list, joints: tuple) -> str:

@@ -23,11 +23,10 @@ from typing import Callable, Optional
 import numpy as np
 
 from asaf_bdi.plugins.agents import Society
-from asaf_bdi.plugins.registry import ActionError, ActionHandle
 
 from . import load_config
 from .empathy import JOINT, EmpathyRun, World, _agent, initial_cdv, unattended_entry
-from .naoqi import Link, NaoqiError, speaker, wait_until
+from .naoqi import Actions, Link, NaoqiError, realtime, speaker, wait_until
 from .perception import Camera, calibrate, find_marker
 
 K_QVGA, K_RGB = 1, 11
@@ -38,39 +37,6 @@ class NaoqiEmpathyOutcome:
     summary: dict
     observer: list = field(default_factory=list)
     mediator: list = field(default_factory=list)
-
-
-class _Bodies:
-    """The robots' actions, each on the link of the agent that runs it."""
-
-    def __init__(self, links: dict):
-        self.links = links
-
-    def bind(self, registry) -> None:
-        registry.bind("body.set_stiffness", self.set_stiffness)
-        registry.bind("nao.set_stiffness", self.set_stiffness)
-        registry.bind("nao.say", self.say)
-        registry.bind("nao.approach", self.approach)
-
-    def _link(self, ctx) -> Link:
-        link = self.links.get(ctx.agent.name)
-        if link is None:
-            raise ActionError(f"no NAOqi link for {ctx.agent.name}")
-        return link
-
-    def set_stiffness(self, ctx, names, stiffness):
-        if not 0.0 <= stiffness <= 1.0:
-            raise ActionError(f"stiffness must be from 0 to 1, not {stiffness}")
-        ctx.agent.believe("stiffness", (str(names), float(stiffness)))
-        return self._link(ctx).call_async("motion", "setStiffnesses", str(names),
-                                          float(stiffness), handle=ActionHandle())
-
-    def say(self, ctx, text):
-        return self._link(ctx).call_async("tts", "say", str(text), handle=ActionHandle())
-
-    def approach(self, ctx, target):
-        return self._link(ctx).call_async("motion", "moveTo", 0.2, 0.0, 0.0,
-                                          handle=ActionHandle())
 
 
 def _frame(link: Link, handle: str) -> Optional[np.ndarray]:
@@ -130,7 +96,7 @@ def run(mediator_url: str, observer_url: str, er: EmpathyRun,
         camera = Camera(emp["camera"], client)
         plane_y = -cfg["models"]["v3.2"]["arm"]["shoulder_offset_y"]
         registry = build_registry(["nao"], bind=False)
-        _Bodies({"observer": obs, "mediator": med}).bind(registry)
+        Actions(links={"observer": obs, "mediator": med}).bind(registry)
         society = Society()
         plan = "observer_empathy.plan" if er.setting == "empathy" else "observer.plan"
         obs_agent, obs_mind = _agent(registry, plan, "observer", er.model, er.seed, cfg,
@@ -152,6 +118,7 @@ def run(mediator_url: str, observer_url: str, er: EmpathyRun,
             world.close()
         for agent, link in ((obs_agent, obs), (med_agent, med)):
             agent.on_output = speaker(link, agent.on_output)
+        realtime()
         med.call("scenario", "start")
         start = time.monotonic()
         for agent in (obs_agent, med_agent):

@@ -53,6 +53,35 @@ def _names(names) -> list:
     return [str(n) for n in names] if isinstance(names, (list, tuple)) else [str(names)]
 
 
+def read_angles(sim, sensors: dict, names, use_sensors: bool) -> list:
+    """ALMotion.getAngles on one arm: its encoders, or the posture its motors hold."""
+    joints = [j for n in _names(names) for j in sim.joints_of(n)]
+    if use_sensors:
+        return [float(sensors[j].read()) for j in joints]
+    return [float(sim.target[j]) for j in joints]
+
+
+def stiffness_per_joint(sim, names, stiffnesses) -> dict:
+    """ALMotion.setStiffnesses' arguments as joint -> stiffness: one value for every name,
+    or one per name, each from 0 to 1 (RuntimeError otherwise, as NAOqi raises)."""
+    names = _names(names)
+    values = stiffnesses if isinstance(stiffnesses, (list, tuple)) else [stiffnesses] * len(names)
+    if len(values) != len(names):
+        raise RuntimeError("setStiffnesses: give one stiffness, or one per name")
+    per_joint = {}
+    for n, v in zip(names, values):
+        v = float(v)
+        if not 0.0 <= v <= 1.0:
+            raise RuntimeError(f"setStiffnesses: a stiffness is from 0 to 1, not {v}")
+        for j in sim.joints_of(n):
+            per_joint[j] = v
+    return per_joint
+
+
+def read_stiffnesses(sim, names) -> list:
+    return [float(sim.stiffness[j]) for n in _names(names) for j in sim.joints_of(n)]
+
+
 class VirtualNao:
     """The world: one arm, one person, the encoders; every public method is thread-safe."""
 
@@ -142,26 +171,12 @@ class VirtualNao:
     def angles(self, names, use_sensors: bool) -> list:
         with self.lock:
             self.touched()
-            joints = [j for n in _names(names) for j in self.sim.joints_of(n)]
-            if use_sensors:
-                return [float(self.sensors[j].read()) for j in joints]
-            return [float(self.sim.target[j]) for j in joints]
+            return read_angles(self.sim, self.sensors, names, use_sensors)
 
     def set_stiffness(self, names, stiffnesses) -> None:
         with self.lock:
             self.touched()
-            names = _names(names)
-            values = stiffnesses if isinstance(stiffnesses, (list, tuple)) else \
-                [stiffnesses] * len(names)
-            if len(values) != len(names):
-                raise RuntimeError("setStiffnesses: give one stiffness, or one per name")
-            per_joint = {}
-            for n, v in zip(names, values):
-                v = float(v)
-                if not 0.0 <= v <= 1.0:
-                    raise RuntimeError(f"setStiffnesses: a stiffness is from 0 to 1, not {v}")
-                for j in self.sim.joints_of(n):
-                    per_joint[j] = v
+            per_joint = stiffness_per_joint(self.sim, names, stiffnesses)
             self.sim.set_stiffness(per_joint)
             if per_joint.get(JOINT, 0.0) >= 0.9 and self.stiffened_s is None:
                 self.stiffened_s = self.sim.time
@@ -169,8 +184,7 @@ class VirtualNao:
     def stiffnesses(self, names) -> list:
         with self.lock:
             self.touched()
-            return [float(self.sim.stiffness[j]) for n in _names(names)
-                    for j in self.sim.joints_of(n)]
+            return read_stiffnesses(self.sim, names)
 
     def memory(self, key: str):
         joint, sensed = memory_key(key, self.sim.joint_index)
@@ -380,11 +394,7 @@ class VirtualPair:
     def angles(self, robot: str, names, use_sensors: bool) -> list:
         with self.lock:
             self.touched()
-            sim = self.sims[robot]
-            joints = [j for n in _names(names) for j in sim.joints_of(n)]
-            if use_sensors:
-                return [float(self.sensors[robot][j].read()) for j in joints]
-            return [float(sim.target[j]) for j in joints]
+            return read_angles(self.sims[robot], self.sensors[robot], names, use_sensors)
 
     def set_angles(self, robot: str, names, angles) -> None:
         with self.lock:
@@ -401,22 +411,12 @@ class VirtualPair:
         with self.lock:
             self.touched()
             sim = self.sims[robot]
-            names = _names(names)
-            values = stiffnesses if isinstance(stiffnesses, (list, tuple)) else \
-                [stiffnesses] * len(names)
-            per_joint = {}
-            for n, v in zip(names, values):
-                if not 0.0 <= float(v) <= 1.0:
-                    raise RuntimeError(f"setStiffnesses: a stiffness is from 0 to 1, not {v}")
-                for j in sim.joints_of(n):
-                    per_joint[j] = float(v)
-            sim.set_stiffness(per_joint)
+            sim.set_stiffness(stiffness_per_joint(sim, names, stiffnesses))
 
     def stiffnesses(self, robot: str, names) -> list:
         with self.lock:
             self.touched()
-            sim = self.sims[robot]
-            return [float(sim.stiffness[j]) for n in _names(names) for j in sim.joints_of(n)]
+            return read_stiffnesses(self.sims[robot], names)
 
     def memory(self, robot: str, key: str):
         joint, sensed = memory_key(key, self.sims[robot].joint_index)

@@ -243,17 +243,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
     def observe(rec) -> None:
         """What a reading's record says of the whole run; then it is stored and shown."""
         nonlocal failures
-        if "warning" not in seen_first and rec["warning"] != "none":
-            seen_first["warning"] = rec["time"]
-        if "stop" not in seen_first and rec["stop_now"]:
-            seen_first["stop"] = next(a["time"] for a in rec["alerts"]
-                                      if a["level"] == "stop_now")
-        for a in rec["actions"] + rec.get("completed", []):
-            if a["name"] in STIFFENING and a["args"][1] >= STIFF and "stiffened" not in seen_first:
-                if a["status"] == "succeeded":
-                    seen_first["stiffened"] = a["time"]
-                elif a["status"] == "failed":
-                    seen_first.setdefault("stiffen_error", a.get("error", "failed"))
+        first_moments(seen_first, rec)
         failures += rec.get("failures", [])
         if db is not None:
             db.record(run_id, rec, cycles)
@@ -361,6 +351,21 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
 
 
 STIFFENING = ("body.set_stiffness", "nao.set_stiffness")
+
+
+def first_moments(first: dict, rec: dict) -> None:
+    """Note in ``first`` when a run first warned ("warning"), decided Stop Now ("stop")
+    and stiffened the arm ("stiffened"; "stiffen_error" if a stiffening failed first)."""
+    if "warning" not in first and rec["warning"] != "none":
+        first["warning"] = rec["time"]
+    if "stop" not in first and rec["stop_now"]:
+        first["stop"] = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
+    for a in rec["actions"] + rec.get("completed", []):
+        if a["name"] in STIFFENING and a["args"][1] >= STIFF and "stiffened" not in first:
+            if a["status"] == "succeeded":
+                first["stiffened"] = a["time"]
+            elif a["status"] == "failed":
+                first.setdefault("stiffen_error", a.get("error", "failed"))
 
 
 def _store_recording(db, ep: Episode, setup: dict, angles: list) -> str:
