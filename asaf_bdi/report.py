@@ -12,7 +12,6 @@ Tables:
 
 from __future__ import annotations
 
-import bisect
 import html
 import json
 import statistics
@@ -204,20 +203,13 @@ def interval_tables(beliefs, preds, trial_id, printed: dict) -> list:
     head = ["N", "Interval time (s)"] + (["thesis, Table 6.10"] if thesis_int else [])
     t_int = Table("Interval time", head, rows,
                   "The time between a reading and the one before it (Table 6.10).")
-    # by reading: the predictions made for it at earlier cycles, and the reading itself. A
-    # prediction belongs to the reading sensed nearest its predicted time (within half an
-    # interval): one period ahead is one reading at the thesis's sampling, several at 10 ms.
+    # by reading: the predictions made for it at earlier cycles (each at the reading it
+    # predicts, as the other tables place it), and the reading itself
     made: dict = {}  # seq -> [(cycle, value, time)]
-    order = sorted(times, key=times.get)
-    stamps = [times[q] for q in order]
-    half = statistics.median(intervals) / 2
+    seq_of = _ahead(beliefs, preds)
     for k, ps in preds.items():
         for p in ps:
-            i = bisect.bisect_left(stamps, p["time_s"])
-            near = min((j for j in (i - 1, i) if 0 <= j < len(stamps)),
-                       key=lambda j: abs(stamps[j] - p["time_s"]))
-            if abs(stamps[near] - p["time_s"]) <= half + 1e-9:
-                made.setdefault(order[near], []).append((k, p["value"], p["time_s"]))
+            made.setdefault(seq_of(k, p), []).append((k, p["value"], p["time_s"]))
     cycles = sorted(preds)
     thesis_sd = {int(k): v for k, v in ((printed.get("time_std_s") or {}).get(trial_id)
                                         or {}).items()}
