@@ -145,6 +145,7 @@ def test_bench_naoqi_reports_round_trips_and_the_sampling_schedule(tmp_path, cap
     assert code == 0 and "ALMotion.getAngles round trip" in out
     report = json.loads((tmp_path / "naoqi.json").read_text())
     assert report["sampler"]["slots"] == 100 and report["with_mind"]["readings"] > 0
+    assert report["schedule"]["slots"] == 100 and "this machine's baseline" in out
     for call in ("getAngles", "setStiffnesses"):
         assert 0 < report["round_trips"][call]["median_ms"] <= report["round_trips"][call]["p99_ms"]
 

@@ -21,6 +21,7 @@
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 from dataclasses import dataclass, field
@@ -37,6 +38,9 @@ SPIN_CALL_S = 0.005  # how long a call's reply is waited for by spinning, before
 CONNECT_TIMEOUT_S = 3.0
 CALL_TIMEOUT_S = 0.5  # a sensor call longer than this is a broken link
 BACKOFF_S = (0.1, 0.2, 0.5, 1.0, 2.0)  # waits between reconnection attempts
+
+
+_yield = getattr(os, "sched_yield", lambda: None)  # POSIX; elsewhere a plain spin
 
 
 def wait_until(due: float) -> None:
@@ -112,8 +116,10 @@ class Link:
 
     def call(self, service: str, method: str, *args, timeout_ms: Optional[int] = None):
         """A synchronous call with a timeout; raises ConnectionError when the link fails.
-        The first SPIN_CALL_S of the wait spins: a core that sleeps while it waits wakes
-        up late for the reply (on loopback it halves the round trip)."""
+        The first SPIN_CALL_S of the wait spins, giving the core away on every turn
+        (sched_yield): a thread that sleeps while it waits wakes up late for the reply,
+        and one that spins without yielding keeps libqi's own threads, here and in a
+        server on the same machine, off the core that would carry the reply."""
         obj = getattr(self, service)
         if obj is None or not self.up:
             raise ConnectionError("the link is down")
@@ -121,7 +127,7 @@ class Link:
         limit = timeout_ms if timeout_ms is not None else self.call_timeout_ms
         spin_until = time.monotonic() + min(SPIN_CALL_S, limit / 1000)
         while not future.isFinished() and time.monotonic() < spin_until:
-            pass
+            _yield()
         state = future.wait(limit) if not future.isFinished() else future.wait(0)
         if state != self.qi.FutureState.FinishedWithValue:
             why = future.error() if future.hasError() else "timed out"

@@ -2,6 +2,9 @@
 process of its own (``asaf-bdi sim serve``).
 
 - the round trip of ``ALMotion.getAngles`` and of ``ALMotion.setStiffnesses``: median, p99;
+- the schedule with no call in it, on this machine, as the baseline of the two below: how
+  late a thread that sleeps to each 10 ms slot wakes up (the operating system's part of
+  the jitter), and the slots it would have lost;
 - the sampler alone on its 10 ms schedule (the backend's: an absolute schedule, one
   ``getAngles`` per slot): how late each sample was read (median, p99, the largest), and
   samples lost (a slot skipped, or a read that failed);
@@ -20,8 +23,9 @@ import json
 import statistics
 import sys
 import time
+from typing import Optional
 
-from .naoqi import Link, wait_until
+from .naoqi import Link, realtime, wait_until
 from .naoqi_server import Served
 
 
@@ -68,7 +72,8 @@ def round_trips(link: Link, n: int) -> dict:
     return out
 
 
-def sampler(link: Link, seconds: float, period: float = 0.01) -> dict:
+def sampler(link: Optional[Link], seconds: float, period: float = 0.01) -> dict:
+    """The backend's schedule: one getAngles per slot (none when ``link`` is None)."""
     start = time.monotonic()
     slots = int(seconds / period)
     late, lost, seq = [], 0, 0
@@ -84,6 +89,8 @@ def sampler(link: Link, seconds: float, period: float = 0.01) -> dict:
         wait_until(due)
         t = time.monotonic()
         late.append((t - due) * 1e3)
+        if link is None:
+            continue
         try:
             link.call("motion", "getAngles", ["RElbowRoll"], True)
         except ConnectionError:
@@ -100,7 +107,9 @@ def bench(seconds: float = 60.0, calls: int = 2000, as_json: bool = False,
         url = nao.url
         link = Link(url)
         link.connect()
+        realtime()  # settled as the backend settles itself for its loop
         trips = round_trips(link, calls)
+        baseline = sampler(None, seconds)
         alone = sampler(link, seconds)
         link.close()
         from .naoqi import run
@@ -108,7 +117,7 @@ def bench(seconds: float = 60.0, calls: int = 2000, as_json: bool = False,
         full = run(url, duration_s=seconds, say=said.append, until_done=False,
                    keep_records=False).summary
     frame = camera()
-    report = {"url": url, "round_trips": trips, "sampler": alone, "camera": frame,
+    report = {"url": url, "round_trips": trips, "schedule": baseline, "sampler": alone, "camera": frame,
               "with_mind": {k: full[k] for k in ("readings", "late_samples", "skipped_samples",
                                                  "outage_readings", "largest_period_error_ms",
                                                  "interval_ms_median")},
@@ -133,11 +142,14 @@ def table(r: dict) -> str:
                      f"{c['median_ms']:.3f} ms | {c['p99_ms']:.3f} ms | {c['max_ms']:.3f} ms | "
                      f"{c['frames']} |")
     lines += ["", f"| {r['seconds']:g} s at 10 ms | samples | lost | late median | late p99 | "
-              "late max / largest period error |", "|---|---:|---:|---:|---:|---:|",
-              f"| the sampler alone | {s['samples']} of {s['slots']} | {s['lost']} | "
-              f"{s['late_median_ms']:.3f} ms | {s['late_p99_ms']:.3f} ms | "
-              f"{s['late_max_ms']:.3f} ms |",
-              f"| the backend with the protective mind | {m['readings']} | "
+              "late max / largest period error |", "|---|---:|---:|---:|---:|---:|"]
+    for label, v in (("the schedule, no call (this machine's baseline)", r.get("schedule")),
+                     ("the sampler alone", s)):
+        if v:
+            lines.append(f"| {label} | {v['samples']} of {v['slots']} | {v['lost']} | "
+                         f"{v['late_median_ms']:.3f} ms | {v['late_p99_ms']:.3f} ms | "
+                         f"{v['late_max_ms']:.3f} ms |")
+    lines.append(f"| the backend with the protective mind | {m['readings']} | "
               f"{m['skipped_samples'] + m['outage_readings']} | - | - | "
-              f"{m['largest_period_error_ms']:.3f} ms ({m['late_samples']} late) |"]
+              f"{m['largest_period_error_ms']:.3f} ms ({m['late_samples']} late) |")
     return "\n".join(lines)

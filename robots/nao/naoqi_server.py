@@ -245,36 +245,52 @@ class ALMemory:
 
 
 class _Speech:
-    """ALTextToSpeech: ``say`` returns once the words would have been said, one utterance
-    at a time; ``stopAll`` cuts the one being said and drops those waiting, as a NAO's does.
-    Served multi-threaded, so that stopAll reaches it while a say is running."""
+    """ALTextToSpeech: the future ``say`` returns completes once the words would have been
+    said, one utterance at a time; ``stopAll`` cuts the one being said and drops those
+    waiting, as a NAO's does. The saying happens on this object's own thread: a method that
+    blocked would hold one of libqi's few worker threads for the whole utterance, and every
+    other call to this robot (the encoders' reads among them) would wait for a free one
+    (libqi adds a thread only every half second)."""
 
     def __init__(self, rate: float, echo: bool, label: str, heard: Callable[[str], None]):
+        import queue
         self._rate, self._echo, self._label, self._heard = rate, echo, label, heard
-        self._turn = threading.Lock()
+        self._queue: "queue.Queue" = queue.Queue()
         self._cut = threading.Event()
         self._generation = 0
+        threading.Thread(target=self._speak, name=f"virtual-{label}-tts", daemon=True).start()
 
     def say(self, text):
-        text = str(text)
-        generation = self._generation
-        with self._turn:
-            if generation != self._generation:  # stopAll came after this was asked for
-                return
-            self._cut.clear()
-            self._heard(text)
-            if self._echo:
-                print(f"  virtual {self._label} says: {text}", flush=True)
-            self._cut.wait(SPEECH_S_PER_CHAR * len(text) / self._rate)
+        import qi
+        promise = qi.Promise()
+        self._queue.put((str(text), self._generation, promise))
+        return promise.future()
 
     def stopAll(self):
         self._generation += 1
         self._cut.set()
 
+    def _speak(self) -> None:
+        while True:
+            text, generation, promise = self._queue.get()
+            if generation == self._generation:  # no stopAll came after it was asked for
+                self._cut.clear()
+                self._heard(text)
+                if self._echo:
+                    print(f"  virtual {self._label} says: {text}", flush=True)
+                self._cut.wait(SPEECH_S_PER_CHAR * len(text) / self._rate)
+            promise.setValue(None)
 
-def _speech(rate: float, echo: bool, label: str, heard) -> "_Speech":
+
+def _after(seconds: float, value):
+    """A qi future that completes with ``value`` after ``seconds``, holding no thread of
+    libqi's while it waits."""
     import qi
-    return qi.multiThreaded()(_Speech)(rate, echo, label, heard)
+    promise = qi.Promise()
+    timer = threading.Timer(seconds, promise.setValue, (value,))
+    timer.daemon = True
+    timer.start()
+    return promise.future()
 
 
 def ALTextToSpeech(nao: VirtualNao, echo: bool = True):
@@ -282,7 +298,7 @@ def ALTextToSpeech(nao: VirtualNao, echo: bool = True):
         with nao.lock:
             nao.touched()
             nao.said.append((nao.sim.time, text))
-    return _speech(nao.rate, echo, "NAO", heard)
+    return _Speech(nao.rate, echo, "NAO", heard)
 
 
 class ASAFScenario:
@@ -490,9 +506,8 @@ class _PairMotion:
 
     def moveTo(self, x, y, theta):
         self._pair.touched()
-        walk = self._pair.emp["approach"]
-        time.sleep(float(walk["duration_s"]) / self._pair.rate)
-        return True
+        walk = self._pair.emp["approach"]  # the Observer walks; its future completes on arrival
+        return _after(float(walk["duration_s"]) / self._pair.rate, True)
 
 
 class _PairMemory:
@@ -507,7 +522,7 @@ class _PairMemory:
 
 
 def _pair_speech(pair: VirtualPair, robot: str, echo: bool) -> "_Speech":
-    return _speech(pair.rate, echo, robot, lambda text: pair.say(robot, text))
+    return _Speech(pair.rate, echo, robot, lambda text: pair.say(robot, text))
 
 
 def _bind(signature: str):
