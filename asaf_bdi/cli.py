@@ -1040,6 +1040,9 @@ def build_parser() -> argparse.ArgumentParser:
     a = sub.add_parser("actions", help="list the actions and percepts plugins register")
     a.add_argument("--robot", action="append", metavar="NAME")
     a.set_defaults(func=cmd_actions)
+
+    from .commands import test
+    test.add(sub, sys.modules[__name__])
     return p
 
 

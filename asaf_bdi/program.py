@@ -14,7 +14,7 @@ from typing import Optional
 from .core.compile import compile_program
 from .lang.checker import check_items
 from .lang.diagnostics import Diagnostic, PlanError, SourceMap
-from .lang.loader import Loaded, load_file, load_text
+from .lang.loader import Loaded, display_name, load_file, load_text
 from .lang.lalr import gc_paused
 from .plugins.registry import Registry
 
@@ -25,6 +25,7 @@ class Program:
     sources: SourceMap
     diagnostics: list = field(default_factory=list)
     loaded: Optional[Loaded] = None
+    root: Optional[str] = None  # the root file's name as diagnostics show it
 
     @property
     def errors(self) -> list[Diagnostic]:
@@ -44,7 +45,7 @@ class Program:
         return self
 
 
-def _check(loaded: Loaded, registry: Registry) -> Program:
+def _check(loaded: Loaded, registry: Registry, root: str) -> Program:
     diags = list(loaded.diagnostics)
     if loaded.ok:
         with gc_paused():
@@ -52,16 +53,16 @@ def _check(loaded: Loaded, registry: Registry) -> Program:
             _, clause = compile_program(loaded.items, registry, loaded.sources, runtime=None)
         diags += clause
     diags = sorted(set(diags), key=Diagnostic.sort_key)
-    return Program(loaded.items, loaded.sources, diags, loaded)
+    return Program(loaded.items, loaded.sources, diags, loaded, root)
 
 
 def load(path, registry: Registry) -> Program:
-    return _check(load_file(Path(path)), registry)
+    return _check(load_file(Path(path)), registry, display_name(Path(path)))
 
 
 def load_string(text: str, registry: Registry, file: str = "<string>",
                 base: Optional[Path] = None) -> Program:
-    return _check(load_text(text, file, base), registry)
+    return _check(load_text(text, file, base), registry, file)
 
 
 def flattened(program: "Program") -> str:

@@ -8,6 +8,7 @@ after the reading whose responses decided Stop Now, unless ``halt`` is False.
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
@@ -17,7 +18,7 @@ from ..lang.loader import display_name
 from ..plugins import replay as replay_sensor
 from ..plugins.discovery import build_registry
 from ..profiles import profile as profile_named
-from ..program import load
+from ..program import Program, load
 from ..resources import shipped
 from .config import (apply_booster, booster_for, from_program, thesis_boosters,
                      thesis_initial_cdvs)
@@ -25,6 +26,7 @@ from .mind import RobotMind
 
 MODELS = ("spd", "pain_matrix")
 DEFAULT_JOINT = "RElbowRoll"  # a CSV that names no joint: the thesis's non-empathy trials' joint
+DEFAULT_SAMPLING_S = 0.01  # readings given as bare numbers: the NAO's encoder period
 
 
 class ReplayInputError(Exception):
@@ -69,9 +71,48 @@ def shipped_trials() -> dict:
 RUN_PREFIX, TRIAL_PREFIX = "run:", "trial:"
 
 
-def resolve(ref: str, joint: Optional[str], db=None) -> Source:
+def in_memory(readings, joint: Optional[str], sampling_s: Optional[float]) -> Source:
+    """Readings given as Python values, in order: each a number (or None for a reading
+    that did not come: a special one), taken at ``seq * sampling_s``; a ``(time, value)``
+    or ``(seq, time, value)`` tuple; or a replay Reading."""
+    joint = joint or DEFAULT_JOINT
+    period = float(sampling_s) if sampling_s else DEFAULT_SAMPLING_S
+    out: list = []
+    for i, item in enumerate(readings, 1):
+        if isinstance(item, replay_sensor.Reading):
+            r = item
+        elif isinstance(item, (tuple, list)) and len(item) in (2, 3):
+            seq, t, v = (i, *item) if len(item) == 2 else item
+            r = replay_sensor.Reading(int(seq), float(t), _value(v, i), joint, i)
+        elif item is None or isinstance(item, (int, float)) and not isinstance(item, bool):
+            r = replay_sensor.Reading(i, round(i * period, 9), _value(item, i), joint, i)
+        else:
+            raise ReplayInputError(f"reading {i}: {item!r} is not a number, a (time, value) "
+                                   f"or (seq, time, value) tuple, or a Reading")
+        if out and (r.seq <= out[-1].seq or r.time < out[-1].time):
+            raise ReplayInputError(f"reading {i}: seq {r.seq} at {r.time:g} s does not come "
+                                   f"after seq {out[-1].seq} at {out[-1].time:g} s")
+        out.append(r)
+    if not out:
+        raise ReplayInputError("no readings to replay")
+    return Source(f"<{len(out)} readings>", out)
+
+
+def _value(v, i: int) -> float:
+    if v is None:
+        return math.nan
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        raise ReplayInputError(f"reading {i}: value {v!r} is not a number") from None
+
+
+def resolve(ref, joint: Optional[str], db=None, sampling_s: Optional[float] = None) -> Source:
     """A trial id (``trial:NAME`` too), ``run:N`` (the readings stored run N perceived),
-    or a CSV path."""
+    a CSV path, or the readings themselves (a list: see in_memory)."""
+    if not isinstance(ref, (str, Path)):
+        return in_memory(ref, joint, sampling_s)
+    ref = str(ref)
     if ref.startswith(RUN_PREFIX):
         return _stored_run(ref, joint, db)
     if ref.startswith(TRIAL_PREFIX):
@@ -133,15 +174,19 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            seed: int = 0, cdv: Optional[int] = None, halt: bool = True, db=None,
            on_record: Optional[Callable[[dict], None]] = None,
            booster: Optional[str] = None, profile: str = "thesis",
-           on_start: Optional[Callable] = None, keep_records: bool = True) -> ReplayResult:
+           on_start: Optional[Callable] = None, keep_records: bool = True,
+           on_cycle: Optional[Callable[[dict], None]] = None,
+           sampling_s: Optional[float] = None) -> ReplayResult:
     """``booster``: the Pain Matrix's Booster instead of the plan's (a number or
     predicted_advance); a thesis trial replayed with the thesis's plans uses the Booster
     the thesis printed for it, when it printed one. ``profile``: whose plans answer (asaf_bdi/profiles.py); the
     thesis's by default, because a replay is there to reproduce; ``plan`` replaces it.
     ``on_start`` is called with the result, before the first reading. With
     ``keep_records`` False the result keeps only the last record and the Stop Now one, so
-    that a replay of any length runs in flat memory (the readings stream from the CSV)."""
-    source = resolve(ref, joint, db)
+    that a replay of any length runs in flat memory (the readings stream from the CSV).
+    ``plan`` is a file or a loaded Program; ``on_cycle`` sees every reasoning cycle's trace
+    record; ``sampling_s`` times readings given as bare numbers."""
+    source = resolve(ref, joint, db, sampling_s)
     trial = source.trial
     own = (trial["model"] or "").replace("-", "_") if trial else ""
     model = (model or (own if own in MODELS else "spd")).replace("-", "_")
@@ -152,13 +197,22 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     if (booster is None and plan is None and chosen.name == "thesis" and trial is not None
             and trial.get("booster") is not None and model == "pain_matrix"):
         booster = repr(trial["booster"])
-    plan_path = Path(plan) if plan else chosen.plan(model)
     profile = "custom" if plan else chosen.name
     registry = build_registry(["replay"])
-    program = load(plan_path, registry).raise_on_errors()
+    if isinstance(plan, Program):
+        program, plan_path = plan.raise_on_errors(), Path(plan.root or "<string>")
+    else:
+        plan_path = Path(plan) if plan else chosen.plan(model)
+        program = load(plan_path, registry).raise_on_errors()
     cycles: list = []
+
+    def traced(rec: dict) -> None:
+        cycles.append(rec)
+        if on_cycle is not None:
+            on_cycle(rec)
     agent = Agent(program, registry, seed=seed, name="robot-mind",
-                  trace=cycles.append if db is not None else None, trace_beliefs=False)
+                  trace=traced if db is not None or on_cycle is not None else None,
+                  trace_beliefs=on_cycle is not None)
     config = apply_booster(from_program(agent.program, model), booster)
     if cdv is None and trial is not None:
         cdv = trial.get("initial_cdv")
@@ -190,7 +244,7 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
             records.append(rec)
             if db is not None:
                 db.record(result.run_id, rec, cycles)
-                cycles.clear()
+            cycles.clear()
             if on_record is not None:
                 on_record(rec)
             if rec["stop_now"]:

@@ -189,6 +189,25 @@ class Agent:
         else:
             self.beliefs.add(key, args, self.time)
 
+    def beliefs_of(self, name: str, state: str = CURRENT) -> list:
+        """The argument tuples of every belief ``name`` the agent holds in ``state``
+        (current, prediction or special), in the order they were added; atoms come back as
+        their names, numbers and strings as themselves."""
+        out = []
+        for (st, n, _), args in self.beliefs.all():
+            if st == state and n == name:
+                out.append(tuple(to_json(a) for a in args))
+        return out
+
+    def intentions(self) -> list:
+        """The intentions under way: ``id``, the root ``goal`` (as a plan writes it), the
+        goal ``stack`` from root to the one being pursued, and whether it ``waits`` for
+        an action to complete."""
+        live = list(self.runnable)
+        live += [i for i, _ in self.waiting.values() if i not in live]
+        return [{"id": i.id, "goal": i.root, "stack": [f.goal_text() for f in i.frames],
+                 "waits": i.waiting is not None} for i in live if not i.finished]
+
     def forget(self, name: str, args, state: str = CURRENT) -> None:
         """Remove a belief from a plugin, raising ``-name(args)``."""
         args = tuple(args)

@@ -53,14 +53,14 @@ class NaoPlugin:
 
     # ---- what the command line runs (asaf-bdi run, asaf-bdi bench safety)
     def run_episode(self, gui: bool = False, db=None, on_record=None, on_progress=None,
-                    speech_dir=None, **episode):
+                    speech_dir=None, on_cycle=None, **episode):
         """One episode of a scenario; ``episode`` holds scenario.Episode's fields."""
         from . import scenario
         ctx = scenario.Context(gui=gui)
         try:
             return scenario.run_episode(scenario.Episode(**episode), ctx, db=db,
                                         speech_dir=speech_dir, on_record=on_record,
-                                        on_progress=on_progress)
+                                        on_progress=on_progress, on_cycle=on_cycle)
         finally:
             ctx.close()
 

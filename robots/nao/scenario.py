@@ -119,11 +119,13 @@ def _mind(ctx: Context, ep: Episode, nao_model: str, period: float):
 
 def run_episode(ep: Episode, ctx: Optional[Context] = None, db=None,
                 speech_dir: Optional[Path] = None, on_record: Optional[Callable] = None,
-                on_progress: Optional[Callable[[float], None]] = None) -> Outcome:
+                on_progress: Optional[Callable[[float], None]] = None,
+                on_cycle: Optional[Callable[[dict], None]] = None) -> Outcome:
+    """One episode; ``on_cycle`` sees every reasoning cycle's trace record."""
     own = ctx is None
     ctx = ctx or Context()
     try:
-        return _run(ctx, ep, db, speech_dir, on_record, on_progress)
+        return _run(ctx, ep, db, speech_dir, on_record, on_progress, on_cycle)
     finally:
         if own:
             ctx.close()
@@ -187,7 +189,8 @@ def sampling_of(ep: Episode, cfg: dict) -> float:
     return float(own if own is not None else cfg["sensor"]["period_s"])
 
 
-def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> Outcome:
+def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
+         on_cycle=None) -> Outcome:
     cfg = ctx.cfg
     setup = describe(ep, cfg)
     sensor_cfg = cfg["sensor"]
@@ -223,8 +226,14 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
         agent, mind, plan = _mind(ctx, ep, nao_model, period)
         agent.clock = lambda: round(sim.time, 6)
         plugin.attach(sim, speech_dir)
-        if db is not None:
+        if on_cycle is not None:
+            def traced(rec: dict) -> None:
+                cycles.append(rec)
+                on_cycle(rec)
+            agent.trace = traced
+        elif db is not None:
             agent.trace, agent.trace_beliefs = cycles.append, False
+        if db is not None:
             run_id = db.start_run(source=f"sim:{ep.scenario}", model=ep.model,
                                   predictor=ep.predictor, joint=JOINT, plan=plan, seed=ep.seed,
                                   initial_cdv=None, exteroceptive=False, profile=profile_name)
@@ -247,7 +256,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress) -> O
         failures += rec.get("failures", [])
         if db is not None:
             db.record(run_id, rec, cycles)
-            cycles.clear()
+        cycles.clear()
         if on_record is not None:
             on_record(rec)
     wall = time.perf_counter()

@@ -1,0 +1,246 @@
+"""asaf-bdi's Python API: what ``import asaf_bdi`` gives (docs/python-api.md).
+
+One function per job, named as the CLI names it:
+
+- ``check(path)`` / ``check(text=...)``: a plan checked, its diagnostics as objects;
+  ``load_plan`` the same, raising PlanError when the plan has errors;
+- ``registry()``: the actions, percepts and pain codes of the installed robot plugins,
+  bound to their implementations;
+- ``agent(plan)``: a BDI agent running a plan; feed it percepts and messages, run it, read
+  its beliefs, intentions, outputs and unhandled failures;
+- ``replay(source)``: the Robot Mind over readings (a list, a CSV, a shipped trial, a
+  stored run), as ``asaf-bdi replay``; a :class:`MindRun` back;
+- ``hand_push(seed)``, ``benign_push(seed)``, ``rest(seed)``, ``empathy(direction, seed)``:
+  the simulated scenarios, as ``asaf-bdi run --scenario ...``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Optional, Union
+
+from .core.agent import Agent
+from .lang.diagnostics import Diagnostic, PlanError
+from .plugins.registry import Registry
+from .program import Program
+
+PlanSource = Union[str, Path, Program]
+
+
+def registry(robots: Optional[Iterable[str]] = None, manifests: Iterable = ()) -> Registry:
+    """The mind's own actions plus the robot plugins' (every installed one when
+    ``robots`` is None), bound to their implementations; ``manifests``: more robot.yaml
+    files whose declarations a plan may use (checked against, not run)."""
+    return _registry(robots, manifests)
+
+
+def _registry(robots: Optional[Iterable[str]] = None, manifests: Iterable = ()) -> Registry:
+    from .plugins.discovery import build_registry
+    from .plugins.manifest import declare, load_manifest
+    reg = build_registry(None if robots is None else list(robots), bind=True)
+    for path in manifests:
+        declare(reg, load_manifest(Path(path)))
+    return reg
+
+
+def _source(path, text, name: str, reg: Registry) -> Program:
+    from .program import load, load_string
+    if (path is None) == (text is None):
+        raise TypeError("give a plan's path or its text=, not both")
+    if text is not None:
+        return load_string(text, reg, file=name)
+    return load(path, reg)
+
+
+def check(path: Union[str, Path, None] = None, *, text: Optional[str] = None,
+          name: str = "<string>", robots: Optional[Iterable[str]] = None,
+          registry: Optional[Registry] = None) -> Program:
+    """A plan (a file and what it includes, or ``text``) parsed and checked. Nothing is
+    raised for the plan's mistakes: ``program.diagnostics`` lists them (each with
+    ``file``, ``line``, ``col``, ``severity``, ``message`` and ``render()``), and
+    ``program.ok`` says whether it can run."""
+    return _source(path, text, name, registry or _registry(robots))
+
+
+def load_plan(path: Union[str, Path, None] = None, *, text: Optional[str] = None,
+              name: str = "<string>", robots: Optional[Iterable[str]] = None,
+              registry: Optional[Registry] = None) -> Program:
+    """As :func:`check`, raising PlanError (its ``diagnostics``) when the plan has errors."""
+    return check(path, text=text, name=name, robots=robots,
+                 registry=registry).raise_on_errors()
+
+
+def agent(plan: PlanSource, *, seed: int = 0, name: str = "agent",
+          robots: Optional[Iterable[str]] = None, registry: Optional[Registry] = None,
+          trace: Optional[Callable[[dict], None]] = None) -> Agent:
+    """A BDI agent running ``plan`` (a Program, or a path) against the robots'
+    registry. ``agent.push_percept(name, args)``, ``agent.tell(sender, name, args)``,
+    ``agent.run_until_idle()``; then ``agent.beliefs_of(name)``, ``agent.intentions()``,
+    ``agent.outputs``, ``agent.unhandled_failures``. ``trace`` sees one record per
+    cycle."""
+    reg = registry or _registry(robots)
+    program = plan if isinstance(plan, Program) else load_plan(plan, registry=reg)
+    return Agent(program.raise_on_errors(), reg, seed=seed, name=name, trace=trace)
+
+
+@dataclass
+class MindRun:
+    """What the Robot Mind did over a run: one record per reading (the keys of
+    ``asaf-bdi replay --json``), the reasoning cycles' trace records (when asked for) and
+    a summary. The queries below read the records."""
+
+    records: list = field(default_factory=list)
+    trace: list = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+
+    # ---- queries
+    def at(self, seq: int) -> Optional[dict]:
+        """The record of reading ``seq``."""
+        return next((r for r in self.records if r["seq"] == seq), None)
+
+    def first(self, what: str) -> Optional[dict]:
+        """The first record whose warning is ``what`` (``future_pain``, ``next_pain``,
+        ``current_pain``), or that raised an alert of level ``what`` (``stop_now`` is
+        also a record's own flag), or whose mind state is ``what`` (``constrained``)."""
+        for r in self.records:
+            if r.get("warning") == what or r.get("mind_state") == what or \
+                    any(a.get("level") == what for a in r.get("alerts", ())) or \
+                    (what == "stop_now" and r.get("stop_now")):
+                return r
+        return None
+
+    def warnings(self, level: Optional[str] = None) -> list:
+        """Records that warned (any warning but ``none``, or only ``level``)."""
+        return [r for r in self.records if r.get("warning", "none") != "none"
+                and (level is None or r["warning"] == level)]
+
+    def alerts(self, level: Optional[str] = None, within: Optional[tuple] = None) -> list:
+        """Every alert the mind raised (``level``, ``text``, ``time``, and the ``seq`` of
+        its reading), of ``level`` only, from ``within[0]`` to ``within[1]`` s."""
+        return [dict(a, seq=r["seq"]) for r in self.records for a in r.get("alerts", ())
+                if (level is None or a.get("level") == level) and _within(a["time"], within)]
+
+    def actions(self, name: Optional[str] = None, within: Optional[tuple] = None) -> list:
+        """Every action the mind's plans dispatched (``name``, ``args``, ``status``,
+        ``time``, ``seq``), of ``name`` only, from ``within[0]`` to ``within[1]`` s."""
+        return [dict(a, seq=r["seq"]) for r in self.records for a in r.get("actions", ())
+                if (name is None or a["name"] == name) and _within(a["time"], within)]
+
+    @property
+    def unhandled_failures(self) -> list:
+        """Every failure no plan handled, as the records carry them."""
+        return [f for r in self.records for f in r.get("failures", ())]
+
+    @property
+    def stop_now(self) -> Optional[dict]:
+        """The record whose responses decided Stop Now, if any did."""
+        return self.first("stop_now")
+
+    def to_csv(self) -> str:
+        """The readings of this run as a CSV that ``asaf-bdi replay`` reads (a special
+        reading's value is left empty)."""
+        out = io.StringIO()
+        w = csv.writer(out, lineterminator="\n")
+        joints = {r["joint"] for r in self.records}
+        w.writerow(["seq", "time_s", "value_rad"] + (["joint"] if len(joints) > 1 else []))
+        for r in self.records:
+            v = r["value"]
+            cell = "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else repr(v)
+            w.writerow([r["seq"], repr(r["time"]), cell] +
+                       ([r["joint"]] if len(joints) > 1 else []))
+        return out.getvalue()
+
+
+def _within(t: float, window: Optional[tuple]) -> bool:
+    return window is None or window[0] <= t <= window[1]
+
+
+def replay(source, *, model: Optional[str] = None, plan: Optional[PlanSource] = None,
+           profile: str = "thesis", joint: Optional[str] = None,
+           sampling_s: Optional[float] = None, seed: int = 0, predictor: str = "asaf",
+           cdv: Optional[int] = None, booster: Optional[str] = None,
+           exteroceptive: bool = False, halt: bool = True, trace: bool = False,
+           db=None) -> MindRun:
+    """The Robot Mind over recorded readings, as ``asaf-bdi replay``. ``source``: a
+    shipped trial's id (``asaf-bdi trials``), a CSV path, ``run:N`` (with ``db``), or the
+    readings themselves: numbers (None for a reading that did not come) taken every
+    ``sampling_s`` (10 ms unless given), ``(time, value)`` or ``(seq, time, value)``
+    tuples. ``plan`` (a path or a Program) replaces the ``profile``'s plan for the
+    ``model`` (spd or pain_matrix). With ``halt`` it stops after the reading that decided
+    Stop Now. With ``trace`` the result keeps every reasoning cycle's trace record."""
+    from .asaf.replay import replay as run
+    cycles: list = []
+    result = run(source, model=model, plan=plan, joint=joint, exteroceptive=exteroceptive,
+                 predictor=predictor, seed=seed, cdv=cdv, halt=halt, db=db,
+                 booster=booster, profile=profile, sampling_s=sampling_s,
+                 on_cycle=cycles.append if trace else None)
+    recs = result.records
+    return MindRun(recs, cycles, {
+        "source": result.source.name, "model": result.model, "profile": result.profile,
+        "plan": result.plan, "seed": seed, "readings": result.count,
+        "stop_seq": result.stop_seq, "run_id": result.run_id,
+        "first_warning_seq": next((r["seq"] for r in recs if r["warning"] != "none"), None),
+        "alerts": sum(len(r["alerts"]) for r in recs),
+        "unhandled_failures": sum(len(r.get("failures", ())) for r in recs)})
+
+
+@dataclass
+class SimRun(MindRun):
+    """A simulated episode: the elbow's records, the trace, the summary (as ``asaf-bdi
+    run --json`` prints it), and the arm: ``angles`` (time, true angle, reading) per
+    sample, ``path`` (time, true angle) per physics step."""
+
+    angles: list = field(default_factory=list)
+    path: list = field(default_factory=list)
+    others: list = field(default_factory=list)  # records of the other monitored joints
+
+
+def _episode(scenario: str, seed: int, trace: bool, db, options: dict) -> SimRun:
+    from .plugins.discovery import discover
+    nao = discover().get("nao")
+    if nao is None:
+        raise RuntimeError("the simulated scenarios need the NAO plugin (asaf-bdi's robots/nao)")
+    cycles: list = []
+    outcome = nao.run_episode(db=db, scenario=scenario, seed=seed,
+                              on_cycle=cycles.append if trace else None, **options)
+    return SimRun(outcome.records, cycles, outcome.summary, outcome.angles, outcome.path,
+                  outcome.others)
+
+
+def hand_push(seed: int = 0, *, trace: bool = False, db=None, **options) -> SimRun:
+    """The simulated hand push (``asaf-bdi run``): a person pushes the NAO's forearm
+    towards its faulty region, the mind (protective profile, SPD, 10 ms) protects it.
+    ``options``: mind, model, plan, profile, predictor, period_s, noise_std, nao_model,
+    cdv, booster, fault, fault_at_s, joints (``asaf-bdi run --help`` describes each)."""
+    return _episode("hand-push", seed, trace, db, options)
+
+
+def benign_push(seed: int = 0, *, trace: bool = False, db=None, **options) -> SimRun:
+    """A push that stays short of the faulty region: the mind should let it be."""
+    return _episode("benign-push", seed, trace, db, options)
+
+
+def rest(seed: int = 0, *, trace: bool = False, db=None, **options) -> SimRun:
+    """The arm at rest, nobody touching it (``rest_s`` long)."""
+    return _episode("rest", seed, trace, db, options)
+
+
+def empathy(direction: str = "up", seed: int = 0, *, db=None, **options):
+    """The empathy scenario (``asaf-bdi run --scenario empathy``): the Observer watches
+    the Mediator's arm through its camera and feels its pain. Returns the outcome with
+    ``summary``, ``observer`` and ``mediator`` (each mind's per-frame records).
+    ``options``: model, setting, light, predictor, booster, cdv, settle_s."""
+    from .plugins.discovery import discover
+    nao = discover().get("nao")
+    if nao is None:
+        raise RuntimeError("the empathy scenario needs the NAO plugin (asaf-bdi's robots/nao)")
+    return nao.run_empathy(db=db, direction=direction, seed=seed, **options)
+
+
+__all__ = ["Agent", "Diagnostic", "MindRun", "PlanError", "Program", "Registry", "SimRun",
+           "agent", "benign_push", "check", "empathy", "hand_push", "load_plan", "registry",
+           "replay", "rest"]
