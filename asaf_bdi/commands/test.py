@@ -83,6 +83,11 @@ def run(args) -> int:
     if not props:
         raise UserError("nothing to test: --no-defaults and no --properties")
     mind = testing.is_mind_plan(program)
+    try:  # a plan that cannot run at all says so once, before any property
+        testing.run(program, testing.Readings(testing._rows([testing.REST_AT] * 3,
+                                                             testing.SAMPLING_S)), model=model)
+    except ConfigError as err:
+        raise UserError(f"{plan}: cannot run in the Robot Mind: {err}") from None
     print(f"asaf-bdi test: {program.root}, "
           f"{'the Robot Mind, model ' + model if mind else 'a plain agent on joint percepts'}"
           f", {args.examples} examples per property, seed {args.seed}")
