@@ -16,9 +16,6 @@ One function per job, named as the CLI names it:
 
 from __future__ import annotations
 
-import csv
-import io
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Optional, Union
@@ -143,16 +140,8 @@ class MindRun:
     def to_csv(self) -> str:
         """The readings of this run as a CSV that ``asaf-bdi replay`` reads (a special
         reading's value is left empty)."""
-        out = io.StringIO()
-        w = csv.writer(out, lineterminator="\n")
-        joints = {r["joint"] for r in self.records}
-        w.writerow(["seq", "time_s", "value_rad"] + (["joint"] if len(joints) > 1 else []))
-        for r in self.records:
-            v = r["value"]
-            cell = "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else repr(v)
-            w.writerow([r["seq"], repr(r["time"]), cell] +
-                       ([r["joint"]] if len(joints) > 1 else []))
-        return out.getvalue()
+        from .plugins.replay import to_csv
+        return to_csv((r["seq"], r["time"], r["value"], r["joint"]) for r in self.records)
 
 
 def _within(t: float, window: Optional[tuple]) -> bool:
@@ -199,13 +188,17 @@ class SimRun(MindRun):
     others: list = field(default_factory=list)  # records of the other monitored joints
 
 
-def _episode(scenario: str, seed: int, trace: bool, db, options: dict) -> SimRun:
+def _nao():
     from .plugins.discovery import discover
     nao = discover().get("nao")
     if nao is None:
         raise RuntimeError("the simulated scenarios need the NAO plugin (asaf-bdi's robots/nao)")
+    return nao
+
+
+def _episode(scenario: str, seed: int, trace: bool, db, options: dict) -> SimRun:
     cycles: list = []
-    outcome = nao.run_episode(db=db, scenario=scenario, seed=seed,
+    outcome = _nao().run_episode(db=db, scenario=scenario, seed=seed,
                               on_cycle=cycles.append if trace else None, **options)
     return SimRun(outcome.records, cycles, outcome.summary, outcome.angles, outcome.path,
                   outcome.others)
@@ -234,11 +227,7 @@ def empathy(direction: str = "up", seed: int = 0, *, db=None, **options):
     the Mediator's arm through its camera and feels its pain. Returns the outcome with
     ``summary``, ``observer`` and ``mediator`` (each mind's per-frame records).
     ``options``: model, setting, light, predictor, booster, cdv, settle_s."""
-    from .plugins.discovery import discover
-    nao = discover().get("nao")
-    if nao is None:
-        raise RuntimeError("the empathy scenario needs the NAO plugin (asaf-bdi's robots/nao)")
-    return nao.run_empathy(db=db, direction=direction, seed=seed, **options)
+    return _nao().run_empathy(db=db, direction=direction, seed=seed, **options)
 
 
 __all__ = ["Agent", "Diagnostic", "MindRun", "PlanError", "Program", "Registry", "SimRun",

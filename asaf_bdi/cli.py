@@ -1042,7 +1042,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.set_defaults(func=cmd_actions)
 
     from .commands import test
-    test.add(sub, sys.modules[__name__])
+    test.add(sub)
     return p
 
 

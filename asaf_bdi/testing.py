@@ -34,6 +34,7 @@ from hypothesis import seed as hypothesis_seed
 from hypothesis import strategies as st
 
 from .api import MindRun, PlanSource, load_plan, registry, replay
+from .plugins.replay import feed, to_csv
 from .program import Program
 
 JOINT = "RElbowRoll"
@@ -45,27 +46,26 @@ FAULTS = ("nan", "stuck", "spike", "dropout")
 
 
 class Readings(list):
-    """Readings of one joint: ``(seq, time_s, value_rad)`` tuples, ``value_rad`` None for
-    a reading that did not come (a dropout) and NaN for one that cannot be true.
-    ``what`` says how they were drawn."""
+    """Readings of one joint: ``(seq, time_s, value_rad)`` tuples, ``value_rad`` NaN for
+    a reading that cannot be true; the readings of a dropout are missing (their seq
+    numbers skipped). ``what`` says how they were drawn."""
 
     def __init__(self, rows=(), joint: str = JOINT, what: str = ""):
         super().__init__(rows)
         self.joint, self.what = joint, what
 
     def to_csv(self) -> str:
-        lines = ["seq,time_s,value_rad"]
-        for seq, t, v in self:
-            cell = "" if v is None or not math.isfinite(v) else f"{v:.6f}"
-            lines.append(f"{seq},{t:.6f},{cell}")
-        return "\n".join(lines) + "\n"
+        """As ``asaf-bdi replay`` reads them; the values exactly as they were fed."""
+        return to_csv((seq, t, v, self.joint) for seq, t, v in self)
 
     def __repr__(self) -> str:
         return f"<{len(self)} readings of {self.joint}: {self.what}>"
 
 
 def _rows(values: list, sampling_s: float) -> list:
-    return [(i, round(i * sampling_s, 6), v) for i, v in enumerate(values, 1)]
+    """Numbered, timed readings; the values to the micro-radian, so that the CSV of an
+    example reads short and replays the very same readings."""
+    return [(i, round(i * sampling_s, 6), round(v, 6)) for i, v in enumerate(values, 1)]
 
 
 # ---- segments: each a function of the last value, giving the next values
@@ -237,14 +237,15 @@ def run(plan: PlanSource, rs: Sequence, model: str = "spd", seed: int = 0,
     same keys (no warning, no pain)."""
     program = _program(plan)
     joint = getattr(rs, "joint", None)
-    rows = list(rs) if isinstance(rs, Readings) else rs
     if is_mind_plan(program):
-        return replay(rows, plan=program, model=model, seed=seed, joint=joint, halt=False,
+        return replay(rs, plan=program, model=model, seed=seed, joint=joint, halt=False,
                       trace=trace)
-    return _as_agent(program, rows, joint or JOINT, seed, trace)
+    return _as_agent(program, rs, joint or JOINT, seed, trace)
 
 
 def _as_agent(program: Program, rows, joint: str, seed: int, trace: bool) -> MindRun:
+    """The replay sensor's run of a plain agent (plugins.replay.feed), one record per
+    reading."""
     from .asaf.replay import in_memory
     from .core.agent import Agent
     from .core.values import to_json
@@ -256,16 +257,13 @@ def _as_agent(program: Program, rows, joint: str, seed: int, trace: bool) -> Min
     agent.on_action_done = lambda handle, intention, name, args, status, error: \
         acted.append({"name": name, "args": [to_json(a) for a in args], "status": status,
                       "time": agent.now(), **({"error": error} if error else {})})
-    outputs = failures = 0
-    records = []
-    for r in source.readings:
-        agent.push_percept("joint", (r.joint, r.value, r.time),
-                           state="special" if r.special else "current", time=r.time)
-        agent.run_until_idle()
-        said = agent.outputs.since(outputs)
-        outputs = agent.outputs.total
-        failed = agent.unhandled_failures.since(failures)
-        failures = agent.unhandled_failures.total
+    records: list = []
+    seen = {"outputs": 0, "failures": 0}
+
+    def record(r) -> None:
+        said = agent.outputs.since(seen["outputs"])
+        failed = agent.unhandled_failures.since(seen["failures"])
+        seen.update(outputs=agent.outputs.total, failures=agent.unhandled_failures.total)
         alerts = [{"level": o.get("level"), "text": o["text"], "time": o["time"]}
                   for o in said if o["kind"] == "alert"]
         records.append({"seq": r.seq, "joint": r.joint, "time": r.time, "value": r.value,
@@ -275,10 +273,18 @@ def _as_agent(program: Program, rows, joint: str, seed: int, trace: bool) -> Min
                         "failures": [{k: f.get(k) for k in ("goal", "error", "message",
                                                             "action", "at")} for f in failed]})
         acted.clear()
+    feed(agent, source.readings, on_reading=record)
     stop = next((x["seq"] for x in records if x["stop_now"]), None)
     return MindRun(records, cycles, {"source": source.name, "model": None, "profile": "custom",
                                      "plan": program.root, "seed": seed,
                                      "readings": len(records), "stop_seq": stop})
+
+
+def runnable(plan: PlanSource, model: str = "spd") -> None:
+    """Run ``plan`` once on a few readings at rest, so that a plan that cannot run at all
+    (a mind plan with no faulty region, or one declaring another model) raises its
+    ConfigError here, not inside hypothesis."""
+    run(plan, Readings(_rows([REST_AT] * 3, SAMPLING_S)), model=model)
 
 
 @dataclass
@@ -322,8 +328,7 @@ def verify(plan: PlanSource, fn: Callable, model: str = "spd", examples: int = 1
     if spec is None:
         raise TypeError(f"{getattr(fn, '__name__', fn)!r} is not marked with @prop(strategy)")
     program = _program(plan)
-    run(program, Readings(_rows([REST_AT] * 3, SAMPLING_S)), model=model)  # a plan that
-    # cannot run at all (no faulty region, a model it does not declare) says so here, once
+    runnable(program, model)
     ran = [0]
     failing: list = []
 

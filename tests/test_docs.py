@@ -9,18 +9,18 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PAGES = ("python-api.md", "testing.md", "editors.md")
+PAGES = ("docs/python-api.md", "docs/testing.md", "docs/editors.md", "README.md")
 
 
 def _examples():
     for page in PAGES:
-        path = ROOT / "docs" / page
+        path = ROOT / page
         if not path.exists():
             continue
         text = path.read_text(encoding="utf-8")
         for m in re.finditer(r"^```python\n(.*?)^```", text, flags=re.S | re.M):
             line = text[:m.start()].count("\n") + 2
-            yield pytest.param(path, line, m.group(1), id=f"{page}:{line}")
+            yield pytest.param(path, line, m.group(1), id=f"{path.name}:{line}")
 
 
 EXAMPLES = list(_examples())

@@ -19,7 +19,8 @@ does not hold is reported with the smallest example found, written as a CSV that
 asaf-bdi replays. Exit status 1 when a property does not hold."""
 
 
-def add(sub, common) -> None:
+def add(sub) -> None:
+    from asaf_bdi.cli import COUNT, SEED
     t = sub.add_parser("test", help=HELP, description=DESCRIPTION,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("plan", metavar="PLAN")
@@ -27,9 +28,9 @@ def add(sub, common) -> None:
                    help="a Python file of @prop properties (repeatable)")
     t.add_argument("--model", choices=["spd", "pain-matrix"], default="spd",
                    help="the Robot Mind's pain model (default spd)")
-    t.add_argument("--examples", type=common.COUNT, default=100,
+    t.add_argument("--examples", type=COUNT, default=100,
                    help="examples per property (default 100)")
-    t.add_argument("--seed", type=common.SEED, default=0,
+    t.add_argument("--seed", type=SEED, default=0,
                    help="seeds the examples: the same seed draws the same ones (default 0)")
     t.add_argument("--no-defaults", action="store_true",
                    help="run only the --properties, not the three defaults")
@@ -84,8 +85,7 @@ def run(args) -> int:
         raise UserError("nothing to test: --no-defaults and no --properties")
     mind = testing.is_mind_plan(program)
     try:  # a plan that cannot run at all says so once, before any property
-        testing.run(program, testing.Readings(testing._rows([testing.REST_AT] * 3,
-                                                             testing.SAMPLING_S)), model=model)
+        testing.runnable(program, model)
     except ConfigError as err:
         raise UserError(f"{plan}: cannot run in the Robot Mind: {err}") from None
     print(f"asaf-bdi test: {program.root}, "

@@ -223,6 +223,19 @@ def _bad_line(path: Path) -> int:
     return 1
 
 
+def to_csv(rows) -> str:
+    """Readings as the CSV this module reads: ``(seq, time, value, joint)`` rows; a value
+    that is None or not finite (a special reading) is left empty, numbers are written
+    exactly (repr), and the joint column is there only when the rows name more than one."""
+    rows = list(rows)
+    many = len({r[3] for r in rows}) > 1
+    lines = [",".join(REQUIRED + (("joint",) if many else ()))]
+    for seq, t, v, joint in rows:
+        cell = "" if v is None or not math.isfinite(v) else repr(float(v))
+        lines.append(f"{seq},{float(t)!r},{cell}" + (f",{joint}" if many else ""))
+    return "\n".join(lines) + "\n"
+
+
 def feed(agent, readings: Iterable[Reading], max_cycles: int = 10_000, on_reading=None) -> int:
     """The offline scenario: each reading becomes a percept, then the mind runs until idle.
     Returns the number of cycles run."""
