@@ -215,7 +215,11 @@ _PROGRAMS: dict = {}
 def _program(plan: PlanSource) -> Program:
     if isinstance(plan, Program):
         return plan
-    key = str(Path(plan).resolve())
+    path = Path(plan).resolve()
+    try:  # a plan edited since it was loaded (in a notebook, say) is loaded again
+        key = (str(path), path.stat().st_mtime_ns)
+    except OSError:
+        key = (str(path), None)  # load_plan reports the file that cannot be read
     if key not in _PROGRAMS:
         _PROGRAMS[key] = load_plan(plan, registry=registry(["replay"]))
     return _PROGRAMS[key]
