@@ -58,7 +58,7 @@ def check(path: Union[str, Path, None] = None, *, text: Optional[str] = None,
           registry: Optional[Registry] = None) -> Program:
     """A plan (a file and what it includes, or ``text``) parsed and checked. Nothing is
     raised for the plan's mistakes: ``program.diagnostics`` lists them (each with
-    ``file``, ``line``, ``col``, ``severity``, ``message`` and ``render()``), and
+    ``file``, ``line``, ``column``, ``severity``, ``message`` and ``render()``), and
     ``program.ok`` says whether it can run."""
     return _source(path, text, name, registry or _registry(robots))
 
@@ -153,28 +153,41 @@ def replay(source, *, model: Optional[str] = None, plan: Optional[PlanSource] = 
            sampling_s: Optional[float] = None, seed: int = 0, predictor: str = "asaf",
            cdv: Optional[int] = None, booster: Optional[str] = None,
            exteroceptive: bool = False, halt: bool = True, trace: bool = False,
-           db=None) -> MindRun:
+           db=None, on_record: Optional[Callable[[dict], None]] = None,
+           on_start: Optional[Callable] = None, keep_records: bool = True) -> MindRun:
     """The Robot Mind over recorded readings, as ``asaf-bdi replay``. ``source``: a
     shipped trial's id (``asaf-bdi trials``), a CSV path, ``run:N`` (with ``db``), or the
     readings themselves: numbers (None for a reading that did not come) taken every
     ``sampling_s`` (10 ms unless given), ``(time, value)`` or ``(seq, time, value)``
     tuples. ``plan`` (a path or a Program) replaces the ``profile``'s plan for the
     ``model`` (spd or pain_matrix). With ``halt`` it stops after the reading that decided
-    Stop Now. With ``trace`` the result keeps every reasoning cycle's trace record."""
+    Stop Now. With ``trace`` the result keeps every reasoning cycle's trace record.
+
+    For long runs: ``on_record`` sees each reading's record as it is made, and with
+    ``keep_records`` False the result keeps only the last record and the Stop Now one (the
+    summary still counts every reading). ``on_start`` is called once the source and the
+    plan are known, before the first reading, with an object naming them (``source``,
+    ``model``, ``profile``, ``plan``)."""
     from .asaf.replay import replay as run
     cycles: list = []
+    counts = {"first_warning_seq": None, "alerts": 0, "unhandled_failures": 0}
+
+    def seen(rec: dict) -> None:
+        if counts["first_warning_seq"] is None and rec["warning"] != "none":
+            counts["first_warning_seq"] = rec["seq"]
+        counts["alerts"] += len(rec["alerts"])
+        counts["unhandled_failures"] += len(rec.get("failures", ()))
+        if on_record is not None:
+            on_record(rec)
     result = run(source, model=model, plan=plan, joint=joint, exteroceptive=exteroceptive,
                  predictor=predictor, seed=seed, cdv=cdv, halt=halt, db=db,
                  booster=booster, profile=profile, sampling_s=sampling_s,
-                 on_cycle=cycles.append if trace else None)
-    recs = result.records
-    return MindRun(recs, cycles, {
+                 on_cycle=cycles.append if trace else None, on_record=seen,
+                 on_start=on_start, keep_records=keep_records)
+    return MindRun(result.records, cycles, {
         "source": result.source.name, "model": result.model, "profile": result.profile,
         "plan": result.plan, "seed": seed, "readings": result.count,
-        "stop_seq": result.stop_seq, "run_id": result.run_id,
-        "first_warning_seq": next((r["seq"] for r in recs if r["warning"] != "none"), None),
-        "alerts": sum(len(r["alerts"]) for r in recs),
-        "unhandled_failures": sum(len(r.get("failures", ())) for r in recs)})
+        "stop_seq": result.stop_seq, "run_id": result.run_id} | counts)
 
 
 @dataclass
@@ -197,6 +210,9 @@ def _nao():
 
 
 def _episode(scenario: str, seed: int, trace: bool, db, options: dict) -> SimRun:
+    """``options`` may also hold the CLI's live hooks: ``on_record`` (each reading's record
+    as it is made), ``on_progress`` (the fraction done), ``speech_dir`` (where the alerts'
+    audio goes) and ``gui`` (PyBullet's window)."""
     cycles: list = []
     outcome = _nao().run_episode(db=db, scenario=scenario, seed=seed,
                               on_cycle=cycles.append if trace else None, **options)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 from .core.compile import compile_program
 from .lang.checker import check_items
@@ -56,13 +56,15 @@ def _check(loaded: Loaded, registry: Registry, root: str) -> Program:
     return Program(loaded.items, loaded.sources, diags, loaded, root)
 
 
-def load(path, registry: Registry) -> Program:
-    return _check(load_file(Path(path)), registry, display_name(Path(path)))
+def load(path, registry: Registry, read: Optional[Callable] = None) -> Program:
+    """``read(path) -> (text, why)`` reads the files (default: from disk); the language
+    server passes one that gives an editor's unsaved buffers."""
+    return _check(load_file(Path(path), read), registry, display_name(Path(path)))
 
 
 def load_string(text: str, registry: Registry, file: str = "<string>",
-                base: Optional[Path] = None) -> Program:
-    return _check(load_text(text, file, base), registry, file)
+                base: Optional[Path] = None, read: Optional[Callable] = None) -> Program:
+    return _check(load_text(text, file, base, read), registry, file)
 
 
 def flattened(program: "Program") -> str:

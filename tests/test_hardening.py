@@ -188,11 +188,11 @@ def test_an_unwritable_report_folder_is_a_message(capsys):
 
 
 def test_an_unexpected_error_is_one_line_and_a_distinct_exit(monkeypatch, capsys):
-    import asaf_bdi.cli as cli_module
+    import asaf_bdi.commands.trials as trials_module
 
     def broken(args):
         raise RuntimeError("a bug")
-    monkeypatch.setattr(cli_module, "cmd_trials", broken)
+    monkeypatch.setattr(trials_module, "run", broken)
     monkeypatch.delenv("ASAF_BDI_TRACEBACK", raising=False)
     code, _, err = cli(capsys, "trials")
     assert code == INTERNAL_EXIT

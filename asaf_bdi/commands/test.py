@@ -20,7 +20,7 @@ asaf-bdi replays. Exit status 1 when a property does not hold."""
 
 
 def add(sub) -> None:
-    from asaf_bdi.cli import COUNT, SEED
+    from asaf_bdi.commands.common import COUNT, SEED
     t = sub.add_parser("test", help=HELP, description=DESCRIPTION,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("plan", metavar="PLAN")
@@ -68,7 +68,7 @@ def _load_properties(path: Path, user_error) -> list:
 def run(args) -> int:
     from asaf_bdi import testing
     from asaf_bdi.asaf.config import ConfigError
-    from asaf_bdi.cli import UserError
+    from asaf_bdi.commands.common import UserError
     from asaf_bdi.lang.diagnostics import render_all
     from asaf_bdi.program import load
     plan = Path(args.plan)

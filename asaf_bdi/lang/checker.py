@@ -29,6 +29,32 @@ ASAF_PARAMS = {
     "stuck_margin": NONNEGATIVE,
 }
 
+# What each means, one line (docs/asaf.md, "The ASAF's parameters", says the same).
+PARAM_DOCS = {
+    "model": "the pain activation model: SPD (Sec. 3.2.3) or the Pain Matrix (Sec. 3.2.4)",
+    "pattern_constant": "c: prediction starts after c similar or c different readings "
+                        "(Criterion 6)",
+    "prediction_horizon": "H: predictions per reading (Eq. 4.1)",
+    "prediction_period_s": "how far apart in time the predictions stand",
+    "similarity_epsilon": "a change up to this is similar",
+    "smp_persistent": "special readings in a row that diagnose a damaged sensor (SMP 3.2)",
+    "booster": "the Pain Matrix's Booster, a number or predicted_advance (Eq. 3.2-3.3)",
+    "booster_exteroceptive": "the exteroceptive term of the Booster (Eq. 3.2)",
+    "signal_exteroceptive": "the exteroceptive term of the signal (Eq. 3.3)",
+    "reflex_acceleration": "rad/s^2: the largest speed-up a push gives the joint",
+    "reflex_speed": "rad/s: the fastest a push moves the joint",
+    "actuation_latency_s": "s: from the stiffness command to the joint held",
+    "reflex_margin": "rad added to the reflex's worst-case reach",
+    "reflex_velocity_window_s": "s: the joint's velocity is taken over at least this long",
+    "impossible_margin": "rad beyond a push's worst-case travel at which a reading is special",
+    "stuck_margin": "rad: the least motion an unchanged reading can hide",
+    "speech_s_per_char": "how long mind.alert holds speaking/2 per character",
+    "pm_confirm": "readings in a row whose predictions must have warned before the Pain "
+                  "Matrix acts on current data",
+    "booster_false_rad": "the Booster's counter-feedback: a reading this far from the "
+                         "mind's first prediction of it is false information (0: off)",
+}
+
 
 def _param_problem(it) -> str:
     """What is wrong with a known ASAF parameter's value ("" when nothing)."""

@@ -17,6 +17,8 @@ class Diagnostic:
     column: int
     source_line: str = ""
     hint: str = ""
+    end_line: int = 0  # where the text it is about ends (0: not known; end_column exclusive)
+    end_column: int = 0
 
     @classmethod
     def at(cls, severity: str, message: str, pos: Optional[Pos], sources: "SourceMap",
@@ -24,7 +26,7 @@ class Diagnostic:
         if pos is None:
             return cls(severity, message, "<unknown>", 0, 0, "", hint)
         return cls(severity, message, pos.file, pos.line, pos.column,
-                   sources.line(pos.file, pos.line), hint)
+                   sources.line(pos.file, pos.line), hint, pos.end_line, pos.end_column)
 
     @property
     def is_error(self) -> bool:

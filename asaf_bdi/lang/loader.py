@@ -12,7 +12,7 @@ from __future__ import annotations
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 from . import ast as A
 from .diagnostics import Diagnostic, SourceMap
@@ -26,6 +26,10 @@ class Loaded:
     comments: dict = field(default_factory=dict)  # file -> [(line, col, text)]
     sources: SourceMap = field(default_factory=SourceMap)
     diagnostics: list = field(default_factory=list)
+    # file -> [(include item, the included file's name)]: the include statements that
+    # loaded a file, in order (a file included twice is listed at its first include)
+    includes: dict = field(default_factory=dict)
+    read: Callable = field(default=None, repr=False)  # Path -> (text, why): read_source
 
     @property
     def ok(self) -> bool:
@@ -64,17 +68,21 @@ def read_source(path: Path) -> tuple[Optional[str], Optional[str]]:
         return None, f"is not UTF-8 text (byte {err.start})"
 
 
-def load_text(text: str, file: str = "<string>", base: Optional[Path] = None) -> Loaded:
-    """Load a program from text; includes resolve against ``base`` (default: none allowed)."""
-    out = Loaded()
+def load_text(text: str, file: str = "<string>", base: Optional[Path] = None,
+              read: Optional[Callable] = None) -> Loaded:
+    """Load a program from text; includes resolve against ``base`` (default: none allowed).
+    ``read(path) -> (text, why)`` reads an included file (default :func:`read_source`); an
+    editor passes one that gives its unsaved buffers."""
+    out = Loaded(read=read or read_source)
     _load_module(out, text, file, base, [], set())
     return out
 
 
-def load_file(path) -> Loaded:
+def load_file(path, read: Optional[Callable] = None) -> Loaded:
+    """Load a program from its root file; ``read`` as for :func:`load_text`."""
     path = Path(path)
-    out = Loaded()
-    text, why = read_source(path)
+    out = Loaded(read=read or read_source)
+    text, why = out.read(path)
     name = display_name(path)
     if text is None:
         out.diagnostics.append(Diagnostic("error", f"cannot read {name}: {why}", name, 1, 1))
@@ -137,9 +145,11 @@ def _include(out: Loaded, item: A.Include, folder: Optional[Path], stack: list, 
         report(f"cannot include {item.path!r}: it has {links} hard links, so it may be a file "
                "from outside the include tree", "include a plain copy of the file")
         return
-    text, why = read_source(target)
+    text, why = out.read(target)
     if text is None:
         report(f"cannot include {item.path!r}: {why}")
         return
     seen.add(target)
-    _load_module(out, text, display_name(target), target.parent, stack + [target], seen)
+    name = display_name(target)
+    out.includes.setdefault(item.pos.file if item.pos else "", []).append((item, name))
+    _load_module(out, text, name, target.parent, stack + [target], seen)

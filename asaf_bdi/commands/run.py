@@ -1,0 +1,341 @@
+"""``asaf-bdi run``: the Robot Mind on the simulated NAO (or a NAO over NAOqi), or a
+plan on recorded readings (the replay sensor)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from asaf_bdi.commands.common import (COUNT, NON_NEGATIVE, POSITIVE, SEED, STRICT_EXIT, FailureReport,
+                                     UserError, database, db_options, progress_bar, reading_json,
+                                     registry, robot)
+from asaf_bdi.lang.diagnostics import PlanError, render_all
+
+
+def add(sub) -> None:
+    r = sub.add_parser(
+        "run", help="run the Robot Mind on the simulated NAO arm (or a plan on a sensor)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="The online scenario: a person pushes the NAO's hand in PyBullet "
+        "(headless) while the Robot Mind watches the elbow's sensor and responds through its "
+        "plan: it warns, constrains itself and stiffens the arm before the elbow enters its "
+        "faulty region. Prints a summary, stores the run and writes a report with plots into "
+        "--out. With --sensor replay, runs PLAN on recorded readings instead.",
+        epilog="examples:\n  asaf-bdi run                              the hand push, defaults\n"
+               "  asaf-bdi run --no-mind                    the same push with no mind\n"
+               "  asaf-bdi run --period 0.01 --seed 7 --json\n"
+               "  asaf-bdi run --scenario rest --noise 0.002\n"
+               "  asaf-bdi run plans/examples/elbow_guard.plan --sensor replay "
+               "--data plans/examples/online-push-1.csv")
+    r.add_argument("plan", metavar="PLAN", nargs="?",
+                   help="the response plan (default: the shipped plan of --model)")
+    r.add_argument("--scenario", default="hand-push",
+                   choices=["hand-push", "benign-push", "rest", "empathy"],
+                   help="hand-push: a push towards the faulty region (default); benign-push: "
+                        "one that stops well inside the safe range; rest: nobody touches it")
+    r.add_argument("--profile", choices=["protective", "thesis"],
+                   help="protective (default): the AND-OR reflex and paced alerts at NAO's "
+                        "10 ms sensing; thesis: the thesis's plans at its 0.52 s sampling")
+    r.add_argument("--direction", default="up", choices=["up", "down"],
+                   help="empathy: the person moves the Mediator's arm up or down")
+    r.add_argument("--setting", default="empathy", choices=["empathy", "self-reflection"],
+                   help="empathy: with the Observer's counter-responses, or without")
+    r.add_argument("--plan", dest="plan_file", metavar="FILE.plan", help="same as PLAN")
+    r.add_argument("--model", choices=["spd", "pain-matrix"], help="the pain model (default spd)")
+    r.add_argument("--predictor", choices=["asaf", "velocity", "kalman"],
+                   help="default asaf; velocity for --scenario empathy")
+    r.add_argument("--booster", metavar="VALUE",
+                   help="Pain Matrix: the Booster, a number or predicted_advance (default: "
+                        "the plan's; empathy: the Observer's, predicted_advance)")
+    r.add_argument("--seed", type=SEED, default=0, help="seeds the push, the sensor noise, the mind")
+    r.add_argument("--cdv", type=int, metavar="N",
+                   help="the initial consciousness direction value (default: seeded random; "
+                        "empathy: the thesis's, 2 for SPD, 95 up and 119 down for the Pain "
+                        "Matrix)")
+    r.add_argument("--period", type=POSITIVE, metavar="S",
+                   help="sensing period in seconds (default: 0.01, NAO's DCM; the thesis "
+                        "profile's 0.52)")
+    r.add_argument("--noise", type=NON_NEGATIVE, metavar="RAD", help="sensor noise (default 0)")
+    r.add_argument("--fault", choices=["nan", "stuck", "spike", "dropout", "noise"],
+                   help="corrupt the elbow sensor from --fault-at on (docs/nao.md, Faults)")
+    r.add_argument("--fault-at", type=NON_NEGATIVE, metavar="S",
+                   help="when the fault starts, simulated seconds (default 1.5)")
+    r.add_argument("--strict", action="store_true",
+                   help=f"exit {STRICT_EXIT} when an intention failed unhandled")
+    r.add_argument("--robot-url", metavar="tcp://HOST:9559",
+                   help="run the mind on a NAO over NAOqi: a real robot, or `asaf-bdi sim "
+                        "serve` (docs/naoqi.md)")
+    r.add_argument("--observer-url", metavar="tcp://HOST:9560",
+                   help="--scenario empathy with --robot-url: the Observer, whose camera "
+                        "watches the Mediator at --robot-url")
+    r.add_argument("--duration", type=POSITIVE, metavar="S",
+                   help="with --robot-url: stop after S seconds (default: when the virtual "
+                        "NAO's scenario ends, or Ctrl-C)")
+    r.add_argument("--joints", metavar="NAME,NAME",
+                   help="the joints the mind monitors, each with its own encoder (default "
+                        "RElbowRoll; e.g. RElbowRoll,RShoulderPitch)")
+    r.add_argument("--settle", type=NON_NEGATIVE, metavar="S",
+                   help="how long the run goes on after the person lets go (default 0.5 s)")
+    r.add_argument("--nao-model", choices=["v3.2", "v3.3"], help="the arm (default v3.2)")
+    r.add_argument("--gui", action="store_true", help="open PyBullet's window")
+    r.add_argument("--no-mind", action="store_true", help="the control: the push with no mind")
+    r.add_argument("--json", action="store_true",
+                   help="one JSON reading record per line, then the summary object")
+    r.add_argument("--out", metavar="DIR", help="where the report goes (default out/)")
+    db_options(r)
+    r.add_argument("--no-db", action="store_true", help="store nothing")
+    r.add_argument("--sensor", choices=["replay"], help="run PLAN on recorded readings")
+    r.add_argument("--data", metavar="FILE.csv",
+                   help="readings for the replay sensor: columns seq,time_s,value_rad")
+    r.add_argument("--trial", metavar="ID", help="the trial to replay from a multi-trial CSV")
+    r.add_argument("--joint", metavar="NAME", help="joint name for replayed readings")
+    r.add_argument("--max-cycles", type=COUNT, default=10_000, metavar="N",
+                   help="replay sensor: cycles allowed per reading (default 10000)")
+    r.set_defaults(func=run)
+
+
+def run(args) -> int:
+    if args.robot_url:
+        from asaf_bdi.commands.run_naoqi import run_naoqi
+        return run_naoqi(args)
+    if args.scenario != "empathy" and (args.sensor == "replay" or args.data):
+        return _run_replay_sensor(args)
+    return _run_scenario(args)
+
+
+def _run_replay_sensor(args) -> int:
+    """A plan on recorded readings (the replay sensor): the interpreter on its own."""
+    from asaf_bdi import api
+    from asaf_bdi.plugins import replay
+    plan_arg = args.plan_file or args.plan
+    if not plan_arg:
+        raise UserError("the replay sensor needs a plan: asaf-bdi run PLAN --sensor replay "
+                        "--data FILE.csv")
+    reg = registry(["replay"])
+    plan = Path(plan_arg)
+    prog = api.check(plan, registry=reg)
+    if prog.diagnostics:
+        print(render_all(prog.diagnostics), file=sys.stderr)
+    if not prog.ok:
+        raise UserError(f"{plan}: not run: {len(prog.errors)} error(s)")
+    data = Path(args.data) if args.data else replay.default_data()
+    try:
+        readings = replay.CsvReadings(data, trial=args.trial, joint=args.joint)  # streamed
+    except replay.ReplayError as err:
+        raise UserError(str(err)) from None
+
+    out = sys.stdout
+    trace = (lambda rec: out.write(json.dumps(rec) + "\n")) if args.json else None
+    agent = api.agent(prog, seed=args.seed, name=plan.stem, registry=reg, trace=trace)
+    if not args.json:
+        agent.on_output = lambda e: print(f"  t={e['time']:.2f}s  {e['kind']} "
+                                          f"[{e.get('level', '')}] {e['text']}")
+        print(f"asaf-bdi run: {plan} on {len(readings)} reading(s) from {data}, seed {args.seed}")
+    failures = FailureReport()
+    agent.on_unhandled = failures.add
+    cycles = replay.feed(agent, readings, max_cycles=args.max_cycles)
+    summary = {"plan": str(plan), "data": str(data), "seed": args.seed, "readings": len(readings),
+               "cycles": cycles, "intentions": agent._next_intention,
+               "outputs": agent.outputs, "unhandled_failures": agent.unhandled_failures,
+               "outputs_total": agent.outputs.total,
+               "unhandled_failures_total": agent.unhandled_failures.total, "idle": agent.idle}
+    if args.json:
+        out.write(json.dumps({"summary": summary}) + "\n")
+    else:
+        print(f"done: {cycles} cycle(s), {agent._next_intention} intention(s), "
+              f"{agent.outputs.total} output(s), {agent.unhandled_failures.total} unhandled "
+              f"failure(s)")
+        for name, kept in (("outputs", agent.outputs),
+                           ("unhandled failures", agent.unhandled_failures)):
+            if kept.dropped:
+                print(f"  the summary keeps the last {len(kept)} {name} of {kept.total}",
+                      file=sys.stderr)
+        if not agent.idle:
+            print(f"  stopped with work left: a reading took more than {args.max_cycles} cycles",
+                  file=sys.stderr)
+    return failures.exit_status(args.strict)
+
+
+SUMMARY_KEYS = ("scenario", "seed", "model", "mind", "profile", "plan", "predictor", "nao_model",
+                "sampling_s", "entered_faulty_region", "faulty_region_entry_s",
+                "first_warning_s", "stop_s", "stiffened_s", "stiffen_error", "peak_elbow_rad",
+                "alerts", "alerts_by_level", "unhandled_failures", "fault", "fault_at_s",
+                "special_readings", "smp", "real_time_factor")
+
+
+# options of `asaf-bdi run` that only the single-arm scenarios (hand-push, rest) take
+NOT_FOR_EMPATHY = (("plan", "PLAN"), ("plan_file", "--plan"), ("period", "--period"),
+                   ("noise", "--noise"), ("nao_model", "--nao-model"), ("no_mind", "--no-mind"),
+                   ("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"),
+                   ("joint", "--joint"), ("profile", "--profile"), ("fault", "--fault"),
+                   ("fault_at", "--fault-at"), ("joints", "--joints"), ("settle", "--settle"))
+
+
+def _run_empathy(args, nao) -> int:
+    from asaf_bdi import api
+    from asaf_bdi.asaf.config import ConfigError
+    given = [flag for attr, flag in NOT_FOR_EMPATHY if getattr(args, attr, None)]
+    if given:
+        raise UserError(f"{', '.join(given)} cannot be used with --scenario empathy (the "
+                        f"Observer and the Mediator run their shipped plans; see docs/empathy.md)")
+    model = (args.model or "spd").replace("-", "_")
+    out_dir = Path(args.out) if args.out else Path("out")
+    run_dir = out_dir / f"empathy-{args.direction}-{model}-seed{args.seed}"
+    options = {"direction": args.direction, "model": model, "seed": args.seed,
+               "setting": args.setting, "frames_dir": run_dir / "frames",
+               "booster": args.booster, "cdv": args.cdv}
+    if args.predictor is not None:
+        options["predictor"] = args.predictor
+    try:
+        outcome = api.empathy(gui=args.gui, db=database(args), **options)
+    except (ValueError, ConfigError) as err:
+        raise UserError(str(err)) from None
+    s = outcome.summary
+    failures = FailureReport()
+    failures.add_records(outcome.observer, "observer")
+    failures.add_records(outcome.mediator, "mediator")
+    s["unhandled_failures"] = failures.total
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "summary.json").write_text(json.dumps(s, indent=2))
+    plot = nao.plot_empathy(outcome, run_dir / "shoulder.png")
+    if args.json:
+        for rec in outcome.observer:
+            sys.stdout.write(json.dumps(reading_json(rec)) + "\n")
+        sys.stdout.write(json.dumps(s | {"report": str(run_dir)}) + "\n")
+        return failures.exit_status(args.strict)
+    print(f"asaf-bdi run: empathy, {s['setting']} setting, the Mediator's arm moved "
+          f"{s['direction']}, model {model}, seed {args.seed}; profile: the shipped empathy "
+          f"plans ({'observer_empathy.plan' if s['setting'] == 'empathy' else 'observer.plan'}, "
+          f"mediator.plan)")
+    print(f"  initiation: the Observer's CDV {s['observer_initial_cdv']} (awareness region "
+          f"{s['observer_initial_region']}); camera calibrated to "
+          f"{s['calibration_rms_rad']:.4f} rad RMS over the known poses")
+    print(nao.empathy_timeline(outcome))
+    cycles = nao.empathy_data_cycles(outcome)
+    (run_dir / "data_cycles.txt").write_text(cycles + "\n")
+    print(cycles)
+    fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
+    print(f"  the Observer warned at {fmt(s['observer_first_warning_s'])}, decided Stop Now at "
+          f"{fmt(s['observer_stop_s'])}; the Mediator resisted at {fmt(s['mediator_resisted_s'])}")
+    print(f"  the Mediator's shoulder entered its faulty region ({s['faulty_region_rad']:+.4f} rad): "
+          f"{fmt(s['mediator_faulty_entry_s'])}; with nobody responding it would have: "
+          f"{fmt(s['unattended_entry_s'])}")
+    print(f"  projection against the Mediator's own sensor: RMS {s['projection_rms_rad']:.4f} rad, "
+          f"max {s['projection_max_rad']:.4f} rad, {s['wrong_region_frames']} wrong-region frames, "
+          f"{s['special_frames']} special; {s['frame_cost_ms_median']:.2f} ms per frame")
+    print(f"  frames with the detected marker: {run_dir / 'frames'}; plot: {plot}")
+    if failures.total:
+        print(f"  {failures.total} unhandled failure(s), listed on stderr")
+    return failures.exit_status(args.strict)
+
+
+def _run_scenario(args) -> int:
+    from asaf_bdi import api
+    from asaf_bdi.asaf.config import ConfigError
+    SCENARIOS = {"hand-push": api.hand_push, "benign-push": api.benign_push, "rest": api.rest}
+    nao = robot("nao")
+    if args.scenario == "empathy":
+        return _run_empathy(args, nao)
+    db = database(args)  # without the mind, the readings are stored as a trial
+    out = sys.stdout
+    model = (args.model or "spd").replace("-", "_")
+    predictor = args.predictor or "asaf"
+    show = None
+    if args.json:
+        show = lambda rec: out.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
+    progress = progress_bar() if not args.json and sys.stderr.isatty() else None
+    episode = dict(scenario=args.scenario, seed=args.seed, mind=not args.no_mind, model=model,
+                   plan=args.plan_file or args.plan, profile=args.profile or "protective",
+                   predictor=predictor, period_s=args.period, noise_std=args.noise,
+                   nao_model=args.nao_model, cdv=args.cdv, booster=args.booster,
+                   fault=args.fault, fault_at_s=args.fault_at)
+    if args.joints:
+        episode["joints"] = tuple(j.strip() for j in args.joints.split(",") if j.strip())
+    if args.settle is not None:
+        episode["settle_s"] = args.settle
+    if args.fault_at is not None and args.fault is None:
+        raise UserError("--fault-at needs --fault")
+    try:
+        setup = nao.describe_episode(**episode)
+    except (ValueError, ConfigError) as err:
+        raise UserError(str(err)) from None
+    if not args.json:
+        mind = ("no mind (control)" if args.no_mind else
+                f"profile {setup['profile']} ({setup['plan']}), model {model}, "
+                f"predictor {predictor}")
+        fault = (f", fault {args.fault} at {setup['fault_at_s']:g} s" if args.fault else "")
+        joints = (f", joints {', '.join(setup['joints'])}" if len(setup["joints"]) > 1 else "")
+        print(f"asaf-bdi run: {args.scenario} on NAO {setup['nao_model']}, {mind}, seed "
+              f"{args.seed}, sampling {setup['sampling_s']:g} s{fault}{joints}")
+    out_dir = Path(args.out) if args.out else Path("out")
+    failures = FailureReport()
+
+    def on_record(rec):
+        failures.add_record(rec)
+        if show is not None:
+            show(rec)
+    try:
+        outcome = SCENARIOS[episode.pop("scenario")](
+            episode.pop("seed"), db=db, gui=args.gui, on_record=on_record, on_progress=progress,
+            speech_dir=out_dir / "speech", **episode)
+    except (ValueError, ConfigError) as err:
+        raise UserError(str(err)) from None
+    except PlanError as err:
+        print(render_all(err.diagnostics), file=sys.stderr)
+        raise UserError(f"{args.plan_file or args.plan}: not run: {len(err.diagnostics)} "
+                        f"error(s)") from None
+    s = outcome.summary
+    run_dir = out_dir / (f"run-{s['run_id']}" if s.get("run_id") else
+                         f"{args.scenario}-seed{args.seed}{'-no-mind' if args.no_mind else ''}")
+    files = nao.write_report(outcome, run_dir, db)
+    if args.json:
+        out.write(json.dumps({k: s[k] for k in SUMMARY_KEYS} | {
+            "push": s["push"], "person_let_go_s": s["person_let_go_s"],
+            "readings": s["readings"], "run_id": s["run_id"], "report": str(run_dir),
+            "recorded_trial": s.get("recorded_trial")}) + "\n")
+        return failures.exit_status(args.strict)
+    push = s["push"]
+    if push:
+        print(f"  the person pushed {push['direction']}ly from {push['onset_s']:.2f} s, up to "
+              f"{push['peak_force_n']:.1f} N at {push['speed_m_s']:.2f} m/s")
+    else:
+        print("  nobody touched the arm")
+    if s["first_warning_s"] is not None:
+        first = next(r for r in outcome.records if r["warning"] != "none")
+        print(f"  the mind warned ({first['warning'].replace('_', ' ')}) at "
+              f"{s['first_warning_s']:.2f} s")
+    elif not args.no_mind:
+        print("  the mind saw no danger")
+    said = [a for r in outcome.records for a in r["alerts"]]
+    for a in said[:6]:
+        print(f"  t={a['time']:.2f} s the mind said: {a['text']!r} "
+              f"({(a['level'] or '').replace('_', ' ')})")
+    if len(said) > 6:
+        print(f"  ... and {len(said) - 6} more alerts")
+    if s["smp"]:
+        print("  the elbow sensor was diagnosed: " + ", ".join(
+            f"{d} at {t:.2f} s" for d, t in s["smp"].items())
+            + f" ({s['special_readings']} special reading(s))")
+    if s["stop_s"] is not None:
+        print(f"  Stop Now at {s['stop_s']:.2f} s")
+    if s["stiffened_s"] is not None:
+        print(f"  arm stiffened at {s['stiffened_s']:.2f} s")
+    elif s["stiffen_error"]:
+        print(f"  tried to stiffen the arm: {s['stiffen_error']}")
+    if s["person_let_go_s"] is not None:
+        print(f"  the person let go at {s['person_let_go_s']:.2f} s")
+    where = (f"ENTERED the faulty region at {s['faulty_region_entry_s']:.2f} s"
+             if s["entered_faulty_region"] else "stayed out of the faulty region")
+    print(f"  peak elbow angle {s['peak_elbow_rad']:.4f} rad (region from "
+          f"{s['faulty_region_low_rad']:g} rad): {where}")
+    print(f"  simulated {s['sim_time_s']:.2f} s at {s['real_time_factor']:.0f}x real time"
+          + (f"; run {s['run_id']} stored in {db.path}" if s.get("run_id") else ""))
+    if s.get("recorded_trial"):
+        print(f"  the {s['readings']} readings are stored as trial {s['recorded_trial']} in "
+              f"{db.path}: asaf-bdi replay {s['recorded_trial']} feeds them to the mind")
+    print(f"  report: {', '.join(str(f) for f in files)}")
+    if failures.total:
+        print(f"  {failures.total} unhandled failure(s), listed on stderr")
+    return failures.exit_status(args.strict)

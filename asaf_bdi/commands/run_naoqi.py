@@ -1,0 +1,133 @@
+"""``asaf-bdi run --robot-url URL``: the mind on a NAO over NAOqi (a real one, or
+``asaf-bdi sim serve``), and the empathy scenario over NAOqi."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from asaf_bdi.commands.common import (FailureReport, UserError, database, reading_json)
+from asaf_bdi.lang.diagnostics import PlanError, render_all
+
+
+# options of `asaf-bdi run` that a robot over NAOqi cannot take: the robot is the world
+NOT_FOR_NAOQI = (("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"),
+                 ("fault", "--fault"), ("fault_at", "--fault-at"), ("noise", "--noise"),
+                 ("gui", "--gui"), ("settle", "--settle"), ("cdv", "--cdv"))
+
+
+def run_naoqi_empathy(args) -> int:
+    """The empathy scenario over NAOqi: the Observer's and the Mediator's minds here, each
+    robot through its own link (robots/nao/naoqi_empathy.py)."""
+    try:
+        from asaf_nao.empathy import EmpathyRun
+        from asaf_nao.naoqi import NaoqiError
+        from asaf_nao.naoqi_empathy import run
+    except ImportError as err:
+        raise UserError(f"the NAO plugin is not installed: {err}") from None
+    model = (args.model or "spd").replace("-", "_")
+    er = EmpathyRun(direction=args.direction, model=model, seed=args.seed,
+                    setting=args.setting, booster=args.booster, cdv=args.cdv,
+                    **({"predictor": args.predictor} if args.predictor else {}))
+    say = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    if not args.json:
+        print(f"asaf-bdi run: empathy over NAOqi, the Mediator at {args.robot_url}, the "
+              f"Observer at {args.observer_url}, model {model}, {args.setting} setting, seed "
+              f"{args.seed}")
+    try:
+        out = run(args.robot_url, args.observer_url, er, say=say)
+    except NaoqiError as err:
+        raise UserError(str(err)) from None
+    s = out.summary
+    failures = FailureReport()
+    failures.add_records(out.observer, "observer")
+    failures.add_records(out.mediator, "mediator")
+    if args.json:
+        sys.stdout.write(json.dumps(s) + "\n")
+        return failures.exit_status(args.strict)
+    fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
+    print(f"  {s['frames']} camera frames through ALVideoDevice; projection RMS "
+          f"{s['projection_rms_rad'] or 0:.4f} rad against the Mediator's own sensor")
+    print(f"  the Observer decided Stop Now at {fmt(s['observer_stop_s'])}; the Mediator "
+          f"resisted at {fmt(s['mediator_resisted_s'])}")
+    print(f"  the Mediator's shoulder entered its faulty region ({s['faulty_region_rad']:+.4f} "
+          f"rad): {fmt(s['mediator_faulty_entry_s'])}; with nobody responding it would have: "
+          f"{fmt(s['unattended_entry_s'])}")
+    return failures.exit_status(args.strict)
+
+
+def run_naoqi(args) -> int:
+    """The mind on a NAO over NAOqi (robots/nao/naoqi.py): a real one, or `sim serve`."""
+    from asaf_bdi.asaf.config import ConfigError
+    if args.scenario == "empathy":
+        if not args.observer_url:
+            raise UserError("the empathy scenario over NAOqi needs --observer-url too: the "
+                            "Mediator is --robot-url (asaf-bdi sim serve --robots 2)")
+        return run_naoqi_empathy(args)
+    given = [flag for attr, flag in NOT_FOR_NAOQI if getattr(args, attr, None)]
+    if args.scenario not in ("hand-push",):
+        given.append("--scenario (the person at the robot decides what happens)")
+    if given:
+        raise UserError(f"{', '.join(given)} cannot be used with --robot-url")
+    try:
+        from asaf_nao import naoqi
+    except ImportError as err:
+        raise UserError(f"the NAO plugin is not installed: {err}") from None
+    db = database(args)
+    model = (args.model or "spd").replace("-", "_")
+    joints = tuple(j.strip() for j in (args.joints or "RElbowRoll").split(",") if j.strip())
+    show = None
+    if args.json:
+        show = lambda rec: sys.stdout.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
+    failures = FailureReport()
+
+    def on_record(rec):
+        failures.add_record(rec)
+        if show is not None:
+            show(rec)
+    say = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    if not args.json:
+        mind = ("no mind" if args.no_mind else
+                f"profile {args.profile or 'protective'}, model {model}")
+        print(f"asaf-bdi run: the NAO at {args.robot_url} over NAOqi, {mind}, sampling "
+              f"{args.period or 0.01:g} s" + (f", for {args.duration:g} s" if args.duration
+                                               else ""))
+    try:
+        out = naoqi.run(args.robot_url, mind_on=not args.no_mind, model=model,
+                        profile=args.profile or "protective", plan=args.plan_file or args.plan,
+                        predictor=args.predictor or "asaf", period_s=args.period,
+                        seed=args.seed, duration_s=args.duration, joints=joints,
+                        nao_model=args.nao_model, db=db, on_record=on_record, say=say,
+                        keep_records=False)
+    except naoqi.NaoqiError as err:
+        raise UserError(str(err)) from None
+    except (ValueError, ConfigError) as err:
+        raise UserError(str(err)) from None
+    except PlanError as err:
+        print(render_all(err.diagnostics), file=sys.stderr)
+        raise UserError(f"{args.plan_file or args.plan}: not run") from None
+    s = out.summary
+    if args.no_mind and db is not None and out.raw:
+        s["recorded_trial"] = naoqi.store_recording(db, args.robot_url, out.raw, joints)
+    if args.json:
+        sys.stdout.write(json.dumps({k: v for k, v in s.items() if k != "robot"}) + "\n")
+        return failures.exit_status(args.strict)
+    fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
+    print(f"  {s['readings']} samples, median interval {s['interval_ms_median'] or 0:.2f} ms, "
+          f"{s['late_samples']} late, {s['skipped_samples']} skipped, largest period error "
+          f"{s['largest_period_error_ms']:.2f} ms; {s['outage_readings']} during link outages")
+    if not args.no_mind:
+        print(f"  the mind warned at {fmt(s['first_warning_s'])}, decided Stop Now at "
+              f"{fmt(s['stop_s'])}, the arm stiffened at {fmt(s['stiffened_s'])}; "
+              f"{s['alerts']} alert(s), {s['special_readings']} special reading(s)")
+    if s.get("entered_faulty_region") is not None:
+        where = (f"ENTERED the faulty region at {s['faulty_region_entry_s']:.2f} s"
+                 if s["entered_faulty_region"] else "stayed out of the faulty region")
+        print(f"  the virtual NAO: peak elbow angle {s['peak_elbow_rad']:.4f} rad (region "
+              f"from {s['faulty_region_low_rad']:g} rad): {where}")
+    if s.get("run_id"):
+        print(f"  run {s['run_id']} stored in {db.path}")
+    if s.get("recorded_trial"):
+        print(f"  the samples are stored as trial {s['recorded_trial']}: asaf-bdi replay "
+              f"{s['recorded_trial']} feeds them to the mind")
+    return failures.exit_status(args.strict)
