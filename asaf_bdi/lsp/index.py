@@ -21,16 +21,9 @@ from ..core.compile import BUILTINS, RANDOM_BUILTINS
 from ..lang import ast as A
 from ..lang.checker import ASAF_PARAMS, PARAM_DOCS
 from ..lang.formatter import fmt, fmt_expr, fmt_literal, fmt_trigger
+from .textmate import grammar_keywords
 
 RESERVED = set(BUILTINS) | set(RANDOM_BUILTINS)
-
-# The words the grammar reserves where they stand (grammar/asaf.lark), offered as completions.
-KEYWORDS = ("include", "belief", "initial", "goal", "achieve", "retry", "while", "on", "if",
-            "priority", "pain", "message", "from", "with", "error", "plan", "all", "any",
-            "let", "succeed", "fail", "param", "levels", "faulty_region", "low", "medium",
-            "high", "awareness_region", "cdv", "to", "current", "prediction", "special",
-            "true", "false", "and", "or", "not")
-
 
 @dataclass(frozen=True)
 class Occurrence:
@@ -334,7 +327,7 @@ class Index:
         if "." in (re.search(r"[A-Za-z0-9_.]*$", prefix_text).group(0)):
             return out
         out += self._beliefs() + self._goals()
-        out += [(w, "keyword", "") for w in KEYWORDS]
+        out += [(w, "keyword", "") for w in sorted(grammar_keywords())]
         return out
 
     def _goals(self) -> list[tuple[str, str, str]]:
