@@ -21,9 +21,31 @@ def test_the_shipped_example_plans_hold_their_properties(capsys):
                  str(EXAMPLES / "gentle_guard_properties.py"), "--examples", "60"])
     out = capsys.readouterr().out
     assert code == 0 and "6 of 6 properties held" in out
-    for plan in ("elbow_guard.plan", "repeated_warnings.plan", "smp_maintenance.plan"):
-        assert main(["test", str(EXAMPLES / plan), "--examples", "40"]) == 0, plan
-        assert "3 of 3 properties held" in capsys.readouterr().out
+    for plan, held in (("elbow_guard", 6), ("repeated_warnings", 5), ("smp_maintenance", 5)):
+        assert main(["test", str(EXAMPLES / f"{plan}.plan"), "--properties",
+                     str(EXAMPLES / f"{plan}_properties.py"), "--examples", "40"]) == 0, plan
+        assert f"{held} of {held} properties held" in capsys.readouterr().out
+
+
+def test_the_example_properties_catch_the_mistakes_they_are_about(tmp_path, capsys):
+    """Each example plan with one line broken fails the property about that line."""
+    broken = {
+        "elbow_guard": ("[Next > 1.5521 and not warned(J)]", "[Next > 1.5521]",
+                        "FAIL warns_of_future_pain_at_most_once"),
+        "smp_maintenance": ('on pain smp(J, "3.2", Level, damaged)', "on pain smp(J, _, _, _)",
+                            "FAIL goes_limp_only_once_the_sensor_is_diagnosed_damaged"),
+        "repeated_warnings": ("[N + 1 == 3]", "[N + 1 >= 1]",
+                              "FAIL asks_to_slow_down_only_after_three_pains_within_the_window"),
+    }
+    for plan, (line, wrong, failure) in broken.items():
+        text = (EXAMPLES / f"{plan}.plan").read_text()
+        assert line in text, plan
+        (tmp_path / f"{plan}.plan").write_text(text.replace(line, wrong))
+        code = main(["test", str(tmp_path / f"{plan}.plan"), "--properties",
+                     str(EXAMPLES / f"{plan}_properties.py"), "--examples", "60",
+                     "--no-defaults", "--out", str(tmp_path / "out")])
+        out = capsys.readouterr().out
+        assert code == 1 and failure in out, (plan, out)
 
 
 def test_a_failing_property_shrinks_to_a_csv_that_replays(tmp_path, capsys, monkeypatch):

@@ -1,0 +1,321 @@
+"""Expressions of the plan language compiled to closures over a slot array (``env``):
+values, conditions, the builtins, and the constant folding the checker and the hot guards
+use. Nothing here turns plan text into Python source or calls ``eval``.
+
+A condition compiles to a generator of solutions when it binds variables (a belief query,
+an ``and`` of them), or to a plain test when it binds nothing; ``Compiler`` (compile.py)
+combines this with the belief queries (queries.py) and plan bodies (bodies.py).
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from typing import Callable, Optional
+
+from ..lang import ast as A
+from .values import Atom
+
+UNBOUND = object()
+
+
+MAX_STRING = 1_000_000  # characters a string value may have (docs/plan-language.md, Limits)
+
+
+def _too_long(n: int) -> ValueError:
+    return ValueError(f"a string of {n} characters; strings have at most {MAX_STRING}")
+
+
+def _add(a, b):
+    out = a + b
+    if out.__class__ is str and len(out) > MAX_STRING:
+        raise _too_long(len(out))
+    return out
+
+
+def _mul(a, b):
+    """``*``; a string repeated is refused before it is built when it would be too long."""
+    if a.__class__ is str or b.__class__ is str:
+        text, times = (a, b) if a.__class__ is str else (b, a)
+        if isinstance(times, int) and len(text) * max(times, 0) > MAX_STRING:
+            raise _too_long(len(text) * times)
+    return a * b
+
+
+def _mod(a, b):
+    """``%`` on numbers. On a string it would be printf-style formatting, whose widths
+    (``"%999999999s"``) allocate at will: it is refused."""
+    if a.__class__ is str:
+        raise TypeError("% takes numbers; strings have no formatting operator")
+    return a % b
+
+
+_ARITH = {"+": _add, "-": operator.sub, "*": _mul, "/": operator.truediv, "%": _mod}
+
+
+_COMPARE = {"==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
+            ">": operator.gt, ">=": operator.ge}
+
+
+def _sign(x):
+    return (x > 0) - (x < 0)
+
+
+# Pure builtin functions a plan may call in an expression: name -> (arity, function).
+BUILTINS: dict[str, tuple[int, Callable]] = {
+    "abs": (1, abs), "min": (2, min), "max": (2, max), "round": (1, round),
+    "floor": (1, math.floor), "ceil": (1, math.ceil), "sqrt": (1, math.sqrt),
+    "sign": (1, _sign), "is_finite": (1, math.isfinite),
+}
+
+
+RANDOM_BUILTINS = {"random": 0, "random_int": 2}  # drawn from the agent's seeded generator
+
+
+RESERVED = set(BUILTINS) | set(RANDOM_BUILTINS)
+
+
+class Scope:
+    """Variables of one clause: their slots, and which are bound at this point."""
+
+    def __init__(self, slots: Optional[dict] = None, bound: Optional[set] = None):
+        self.slots = slots if slots is not None else {}
+        self.bound = bound if bound is not None else set()
+
+    def slot(self, name: str) -> int:
+        s = self.slots.get(name)
+        if s is None:
+            s = self.slots[name] = len(self.slots)
+        return s
+
+    def fork(self) -> "Scope":
+        return Scope(self.slots, set(self.bound))
+
+
+class Expressions:
+    """The part of the compiler that turns expressions into closures (a mixin of
+    ``Compiler``: it reports through ``self.error`` and queries through ``self._query``)."""
+
+    # ---- values
+    def value(self, e: A.Expr, sc: Scope) -> Callable:
+        if isinstance(e, A.Num):
+            v = e.value
+            return lambda env: v
+        if isinstance(e, A.Str):
+            v = e.value
+            return lambda env: v
+        if isinstance(e, A.Bool):
+            v = e.value
+            return lambda env: v
+        if isinstance(e, A.Var):
+            if e.anonymous:
+                self.error("'_' matches anything and has no value; it cannot be used here", e.pos)
+                return lambda env: None
+            if e.name not in sc.bound:
+                self.error(f"variable {e.name} is not bound here", e.pos,
+                           "bind it in the trigger, the context condition, a query or a let")
+                return lambda env: None
+            i = sc.slot(e.name)
+            f = lambda env: env[i]  # noqa: E731
+            f.slot = i  # lets tuple_of read the slot directly
+            return f
+        if isinstance(e, A.Lit):
+            return self._lit_value(e, sc)
+        if isinstance(e, A.Unary):
+            if e.op == "-":
+                f = self.value(e.operand, sc)
+                if isinstance(e.operand, A.Num):
+                    v = -e.operand.value
+                    return lambda env: v
+                return lambda env: -f(env)
+            cond = self.condition(e, sc.fork())
+            return cond
+        if isinstance(e, A.Binary):
+            if e.op in ("and", "or"):
+                return self.condition(e, sc.fork())
+            lf, rf = self.value(e.left, sc), self.value(e.right, sc)
+            op = _ARITH.get(e.op) or _COMPARE[e.op]
+            return _binary(op, lf, rf, e.left, e.right, sc)
+        raise TypeError(e)
+
+    def _lit_value(self, e: A.Lit, sc: Scope) -> Callable:
+        if e.state is None and e.args is None and e.name not in RESERVED:
+            atom = Atom(e.name)
+            return lambda env: atom
+        if e.state is None and e.name in BUILTINS:
+            arity, fn = BUILTINS[e.name]
+            if e.arity != arity:
+                self.error(f"{e.name} takes {arity} argument(s), not {e.arity}", e.pos)
+                return lambda env: None
+            fs = [self.value(a, sc) for a in e.args or ()]
+            if arity == 1:
+                f0 = fs[0]
+                return lambda env: fn(f0(env))
+            return lambda env: fn(*[f(env) for f in fs])
+        if e.state is None and e.name in RANDOM_BUILTINS:
+            if e.arity != RANDOM_BUILTINS[e.name]:
+                self.error(f"{e.name} takes {RANDOM_BUILTINS[e.name]} argument(s)", e.pos)
+                return lambda env: None
+            rt = self.rt
+            if e.name == "random":
+                return lambda env: rt.rng.random()
+            lo, hi = (self.value(a, sc) for a in e.args)
+            return lambda env: rt.rng.randint(lo(env), hi(env))
+        self.error(f"the belief query {e.name}/{e.arity} cannot be used as a value", e.pos,
+                   "test beliefs in a condition: after if, in a [guard], or with and/or/not")
+        return lambda env: None
+
+    # ---- conditions
+    def condition(self, e: A.Expr, sc: Scope) -> Callable:
+        """Compile a condition; returns env -> bool that leaves the first solution bound."""
+        gen, pure = self._cond(e, sc)
+        if pure is not None:
+            return pure
+        if isinstance(gen, _Query):
+            return gen.first
+        def first(env, gen=gen):
+            for _ in gen(env):
+                return True
+            return False
+        return first
+
+    def _cond(self, e: A.Expr, sc: Scope):
+        """-> (generator function or None, pure test or None). Exactly one is set when the
+        condition binds nothing (pure); a binding condition gives a generator, and a
+        single binding query also gives a direct first-solution test."""
+        if isinstance(e, A.Lit) and not (e.state is None and e.name in RESERVED):
+            return self._query(e, sc)
+        if isinstance(e, A.Unary) and e.op == "not":
+            inner = self.condition(e.operand, sc.fork())
+            return None, (lambda env: not inner(env))
+        if isinstance(e, A.Binary) and e.op == "and":
+            lg, lp = self._cond(e.left, sc)
+            rg, rp = self._cond(e.right, sc)
+            if lg is None and rg is None:
+                return None, (lambda env: lp(env) and rp(env))
+            lgen = lg if lg is not None else _pure_gen(lp)
+            rgen = rg if rg is not None else _pure_gen(rp)
+            def conj(env):
+                for _ in lgen(env):
+                    yield from rgen(env)
+            return conj, None
+        if isinstance(e, A.Binary) and e.op == "or":
+            left, right = sc.fork(), sc.fork()
+            lg, lp = self._cond(e.left, left)
+            rg, rp = self._cond(e.right, right)
+            sc.bound |= left.bound & right.bound  # bound after only if both sides bind it
+            if lg is None and rg is None:
+                return None, (lambda env: lp(env) or rp(env))
+            lgen = lg if lg is not None else _pure_gen(lp)
+            rgen = rg if rg is not None else _pure_gen(rp)
+            def disj(env):
+                yield from lgen(env)
+                yield from rgen(env)
+            return disj, None
+        f = self.value(e, sc)
+        if isinstance(e, A.Binary) and e.op in _COMPARE or isinstance(e, A.Bool):
+            return None, f  # already a bool
+        return None, (lambda env: bool(f(env)))
+
+
+class _Query:
+    """A single-binding query: a generator for backtracking plus a direct first test."""
+
+    __slots__ = ("gen", "first")
+
+    def __init__(self, gen, first):
+        self.gen, self.first = gen, first
+
+    def __call__(self, env):
+        return self.gen(env)
+
+
+def tuple_of(fns) -> Callable:
+    """env -> tuple of the values of ``fns``, without a generator on the hot path."""
+    fns = tuple(fns)
+    n = len(fns)
+    if n == 0:
+        return lambda env: ()
+    slots = [getattr(f, "slot", None) for f in fns]
+    if None not in slots:  # only variables: read the slots directly
+        if n == 1:
+            i, = slots
+            return lambda env: (env[i],)
+        return operator.itemgetter(*slots)
+    if n == 1:
+        f0, = fns
+        return lambda env: (f0(env),)
+    if n == 2:
+        f0, f1 = fns
+        return lambda env: (f0(env), f1(env))
+    if n == 3:
+        f0, f1, f2 = fns
+        return lambda env: (f0(env), f1(env), f2(env))
+    return lambda env: tuple([f(env) for f in fns])
+
+
+def _pure_gen(test):
+    def gen(env):
+        if test(env):
+            yield True
+    return gen
+
+
+_NOT_CONST = object()
+
+
+def _constant(e):
+    if isinstance(e, (A.Num, A.Str, A.Bool)):
+        return e.value
+    if isinstance(e, A.Unary) and e.op == "-":
+        v = _constant(e.operand)
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            return -v
+        return _NOT_CONST
+    if isinstance(e, A.Lit) and e.args is None and e.state is None and e.name not in RESERVED:
+        return Atom(e.name)
+    if isinstance(e, A.Binary) and e.op in _ARITH:
+        lv, rv = _constant(e.left), _constant(e.right)
+        if _NOT_CONST in (lv, rv):
+            return _NOT_CONST
+        try:
+            return _ARITH[e.op](lv, rv)
+        except (ArithmeticError, TypeError, ValueError):
+            return _NOT_CONST
+    return _NOT_CONST
+
+
+# A comparison of a variable with a constant, written out per operator: guards such as
+# [P > 1.5621] are the hottest expressions of a pain response.
+_VAR_CONST = {
+    operator.gt: lambda i, c: lambda env: env[i] > c,
+    operator.ge: lambda i, c: lambda env: env[i] >= c,
+    operator.lt: lambda i, c: lambda env: env[i] < c,
+    operator.le: lambda i, c: lambda env: env[i] <= c,
+    operator.eq: lambda i, c: lambda env: env[i] == c,
+    operator.ne: lambda i, c: lambda env: env[i] != c,
+}
+
+
+def _binary(op, lf, rf, le, re_, sc):
+    """A binary operation, specialised for variable and constant operands (the hot case)."""
+    lc, rc = _constant(le), _constant(re_)
+    if isinstance(le, A.Var) and rc is not _NOT_CONST:
+        i = sc.slots[le.name] if le.name in sc.slots else None
+        if i is not None:
+            if op in _VAR_CONST:
+                return _VAR_CONST[op](i, rc)
+            return lambda env: op(env[i], rc)
+    if isinstance(le, A.Var) and isinstance(re_, A.Var) and le.name in sc.slots \
+            and re_.name in sc.slots:
+        i, j = sc.slots[le.name], sc.slots[re_.name]
+        return lambda env: op(env[i], env[j])
+    if lc is not _NOT_CONST and rc is not _NOT_CONST:
+        return lambda env: op(lc, rc)
+    if isinstance(le, A.Var) and le.name in sc.slots:
+        i = sc.slots[le.name]
+        return lambda env: op(env[i], rf(env))
+    if isinstance(re_, A.Var) and re_.name in sc.slots:
+        j = sc.slots[re_.name]
+        return lambda env: op(lf(env), env[j])
+    return lambda env: op(lf(env), rf(env))
