@@ -126,8 +126,8 @@ def push(towards: float = REGION_LOW, speed: tuple = (0.2, 3.0), start: tuple = 
         values = [min(max(x, RANGE[0]), RANGE[1]) for x in values]
         values += [values[-1]] * held
         return Readings(_rows(values, sampling_s), joint,
-                        f"rest at {a:.4f} rad for {before}, pushed at {v:+.3f} rad/s to "
-                        f"{values[-1]:.4f} rad, held {held}")
+                        f"rest at {a:.4f} rad for {before} readings, pushed at {v:+.3f} rad/s to "
+                        f"{values[-1]:.4f} rad, held for {held} readings")
     return build()
 
 

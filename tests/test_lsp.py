@@ -276,3 +276,16 @@ def test_without_pygls_the_command_says_what_to_install(monkeypatch, capsys):
         monkeypatch.delitem(sys.modules, mod)
     assert main(["lsp"]) == 1
     assert "pip install 'asaf-bdi[lsp]'" in capsys.readouterr().err
+
+
+def test_a_problem_with_a_whole_plan_is_marked_on_its_first_line(folder):
+    text = "goal lonely;\n\nplan lonely {\n    mind.constrain();\n}\n"
+
+    async def body(s: Session):
+        return await s.open("lonely.plan", text)
+
+    _, diags = session(folder, body)
+    (d,) = diags
+    assert "unreachable" in d.message and d.severity == T.DiagnosticSeverity.Warning
+    assert (d.range.start.line, d.range.start.character) == (2, 0)
+    assert (d.range.end.line, d.range.end.character) == (2, len("plan lonely {"))

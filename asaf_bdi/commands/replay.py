@@ -7,8 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from asaf_bdi.commands.common import (STRICT_EXIT, SEED, FailureReport, UserError, database, db_options,
-                                     reading_json)
+from asaf_bdi.commands.common import (STRICT_EXIT, SEED, FailureReport, UserError, database,
+                                      db_options, reading_json)
 
 
 def add(sub) -> None:

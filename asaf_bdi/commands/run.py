@@ -8,9 +8,9 @@ import json
 import sys
 from pathlib import Path
 
-from asaf_bdi.commands.common import (COUNT, NON_NEGATIVE, POSITIVE, SEED, STRICT_EXIT, FailureReport,
-                                     UserError, database, db_options, progress_bar, reading_json,
-                                     registry, robot)
+from asaf_bdi.commands.common import (COUNT, NON_NEGATIVE, POSITIVE, SEED, STRICT_EXIT,
+                                      FailureReport, UserError, database, db_options,
+                                      progress_bar, reading_json, registry, robot)
 from asaf_bdi.lang.diagnostics import PlanError, render_all
 
 

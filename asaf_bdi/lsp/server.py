@@ -154,14 +154,15 @@ class PlanServer(LanguageServer):
         message = d.message + (f"\nhint: {d.hint}" if d.hint else "")
         line = max(d.line, 1)
         end_line, end_col = d.end_line, d.end_column
+        text = ((self.lines_of(uri, file, program) or [""])[line - 1:line] or [""])[0]
         if not end_line:  # no end known: the word (or the one character) at the start
-            text = (self.lines_of(uri, file, program) or [""])[line - 1:line] or [""]
-            text = text[0]
             i = max(d.column, 1) - 1
             j = i
             while j < len(text) and WORD.match(text[j]):
                 j += 1
             end_line, end_col = line, max(j, i + 1) + 1
+        elif end_line > line:  # a whole plan or block: its first line, not all of it
+            end_line, end_col = line, len(text.rstrip()) + 1
         return T.Diagnostic(range=self.range(uri, file, program, line, max(d.column, 1),
                                              end_line, end_col),
                             message=message, severity=SEVERITY[d.severity], source="asaf-bdi")
