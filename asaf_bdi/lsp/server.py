@@ -94,6 +94,17 @@ class PlanServer(LanguageServer):
             self.indexes[uri] = Index(program, self.registry)
         self.publish(uri, program)
 
+    def check_with_includers(self, changed: str) -> None:
+        """Check a changed document, and every open document that includes it."""
+        self.check(changed)
+        path = to_fs_path(changed) if changed.startswith("file:") else None
+        if not path:
+            return
+        for uri, program in list(self.programs.items()):
+            if uri != changed and uri in self.workspace.text_documents and _includes(
+                    program, Path(path).resolve()):
+                self.check(uri)
+
     def publish(self, uri: str, program) -> None:
         root = program.root
         open_uris = set(self.workspace.text_documents)
@@ -215,19 +226,11 @@ def build(registry) -> PlanServer:
 
     @server.feature(T.TEXT_DOCUMENT_DID_CHANGE)
     def did_change(ls: PlanServer, params: T.DidChangeTextDocumentParams):
-        changed = params.text_document.uri
-        ls.check(changed)
-        path = to_fs_path(changed) if changed.startswith("file:") else None
-        if not path:
-            return
-        for uri, program in list(ls.programs.items()):  # the documents that include it
-            if uri != changed and uri in ls.workspace.text_documents and _includes(
-                    program, Path(path).resolve()):
-                ls.check(uri)
+        ls.check_with_includers(params.text_document.uri)
 
     @server.feature(T.TEXT_DOCUMENT_DID_SAVE)
     def did_save(ls: PlanServer, params: T.DidSaveTextDocumentParams):
-        ls.check(params.text_document.uri)
+        ls.check_with_includers(params.text_document.uri)
 
     @server.feature(T.TEXT_DOCUMENT_DID_CLOSE)
     def did_close(ls: PlanServer, params: T.DidCloseTextDocumentParams):
