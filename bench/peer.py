@@ -2,7 +2,7 @@
 
     make bench            (or: .venv/bin/python bench/peer.py [--runs 5] [--n 20000])
 
-Both frameworks run the program of the peer-benchmark card (shared/bench/peer-program.md) (bench/peer.plan
+Both frameworks run the peer benchmark's program (bench/peer.plan
 here, the AgentSpeak original in bench/agentspeak_side.py) on the same 20,000 readings,
 interleaved run by run in one invocation. python-agentspeak 0.2.2 is GPL, so it lives
 in its own environment, bench/.venv-peer, made on first use; it is not a dependency of

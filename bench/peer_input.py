@@ -1,4 +1,4 @@
-"""The peer benchmark's input and its plain-loop reference counts (the project card shared/bench/peer-program.md).
+"""The peer benchmark's input and its plain-loop reference counts.
 
 Shared by both sides of the benchmark so they see the same 20,000 readings.
 """

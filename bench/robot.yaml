@@ -2,7 +2,7 @@
 # (bench/peer.py binds them). Check the plan with:
 #   asaf-bdi check --manifest bench/robot.yaml bench/peer.plan
 robot: bench
-doc: The peer benchmark's counting plugin (the card shared/bench/peer-program.md).
+doc: The peer benchmark's counting plugin.
 percepts:
   - name: joint
     params: [value]
