@@ -277,11 +277,48 @@ class Agent:
 
     def run_until_idle(self, max_cycles: int = 10_000) -> int:
         """Run cycles until nothing is left to do (waiting actions aside)."""
+        if self._trace is None:
+            return self._run_untraced(max_cycles)
         n = 0
         while n < max_cycles and (self.inbox or self.events or self.egpq or self.runnable
                                   or self.feedback):
             self.cycle()
             n += 1
+        return n
+
+    def _run_untraced(self, max_cycles: int) -> int:
+        """``cycle()`` untraced, run until idle: the same steps in the same order, with the
+        agent's queues held in locals (the traced cycle is the reference; a property test
+        compares the two on generated programs)."""
+        inbox, feedback, egpq, runnable = self.inbox, self.feedback, self.egpq, self.runnable
+        executor_step = self.executor.step
+        waiting = self.waiting
+        n = 0
+        while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
+            n += 1
+            self.cycle_no += 1
+            if inbox:
+                perceive(self, None)
+                revise_beliefs(self, None)
+            if feedback:
+                process_feedback(self, None)
+            if waiting and self.belief_version != self._reassessed:
+                reassess(self, None)
+            if self.events:
+                match_events(self, None)
+            if egpq:
+                self._selected = heapq.heappop(egpq)
+                applicable_plans(self, None)
+            if runnable:
+                intention = runnable.popleft()
+                executor_step(intention, None)
+                if intention.frames:
+                    if intention.waiting is not None:
+                        handle, leaf = intention.waiting
+                        waiting[handle.id] = (intention, leaf)
+                    else:
+                        runnable.append(intention)
+                self._current = None
         return n
 
     # ---- used by the cycle's steps
@@ -346,16 +383,22 @@ class Agent:
         if not pairs:
             return
         for pair in pairs:
-            try:
-                args = _pair_goal(pair, event)
-            except _EVAL_ERRORS as err:
-                if rec is not None:
-                    rec["failures"].append({"intention": 0, "goal": pair.text, "handled": False,
-                                            "error": "eval", "message": str(err), "action": "",
-                                            "at": str(pair.pos) if pair.pos else ""})
-                continue
-            if args is None:
-                continue
+            direct = pair.direct
+            if direct is not None:  # a pass-through pair: no pattern, no condition
+                eargs = event[2]
+                args = eargs if pair.identity else tuple([eargs[i] for i in direct])
+            else:
+                try:
+                    args = _pair_goal(pair, event)
+                except _EVAL_ERRORS as err:
+                    if rec is not None:
+                        rec["failures"].append({"intention": 0, "goal": pair.text,
+                                                "handled": False, "error": "eval",
+                                                "message": str(err), "action": "",
+                                                "at": str(pair.pos) if pair.pos else ""})
+                    continue
+                if args is None:
+                    continue
             if len(self.egpq) >= MAX_QUEUED:
                 self._overload(pair, args)
                 continue

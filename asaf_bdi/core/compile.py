@@ -52,6 +52,11 @@ class CompiledPair:
     pos: Optional[A.Pos]
     index: int
     text: str
+    # a pass-through pair (`on +b(X, Y) => g(Y)`: distinct variables, no condition): the
+    # positions of the event's arguments that make the goal's, decided at compile time,
+    # so that matching it needs no variables; None for any other pair
+    direct: Optional[tuple] = None
+    identity: bool = False  # direct, and the goal takes the event's arguments as they are
 
 
 @dataclass
@@ -325,5 +330,26 @@ def _pair(comp: Compiler, it: A.Pair, index: int, text: str) -> Optional[Compile
             comp.error("a priority must be a number", it.priority.pos)
             priority = 0
         priority = priority or 0
+    direct = _direct(t, it)
     return CompiledPair(t.kind, key, match, bind_extra, context, (it.goal.name, it.goal.arity),
-                        goal_args, priority, len(sc.slots), it.pos, index, text)
+                        goal_args, priority, len(sc.slots), it.pos, index, text, direct,
+                        direct is not None and direct == tuple(range(t.literal.arity)))
+
+
+def _direct(t: A.Trigger, it: A.Pair) -> Optional[tuple]:
+    """Where each of the goal's arguments stands among the event's, for a pair whose
+    trigger's arguments are distinct named variables and whose goal's arguments are some
+    of them, with no condition and no error or sender pattern; None otherwise."""
+    if it.condition is not None or t.error is not None or t.sender is not None:
+        return None
+    names = []
+    for a in t.literal.args or ():
+        if not isinstance(a, A.Var) or a.anonymous or a.name in names:
+            return None
+        names.append(a.name)
+    out = []
+    for a in it.goal.args or ():
+        if not isinstance(a, A.Var) or a.name not in names:
+            return None
+        out.append(names.index(a.name))
+    return tuple(out)

@@ -1,0 +1,125 @@
+"""The untraced cycle is a fused fast path; the traced cycle, step by named step, is the
+reference. For any program and percepts, the two must do the same things."""
+
+from __future__ import annotations
+
+import os
+
+from conftest import Probe, make_agent
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
+
+SETTINGS = settings(max_examples=int(os.environ.get("ASAF_EXAMPLES", "150")), deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+GOALS = 3
+
+
+@st.composite
+def bodies(draw, k: int, depth: int = 0) -> str:
+    """A plan body for goal g<k>: actions that succeed, fail or complete later, belief
+    updates, lets, guards, sub-goals of later goals, all/any blocks, succeed and fail."""
+    stmts = []
+    for _ in range(draw(st.integers(0, 4))):
+        choice = draw(st.integers(0, 12 if depth < 2 else 10))
+        later_goals = list(range(k + 1, GOALS))
+        if choice <= 2:
+            stmts.append(f"test.{['ok', 'bad', 'later'][choice]}(V);")
+        elif choice == 3:
+            stmts.append("+seen(V);")
+        elif choice == 4:
+            stmts.append("-seen(_);")
+        elif choice == 5:
+            stmts.append("-+prev(V);")
+        elif choice == 6:
+            stmts.append("any { all { let X = V * 2; test.ok(X); } }")
+        elif choice == 7:
+            stmts.append("[seen(V)] test.ok(V);")
+        elif choice == 8:
+            stmts.append("succeed;" if draw(st.booleans()) else "fail;")
+        elif choice in (9, 10) and later_goals:
+            stmts.append(f"!g{draw(st.sampled_from(later_goals))}(V + 1);")
+        elif choice >= 11:
+            kind = draw(st.sampled_from(["all", "any"]))
+            stmts.append(f"{kind} {{ {draw(bodies(k, depth + 1))} }}")
+    return " ".join(stmts)
+
+
+TRIGGERS = ["+reading(V)", "+sample(N, V)", "+sample(V, N)", "+seen(V)", "-seen(V)",
+            "~prev(V)"]
+
+
+@st.composite
+def programs(draw) -> str:
+    lines = ["belief seen(v);", "belief prev(v);", "initial prev(0);"]
+    lines += [f"goal g{k}(V);" for k in range(GOALS)]
+    lines.append("goal recover(V);")
+    for _ in range(draw(st.integers(1, 5))):
+        trigger = draw(st.sampled_from(TRIGGERS))
+        k = draw(st.integers(0, GOALS - 1))
+        cond = draw(st.sampled_from(["", " if V > 2", " if not seen(V)", " if prev(P) and V > P"]))
+        prio = draw(st.integers(-2, 2))
+        pair = f"on {trigger}{cond} => g{k}(V) priority {prio};"
+        if pair not in lines:
+            lines.append(pair)
+    if draw(st.booleans()):
+        lines.append(f"on -!g{draw(st.integers(0, GOALS - 1))}(V) => recover(V);")
+    lines.append("plan recover(V) { test.ok(V); }")
+    for k in range(GOALS):
+        if draw(st.booleans()):
+            keep = draw(st.sampled_from(["", " while not seen(V)", " while prev(P) and P < 4"]))
+            lines.append(f"plan g{k}(V) if V > {draw(st.integers(0, 4))}{keep} "
+                         f"{{ {draw(bodies(k))} }}")
+        lines.append(f"plan g{k}(V) {{ {draw(bodies(k))} }}")
+    return "\n".join(lines)
+
+
+# (percept name, its arguments, whether the actions waiting then complete before the next)
+percepts = st.lists(st.tuples(
+    st.one_of(st.tuples(st.just("reading"), st.tuples(st.integers(0, 5))),
+              st.tuples(st.just("sample"), st.tuples(st.integers(0, 2), st.integers(0, 5)))),
+    st.booleans()), max_size=8)
+
+
+def _run(text: str, seen: list, traced: bool):
+    probe = Probe()
+    records: list = []
+    agent = make_agent(text, probe, seed=3, trace=records.append if traced else None)
+    done: list = []
+    agent.on_action_done = lambda *outcome: done.append((agent.cycle_no,) + outcome)
+    cycles = []
+    for i, ((name, args), complete) in enumerate(seen):
+        agent.push_percept(name, args, time=float(i))
+        cycles.append(agent.run_until_idle())
+        if not complete:
+            continue
+        for h in probe.pending:  # the later actions complete: odd values fail
+            if h.args and isinstance(h.args[0], int) and h.args[0] % 2:
+                h.fail("odd")
+            else:
+                h.succeed()
+        probe.pending.clear()
+        cycles.append(agent.run_until_idle())
+    return {"calls": probe.calls, "done": done, "cycles": cycles, "cycle_no": agent.cycle_no,
+            "beliefs": sorted(map(repr, agent.beliefs.all())),
+            "outputs": list(agent.outputs),
+            "failures": [{k: v for k, v in f.items()} for f in agent.unhandled_failures],
+            "intentions": agent._next_intention, "idle": agent.idle,
+            "waiting": sorted(agent.waiting)}
+
+
+# an intention waiting for its action is dropped when another one breaks its `while`
+DROPPED_WHILE_WAITING = """belief seen(v);
+goal g0(V); goal g1(V); goal recover(V);
+on +reading(V) => g0(V) priority 1;
+on +reading(V) => g1(V);
+on -!g0(V) => recover(V);
+plan g0(V) while not seen(V) { test.later(V); test.ok(V); }
+plan g1(V) { +seen(V); }
+plan recover(V) { test.ok(V); }"""
+
+
+@SETTINGS
+@given(programs(), percepts)
+@example(DROPPED_WHILE_WAITING, [(("reading", (1,)), False), (("reading", (2,)), True)])
+def test_the_fast_path_does_what_the_traced_cycle_does(text, seen):
+    assert _run(text, seen, traced=False) == _run(text, seen, traced=True), text
