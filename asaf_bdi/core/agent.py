@@ -12,9 +12,9 @@ from ..lang.diagnostics import PlanError
 from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
-from .cycle import (STEPS, applicable_plans, clear_finished, execute, match_events, perceive,
-                    process_feedback, reassess, revise_beliefs, select_intention,
-                    select_pair)
+from .cycle import (MAX_INTENTIONS, STEPS, applicable_plans, clear_finished, execute,
+                    match_events, perceive, process_feedback, reassess, revise_beliefs,
+                    select_intention, select_pair)
 from .intentions import Executor, GoalFailure, Intention
 from .values import show_literal, to_json
 
@@ -287,29 +287,49 @@ class Agent:
         return n
 
     def _run_untraced(self, max_cycles: int) -> int:
-        """``cycle()`` untraced, run until idle: the same steps in the same order, with the
-        agent's queues held in locals (the traced cycle is the reference; a property test
-        compares the two on generated programs)."""
+        """``cycle()`` untraced, run until idle: the same steps in the same order, fused
+        into one loop with the agent's queues in locals, the percepts revised and the events
+        matched inline (the traced cycle is the reference; tests/test_fast_path.py compares
+        the two on generated programs)."""
         inbox, feedback, egpq, runnable = self.inbox, self.feedback, self.egpq, self.runnable
-        executor_step = self.executor.step
-        waiting = self.waiting
+        executor = self.executor
+        executor_step, adopt = executor.step, executor.adopt
+        waiting, pairs_on, replace = self.waiting, self.pairs_on, self._replace
         n = 0
         while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
             n += 1
             self.cycle_no += 1
-            if inbox:
-                perceive(self, None)
-                revise_beliefs(self, None)
+            while inbox:  # perceive and revise beliefs
+                kind, key, args, at, extra = inbox.popleft()
+                if at is not None and at > self.time:
+                    self.time = float(at)
+                if kind == "percept":
+                    replace(key, args, extra)
+                elif key in pairs_on[kind]:
+                    self.events.append((kind, key, args, extra))
             if feedback:
                 process_feedback(self, None)
             if waiting and self.belief_version != self._reassessed:
                 reassess(self, None)
-            if self.events:
-                match_events(self, None)
-            if egpq:
-                self._selected = heapq.heappop(egpq)
-                applicable_plans(self, None)
-            if runnable:
+            events = self.events
+            if events:  # each event adopts the goal of every pair it matches
+                self.events = []
+                for event in events:
+                    pairs = pairs_on[event[0]].get(event[1])
+                    if pairs:
+                        self._queue(event, pairs)
+            if egpq:  # select a pair; its goal becomes a new intention
+                _, _, pair, args, _ = heapq.heappop(egpq)
+                if len(runnable) + len(waiting) >= MAX_INTENTIONS:
+                    self._overload(pair, args, f"the agent already pursues {MAX_INTENTIONS} "
+                                               f"intentions")
+                else:
+                    self._next_intention += 1
+                    intention = Intention(self._next_intention, (pair.goal[0], args))
+                    adopt(intention, pair.goal, args, None)
+                    if intention.frames:
+                        runnable.append(intention)
+            if runnable:  # one step of the next intention, round robin
                 intention = runnable.popleft()
                 executor_step(intention, None)
                 if intention.frames:
@@ -318,8 +338,28 @@ class Agent:
                         waiting[handle.id] = (intention, leaf)
                     else:
                         runnable.append(intention)
-                self._current = None
         return n
+
+    def _queue(self, event, pairs) -> None:
+        """Untraced ``match``: the goals ``event`` adopts, into the Event-Goal Pair Queue."""
+        egpq = self.egpq
+        for pair in pairs:
+            direct = pair.direct
+            if direct is not None:
+                eargs = event[2]
+                args = eargs if pair.identity else tuple([eargs[i] for i in direct])
+            else:
+                try:
+                    args = _pair_goal(pair, event)
+                except _EVAL_ERRORS:
+                    continue
+                if args is None:
+                    continue
+            if len(egpq) >= MAX_QUEUED:
+                self._overload(pair, args)
+                continue
+            self._seq += 1
+            heapq.heappush(egpq, (-pair.priority, self._seq, pair, args, ""))
 
     # ---- used by the cycle's steps
     def revise(self, item, rec) -> None:

@@ -124,6 +124,8 @@ class Executor:
     def __init__(self, agent):
         self.agent = agent
         self.goals = agent.program.goals
+        self.plans = agent.program.plans
+        self.maintains = bool(agent.program.maintained_keys)  # it has `while` conditions
 
     # ---- goal adoption
     def adopt(self, intention: Intention, sig, args, rec, handles=None) -> bool:
@@ -142,7 +144,17 @@ class Executor:
                 f"{sig[0]}/{sig[1]}", "", _where(at.pos) if at is not None else ""),
                 rec, handles)
             return False
-        plan, env = agent.select_plan(sig, args)
+        plan = env = None  # the first applicable plan (as agent.select_plan)
+        for candidate in self.plans.get(sig, ()):
+            cenv = [UNBOUND] * candidate.nslots
+            if not candidate.match(args, cenv):
+                continue
+            try:
+                if candidate.context is None or candidate.context(cenv):
+                    plan, env = candidate, cenv
+                    break
+            except _EVAL_ERRORS:
+                continue
         if plan is None:
             why = "no_plan" if sig not in agent.program.plans else "no_applicable"
             msg = (f"no plan for {sig[0]}/{sig[1]}" if why == "no_plan" else
@@ -225,7 +237,7 @@ class Executor:
         agent = self.agent
         frames = intention.frames
         ops = 0
-        maintains = bool(agent._maint_keys)  # the program has maintenance conditions
+        maintains = self.maintains
         while frames and ops < MAX_OPS:
             if maintains and intention.checked != agent.belief_version \
                     and self.reassess(intention, rec):
@@ -258,7 +270,10 @@ class Executor:
                     env[instr.a] = instr.b(env)
                     frame.pc = instr.s
                 elif kind == K_UPDATE:
-                    agent.update_belief(instr.a, instr.b, instr.c, env)
+                    if instr.a == "-+":
+                        agent._replace(instr.b, instr.c(env), 0)
+                    else:
+                        agent.update_belief(instr.a, instr.b, instr.c, env)
                     frame.pc = instr.s
                 elif kind == K_ACTION:
                     if self._act(intention, frame, instr, rec):
