@@ -15,7 +15,6 @@ from __future__ import annotations
 import csv
 import json
 import os
-import queue
 import socket
 import sqlite3
 import sys
@@ -61,17 +60,23 @@ def default_path() -> Path:
 
 
 class Database:
-    # readings waiting for the writer before the cycle waits for it. With the writer's
-    # batches of up to BATCH, at most QUEUE + BATCH readings are queued and not yet
-    # committed at any moment: what a hard kill can lose (docs/asaf.md, "The database")
-    QUEUE = 16
-    BATCH = 32
+    # The writer commits the queued readings in one transaction (one executemany per table)
+    # every FLUSH_S seconds, or as soon as BATCH readings wait. The cycle waits for it only
+    # when MAX_UNCOMMITTED readings are queued and not yet committed: that is the most a
+    # hard kill can lose (docs/asaf.md, "The database").
+    BATCH = 64
+    FLUSH_S = 0.05
+    MAX_UNCOMMITTED = 3 * BATCH
 
     def __init__(self, path: Optional[Path] = None):
         self.path = Path(path) if path is not None else default_path()
-        self._queue: Optional[queue.Queue] = None
         self._writer: Optional[threading.Thread] = None
         self._failure: Optional[BaseException] = None
+        self._pending: list = []  # the readings' rows the writer has not taken yet
+        self._queued = self._committed = 0  # readings, since this database was opened
+        self._stopping = False
+        self._cv = threading.Condition()  # guards the four above
+        self._wake = threading.Event()  # a batch is ready, or someone waits for a commit
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.conn = sqlite3.connect(str(self.path), check_same_thread=False,
@@ -275,19 +280,48 @@ class Database:
                                  "joint = ? ORDER BY seq", (run_id, joint)).fetchall()
 
     def record(self, run_id: int, rec: dict, cycles: list) -> None:
-        """Queue one reading and the agent cycles it caused; written as one transaction."""
+        """Queue one reading and the agent cycles it caused, for the writer's next batch."""
         rows = self._rows(run_id, rec, cycles)
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
         if self._writer is None:
-            self._queue = queue.Queue(self.QUEUE)
             self._writer = threading.Thread(target=self._write_loop, name="asaf-db-writer",
                                             daemon=True)
             self._writer.start()
-        self._queue.put(rows)
+        cv = self._cv
+        with cv:
+            self._pending.append(rows)
+            self._queued += 1
+            ready = len(self._pending) >= self.BATCH
+            if self._queued - self._committed >= self.MAX_UNCOMMITTED:
+                self._wake.set()
+                while self._queued - self._committed >= self.MAX_UNCOMMITTED \
+                        and self._failure is None:
+                    cv.wait()
+        if ready:
+            self._wake.set()
+
+    # the tables a reading writes, in the order _rows gives their rows
+    RECORD_SQL = (
+        "INSERT INTO beliefs (run_id, seq, joint, time_s, value, state, special, "
+        "exteroceptive) VALUES (?,?,?,?,?,?,?,?)",
+        "INSERT INTO predictions (run_id, seq, joint, step, value, time_s, region, danger) "
+        "VALUES (?,?,?,?,?,?,?,?)",
+        "INSERT INTO pain (run_id, seq, joint, class, code, level) VALUES (?,?,?,?,?,?)",
+        "INSERT INTO recommendations (run_id, seq, joint, warning, interval, mind_state, "
+        "cdv, region, painorg, sigdist, consciousness_modifier, response, stop_now) "
+        "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)",
+        "INSERT INTO goals (run_id, seq, joint, cycle, intention, goal, trigger, pair, "
+        "priority) VALUES (?,?,?,?,?,?,?,?,?)",
+        "INSERT INTO intentions (run_id, seq, joint, cycle, intention, goal, node, at) "
+        "VALUES (?,?,?,?,?,?,?,?)",
+        "INSERT INTO actions (run_id, seq, joint, cycle, intention, name, args, status, "
+        "error) VALUES (?,?,?,?,?,?,?,?,?)",
+    )
 
     @staticmethod
-    def _rows(run_id: int, rec: dict, cycles: list) -> list:
+    def _rows(run_id: int, rec: dict, cycles: list) -> tuple:
+        """The rows of one reading, one list per table of RECORD_SQL."""
         seq, joint = rec["seq"], rec["joint"]
         pm = rec.get("pain_matrix") or {}
         goals, steps, actions = [], [], []
@@ -299,62 +333,51 @@ class Database:
                       for s in cy["steps"]]
             actions += [(run_id, seq, joint, n, a["intention"], a["name"], json.dumps(a["args"]),
                          a["status"], a.get("error")) for a in cy["actions"]]
-        return [
-            ("INSERT INTO beliefs (run_id, seq, joint, time_s, value, state, special, "
-             "exteroceptive) VALUES (?,?,?,?,?,?,?,?)",
-             [(run_id, seq, joint, rec["time"], _real(rec["value"]), rec["belief"],
-               rec.get("special"), int(rec.get("exteroceptive", False)))]),
-            ("INSERT INTO predictions (run_id, seq, joint, step, value, time_s, region, danger) "
-             "VALUES (?,?,?,?,?,?,?,?)",
-             [(run_id, seq, joint, p["step"], p["value"], p["time"], p["region"], p["danger"])
-              for p in rec["predictions"]]),
-            ("INSERT INTO pain (run_id, seq, joint, class, code, level) VALUES (?,?,?,?,?,?)",
-             [(run_id, seq, joint, p["class"], p["code"], p["level"]) for p in rec["pain"]]),
-            ("INSERT INTO recommendations (run_id, seq, joint, warning, interval, mind_state, "
-             "cdv, region, painorg, sigdist, consciousness_modifier, response, stop_now) "
-             "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)",
-             [(run_id, seq, joint, rec["warning"], rec.get("interval"), rec["mind_state"],
-               rec["cdv"], rec["region"], pm.get("painorg"), pm.get("sigdist"),
-               pm.get("consciousness_modifier"), pm.get("response"),
-               int(rec.get("stop_now", False)))]),
-            ("INSERT INTO goals (run_id, seq, joint, cycle, intention, goal, trigger, pair, "
-             "priority) VALUES (?,?,?,?,?,?,?,?,?)", goals),
-            ("INSERT INTO intentions (run_id, seq, joint, cycle, intention, goal, node, at) "
-             "VALUES (?,?,?,?,?,?,?,?)", steps),
-            ("INSERT INTO actions (run_id, seq, joint, cycle, intention, name, args, status, "
-             "error) VALUES (?,?,?,?,?,?,?,?,?)", actions),
-        ]
+        return (
+            [(run_id, seq, joint, rec["time"], _real(rec["value"]), rec["belief"],
+              rec.get("special"), int(rec.get("exteroceptive", False)))],
+            [(run_id, seq, joint, p["step"], p["value"], p["time"], p["region"], p["danger"])
+             for p in rec["predictions"]],
+            [(run_id, seq, joint, p["class"], p["code"], p["level"]) for p in rec["pain"]],
+            [(run_id, seq, joint, rec["warning"], rec.get("interval"), rec["mind_state"],
+              rec["cdv"], rec["region"], pm.get("painorg"), pm.get("sigdist"),
+              pm.get("consciousness_modifier"), pm.get("response"),
+              int(rec.get("stop_now", False)))],
+            goals, steps, actions)
 
     def _write_loop(self) -> None:
-        q = self._queue
+        """Every FLUSH_S (sooner when BATCH readings wait, or a flush asks): take what is
+        queued and commit it as one transaction."""
+        cv = self._cv
         while True:
-            batch = [q.get()]
-            while len(batch) < self.BATCH:  # group what is waiting: fewer commits when behind
+            self._wake.wait(self.FLUSH_S)
+            self._wake.clear()
+            with cv:
+                batch, self._pending = self._pending, []
+                stopping = self._stopping
+            if batch and self._failure is None:
                 try:
-                    batch.append(q.get_nowait())
-                except queue.Empty:
-                    break
-            stop = None in batch
-            try:
-                with self.conn:
-                    for rows in batch:
-                        if rows is None:
-                            continue
-                        for sql, params in rows:
+                    with self.conn:
+                        for sql, per_reading in zip(self.RECORD_SQL, zip(*batch)):
+                            params = [row for rows in per_reading for row in rows]
                             if params:
                                 self.conn.executemany(sql, params)
-            except Exception as err:  # noqa: BLE001 - the writer must never die silently
-                # kept for record() and flush(), which raise it: nobody waits on a dead thread
-                self._failure = err
-            for _ in batch:
-                q.task_done()
-            if stop:
-                return
+                except Exception as err:  # noqa: BLE001 - the writer must never die silently
+                    # kept for record() and flush(), which raise it
+                    self._failure = err
+            with cv:
+                self._committed += len(batch)
+                cv.notify_all()
+                if stopping and not self._pending:
+                    return
 
     def flush(self) -> None:
         """Wait until every queued reading is committed."""
-        if self._queue is not None:
-            self._queue.join()
+        if self._writer is not None:
+            with self._cv:
+                while self._committed < self._queued and self._failure is None:
+                    self._wake.set()
+                    self._cv.wait(self.FLUSH_S)
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
 
@@ -450,7 +473,9 @@ class Database:
     def close(self) -> None:
         """Commit what is queued, stop the writer, close the file."""
         if self._writer is not None:
-            self._queue.put(None)
+            with self._cv:
+                self._stopping = True
+            self._wake.set()
             self._writer.join()
             self._writer = None
         self.conn.close()

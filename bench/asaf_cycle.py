@@ -56,14 +56,27 @@ def kernels_only(csv: Path) -> float:
     return len(readings) / (time.perf_counter() - start)
 
 
-def full(csv: Path, db_path) -> tuple[float, int]:
-    db = Database(db_path) if db_path else None
+def full(csv: Path, db_path) -> tuple[float, int, list, float]:
+    """(readings/s from the first reading to the last, readings with a warning, the time
+    each reading took (one record to the next), the setup time before the first reading:
+    loading the plan, opening and seeding the database)."""
     start = time.perf_counter()
-    res = replay(str(csv), joint="RElbowRoll", halt=False, db=db)
-    elapsed = time.perf_counter() - start
+    db = Database(db_path) if db_path else None
+    marks: list = []
+    res = replay(str(csv), joint="RElbowRoll", halt=False, db=db,
+                 on_start=lambda _: marks.append(time.perf_counter()),
+                 on_record=lambda _: marks.append(time.perf_counter()))
     if db:
-        db.close()
-    return len(res.records) / elapsed, sum(1 for r in res.records if r["warning"] != "none")
+        db.close()  # the writer's last batch is part of the run
+    end = time.perf_counter()
+    steps = [b - a for a, b in zip(marks, marks[1:])]
+    return (len(res.records) / (end - marks[0]),
+            sum(1 for r in res.records if r["warning"] != "none"), steps, marks[0] - start)
+
+
+def pct(xs, q):
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, int(q * len(xs)))]
 
 
 def main(argv=None) -> int:
@@ -74,24 +87,32 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         csv = write_trial(Path(tmp) / "swing.csv", args.readings)
         res = {"kernels only": [], "full cycle, database off": [], "full cycle, database on": []}
+        steps = {"full cycle, database off": [], "full cycle, database on": []}
+        setup = {"full cycle, database off": [], "full cycle, database on": []}
         warned = 0
         for i in range(args.runs):
             print(f"run {i + 1}/{args.runs} ...", file=sys.stderr, flush=True)
             res["kernels only"].append(kernels_only(csv))
-            rate, warned = full(csv, None)
-            res["full cycle, database off"].append(rate)
-            rate, _ = full(csv, Path(tmp) / f"run{i}.sqlite")
-            res["full cycle, database on"].append(rate)
+            for name, path in (("full cycle, database off", None),
+                               ("full cycle, database on", Path(tmp) / f"run{i}.sqlite")):
+                rate, warned, took, before = full(csv, path)
+                res[name].append(rate)
+                steps[name] += took
+                setup[name].append(before)
     print(f"\nRobot Mind cycle: {args.readings} readings (SPD, {warned} with a warning), "
-          f"median of {args.runs} runs")
-    print(f"{'':28} {'readings/s':>12} {'per reading':>12}")
+          f"median of {args.runs} runs; setup (plan, database) excluded, reported apart")
+    print(f"{'':28} {'readings/s':>12} {'per reading':>12} {'p99':>9} {'p99.9':>9} "
+          f"{'setup':>9}")
     for name, rates in res.items():
         m = statistics.median(rates)
-        print(f"{name:28} {m:>12,.0f} {1e6 / m:>9.0f} us")
+        tail = (f"{pct(steps[name], 0.99) * 1e6:>6.0f} us {pct(steps[name], 0.999) * 1e6:>6.0f} us "
+                f"{statistics.median(setup[name]) * 1e3:>6.0f} ms" if name in steps else "")
+        print(f"{name:28} {m:>12,.0f} {1e6 / m:>9.0f} us {tail}")
     off = statistics.median(res["full cycle, database off"])
     on = statistics.median(res["full cycle, database on"])
     print(f"\nthe database costs {1e6 / on - 1e6 / off:.0f} us per reading "
-          f"({off / on:.1f}x the cycle without it)")
+          f"({off / on:.1f}x the cycle without it); p99 and p99.9: the time from one "
+          f"reading's record to the next's, the decision included")
     return 0
 
 

@@ -1,7 +1,7 @@
 """What a hard kill (kill -9) can lose, tested for real: `asaf-bdi replay` and
 `asaf-bdi run` are killed at seeded random moments while they print readings; then the
 database must pass SQLite's integrity check, hold every printed reading but at most
-Database.QUEUE + Database.BATCH of them, and show the run as interrupted once reopened."""
+Database.MAX_UNCOMMITTED of them, and show the run as interrupted once reopened."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import pytest
 
 from asaf_bdi.database import Database
 
-BOUND = Database.QUEUE + Database.BATCH  # readings printed but not yet committed, at most
+BOUND = Database.MAX_UNCOMMITTED  # readings printed but not yet committed, at most
 
 
 def _long_csv(path: Path, n: int = 6000) -> Path:

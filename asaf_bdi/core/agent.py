@@ -12,7 +12,8 @@ from ..lang.diagnostics import PlanError
 from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
-from .cycle import (MAX_INTENTIONS, STEPS, applicable_plans, clear_finished, execute,
+from . import cycle as _cycle
+from .cycle import (STEPS, applicable_plans, clear_finished, execute,
                     match_events, perceive, process_feedback, reassess, revise_beliefs,
                     select_intention, select_pair)
 from .intentions import Executor, GoalFailure, Intention
@@ -320,9 +321,9 @@ class Agent:
                         self._queue(event, pairs)
             if egpq:  # select a pair; its goal becomes a new intention
                 _, _, pair, args, _ = heapq.heappop(egpq)
-                if len(runnable) + len(waiting) >= MAX_INTENTIONS:
-                    self._overload(pair, args, f"the agent already pursues {MAX_INTENTIONS} "
-                                               f"intentions")
+                limit = _cycle.MAX_INTENTIONS
+                if len(runnable) + len(waiting) >= limit:
+                    self._overload(pair, args, f"the agent already pursues {limit} intentions")
                 else:
                     self._next_intention += 1
                     intention = Intention(self._next_intention, (pair.goal[0], args))
@@ -435,7 +436,7 @@ class Agent:
                         rec["failures"].append({"intention": 0, "goal": pair.text,
                                                 "handled": False, "error": "eval",
                                                 "message": str(err), "action": "",
-                                                "at": str(pair.pos) if pair.pos else ""})
+                                                "at": pair.at})
                     continue
                 if args is None:
                     continue
@@ -445,7 +446,7 @@ class Agent:
             self._seq += 1
             heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, text))
             if rec is not None:
-                rec["adopted"].append({"pair": str(pair.pos) if pair.pos else "",
+                rec["adopted"].append({"pair": pair.at,
                                        "goal": show_literal(CURRENT, pair.goal[0], args),
                                        "priority": pair.priority, "trigger": text})
 
@@ -456,7 +457,7 @@ class Agent:
         why = why or f"the Event-Goal Pair Queue holds {MAX_QUEUED} goals"
         entry = {"agent": self.name, "cycle": self.cycle_no, "intention": 0, "goal": goal,
                  "error": "overload", "message": f"not adopted: {why}", "action": "",
-                 "at": str(pair.pos) if pair.pos else ""}
+                 "at": pair.at}
         self.unhandled_failures.append(entry)
         if self.on_unhandled is not None:
             self.on_unhandled(entry)

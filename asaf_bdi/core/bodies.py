@@ -39,10 +39,11 @@ class Leaf:
     """One instruction of a plan. ``a``, ``b``, ``c`` hold what the kind needs; ``s`` and
     ``f`` are where the plan goes on when it succeeds or fails (an index, DONE, FAILED)."""
 
-    __slots__ = ("kind", "guard", "pos", "a", "b", "c", "text", "gfail", "s", "f")
+    __slots__ = ("kind", "guard", "pos", "a", "b", "c", "text", "gfail", "s", "f", "at")
 
     def __init__(self, kind, guard, pos, a=None, b=None, c=None, text=""):
         self.kind, self.guard, self.pos = kind, guard, pos
+        self.at = str(pos) if pos is not None else ""  # file:line:col, formatted once
         self.a, self.b, self.c, self.text = a, b, c, text
         self.gfail = None  # a guard's failure, made when first needed
         self.s = self.f = FAILED

@@ -57,6 +57,10 @@ class CompiledPair:
     # so that matching it needs no variables; None for any other pair
     direct: Optional[tuple] = None
     identity: bool = False  # direct, and the goal takes the event's arguments as they are
+    at: str = ""  # file:line:col, formatted once
+
+    def __post_init__(self) -> None:
+        self.at = str(self.pos) if self.pos is not None else ""
 
 
 @dataclass

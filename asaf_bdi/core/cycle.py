@@ -93,7 +93,7 @@ def applicable_plans(agent, rec) -> None:
     agent._next_intention += 1
     intention = Intention(agent._next_intention, (pair.goal[0], args))
     if rec is not None:
-        rec["selected"].append({"pair": str(pair.pos) if pair.pos else "", "goal":
+        rec["selected"].append({"pair": pair.at, "goal":
                                 show_literal("current", pair.goal[0], args),
                                 "priority": pair.priority, "intention": intention.id,
                                 "trigger": trigger})

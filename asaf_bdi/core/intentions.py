@@ -64,7 +64,7 @@ class Frame:
     """A goal being pursued: its plan, variables and program counter."""
 
     __slots__ = ("sig", "args", "plan", "code", "env", "pc", "info", "attempts", "handles",
-                 "error")
+                 "error", "_text")
 
     def __init__(self, sig, args, plan, env, info, handles=None):
         self.sig, self.args, self.info = sig, args, info
@@ -72,12 +72,16 @@ class Frame:
         self.attempts = 0
         self.handles = handles  # the GoalFailure this frame is handling (a -!g handler)
         self.error = None
+        self._text = None
 
     def restart(self, plan, env) -> None:
         self.plan, self.code, self.env, self.pc = plan, plan.code, env, plan.entry
 
     def goal_text(self) -> str:
-        return show_literal("current", self.sig[0], self.args)
+        text = self._text
+        if text is None:  # formatted once: every traced step names its goal
+            text = self._text = show_literal("current", self.sig[0], self.args)
+        return text
 
 
 class Intention:
@@ -182,7 +186,7 @@ class Executor:
         if handler is not None:
             pair, hargs = handler
             if rec is not None:
-                rec["selected"].append({"pair": _where(pair.pos), "goal":
+                rec["selected"].append({"pair": pair.at, "goal":
                                         show_literal("current", pair.goal[0], hargs),
                                         "priority": pair.priority, "intention": intention.id})
             self.adopt(intention, pair.goal, hargs, rec, handles=failure)
@@ -258,7 +262,7 @@ class Executor:
                     holds = instr.a(env)
                 except _EVAL_ERRORS as err:
                     holds = False
-                    frame.error = GoalFailure("eval", f"guard: {err}", "", _where(instr.pos))
+                    frame.error = GoalFailure("eval", f"guard: {err}", "", instr.at)
                 else:
                     if not holds:
                         frame.error = instr.gfail or _guard_failure(instr)
@@ -283,21 +287,21 @@ class Executor:
                     args = instr.b(env)
                     if rec is not None:
                         rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                             "node": instr.text, "at": _where(instr.pos)})
+                                             "node": instr.text, "at": instr.at})
                     self.adopt(intention, instr.a, args, rec)
                     continue
                 elif kind == K_SUCCEED:
                     frame.pc = instr.s
                 elif kind == K_FAIL:
                     msg = str(instr.a(env)) if instr.a is not None else "fail"
-                    frame.error = GoalFailure("fail", msg, "", _where(instr.pos))
+                    frame.error = GoalFailure("fail", msg, "", instr.at)
                     frame.pc = instr.f
             except _EVAL_ERRORS as err:
-                frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", _where(instr.pos))
+                frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", instr.at)
                 frame.pc = instr.f
             if rec is not None:
                 rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                     "node": instr.text, "at": _where(instr.pos)})
+                                     "node": instr.text, "at": instr.at})
 
     def _unwind(self, intention: Intention, rec) -> None:
         """After the step's action: close the frames whose plans have ended, so an
@@ -371,16 +375,16 @@ class Executor:
             if type(value) not in fast and not conforms(value, ptype):
                 frame.error = GoalFailure("wrong_arguments", f"{spec.name}: argument {pname} must "
                                           f"be {ptype}, got {show(value)}", spec.name,
-                                          _where(instr.pos))
+                                          instr.at)
                 frame.pc = instr.f
                 if rec is not None:
                     rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                         "node": instr.text, "at": _where(instr.pos)})
+                                         "node": instr.text, "at": instr.at})
                 return True
         handle = agent.dispatch(intention, spec, args, instr, rec)
         if rec is not None:
             rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                 "node": instr.text, "at": _where(instr.pos)})
+                                 "node": instr.text, "at": instr.at})
         if handle is None:
             frame.pc = instr.s
         elif handle.done:
@@ -408,7 +412,7 @@ class Executor:
             frame.pc = instr.s
         else:
             frame.error = GoalFailure("action_failed", handle.error, handle.name,
-                                      _where(instr.pos))
+                                      instr.at)
             frame.pc = instr.f
 
 

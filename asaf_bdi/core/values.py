@@ -55,6 +55,12 @@ def conforms(value, wanted: str) -> bool:
 
 def show(value) -> str:
     """Plan-language text of a value."""
+    t = type(value)
+    if t is float:
+        return repr(value) if math.isfinite(value) else \
+            ("nan" if math.isnan(value) else ("inf" if value > 0 else "-inf"))
+    if t is int or t is Atom:
+        return repr(value) if t is int else value.name
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
@@ -65,7 +71,26 @@ def show(value) -> str:
     return repr(value)
 
 
+_SHOWN: dict = {}  # (state, name, args, their types) -> text: the trace formats a literal once
+_SHOWN_MAX = 4096
+
+
 def show_literal(state: str, name: str, args: tuple) -> str:
+    # the types are part of the key: 1 == 1.0 == True, but they read "1", "1.0", "true"
+    key = (state, name, args, tuple(map(type, args)))
+    try:
+        return _SHOWN[key]
+    except KeyError:
+        pass
+    except TypeError:  # an argument that cannot be hashed: formatted every time
+        return _show_literal(state, name, args)
+    if len(_SHOWN) >= _SHOWN_MAX:
+        _SHOWN.clear()
+    text = _SHOWN[key] = _show_literal(state, name, args)
+    return text
+
+
+def _show_literal(state: str, name: str, args: tuple) -> str:
     head = "" if state == "current" else state + " "
     if not args:
         return head + name
