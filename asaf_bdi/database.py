@@ -381,6 +381,33 @@ class Database:
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
 
+    # ---- sweeps (asaf_bdi/sweep.py)
+    def sweep_id(self, name: str, digest: str, config: str) -> int:
+        """The sweep of this configuration (``digest``), made on first use."""
+        with self.conn:
+            self.conn.execute("INSERT OR IGNORE INTO sweeps (name, digest, config, created) "
+                              "VALUES (?,?,?,?)", (name, digest, config, time.time()))
+        return self.conn.execute("SELECT id FROM sweeps WHERE digest = ?",
+                                 (digest,)).fetchone()[0]
+
+    def sweep_done(self, sweep_id: int) -> set:
+        """(point, scenario, seed) of every episode the sweep has stored."""
+        return set(self.conn.execute("SELECT point, scenario, seed FROM sweep_episodes "
+                                     "WHERE sweep_id = ?", (sweep_id,)))
+
+    def store_sweep_episodes(self, sweep_id: int, rows: list) -> None:
+        """(point, scenario, seed, params JSON, summary JSON) rows, in one transaction."""
+        with self.conn:
+            self.conn.executemany("INSERT OR REPLACE INTO sweep_episodes (sweep_id, point, "
+                                  "scenario, seed, params, summary) VALUES (?,?,?,?,?,?)",
+                                  [(sweep_id, *row) for row in rows])
+
+    def sweep_summaries(self, sweep_id: int) -> list:
+        """(point, scenario, summary) of every stored episode, in point and seed order."""
+        return [(point, scenario, json.loads(summary)) for point, scenario, summary in
+                self.conn.execute("SELECT point, scenario, summary FROM sweep_episodes WHERE "
+                                  "sweep_id = ? ORDER BY point, scenario, seed", (sweep_id,))]
+
     def store_calibration(self, name: str, result: dict) -> int:
         with self.conn:
             return self.conn.execute("INSERT INTO calibrations (name, made, result) VALUES "

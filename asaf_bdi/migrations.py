@@ -5,7 +5,7 @@ database runs them all in order, an older one the ones it lacks (``Database.migr
 A migration, once released, is never edited: a change to the schema is a new version.
 """
 
-SCHEMA_VERSION = 6
+SCHEMA_VERSION = 7
 
 MIGRATIONS = {
     1: """
@@ -138,5 +138,16 @@ MIGRATIONS = {
     CREATE TABLE run_pairs (
         run_id INTEGER NOT NULL REFERENCES runs(id), idx INTEGER NOT NULL, pair TEXT NOT NULL,
         at TEXT, priority REAL NOT NULL, PRIMARY KEY (run_id, idx));
+    """,
+    # sweeps (asaf-bdi sweep): a grid of episode parameters times seeds, one row per
+    # episode, so that a sweep resumes where it stopped
+    7: """
+    CREATE TABLE sweeps (
+        id INTEGER PRIMARY KEY, name TEXT NOT NULL, digest TEXT NOT NULL UNIQUE,
+        config TEXT NOT NULL, created REAL NOT NULL);
+    CREATE TABLE sweep_episodes (
+        sweep_id INTEGER NOT NULL REFERENCES sweeps(id), point INTEGER NOT NULL,
+        scenario TEXT NOT NULL, seed INTEGER NOT NULL, params TEXT NOT NULL,
+        summary TEXT NOT NULL, PRIMARY KEY (sweep_id, point, scenario, seed));
     """,
 }

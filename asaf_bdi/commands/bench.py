@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from asaf_bdi.commands.common import COUNT, POSITIVE, SEED, UserError, robot
+from asaf_bdi.commands.common import (COUNT, POSITIVE, SEED, UserError, open_runner,
+                                      parallel_options, robot)
 
 
 def add(sub) -> None:
@@ -36,6 +37,7 @@ def add(sub) -> None:
     b.add_argument("--booster", metavar="VALUE",
                    help="empathy: only the Pain Matrix with this Booster (a number or "
                         "predicted_advance)")
+    parallel_options(b)
     b.add_argument("--json", action="store_true", help="one JSON object per configuration")
     b.add_argument("--out", metavar="DIR",
                    help="write safety.json and lead_time.png (empathy: empathy.json, "
@@ -44,7 +46,6 @@ def add(sub) -> None:
 
 
 def run(args) -> int:
-    from asaf_bdi.asaf.config import ConfigError
     nao = robot("nao")
     model = args.model.replace("-", "_") if args.model else None
     out = Path(args.out) if args.out else None
@@ -52,6 +53,15 @@ def run(args) -> int:
         raise UserError("--booster belongs to bench empathy")
     if args.which != "safety" and (args.profile or args.margins):
         raise UserError("--profile and --margins belong to bench safety")
+    if args.which == "naoqi" and (args.workers > 1 or args.ray is not None):
+        raise UserError("bench naoqi measures one link in real time: --workers and --ray "
+                        "belong to bench safety, empathy and faults")
+    with open_runner(args) as runner:
+        return _bench(args, nao, model, out, runner)
+
+
+def _bench(args, nao, model, out, runner) -> int:
+    from asaf_bdi.asaf.config import ConfigError
     try:
         if args.which == "naoqi":
             from asaf_nao import naoqi_bench
@@ -66,10 +76,10 @@ def run(args) -> int:
                 (out / "naoqi.md").write_text(naoqi_bench.table(report) + "\n")
         elif args.which == "empathy":
             nao.bench_empathy(runs=args.episodes or 50, seed=args.seed, as_json=args.json,
-                              model=model, booster=args.booster, out=out)
+                              model=model, booster=args.booster, out=out, runner=runner)
         elif args.which == "faults":
             nao.bench_faults(episodes=args.episodes or 20, seed=args.seed, as_json=args.json,
-                             model=model, out=out)
+                             model=model, out=out, runner=runner)
         else:
             margins = None
             if args.margins:
@@ -80,7 +90,7 @@ def run(args) -> int:
                                     f"{args.margins!r}") from None
             nao.bench_safety(episodes=args.episodes or 200, seed=args.seed, model=model,
                              profile=args.profile, as_json=args.json, out=out,
-                             margins=margins)
+                             margins=margins, runner=runner)
     except (ConfigError, ValueError) as err:
         raise UserError(str(err)) from None
     return 0

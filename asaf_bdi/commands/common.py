@@ -194,3 +194,23 @@ def reading_json(rec: dict) -> dict:
     if isinstance(out["value"], float) and not math.isfinite(out["value"]):
         out["value"] = None
     return out
+
+
+def parallel_options(p) -> None:
+    """--workers and --ray: where a benchmark's or a sweep's episodes run."""
+    p.add_argument("--workers", type=COUNT, default=1, metavar="N",
+                   help="run the episodes in N local processes (default 1: in this one); "
+                        "the results are the same")
+    p.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
+                   help="run the episodes as Ray tasks on the cluster at ADDRESS, or on a "
+                        "local Ray when no address is given (pip install 'asaf-bdi[cluster]'; "
+                        "docs/scaling.md)")
+
+
+def open_runner(args):
+    """The runner --workers and --ray ask for (asaf_bdi.parallel), as a context manager."""
+    from asaf_bdi.parallel import RunnerError, runner
+    try:
+        return runner(args.workers, args.ray)
+    except RunnerError as err:
+        raise UserError(str(err)) from None

@@ -5,8 +5,7 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
-import yaml
-
+from ..located_yaml import LocatedYaml
 from .registry import ARG_TYPES, Registry, SensorSpec
 
 
@@ -15,29 +14,6 @@ BODY = "body."  # actions any robot may provide under one name, e.g. body.set_st
 
 class ManifestError(Exception):
     """A manifest that cannot be used; the message starts with ``file:line:col``."""
-
-
-def _mark(node) -> str:
-    m = node.start_mark
-    return f"{m.line + 1}:{m.column + 1}"
-
-
-def _node_at(root, path, at_key=False):
-    node = root
-    for n, part in enumerate(path):
-        if isinstance(node, yaml.MappingNode):
-            for k, v in node.value:
-                if k.value == part:
-                    node = k if at_key and n == len(path) - 1 else v
-                    break
-            else:
-                return node
-        elif isinstance(node, yaml.SequenceNode) and isinstance(part, int) \
-                and part < len(node.value):
-            node = node.value[part]
-        else:
-            return node
-    return node
 
 
 _CACHE: dict = {}
@@ -59,23 +35,8 @@ def load_manifest(path: Path) -> dict:
 
 
 def _load_manifest(path: Path) -> dict:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise ManifestError(f"{path}:1:1: cannot read the manifest: {err}") from None
-    try:
-        data = yaml.safe_load(text)
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f"{mark.line + 1}:{mark.column + 1}" if mark else "1:1"
-        raise ManifestError(f"{path}:{where}: not valid YAML: "
-                            f"{getattr(err, 'problem', err)}") from None
-
-    def fail(msg, *p, at_key=False):
-        node = _node_at(root, p, at_key) if root is not None else None
-        where = _mark(node) if node is not None else "1:1"
-        raise ManifestError(f"{path}:{where}: {msg}")
+    doc = LocatedYaml(path, ManifestError, "manifest")
+    data, fail = doc.data, doc.fail
 
     if not isinstance(data, dict):
         fail("a manifest is a mapping with robot, percepts, sensors and actions")

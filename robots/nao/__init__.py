@@ -100,6 +100,13 @@ class NaoPlugin:
         from .bench import faults
         return faults(**options)
 
+    @property
+    def episode_job(self):
+        """The function a runner maps over episode specs (asaf_bdi.parallel): one
+        episode's summary, run in whichever process gets it."""
+        from .bench import episode_summary
+        return episode_summary
+
     def write_report(self, outcome, out, db=None):
         from .report import write_episode_report
         return write_episode_report(outcome, out, db)

@@ -58,40 +58,95 @@ def _pct(xs, q):
     return xs[lo] + (xs[hi] - xs[lo]) * (k - lo)
 
 
-def _episodes(ctx, n, seed, scenario, **episode) -> list[dict]:
-    return [run_episode(Episode(scenario=scenario, seed=seed + i, noise_std=NOISE_STD,
-                                **episode), ctx).summary for i in range(n)]
+# ---- the jobs: one episode each, run where the runner puts them (asaf_bdi.parallel)
+
+_CONTEXT: Optional[Context] = None  # this process's simulators and parsed plans
+_MARGIN_PLANS: dict = {}  # reflex margin -> this process's copy of the plans with it
 
 
-def _runs(ctx, n, seed, **episode) -> dict:
-    return {kind: _episodes(ctx, n, seed, kind, **episode) for kind in KINDS}
+def _context() -> Context:
+    global _CONTEXT
+    if _CONTEXT is None:
+        _CONTEXT = Context()
+    return _CONTEXT
+
+
+def _close_context() -> None:
+    global _CONTEXT
+    if _CONTEXT is not None:
+        _CONTEXT.close()
+        _CONTEXT = None
+
+
+def episode_summary(spec: dict) -> dict:
+    """One episode's summary. ``spec``: the fields of scenario.Episode, and optionally
+    ``reflex_margin`` (the protective plans with that margin), ``fault_after_onset`` (the
+    fault starts 0.3 s after the push does, at the earliest at robot.yaml's time) and
+    ``catch`` (a crash is returned as ``{"crash": message}``, not raised)."""
+    spec = dict(spec)
+    margin = spec.pop("reflex_margin", None)
+    after_onset = spec.pop("fault_after_onset", False)
+    catch = spec.pop("catch", False)
+    ctx = _context()
+    if margin is not None:
+        spec["plan"] = str(_margin_plan(margin))
+    ep = Episode(**spec)
+    if after_onset:
+        onset = draw_push(ep, ctx.cfg)[0].onset_s
+        ep.fault_at_s = max(float(ctx.cfg["faults"]["at_s"]), onset + 0.3)
+    if not catch:
+        return run_episode(ep, ctx).summary
+    try:
+        return run_episode(ep, ctx).summary
+    except Exception as err:  # a crash is what the faults benchmark counts
+        return {"crash": f"seed {ep.seed}: {type(err).__name__}: {err}"}
+
+
+def _margin_plan(margin: float) -> Path:
+    plan = _MARGIN_PLANS.get(margin)
+    if plan is None:
+        folder = Path(tempfile.mkdtemp(prefix="asaf-margin-"))
+        plan = _MARGIN_PLANS[margin] = _plan_with_margin(folder, margin)
+    return plan
+
+
+def _episodes(run, n, seed, scenario, **episode) -> list[dict]:
+    return run.map(episode_summary, [dict(scenario=scenario, seed=seed + i, noise_std=NOISE_STD,
+                                          **episode) for i in range(n)])
+
+
+def _runs(run, n, seed, **episode) -> dict:
+    return {kind: _episodes(run, n, seed, kind, **episode) for kind in KINDS}
 
 
 def safety(episodes: int = 200, seed: int = 0, model: Optional[str] = None,
            profile: Optional[str] = None, as_json: bool = False, out: Optional[Path] = None,
-           margins=None, stream=sys.stdout) -> dict:
+           margins=None, stream=sys.stdout, runner=None) -> dict:
+    """``runner`` (asaf_bdi.parallel) runs the episodes; serial in this process when None.
+    The results are the same whatever runs them."""
+    from asaf_bdi.parallel import Serial
     models = (model,) if model else MODELS
     profiles = (profile,) if profile else PROFILES
-    ctx = Context()
+    run = runner or Serial()
     rows, curve = [], []
     try:
         for period in SAMPLINGS:
-            control = _runs(ctx, episodes, seed, mind=False, period_s=period)
+            control = _runs(run, episodes, seed, mind=False, period_s=period)
             entry = {s["seed"]: s["faulty_region_entry_s"] for s in control["hand-push"]}
             rows.append(_row(period, None, None, control, entry))
             _report(rows[-1], as_json, stream)
             for prof in profiles:
                 for m in models:
-                    runs = _runs(ctx, episodes, seed, mind=True, model=m, profile=prof,
+                    runs = _runs(run, episodes, seed, mind=True, model=m, profile=prof,
                                  period_s=period)
                     rows.append(_row(period, prof, m, runs, entry))
                     _report(rows[-1], as_json, stream)
             if profile in (None, "protective") and model in (None, "spd"):
                 for margin in margins if margins is not None else MARGINS:
-                    curve.append(_curve_point(ctx, episodes, seed, period, margin))
+                    curve.append(_curve_point(run, episodes, seed, period, margin))
                     _report_point(curve[-1], as_json, stream)
     finally:
-        ctx.close()
+        _close_context()
     result = {"episodes": episodes, "seed": seed, "noise_std_rad": NOISE_STD, "rows": rows,
               "margin_curve": curve}
     if not as_json:
@@ -153,15 +208,13 @@ def _first_alarm(s: dict):
     return min(times) if times else None
 
 
-def _curve_point(ctx, episodes, seed, period, margin) -> dict:
-    """The protective SPD mind with ``reflex_margin`` replaced: a plan that includes the
-    shipped one and declares the margin (the shipped reflex.plan minus its margin)."""
-    with tempfile.TemporaryDirectory(prefix="asaf-margin-") as tmp:
-        plan = _plan_with_margin(Path(tmp), margin)
-        push = _episodes(ctx, episodes, seed, "hand-push", mind=True, model="spd",
-                         plan=str(plan), period_s=period)
-        benign = _episodes(ctx, episodes, seed, "benign-push", mind=True, model="spd",
-                           plan=str(plan), period_s=period)
+def _curve_point(run, episodes, seed, period, margin) -> dict:
+    """The protective SPD mind with ``reflex_margin`` replaced: the shipped plans copied
+    with that margin (each worker makes its own copy)."""
+    push = _episodes(run, episodes, seed, "hand-push", mind=True, model="spd",
+                     reflex_margin=margin, period_s=period)
+    benign = _episodes(run, episodes, seed, "benign-push", mind=True, model="spd",
+                       reflex_margin=margin, period_s=period)
     return {"sampling_s": period, "margin_rad": margin, "pushes": len(push),
             "entered": sum(1 for s in push if s["entered_faulty_region"]),
             "benign": len(benign),
@@ -272,33 +325,30 @@ def _plot_curve(curve, path: Path) -> Path:
 
 
 def faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
-           as_json: bool = False, out: Optional[Path] = None, stream=sys.stdout) -> list[dict]:
+           as_json: bool = False, out: Optional[Path] = None, stream=sys.stdout,
+           runner=None) -> list[dict]:
     """Seeded dangerous pushes with each fault injected while the arm is moving, under the
     protective profile at NAO's 10 ms."""
-    ctx = Context()
-    at = float(ctx.cfg["faults"]["at_s"])
+    from asaf_bdi.parallel import Serial
+    run = runner or Serial()
     rows = []
     try:
         for m in (model,) if model else MODELS:
             for fault in FAULTS:
-                eps, crashes = [], []
-                for i in range(episodes):
-                    # the fault starts just after the push does, while the arm moves
-                    ep = Episode(scenario="hand-push", seed=seed + i, model=m, fault=fault,
-                                 noise_std=NOISE_STD)
-                    onset = draw_push(ep, ctx.cfg)[0].onset_s
-                    ep.fault_at_s = max(at, onset + 0.3)
-                    try:
-                        eps.append(run_episode(ep, ctx).summary)
-                    except Exception as err:  # a crash is what this benchmark counts
-                        crashes.append(f"seed {ep.seed}: {type(err).__name__}: {err}")
+                # the fault starts just after the push does, while the arm moves
+                outs = run.map(episode_summary, [
+                    dict(scenario="hand-push", seed=seed + i, model=m, fault=fault,
+                         noise_std=NOISE_STD, fault_after_onset=True, catch=True)
+                    for i in range(episodes)])
+                eps = [o for o in outs if "crash" not in o]
+                crashes = [o["crash"] for o in outs if "crash" in o]
                 rows.append(_fault_row(m, fault, eps, crashes))
                 if as_json:
                     print(json.dumps(rows[-1]), file=stream, flush=True)
                 else:
                     print(f"  {m}, {fault}: done", file=sys.stderr, flush=True)
     finally:
-        ctx.close()
+        _close_context()
     if not as_json:
         print(fault_table(rows), file=stream)
     if out is not None:

@@ -427,9 +427,27 @@ def _median(values: list):
     return statistics.median(values) if values else None
 
 
+_WORLD: dict = {}  # this process's world and registry, for the benchmark's runs
+
+
+def empathy_summary(spec: dict) -> dict:
+    """One empathy run's summary (a job of asaf_bdi.parallel): ``spec`` holds EmpathyRun's
+    fields."""
+    if not _WORLD:
+        _WORLD["world"], _WORLD["registry"] = World(load_config()), build_registry(["nao"])
+    return run(EmpathyRun(**spec), world=_WORLD["world"], registry=_WORLD["registry"]).summary
+
+
+def _close_world() -> None:
+    world = _WORLD.pop("world", None)
+    _WORLD.clear()
+    if world is not None:
+        world.close()
+
+
 def bench(runs: int = 50, seed: int = 0, as_json: bool = False, stream=None,
           model: Optional[str] = None, booster: Optional[str] = None,
-          out: Optional[Path] = None) -> list[dict]:
+          out: Optional[Path] = None, runner=None) -> list[dict]:
     """``runs`` seeded runs per (model, Booster) variant and direction: all of VARIANTS,
     those of ``model``, or the Pain Matrix with ``booster``. The target: the Observer
     decides Stop Now before the Mediator's shoulder enters its faulty region. Each run is
@@ -444,15 +462,15 @@ def bench(runs: int = 50, seed: int = 0, as_json: bool = False, stream=None,
         variants = (("pain_matrix", booster),)
     else:
         variants = tuple(v for v in VARIANTS if model in (None, v[0]))
-    cfg = load_config()
-    world = World(cfg)
-    registry = build_registry(["nao"])
+    from asaf_bdi.parallel import Serial
+    runner = runner or Serial()
     rows = []
     try:
         for model, booster in variants:
             for direction in ("up", "down"):
-                outs = [run(EmpathyRun(direction, model, seed + i, booster=booster),
-                            world=world, registry=registry).summary for i in range(runs)]
+                outs = runner.map(empathy_summary, [
+                    {"direction": direction, "model": model, "seed": seed + i,
+                     "booster": booster} for i in range(runs)])
                 row = summarise(outs, model, direction)
                 rows.append(row)
                 if as_json:
@@ -461,7 +479,7 @@ def bench(runs: int = 50, seed: int = 0, as_json: bool = False, stream=None,
                     print(f"  {model} (Booster {row['booster']}) {direction}: "
                           f"{row['stop_before_entry']}/{runs} in time", file=sys.stderr, flush=True)
     finally:
-        world.close()
+        _close_world()
     if not as_json:
         print(bench_table(rows), file=stream)
     if out is not None:

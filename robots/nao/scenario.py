@@ -53,6 +53,9 @@ class Episode:
     # the joints the mind monitors, each through its own encoder; the elbow, which the
     # person pushes and the faults corrupt, always among them
     joints: tuple = (JOINT,)
+    # the person's hand speed (m/s) instead of the one drawn from robot.yaml's range; the
+    # push's other features are drawn from the seed as without it
+    push_speed_m_s: Optional[float] = None
 
 
 @dataclass
@@ -175,6 +178,8 @@ def draw_push(ep: Episode, cfg: dict):
     if ep.scenario == "rest":
         return None, rng
     profile = PushProfile.draw(cfg["human"], rng)
+    if ep.push_speed_m_s is not None:
+        profile.speed_m_s = float(ep.push_speed_m_s)
     if ep.scenario == "benign-push":
         lo, hi = cfg["human"]["benign"]["target_rad"]
         profile.target_rad = rng.uniform(lo, hi)

@@ -1,0 +1,56 @@
+"""YAML files read with ``safe_load`` whose mistakes are reported at their place.
+
+``LocatedYaml(path, error)`` reads and parses ``path``; ``fail(message, *where)`` raises
+``error("file:line:col: message")`` at the node that ``where`` (keys and list indexes from
+the top) leads to, or at its key with ``at_key``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+
+def mark(node) -> str:
+    m = node.start_mark
+    return f"{m.line + 1}:{m.column + 1}"
+
+
+def node_at(root, path, at_key=False):
+    node = root
+    for n, part in enumerate(path):
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                if k.value == part:
+                    node = k if at_key and n == len(path) - 1 else v
+                    break
+            else:
+                return node
+        elif isinstance(node, yaml.SequenceNode) and isinstance(part, int) \
+                and part < len(node.value):
+            node = node.value[part]
+        else:
+            return node
+    return node
+
+
+class LocatedYaml:
+    def __init__(self, path: Path, error: type, what: str = "file"):
+        self.path, self.error = Path(path), error
+        try:
+            text = self.path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise error(f"{self.path}:1:1: cannot read the {what}: {err}") from None
+        try:
+            self.data = yaml.safe_load(text)
+            self.root = yaml.compose(text, Loader=yaml.SafeLoader)
+        except yaml.YAMLError as err:
+            m = getattr(err, "problem_mark", None)
+            where = f"{m.line + 1}:{m.column + 1}" if m else "1:1"
+            raise error(f"{self.path}:{where}: not valid YAML: "
+                        f"{getattr(err, 'problem', err)}") from None
+
+    def fail(self, message: str, *where, at_key: bool = False):
+        node = node_at(self.root, where, at_key) if self.root is not None else None
+        raise self.error(f"{self.path}:{mark(node) if node is not None else '1:1'}: {message}")

@@ -1,0 +1,219 @@
+"""Sweeps: a grid of episode parameters times a range of seeds, run on a Runner, one row
+per episode in the database, resumable (``asaf-bdi sweep CONFIG.yaml``, docs/scaling.md).
+
+A configuration names the sweep, the scenarios, the seeds and the grid::
+
+    name: reflex-margins
+    seed: 0             # each grid point runs seeds seed .. seed + episodes - 1
+    episodes: 20
+    scenarios: [hand-push, benign-push]
+    grid:
+      model: [spd]
+      reflex_margin: [0.0, 0.05]
+      push_speed_m_s: [0.1, 0.3]
+
+Every combination of the grid's values is a point; every point runs every scenario for
+every seed. The sweep is identified by its configuration: run the same file again and it
+runs only the episodes the database does not hold yet.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import statistics
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+from .located_yaml import LocatedYaml
+
+SCENARIOS = ("hand-push", "benign-push", "rest")
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+# grid parameter -> (what its values must be, a check)
+PARAMETERS = {
+    "model": ("spd or pain_matrix", lambda v: v in ("spd", "pain_matrix")),
+    "profile": ("protective or thesis", lambda v: v in ("protective", "thesis")),
+    "predictor": ("asaf, velocity or kalman", lambda v: v in ("asaf", "velocity", "kalman")),
+    "mind": ("true or false", lambda v: isinstance(v, bool)),
+    "period_s": ("a number > 0", lambda v: _number(v) and v > 0),
+    "noise_std": ("a number >= 0", lambda v: _number(v) and v >= 0),
+    "push_speed_m_s": ("a number > 0", lambda v: _number(v) and v > 0),
+    "reflex_margin": ("a number", _number),
+    "nao_model": ("v3.2 or v3.3", lambda v: v in ("v3.2", "v3.3")),
+    "booster": ("a number or predicted_advance",
+                lambda v: v == "predicted_advance" or _number(v)),
+    "fault": ("nan, stuck, spike, dropout or noise",
+              lambda v: v in ("nan", "stuck", "spike", "dropout", "noise")),
+    "settle_s": ("a number >= 0", lambda v: _number(v) and v >= 0),
+}
+KEYS = ("name", "seed", "episodes", "scenarios", "grid")
+CHUNK = 64  # episodes per round trip to the runner and per transaction
+
+
+class SweepError(Exception):
+    """A configuration that cannot be swept; the message starts with ``file:line:col``."""
+
+
+@dataclass
+class Sweep:
+    name: str
+    seed: int
+    episodes: int
+    scenarios: tuple
+    grid: dict  # parameter -> list of values, in the file's order
+    source: str = ""
+    points: list = field(default_factory=list)  # each: {parameter: value}
+
+    @property
+    def digest(self) -> str:
+        canon = json.dumps({"name": self.name, "seed": self.seed, "episodes": self.episodes,
+                            "scenarios": list(self.scenarios), "grid": self.grid},
+                           sort_keys=True)
+        return hashlib.sha256(canon.encode()).hexdigest()[:16]
+
+    def jobs(self) -> list:
+        """(point index, scenario, seed, the episode's spec) of every episode."""
+        out = []
+        for i, point in enumerate(self.points):
+            for scenario in self.scenarios:
+                for seed in range(self.seed, self.seed + self.episodes):
+                    out.append((i, scenario, seed, dict(point, scenario=scenario, seed=seed)))
+        return out
+
+
+def load(path: Path) -> Sweep:
+    doc = LocatedYaml(path, SweepError, "sweep configuration")
+    data, fail = doc.data, doc.fail
+    if not isinstance(data, dict):
+        fail("a sweep configuration is a mapping with name, seed, episodes, scenarios, grid")
+    for key in data:
+        if key not in KEYS:
+            fail(f"unknown key {key!r}; expected {', '.join(KEYS)}", key, at_key=True)
+    name = data.get("name")
+    if not isinstance(name, str) or not name:
+        fail("name: the sweep's name is required", "name")
+    seed = data.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        fail("seed must be a whole number >= 0", "seed")
+    episodes = data.get("episodes", 10)
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
+        fail("episodes must be a whole number >= 1", "episodes")
+    scenarios = data.get("scenarios", ["hand-push"])
+    if not isinstance(scenarios, list) or not scenarios:
+        fail(f"scenarios must be a list of {', '.join(SCENARIOS)}", "scenarios")
+    for i, s in enumerate(scenarios):
+        if s not in SCENARIOS:
+            fail(f"unknown scenario {s!r}; choose {', '.join(SCENARIOS)}", "scenarios", i)
+    grid = data.get("grid") or {}
+    if not isinstance(grid, dict):
+        fail("grid must map parameters to lists of values", "grid")
+    for key, values in grid.items():
+        if key not in PARAMETERS:
+            fail(f"unknown parameter {key!r}; a grid may vary {', '.join(PARAMETERS)}",
+                 "grid", key, at_key=True)
+        if not isinstance(values, list) or not values:
+            fail(f"{key} takes a list of values", "grid", key)
+        want, ok = PARAMETERS[key]
+        for i, v in enumerate(values):
+            if not ok(v):
+                fail(f"{key} must be {want}, not {v!r}", "grid", key, i)
+    sweep = Sweep(name, seed, episodes, tuple(scenarios), {k: list(v) for k, v in grid.items()},
+                  str(path))
+    keys = list(sweep.grid)
+    sweep.points = [dict(zip(keys, combo))
+                    for combo in itertools.product(*(sweep.grid[k] for k in keys))]
+    return sweep
+
+
+def run(sweep: Sweep, db, job: Callable, runner, progress: Optional[Callable] = None) -> dict:
+    """Run the episodes of ``sweep`` the database does not hold yet, ``CHUNK`` at a time
+    (each chunk stored in one transaction as it comes back), and return what was done:
+    ``sweep_id``, ``episodes`` (all), ``already`` (stored before), ``ran``, ``seconds``."""
+    sweep_id = db.sweep_id(sweep.name, sweep.digest, json.dumps(
+        {"seed": sweep.seed, "episodes": sweep.episodes, "scenarios": list(sweep.scenarios),
+         "grid": sweep.grid}))
+    done = db.sweep_done(sweep_id)
+    jobs = sweep.jobs()
+    todo = [j for j in jobs if (j[0], j[1], j[2]) not in done]
+    start = time.perf_counter()
+    for at in range(0, len(todo), CHUNK):
+        chunk = todo[at:at + CHUNK]
+        results = runner.map(job, [spec for *_, spec in chunk])
+        db.store_sweep_episodes(sweep_id, [
+            (point, scenario, seed, json.dumps(sweep.points[point]), json.dumps(summary))
+            for (point, scenario, seed, _), summary in zip(chunk, results)])
+        if progress is not None:
+            progress(at + len(chunk), len(todo))
+    return {"sweep_id": sweep_id, "episodes": len(jobs), "already": len(jobs) - len(todo),
+            "ran": len(todo), "seconds": time.perf_counter() - start}
+
+
+def summarise(sweep: Sweep, db, sweep_id: int) -> list[dict]:
+    """One row per grid point: what its episodes did, per scenario."""
+    by_point: dict = {}
+    for point, scenario, summary in db.sweep_summaries(sweep_id):
+        by_point.setdefault(point, {}).setdefault(scenario, []).append(summary)
+    rows = []
+    for i, params in enumerate(sweep.points):
+        runs = by_point.get(i, {})
+        push, benign, rest = (runs.get(k, []) for k in SCENARIOS)
+        firsts = [min(t for t in (s["first_warning_s"], s["stop_s"]) if t is not None)
+                  for s in push if s["first_warning_s"] is not None or s["stop_s"] is not None]
+        margins = [s["faulty_region_low_rad"] - s["peak_elbow_rad"] for s in push]
+        rows.append({
+            "point": i, **params,
+            "pushes": len(push), "entered": sum(s["entered_faulty_region"] for s in push),
+            "stopped": sum(s["stop_s"] is not None for s in push),
+            "first_alarm_median_s": statistics.median(firsts) if firsts else None,
+            "margin_min_rad": min(margins) if margins else None,
+            "benign": len(benign), "nuisance_stops": sum(s["stop_s"] is not None for s in benign),
+            "rests": len(rest), "false_alarms": sum(
+                s["first_warning_s"] is not None or s["stop_s"] is not None for s in rest),
+            "unhandled_failures": sum(s["unhandled_failures"] for s in push + benign + rest)})
+    return rows
+
+
+def table(sweep: Sweep, rows: list) -> str:
+    params = list(sweep.grid)
+    head = params + ["entered", "Stop Now", "first alarm (median)", "margin (min)",
+                     "nuisance stops", "false alarms", "unhandled"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+
+    def frac(n, of):
+        return f"{n}/{of}" if of else "-"
+    for r in rows:
+        cells = [str(r[p]) for p in params] + [
+            frac(r["entered"], r["pushes"]), frac(r["stopped"], r["pushes"]),
+            "-" if r["first_alarm_median_s"] is None else f"{r['first_alarm_median_s']:.2f} s",
+            "-" if r["margin_min_rad"] is None else f"{r['margin_min_rad']:+.4f} rad",
+            frac(r["nuisance_stops"], r["benign"]), frac(r["false_alarms"], r["rests"]),
+            str(r["unhandled_failures"])]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def plot(sweep: Sweep, rows: list, path: Path) -> Path:
+    """Entries (of dangerous pushes) and nuisance stops (of benign ones) per grid point."""
+    from .plot import figure
+    labels = [", ".join(f"{k}={r[k]}" for k in sweep.grid) or "all" for r in rows]
+    entered = [r["entered"] / r["pushes"] if r["pushes"] else 0 for r in rows]
+    nuisance = [r["nuisance_stops"] / r["benign"] if r["benign"] else 0 for r in rows]
+    with figure(path, figsize=(max(6, 0.6 * len(rows) + 2), 4)) as (fig, ax):
+        xs = range(len(rows))
+        ax.bar([x - 0.2 for x in xs], entered, width=0.4, label="entered (dangerous pushes)")
+        ax.bar([x + 0.2 for x in xs], nuisance, width=0.4, label="Stop Now (benign pushes)")
+        ax.set_xticks(list(xs))
+        ax.set_xticklabels(labels, rotation=45, ha="right", fontsize=7)
+        ax.set_ylabel("share of episodes")
+        ax.set_ylim(0, 1)
+        ax.legend(fontsize=8)
+        fig.suptitle(f"sweep {sweep.name}: {sweep.episodes} seeds per point")
+    return path
