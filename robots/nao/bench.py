@@ -121,10 +121,11 @@ def _runs(run, n, seed, **episode) -> dict:
 
 def safety(episodes: int = 200, seed: int = 0, model: Optional[str] = None,
            profile: Optional[str] = None, as_json: bool = False, out: Optional[Path] = None,
-           margins=None, stream=sys.stdout, runner=None) -> dict:
+           margins=None, stream=None, runner=None) -> dict:
     """``runner`` (asaf_bdi.parallel) runs the episodes; serial in this process when None.
     The results are the same whatever runs them."""
     from asaf_bdi.parallel import Serial
+    stream = stream or sys.stdout
     models = (model,) if model else MODELS
     profiles = (profile,) if profile else PROFILES
     run = runner or Serial()
@@ -325,11 +326,12 @@ def _plot_curve(curve, path: Path) -> Path:
 
 
 def faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
-           as_json: bool = False, out: Optional[Path] = None, stream=sys.stdout,
+           as_json: bool = False, out: Optional[Path] = None, stream=None,
            runner=None) -> list[dict]:
     """Seeded dangerous pushes with each fault injected while the arm is moving, under the
     protective profile at NAO's 10 ms."""
     from asaf_bdi.parallel import Serial
+    stream = stream or sys.stdout
     run = runner or Serial()
     rows = []
     try:
