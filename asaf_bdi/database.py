@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
+from .core.trace import CycleTrace, action_columns, selected_columns, step_columns
 from .migrations import MIGRATIONS, SCHEMA_VERSION
 from .resources import shipped
 
@@ -326,13 +327,12 @@ class Database:
         pm = rec.get("pain_matrix") or {}
         goals, steps, actions = [], [], []
         for cy in cycles:
-            n = cy["cycle"]
-            goals += [(run_id, seq, joint, n, s["intention"], s["goal"], s.get("trigger"),
-                       s["pair"], s["priority"]) for s in cy["selected"]]
-            steps += [(run_id, seq, joint, n, s["intention"], s["goal"], s["node"], s["at"])
-                      for s in cy["steps"]]
-            actions += [(run_id, seq, joint, n, a["intention"], a["name"], json.dumps(a["args"]),
-                         a["status"], a.get("error")) for a in cy["actions"]]
+            if not isinstance(cy, CycleTrace):  # a record read as a dict
+                cy = _as_trace(cy)
+            head = (run_id, seq, joint, cy.cycle)
+            goals += [head + selected_columns(e) for e in cy.selected]
+            steps += [head + step_columns(e) for e in cy.steps]
+            actions += [head + action_columns(e) for e in cy.actions]
         return (
             [(run_id, seq, joint, rec["time"], _real(rec["value"]), rec["belief"],
               rec.get("special"), int(rec.get("exteroceptive", False)))],
@@ -506,6 +506,13 @@ class Database:
             self._writer.join()
             self._writer = None
         self.conn.close()
+
+
+def _as_trace(rec: dict) -> CycleTrace:
+    """A cycle's record given as its dict, as a CycleTrace of formatted entries."""
+    out = CycleTrace(rec.get("agent", ""), rec["cycle"], rec.get("time", 0.0))
+    out.selected, out.steps, out.actions = rec["selected"], rec["steps"], rec["actions"]
+    return out
 
 
 def _sha256(text: str) -> str:

@@ -75,10 +75,19 @@ def ours_setup():
     return program, reg, counts
 
 
-def ours_run(values, trace: bool = False):
+def ours_run(values, trace: str = ""):
+    """``trace``: "" off; "memory": every cycle's record kept (trace.TraceRecorder, built
+    lazily, never read); "jsonl": every record written as a JSON line to a file."""
+    import tempfile
+    from asaf_bdi.core.trace import JsonLinesWriter, TraceRecorder
     program, reg, counts = ours_setup()
-    sink = [] if trace else None
-    agent = Agent(program, reg, trace=sink.append if trace else None)
+    sink = out = None
+    if trace == "memory":
+        sink = TraceRecorder()
+    elif trace == "jsonl":
+        out = tempfile.TemporaryFile("w+", encoding="utf-8")
+        sink = JsonLinesWriter(out)
+    agent = Agent(program, reg, trace=sink)
     lat = []
     clock = time.perf_counter
     push, run = agent.push_percept, agent.run_until_idle
@@ -88,9 +97,9 @@ def ours_run(values, trace: bool = False):
         push("joint", (v,))
         run()
         lat.append(clock() - t0)
-        if trace:
-            sink.clear()
     total = clock() - start
+    if out is not None:
+        out.close()
     counts["protect"] = counts["say"]
     return counts, total, lat
 
@@ -136,14 +145,16 @@ def main(argv=None) -> int:
     values = readings(args.n)
     expected = plain_loop(values)
     python = peer_python()
-    sides = {"asaf-bdi": [], "asaf-bdi, trace on": [], "python-agentspeak 0.2.2": [],
+    sides = {"asaf-bdi": [], "asaf-bdi, trace in memory": [],
+             "asaf-bdi, trace to JSON lines": [], "python-agentspeak 0.2.2": [],
              "plain Python loop": []}
     lats = {k: [] for k in sides}
     for i in range(args.runs):
         print(f"run {i + 1}/{args.runs} ...", file=sys.stderr, flush=True)
         for name, fn in (("asaf-bdi", lambda: ours_run(values)),
                          ("python-agentspeak 0.2.2", lambda: peer_run(python, args.n)),
-                         ("asaf-bdi, trace on", lambda: ours_run(values, trace=True))):
+                         ("asaf-bdi, trace in memory", lambda: ours_run(values, "memory")),
+                         ("asaf-bdi, trace to JSON lines", lambda: ours_run(values, "jsonl"))):
             counts, total, lat = fn()
             got = {k: counts[k] for k in ("protect", "alert")}
             want = {k: expected[k] for k in ("protect", "alert")}
@@ -157,13 +168,16 @@ def main(argv=None) -> int:
         sides["plain Python loop"].append(args.n / total)
 
     med = {k: statistics.median(v) for k, v in sides.items()}
-    ratio = med["asaf-bdi"] / med["python-agentspeak 0.2.2"]
+    peer = med["python-agentspeak 0.2.2"]
+    ratio = med["asaf-bdi"] / peer
     result = {"machine": machine(), "percepts": args.n, "runs": args.runs,
               "counts": {"protect": expected["protect"], "alert": expected["alert"]},
               "percepts_per_s_median": med,
               "latency_us": {k: {"median": statistics.median(v) * 1e6, "p99": pct(v, 0.99) * 1e6}
                              for k, v in lats.items() if v},
-              "ratio_vs_agentspeak": ratio}
+              "ratio_vs_agentspeak": ratio,
+              "ratio_trace_in_memory": med["asaf-bdi, trace in memory"] / peer,
+              "ratio_trace_to_json_lines": med["asaf-bdi, trace to JSON lines"] / peer}
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
@@ -171,14 +185,16 @@ def main(argv=None) -> int:
     print(f"machine: {result['machine']}")
     print(f"counts (all sides agree with the plain loop): protect {expected['protect']}, "
           f"alert {expected['alert']}\n")
-    print(f"{'':26} {'percepts/s':>12} {'latency median':>15} {'p99':>10}")
+    print(f"{'':30} {'percepts/s':>12} {'latency median':>15} {'p99':>10}")
     for name in sides:
         lat = result["latency_us"].get(name)
         lm = f"{lat['median']:.1f} us" if lat else "-"
         lp = f"{lat['p99']:.1f} us" if lat else "-"
-        print(f"{name:26} {med[name]:>12,.0f} {lm:>15} {lp:>10}")
-    print(f"\nratio asaf-bdi / python-agentspeak: {ratio:.1f}x "
-          f"(trace on: {med['asaf-bdi, trace on'] / med['python-agentspeak 0.2.2']:.1f}x)")
+        print(f"{name:30} {med[name]:>12,.0f} {lm:>15} {lp:>10}")
+    print(f"\nratio asaf-bdi / python-agentspeak: {ratio:.1f}x with the trace off; "
+          f"{result['ratio_trace_in_memory']:.1f}x with every cycle's record kept in memory "
+          f"(built lazily, not read); {result['ratio_trace_to_json_lines']:.1f}x with every "
+          f"record written to a file as a JSON line")
     return 0
 
 

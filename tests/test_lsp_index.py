@@ -6,7 +6,7 @@ from __future__ import annotations
 from hypothesis import HealthCheck, given, settings
 
 from asaf_bdi.lang.formatter import fmt
-from asaf_bdi.lsp.index import Index
+from asaf_bdi.lsp.index import Index, written_as
 from asaf_bdi.plugins.discovery import build_registry
 from asaf_bdi.program import load, load_string
 from asaf_bdi.resources import shipped
@@ -25,14 +25,14 @@ def _text_at(program, occ) -> str:
 @given(modules)
 def test_every_occurrence_stands_where_its_name_is_written(module):
     """For any program that parses: each name the index records is written, letter for
-    letter, at the range it gives; the index finds it again at its first character; and a
+    letter (a string's escapes and all), at the range it gives; the index finds it again at its first character; and a
     name's references include that occurrence."""
     program = load_string(fmt(module), REGISTRY)
     if not (program.loaded and program.loaded.ok):
         return
     index = Index(program, REGISTRY)
     for occ in index.occurrences:
-        assert _text_at(program, occ) == occ.name, occ
+        assert _text_at(program, occ) == written_as(occ.kind, occ.name), occ
         found = index.at(occ.file, occ.line, occ.column)
         assert found is not None and (found.kind, found.name) == (occ.kind, occ.name)
         assert occ in index.references(occ)

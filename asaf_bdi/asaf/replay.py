@@ -206,10 +206,11 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
         program = load(plan_path, registry).raise_on_errors()
     cycles: list = []
 
-    def traced(rec: dict) -> None:
+    def traced(rec) -> None:
         cycles.append(rec)
         if on_cycle is not None:
-            on_cycle(rec)
+            on_cycle(rec if getattr(on_cycle, "lazy_trace", False) else rec.to_dict())
+    traced.lazy_trace = True  # the records stay raw until someone reads them
     agent = Agent(program, registry, seed=seed, name="robot-mind",
                   trace=traced if db is not None or on_cycle is not None else None,
                   trace_beliefs=on_cycle is not None)

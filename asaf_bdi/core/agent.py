@@ -17,9 +17,10 @@ from .cycle import (STEPS, applicable_plans, clear_finished, execute,
                     match_events, perceive, process_feedback, reassess, revise_beliefs,
                     select_intention, select_pair)
 from .intentions import Executor, GoalFailure, Intention
+from . import trace as T
+from .trace import CycleTrace
 from .values import show_literal, to_json
 
-TRACE_SCHEMA = "asaf-bdi.trace/1"
 MAX_BELIEFS = 100_000  # beliefs an agent may hold; a `+b` past it fails its step
 MAX_QUEUED = 10_000  # goals waiting in the Event-Goal Pair Queue; more are refused, reported
 MAX_KEPT = 10_000  # outputs and unhandled failures an agent keeps; older ones are counted only
@@ -49,19 +50,6 @@ class Kept(list):
         new = min(self.total - total, len(self))
         return self[len(self) - new:] if new > 0 else []
 _EVAL_ERRORS = (ArithmeticError, TypeError, ValueError)
-
-
-def event_text(event) -> str:
-    """Plan-language text of an event tuple ``(kind, key, args, extra)``."""
-    kind, key, args, extra = event
-    if kind in ("+", "-", "~"):
-        return kind + show_literal(key[0], key[1], args)
-    lit = show_literal(CURRENT, key[0], args)
-    if kind in ("+!", "-!"):
-        return kind + lit
-    if kind == "message":
-        return f"message {lit} from {extra}"
-    return f"{kind} {lit}"
 
 
 class Agent:
@@ -225,7 +213,11 @@ class Agent:
 
     @trace.setter
     def trace(self, sink) -> None:
+        """A callable that gets each cycle's record: the CycleTrace itself when it says
+        ``lazy_trace = True`` (trace.TraceRecorder, trace.JsonLinesWriter), else its dict."""
         self._trace = sink
+        self._deliver = sink if getattr(sink, "lazy_trace", False) else \
+            (lambda rec: sink(rec.to_dict()))
         self.beliefs.watch_all = sink is not None and self.trace_beliefs
 
     @property
@@ -261,19 +253,17 @@ class Agent:
             clear_finished(self, None)
         return None
 
-    def _traced_cycle(self) -> dict:
-        """The same steps, recording what each does into the cycle's trace record."""
+    def _traced_cycle(self):
+        """The same steps, recording what each does into the cycle's trace record (built
+        lazily: core/trace.py)."""
         self.cycle_no += 1
-        rec = {"schema": TRACE_SCHEMA, "agent": self.name, "cycle": self.cycle_no,
-               "time": self.time, "percepts": [], "belief_changes": [], "events": [],
-               "adopted": [], "selected": [], "steps": [], "actions": [], "failures": [],
-               "finished": []}
+        rec = CycleTrace(self.name, self.cycle_no, self.time)
         self._rec = rec if self._trace_beliefs else None
         for step in STEPS:
             step(self, rec)
         self._rec = None
-        rec["time"] = self.time
-        self._trace(rec)
+        rec.time = self.time
+        self._deliver(rec)
         return rec
 
     def run_until_idle(self, max_cycles: int = 10_000) -> int:
@@ -372,13 +362,11 @@ class Agent:
         rec = self._rec  # None unless beliefs are traced
         if kind == "percept":
             if rec is not None:
-                rec["percepts"].append({"belief": show_literal(key[0], key[1], args),
-                                        "time": self.time})
+                rec.percepts.append((T.percept, key, args, self.time))
             self._replace(key, args, extra)
             return
         if rec is not None:
-            rec["percepts"].append({"belief": f"{kind} {show_literal(CURRENT, key[0], args)}",
-                                    "time": self.time})
+            rec.percepts.append((T.inbox_item, kind, key, args, self.time))
         if key in self.pairs_on[kind]:
             self.events.append((kind, key, args, extra))
 
@@ -387,7 +375,7 @@ class Agent:
             self.belief_version += 1
         rec = self._rec
         if rec is not None:
-            rec["belief_changes"].append({"op": op, "belief": show_literal(key[0], key[1], args)})
+            rec.belief_changes.append((T.belief_change, op, key, args))
         if key in (self._on_added if op == "+" else self._on_removed):
             self.events.append((op, key, args, None))
 
@@ -418,9 +406,9 @@ class Agent:
 
     def match(self, event, rec) -> None:
         pairs = self.pairs_on[event[0]].get(event[1])
-        text = event_text(event) if rec is not None else ""
+        trigger = event if rec is not None else ""  # the selected pair's trigger, in the trace
         if self._rec is not None:
-            rec["events"].append({"trigger": text})
+            rec.events.append((T.event, event))
         if not pairs:
             return
         for pair in pairs:
@@ -433,7 +421,7 @@ class Agent:
                     args = _pair_goal(pair, event)
                 except _EVAL_ERRORS as err:
                     if rec is not None:
-                        rec["failures"].append({"intention": 0, "goal": pair.text,
+                        rec.failures.append({"intention": 0, "goal": pair.text,
                                                 "handled": False, "error": "eval",
                                                 "message": str(err), "action": "",
                                                 "at": pair.at})
@@ -444,11 +432,9 @@ class Agent:
                 self._overload(pair, args)
                 continue
             self._seq += 1
-            heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, text))
+            heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, trigger))
             if rec is not None:
-                rec["adopted"].append({"pair": pair.at,
-                                       "goal": show_literal(CURRENT, pair.goal[0], args),
-                                       "priority": pair.priority, "trigger": text})
+                rec.adopted.append((T.adopted, pair, args, event))
 
     def _overload(self, pair, args, why: str = "") -> None:
         """An event storm filled the Event-Goal Pair Queue (or the agent's intentions): the
@@ -507,10 +493,8 @@ class Agent:
             if done is not None:
                 done(self._handle_ids, intention.id, spec.name, args, ActionHandle.SUCCEEDED, "")
             if rec is not None:
-                entry = {"intention": intention.id, "name": spec.name,
-                         "args": [to_json(a) for a in args], "status": "succeeded",
-                         "handle": self._handle_ids}
-                rec["actions"].append(entry)
+                rec.actions.append((T.action, intention.id, spec.name, args, "succeeded",
+                                    self._handle_ids))
             return None
         out.id = self._handle_ids
         if not out.name:
@@ -522,9 +506,8 @@ class Agent:
         if not out.done:
             out._feedback = self.feedback
             if rec is not None:
-                rec["actions"].append({"intention": intention.id, "name": spec.name,
-                                       "args": [to_json(a) for a in args],
-                                       "status": "dispatched", "handle": out.id})
+                rec.actions.append((T.action, intention.id, spec.name, args, "dispatched",
+                                    out.id))
         return out
 
     def action_completed(self, handle) -> None:
@@ -548,8 +531,7 @@ class Agent:
             failure = intention.failure
             result = "success" if failure is None else \
                 "dropped" if failure.kind == "dropped" else "failure"
-            rec["finished"].append({"intention": intention.id, "goal": intention.root,
-                                    "result": result})
+            rec.finished.append((T.finished, intention.id, intention.goal, result))
 
 
 def _pair_goal(pair, event):

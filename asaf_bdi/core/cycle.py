@@ -14,7 +14,7 @@ from __future__ import annotations
 import heapq
 
 from .intentions import Intention
-from .values import show_literal
+from . import trace as T
 
 
 def perceive(agent, rec) -> None:
@@ -93,10 +93,7 @@ def applicable_plans(agent, rec) -> None:
     agent._next_intention += 1
     intention = Intention(agent._next_intention, (pair.goal[0], args))
     if rec is not None:
-        rec["selected"].append({"pair": pair.at, "goal":
-                                show_literal("current", pair.goal[0], args),
-                                "priority": pair.priority, "intention": intention.id,
-                                "trigger": trigger})
+        rec.selected.append((T.selected, pair, args, intention.id, trigger))
     agent.executor.adopt(intention, pair.goal, args, rec)
     if intention.frames:
         agent.runnable.append(intention)

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from .compile import (DONE, FAILED, K_ACTION, K_FAIL, K_GUARD, K_LET, K_SUBGOAL, K_SUCCEED,
                       K_UPDATE, UNBOUND)
+from . import trace as T
 from .values import Atom, conforms, show, show_literal, to_json
 
 MAX_OPS = 256  # mental operations one step may run before it yields to other intentions
@@ -181,14 +182,12 @@ class Executor:
         if rec is not None:
             entry = {"intention": intention.id, "goal": goal, "handled": handler is not None}
             entry.update(failure.as_dict())
-            rec["failures"].append(entry)
-            rec["events"].append({"trigger": f"-!{goal}"})
+            rec.failures.append(entry)
+            rec.events.append({"trigger": f"-!{goal}"})
         if handler is not None:
             pair, hargs = handler
             if rec is not None:
-                rec["selected"].append({"pair": pair.at, "goal":
-                                        show_literal("current", pair.goal[0], hargs),
-                                        "priority": pair.priority, "intention": intention.id})
+                rec.selected.append((T.selected, pair, hargs, intention.id, None))
             self.adopt(intention, pair.goal, hargs, rec, handles=failure)
             return
         if intention.frames:
@@ -230,8 +229,8 @@ class Executor:
                                       "", _where(pos))
             frame.pc = FAILED
             if rec is not None:
-                rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                     "node": f"while {text}", "at": _where(pos)})
+                rec.steps.append({"intention": intention.id, "goal": frame.goal_text(),
+                                  "node": f"while {text}", "at": _where(pos)})
             self._frame_done(intention, frame, rec)
             return True
         return False
@@ -286,8 +285,7 @@ class Executor:
                 elif kind == K_SUBGOAL:
                     args = instr.b(env)
                     if rec is not None:
-                        rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                             "node": instr.text, "at": instr.at})
+                        rec.steps.append((T.step, intention.id, frame, instr))
                     self.adopt(intention, instr.a, args, rec)
                     continue
                 elif kind == K_SUCCEED:
@@ -300,8 +298,7 @@ class Executor:
                 frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", instr.at)
                 frame.pc = instr.f
             if rec is not None:
-                rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                     "node": instr.text, "at": instr.at})
+                rec.steps.append((T.step, intention.id, frame, instr))
 
     def _unwind(self, intention: Intention, rec) -> None:
         """After the step's action: close the frames whose plans have ended, so an
@@ -378,13 +375,11 @@ class Executor:
                                           instr.at)
                 frame.pc = instr.f
                 if rec is not None:
-                    rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                         "node": instr.text, "at": instr.at})
+                    rec.steps.append((T.step, intention.id, frame, instr))
                 return True
         handle = agent.dispatch(intention, spec, args, instr, rec)
         if rec is not None:
-            rec["steps"].append({"intention": intention.id, "goal": frame.goal_text(),
-                                 "node": instr.text, "at": instr.at})
+            rec.steps.append((T.step, intention.id, frame, instr))
         if handle is None:
             frame.pc = instr.s
         elif handle.done:
@@ -407,7 +402,7 @@ class Executor:
             elif handle.result is not None:
                 entry["result"] = to_json(handle.result) if isinstance(
                     handle.result, (int, float, str, bool, Atom)) else repr(handle.result)
-            rec["actions"].append(entry)
+            rec.actions.append(entry)
         if handle.status == handle.SUCCEEDED:
             frame.pc = instr.s
         else:

@@ -20,7 +20,7 @@ from typing import Iterator, Optional
 from ..core.compile import BUILTINS, RANDOM_BUILTINS
 from ..lang import ast as A
 from ..lang.checker import ASAF_PARAMS, PARAM_DOCS
-from ..lang.formatter import fmt, fmt_expr, fmt_literal, fmt_trigger
+from ..lang.formatter import fmt, fmt_expr, fmt_literal, fmt_string, fmt_trigger
 from .textmate import grammar_keywords
 
 RESERVED = set(BUILTINS) | set(RANDOM_BUILTINS)
@@ -44,6 +44,11 @@ class Occurrence:
         if line == self.line and column < self.column:
             return False
         return not (line == self.end_line and column > self.end_column)
+
+
+def written_as(kind: str, name: str) -> str:
+    """How a name is written in the source: a string's between its quotes, escaped."""
+    return fmt_string(name)[1:-1] if kind in ("pain_code", "include") else name
 
 
 class Index:
@@ -79,19 +84,21 @@ class Index:
     def _add(self, kind: str, name: str, pos: Optional[A.Pos], role: str = "use",
              arity: int = 0, after: str = "", target: str = "") -> None:
         """Record ``name`` at its place: the first time it is written at or after ``pos``'s
-        start (after the word ``after``, when given), else the whole of ``pos``."""
+        start (after the word ``after``, when given), else the whole of ``pos``. A string's
+        name (a pain code, an include's path) is looked for as written, escapes and all."""
         if pos is None:
             return
+        written = written_as(kind, name)
         text = self.sources.line(pos.file, pos.line)
         start = pos.column - 1
         if after:
             m = re.compile(rf"\b{re.escape(after)}\b").search(text, start)
             if m:
                 start = m.end()
-        i = text.find(name, start)
+        i = text.find(written, start)
         if i >= 0:
-            occ = Occurrence(kind, name, pos.file, pos.line, i + 1, pos.line, i + 1 + len(name),
-                             role, arity, target)
+            occ = Occurrence(kind, name, pos.file, pos.line, i + 1, pos.line,
+                             i + 1 + len(written), role, arity, target)
         else:
             occ = Occurrence(kind, name, pos.file, pos.line, pos.column, pos.end_line,
                              pos.end_column, role, arity, target)

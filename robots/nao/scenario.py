@@ -18,6 +18,7 @@ from asaf_bdi.asaf.config import apply_booster, from_program
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.core.agent import Agent
+from asaf_bdi.core.trace import collecting
 from asaf_bdi.plugins.discovery import build_registry
 from asaf_bdi.lang.loader import display_name
 from asaf_bdi.profiles import profile as profile_named
@@ -232,12 +233,13 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
         agent.clock = lambda: round(sim.time, 6)
         plugin.attach(sim, speech_dir)
         if on_cycle is not None:
-            def traced(rec: dict) -> None:
+            def traced(rec) -> None:
                 cycles.append(rec)
-                on_cycle(rec)
+                on_cycle(rec if getattr(on_cycle, "lazy_trace", False) else rec.to_dict())
+            traced.lazy_trace = True  # the records stay raw until someone reads them
             agent.trace = traced
         elif db is not None:
-            agent.trace, agent.trace_beliefs = cycles.append, False
+            agent.trace, agent.trace_beliefs = collecting(cycles), False
         if db is not None:
             run_id = db.start_run(source=f"sim:{ep.scenario}", model=ep.model,
                                   predictor=ep.predictor, joint=JOINT, plan=plan, seed=ep.seed,

@@ -1,0 +1,198 @@
+"""Trace records, built lazily: one :class:`CycleTrace` per reasoning cycle.
+
+While a cycle runs, its steps append *raw* entries to the record's lists: a formatter
+and the values it needs (the intention's id, the frame, the instruction, the pair, the
+event), never text. The text (goal literals, source places, event triggers, action
+arguments as JSON) is made only when someone reads the record: ``rec["steps"]``,
+``rec.to_dict()``, ``json.dumps(rec.to_dict())``. A record that no one reads costs a few
+tuples. What the raw entries point at does not change after the cycle (frames' goals,
+instructions, pairs, events and argument tuples are immutable), so a record read later
+reads as it would have then.
+
+A trace sink is a callable. One that says ``lazy_trace = True`` (:class:`TraceRecorder`,
+:class:`JsonLinesWriter`) gets the CycleTrace itself; any other gets the record's dict,
+as schema/trace.schema.json describes it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+
+from .beliefs import CURRENT
+from .values import show_literal, to_json
+
+TRACE_SCHEMA = "asaf-bdi.trace/1"
+FIELDS = ("percepts", "belief_changes", "events", "adopted", "selected", "steps", "actions",
+          "failures", "finished")
+
+
+def event_text(event) -> str:
+    """Plan-language text of an event tuple ``(kind, key, args, extra)``."""
+    kind, key, args, extra = event
+    if kind in ("+", "-", "~"):
+        return kind + show_literal(key[0], key[1], args)
+    lit = show_literal(CURRENT, key[0], args)
+    if kind in ("+!", "-!"):
+        return kind + lit
+    if kind == "message":
+        return f"message {lit} from {extra}"
+    return f"{kind} {lit}"
+
+
+# ---- the formatters of raw entries: (formatter, *values) -> the schema's dict
+
+
+def percept(key, args, time) -> dict:
+    return {"belief": show_literal(key[0], key[1], args), "time": time}
+
+
+def inbox_item(kind, key, args, time) -> dict:
+    return {"belief": f"{kind} {show_literal(CURRENT, key[0], args)}", "time": time}
+
+
+def belief_change(op, key, args) -> dict:
+    return {"op": op, "belief": show_literal(key[0], key[1], args)}
+
+
+def event(ev) -> dict:
+    return {"trigger": event_text(ev)}
+
+
+def adopted(pair, args, ev) -> dict:
+    return {"pair": pair.at, "goal": show_literal(CURRENT, pair.goal[0], args),
+            "priority": pair.priority, "trigger": event_text(ev)}
+
+
+def selected(pair, args, intention, trigger) -> dict:
+    """``trigger``: the adopting event's text, or None for a failure handler."""
+    out = {"pair": pair.at, "goal": show_literal(CURRENT, pair.goal[0], args),
+           "priority": pair.priority, "intention": intention}
+    if trigger is not None:
+        out["trigger"] = trigger if isinstance(trigger, str) else event_text(trigger)
+    return out
+
+
+def step(intention, frame, instr) -> dict:
+    return {"intention": intention, "goal": frame.goal_text(), "node": instr.text,
+            "at": instr.at}
+
+
+def action(intention, name, args, status, handle) -> dict:
+    return {"intention": intention, "name": name, "args": [to_json(a) for a in args],
+            "status": status, "handle": handle}
+
+
+def finished(intention, goal, result) -> dict:
+    return {"intention": intention, "goal": show_literal(CURRENT, goal[0], goal[1]),
+            "result": result}
+
+
+# ---- the database's columns of an entry, without building the entry's dict
+
+
+def step_columns(e) -> tuple:
+    """(intention, goal, node, at) of a steps entry."""
+    if type(e) is dict:
+        return e["intention"], e["goal"], e["node"], e["at"]
+    _, intention, frame, instr = e
+    return intention, frame.goal_text(), instr.text, instr.at
+
+
+def selected_columns(e) -> tuple:
+    """(intention, goal, trigger, pair, priority) of a selected entry."""
+    if type(e) is not dict:
+        e = _entry(e)
+    return e["intention"], e["goal"], e.get("trigger"), e["pair"], e["priority"]
+
+
+def action_columns(e) -> tuple:
+    """(intention, name, args as JSON, status, error) of an actions entry."""
+    if type(e) is dict:
+        return e["intention"], e["name"], json.dumps(e["args"]), e["status"], e.get("error")
+    _, intention, name, args, status, _handle = e
+    return intention, name, json.dumps([to_json(a) for a in args]), status, None
+
+
+def _entry(e) -> dict:
+    return e if type(e) is dict else e[0](*e[1:])
+
+
+class CycleTrace(Mapping):
+    """One cycle's trace record: raw entries now, the schema's dict when read."""
+
+    __slots__ = ("agent", "cycle", "time") + FIELDS + ("_dict",)
+
+    def __init__(self, agent: str, cycle: int, time: float):
+        self.agent, self.cycle, self.time = agent, cycle, time
+        self.percepts, self.belief_changes, self.events = [], [], []
+        self.adopted, self.selected, self.steps = [], [], []
+        self.actions, self.failures, self.finished = [], [], []
+        self._dict = None
+
+    def to_dict(self) -> dict:
+        d = self._dict
+        if d is None:
+            d = self._dict = {"schema": TRACE_SCHEMA, "agent": self.agent, "cycle": self.cycle,
+                              "time": self.time}
+            for name in FIELDS:
+                d[name] = [_entry(e) for e in getattr(self, name)]
+        return d
+
+    def __getitem__(self, key):
+        return self.to_dict()[key]
+
+    def __iter__(self):
+        return iter(self.to_dict())
+
+    def __len__(self) -> int:
+        return len(FIELDS) + 4
+
+    def __repr__(self) -> str:
+        return f"CycleTrace({self.to_dict()!r})"
+
+
+class TraceRecorder(list):
+    """A trace sink that keeps the records, unformatted until they are read: each is a
+    read-only mapping with the schema's keys (``rec["steps"]``, ``rec.to_dict()``)."""
+
+    lazy_trace = True
+
+    def __call__(self, rec: CycleTrace) -> None:
+        self.append(rec)
+
+
+def collecting(into: list):
+    """A lazy trace sink that appends each record to ``into``."""
+    def sink(rec: CycleTrace) -> None:
+        into.append(rec)
+    sink.lazy_trace = True
+    return sink
+
+
+def _dumps():
+    """The fastest JSON encoder installed: orjson, else msgspec, else the standard one."""
+    try:
+        import orjson
+        return lambda obj: orjson.dumps(obj).decode()
+    except ImportError:
+        pass
+    try:
+        import msgspec
+        encode = msgspec.json.Encoder().encode
+        return lambda obj: encode(obj).decode()
+    except ImportError:
+        return json.dumps
+
+
+class JsonLinesWriter:
+    """A trace sink that writes each record as one line of JSON to ``stream``."""
+
+    lazy_trace = True
+
+    def __init__(self, stream):
+        self.stream = stream
+        self.dumps = _dumps()
+
+    def __call__(self, rec: CycleTrace) -> None:
+        self.stream.write(self.dumps(rec.to_dict()) + "\n")
