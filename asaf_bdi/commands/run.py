@@ -127,7 +127,8 @@ def _run_replay_sensor(args) -> int:
         raise UserError(str(err)) from None
 
     out = sys.stdout
-    trace = (lambda rec: out.write(json.dumps(rec) + "\n")) if args.json else None
+    from asaf_bdi.core.trace import JsonLinesWriter
+    trace = JsonLinesWriter(out) if args.json else None
     agent = api.agent(prog, seed=args.seed, name=plan.stem, registry=reg, trace=trace)
     if not args.json:
         agent.on_output = lambda e: print(f"  t={e['time']:.2f}s  {e['kind']} "

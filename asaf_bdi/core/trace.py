@@ -171,18 +171,14 @@ def collecting(into: list):
 
 
 def _dumps():
-    """The fastest JSON encoder installed: orjson, else msgspec, else the standard one."""
+    """orjson's encoder when it is installed (the ``fast`` extra), else the standard
+    library's. Both write the same JSON; orjson's has no spaces after separators."""
     try:
         import orjson
-        return lambda obj: orjson.dumps(obj).decode()
-    except ImportError:
-        pass
-    try:
-        import msgspec
-        encode = msgspec.json.Encoder().encode
-        return lambda obj: encode(obj).decode()
     except ImportError:
         return json.dumps
+    dumps = orjson.dumps
+    return lambda obj: dumps(obj).decode()
 
 
 class JsonLinesWriter:
