@@ -9,6 +9,8 @@ from conftest import Probe, make_agent
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+from asaf_bdi.core.trace import TraceRecorder
+
 SETTINGS = settings(max_examples=int(os.environ.get("ASAF_EXAMPLES", "150")), deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 GOALS = 3
@@ -80,10 +82,13 @@ percepts = st.lists(st.tuples(
     st.booleans()), max_size=8)
 
 
-def _run(text: str, seen: list, traced: bool):
+def _run(text: str, seen: list, traced, records=None):
+    """``traced``: False (the fused untraced loop), True (the named steps, a dict sink),
+    or a sink that takes the raw records (the fused traced loop)."""
     probe = Probe()
-    records: list = []
-    agent = make_agent(text, probe, seed=3, trace=records.append if traced else None)
+    records = [] if records is None else records
+    sink = records.append if traced is True else (None if traced is False else traced)
+    agent = make_agent(text, probe, seed=3, trace=sink)
     done: list = []
     agent.on_action_done = lambda *outcome: done.append((agent.cycle_no,) + outcome)
     cycles = []
@@ -122,4 +127,9 @@ plan recover(V) { test.ok(V); }"""
 @given(programs(), percepts)
 @example(DROPPED_WHILE_WAITING, [(("reading", (1,)), False), (("reading", (2,)), True)])
 def test_the_fast_path_does_what_the_traced_cycle_does(text, seen):
-    assert _run(text, seen, traced=False) == _run(text, seen, traced=True), text
+    reference: list = []
+    expected = _run(text, seen, True, reference)
+    assert _run(text, seen, False) == expected, text
+    kept = TraceRecorder()  # the fused loop, traced: the same run, the same records
+    assert _run(text, seen, kept) == expected, text
+    assert [rec.to_dict() for rec in kept] == reference, text

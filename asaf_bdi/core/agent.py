@@ -217,7 +217,7 @@ class Agent:
         ``lazy_trace = True`` (trace.TraceRecorder, trace.JsonLinesWriter), else its dict."""
         self._trace = sink
         self._deliver = sink if getattr(sink, "lazy_trace", False) else \
-            (lambda rec: sink(rec.to_dict()))
+            (lambda rec: sink(rec.to_dict()))  # not the sink itself: the named steps run
         self.beliefs.watch_all = sink is not None and self.trace_beliefs
 
     @property
@@ -270,6 +270,8 @@ class Agent:
         """Run cycles until nothing is left to do (waiting actions aside)."""
         if self._trace is None:
             return self._run_untraced(max_cycles)
+        if self._deliver is self._trace:  # a sink that takes the raw records
+            return self._run_traced(max_cycles)
         n = 0
         while n < max_cycles and (self.inbox or self.events or self.egpq or self.runnable
                                   or self.feedback):
@@ -329,6 +331,59 @@ class Agent:
                         waiting[handle.id] = (intention, leaf)
                     else:
                         runnable.append(intention)
+        return n
+
+    def _run_traced(self, max_cycles: int) -> int:
+        """The traced cycle of ``cycle()``, its steps fused into one loop as in
+        ``_run_untraced``, each cycle's record handed raw to a sink that takes it so
+        (tests/test_fast_path.py compares its records with the named steps')."""
+        inbox, feedback, egpq, runnable = self.inbox, self.feedback, self.egpq, self.runnable
+        executor_step = self.executor.step
+        waiting, pairs_on, replace = self.waiting, self.pairs_on, self._replace
+        deliver, name, beliefs_traced = self._trace, self.name, self._trace_beliefs
+        percept_entry, inbox_entry = T.percept, T.inbox_item
+        n = 0
+        while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
+            n += 1
+            self.cycle_no += 1
+            rec = CycleTrace(name, self.cycle_no, self.time)
+            brec = self._rec = rec if beliefs_traced else None
+            while inbox:  # perceive and revise beliefs
+                kind, key, args, at, extra = inbox.popleft()
+                if at is not None and at > self.time:
+                    self.time = float(at)
+                if kind == "percept":
+                    if brec is not None:
+                        brec.percepts.append((percept_entry, key, args, self.time))
+                    replace(key, args, extra)
+                    continue
+                if brec is not None:
+                    brec.percepts.append((inbox_entry, kind, key, args, self.time))
+                if key in pairs_on[kind]:
+                    self.events.append((kind, key, args, extra))
+            if feedback:
+                process_feedback(self, rec)
+            if self.belief_version != self._reassessed:
+                reassess(self, rec)
+            if self.events:
+                match_events(self, rec)
+            if egpq:
+                self._selected = heapq.heappop(egpq)
+                applicable_plans(self, rec)
+            if runnable:
+                intention = runnable.popleft()
+                executor_step(intention, rec)
+                if intention.frames:
+                    if intention.waiting is not None:
+                        handle, leaf = intention.waiting
+                        waiting[handle.id] = (intention, leaf)
+                    else:
+                        runnable.append(intention)
+                else:
+                    self.finished(intention, rec)
+            self._rec = None
+            rec.time = self.time
+            deliver(rec)
         return n
 
     def _queue(self, event, pairs) -> None:
