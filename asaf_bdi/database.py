@@ -23,7 +23,8 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from .core.trace import CycleTrace, action_columns, selected_columns, step_columns
+from .core.trace import (FIELD_OF, GIVEN, CycleTrace, action_columns, selected_columns,
+                         step_columns)
 from .migrations import MIGRATIONS, SCHEMA_VERSION
 from .resources import shipped
 
@@ -330,9 +331,14 @@ class Database:
             if not isinstance(cy, CycleTrace):  # a record read as a dict
                 cy = _as_trace(cy)
             head = (run_id, seq, joint, cy.cycle)
-            goals += [head + selected_columns(e) for e in cy.selected]
-            steps += [head + step_columns(e) for e in cy.steps]
-            actions += [head + action_columns(e) for e in cy.actions]
+            for e in cy.entries:
+                field = FIELD_OF[e[0]]
+                if field == "steps":
+                    steps.append(head + step_columns(e))
+                elif field == "selected":
+                    goals.append(head + selected_columns(e))
+                elif field == "actions":
+                    actions.append(head + action_columns(e))
         return (
             [(run_id, seq, joint, rec["time"], _real(rec["value"]), rec["belief"],
               rec.get("special"), int(rec.get("exteroceptive", False)))],
@@ -511,7 +517,8 @@ class Database:
 def _as_trace(rec: dict) -> CycleTrace:
     """A cycle's record given as its dict, as a CycleTrace of formatted entries."""
     out = CycleTrace(rec.get("agent", ""), rec["cycle"], rec.get("time", 0.0))
-    out.selected, out.steps, out.actions = rec["selected"], rec["steps"], rec["actions"]
+    out.entries = [(GIVEN[field], e) for field in ("selected", "steps", "actions")
+                   for e in rec[field]]
     return out
 
 

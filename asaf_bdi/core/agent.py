@@ -341,7 +341,6 @@ class Agent:
         executor_step = self.executor.step
         waiting, pairs_on, replace = self.waiting, self.pairs_on, self._replace
         deliver, name, beliefs_traced = self._trace, self.name, self._trace_beliefs
-        percept_entry, inbox_entry = T.percept, T.inbox_item
         n = 0
         while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
             n += 1
@@ -354,11 +353,11 @@ class Agent:
                     self.time = float(at)
                 if kind == "percept":
                     if brec is not None:
-                        brec.percepts.append((percept_entry, key, args, self.time))
+                        brec.entries.append((T.PERCEPT, key, args, self.time))
                     replace(key, args, extra)
                     continue
                 if brec is not None:
-                    brec.percepts.append((inbox_entry, kind, key, args, self.time))
+                    brec.entries.append((T.INBOX, kind, key, args, self.time))
                 if key in pairs_on[kind]:
                     self.events.append((kind, key, args, extra))
             if feedback:
@@ -417,11 +416,11 @@ class Agent:
         rec = self._rec  # None unless beliefs are traced
         if kind == "percept":
             if rec is not None:
-                rec.percepts.append((T.percept, key, args, self.time))
+                rec.entries.append((T.PERCEPT, key, args, self.time))
             self._replace(key, args, extra)
             return
         if rec is not None:
-            rec.percepts.append((T.inbox_item, kind, key, args, self.time))
+            rec.entries.append((T.INBOX, kind, key, args, self.time))
         if key in self.pairs_on[kind]:
             self.events.append((kind, key, args, extra))
 
@@ -430,7 +429,7 @@ class Agent:
             self.belief_version += 1
         rec = self._rec
         if rec is not None:
-            rec.belief_changes.append((T.belief_change, op, key, args))
+            rec.entries.append((T.CHANGE, op, key, args))
         if key in (self._on_added if op == "+" else self._on_removed):
             self.events.append((op, key, args, None))
 
@@ -463,7 +462,7 @@ class Agent:
         pairs = self.pairs_on[event[0]].get(event[1])
         trigger = event if rec is not None else ""  # the selected pair's trigger, in the trace
         if self._rec is not None:
-            rec.events.append((T.event, event))
+            rec.entries.append((T.EVENT, event))
         if not pairs:
             return
         for pair in pairs:
@@ -476,10 +475,10 @@ class Agent:
                     args = _pair_goal(pair, event)
                 except _EVAL_ERRORS as err:
                     if rec is not None:
-                        rec.failures.append({"intention": 0, "goal": pair.text,
+                        rec.entries.append((T.GIVEN["failures"], {"intention": 0, "goal": pair.text,
                                                 "handled": False, "error": "eval",
                                                 "message": str(err), "action": "",
-                                                "at": pair.at})
+                                                "at": pair.at}))
                     continue
                 if args is None:
                     continue
@@ -489,7 +488,8 @@ class Agent:
             self._seq += 1
             heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, trigger))
             if rec is not None:
-                rec.adopted.append((T.adopted, pair, args, event))
+                rec.entries.append((T.ADOPTED, pair.at, pair.goal[0], args, pair.priority,
+                                event))
 
     def _overload(self, pair, args, why: str = "") -> None:
         """An event storm filled the Event-Goal Pair Queue (or the agent's intentions): the
@@ -548,7 +548,7 @@ class Agent:
             if done is not None:
                 done(self._handle_ids, intention.id, spec.name, args, ActionHandle.SUCCEEDED, "")
             if rec is not None:
-                rec.actions.append((T.action, intention.id, spec.name, args, "succeeded",
+                rec.entries.append((T.ACTION, intention.id, spec.name, args, "succeeded",
                                     self._handle_ids))
             return None
         out.id = self._handle_ids
@@ -561,7 +561,7 @@ class Agent:
         if not out.done:
             out._feedback = self.feedback
             if rec is not None:
-                rec.actions.append((T.action, intention.id, spec.name, args, "dispatched",
+                rec.entries.append((T.ACTION, intention.id, spec.name, args, "dispatched",
                                     out.id))
         return out
 
@@ -586,7 +586,7 @@ class Agent:
             failure = intention.failure
             result = "success" if failure is None else \
                 "dropped" if failure.kind == "dropped" else "failure"
-            rec.finished.append((T.finished, intention.id, intention.goal, result))
+            rec.entries.append((T.FINISHED, intention.id, intention.goal, result))
 
 
 def _pair_goal(pair, event):

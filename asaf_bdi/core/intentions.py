@@ -182,12 +182,13 @@ class Executor:
         if rec is not None:
             entry = {"intention": intention.id, "goal": goal, "handled": handler is not None}
             entry.update(failure.as_dict())
-            rec.failures.append(entry)
-            rec.events.append({"trigger": f"-!{goal}"})
+            rec.entries.append((T.GIVEN["failures"], entry))
+            rec.entries.append((T.GIVEN["events"], {"trigger": f"-!{goal}"}))
         if handler is not None:
             pair, hargs = handler
             if rec is not None:
-                rec.selected.append((T.selected, pair, hargs, intention.id, None))
+                rec.entries.append((T.SELECTED, pair.at, pair.goal[0], hargs, pair.priority,
+                                    intention.id, None))
             self.adopt(intention, pair.goal, hargs, rec, handles=failure)
             return
         if intention.frames:
@@ -229,8 +230,9 @@ class Executor:
                                       "", _where(pos))
             frame.pc = FAILED
             if rec is not None:
-                rec.steps.append({"intention": intention.id, "goal": frame.goal_text(),
-                                  "node": f"while {text}", "at": _where(pos)})
+                rec.entries.append((T.GIVEN["steps"], {
+                    "intention": intention.id, "goal": frame.goal_text(),
+                    "node": f"while {text}", "at": _where(pos)}))
             self._frame_done(intention, frame, rec)
             return True
         return False
@@ -285,7 +287,8 @@ class Executor:
                 elif kind == K_SUBGOAL:
                     args = instr.b(env)
                     if rec is not None:
-                        rec.steps.append((T.step, intention.id, frame, instr))
+                        rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
+                                    instr.at))
                     self.adopt(intention, instr.a, args, rec)
                     continue
                 elif kind == K_SUCCEED:
@@ -298,7 +301,8 @@ class Executor:
                 frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", instr.at)
                 frame.pc = instr.f
             if rec is not None:
-                rec.steps.append((T.step, intention.id, frame, instr))
+                rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
+                                    instr.at))
 
     def _unwind(self, intention: Intention, rec) -> None:
         """After the step's action: close the frames whose plans have ended, so an
@@ -375,11 +379,13 @@ class Executor:
                                           instr.at)
                 frame.pc = instr.f
                 if rec is not None:
-                    rec.steps.append((T.step, intention.id, frame, instr))
+                    rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
+                                    instr.at))
                 return True
         handle = agent.dispatch(intention, spec, args, instr, rec)
         if rec is not None:
-            rec.steps.append((T.step, intention.id, frame, instr))
+            rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
+                                    instr.at))
         if handle is None:
             frame.pc = instr.s
         elif handle.done:
@@ -402,7 +408,7 @@ class Executor:
             elif handle.result is not None:
                 entry["result"] = to_json(handle.result) if isinstance(
                     handle.result, (int, float, str, bool, Atom)) else repr(handle.result)
-            rec.actions.append(entry)
+            rec.entries.append((T.GIVEN["actions"], entry))
         if handle.status == handle.SUCCEEDED:
             frame.pc = instr.s
         else:

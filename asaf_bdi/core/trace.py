@@ -40,7 +40,11 @@ def event_text(event) -> str:
     return f"{kind} {lit}"
 
 
-# ---- the formatters of raw entries: (formatter, *values) -> the schema's dict
+# ---- raw entries: (code, *values), the values plain data (numbers, strings, tuples of
+# them, the event tuples), so that a kept record is not a web of objects for the garbage
+# collector to walk. FORMAT[code](*values) is the schema's dict, FIELD_OF[code] its field.
+
+PERCEPT, INBOX, CHANGE, EVENT, ADOPTED, SELECTED, STEP, ACTION, FINISHED = range(9)
 
 
 def percept(key, args, time) -> dict:
@@ -59,23 +63,22 @@ def event(ev) -> dict:
     return {"trigger": event_text(ev)}
 
 
-def adopted(pair, args, ev) -> dict:
-    return {"pair": pair.at, "goal": show_literal(CURRENT, pair.goal[0], args),
-            "priority": pair.priority, "trigger": event_text(ev)}
+def adopted(at, goal, args, priority, ev) -> dict:
+    return {"pair": at, "goal": show_literal(CURRENT, goal, args), "priority": priority,
+            "trigger": event_text(ev)}
 
 
-def selected(pair, args, intention, trigger) -> dict:
-    """``trigger``: the adopting event's text, or None for a failure handler."""
-    out = {"pair": pair.at, "goal": show_literal(CURRENT, pair.goal[0], args),
-           "priority": pair.priority, "intention": intention}
+def selected(at, goal, args, priority, intention, trigger) -> dict:
+    """``trigger``: the adopting event (or its text), or None for a failure handler."""
+    out = {"pair": at, "goal": show_literal(CURRENT, goal, args), "priority": priority,
+           "intention": intention}
     if trigger is not None:
         out["trigger"] = trigger if isinstance(trigger, str) else event_text(trigger)
     return out
 
 
-def step(intention, frame, instr) -> dict:
-    return {"intention": intention, "goal": frame.goal_text(), "node": instr.text,
-            "at": instr.at}
+def step(intention, goal, node, at) -> dict:
+    return {"intention": intention, "goal": goal, "node": node, "at": at}
 
 
 def action(intention, name, args, status, handle) -> dict:
@@ -88,55 +91,76 @@ def finished(intention, goal, result) -> dict:
             "result": result}
 
 
+def _given(entry: dict) -> dict:
+    """An entry made as a dict already (a rare one: a failure, a maintenance condition's
+    drop, a completed action's outcome)."""
+    return entry
+
+
+GIVEN = {name: 9 + i for i, name in enumerate(FIELDS)}  # field -> the code of its dicts
+FORMAT = (percept, inbox_item, belief_change, event, adopted, selected, step, action,
+          finished) + (_given,) * len(FIELDS)
+FIELD_OF = ("percepts", "percepts", "belief_changes", "events", "adopted", "selected",
+            "steps", "actions", "finished") + FIELDS
+
+
+def _entry(e) -> dict:
+    return FORMAT[e[0]](*e[1:])
+
+
 # ---- the database's columns of an entry, without building the entry's dict
 
 
 def step_columns(e) -> tuple:
     """(intention, goal, node, at) of a steps entry."""
-    if type(e) is dict:
-        return e["intention"], e["goal"], e["node"], e["at"]
-    _, intention, frame, instr = e
-    return intention, frame.goal_text(), instr.text, instr.at
+    if e[0] == STEP:
+        return e[1:]
+    d = e[1]
+    return d["intention"], d["goal"], d["node"], d["at"]
 
 
 def selected_columns(e) -> tuple:
     """(intention, goal, trigger, pair, priority) of a selected entry."""
-    if type(e) is not dict:
-        e = _entry(e)
-    return e["intention"], e["goal"], e.get("trigger"), e["pair"], e["priority"]
+    d = _entry(e)
+    return d["intention"], d["goal"], d.get("trigger"), d["pair"], d["priority"]
 
 
 def action_columns(e) -> tuple:
     """(intention, name, args as JSON, status, error) of an actions entry."""
-    if type(e) is dict:
-        return e["intention"], e["name"], json.dumps(e["args"]), e["status"], e.get("error")
-    _, intention, name, args, status, _handle = e
-    return intention, name, json.dumps([to_json(a) for a in args]), status, None
-
-
-def _entry(e) -> dict:
-    return e if type(e) is dict else e[0](*e[1:])
+    if e[0] == ACTION:
+        _, intention, name, args, status, _handle = e
+        return intention, name, json.dumps([to_json(a) for a in args]), status, None
+    d = e[1]
+    return d["intention"], d["name"], json.dumps(d["args"]), d["status"], d.get("error")
 
 
 class CycleTrace(Mapping):
-    """One cycle's trace record: raw entries now, the schema's dict when read."""
+    """One cycle's trace record: raw entries now, the schema's dict when read. The
+    entries of every field share one list, in the order they were made; each entry's code
+    says its field (FIELD_OF), so a record is two objects, not ten."""
 
-    __slots__ = ("agent", "cycle", "time") + FIELDS + ("_dict",)
+    __slots__ = ("agent", "cycle", "time", "entries", "_dict")
 
     def __init__(self, agent: str, cycle: int, time: float):
         self.agent, self.cycle, self.time = agent, cycle, time
-        self.percepts, self.belief_changes, self.events = [], [], []
-        self.adopted, self.selected, self.steps = [], [], []
-        self.actions, self.failures, self.finished = [], [], []
+        self.entries: list = []
         self._dict = None
+
+    def of(self, field: str) -> list:
+        """The raw entries of one field."""
+        return [e for e in self.entries if FIELD_OF[e[0]] == field]
 
     def to_dict(self) -> dict:
         d = self._dict
         if d is None:
-            d = self._dict = {"schema": TRACE_SCHEMA, "agent": self.agent, "cycle": self.cycle,
-                              "time": self.time}
+            d = {"schema": TRACE_SCHEMA, "agent": self.agent, "cycle": self.cycle,
+                 "time": self.time}
             for name in FIELDS:
-                d[name] = [_entry(e) for e in getattr(self, name)]
+                d[name] = []
+            for e in self.entries:
+                code = e[0]
+                d[FIELD_OF[code]].append(FORMAT[code](*e[1:]))
+            self._dict = d
         return d
 
     def __getitem__(self, key):
