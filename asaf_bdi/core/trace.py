@@ -17,7 +17,7 @@ as schema/trace.schema.json describes it.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from .beliefs import CURRENT
 from .values import show_literal, to_json
@@ -176,14 +176,33 @@ class CycleTrace(Mapping):
         return f"CycleTrace({self.to_dict()!r})"
 
 
-class TraceRecorder(list):
-    """A trace sink that keeps the records, unformatted until they are read: each is a
-    read-only mapping with the schema's keys (``rec["steps"]``, ``rec.to_dict()``)."""
+class TraceRecorder(Sequence):
+    """A trace sink that keeps the records, unformatted until they are read. Each is kept
+    as plain data (a tuple of tuples of numbers and strings), which the garbage collector
+    soon stops visiting, and read back as a CycleTrace: a read-only mapping with the
+    schema's keys (``rec["steps"]``, ``rec.to_dict()``)."""
 
     lazy_trace = True
 
+    def __init__(self) -> None:
+        self._kept: list = []
+
     def __call__(self, rec: CycleTrace) -> None:
-        self.append(rec)
+        self._kept.append((rec.agent, rec.cycle, rec.time, tuple(rec.entries)))
+
+    def __len__(self) -> int:
+        return len(self._kept)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        agent, cycle, time, entries = self._kept[i]
+        rec = CycleTrace(agent, cycle, time)
+        rec.entries = entries
+        return rec
+
+    def clear(self) -> None:
+        self._kept.clear()
 
 
 def collecting(into: list):
