@@ -287,9 +287,7 @@ class Database:
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
         if self._writer is None:
-            self._writer = threading.Thread(target=self._write_loop, name="asaf-db-writer",
-                                            daemon=True)
-            self._writer.start()
+            self._start_writer()
         cv = self._cv
         with cv:
             self._pending.append(rows)
@@ -351,9 +349,28 @@ class Database:
               int(rec.get("stop_now", False)))],
             goals, steps, actions)
 
+    def _start_writer(self) -> None:
+        """The writer: a process that commits (asaf_bdi/db_writer.py), and a thread here
+        that hands it the queued readings and waits for its answer without the GIL."""
+        import multiprocessing
+        from . import db_writer
+        # fork where there is one: quick, and the child touches nothing it inherits
+        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        ctx = multiprocessing.get_context(method)
+        self._pipe, child_end = ctx.Pipe()
+        self._child = ctx.Process(target=db_writer.serve, name="asaf-db-writer", daemon=True,
+                                  args=(str(self.path), self.RECORD_SQL, child_end,
+                                        BUSY_TIMEOUT_S, self._pipe if method == "fork"
+                                        else None))
+        self._child.start()
+        child_end.close()
+        self._writer = threading.Thread(target=self._write_loop, name="asaf-db-writer",
+                                        daemon=True)
+        self._writer.start()
+
     def _write_loop(self) -> None:
         """Every FLUSH_S (sooner when BATCH readings wait, or a flush asks): take what is
-        queued and commit it as one transaction."""
+        queued, send it to the writer process, and wait until it is committed."""
         cv = self._cv
         while True:
             self._wake.wait(self.FLUSH_S)
@@ -363,14 +380,12 @@ class Database:
                 stopping = self._stopping
             if batch and self._failure is None:
                 try:
-                    with self.conn:
-                        for sql, per_reading in zip(self.RECORD_SQL, zip(*batch)):
-                            params = [row for rows in per_reading for row in rows]
-                            if params:
-                                self.conn.executemany(sql, params)
-                except Exception as err:  # noqa: BLE001 - the writer must never die silently
-                    # kept for record() and flush(), which raise it
-                    self._failure = err
+                    self._pipe.send(batch)
+                    status, detail = self._pipe.recv()
+                    if status != "ok":
+                        self._failure = RuntimeError(detail)
+                except (EOFError, OSError) as err:
+                    self._failure = RuntimeError(f"the writer process stopped ({err})")
             with cv:
                 self._committed += len(batch)
                 cv.notify_all()
@@ -511,6 +526,12 @@ class Database:
             self._wake.set()
             self._writer.join()
             self._writer = None
+            try:
+                self._pipe.send(None)
+            except (EOFError, OSError):
+                pass
+            self._child.join(timeout=BUSY_TIMEOUT_S)
+            self._pipe.close()
         self.conn.close()
 
 
