@@ -288,6 +288,7 @@ class Agent:
         executor = self.executor
         executor_step, adopt = executor.step, executor.adopt
         waiting, pairs_on, replace = self.waiting, self.pairs_on, self._replace
+        requeue = self.requeue
         n = 0
         while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
             n += 1
@@ -325,12 +326,7 @@ class Agent:
             if runnable:  # one step of the next intention, round robin
                 intention = runnable.popleft()
                 executor_step(intention, None)
-                if intention.frames:
-                    if intention.waiting is not None:
-                        handle, leaf = intention.waiting
-                        waiting[handle.id] = (intention, leaf)
-                    else:
-                        runnable.append(intention)
+                requeue(intention)
         return n
 
     def _run_traced(self, max_cycles: int) -> int:
@@ -338,8 +334,8 @@ class Agent:
         ``_run_untraced``, each cycle's record handed raw to a sink that takes it so
         (tests/test_fast_path.py compares its records with the named steps')."""
         inbox, feedback, egpq, runnable = self.inbox, self.feedback, self.egpq, self.runnable
-        executor_step = self.executor.step
-        waiting, pairs_on, replace = self.waiting, self.pairs_on, self._replace
+        executor_step, requeue = self.executor.step, self.requeue
+        pairs_on, replace = self.pairs_on, self._replace
         deliver, name, beliefs_traced = self._trace, self.name, self._trace_beliefs
         n = 0
         while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
@@ -372,18 +368,24 @@ class Agent:
             if runnable:
                 intention = runnable.popleft()
                 executor_step(intention, rec)
-                if intention.frames:
-                    if intention.waiting is not None:
-                        handle, leaf = intention.waiting
-                        waiting[handle.id] = (intention, leaf)
-                    else:
-                        runnable.append(intention)
-                else:
+                if not requeue(intention):
                     self.finished(intention, rec)
             self._rec = None
             rec.time = self.time
             deliver(rec)
         return n
+
+    def requeue(self, intention) -> bool:
+        """After an intention's step: one with frames left goes back to the runnable queue,
+        or waits for its action's handle. False when it has finished."""
+        if not intention.frames:
+            return False
+        if intention.waiting is not None:
+            handle, leaf = intention.waiting
+            self.waiting[handle.id] = (intention, leaf)
+        else:
+            self.runnable.append(intention)
+        return True
 
     def _queue(self, event, pairs) -> None:
         """Untraced ``match``: the goals ``event`` adopts, into the Event-Goal Pair Queue."""

@@ -113,11 +113,7 @@ def execute(agent, rec) -> None:
     if intention is None:
         return
     agent.executor.step(intention, rec)
-    if intention.frames and intention.waiting is not None:
-        handle, leaf = intention.waiting
-        agent.waiting[handle.id] = (intention, leaf)
-    elif intention.frames:
-        agent.runnable.append(intention)
+    agent.requeue(intention)
 
 
 def clear_finished(agent, rec) -> None:
