@@ -4,7 +4,7 @@ A benchmark or a sweep is a list of episodes, each a function of its own paramet
 seed. A :class:`Runner` maps a top-level function over such a list and gives the results
 back in the list's order, so the outcome is the same whatever runs it:
 
-- :class:`Serial`: one after the other, in this process;
+- :class:`Runner` (``Serial``): one after the other, in this process;
 - :class:`Processes`: ``workers`` local processes (``--workers N``);
 - :class:`RayRunner`: Ray tasks on a cluster (``--ray ADDRESS``), or on a local Ray
   started for the run (``--ray`` alone). Ray is the optional ``cluster`` extra.
@@ -25,11 +25,14 @@ class RunnerError(Exception):
 
 
 class Runner:
+    """Runs the jobs one after the other, in this process. The other runners give the
+    same results, elsewhere."""
+
     name = "serial"
     workers = 1
 
     def map(self, fn: Callable, items: Iterable) -> list:
-        raise NotImplementedError
+        return [fn(item) for item in items]
 
     def close(self) -> None:
         pass
@@ -41,15 +44,10 @@ class Runner:
         self.close()
 
     def describe(self) -> str:
-        return self.name
-
-
-class Serial(Runner):
-    def map(self, fn: Callable, items: Iterable) -> list:
-        return [fn(item) for item in items]
-
-    def describe(self) -> str:
         return "this process"
+
+
+Serial = Runner  # the name the benchmarks and tests use for it
 
 
 class Processes(Runner):
