@@ -23,8 +23,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from .core.trace import (FIELD_OF, GIVEN, CycleTrace, action_columns, selected_columns,
-                         step_columns)
+from .core.trace import FIELD_OF, action_columns, selected_columns, step_columns
 from .migrations import MIGRATIONS, SCHEMA_VERSION
 from .resources import shipped
 
@@ -325,9 +324,7 @@ class Database:
         seq, joint = rec["seq"], rec["joint"]
         pm = rec.get("pain_matrix") or {}
         goals, steps, actions = [], [], []
-        for cy in cycles:
-            if not isinstance(cy, CycleTrace):  # a record read as a dict
-                cy = _as_trace(cy)
+        for cy in cycles:  # CycleTrace records, raw (core/trace.py)
             head = (run_id, seq, joint, cy.cycle)
             for e in cy.entries:
                 field = FIELD_OF[e[0]]
@@ -533,14 +530,6 @@ class Database:
             self._child.join(timeout=BUSY_TIMEOUT_S)
             self._pipe.close()
         self.conn.close()
-
-
-def _as_trace(rec: dict) -> CycleTrace:
-    """A cycle's record given as its dict, as a CycleTrace of formatted entries."""
-    out = CycleTrace(rec.get("agent", ""), rec["cycle"], rec.get("time", 0.0))
-    out.entries = [(GIVEN[field], e) for field in ("selected", "steps", "actions")
-                   for e in rec[field]]
-    return out
 
 
 def _sha256(text: str) -> str:

@@ -12,7 +12,6 @@ from ..lang.diagnostics import PlanError
 from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
-from . import cycle as _cycle
 from .cycle import (STEPS, applicable_plans, clear_finished, execute,
                     match_events, perceive, process_feedback, reassess, revise_beliefs,
                     select_intention, select_pair)
@@ -268,10 +267,8 @@ class Agent:
 
     def run_until_idle(self, max_cycles: int = 10_000) -> int:
         """Run cycles until nothing is left to do (waiting actions aside)."""
-        if self._trace is None:
-            return self._run_untraced(max_cycles)
-        if self._deliver is self._trace:  # a sink that takes the raw records
-            return self._run_traced(max_cycles)
+        if self._trace is None or self._deliver is self._trace:  # untraced, or raw records
+            return self._run_fused(max_cycles, self._trace is not None)
         n = 0
         while n < max_cycles and (self.inbox or self.events or self.egpq or self.runnable
                                   or self.feedback):
@@ -279,70 +276,25 @@ class Agent:
             n += 1
         return n
 
-    def _run_untraced(self, max_cycles: int) -> int:
-        """``cycle()`` untraced, run until idle: the same steps in the same order, fused
-        into one loop with the agent's queues in locals, the percepts revised and the events
-        matched inline (the traced cycle is the reference; tests/test_fast_path.py compares
-        the two on generated programs)."""
-        inbox, feedback, egpq, runnable = self.inbox, self.feedback, self.egpq, self.runnable
-        executor = self.executor
-        executor_step, adopt = executor.step, executor.adopt
-        waiting, pairs_on, replace = self.waiting, self.pairs_on, self._replace
-        requeue = self.requeue
-        n = 0
-        while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
-            n += 1
-            self.cycle_no += 1
-            while inbox:  # perceive and revise beliefs
-                kind, key, args, at, extra = inbox.popleft()
-                if at is not None and at > self.time:
-                    self.time = float(at)
-                if kind == "percept":
-                    replace(key, args, extra)
-                elif key in pairs_on[kind]:
-                    self.events.append((kind, key, args, extra))
-            if feedback:
-                process_feedback(self, None)
-            if waiting and self.belief_version != self._reassessed:
-                reassess(self, None)
-            events = self.events
-            if events:  # each event adopts the goal of every pair it matches
-                self.events = []
-                for event in events:
-                    pairs = pairs_on[event[0]].get(event[1])
-                    if pairs:
-                        self._queue(event, pairs)
-            if egpq:  # select a pair; its goal becomes a new intention
-                _, _, pair, args, _ = heapq.heappop(egpq)
-                limit = _cycle.MAX_INTENTIONS
-                if len(runnable) + len(waiting) >= limit:
-                    self._overload(pair, args, f"the agent already pursues {limit} intentions")
-                else:
-                    self._next_intention += 1
-                    intention = Intention(self._next_intention, (pair.goal[0], args))
-                    adopt(intention, pair.goal, args, None)
-                    if intention.frames:
-                        runnable.append(intention)
-            if runnable:  # one step of the next intention, round robin
-                intention = runnable.popleft()
-                executor_step(intention, None)
-                requeue(intention)
-        return n
-
-    def _run_traced(self, max_cycles: int) -> int:
-        """The traced cycle of ``cycle()``, its steps fused into one loop as in
-        ``_run_untraced``, each cycle's record handed raw to a sink that takes it so
-        (tests/test_fast_path.py compares its records with the named steps')."""
+    def _run_fused(self, max_cycles: int, traced: bool) -> int:
+        """``cycle()`` run until idle, its steps fused into one loop with the agent's
+        queues in locals and the percepts revised inline; ``traced``: each cycle's record
+        goes raw to a sink that takes it so. The named steps are the reference:
+        tests/test_fast_path.py compares this loop with them, traced and not, on
+        generated programs."""
         inbox, feedback, egpq, runnable = self.inbox, self.feedback, self.egpq, self.runnable
         executor_step, requeue = self.executor.step, self.requeue
-        pairs_on, replace = self.pairs_on, self._replace
-        deliver, name, beliefs_traced = self._trace, self.name, self._trace_beliefs
+        waiting, pairs_on, replace = self.waiting, self.pairs_on, self._replace
+        deliver, name = self._trace, self.name
+        beliefs_traced = traced and self._trace_beliefs
+        rec = brec = None
         n = 0
         while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
             n += 1
             self.cycle_no += 1
-            rec = CycleTrace(name, self.cycle_no, self.time)
-            brec = self._rec = rec if beliefs_traced else None
+            if traced:
+                rec = CycleTrace(name, self.cycle_no, self.time)
+                brec = self._rec = rec if beliefs_traced else None
             while inbox:  # perceive and revise beliefs
                 kind, key, args, at, extra = inbox.popleft()
                 if at is not None and at > self.time:
@@ -358,21 +310,24 @@ class Agent:
                     self.events.append((kind, key, args, extra))
             if feedback:
                 process_feedback(self, rec)
-            if self.belief_version != self._reassessed:
+            # the named steps reassess at every belief change when traced; untraced, only
+            # an intention that waits needs it (as cycle() does)
+            if (traced or waiting) and self.belief_version != self._reassessed:
                 reassess(self, rec)
             if self.events:
                 match_events(self, rec)
             if egpq:
                 self._selected = heapq.heappop(egpq)
                 applicable_plans(self, rec)
-            if runnable:
+            if runnable:  # one step of the next intention, round robin
                 intention = runnable.popleft()
                 executor_step(intention, rec)
-                if not requeue(intention):
+                if not requeue(intention) and rec is not None:
                     self.finished(intention, rec)
-            self._rec = None
-            rec.time = self.time
-            deliver(rec)
+            if traced:
+                self._rec = None
+                rec.time = self.time
+                deliver(rec)
         return n
 
     def requeue(self, intention) -> bool:
@@ -387,28 +342,6 @@ class Agent:
             self.runnable.append(intention)
         return True
 
-    def _queue(self, event, pairs) -> None:
-        """Untraced ``match``: the goals ``event`` adopts, into the Event-Goal Pair Queue."""
-        egpq = self.egpq
-        for pair in pairs:
-            direct = pair.direct
-            if direct is not None:
-                eargs = event[2]
-                args = eargs if pair.identity else tuple([eargs[i] for i in direct])
-            else:
-                try:
-                    args = _pair_goal(pair, event)
-                except _EVAL_ERRORS:
-                    continue
-                if args is None:
-                    continue
-            if len(egpq) >= MAX_QUEUED:
-                self._overload(pair, args)
-                continue
-            self._seq += 1
-            heapq.heappush(egpq, (-pair.priority, self._seq, pair, args, ""))
-
-    # ---- used by the cycle's steps
     def revise(self, item, rec) -> None:
         """Apply one inbox item: ``(kind, key, args, time, extra)``; extra is the percept's
         number of key arguments, or a message's sender."""
@@ -468,22 +401,16 @@ class Agent:
         if not pairs:
             return
         for pair in pairs:
-            direct = pair.direct
-            if direct is not None:  # a pass-through pair: no pattern, no condition
-                eargs = event[2]
-                args = eargs if pair.identity else tuple([eargs[i] for i in direct])
-            else:
-                try:
-                    args = _pair_goal(pair, event)
-                except _EVAL_ERRORS as err:
-                    if rec is not None:
-                        rec.entries.append((T.GIVEN["failures"], {"intention": 0, "goal": pair.text,
-                                                "handled": False, "error": "eval",
-                                                "message": str(err), "action": "",
-                                                "at": pair.at}))
-                    continue
-                if args is None:
-                    continue
+            try:
+                args = _pair_goal(pair, event)
+            except _EVAL_ERRORS as err:
+                if rec is not None:
+                    rec.entries.append((T.GIVEN["failures"], {
+                        "intention": 0, "goal": pair.text, "handled": False, "error": "eval",
+                        "message": str(err), "action": "", "at": pair.at}))
+                continue
+            if args is None:
+                continue
             if len(self.egpq) >= MAX_QUEUED:
                 self._overload(pair, args)
                 continue
@@ -491,7 +418,7 @@ class Agent:
             heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, trigger))
             if rec is not None:
                 rec.entries.append((T.ADOPTED, pair.at, pair.goal[0], args, pair.priority,
-                                event))
+                                    event))
 
     def _overload(self, pair, args, why: str = "") -> None:
         """An event storm filled the Event-Goal Pair Queue (or the agent's intentions): the
@@ -593,7 +520,12 @@ class Agent:
 
 def _pair_goal(pair, event):
     """The goal arguments ``pair`` adopts for ``event``, or None when it does not apply
-    (pattern, error/sender pattern or context condition). Evaluation errors propagate."""
+    (pattern, error/sender pattern or context condition). Evaluation errors propagate. A
+    pass-through pair (decided at compile time) takes them from the event's as they are."""
+    direct = pair.direct
+    if direct is not None:
+        eargs = event[2]
+        return eargs if pair.identity else tuple([eargs[i] for i in direct])
     env = [UNBOUND] * pair.nslots
     if not pair.match(event[2], env):
         return None

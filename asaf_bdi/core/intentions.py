@@ -129,7 +129,6 @@ class Executor:
     def __init__(self, agent):
         self.agent = agent
         self.goals = agent.program.goals
-        self.plans = agent.program.plans
         self.maintains = bool(agent.program.maintained_keys)  # it has `while` conditions
 
     # ---- goal adoption
@@ -149,17 +148,7 @@ class Executor:
                 f"{sig[0]}/{sig[1]}", "", _where(at.pos) if at is not None else ""),
                 rec, handles)
             return False
-        plan = env = None  # the first applicable plan (as agent.select_plan)
-        for candidate in self.plans.get(sig, ()):
-            cenv = [UNBOUND] * candidate.nslots
-            if not candidate.match(args, cenv):
-                continue
-            try:
-                if candidate.context is None or candidate.context(cenv):
-                    plan, env = candidate, cenv
-                    break
-            except _EVAL_ERRORS:
-                continue
+        plan, env = agent.select_plan(sig, args)
         if plan is None:
             why = "no_plan" if sig not in agent.program.plans else "no_applicable"
             msg = (f"no plan for {sig[0]}/{sig[1]}" if why == "no_plan" else

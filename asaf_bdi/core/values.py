@@ -56,11 +56,10 @@ def conforms(value, wanted: str) -> bool:
 def show(value) -> str:
     """Plan-language text of a value."""
     t = type(value)
-    if t is float:
-        return repr(value) if math.isfinite(value) else \
-            ("nan" if math.isnan(value) else ("inf" if value > 0 else "-inf"))
-    if t is int or t is Atom:
-        return repr(value) if t is int else value.name
+    if t is int or (t is float and math.isfinite(value)):  # the common case, first
+        return repr(value)
+    if t is Atom:
+        return value.name
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):

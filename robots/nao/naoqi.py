@@ -279,6 +279,7 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
     from asaf_bdi.asaf.config import apply_booster, from_program
     from asaf_bdi.asaf.mind import RobotMind
     from asaf_bdi.core.agent import Agent
+    from asaf_bdi.core.trace import collecting
     from asaf_bdi.plugins.discovery import build_registry
     from asaf_bdi.profiles import profile as profile_named
     from asaf_bdi.program import load
@@ -316,7 +317,7 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
             mind = RobotMind(agent, config, predictor=predictor, sampling_s=period)
             agent.on_output = speaker(link, agent.on_output)
             if db is not None:
-                agent.trace, agent.trace_beliefs = cycles.append, False
+                agent.trace, agent.trace_beliefs = collecting(cycles), False
                 run_id = db.start_run(source=f"naoqi:{url}", model=model, predictor=predictor,
                                       joint=JOINT, plan=str(plan_path), seed=seed,
                                       initial_cdv=agent.value_of("cdv"), exteroceptive=False,
