@@ -264,10 +264,7 @@ class Executor:
                     env[instr.a] = instr.b(env)
                     frame.pc = instr.s
                 elif kind == K_UPDATE:
-                    if instr.a == "-+":
-                        agent._replace(instr.b, instr.c(env), 0)
-                    else:
-                        agent.update_belief(instr.a, instr.b, instr.c, env)
+                    agent.update_belief(instr.a, instr.b, instr.c, env)
                     frame.pc = instr.s
                 elif kind == K_ACTION:
                     if self._act(intention, frame, instr, rec):
