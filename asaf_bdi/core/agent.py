@@ -12,7 +12,7 @@ from ..lang.diagnostics import PlanError
 from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
-from .cycle import (STEPS, applicable_plans, clear_finished, execute,
+from .cycle import (MAX_INTENTIONS, STEPS, applicable_plans, clear_finished, execute,
                     match_events, perceive, process_feedback, reassess, revise_beliefs,
                     select_intention, select_pair)
 from .intentions import Executor, GoalFailure, Intention
@@ -118,6 +118,11 @@ class Agent:
         self._selected = None
         self._current = None
         self.beliefs.on_change = self._belief_changed
+        self._facts: dict = {}  # belief key -> what _replace needs of it (_learn_key)
+        # what run_until_idle keeps in locals, made once: the queues and the bound methods
+        self._fused = (self.inbox, self.feedback, self.egpq, self.runnable, self.waiting,
+                       self.pairs_on, self.executor.step, self.executor.adopt,
+                       self.match_pair, self._replace)
         # maintenance conditions (`while`): a change to a belief one reads bumps
         # belief_version, and intentions are reassessed against it before they go on
         self._maint_keys = frozenset(compiled.maintained_keys)
@@ -266,25 +271,26 @@ class Agent:
         return rec
 
     def run_until_idle(self, max_cycles: int = 10_000) -> int:
-        """Run cycles until nothing is left to do (waiting actions aside)."""
-        if self._trace is None or self._deliver is self._trace:  # untraced, or raw records
-            return self._run_fused(max_cycles, self._trace is not None)
-        n = 0
-        while n < max_cycles and (self.inbox or self.events or self.egpq or self.runnable
-                                  or self.feedback):
-            self.cycle()
-            n += 1
-        return n
+        """Run cycles until nothing is left to do (waiting actions aside).
 
-    def _run_fused(self, max_cycles: int, traced: bool) -> int:
-        """``cycle()`` run until idle, its steps fused into one loop with the agent's
-        queues in locals and the percepts revised inline; ``traced``: each cycle's record
-        goes raw to a sink that takes it so. The named steps are the reference:
+        Untraced, or traced by a sink that takes raw records, this is ``cycle()`` run until
+        idle with its steps fused into one loop, the agent's queues in locals and the
+        common cases inline (percepts revised, pass-through pairs matched, goals adopted,
+        intentions requeued); ``traced``: each cycle's record goes raw to the sink. A sink
+        that takes dicts runs the named steps, which are the reference:
         tests/test_fast_path.py compares this loop with them, traced and not, on
         generated programs."""
-        inbox, feedback, egpq, runnable = self.inbox, self.feedback, self.egpq, self.runnable
-        executor_step, requeue = self.executor.step, self.requeue
-        waiting, pairs_on, replace = self.waiting, self.pairs_on, self._replace
+        if self._trace is not None and self._deliver is not self._trace:
+            n = 0
+            while n < max_cycles and (self.inbox or self.events or self.egpq or self.runnable
+                                      or self.feedback):
+                self.cycle()
+                n += 1
+            return n
+        traced = self._trace is not None
+        (inbox, feedback, egpq, runnable, waiting, pairs_on, executor_step, adopt, match_pair,
+         replace) = self._fused
+        heappush, heappop = heapq.heappush, heapq.heappop
         deliver, name = self._trace, self.name
         beliefs_traced = traced and self._trace_beliefs
         rec = brec = None
@@ -314,15 +320,46 @@ class Agent:
             # an intention that waits needs it (as cycle() does)
             if (traced or waiting) and self.belief_version != self._reassessed:
                 reassess(self, rec)
-            if self.events:
-                match_events(self, rec)
+            events = self.events
+            if events:
+                if rec is None:  # the steps of match_events, pass-through pairs inline
+                    self.events = []
+                    for event in events:
+                        for pair in pairs_on[event[0]].get(event[1], ()):
+                            direct = pair.direct
+                            if direct is None or len(egpq) >= MAX_QUEUED:
+                                match_pair(pair, event, None)
+                                continue
+                            eargs = event[2]
+                            self._seq += 1
+                            heappush(egpq, (-pair.priority, self._seq, pair, eargs if
+                                            pair.identity else tuple([eargs[i] for i in direct]),
+                                            ""))
+                else:
+                    match_events(self, rec)
             if egpq:
-                self._selected = heapq.heappop(egpq)
-                applicable_plans(self, rec)
-            if runnable:  # one step of the next intention, round robin
+                chosen = heappop(egpq)
+                if rec is None and len(runnable) + len(waiting) < MAX_INTENTIONS:
+                    # applicable_plans, with nothing to record
+                    goal, args = chosen[2].goal, chosen[3]
+                    self._next_intention += 1
+                    intention = Intention(self._next_intention, (goal[0], args))
+                    adopt(intention, goal, args, None)
+                    if intention.frames:
+                        runnable.append(intention)
+                else:
+                    self._selected = chosen
+                    applicable_plans(self, rec)
+            if runnable:  # one step of the next intention, round robin; then requeue it
                 intention = runnable.popleft()
                 executor_step(intention, rec)
-                if not requeue(intention) and rec is not None:
+                if intention.frames:
+                    if intention.waiting is None:
+                        runnable.append(intention)
+                    else:
+                        handle, leaf = intention.waiting
+                        waiting[handle.id] = (intention, leaf)
+                elif rec is not None:
                     self.finished(intention, rec)
             if traced:
                 self._rec = None
@@ -381,11 +418,43 @@ class Agent:
             self._replace(key, spec(env), 0)
 
     def _replace(self, key, args: tuple, key_args: int) -> None:
-        """Replace the beliefs ``args`` supersedes (see BeliefBase.replace) and raise
-        ``~b`` when one was there before."""
-        if self.beliefs.replace(key, args, self.time, key_args) is not None \
-                and key in self._on_changed:
+        """Replace the beliefs ``args`` supersedes (see BeliefBase.replace), raising
+        ``-b``, ``+b`` and ``~b`` (when one was there before) for the pairs that listen."""
+        facts = self._facts.get(key) or self._learn_key(key)
+        group = facts[0]
+        if len(group) == 1 and not facts[1]:  # one reading replaced by the next: the usual
+            for old in group:
+                break
+            if old == args:
+                return
+            if not key_args or old[:key_args] == args[:key_args]:
+                del group[old]  # BeliefBase.group_of: the agent may swap one for another
+                group[args] = self.time
+                rec = self._rec
+                if rec is not None:
+                    rec.entries.append((T.CHANGE, "-", key, old))
+                    rec.entries.append((T.CHANGE, "+", key, args))
+                if facts[2]:  # what on_change would have done for either change
+                    self.belief_version += 1
+                if facts[3]:
+                    self.events.append(("-", key, old, None))
+                if facts[4]:
+                    self.events.append(("+", key, args, None))
+                if facts[5]:
+                    self.events.append(("~", key, args, None))
+                return
+        # the general case: the belief base tells _belief_changed
+        if self.beliefs.replace(key, args, self.time, key_args) is not None and facts[5]:
             self.events.append(("~", key, args, None))
+
+    def _learn_key(self, key) -> tuple:
+        """What ``_replace`` needs to know of a belief key, decided once: its group, whether
+        it is indexed, whether a maintenance condition reads it, whether pairs listen to
+        ``-``, ``+`` and ``~`` of it."""
+        facts = self._facts[key] = (
+            self.beliefs.group_of(key), self.beliefs.indexed(key), key in self._maint_keys,
+            key in self._on_removed, key in self._on_added, key in self._on_changed)
+        return facts
 
     def value_of(self, name: str, state: str = CURRENT):
         """The argument of the one-argument belief ``name`` (e.g. cdv, attention), or None."""
@@ -398,27 +467,30 @@ class Agent:
         trigger = event if rec is not None else ""  # the selected pair's trigger, in the trace
         if self._rec is not None:
             rec.entries.append((T.EVENT, event))
-        if not pairs:
-            return
-        for pair in pairs:
-            try:
-                args = _pair_goal(pair, event)
-            except _EVAL_ERRORS as err:
-                if rec is not None:
-                    rec.entries.append((T.GIVEN["failures"], {
-                        "intention": 0, "goal": pair.text, "handled": False, "error": "eval",
-                        "message": str(err), "action": "", "at": pair.at}))
-                continue
-            if args is None:
-                continue
-            if len(self.egpq) >= MAX_QUEUED:
-                self._overload(pair, args)
-                continue
-            self._seq += 1
-            heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, trigger))
+        if pairs:
+            for pair in pairs:
+                self.match_pair(pair, event, rec, trigger)
+
+    def match_pair(self, pair, event, rec, trigger="") -> None:
+        """Adopt ``pair``'s goal for ``event`` into the Event-Goal Pair Queue when the pair
+        applies; an evaluation error or a full queue is reported."""
+        try:
+            args = _pair_goal(pair, event)
+        except _EVAL_ERRORS as err:
             if rec is not None:
-                rec.entries.append((T.ADOPTED, pair.at, pair.goal[0], args, pair.priority,
-                                    event))
+                rec.entries.append((T.GIVEN["failures"], {
+                    "intention": 0, "goal": pair.text, "handled": False, "error": "eval",
+                    "message": str(err), "action": "", "at": pair.at}))
+            return
+        if args is None:
+            return
+        if len(self.egpq) >= MAX_QUEUED:
+            self._overload(pair, args)
+            return
+        self._seq += 1
+        heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, trigger))
+        if rec is not None:
+            rec.entries.append((T.ADOPTED, pair.at, pair.goal[0], args, pair.priority, event))
 
     def _overload(self, pair, args, why: str = "") -> None:
         """An event storm filled the Event-Goal Pair Queue (or the agent's intentions): the
@@ -434,9 +506,13 @@ class Agent:
 
     def select_plan(self, sig, args):
         for plan in self._plans.get(sig, ()):
-            env = [UNBOUND] * plan.nslots
-            if not plan.match(args, env):
-                continue
+            pad = plan.pad
+            if pad is not None:  # a head of plain variables: they are the arguments
+                env = [*args, *pad]
+            else:
+                env = [UNBOUND] * plan.nslots
+                if not plan.match(args, env):
+                    continue
             try:
                 if plan.context is None or plan.context(env):
                     return plan, env

@@ -50,6 +50,20 @@ class BeliefBase:
     def group(self, key: Key) -> dict:
         return self._groups.get(key) or {}
 
+    def group_of(self, key: Key) -> dict:
+        """The live dict of ``key``'s beliefs (args -> time), made when missing and the
+        same dict for the base's life. The agent's fast path replaces a key's one belief
+        by another in it directly (the count does not change; an indexed key is never
+        swapped so) and raises the events itself; anything else goes through add,
+        remove and replace."""
+        group = self._groups.get(key)
+        if group is None:
+            group = self._groups[key] = {}
+        return group
+
+    def indexed(self, key: Key) -> bool:
+        return key in self._first
+
     def with_first(self, key: Key, first):
         """The beliefs of ``key`` whose first argument equals ``first``."""
         index = self._first.get(key)
@@ -108,23 +122,6 @@ class BeliefBase:
         if not group:
             self.add(key, args, time)
             return None
-        if len(group) == 1 and key not in self._first:  # one reading replaces the last
-            for old in group:
-                break
-            if old == args:
-                return None
-            if key_args == 0 or old[:key_args] == args[:key_args]:
-                del group[old]
-                group[args] = time
-                if self.watch_all:
-                    self.on_change("-", key, old)
-                    self.on_change("+", key, args)
-                else:
-                    if key in self.watch_remove:
-                        self.on_change("-", key, old)
-                    if key in self.watch_add:
-                        self.on_change("+", key, args)
-                return old
         if key_args == 0:
             stale = [a for a in group if a != args]
         else:

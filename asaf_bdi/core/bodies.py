@@ -12,7 +12,7 @@ from typing import Callable, Optional
 
 from ..lang import ast as A
 from .beliefs import CURRENT
-from .expressions import Scope, tuple_of
+from .expressions import UNBOUND, Scope, tuple_of
 from .values import FAST_TYPES
 
 ALL = "all"  # a Block's mode; the other is "any"
@@ -95,6 +95,20 @@ class CompiledPlan:
     maintain: Optional[Callable] = None
     maintain_text: str = ""
     maintain_pos: Optional[A.Pos] = None
+    # a head of distinct named variables (`plan g(X, Y)`) binds slots 0..arity-1 to the
+    # goal's arguments as they are: then the variables' start is ``[*args, *pad]``, with no
+    # matching; None for any other head
+    pad: Optional[tuple] = None
+
+
+def distinct_vars(args) -> Optional[list]:
+    """The names of a literal's arguments when they are distinct named variables, else None."""
+    names = []
+    for a in args or ():
+        if not isinstance(a, A.Var) or a.anonymous or a.name in names:
+            return None
+        names.append(a.name)
+    return names
 
 
 class Bodies:
@@ -193,6 +207,8 @@ def compile_plan(comp, it: A.Plan, text: str) -> CompiledPlan:
     code, entry = link(body)
     plan = CompiledPlan((it.goal.name, it.goal.arity), match, context, body, len(sc.slots),
                         it.pos, text, code, entry)
+    if distinct_vars(it.goal.args) is not None:
+        plan.pad = (UNBOUND,) * (len(sc.slots) - it.goal.arity)
     if maintain is not None:
         plan.maintain = maintain
         plan.maintain_text, plan.maintain_pos = fmt_expr(it.maintain), it.maintain.pos

@@ -25,7 +25,8 @@ from ..lang import ast as A
 from ..lang.diagnostics import Diagnostic, SourceMap
 from .beliefs import CURRENT
 from .bodies import (ALL, DONE, FAILED, K_ACTION, K_BLOCK, K_FAIL, K_GUARD, K_LET, K_SUBGOAL,
-                     K_SUCCEED, K_UPDATE, Bodies, Block, CompiledPlan, Leaf, compile_plan, link)
+                     K_SUCCEED, K_UPDATE, Bodies, Block, CompiledPlan, Leaf, compile_plan,
+                     distinct_vars, link)
 from .expressions import (BUILTINS, MAX_STRING, RANDOM_BUILTINS, RESERVED, UNBOUND, _NOT_CONST,
                           Expressions, Scope, _constant, tuple_of)
 from .queries import Queries
@@ -346,11 +347,9 @@ def _direct(t: A.Trigger, it: A.Pair) -> Optional[tuple]:
     of them, with no condition and no error or sender pattern; None otherwise."""
     if it.condition is not None or t.error is not None or t.sender is not None:
         return None
-    names = []
-    for a in t.literal.args or ():
-        if not isinstance(a, A.Var) or a.anonymous or a.name in names:
-            return None
-        names.append(a.name)
+    names = distinct_vars(t.literal.args)
+    if names is None:
+        return None
     out = []
     for a in it.goal.args or ():
         if not isinstance(a, A.Var) or a.name not in names:

@@ -130,37 +130,63 @@ class Executor:
         self.agent = agent
         self.goals = agent.program.goals
         self.maintains = bool(agent.program.maintained_keys)  # it has `while` conditions
+        self._goal_facts: dict = {}  # (name, arity) -> what adopt needs of it (_learn_goal)
 
     # ---- goal adoption
     def adopt(self, intention: Intention, sig, args, rec, handles=None) -> bool:
         """Push a frame for goal ``sig(args)``; on no plan, run the goal's failure handling."""
-        agent = self.agent
-        info = self.goals.get(sig)
-        if info is not None and info.achieve is not None and handles is None and info.achieve(args):
-            if intention.frames:
-                _advance(intention.frames[-1], True)
+        facts = self._goal_facts.get(sig) or self._learn_goal(sig)
+        info, plans = facts[0], facts[1]
+        frames = intention.frames
+        if info is not None and info.achieve is not None and handles is None \
+                and info.achieve(args):
+            if frames:
+                _advance(frames[-1], True)
             return True
-        if len(intention.frames) >= MAX_DEPTH:
-            parent = intention.frames[-1]
+        if len(frames) >= MAX_DEPTH:
+            parent = frames[-1]
             at = parent.code[parent.pc] if 0 <= parent.pc < len(parent.code) else None
             self.goal_failed(intention, sig, args, GoalFailure(
                 "too_deep", f"more than {MAX_DEPTH} nested goals: runaway recursion of "
                 f"{sig[0]}/{sig[1]}", "", _where(at.pos) if at is not None else ""),
                 rec, handles)
             return False
-        plan, env = agent.select_plan(sig, args)
-        if plan is None:
-            why = "no_plan" if sig not in agent.program.plans else "no_applicable"
+        for plan in plans:  # Agent.select_plan, inline: the first applicable plan
+            pad = plan.pad
+            if pad is not None:  # a head of plain variables: they are the arguments
+                env = [*args, *pad]
+            else:
+                env = [UNBOUND] * plan.nslots
+                if not plan.match(args, env):
+                    continue
+            context = plan.context
+            if context is None:
+                break
+            try:
+                if context(env):
+                    break
+            except _EVAL_ERRORS:
+                continue
+        else:
+            why = "no_plan" if not plans else "no_applicable"
             msg = (f"no plan for {sig[0]}/{sig[1]}" if why == "no_plan" else
                    f"no applicable plan for {show_literal('current', sig[0], args)}")
             self.goal_failed(intention, sig, args, GoalFailure(why, msg), rec, handles)
             return False
-        intention.frames.append(Frame(sig, args, plan, env, info, handles))
+        frames.append(Frame(sig, args, plan, env, info, handles))
         if info is not None and info.achieve is not None:
             intention.achieving += 1
-        if sig in agent._on_adopted:
-            agent.events.append(("+!", sig, args, None))
+        if facts[2]:
+            self.agent.events.append(("+!", sig, args, None))
         return True
+
+    def _learn_goal(self, sig) -> tuple:
+        """What ``adopt`` needs of a goal, decided once: its declaration, its plans, and
+        whether a pair listens to its adoption (``+!g``)."""
+        agent = self.agent
+        facts = self._goal_facts[sig] = (self.goals.get(sig), agent.program.plans.get(sig, ()),
+                                         sig in agent._on_adopted)
+        return facts
 
     # ---- failure
     def goal_failed(self, intention, sig, args, failure: GoalFailure, rec, handled_by=None):
@@ -228,6 +254,15 @@ class Executor:
 
     # ---- one step
     def step(self, intention: Intention, rec) -> None:
+        """Run the intention's next operations: mental ones up to and including one action,
+        or until it waits, finishes or has run ``MAX_OPS`` operations (guards are free).
+
+        The inner loop runs one frame's instructions with its ``pc`` in a local and goes
+        back to the outer loop only when the frame stack may have changed (a sub-goal, an
+        action, the plan's end) or a belief changed while a maintenance or achieve
+        condition may read it: only a belief change can make those conditions change, so
+        checking them there and at each frame's entry is checking them before every
+        operation."""
         agent = self.agent
         frames = intention.frames
         ops = 0
@@ -244,51 +279,63 @@ class Executor:
                 self._frame_done(intention, frame, rec)
                 ops += 1  # a plan that ends at once and is selected again still costs
                 continue
-            instr = frame.code[pc]
-            kind = instr.kind
-            env = frame.env
-            if kind == K_GUARD:
-                try:
-                    holds = instr.a(env)
-                except _EVAL_ERRORS as err:
-                    holds = False
-                    frame.error = GoalFailure("eval", f"guard: {err}", "", instr.at)
-                else:
-                    if not holds:
-                        frame.error = instr.gfail or _guard_failure(instr)
-                frame.pc = instr.s if holds else instr.f
-                continue
-            ops += 1
-            try:
-                if kind == K_LET:
-                    env[instr.a] = instr.b(env)
-                    frame.pc = instr.s
-                elif kind == K_UPDATE:
-                    agent.update_belief(instr.a, instr.b, instr.c, env)
-                    frame.pc = instr.s
-                elif kind == K_ACTION:
-                    if self._act(intention, frame, instr, rec):
-                        self._unwind(intention, rec)
-                    return
-                elif kind == K_SUBGOAL:
-                    args = instr.b(env)
-                    if rec is not None:
-                        rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
-                                    instr.at))
-                    self.adopt(intention, instr.a, args, rec)
+            code, env = frame.code, frame.env
+            watch = maintains or intention.achieving
+            while pc >= 0:  # one frame's instructions
+                instr = code[pc]
+                kind = instr.kind
+                if kind == K_GUARD:
+                    try:
+                        holds = instr.a(env)
+                    except _EVAL_ERRORS as err:
+                        holds = False
+                        frame.error = GoalFailure("eval", f"guard: {err}", "", instr.at)
+                    else:
+                        if not holds:
+                            frame.error = instr.gfail or _guard_failure(instr)
+                    pc = instr.s if holds else instr.f
                     continue
-                elif kind == K_SUCCEED:
-                    frame.pc = instr.s
-                elif kind == K_FAIL:
-                    msg = str(instr.a(env)) if instr.a is not None else "fail"
-                    frame.error = GoalFailure("fail", msg, "", instr.at)
-                    frame.pc = instr.f
-            except _EVAL_ERRORS as err:
-                frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", instr.at)
-                frame.pc = instr.f
-            if rec is not None:
-                rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
-                                    instr.at))
+                ops += 1
+                try:
+                    if kind == K_LET:
+                        env[instr.a] = instr.b(env)
+                        pc = instr.s
+                    elif kind == K_UPDATE:
+                        if instr.a == "-+":
+                            agent._replace(instr.b, instr.c(env), 0)
+                        else:
+                            agent.update_belief(instr.a, instr.b, instr.c, env)
+                        pc = instr.s
+                    elif kind == K_SUCCEED:
+                        pc = instr.s
+                    elif kind == K_ACTION:
+                        frame.pc = pc
+                        if self._act(intention, frame, instr, rec):
+                            self._unwind(intention, rec)
+                        return
+                    elif kind == K_SUBGOAL:
+                        args = instr.b(env)
+                        frame.pc = pc
+                        if rec is not None:
+                            rec.entries.append((T.STEP, intention.id, frame.goal_text(),
+                                                instr.text, instr.at))
+                        self.adopt(intention, instr.a, args, rec)
+                        break
+                    else:  # K_FAIL
+                        msg = str(instr.a(env)) if instr.a is not None else "fail"
+                        frame.error = GoalFailure("fail", msg, "", instr.at)
+                        pc = instr.f
+                except _EVAL_ERRORS as err:
+                    frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", instr.at)
+                    pc = instr.f
+                if rec is not None:
+                    rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
+                                        instr.at))
+                if ops >= MAX_OPS or (watch and kind == K_UPDATE):
+                    frame.pc = pc
+                    break
+            else:
+                frame.pc = pc  # the plan ended: the outer loop closes the frame
 
     def _unwind(self, intention: Intention, rec) -> None:
         """After the step's action: close the frames whose plans have ended, so an
