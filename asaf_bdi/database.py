@@ -326,7 +326,7 @@ class Database:
         goals, steps, actions = [], [], []
         for cy in cycles:  # CycleTrace records, raw (core/trace.py)
             head = (run_id, seq, joint, cy.cycle)
-            for e in cy.entries:
+            for e in cy.raw():
                 field = FIELD_OF[e[0]]
                 if field == "steps":
                     steps.append(head + step_columns(e))

@@ -307,11 +307,11 @@ class Agent:
                     self.time = float(at)
                 if kind == "percept":
                     if brec is not None:
-                        brec.entries.append((T.PERCEPT, key, args, self.time))
+                        brec.entries.extend((T.PERCEPT, key, args, self.time))
                     replace(key, args, extra)
                     continue
                 if brec is not None:
-                    brec.entries.append((T.INBOX, kind, key, args, self.time))
+                    brec.entries.extend((T.INBOX, kind, key, args, self.time))
                 if key in pairs_on[kind]:
                     self.events.append((kind, key, args, extra))
             if feedback:
@@ -388,11 +388,11 @@ class Agent:
         rec = self._rec  # None unless beliefs are traced
         if kind == "percept":
             if rec is not None:
-                rec.entries.append((T.PERCEPT, key, args, self.time))
+                rec.entries.extend((T.PERCEPT, key, args, self.time))
             self._replace(key, args, extra)
             return
         if rec is not None:
-            rec.entries.append((T.INBOX, kind, key, args, self.time))
+            rec.entries.extend((T.INBOX, kind, key, args, self.time))
         if key in self.pairs_on[kind]:
             self.events.append((kind, key, args, extra))
 
@@ -401,7 +401,7 @@ class Agent:
             self.belief_version += 1
         rec = self._rec
         if rec is not None:
-            rec.entries.append((T.CHANGE, op, key, args))
+            rec.entries.extend((T.CHANGE, op, key, args))
         if key in (self._on_added if op == "+" else self._on_removed):
             self.events.append((op, key, args, None))
 
@@ -432,28 +432,33 @@ class Agent:
                 group[args] = self.time
                 rec = self._rec
                 if rec is not None:
-                    rec.entries.append((T.CHANGE, "-", key, old))
-                    rec.entries.append((T.CHANGE, "+", key, args))
-                if facts[2]:  # what on_change would have done for either change
-                    self.belief_version += 1
-                if facts[3]:
-                    self.events.append(("-", key, old, None))
-                if facts[4]:
-                    self.events.append(("+", key, args, None))
-                if facts[5]:
-                    self.events.append(("~", key, args, None))
+                    rec.entries.extend((T.CHANGE, "-", key, old))
+                    rec.entries.extend((T.CHANGE, "+", key, args))
+                raises = facts[2]
+                if raises is not None:  # what on_change would have done for the two changes
+                    maintained, removed, added, changed = raises
+                    if maintained:
+                        self.belief_version += 1
+                    if removed:
+                        self.events.append(("-", key, old, None))
+                    if added:
+                        self.events.append(("+", key, args, None))
+                    if changed:
+                        self.events.append(("~", key, args, None))
                 return
         # the general case: the belief base tells _belief_changed
-        if self.beliefs.replace(key, args, self.time, key_args) is not None and facts[5]:
+        if self.beliefs.replace(key, args, self.time, key_args) is not None \
+                and key in self._on_changed:
             self.events.append(("~", key, args, None))
 
     def _learn_key(self, key) -> tuple:
         """What ``_replace`` needs to know of a belief key, decided once: its group, whether
-        it is indexed, whether a maintenance condition reads it, whether pairs listen to
-        ``-``, ``+`` and ``~`` of it."""
-        facts = self._facts[key] = (
-            self.beliefs.group_of(key), self.beliefs.indexed(key), key in self._maint_keys,
-            key in self._on_removed, key in self._on_added, key in self._on_changed)
+        it is indexed, and what a change to it raises: None, or whether a maintenance
+        condition reads it and whether pairs listen to ``-``, ``+`` and ``~`` of it."""
+        raises = (key in self._maint_keys, key in self._on_removed, key in self._on_added,
+                  key in self._on_changed)
+        facts = self._facts[key] = (self.beliefs.group_of(key), self.beliefs.indexed(key),
+                                    raises if any(raises) else None)
         return facts
 
     def value_of(self, name: str, state: str = CURRENT):
@@ -466,7 +471,7 @@ class Agent:
         pairs = self.pairs_on[event[0]].get(event[1])
         trigger = event if rec is not None else ""  # the selected pair's trigger, in the trace
         if self._rec is not None:
-            rec.entries.append((T.EVENT, event))
+            rec.entries.extend((T.EVENT, event))
         if pairs:
             for pair in pairs:
                 self.match_pair(pair, event, rec, trigger)
@@ -478,7 +483,7 @@ class Agent:
             args = _pair_goal(pair, event)
         except _EVAL_ERRORS as err:
             if rec is not None:
-                rec.entries.append((T.GIVEN["failures"], {
+                rec.entries.extend((T.GIVEN["failures"], {
                     "intention": 0, "goal": pair.text, "handled": False, "error": "eval",
                     "message": str(err), "action": "", "at": pair.at}))
             return
@@ -490,7 +495,7 @@ class Agent:
         self._seq += 1
         heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, trigger))
         if rec is not None:
-            rec.entries.append((T.ADOPTED, pair.at, pair.goal[0], args, pair.priority, event))
+            rec.entries.extend((T.ADOPTED, pair.at, pair.goal[0], args, pair.priority, event))
 
     def _overload(self, pair, args, why: str = "") -> None:
         """An event storm filled the Event-Goal Pair Queue (or the agent's intentions): the
@@ -553,7 +558,7 @@ class Agent:
             if done is not None:
                 done(self._handle_ids, intention.id, spec.name, args, ActionHandle.SUCCEEDED, "")
             if rec is not None:
-                rec.entries.append((T.ACTION, intention.id, spec.name, args, "succeeded",
+                rec.entries.extend((T.ACTION, intention.id, spec.name, args, "succeeded",
                                     self._handle_ids))
             return None
         out.id = self._handle_ids
@@ -566,7 +571,7 @@ class Agent:
         if not out.done:
             out._feedback = self.feedback
             if rec is not None:
-                rec.entries.append((T.ACTION, intention.id, spec.name, args, "dispatched",
+                rec.entries.extend((T.ACTION, intention.id, spec.name, args, "dispatched",
                                     out.id))
         return out
 
@@ -591,7 +596,7 @@ class Agent:
             failure = intention.failure
             result = "success" if failure is None else \
                 "dropped" if failure.kind == "dropped" else "failure"
-            rec.entries.append((T.FINISHED, intention.id, intention.goal, result))
+            rec.entries.extend((T.FINISHED, intention.id, intention.goal, result))
 
 
 def _pair_goal(pair, event):

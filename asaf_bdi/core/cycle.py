@@ -93,7 +93,7 @@ def applicable_plans(agent, rec) -> None:
     agent._next_intention += 1
     intention = Intention(agent._next_intention, (pair.goal[0], args))
     if rec is not None:
-        rec.entries.append((T.SELECTED, pair.at, pair.goal[0], args, pair.priority,
+        rec.entries.extend((T.SELECTED, pair.at, pair.goal[0], args, pair.priority,
                             intention.id, trigger))
     agent.executor.adopt(intention, pair.goal, args, rec)
     if intention.frames:

@@ -297,6 +297,49 @@ _VAR_CONST = {
 }
 
 
+# Subtraction, division and comparisons of two variables, written out per operator.
+_VAR_VAR = {
+    operator.sub: lambda i, j: lambda env: env[i] - env[j],
+    operator.truediv: lambda i, j: lambda env: env[i] / env[j],
+    operator.gt: lambda i, j: lambda env: env[i] > env[j],
+    operator.ge: lambda i, j: lambda env: env[i] >= env[j],
+    operator.lt: lambda i, j: lambda env: env[i] < env[j],
+    operator.le: lambda i, j: lambda env: env[i] <= env[j],
+    operator.eq: lambda i, j: lambda env: env[i] == env[j],
+    operator.ne: lambda i, j: lambda env: env[i] != env[j],
+}
+
+
+def _long(out):
+    """A ``+`` whose result is a string: refused past MAX_STRING (as ``_add`` does)."""
+    if len(out) > MAX_STRING:
+        raise _too_long(len(out))
+    return out
+
+
+def _plus(i, lf, j, rf):
+    """``+`` with the addition inline: ``i``/``j`` the operands' slots when they are
+    variables (else None, and ``lf``/``rf`` compute them). Numbers, the hot case, pay
+    one class test for the string limit."""
+    if i is not None and j is not None:
+        def plus(env):
+            out = env[i] + env[j]
+            return out if out.__class__ is not str else _long(out)
+    elif i is not None:
+        def plus(env):
+            out = env[i] + rf(env)
+            return out if out.__class__ is not str else _long(out)
+    elif j is not None:
+        def plus(env):
+            out = lf(env) + env[j]
+            return out if out.__class__ is not str else _long(out)
+    else:
+        def plus(env):
+            out = lf(env) + rf(env)
+            return out if out.__class__ is not str else _long(out)
+    return plus
+
+
 def _binary(op, lf, rf, le, re_, sc):
     """A binary operation, specialised for variable and constant operands (the hot case)."""
     lc, rc = _constant(le), _constant(re_)
@@ -309,7 +352,13 @@ def _binary(op, lf, rf, le, re_, sc):
     if isinstance(le, A.Var) and isinstance(re_, A.Var) and le.name in sc.slots \
             and re_.name in sc.slots:
         i, j = sc.slots[le.name], sc.slots[re_.name]
+        if op in _VAR_VAR:
+            return _VAR_VAR[op](i, j)
+        if op is _add:
+            return _plus(i, lf, j, rf)
         return lambda env: op(env[i], env[j])
+    if op is _add and (lc is _NOT_CONST or rc is _NOT_CONST):
+        return _plus(getattr(lf, "slot", None), lf, getattr(rf, "slot", None), rf)
     if lc is not _NOT_CONST and rc is not _NOT_CONST:
         return lambda env: op(lc, rc)
     if isinstance(le, A.Var) and le.name in sc.slots:

@@ -197,12 +197,12 @@ class Executor:
         if rec is not None:
             entry = {"intention": intention.id, "goal": goal, "handled": handler is not None}
             entry.update(failure.as_dict())
-            rec.entries.append((T.GIVEN["failures"], entry))
-            rec.entries.append((T.GIVEN["events"], {"trigger": f"-!{goal}"}))
+            rec.entries.extend((T.GIVEN["failures"], entry))
+            rec.entries.extend((T.GIVEN["events"], {"trigger": f"-!{goal}"}))
         if handler is not None:
             pair, hargs = handler
             if rec is not None:
-                rec.entries.append((T.SELECTED, pair.at, pair.goal[0], hargs, pair.priority,
+                rec.entries.extend((T.SELECTED, pair.at, pair.goal[0], hargs, pair.priority,
                                     intention.id, None))
             self.adopt(intention, pair.goal, hargs, rec, handles=failure)
             return
@@ -245,7 +245,7 @@ class Executor:
                                       "", _where(pos))
             frame.pc = FAILED
             if rec is not None:
-                rec.entries.append((T.GIVEN["steps"], {
+                rec.entries.extend((T.GIVEN["steps"], {
                     "intention": intention.id, "goal": frame.goal_text(),
                     "node": f"while {text}", "at": _where(pos)}))
             self._frame_done(intention, frame, rec)
@@ -306,6 +306,12 @@ class Executor:
                         else:
                             agent.update_belief(instr.a, instr.b, instr.c, env)
                         pc = instr.s
+                        if watch:  # a condition may read the belief: check it first
+                            if rec is not None:
+                                rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args,
+                                                    instr.text, instr.at))
+                            frame.pc = pc
+                            break
                     elif kind == K_SUCCEED:
                         pc = instr.s
                     elif kind == K_ACTION:
@@ -317,7 +323,7 @@ class Executor:
                         args = instr.b(env)
                         frame.pc = pc
                         if rec is not None:
-                            rec.entries.append((T.STEP, intention.id, frame.goal_text(),
+                            rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args,
                                                 instr.text, instr.at))
                         self.adopt(intention, instr.a, args, rec)
                         break
@@ -329,9 +335,9 @@ class Executor:
                     frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", instr.at)
                     pc = instr.f
                 if rec is not None:
-                    rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
+                    rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args, instr.text,
                                         instr.at))
-                if ops >= MAX_OPS or (watch and kind == K_UPDATE):
+                if ops >= MAX_OPS:
                     frame.pc = pc
                     break
             else:
@@ -412,12 +418,12 @@ class Executor:
                                           instr.at)
                 frame.pc = instr.f
                 if rec is not None:
-                    rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
+                    rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args, instr.text,
                                     instr.at))
                 return True
         handle = agent.dispatch(intention, spec, args, instr, rec)
         if rec is not None:
-            rec.entries.append((T.STEP, intention.id, frame.goal_text(), instr.text,
+            rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args, instr.text,
                                     instr.at))
         if handle is None:
             frame.pc = instr.s
@@ -441,7 +447,7 @@ class Executor:
             elif handle.result is not None:
                 entry["result"] = to_json(handle.result) if isinstance(
                     handle.result, (int, float, str, bool, Atom)) else repr(handle.result)
-            rec.entries.append((T.GIVEN["actions"], entry))
+            rec.entries.extend((T.GIVEN["actions"], entry))
         if handle.status == handle.SUCCEEDED:
             frame.pc = instr.s
         else:

@@ -17,6 +17,7 @@ as schema/trace.schema.json describes it.
 from __future__ import annotations
 
 import json
+from array import array
 from collections.abc import Mapping, Sequence
 
 from .beliefs import CURRENT
@@ -77,8 +78,9 @@ def selected(at, goal, args, priority, intention, trigger) -> dict:
     return out
 
 
-def step(intention, goal, node, at) -> dict:
-    return {"intention": intention, "goal": goal, "node": node, "at": at}
+def step(intention, goal, args, node, at) -> dict:
+    return {"intention": intention, "goal": show_literal(CURRENT, goal, args), "node": node,
+            "at": at}
 
 
 def action(intention, name, args, status, handle) -> dict:
@@ -104,6 +106,20 @@ FIELD_OF = ("percepts", "percepts", "belief_changes", "events", "adopted", "sele
             "steps", "actions", "finished") + FIELDS
 
 
+# how many values follow each code in a record's flat list of entries
+ARITY = (3, 4, 3, 1, 5, 6, 5, 5, 3) + (1,) * len(FIELDS)
+
+
+def raw_entries(flat) -> list:
+    """A record's entries, ``(code, *values)`` each, from its flat list."""
+    out, i, n = [], 0, len(flat)
+    while i < n:
+        k = ARITY[flat[i]] + 1
+        out.append(tuple(flat[i:i + k]))
+        i += k
+    return out
+
+
 def _entry(e) -> dict:
     return FORMAT[e[0]](*e[1:])
 
@@ -114,7 +130,8 @@ def _entry(e) -> dict:
 def step_columns(e) -> tuple:
     """(intention, goal, node, at) of a steps entry."""
     if e[0] == STEP:
-        return e[1:]
+        _, intention, goal, args, node, at = e
+        return intention, show_literal(CURRENT, goal, args), node, at
     d = e[1]
     return d["intention"], d["goal"], d["node"], d["at"]
 
@@ -136,8 +153,11 @@ def action_columns(e) -> tuple:
 
 class CycleTrace(Mapping):
     """One cycle's trace record: raw entries now, the schema's dict when read. The
-    entries of every field share one list, in the order they were made; each entry's code
-    says its field (FIELD_OF), so a record is two objects, not ten."""
+    entries of every field share one flat list, in the order they were made: each
+    entry's code, which says its field (FIELD_OF), then its ARITY[code] values. A step
+    extends the list with an entry's code and values at once (``entries.extend((code,
+    ...))``), so a record is two objects, not a tuple per entry; ``raw()`` gives them
+    back as tuples."""
 
     __slots__ = ("agent", "cycle", "time", "entries", "_dict")
 
@@ -146,9 +166,13 @@ class CycleTrace(Mapping):
         self.entries: list = []
         self._dict = None
 
+    def raw(self) -> list:
+        """The raw entries, ``(code, *values)`` each."""
+        return raw_entries(self.entries)
+
     def of(self, field: str) -> list:
         """The raw entries of one field."""
-        return [e for e in self.entries if FIELD_OF[e[0]] == field]
+        return [e for e in self.raw() if FIELD_OF[e[0]] == field]
 
     def to_dict(self) -> dict:
         d = self._dict
@@ -157,7 +181,7 @@ class CycleTrace(Mapping):
                  "time": self.time}
             for name in FIELDS:
                 d[name] = []
-            for e in self.entries:
+            for e in self.raw():
                 code = e[0]
                 d[FIELD_OF[code]].append(FORMAT[code](*e[1:]))
             self._dict = d
@@ -177,32 +201,56 @@ class CycleTrace(Mapping):
 
 
 class TraceRecorder(Sequence):
-    """A trace sink that keeps the records, unformatted until they are read. Each is kept
-    as plain data (a tuple of tuples of numbers and strings), which the garbage collector
-    soon stops visiting, and read back as a CycleTrace: a read-only mapping with the
-    schema's keys (``rec["steps"]``, ``rec.to_dict()``)."""
+    """A trace sink that keeps the records, unformatted until they are read, and read
+    back as CycleTraces: read-only mappings with the schema's keys (``rec["steps"]``,
+    ``rec.to_dict()``).
+
+    The records are kept flat: each record's agent, cycle, time and number of values,
+    then its flat entries, in chunks of about CHUNK values; a full chunk becomes a tuple,
+    which the garbage collector stops visiting once it has seen that what it holds
+    (numbers, strings, the agent's events and argument tuples) holds nothing it tracks.
+    Where each record starts is kept in arrays, which it never visits. A kept record so
+    adds no container for the collector to walk again and again; a tuple per entry made
+    its passes the larger part of a traced run's cost."""
 
     lazy_trace = True
+    CHUNK = 4096
 
     def __init__(self) -> None:
-        self._kept: list = []
+        self._chunks: list = []  # full chunks, as tuples
+        self._open: list = []  # the chunk being filled
+        self._chunk_of = array("q")  # per record: its chunk's number
+        self._offset = array("q")  # per record: where it starts in its chunk
 
     def __call__(self, rec: CycleTrace) -> None:
-        self._kept.append((rec.agent, rec.cycle, rec.time, tuple(rec.entries)))
+        chunk = self._open
+        self._chunk_of.append(len(self._chunks))
+        self._offset.append(len(chunk))
+        entries = rec.entries
+        chunk += (rec.agent, rec.cycle, rec.time, len(entries))
+        chunk += entries
+        if len(chunk) >= self.CHUNK:
+            self._chunks.append(tuple(chunk))
+            chunk.clear()
 
     def __len__(self) -> int:
-        return len(self._kept)
+        return len(self._offset)
 
     def __getitem__(self, i):
         if isinstance(i, slice):
             return [self[j] for j in range(*i.indices(len(self)))]
-        agent, cycle, time, entries = self._kept[i]
+        c, at = self._chunk_of[i], self._offset[i]  # out of range: IndexError, as a list's
+        data = self._chunks[c] if c < len(self._chunks) else self._open
+        agent, cycle, time, n = data[at:at + 4]
         rec = CycleTrace(agent, cycle, time)
-        rec.entries = entries
+        rec.entries = list(data[at + 4:at + 4 + n])
         return rec
 
     def clear(self) -> None:
-        self._kept.clear()
+        self._chunks.clear()
+        self._open.clear()
+        del self._chunk_of[:]
+        del self._offset[:]
 
 
 def collecting(into: list):
