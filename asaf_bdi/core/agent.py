@@ -86,6 +86,14 @@ class Agent:
         self._on_adopted = self.pairs_on["+!"]
         self._on_added, self._on_removed = self.pairs_on["+"], self.pairs_on["-"]
         self.percept_keys = {sig: spec.key for sig, spec in registry.percepts.items()}
+        # a percept name declared with one arity -> (arity, key arguments, its current
+        # belief key): push_percept's usual case, one string lookup and one key tuple
+        arities: dict = {}
+        for (pname, arity) in registry.percepts:
+            arities.setdefault(pname, []).append(arity)
+        self._percept_names = {
+            pname: (ars[0], self.percept_keys[(pname, ars[0])], (CURRENT, pname, ars[0]))
+            for pname, ars in arities.items() if len(ars) == 1}
         for (pname, arity), spec in registry.percepts.items():
             if spec.key:
                 for state in STATES:
@@ -140,6 +148,10 @@ class Agent:
     def push_percept(self, name: str, args, state: str = CURRENT, time: Optional[float] = None):
         if type(args) is not tuple:
             args = tuple(args)
+        known = self._percept_names.get(name)
+        if known is not None and state is CURRENT and known[0] == len(args):  # the usual
+            self.inbox.append(("percept", known[2], args, time, known[1]))
+            return
         n = len(args)
         key_args = self.percept_keys.get((name, n))
         if key_args is None:
