@@ -15,15 +15,15 @@ from __future__ import annotations
 import csv
 import json
 import os
+import pickle
 import socket
 import sqlite3
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import Optional
 
-from .core.trace import FIELD_OF, action_columns, selected_columns, step_columns
+from .core.trace import FIELD_OF, action_columns, raw_entries, selected_columns, step_columns
 from .migrations import MIGRATIONS, SCHEMA_VERSION
 from .resources import shipped
 
@@ -61,23 +61,22 @@ def default_path() -> Path:
 
 
 class Database:
-    # The writer commits the queued readings in one transaction (one executemany per table)
-    # every FLUSH_S seconds, or as soon as BATCH readings wait. The cycle waits for it only
-    # when MAX_UNCOMMITTED readings are queued and not yet committed: that is the most a
-    # hard kill can lose (docs/asaf.md, "The database").
+    # The writer process commits the readings sent to it in one transaction (one
+    # executemany per table) every FLUSH_S seconds, or as soon as BATCH readings wait. The
+    # cycle waits for it only when MAX_UNCOMMITTED readings are sent and not yet committed
+    # (docs/asaf.md, "The database").
     BATCH = 64
     FLUSH_S = 0.05
     MAX_UNCOMMITTED = 3 * BATCH
 
     def __init__(self, path: Optional[Path] = None):
         self.path = Path(path) if path is not None else default_path()
-        self._writer: Optional[threading.Thread] = None
-        self._failure: Optional[BaseException] = None
-        self._pending: list = []  # the readings' rows the writer has not taken yet
-        self._queued = self._committed = 0  # readings, since this database was opened
-        self._stopping = False
-        self._cv = threading.Condition()  # guards the four above
-        self._wake = threading.Event()  # a batch is ready, or someone waits for a commit
+        self._pipe = None  # to the writer process, once the first reading is recorded
+        self._child = None
+        self._failure: Optional[str] = None
+        # readings sent to the writer, and those it answered for (committed, or failed),
+        # since this database was opened
+        self._queued = self._committed = 0
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.conn = sqlite3.connect(str(self.path), check_same_thread=False,
@@ -209,6 +208,10 @@ class Database:
 
     # ---- temporary data
     def start_run(self, **run) -> int:
+        """A new run, ``running``; its readings will be recorded, so the writer process
+        starts now, before the run's first reading waits for it."""
+        if self._pipe is None:
+            self._start_writer()
         with self.conn:
             cur = self.conn.execute(
                 "INSERT INTO runs (started, source, trial_id, model, predictor, joint, plan, "
@@ -281,24 +284,42 @@ class Database:
                                  "joint = ? ORDER BY seq", (run_id, joint)).fetchall()
 
     def record(self, run_id: int, rec: dict, cycles: list) -> None:
-        """Queue one reading and the agent cycles it caused, for the writer's next batch."""
-        rows = self._rows(run_id, rec, cycles)
+        """Send one reading and the agent cycles it caused to the writer process, which
+        makes their rows and commits them with its next batch. The cycle's own cost is
+        one pickle and one write to a pipe; it waits only when MAX_UNCOMMITTED readings
+        are not yet committed."""
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
-        if self._writer is None:
+        if self._pipe is None:
             self._start_writer()
-        cv = self._cv
-        with cv:
-            self._pending.append(rows)
-            self._queued += 1
-            ready = len(self._pending) >= self.BATCH
-            if self._queued - self._committed >= self.MAX_UNCOMMITTED:
-                self._wake.set()
-                while self._queued - self._committed >= self.MAX_UNCOMMITTED \
-                        and self._failure is None:
-                    cv.wait()
-        if ready:
-            self._wake.set()
+        message = pickle.dumps((run_id, rec, [(cy.cycle, cy.entries) for cy in cycles]),
+                               pickle.HIGHEST_PROTOCOL)
+        try:
+            self._pipe.send_bytes(message)
+        except (EOFError, OSError) as err:
+            self._failure = f"the writer process stopped ({err})"
+            raise DatabaseError(f"{self.path}: writing failed: {self._failure}") from None
+        self._queued += 1
+        if self._queued - self._committed >= self.MAX_UNCOMMITTED:
+            self._answers(until=self._queued - self.MAX_UNCOMMITTED + 1)
+        elif not self._queued % self.BATCH:
+            self._answers()
+
+    def _answers(self, until: Optional[int] = None) -> None:
+        """Read the writer's answers: those waiting, or, with ``until``, every answer until
+        that many readings are committed (or the writer failed or stopped)."""
+        pipe = self._pipe
+        while (self._committed < until and self._failure is None) if until is not None \
+                else pipe.poll():
+            try:
+                text = pipe.recv_bytes().decode("utf-8")
+            except (EOFError, OSError) as err:
+                self._failure = self._failure or f"the writer process stopped ({err})"
+                return
+            status, n, *detail = text.split(" ", 2)
+            self._committed += int(n)
+            if status != "ok":
+                self._failure = self._failure or (detail[0] if detail else status)
 
     # the tables a reading writes, in the order _rows gives their rows
     RECORD_SQL = (
@@ -320,13 +341,15 @@ class Database:
 
     @staticmethod
     def _rows(run_id: int, rec: dict, cycles: list) -> tuple:
-        """The rows of one reading, one list per table of RECORD_SQL."""
+        """The rows of one reading, one list per table of RECORD_SQL; ``cycles``: the
+        (cycle number, flat raw entries) of its agent cycles (core/trace.py). The writer
+        process makes them."""
         seq, joint = rec["seq"], rec["joint"]
         pm = rec.get("pain_matrix") or {}
         goals, steps, actions = [], [], []
-        for cy in cycles:  # CycleTrace records, raw (core/trace.py)
-            head = (run_id, seq, joint, cy.cycle)
-            for e in cy.raw():
+        for cycle, entries in cycles:
+            head = (run_id, seq, joint, cycle)
+            for e in raw_entries(entries):
                 field = FIELD_OF[e[0]]
                 if field == "steps":
                     steps.append(head + step_columns(e))
@@ -347,8 +370,7 @@ class Database:
             goals, steps, actions)
 
     def _start_writer(self) -> None:
-        """The writer: a process that commits (asaf_bdi/db_writer.py), and a thread here
-        that hands it the queued readings and waits for its answer without the GIL."""
+        """The writer: a process that makes the rows and commits (asaf_bdi/db_writer.py)."""
         import multiprocessing
         from . import db_writer
         # fork where there is one: quick, and the child touches nothing it inherits
@@ -357,45 +379,22 @@ class Database:
         self._pipe, child_end = ctx.Pipe()
         self._child = ctx.Process(target=db_writer.serve, name="asaf-db-writer", daemon=True,
                                   args=(str(self.path), self.RECORD_SQL, child_end,
-                                        BUSY_TIMEOUT_S, self._pipe if method == "fork"
-                                        else None))
+                                        BUSY_TIMEOUT_S, self.FLUSH_S, self.BATCH,
+                                        Database._rows,
+                                        self._pipe if method == "fork" else None))
         self._child.start()
         child_end.close()
-        self._writer = threading.Thread(target=self._write_loop, name="asaf-db-writer",
-                                        daemon=True)
-        self._writer.start()
-
-    def _write_loop(self) -> None:
-        """Every FLUSH_S (sooner when BATCH readings wait, or a flush asks): take what is
-        queued, send it to the writer process, and wait until it is committed."""
-        cv = self._cv
-        while True:
-            self._wake.wait(self.FLUSH_S)
-            self._wake.clear()
-            with cv:
-                batch, self._pending = self._pending, []
-                stopping = self._stopping
-            if batch and self._failure is None:
-                try:
-                    self._pipe.send(batch)
-                    status, detail = self._pipe.recv()
-                    if status != "ok":
-                        self._failure = RuntimeError(detail)
-                except (EOFError, OSError) as err:
-                    self._failure = RuntimeError(f"the writer process stopped ({err})")
-            with cv:
-                self._committed += len(batch)
-                cv.notify_all()
-                if stopping and not self._pending:
-                    return
 
     def flush(self) -> None:
-        """Wait until every queued reading is committed."""
-        if self._writer is not None:
-            with self._cv:
-                while self._committed < self._queued and self._failure is None:
-                    self._wake.set()
-                    self._cv.wait(self.FLUSH_S)
+        """Wait until every reading sent is committed."""
+        if self._pipe is not None and self._committed < self._queued \
+                and self._failure is None:
+            from .db_writer import FLUSH
+            try:
+                self._pipe.send_bytes(FLUSH)
+            except (EOFError, OSError) as err:
+                self._failure = f"the writer process stopped ({err})"
+            self._answers(until=self._queued)
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
 
@@ -516,19 +515,17 @@ class Database:
             "AND (?3 IS NULL OR joint = ?3) ORDER BY seq LIMIT ?2", (run_id, limit, joint))]
 
     def close(self) -> None:
-        """Commit what is queued, stop the writer, close the file."""
-        if self._writer is not None:
-            with self._cv:
-                self._stopping = True
-            self._wake.set()
-            self._writer.join()
-            self._writer = None
+        """Commit what was sent, stop the writer, close the file."""
+        if self._pipe is not None:
+            from .db_writer import STOP
             try:
-                self._pipe.send(None)
+                self._pipe.send_bytes(STOP)
+                self._answers(until=self._queued)
             except (EOFError, OSError):
                 pass
             self._child.join(timeout=BUSY_TIMEOUT_S)
             self._pipe.close()
+            self._pipe = None
         self.conn.close()
 
 
