@@ -219,52 +219,42 @@ class TraceRecorder(Sequence):
     back as CycleTraces: read-only mappings with the schema's keys (``rec["steps"]``,
     ``rec.to_dict()``).
 
-    The records are kept flat: each record's agent, cycle, time and number of values,
-    then its flat entries, in chunks of about CHUNK values; a full chunk becomes a tuple,
-    which the garbage collector stops visiting once it has seen that what it holds
-    (numbers, strings, the agent's events and argument tuples) holds nothing it tracks.
-    Where each record starts is kept in arrays, which it never visits. A kept record so
-    adds no container for the collector to walk again and again; a tuple per entry made
-    its passes the larger part of a traced run's cost."""
+    The records are kept flat, in one list: each record's agent, cycle, time and number
+    of values, then its flat entries; where each record starts is kept in an array. A
+    kept record so adds no container of its own for the garbage collector to track (only
+    what its entries point at: the events and argument tuples the agent made anyway),
+    and the one list is walked only by the collector's rare full passes. A tuple per
+    entry made the collector's passes the larger part of a traced run's cost; chunks
+    frozen into tuples cost more than they saved (bench/peer.py, measured)."""
 
     lazy_trace = True
-    CHUNK = 4096
 
     def __init__(self) -> None:
-        self._chunks: list = []  # full chunks, as tuples
-        self._open: list = []  # the chunk being filled
-        self._chunk_of = array("q")  # per record: its chunk's number
-        self._offset = array("q")  # per record: where it starts in its chunk
+        self._flat: list = []
+        self._start = array("q")  # where each record starts in _flat
 
     def __call__(self, rec: CycleTrace) -> None:
-        chunk = self._open
-        self._chunk_of.append(len(self._chunks))
-        self._offset.append(len(chunk))
+        flat = self._flat
+        self._start.append(len(flat))
         entries = rec.entries
-        chunk += (rec.agent, rec.cycle, rec.time, len(entries))
-        chunk += entries
-        if len(chunk) >= self.CHUNK:
-            self._chunks.append(tuple(chunk))
-            chunk.clear()
+        flat += (rec.agent, rec.cycle, rec.time, len(entries))
+        flat += entries
 
     def __len__(self) -> int:
-        return len(self._offset)
+        return len(self._start)
 
     def __getitem__(self, i):
         if isinstance(i, slice):
             return [self[j] for j in range(*i.indices(len(self)))]
-        c, at = self._chunk_of[i], self._offset[i]  # out of range: IndexError, as a list's
-        data = self._chunks[c] if c < len(self._chunks) else self._open
-        agent, cycle, time, n = data[at:at + 4]
+        at = self._start[i]  # out of range: IndexError, as a list's
+        agent, cycle, time, n = self._flat[at:at + 4]
         rec = CycleTrace(agent, cycle, time)
-        rec.entries = list(data[at + 4:at + 4 + n])
+        rec.entries = self._flat[at + 4:at + 4 + n]
         return rec
 
     def clear(self) -> None:
-        self._chunks.clear()
-        self._open.clear()
-        del self._chunk_of[:]
-        del self._offset[:]
+        self._flat.clear()
+        del self._start[:]
 
 
 def collecting(into: list):
