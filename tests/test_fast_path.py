@@ -84,17 +84,28 @@ percepts = st.lists(st.tuples(
 
 def _run(text: str, seen: list, traced, records=None):
     """``traced``: False (the fused untraced loop), True (the named steps, a dict sink),
-    or a sink that takes the raw records (the fused traced loop)."""
+    "cycles" (the named steps untraced, one ``cycle()`` at a time), or a sink that takes
+    the raw records (the fused traced loop)."""
     probe = Probe()
     records = [] if records is None else records
-    sink = records.append if traced is True else (None if traced is False else traced)
+    sink = records.append if traced is True else (
+        None if traced in (False, "cycles") else traced)
     agent = make_agent(text, probe, seed=3, trace=sink)
     done: list = []
     agent.on_action_done = lambda *outcome: done.append((agent.cycle_no,) + outcome)
     cycles = []
+
+    def until_idle() -> int:
+        if traced != "cycles":
+            return agent.run_until_idle()
+        n = 0
+        while not agent.idle:
+            agent.cycle()
+            n += 1
+        return n
     for i, ((name, args), complete) in enumerate(seen):
         agent.push_percept(name, args, time=float(i))
-        cycles.append(agent.run_until_idle())
+        cycles.append(until_idle())
         if not complete:
             continue
         for h in probe.pending:  # the later actions complete: odd values fail
@@ -103,7 +114,7 @@ def _run(text: str, seen: list, traced, records=None):
             else:
                 h.succeed()
         probe.pending.clear()
-        cycles.append(agent.run_until_idle())
+        cycles.append(until_idle())
     return {"calls": probe.calls, "done": done, "cycles": cycles, "cycle_no": agent.cycle_no,
             "beliefs": sorted(map(repr, agent.beliefs.all())),
             "outputs": list(agent.outputs),
@@ -130,6 +141,7 @@ def test_the_fast_path_does_what_the_traced_cycle_does(text, seen):
     reference: list = []
     expected = _run(text, seen, True, reference)
     assert _run(text, seen, False) == expected, text
+    assert _run(text, seen, "cycles") == expected, text
     kept = TraceRecorder()  # the fused loop, traced: the same run, the same records
     assert _run(text, seen, kept) == expected, text
     assert [rec.to_dict() for rec in kept] == reference, text

@@ -333,32 +333,40 @@ class Agent:
             if (traced or waiting) and self.belief_version != self._reassessed:
                 reassess(self, rec)
             events = self.events
-            if events:
-                if rec is None:  # the steps of match_events, pass-through pairs inline
-                    self.events = []
-                    for event in events:
-                        for pair in pairs_on[event[0]].get(event[1], ()):
-                            direct = pair.direct
-                            if direct is None or len(egpq) >= MAX_QUEUED:
-                                match_pair(pair, event, None)
-                                continue
-                            eargs = event[2]
-                            self._seq += 1
-                            heappush(egpq, (-pair.priority, self._seq, pair, eargs if
-                                            pair.identity else tuple([eargs[i] for i in direct]),
-                                            ""))
-                else:
-                    match_events(self, rec)
+            if events:  # match_events and Agent.match, pass-through pairs inline
+                self.events = []
+                trigger = "" if rec is None else None
+                for event in events:
+                    if brec is not None:
+                        rec.entries.extend((T.EVENT, event))
+                    for pair in pairs_on[event[0]].get(event[1], ()):
+                        direct = pair.direct
+                        if direct is None or len(egpq) >= MAX_QUEUED:
+                            match_pair(pair, event, rec, event if trigger is None else "")
+                            continue
+                        eargs = event[2]
+                        gargs = eargs if pair.identity else tuple([eargs[i] for i in direct])
+                        self._seq += 1
+                        heappush(egpq, (-pair.priority, self._seq, pair, gargs,
+                                        event if trigger is None else ""))
+                        if rec is not None:
+                            rec.entries.extend((T.ADOPTED, pair.at, pair.goal[0], gargs,
+                                                pair.priority, event))
             if egpq:
                 chosen = heappop(egpq)
-                if rec is None and len(runnable) + len(waiting) < MAX_INTENTIONS:
-                    # applicable_plans, with nothing to record
-                    goal, args = chosen[2].goal, chosen[3]
+                if len(runnable) + len(waiting) < MAX_INTENTIONS:  # applicable_plans, inline
+                    _, _, pair, args, trigger = chosen
+                    goal = pair.goal
                     self._next_intention += 1
                     intention = Intention(self._next_intention, (goal[0], args))
-                    adopt(intention, goal, args, None)
+                    if rec is not None:
+                        rec.entries.extend((T.SELECTED, pair.at, goal[0], args, pair.priority,
+                                            intention.id, trigger))
+                    adopt(intention, goal, args, rec)
                     if intention.frames:
                         runnable.append(intention)
+                    elif rec is not None:
+                        self.finished(intention, rec)
                 else:
                     self._selected = chosen
                     applicable_plans(self, rec)
