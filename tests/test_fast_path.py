@@ -99,7 +99,7 @@ def _run(text: str, seen: list, traced, records=None):
         if traced != "cycles":
             return agent.run_until_idle()
         n = 0
-        while not agent.idle:
+        while n < 10_000 and not agent.idle:  # run_until_idle's default bound
             agent.cycle()
             n += 1
         return n

@@ -130,7 +130,7 @@ class Agent:
         # what run_until_idle keeps in locals, made once: the queues and the bound methods
         self._fused = (self.inbox, self.feedback, self.egpq, self.runnable, self.waiting,
                        self.pairs_on, self.executor.step, self.executor.adopt,
-                       self.match_pair, self._replace)
+                       self.match_pair, self._replace, heapq.heappush, heapq.heappop)
         # maintenance conditions (`while`): a change to a belief one reads bumps
         # belief_version, and intentions are reassessed against it before they go on
         self._maint_keys = frozenset(compiled.maintained_keys)
@@ -299,11 +299,10 @@ class Agent:
                 self.cycle()
                 n += 1
             return n
-        traced = self._trace is not None
+        deliver = self._trace
+        traced = deliver is not None
         (inbox, feedback, egpq, runnable, waiting, pairs_on, executor_step, adopt, match_pair,
-         replace) = self._fused
-        heappush, heappop = heapq.heappush, heapq.heappop
-        deliver, name = self._trace, self.name
+         replace, heappush, heappop) = self._fused
         beliefs_traced = traced and self._trace_beliefs
         rec = brec = None
         n = 0
@@ -311,7 +310,7 @@ class Agent:
             n += 1
             self.cycle_no += 1
             if traced:
-                rec = CycleTrace(name, self.cycle_no, self.time)
+                rec = CycleTrace(self.name, self.cycle_no, self.time)
                 brec = self._rec = rec if beliefs_traced else None
             while inbox:  # perceive and revise beliefs
                 kind, key, args, at, extra = inbox.popleft()

@@ -276,8 +276,16 @@ class Executor:
             frame = frames[-1]
             pc = frame.pc
             if pc < 0:
-                self._frame_done(intention, frame, rec)
                 ops += 1  # a plan that ends at once and is selected again still costs
+                if pc == DONE and not intention.achieving and frame.handles is None:
+                    # _frame_done's usual case: the plan ended and its goal, which has no
+                    # achieve condition, succeeded
+                    frames.pop()
+                    if frames:
+                        parent = frames[-1]
+                        parent.pc = parent.code[parent.pc].s
+                    continue
+                self._frame_done(intention, frame, rec)
                 continue
             code, env = frame.code, frame.env
             watch = maintains or intention.achieving
