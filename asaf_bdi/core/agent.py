@@ -15,7 +15,7 @@ from .compile import UNBOUND, compile_program
 from .cycle import (MAX_INTENTIONS, STEPS, applicable_plans, clear_finished, execute,
                     match_events, perceive, process_feedback, reassess, revise_beliefs,
                     select_intention, select_pair)
-from .intentions import Executor, GoalFailure, Intention
+from .intentions import Executor, GoalFailure, Intention, first_applicable
 from . import trace as T
 from .trace import CycleTrace
 from .values import show_literal, to_json
@@ -529,20 +529,8 @@ class Agent:
             self.on_unhandled(entry)
 
     def select_plan(self, sig, args):
-        for plan in self._plans.get(sig, ()):
-            pad = plan.pad
-            if pad is not None:  # a head of plain variables: they are the arguments
-                env = [*args, *pad]
-            else:
-                env = [UNBOUND] * plan.nslots
-                if not plan.match(args, env):
-                    continue
-            try:
-                if plan.context is None or plan.context(env):
-                    return plan, env
-            except _EVAL_ERRORS:
-                continue
-        return None, None
+        """The first applicable plan for goal ``sig(args)`` and its variables, or (None, None)."""
+        return first_applicable(self._plans.get(sig, ()), args)
 
     def failure_handler(self, sig, args, failure: GoalFailure):
         pairs = self.program.pairs.get(("-!", sig))

@@ -105,6 +105,28 @@ class Intention:
         return show_literal("current", self.goal[0], self.goal[1])
 
 
+def first_applicable(plans, args):
+    """The first of ``plans`` whose head matches ``args`` and whose context condition holds
+    (one that cannot be evaluated does not), with its variables; (None, None) if none."""
+    for plan in plans:
+        pad = plan.pad
+        if pad is not None:  # a head of plain variables: they are the arguments
+            env = [*args, *pad]
+        else:
+            env = [UNBOUND] * plan.nslots
+            if not plan.match(args, env):
+                continue
+        context = plan.context
+        if context is None:
+            return plan, env
+        try:
+            if context(env):
+                return plan, env
+        except _EVAL_ERRORS:
+            continue
+    return None, None
+
+
 def _where(pos) -> str:
     return str(pos) if pos is not None else ""
 
@@ -151,23 +173,8 @@ class Executor:
                 f"{sig[0]}/{sig[1]}", "", _where(at.pos) if at is not None else ""),
                 rec, handles)
             return False
-        for plan in plans:  # Agent.select_plan, inline: the first applicable plan
-            pad = plan.pad
-            if pad is not None:  # a head of plain variables: they are the arguments
-                env = [*args, *pad]
-            else:
-                env = [UNBOUND] * plan.nslots
-                if not plan.match(args, env):
-                    continue
-            context = plan.context
-            if context is None:
-                break
-            try:
-                if context(env):
-                    break
-            except _EVAL_ERRORS:
-                continue
-        else:
+        plan, env = first_applicable(plans, args)
+        if plan is None:
             why = "no_plan" if not plans else "no_applicable"
             msg = (f"no plan for {sig[0]}/{sig[1]}" if why == "no_plan" else
                    f"no applicable plan for {show_literal('current', sig[0], args)}")
