@@ -29,8 +29,8 @@ Semantics (docs/plan-language.md, "Intentions"):
 
 from __future__ import annotations
 
-from .compile import (DONE, FAILED, K_ACTION, K_FAIL, K_GUARD, K_LET, K_SUBGOAL, K_SUCCEED,
-                      K_UPDATE, UNBOUND)
+from .compile import (DONE, FAILED, K_ACTION, K_GUARD, K_LET, K_SUBGOAL, K_SUCCEED, K_UPDATE,
+                      UNBOUND)
 from . import trace as T
 from .values import Atom, conforms, show, show_literal, to_json
 
@@ -342,7 +342,7 @@ class Executor:
                                                 instr.text, instr.at))
                         self.adopt(intention, instr.a, args, rec)
                         break
-                    else:  # K_FAIL
+                    else:  # K_FAIL, the one kind left: link lays out leaves and guards only
                         msg = str(instr.a(env)) if instr.a is not None else "fail"
                         frame.error = GoalFailure("fail", msg, "", instr.at)
                         pc = instr.f
