@@ -3,8 +3,10 @@
 Permanent data: the pre-defined values (pain dictionary, faulty joint regions, awareness
 regions, parameters, primitive actions) and every recorded trial of the thesis, seeded
 from the files shipped in the package. Temporary data, per run and per reading: beliefs,
-predictions, pain, recommendations, goals, intentions and actions. Each reading's rows are written in one batch and committed with it, so a
-run killed mid-way keeps everything up to its last completed reading.
+predictions, pain, recommendations, goals, intentions and actions. A writer process
+makes each reading's rows and commits them in batches (``Database.record``,
+asaf_bdi/db_writer.py); a run killed mid-way loses at most its last MAX_UNCOMMITTED
+readings (docs/asaf.md, "The database").
 
 The schema is versioned (``PRAGMA user_version``) and migrated forward on open.
 Location: ``--db PATH``, else ``$ASAF_BDI_DB``, else the platform's data folder.

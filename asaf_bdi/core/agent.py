@@ -334,20 +334,19 @@ class Agent:
             events = self.events
             if events:  # match_events and Agent.match, pass-through pairs inline
                 self.events = []
-                trigger = "" if rec is None else None
                 for event in events:
                     if brec is not None:
                         rec.entries.extend((T.EVENT, event))
+                    trigger = event if rec is not None else ""  # kept for the trace only
                     for pair in pairs_on[event[0]].get(event[1], ()):
                         direct = pair.direct
                         if direct is None or len(egpq) >= MAX_QUEUED:
-                            match_pair(pair, event, rec, event if trigger is None else "")
+                            match_pair(pair, event, rec, trigger)
                             continue
                         eargs = event[2]
                         gargs = eargs if pair.identity else tuple([eargs[i] for i in direct])
                         self._seq += 1
-                        heappush(egpq, (-pair.priority, self._seq, pair, gargs,
-                                        event if trigger is None else ""))
+                        heappush(egpq, (-pair.priority, self._seq, pair, gargs, trigger))
                         if rec is not None:
                             rec.entries.extend((T.ADOPTED, pair.at, pair.goal[0], gargs,
                                                 pair.priority, event))

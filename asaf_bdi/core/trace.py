@@ -1,13 +1,13 @@
 """Trace records, built lazily: one :class:`CycleTrace` per reasoning cycle.
 
-While a cycle runs, its steps append *raw* entries to the record's lists: a formatter
-and the values it needs (the intention's id, the frame, the instruction, the pair, the
-event), never text. The text (goal literals, source places, event triggers, action
-arguments as JSON) is made only when someone reads the record: ``rec["steps"]``,
-``rec.to_dict()``, ``json.dumps(rec.to_dict())``. A record that no one reads costs a few
-tuples. What the raw entries point at does not change after the cycle (frames' goals,
-instructions, pairs, events and argument tuples are immutable), so a record read later
-reads as it would have then.
+While a cycle runs, its steps add *raw* entries to the record's one flat list: an
+entry's code, then the plain values its formatter needs (the intention's id, a goal's
+name and argument tuple, an instruction's text and place, the pair's place, the event),
+never text made for it. The text (goal literals, event triggers, action arguments as
+JSON) is made only when someone reads the record: ``rec["steps"]``, ``rec.to_dict()``,
+``json.dumps(rec.to_dict())``. A record that no one reads costs a list. What the raw
+entries point at does not change after the cycle (goals, events and argument tuples are
+immutable), so a record read later reads as it would have then.
 
 A trace sink is a callable. One that says ``lazy_trace = True`` (:class:`TraceRecorder`,
 :class:`JsonLinesWriter`) gets the CycleTrace itself; any other gets the record's dict,
