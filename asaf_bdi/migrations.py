@@ -5,7 +5,7 @@ database runs them all in order, an older one the ones it lacks (``Database.migr
 A migration, once released, is never edited: a change to the schema is a new version.
 """
 
-SCHEMA_VERSION = 7
+SCHEMA_VERSION = 8
 
 MIGRATIONS = {
     1: """
@@ -149,5 +149,11 @@ MIGRATIONS = {
         sweep_id INTEGER NOT NULL REFERENCES sweeps(id), point INTEGER NOT NULL,
         scenario TEXT NOT NULL, seed INTEGER NOT NULL, params TEXT NOT NULL,
         summary TEXT NOT NULL, PRIMARY KEY (sweep_id, point, scenario, seed));
+    """,
+    # the predictions' primary key (run_id, seq, joint, step) serves every lookup by run
+    # and reading; the index on (run_id, seq) only cost each of the four rows a reading
+    # writes another b-tree insert (18% of the writer's SQLite work per reading)
+    8: """
+    DROP INDEX IF EXISTS predictions_run;
     """,
 }
