@@ -2,7 +2,8 @@
 
 ``LocatedYaml(path, error)`` reads and parses ``path``; ``fail(message, *where)`` raises
 ``error("file:line:col: message")`` at the node that ``where`` (keys and list indexes from
-the top) leads to, or at its key with ``at_key``.
+the top) leads to, or at its key with ``at_key``. ``mapping(keys, shape)`` checks the
+top level: a mapping with known keys.
 """
 
 from __future__ import annotations
@@ -50,6 +51,16 @@ class LocatedYaml:
             where = f"{m.line + 1}:{m.column + 1}" if m else "1:1"
             raise error(f"{self.path}:{where}: not valid YAML: "
                         f"{getattr(err, 'problem', err)}") from None
+
+    def mapping(self, keys: tuple, shape: str) -> dict:
+        """The document, which must be a mapping whose keys are among ``keys``; ``shape``
+        is the message for one that is not a mapping."""
+        if not isinstance(self.data, dict):
+            self.fail(shape)
+        for key in self.data:
+            if key not in keys:
+                self.fail(f"unknown key {key!r}; expected {', '.join(keys)}", key, at_key=True)
+        return self.data
 
     def fail(self, message: str, *where, at_key: bool = False):
         node = node_at(self.root, where, at_key) if self.root is not None else None

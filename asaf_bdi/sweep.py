@@ -91,12 +91,9 @@ class Sweep:
 
 def load(path: Path) -> Sweep:
     doc = LocatedYaml(path, SweepError, "sweep configuration")
-    data, fail = doc.data, doc.fail
-    if not isinstance(data, dict):
-        fail("a sweep configuration is a mapping with name, seed, episodes, scenarios, grid")
-    for key in data:
-        if key not in KEYS:
-            fail(f"unknown key {key!r}; expected {', '.join(KEYS)}", key, at_key=True)
+    data = doc.mapping(KEYS, "a sweep configuration is a mapping with name, seed, episodes, "
+                             "scenarios, grid")
+    fail = doc.fail
     name = data.get("name")
     if not isinstance(name, str) or not name:
         fail("name: the sweep's name is required", "name")

@@ -36,14 +36,9 @@ def load_manifest(path: Path) -> dict:
 
 def _load_manifest(path: Path) -> dict:
     doc = LocatedYaml(path, ManifestError, "manifest")
-    data, fail = doc.data, doc.fail
-
-    if not isinstance(data, dict):
-        fail("a manifest is a mapping with robot, percepts, sensors and actions")
-    for key in data:
-        if key not in ("robot", "doc", "percepts", "sensors", "actions", "config"):
-            fail(f"unknown key {key!r}; expected robot, doc, percepts, sensors, actions, config",
-                 key, at_key=True)
+    data = doc.mapping(("robot", "doc", "percepts", "sensors", "actions", "config"),
+                       "a manifest is a mapping with robot, percepts, sensors and actions")
+    fail = doc.fail
     if not isinstance(data.get("robot"), str):
         fail("robot: the plugin's name is required", "robot")
     for section in ("percepts", "sensors", "actions"):
