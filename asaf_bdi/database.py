@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
+from . import db_writer
 from .core.trace import FIELD_OF, action_columns, raw_entries, selected_columns, step_columns
 from .migrations import MIGRATIONS, SCHEMA_VERSION
 from .resources import shipped
@@ -374,7 +375,6 @@ class Database:
     def _start_writer(self) -> None:
         """The writer: a process that makes the rows and commits (asaf_bdi/db_writer.py)."""
         import multiprocessing
-        from . import db_writer
         # fork where there is one: quick, and the child touches nothing it inherits
         method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
         ctx = multiprocessing.get_context(method)
@@ -391,9 +391,8 @@ class Database:
         """Wait until every reading sent is committed."""
         if self._pipe is not None and self._committed < self._queued \
                 and self._failure is None:
-            from .db_writer import FLUSH
             try:
-                self._pipe.send_bytes(FLUSH)
+                self._pipe.send_bytes(db_writer.FLUSH)
             except (EOFError, OSError) as err:
                 self._failure = f"the writer process stopped ({err})"
             self._answers(until=self._queued)
@@ -519,9 +518,8 @@ class Database:
     def close(self) -> None:
         """Commit what was sent, stop the writer, close the file."""
         if self._pipe is not None:
-            from .db_writer import STOP
             try:
-                self._pipe.send_bytes(STOP)
+                self._pipe.send_bytes(db_writer.STOP)
                 self._answers(until=self._queued)
             except (EOFError, OSError):
                 pass

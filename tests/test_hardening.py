@@ -390,10 +390,8 @@ def test_a_long_replay_keeps_only_what_it_reports(tmp_path):
 
 
 def test_live_intentions_are_bounded(probe, monkeypatch):
-    import asaf_bdi.core.agent as agent_module
     import asaf_bdi.core.cycle as cycle
-    monkeypatch.setattr(cycle, "MAX_INTENTIONS", 5)  # the named steps' bound
-    monkeypatch.setattr(agent_module, "MAX_INTENTIONS", 5)  # and the fused loop's copy
+    monkeypatch.setattr(cycle, "MAX_INTENTIONS", 5)
     agent = make_agent("goal wait(V);\non +reading(V) => wait(V);\n"
                        "plan wait(V) { test.later(V); }\n", probe)
     for v in range(8):

@@ -12,7 +12,8 @@ from ..lang.diagnostics import PlanError
 from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
-from .cycle import (MAX_INTENTIONS, STEPS, applicable_plans, clear_finished, execute,
+from . import cycle as _cycle
+from .cycle import (STEPS, applicable_plans, clear_finished, execute,
                     match_events, perceive, process_feedback, reassess, revise_beliefs,
                     select_intention, select_pair)
 from .intentions import Executor, GoalFailure, Intention, first_applicable
@@ -352,7 +353,7 @@ class Agent:
                                                 pair.priority, event))
             if egpq:
                 chosen = heappop(egpq)
-                if len(runnable) + len(waiting) < MAX_INTENTIONS:  # applicable_plans, inline
+                if len(runnable) + len(waiting) < _cycle.MAX_INTENTIONS:  # applicable_plans
                     _, _, pair, args, trigger = chosen
                     goal = pair.goal
                     self._next_intention += 1
@@ -424,16 +425,18 @@ class Agent:
             self.events.append((op, key, args, None))
 
     def update_belief(self, op: str, key, spec, env) -> None:
+        """A plan's ``+b``, ``-b`` or ``-+b`` (the commonest in a pain response: first)."""
+        if op == "-+":
+            self._replace(key, spec(env), 0)
+            return
         bb = self.beliefs
         if op == "+":
             if bb.count >= MAX_BELIEFS:  # the plan's step fails, at its location
                 raise ValueError(f"the belief base is full: it holds {MAX_BELIEFS} beliefs")
             bb.add(key, spec(env), self.time)
-        elif op == "-":
+        else:
             for args in spec(bb, env):
                 bb.remove(key, args)
-        else:
-            self._replace(key, spec(env), 0)
 
     def _replace(self, key, args: tuple, key_args: int) -> None:
         """Replace the beliefs ``args`` supersedes (see BeliefBase.replace), raising

@@ -127,6 +127,12 @@ def first_applicable(plans, args):
     return None, None
 
 
+def _trace_step(rec, intention: Intention, frame: Frame, instr) -> None:
+    """A steps entry: the operation ``instr`` of ``frame``'s plan ran (its goal formatted
+    when the record is read)."""
+    rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args, instr.text, instr.at))
+
+
 def _where(pos) -> str:
     return str(pos) if pos is not None else ""
 
@@ -316,15 +322,11 @@ class Executor:
                         env[instr.a] = instr.b(env)
                         pc = instr.s
                     elif kind == K_UPDATE:
-                        if instr.a == "-+":
-                            agent._replace(instr.b, instr.c(env), 0)
-                        else:
-                            agent.update_belief(instr.a, instr.b, instr.c, env)
+                        agent.update_belief(instr.a, instr.b, instr.c, env)
                         pc = instr.s
                         if watch:  # a condition may read the belief: check it first
                             if rec is not None:
-                                rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args,
-                                                    instr.text, instr.at))
+                                _trace_step(rec, intention, frame, instr)
                             frame.pc = pc
                             break
                     elif kind == K_SUCCEED:
@@ -338,8 +340,7 @@ class Executor:
                         args = instr.b(env)
                         frame.pc = pc
                         if rec is not None:
-                            rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args,
-                                                instr.text, instr.at))
+                            _trace_step(rec, intention, frame, instr)
                         self.adopt(intention, instr.a, args, rec)
                         break
                     else:  # K_FAIL, the one kind left: link lays out leaves and guards only
@@ -350,8 +351,7 @@ class Executor:
                     frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", instr.at)
                     pc = instr.f
                 if rec is not None:
-                    rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args, instr.text,
-                                        instr.at))
+                    _trace_step(rec, intention, frame, instr)
                 if ops >= MAX_OPS:
                     frame.pc = pc
                     break
@@ -433,13 +433,11 @@ class Executor:
                                           instr.at)
                 frame.pc = instr.f
                 if rec is not None:
-                    rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args, instr.text,
-                                    instr.at))
+                    _trace_step(rec, intention, frame, instr)
                 return True
         handle = agent.dispatch(intention, spec, args, instr, rec)
         if rec is not None:
-            rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args, instr.text,
-                                    instr.at))
+            _trace_step(rec, intention, frame, instr)
         if handle is None:
             frame.pc = instr.s
         elif handle.done:
