@@ -28,13 +28,12 @@ FIELDS = ("percepts", "belief_changes", "events", "adopted", "selected", "steps"
           "failures", "finished")
 
 
-def event_text(event, lit=show_literal) -> str:
-    """Plan-language text of an event tuple ``(kind, key, args, extra)``; ``lit`` formats
-    a literal (show_literal, or a record's memo of it)."""
+def event_text(event) -> str:
+    """Plan-language text of an event tuple ``(kind, key, args, extra)``."""
     kind, key, args, extra = event
     if kind in ("+", "-", "~"):
-        return kind + lit(key[0], key[1], args)
-    text = lit(CURRENT, key[0], args)
+        return kind + show_literal(key[0], key[1], args)
+    text = show_literal(CURRENT, key[0], args)
     if kind in ("+!", "-!"):
         return kind + text
     if kind == "message":
@@ -44,56 +43,57 @@ def event_text(event, lit=show_literal) -> str:
 
 # ---- raw entries: (code, *values), the values plain data (numbers, strings, tuples of
 # them, the event tuples), so that a kept record is not a web of objects for the garbage
-# collector to walk. FORMAT[code](lit, *values) is the schema's dict, FIELD_OF[code] its
-# field; ``lit`` formats a literal.
+# collector to walk. FORMAT[code](*values) is the schema's dict, FIELD_OF[code] its field.
 
 PERCEPT, INBOX, CHANGE, EVENT, ADOPTED, SELECTED, STEP, ACTION, FINISHED = range(9)
 
 
-def percept(lit, key, args, time) -> dict:
-    return {"belief": lit(key[0], key[1], args), "time": time}
+def percept(key, args, time) -> dict:
+    return {"belief": show_literal(key[0], key[1], args), "time": time}
 
 
-def inbox_item(lit, kind, key, args, time) -> dict:
-    return {"belief": f"{kind} {lit(CURRENT, key[0], args)}", "time": time}
+def inbox_item(kind, key, args, time) -> dict:
+    return {"belief": f"{kind} {show_literal(CURRENT, key[0], args)}", "time": time}
 
 
-def belief_change(lit, op, key, args) -> dict:
-    return {"op": op, "belief": lit(key[0], key[1], args)}
+def belief_change(op, key, args) -> dict:
+    return {"op": op, "belief": show_literal(key[0], key[1], args)}
 
 
-def event(lit, ev) -> dict:
-    return {"trigger": event_text(ev, lit)}
+def event(ev) -> dict:
+    return {"trigger": event_text(ev)}
 
 
-def adopted(lit, at, goal, args, priority, ev) -> dict:
-    return {"pair": at, "goal": lit(CURRENT, goal, args), "priority": priority,
-            "trigger": event_text(ev, lit)}
+def adopted(at, goal, args, priority, ev) -> dict:
+    return {"pair": at, "goal": show_literal(CURRENT, goal, args), "priority": priority,
+            "trigger": event_text(ev)}
 
 
-def selected(lit, at, goal, args, priority, intention, trigger) -> dict:
+def selected(at, goal, args, priority, intention, trigger) -> dict:
     """``trigger``: the adopting event (or its text), or None for a failure handler."""
-    out = {"pair": at, "goal": lit(CURRENT, goal, args), "priority": priority,
+    out = {"pair": at, "goal": show_literal(CURRENT, goal, args), "priority": priority,
            "intention": intention}
     if trigger is not None:
-        out["trigger"] = trigger if isinstance(trigger, str) else event_text(trigger, lit)
+        out["trigger"] = trigger if isinstance(trigger, str) else event_text(trigger)
     return out
 
 
-def step(lit, intention, goal, args, node, at) -> dict:
-    return {"intention": intention, "goal": lit(CURRENT, goal, args), "node": node, "at": at}
+def step(intention, goal, args, node, at) -> dict:
+    return {"intention": intention, "goal": show_literal(CURRENT, goal, args), "node": node,
+            "at": at}
 
 
-def action(lit, intention, name, args, status, handle) -> dict:
+def action(intention, name, args, status, handle) -> dict:
     return {"intention": intention, "name": name, "args": [to_json(a) for a in args],
             "status": status, "handle": handle}
 
 
-def finished(lit, intention, goal, result) -> dict:
-    return {"intention": intention, "goal": lit(CURRENT, goal[0], goal[1]), "result": result}
+def finished(intention, goal, result) -> dict:
+    return {"intention": intention, "goal": show_literal(CURRENT, goal[0], goal[1]),
+            "result": result}
 
 
-def _given(lit, entry: dict) -> dict:
+def _given(entry: dict) -> dict:
     """An entry made as a dict already (a rare one: a failure, a maintenance condition's
     drop, a completed action's outcome)."""
     return entry
@@ -121,7 +121,7 @@ def raw_entries(flat) -> list:
 
 
 def _entry(e) -> dict:
-    return FORMAT[e[0]](show_literal, *e[1:])
+    return FORMAT[e[0]](*e[1:])
 
 
 # ---- the database's columns of an entry, without building the entry's dict
@@ -181,22 +181,11 @@ class CycleTrace(Mapping):
                  "time": self.time}
             for name in FIELDS:
                 d[name] = []
-            # a literal is formatted once per record: the same argument tuple (a frame's,
-            # an event's) comes back in several entries, and is alive while they are read
-            memo: dict = {}
-
-            def lit(state, name, args):
-                key = (name, id(args), state)
-                text = memo.get(key)
-                if text is None:
-                    text = memo[key] = show_literal(state, name, args)
-                return text
-
             flat, i, n = self.entries, 0, len(self.entries)
             while i < n:
                 code = flat[i]
                 k = i + 1 + ARITY[code]
-                d[FIELD_OF[code]].append(FORMAT[code](lit, *flat[i + 1:k]))
+                d[FIELD_OF[code]].append(FORMAT[code](*flat[i + 1:k]))
                 i = k
             self._dict = d
         return d
