@@ -26,11 +26,16 @@ def _too_long(n: int) -> ValueError:
     return ValueError(f"a string of {n} characters; strings have at most {MAX_STRING}")
 
 
-def _add(a, b):
-    out = a + b
-    if out.__class__ is str and len(out) > MAX_STRING:
+def _long(out: str) -> str:
+    """The string a ``+`` made, refused past MAX_STRING."""
+    if len(out) > MAX_STRING:
         raise _too_long(len(out))
     return out
+
+
+def _add(a, b):
+    out = a + b
+    return out if out.__class__ is not str else _long(out)
 
 
 def _mul(a, b):
@@ -308,13 +313,6 @@ _VAR_VAR = {
     operator.eq: lambda i, j: lambda env: env[i] == env[j],
     operator.ne: lambda i, j: lambda env: env[i] != env[j],
 }
-
-
-def _long(out):
-    """A ``+`` whose result is a string: refused past MAX_STRING (as ``_add`` does)."""
-    if len(out) > MAX_STRING:
-        raise _too_long(len(out))
-    return out
 
 
 def _plus(i, lf, j, rf):
