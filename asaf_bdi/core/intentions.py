@@ -295,8 +295,7 @@ class Executor:
                     # achieve condition, succeeded
                     frames.pop()
                     if frames:
-                        parent = frames[-1]
-                        parent.pc = parent.code[parent.pc].s
+                        _advance(frames[-1], True)
                     continue
                 self._frame_done(intention, frame, rec)
                 continue
