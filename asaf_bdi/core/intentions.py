@@ -349,8 +349,10 @@ class Executor:
                 except _EVAL_ERRORS as err:
                     frame.error = GoalFailure("eval", f"{instr.text}: {err}", "", instr.at)
                     pc = instr.f
-                if rec is not None:
-                    _trace_step(rec, intention, frame, instr)
+                if rec is not None:  # _trace_step, written out: a call here cost a traced
+                    # run about 3.5% of its instructions (callgrind, bench/peer.plan)
+                    rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args,
+                                        instr.text, instr.at))
                 if ops >= MAX_OPS:
                     frame.pc = pc
                     break
