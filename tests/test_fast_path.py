@@ -134,9 +134,24 @@ plan g1(V) { +seen(V); }
 plan recover(V) { test.ok(V); }"""
 
 
+# a sub-goal whose plan's `while` is already false when it is chosen is dropped before its
+# first operation, though the intention was checked at this belief state before adopting it
+FALSE_AT_ADOPTION = """belief seen(v); belief prev(v); initial prev(0);
+goal g0(V); goal g1(V); goal g2(V); goal recover(V);
+on +reading(V) => g0(V) priority 0;
+on +reading(V) => g1(V) priority 0;
+plan recover(V) { test.ok(V); }
+plan g0(V) {  }
+plan g1(V) { !g2(V + 1); }
+plan g2(V) if V > 0 while prev(P) and P < 4 { test.later(V); -+prev(V); }
+plan g2(V) {  }"""
+
+
 @SETTINGS
 @given(programs(), percepts)
 @example(DROPPED_WHILE_WAITING, [(("reading", (1,)), False), (("reading", (2,)), True)])
+@example(FALSE_AT_ADOPTION, [(("reading", (3,)), True), (("reading", (0,)), False),
+                             (("reading", (0,)), False)])
 def test_the_fast_path_does_what_the_traced_cycle_does(text, seen):
     reference: list = []
     expected = _run(text, seen, True, reference)

@@ -373,6 +373,23 @@ def test_a_goal_maintenance_condition_drops_a_sub_goal_and_the_parent_recovers(p
     assert agent.unhandled_failures == [] and agent.idle
 
 
+def test_a_sub_goal_whose_while_is_false_when_chosen_runs_nothing(probe):
+    """The intention was checked at this belief state before it adopted the sub-goal: the
+    sub-goal's own condition is still checked before its plan's first operation."""
+    for traced in (False, True):
+        probe.calls.clear()
+        agent = make_agent("""
+            belief prev(v); initial prev(4);
+            goal top(V); goal sub(V);
+            on +reading(V) => top(V);
+            plan top(V) { any { !sub(V); test.ok("recovered"); } }
+            plan sub(V) while prev(P) and P < 4 { test.ok("ran"); }
+        """, probe, trace=[].append if traced else None)
+        agent.push_percept("reading", (1,))
+        agent.run_until_idle()
+        assert [c[:2] for c in probe.calls] == [("ok", "recovered")], traced
+
+
 def test_a_dropped_goal_can_be_handed_to_a_failure_plan(probe):
     agent = make_agent("""
         goal warn(V); goal note(M);

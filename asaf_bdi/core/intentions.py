@@ -187,6 +187,8 @@ class Executor:
             self.goal_failed(intention, sig, args, GoalFailure(why, msg), rec, handles)
             return False
         frames.append(Frame(sig, args, plan, env, info, handles))
+        if plan.maintain is not None or (info is not None and info.maintain is not None):
+            intention.checked = -1  # its `while` must hold before the plan's first operation
         if info is not None and info.achieve is not None:
             intention.achieving += 1
         if facts[2]:
@@ -396,6 +398,8 @@ class Executor:
                     plan, env = self.agent.select_plan(frame.sig, frame.args)
                     if plan is not None:
                         frame.restart(plan, env)
+                        if plan.maintain is not None:
+                            intention.checked = -1  # as adopt does: checked before it runs
                         return
                 ok = False
                 frame.error = GoalFailure("not_achieved", f"{frame.goal_text()} was not achieved "
