@@ -13,6 +13,7 @@ keys of ``asaf-bdi replay --json``, documented as
 from __future__ import annotations
 
 import math
+from itertools import takewhile
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -23,10 +24,11 @@ from .config import AsafConfig
 from .pattern import Pattern
 from .predict import make_predictor
 from .reflex import period_of, reach, span, velocity
-from .regions import pain_region, pm_danger
+from .regions import FaultyRegion, pain_region
 from .special import SensorLimits, diagnose, why_special
 
 STOP_LEVEL = "stop_now"  # an alert at this level stops the interaction (Table 3.2: Stop Now)
+_SPD_DANGER = ("none", "none", "low", "medium")  # a prediction's danger by its pain region
 
 
 def _pm_idle(initiation: str) -> dict:
@@ -51,6 +53,10 @@ class JointState:
     last_time: Optional[float] = None
     # (time, value) of the first predictions made, for the Booster's counter-feedback
     expected: list = field(default_factory=list)
+    # the configuration's faulty region and sensor limits of the joint, read at its first
+    # reading
+    region: Optional[FaultyRegion] = None
+    limits: SensorLimits = SensorLimits()
 
 
 class RobotMind:
@@ -119,8 +125,11 @@ class RobotMind:
     def _state(self, joint: str) -> JointState:
         st = self.joints.get(joint)
         if st is None:
-            self.config.region(joint)  # fail early: no thresholds for this joint
-            st = self.joints[joint] = JointState(Pattern(self.config.c, self.config.eps))
+            cfg = self.config
+            st = JointState(Pattern(cfg.c, cfg.eps),
+                            region=cfg.region(joint),  # no thresholds for it: refused here
+                            limits=cfg.limits.get(joint, SensorLimits()))
+            self.joints[joint] = st
             self.predictors[joint] = make_predictor(self.predictor_name)
         return st
 
@@ -130,92 +139,99 @@ class RobotMind:
         """The kernels' view of one reading. The agent is only asked whether the mind has
         constrained itself (then a push's bounds no longer judge the readings)."""
         cfg = self.config
-        st = self._state(joint)
-        region = cfg.region(joint)
-        last_v = st.values[-1] if st.values else None
-        last_t = st.times[-1] if st.times else None
-        if last_v is not None and value == last_v:
-            st.identical_run += 1
+        st = self.joints.get(joint) or self._state(joint)
+        region, limits = st.region, st.limits
+        times, values = st.times, st.values
+        if values:
+            last_v, last_t = values[-1], times[-1]
+            st.identical_run = st.identical_run + 1 if value == last_v else 0
         else:
+            last_v = last_t = None
             st.identical_run = 0
-        reason = why_special(value, time, last_v, last_t, cfg.limits.get(joint, SensorLimits()),
-                             commanded_moving, st.identical_run)
-        if reason is None and cfg.reach is not None and last_t is not None and time > last_t \
+        reason = why_special(value, time, last_v, last_t, limits, commanded_moving,
+                             st.identical_run)
+        bounds = cfg.reach
+        if reason is None and bounds is not None and last_t is not None and time > last_t \
                 and not mind_actions.is_constrained(self.agent):
             # a push's bounds hold while a person moves the joint; once the mind has
             # constrained itself, its own stiffened motors move the arm, and faster
             reason = self._beyond_reach(st, float(value), time)
-            if reason is None and st.identical_run >= \
-                    cfg.limits.get(joint, SensorLimits()).stuck_after:
-                reason = self._stuck(st, float(value), time, cfg.limits.get(joint))
+            if reason is None and st.identical_run >= limits.stuck_after:
+                reason = self._stuck(st, float(value), time, limits)
         rec = {"seq": seq, "joint": joint, "time": time,
                "value": value if isinstance(value, (int, float)) else math.nan,
                "belief": "current", "predictions": [], "warning": "none", "pain": []}
-        gap = self._gap(st, seq, time)
-        if gap:
-            rec["gap"] = {"missing": gap}
+        if st.last_seq is not None:
+            gap = self._gap(st, seq, time)
+            if gap:
+                rec["gap"] = {"missing": gap}
         st.last_seq, st.last_time = seq, time
         if self.exteroceptive:
             rec["exteroceptive"], rec["proprioceptive"] = True, False
-        source = "exteroceptive" if self.exteroceptive else "proprioceptive"
         if reason is not None:
             st.special_run += 1
             smp = diagnose(st.special_run, cfg.smp_persistent)
             rec.update(belief="special", special=reason, diagnosis=smp.diagnosis)
             rec["pain"] = [cfg.pains.evoke(smp.code, smp.level)]
             if cfg.model == "pain_matrix":  # external data, but nothing for PO to trust
-                rec["pain_matrix"] = _pm_idle(source)
+                rec["pain_matrix"] = _pm_idle("exteroceptive" if self.exteroceptive
+                                              else "proprioceptive")
             return rec
         st.special_run = 0
-        st.times.append(time)
-        st.values.append(float(value))
-        if len(st.values) > self.keep:
-            del st.times[0], st.values[0]
-        if cfg.reach is not None:  # the reflex's percept: from the first trusted reading on
-            r = reach(float(value), velocity(st.times, st.values, cfg.reach.velocity_window_s),
-                      cfg.reach, period_of(st.times, self.sampling_s), region)
+        value = float(value)
+        times.append(time)
+        values.append(value)
+        if len(values) > self.keep:
+            del times[0], values[0]
+        if bounds is not None:  # the reflex's percept: from the first trusted reading on
+            r = reach(value, velocity(times, values, bounds.velocity_window_s),
+                      bounds, period_of(times, self.sampling_s), region)
             rec["reach"] = {"angle": r.angle, "within_s": r.within_s, "region": r.region,
                             "velocity": r.velocity}
-        st.pattern = st.pattern.observe(float(value))
-        if not st.pattern.started:
+        pattern = st.pattern.observe(value)
+        if not pattern.started:
             if cfg.model == "pain_matrix":  # Table 3.3: initiated internally, PM idle
                 rec["pain_matrix"] = _pm_idle("internal")
             return rec  # the mind only collects data before the prediction start
-        forecast = self.predictors[joint].predict(st.times, st.values, st.pattern.direction,
-                                                  cfg.horizon, self.lag)
-        preds = forecast.values
-        rec["predictions"] = [
-            {"step": j, "value": p, "time": t, "region": pain_region(p, region),
-             "danger": self._danger(p, region)}
-            for j, (p, t) in enumerate(zip(preds, forecast.times), start=1)]
+        preds, when = self.predictors[joint].predict(times, values, pattern.direction,
+                                                     cfg.horizon, self.lag)
         if cfg.model == "spd":
-            res = spd.assess(float(value), preds, region, cfg.pains)
-            rec.update(warning=res.warning, pain=list(res.pain))
+            regions = [pain_region(p, region) for p in preds]
+            rec["predictions"] = [
+                {"step": j, "value": p, "time": t, "region": g, "danger": _SPD_DANGER[g]}
+                for j, p, t, g in zip(range(1, len(preds) + 1), preds, when, regions)]
+            res = spd.decide(value, pain_region(value, region), preds, regions, region,
+                             cfg.pains)
+            rec["warning"] = res.warning
+            rec["pain"] = list(res.pain)
             if res.interval is not None:
                 rec["interval"] = res.interval
-        else:
-            ext = cfg.extero if self.exteroceptive else (0.0, 0.0)
-            res = pain_matrix.assess(float(value), preds, region, cfg.pains, cfg.booster,
-                                     st.warned_run >= cfg.pm_confirm, ext,
-                                     initiation=source,
-                                     expected=self._expected(st, time),
-                                     false_rad=cfg.booster_false_rad)
-            st.previously_warned = res.warned
-            st.warned_run = st.warned_run + 1 if res.warned else 0
-            if preds:
-                st.expected.append((forecast.times[0], preds[0]))
-                del st.expected[:-(self.lag + 2)]
-            rec.update(warning=res.warning, pain=list(res.pain))
-            rec["pain_matrix"] = {"painorg": res.painorg, "sigdist": res.sigdist,
-                                  "booster": res.boost,
-                                  "consciousness_modifier": res.cm, "response": res.response,
-                                  "initiation": res.initiation, "routes": list(res.routes),
-                                  "response_kind": res.response_kind,
-                                  "booster_feedback": res.feedback}
-            for p, d in zip(rec["predictions"], res.danger):
-                p["danger"] = d
-            if res.warning == "future_pain":
-                rec["interval"] = next(j for j, d in enumerate(res.danger, 1) if d != "none")
+            return rec
+        ext = cfg.extero if self.exteroceptive else (0.0, 0.0)
+        res = pain_matrix.assess(value, preds, region, cfg.pains, cfg.booster,
+                                 st.warned_run >= cfg.pm_confirm, ext,
+                                 initiation="exteroceptive" if self.exteroceptive
+                                 else "proprioceptive",
+                                 expected=self._expected(st, time),
+                                 false_rad=cfg.booster_false_rad)
+        rec["predictions"] = [
+            {"step": j, "value": p, "time": t, "region": pain_region(p, region),
+             "danger": d}
+            for j, p, t, d in zip(range(1, len(preds) + 1), preds, when, res.danger)]
+        st.previously_warned = res.warned
+        st.warned_run = st.warned_run + 1 if res.warned else 0
+        if preds:
+            st.expected.append((when[0], preds[0]))
+            del st.expected[:-(self.lag + 2)]
+        rec.update(warning=res.warning, pain=list(res.pain))
+        rec["pain_matrix"] = {"painorg": res.painorg, "sigdist": res.sigdist,
+                              "booster": res.boost,
+                              "consciousness_modifier": res.cm, "response": res.response,
+                              "initiation": res.initiation, "routes": list(res.routes),
+                              "response_kind": res.response_kind,
+                              "booster_feedback": res.feedback}
+        if res.warning == "future_pain":
+            rec["interval"] = next(j for j, d in enumerate(res.danger, 1) if d != "none")
         return rec
 
     def _expected(self, st: JointState, time: float) -> Optional[float]:
@@ -228,10 +244,8 @@ class RobotMind:
         return None
 
     def _gap(self, st: JointState, seq: int, time: float) -> int:
-        """Readings missing before this one (a dropout): by seq, and by time when the
-        sampling period is known."""
-        if st.last_seq is None:
-            return 0
+        """Readings missing before this one (a dropout), after a first reading: by seq,
+        and by time when the sampling period is known."""
         missing = max(0, seq - st.last_seq - 1)
         if self.sampling_s and st.last_time is not None:
             missing = max(missing, round((time - st.last_time) / self.sampling_s) - 1)
@@ -258,17 +272,16 @@ class RobotMind:
         acceleration bound), it must have gone further than ``stuck_margin`` since. Not
         at the joint's mechanical stops, where a joint does stop at once."""
         b = self.config.reach
-        if limits is not None and any(
-                lim is not None and abs(value - lim) <= limits.tolerance
-                for lim in (limits.lower, limits.upper)):
-            return None
-        i = len(st.values) - 1
-        while i >= 0 and st.values[i] == value:
-            i -= 1
-        if i < 0:
+        for lim in (limits.lower, limits.upper):
+            if lim is not None and abs(value - lim) <= limits.tolerance:
+                return None
+        values = st.values
+        # the trusted readings at the end equal to this one (a float: __eq__ is exact)
+        same = len(list(takewhile(value.__eq__, reversed(values))))
+        if same == len(values):
             return None  # it never moved: a joint at rest reads the same value
-        first = i + 1  # the first of the identical readings
-        v = abs(velocity(st.times[:first + 1], st.values[:first + 1], b.velocity_window_s))
+        first = len(values) - same  # the first of the identical readings
+        v = abs(velocity(st.times, values, b.velocity_window_s, end=first + 1))
         since = time - st.times[first]
         if v <= 0 or since <= 0:
             return None
@@ -279,11 +292,6 @@ class RobotMind:
             return None
         return (f"stuck: the same reading for {since:g} s, where a joint moving at "
                 f"{v:.2f} rad/s goes at least {least:.3f} rad")
-
-    def _danger(self, p: float, region) -> str:
-        if self.config.model == "pain_matrix":
-            return pm_danger(p, region)
-        return ("none", "none", "low", "medium")[pain_region(p, region)]
 
     def perceive(self, joint: str, seq: int, time: float, value,
                  commanded_moving: bool = False) -> dict:

@@ -17,14 +17,12 @@ Two others are there for comparison: ``velocity`` (constant velocity, signed ste
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
 
-@dataclass(frozen=True)
-class Forecast:
+class Forecast(NamedTuple):
     values: tuple[float, ...]
     times: tuple[float, ...]
 
@@ -57,8 +55,9 @@ class AsafPredictor:
         d_k, t_k = values[-1], times[-1]
         change, dt = _span(times, values, lag)
         step = change if self.signed else direction * abs(change)
-        return Forecast(tuple(d_k + j * step for j in range(1, horizon + 1)),
-                        tuple(t_k + j * dt for j in range(1, horizon + 1)))
+        steps = range(1, horizon + 1)
+        return Forecast(tuple([d_k + j * step for j in steps]),
+                        tuple([t_k + j * dt for j in steps]))
 
 
 class VelocityPredictor(AsafPredictor):

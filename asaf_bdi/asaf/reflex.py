@@ -17,7 +17,7 @@ of plans/reflex.plan, with the measurements they come from.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import NamedTuple, Optional
 
 from .regions import FaultyRegion, pain_region
 
@@ -38,8 +38,7 @@ class ReachBounds:
     stuck_margin: float = 0.01
 
 
-@dataclass(frozen=True)
-class Reach:
+class Reach(NamedTuple):
     angle: float  # the worst-case reach on the more dangerous side
     within_s: float
     region: int  # the SPD pain region of ``angle`` (1 outside, 2 past low, 3 past medium)
@@ -58,17 +57,19 @@ def worst_travel(speed_now: float, acceleration: float, top_speed: float, within
     return v * t_top + 0.5 * acceleration * t_top * t_top + top_speed * (within - t_top)
 
 
-def velocity(times: list, values: list, window_s: float) -> float:
+def velocity(times: list, values: list, window_s: float, end: Optional[int] = None) -> float:
     """The joint's velocity over the last ``window_s`` of trusted readings (at least the
-    last two); 0 with fewer than two."""
-    if len(values) < 2:
+    last two); 0 with fewer than two. ``end``: as if the lists ended there (``end``
+    readings), without copying them."""
+    n = len(values) if end is None else end
+    if n < 2:
         return 0.0
-    t_end, v_end = times[-1], values[-1]
-    for t, v in zip(reversed(times[:-1]), reversed(values[:-1])):
-        if t_end - t >= window_s:
-            break
-    dt = t_end - t
-    return (v_end - v) / dt if dt > 0 else 0.0
+    t_end = times[n - 1]
+    i = n - 2  # the reading the velocity is taken from: the latest a window before
+    while i > 0 and t_end - times[i] < window_s:
+        i -= 1
+    dt = t_end - times[i]
+    return (values[n - 1] - values[i]) / dt if dt > 0 else 0.0
 
 
 def span(value: float, v: float, bounds: ReachBounds, within: float,

@@ -32,10 +32,13 @@ class FaultyRegion:
 
 def pain_region(x: float, region: FaultyRegion) -> int:
     """SPD pain region (docs/rules.md §5): 1 if |x| <= low, 2 above low, 3 above medium."""
-    th = region.side(x)
+    # FaultyRegion.side, written out: this runs for every prediction of every reading
+    if x >= 0:
+        th, m = region.positive, x
+    else:
+        th, m = region.negative, -x
     if th is None:
         return 1
-    m = abs(x)
     return 3 if m > th.medium else 2 if m > th.low else 1
 
 
@@ -83,10 +86,15 @@ class PainDictionary:
 
     def __init__(self, kinds):
         self.kinds = {k.code: k for k in kinds}
+        self._clipped: dict = {}  # (code, level) -> (class, clipped level)
 
     def evoke(self, code: str, level: str) -> dict:
-        kind = self.kinds[code]
-        return {"class": kind.pain_class, "code": code, "level": kind.clip(level)}
+        """A new pain entry ``{"class", "code", "level"}``: the level clipped to the kind's."""
+        known = self._clipped.get((code, level))
+        if known is None:
+            kind = self.kinds[code]
+            known = self._clipped[(code, level)] = (kind.pain_class, kind.clip(level))
+        return {"class": known[0], "code": code, "level": known[1]}
 
     def __contains__(self, code: str) -> bool:
         return code in self.kinds

@@ -12,8 +12,7 @@ In Pain and Next Pain recommend Stop Now; Future Pain recommends Alert Future.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Optional
+from typing import NamedTuple, Optional
 
 from .regions import FaultyRegion, PainDictionary, intensity, pain_region
 
@@ -21,19 +20,31 @@ CURRENT_PAIN = "2.2"  # IP, real hardware damage (Table 3.1)
 PREDICTED_PAIN = "1.0"  # PP, potential damage (Table 3.1)
 
 
-@dataclass(frozen=True)
-class SpdResult:
+class SpdResult(NamedTuple):
     warning: str  # none | future_pain | next_pain | in_pain
     interval: Optional[int]  # danger interval j of the prediction, when predicted
     pain: tuple  # pain dicts {"class", "code", "level"}
 
 
+NO_DANGER = SpdResult("none", None, ())
+
+
 def assess(current: float, predictions, region: FaultyRegion, pains: PainDictionary) -> SpdResult:
-    if pain_region(current, region) >= 2:
+    return decide(current, pain_region(current, region), predictions,
+                  [pain_region(p, region) for p in predictions], region, pains)
+
+
+def decide(current: float, current_region: int, predictions, regions, region: FaultyRegion,
+           pains: PainDictionary) -> SpdResult:
+    """The same decision from the pain regions already found: ``current_region`` of the
+    current reading, ``regions[j - 1]`` of prediction j (the Robot Mind finds them once
+    for its record and for this)."""
+    if current_region >= 2:
         return SpdResult("in_pain", None,
                          (pains.evoke(CURRENT_PAIN, intensity(current, region)),))
-    for j, p in enumerate(predictions, start=1):
-        if pain_region(p, region) >= 2:
+    for j, r in enumerate(regions, start=1):
+        if r >= 2:
+            p = predictions[j - 1]
             warning = "next_pain" if j == 1 else "future_pain"
             return SpdResult(warning, j, (pains.evoke(PREDICTED_PAIN, intensity(p, region)),))
-    return SpdResult("none", None, ())
+    return NO_DANGER
