@@ -160,3 +160,56 @@ def test_the_fast_path_does_what_the_traced_cycle_does(text, seen):
     kept = TraceRecorder()  # the fused loop, traced: the same run, the same records
     assert _run(text, seen, kept) == expected, text
     assert [rec.to_dict() for rec in kept] == reference, text
+
+
+KEYED = """belief seen(v);
+goal on_add(N, V); goal on_remove(N, V); goal on_change(N, V); goal query(N);
+on +sample(N, V) => on_add(N, V);
+on -sample(N, V) => on_remove(N, V);
+on ~sample(N, V) => on_change(N, V);
+on +sample(N, V) if V > 2 => query(N);
+plan on_add(N, V) { test.ok(100 + 10 * N + V); }
+plan on_remove(N, V) { test.ok(200 + 10 * N + V); }
+plan on_change(N, V) { test.ok(300 + 10 * N + V); }
+plan query(N) if sample(N, V) { test.ok(400 + 10 * N + V); }
+plan query(N) { test.ok(500 + N); }"""
+
+
+def _keyed_run(seen: list, general: bool, monkeypatch) -> dict:
+    from asaf_bdi.core.agent import Agent
+    if general:  # the reference: every replace through BeliefBase.replace
+        learn = Agent._learn_key
+
+        def no_swap(self, key):
+            group, _index, raises = learn(self, key)
+            facts = self._facts[key] = (group, {}, raises)  # no bucket: never swapped
+            return facts
+        monkeypatch.setattr(Agent, "_learn_key", no_swap)
+    probe = Probe()
+    records: list = []
+    agent = make_agent(KEYED, probe, trace=records.append)
+    for i, args in enumerate(seen):
+        agent.push_percept("sample", args, time=float(i))
+        agent.run_until_idle()
+    bb = agent.beliefs
+    key = ("current", "sample", 2)
+    monkeypatch.undo()
+    return {"calls": probe.calls, "records": records,
+            "beliefs": sorted(map(repr, bb.all())),
+            "by_first": {n: sorted(bb.with_first(key, n)) for n in range(3)},
+            "indexed": bb.index_of(key) is not None}
+
+
+@SETTINGS
+@given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 3)), max_size=12))
+def test_a_keyed_percept_swapped_in_place_is_what_the_belief_base_replace_does(seen):
+    """The agent swaps a keyed percept's one belief per key for the next in place (the
+    group and the first-argument index); the belief base's replace is the reference:
+    the same beliefs, index, events, plans and trace."""
+    import pytest
+    with pytest.MonkeyPatch.context() as mp:
+        reference = _keyed_run(seen, True, mp)
+    with pytest.MonkeyPatch.context() as mp:
+        fast = _keyed_run(seen, False, mp)
+    assert reference["indexed"]
+    assert fast == reference

@@ -441,21 +441,33 @@ class Agent:
     def _replace(self, key, args: tuple, key_args: int) -> None:
         """Replace the beliefs ``args`` supersedes (see BeliefBase.replace), raising
         ``-b``, ``+b`` and ``~b`` (when one was there before) for the pairs that listen."""
-        facts = self._facts.get(key) or self._learn_key(key)
-        group = facts[0]
-        if len(group) == 1 and not facts[1]:  # one reading replaced by the next: the usual
-            for old in group:
-                break
+        group, index, raises = self._facts.get(key) or self._learn_key(key)
+        if index is None:
+            swap = len(group) == 1  # one reading replaced by the next: the usual
+            if swap:
+                for old in group:
+                    break
+        elif key_args:  # the readings of one joint (say) replaced by its next
+            bucket = index.get(args[0])
+            swap = bucket is not None and len(bucket) == 1
+            if swap:
+                for old in bucket:
+                    break
+        else:
+            swap = False
+        if swap:
             if old == args:
                 return
             if not key_args or old[:key_args] == args[:key_args]:
                 del group[old]  # BeliefBase.group_of: the agent may swap one for another
                 group[args] = self.time
+                if index is not None:  # BeliefBase.index_of: the same for the index
+                    del bucket[old]
+                    bucket[args] = None
                 rec = self._rec
                 if rec is not None:
                     rec.entries.extend((T.CHANGE, "-", key, old))
                     rec.entries.extend((T.CHANGE, "+", key, args))
-                raises = facts[2]
                 if raises is not None:  # what on_change would have done for the two changes
                     maintained, removed, added, changed = raises
                     if maintained:
@@ -473,12 +485,13 @@ class Agent:
             self.events.append(("~", key, args, None))
 
     def _learn_key(self, key) -> tuple:
-        """What ``_replace`` needs to know of a belief key, decided once: its group, whether
-        it is indexed, and what a change to it raises: None, or whether a maintenance
-        condition reads it and whether pairs listen to ``-``, ``+`` and ``~`` of it."""
+        """What ``_replace`` needs to know of a belief key, decided once: its group, its
+        first-argument index (or None), and what a change to it raises: None, or whether a
+        maintenance condition reads it and whether pairs listen to ``-``, ``+`` and ``~``
+        of it."""
         raises = (key in self._maint_keys, key in self._on_removed, key in self._on_added,
                   key in self._on_changed)
-        facts = self._facts[key] = (self.beliefs.group_of(key), self.beliefs.indexed(key),
+        facts = self._facts[key] = (self.beliefs.group_of(key), self.beliefs.index_of(key),
                                     raises if any(raises) else None)
         return facts
 

@@ -61,8 +61,12 @@ class BeliefBase:
             group = self._groups[key] = {}
         return group
 
-    def indexed(self, key: Key) -> bool:
-        return key in self._first
+    def index_of(self, key: Key) -> Optional[dict]:
+        """The live first-argument index of ``key`` (first argument -> {args: None}), or
+        None when it has none: the same dict for the base's life once made. The agent's
+        fast path swaps one belief for another sharing its first argument in it and in
+        ``group_of(key)`` (a bucket of one belief stays, with the other in it)."""
+        return self._first.get(key)
 
     def with_first(self, key: Key, first):
         """The beliefs of ``key`` whose first argument equals ``first``."""
