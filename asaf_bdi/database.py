@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Optional
 
 from . import db_writer
-from .core.trace import FIELD_OF, action_columns, raw_entries, selected_columns, step_columns
 from .migrations import MIGRATIONS, SCHEMA_VERSION
 from .resources import shipped
 
@@ -72,9 +71,11 @@ class Database:
     FLUSH_S = 0.05
     MAX_UNCOMMITTED = 3 * BATCH
 
-    def __init__(self, path: Optional[Path] = None):
+    def __init__(self, path: Optional[Path] = None, writer: bool = False):
+        """``writer``: start the writer process now (``start_writer``), for a database
+        opened to store runs."""
         self.path = Path(path) if path is not None else default_path()
-        self._pipe = None  # to the writer process, once the first reading is recorded
+        self._pipe = None  # to the writer process, once it is started
         self._child = None
         self._failure: Optional[str] = None
         # readings sent to the writer, and those it answered for (committed, or failed),
@@ -94,6 +95,8 @@ class Database:
         if not self.conn.execute("SELECT 1 FROM trials LIMIT 1").fetchone():
             self.seed()
         self.mark_stale_runs()
+        if writer:
+            self.start_writer()
 
     def _wal(self) -> None:
         """Switch to WAL. SQLite does not wait for a lock on a journal mode change (no busy
@@ -212,9 +215,8 @@ class Database:
     # ---- temporary data
     def start_run(self, **run) -> int:
         """A new run, ``running``; its readings will be recorded, so the writer process
-        starts now, before the run's first reading waits for it."""
-        if self._pipe is None:
-            self._start_writer()
+        starts now if it has not (``start_writer``)."""
+        self.start_writer()
         with self.conn:
             cur = self.conn.execute(
                 "INSERT INTO runs (started, source, trial_id, model, predictor, joint, plan, "
@@ -264,7 +266,7 @@ class Database:
                                trial["model"], trial["joint"], trial["source"],
                                trial.get("initial_cdv")))
             self.conn.executemany("INSERT INTO trial_readings VALUES (?,?,?,?)",
-                                  [(trial["id"], seq, t, _real(v)) for seq, t, v in rows])
+                                  [(trial["id"], seq, t, db_writer.real(v)) for seq, t, v in rows])
 
     def store_recording(self, source: str, joint: str, seed: int, interaction: str,
                         described: str, rows: list) -> str:
@@ -294,7 +296,7 @@ class Database:
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
         if self._pipe is None:
-            self._start_writer()
+            self.start_writer()
         message = pickle.dumps((run_id, rec, [(cy.cycle, cy.entries) for cy in cycles]),
                                pickle.HIGHEST_PROTOCOL)
         try:
@@ -324,68 +326,15 @@ class Database:
             if status != "ok":
                 self._failure = self._failure or (detail[0] if detail else status)
 
-    # the tables a reading writes, in the order _rows gives their rows
-    RECORD_SQL = (
-        "INSERT INTO beliefs (run_id, seq, joint, time_s, value, state, special, "
-        "exteroceptive) VALUES (?,?,?,?,?,?,?,?)",
-        "INSERT INTO predictions (run_id, seq, joint, step, value, time_s, region, danger) "
-        "VALUES (?,?,?,?,?,?,?,?)",
-        "INSERT INTO pain (run_id, seq, joint, class, code, level) VALUES (?,?,?,?,?,?)",
-        "INSERT INTO recommendations (run_id, seq, joint, warning, interval, mind_state, "
-        "cdv, region, painorg, sigdist, consciousness_modifier, response, stop_now) "
-        "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)",
-        "INSERT INTO goals (run_id, seq, joint, cycle, intention, goal, trigger, pair, "
-        "priority) VALUES (?,?,?,?,?,?,?,?,?)",
-        "INSERT INTO intentions (run_id, seq, joint, cycle, intention, goal, node, at) "
-        "VALUES (?,?,?,?,?,?,?,?)",
-        "INSERT INTO actions (run_id, seq, joint, cycle, intention, name, args, status, "
-        "error) VALUES (?,?,?,?,?,?,?,?,?)",
-    )
-
-    @staticmethod
-    def _rows(run_id: int, rec: dict, cycles: list) -> tuple:
-        """The rows of one reading, one list per table of RECORD_SQL; ``cycles``: the
-        (cycle number, flat raw entries) of its agent cycles (core/trace.py). The writer
-        process makes them."""
-        seq, joint = rec["seq"], rec["joint"]
-        pm = rec.get("pain_matrix") or {}
-        goals, steps, actions = [], [], []
-        for cycle, entries in cycles:
-            head = (run_id, seq, joint, cycle)
-            for e in raw_entries(entries):
-                field = FIELD_OF[e[0]]
-                if field == "steps":
-                    steps.append(head + step_columns(e))
-                elif field == "selected":
-                    goals.append(head + selected_columns(e))
-                elif field == "actions":
-                    actions.append(head + action_columns(e))
-        return (
-            [(run_id, seq, joint, rec["time"], _real(rec["value"]), rec["belief"],
-              rec.get("special"), int(rec.get("exteroceptive", False)))],
-            [(run_id, seq, joint, p["step"], p["value"], p["time"], p["region"], p["danger"])
-             for p in rec["predictions"]],
-            [(run_id, seq, joint, p["class"], p["code"], p["level"]) for p in rec["pain"]],
-            [(run_id, seq, joint, rec["warning"], rec.get("interval"), rec["mind_state"],
-              rec["cdv"], rec["region"], pm.get("painorg"), pm.get("sigdist"),
-              pm.get("consciousness_modifier"), pm.get("response"),
-              int(rec.get("stop_now", False)))],
-            goals, steps, actions)
-
-    def _start_writer(self) -> None:
-        """The writer: a process that makes the rows and commits (asaf_bdi/db_writer.py)."""
-        import multiprocessing
-        # fork where there is one: quick, and the child touches nothing it inherits
-        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        ctx = multiprocessing.get_context(method)
-        self._pipe, child_end = ctx.Pipe()
-        self._child = ctx.Process(target=db_writer.serve, name="asaf-db-writer", daemon=True,
-                                  args=(str(self.path), self.RECORD_SQL, child_end,
-                                        BUSY_TIMEOUT_S, self.FLUSH_S, self.BATCH,
-                                        Database._rows,
-                                        self._pipe if method == "fork" else None))
-        self._child.start()
-        child_end.close()
+    def start_writer(self) -> None:
+        """Start the writer, a process that makes the rows and commits them
+        (asaf_bdi/db_writer.py), unless it runs. It takes some 40 ms to start; a reading
+        sent before then waits in the pipe, and the run waits once the pipe is full. So a
+        command that will store a run opens its database with ``writer=True``, before its
+        setup (plans, simulator); ``start_run`` starts it otherwise."""
+        if self._pipe is None:
+            self._pipe, self._child = db_writer.start(str(self.path), BUSY_TIMEOUT_S,
+                                                      self.FLUSH_S, self.BATCH)
 
     def flush(self) -> None:
         """Wait until every reading sent is committed."""
@@ -523,7 +472,7 @@ class Database:
                 self._answers(until=self._queued)
             except (EOFError, OSError):
                 pass
-            self._child.join(timeout=BUSY_TIMEOUT_S)
+            self._child.wait(BUSY_TIMEOUT_S)
             self._pipe.close()
             self._pipe = None
         self.conn.close()
@@ -533,6 +482,3 @@ def _sha256(text: str) -> str:
     import hashlib
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
-
-def _real(v):
-    return v if isinstance(v, (int, float)) and v == v else None

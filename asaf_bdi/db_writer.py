@@ -11,14 +11,24 @@ when the batch, or one reading's rows, failed. ``FLUSH`` asks it to commit what 
 now (it answers even when that is nothing); ``STOP``, or the pipe closing (the run was
 killed), ends it, and what it has received by then is still committed: a reading the run
 has sent is lost only with the machine.
+
+The writer is a fresh interpreter (:func:`start`), not a fork of the run: a forked child
+shares the run's memory pages, and every page the run then writes is copied once. On
+this machine that was about 1,900 page faults, some 50 ms, per run: twice the cycle's
+own time on a 3 s run sampled every 10 ms. It starts without ``site`` and imports only
+this module and what unpickling a reading needs, in about 40 ms.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
+import signal
 import sqlite3
+import sys
 import time
+
+from .core.trace import FIELD_OF, action_columns, raw_entries, selected_columns, step_columns
 
 FLUSH = b"F"  # commit now, and answer
 STOP = b"S"  # commit, answer and end
@@ -28,14 +38,119 @@ NICE = 10  # the writer's scheduling priority below the run's
 # virtual machine that wake-up made each of the run's writes cost tens of microseconds.
 POLL_S = 0.005
 
+# the tables a reading writes, in the order rows() gives their rows
+RECORD_SQL = (
+    "INSERT INTO beliefs (run_id, seq, joint, time_s, value, state, special, "
+    "exteroceptive) VALUES (?,?,?,?,?,?,?,?)",
+    "INSERT INTO predictions (run_id, seq, joint, step, value, time_s, region, danger) "
+    "VALUES (?,?,?,?,?,?,?,?)",
+    "INSERT INTO pain (run_id, seq, joint, class, code, level) VALUES (?,?,?,?,?,?)",
+    "INSERT INTO recommendations (run_id, seq, joint, warning, interval, mind_state, "
+    "cdv, region, painorg, sigdist, consciousness_modifier, response, stop_now) "
+    "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)",
+    "INSERT INTO goals (run_id, seq, joint, cycle, intention, goal, trigger, pair, "
+    "priority) VALUES (?,?,?,?,?,?,?,?,?)",
+    "INSERT INTO intentions (run_id, seq, joint, cycle, intention, goal, node, at) "
+    "VALUES (?,?,?,?,?,?,?,?)",
+    "INSERT INTO actions (run_id, seq, joint, cycle, intention, name, args, status, "
+    "error) VALUES (?,?,?,?,?,?,?,?,?)",
+)
 
-def serve(path: str, sql: tuple, conn, busy_timeout_s: float, flush_s: float, batch: int,
-          rows_of, parent_end=None) -> None:
-    """``rows_of(run_id, rec, cycles)``: one tuple of row lists per reading, in the order
-    of ``sql``. ``parent_end``: the run's end of the pipe, which a forked writer inherits
-    and must close, or it would never see the run's end."""
-    if parent_end is not None:
-        parent_end.close()
+
+def rows(run_id: int, rec: dict, cycles: list) -> tuple:
+    """The rows of one reading, one list per table of RECORD_SQL; ``cycles``: the
+    (cycle number, flat raw entries) of its agent cycles (core/trace.py)."""
+    seq, joint = rec["seq"], rec["joint"]
+    pm = rec.get("pain_matrix") or {}
+    goals, steps, actions = [], [], []
+    for cycle, entries in cycles:
+        head = (run_id, seq, joint, cycle)
+        for e in raw_entries(entries):
+            field = FIELD_OF[e[0]]
+            if field == "steps":
+                steps.append(head + step_columns(e))
+            elif field == "selected":
+                goals.append(head + selected_columns(e))
+            elif field == "actions":
+                actions.append(head + action_columns(e))
+    return (
+        [(run_id, seq, joint, rec["time"], real(rec["value"]), rec["belief"],
+          rec.get("special"), int(rec.get("exteroceptive", False)))],
+        [(run_id, seq, joint, p["step"], p["value"], p["time"], p["region"], p["danger"])
+         for p in rec["predictions"]],
+        [(run_id, seq, joint, p["class"], p["code"], p["level"]) for p in rec["pain"]],
+        [(run_id, seq, joint, rec["warning"], rec.get("interval"), rec["mind_state"],
+          rec["cdv"], rec["region"], pm.get("painorg"), pm.get("sigdist"),
+          pm.get("consciousness_modifier"), pm.get("response"),
+          int(rec.get("stop_now", False)))],
+        goals, steps, actions)
+
+
+def real(v):
+    """A number SQLite can store as REAL, else None (NaN, a missing reading)."""
+    return v if isinstance(v, (int, float)) and v == v else None
+
+
+class _Process:
+    """The writer process started by :func:`start`, waited for as one."""
+
+    def __init__(self, wait):
+        self.wait = wait  # wait(timeout_s): until it has ended, at most that long
+
+
+# how the writer's interpreter starts: without site, the package's folder first
+_BOOT = ("import sys; sys.path.insert(0, sys.argv[1]); "
+         "from asaf_bdi.db_writer import main; main(sys.argv[2:])")
+
+
+def start(path: str, busy_timeout_s: float, flush_s: float, batch: int):
+    """Start the writer for the database at ``path``: (the run's end of the pipe, the
+    process). A fresh interpreter where the platform can hand it a socket (POSIX), else
+    multiprocessing's spawn."""
+    from multiprocessing.connection import Connection
+    if os.name == "posix" and sys.executable:
+        import socket
+        import subprocess
+        ours, theirs = socket.socketpair()
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        try:
+            proc = subprocess.Popen(
+                [sys.executable, "-S", "-c", _BOOT, root, str(theirs.fileno()), path,
+                 repr(busy_timeout_s), repr(flush_s), str(batch)],
+                pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL)
+        finally:
+            theirs.close()
+
+        def wait(timeout: float) -> None:
+            try:
+                proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        return Connection(ours.detach()), _Process(wait)
+    import multiprocessing
+    ctx = multiprocessing.get_context("spawn")
+    ours, theirs = ctx.Pipe()
+    child = ctx.Process(target=serve, name="asaf-db-writer", daemon=True,
+                        args=(path, theirs, busy_timeout_s, flush_s, batch))
+    child.start()
+    theirs.close()
+    return ours, _Process(lambda timeout: child.join(timeout))
+
+
+def main(argv: list) -> None:
+    """The writer interpreter's entry: ``FD PATH BUSY_TIMEOUT_S FLUSH_S BATCH``."""
+    from multiprocessing.connection import Connection
+    fd, path, busy, flush_s, batch = argv
+    serve(path, Connection(int(fd)), float(busy), float(flush_s), int(batch))
+
+
+def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) -> None:
+    """Make and commit the rows of the readings that come over ``conn`` until STOP or
+    the run's end of it closes."""
+    # Ctrl-C reaches the whole terminal's process group: the run stops on it and tells
+    # the writer (STOP, or the pipe closing), which must not die first with its batch
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:  # the run's cycle comes first when the two share a core
         os.nice(NICE)
     except (AttributeError, OSError):
@@ -60,7 +175,7 @@ def serve(path: str, sql: tuple, conn, busy_timeout_s: float, flush_s: float, ba
         n = len(pending)
         try:
             with db:
-                for statement, per_reading in zip(sql, zip(*pending)):
+                for statement, per_reading in zip(RECORD_SQL, zip(*pending)):
                     params = [row for rows in per_reading for row in rows]
                     if params:
                         db.executemany(statement, params)
@@ -90,13 +205,13 @@ def serve(path: str, sql: tuple, conn, busy_timeout_s: float, flush_s: float, ba
                     return
                 continue
             try:
-                rows = rows_of(*pickle.loads(message))
+                made = rows(*pickle.loads(message))
             except Exception as err:  # noqa: BLE001 - a reading whose rows cannot be made
                 if not answer(f"error 1 {str(err) or type(err).__name__}"):
                     return
                 continue
             if not pending:
                 deadline = time.monotonic() + flush_s
-            pending.append(rows)
+            pending.append(made)
     finally:
         db.close()

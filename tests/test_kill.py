@@ -103,3 +103,28 @@ def test_sigterm_marks_the_run_interrupted_at_once(tmp_path):
     assert proc.returncode == 128 + signal.SIGTERM
     con = sqlite3.connect(db)  # read as it is: no stale-run check
     assert con.execute("SELECT status FROM runs ORDER BY id DESC").fetchone()[0] == "interrupted"
+
+
+def test_ctrl_c_to_the_terminal_keeps_every_printed_reading(tmp_path):
+    """Ctrl-C reaches the run and its writer process alike (one process group): the
+    writer ignores it, and commits what the run sends it as the run stops."""
+    data = _long_csv(tmp_path / "long.csv")
+    db = tmp_path / "c.sqlite"
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "asaf_bdi.cli", "replay", str(data),
+                             "--db", str(db), "--no-halt"], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True, env=_env(tmp_path),
+                            start_new_session=True)
+    seen = []
+    for line in proc.stdout:
+        if line[:4].strip().isdigit():
+            seen.append(line)
+            if len(seen) > 300:
+                os.killpg(proc.pid, signal.SIGINT)
+                break
+    seen += [line for line in proc.stdout.read().splitlines() if line[:4].strip().isdigit()]
+    proc.wait(timeout=60)
+    assert proc.returncode == 130
+    con = sqlite3.connect(db)
+    run_id, status = con.execute("SELECT id, status FROM runs ORDER BY id DESC").fetchone()
+    stored = con.execute("SELECT count(*) FROM beliefs WHERE run_id = ?", (run_id,)).fetchone()[0]
+    assert status == "interrupted" and stored >= len(seen)

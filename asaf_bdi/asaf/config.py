@@ -4,6 +4,7 @@ No threshold or constant lives in code."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -144,7 +145,19 @@ def thesis_figures() -> dict:
 
 
 def load_limits(path: Optional[Path] = None) -> dict:
-    data = yaml.safe_load(Path(path or shipped("data", "joints.yaml")).read_text())
+    """Joint -> SensorLimits, from ``path`` or the shipped data/joints.yaml (read once
+    per process: every episode of a sweep asks for it)."""
+    if path is None:
+        return dict(_shipped_limits())
+    return _limits(yaml.safe_load(Path(path).read_text()))
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_limits() -> dict:
+    return _limits(yaml.safe_load(shipped("data", "joints.yaml").read_text()))
+
+
+def _limits(data: dict) -> dict:
     tol = float(data.get("tolerance", 0.1))
     out = {}
     for joint, spec in (data.get("joints") or {}).items():

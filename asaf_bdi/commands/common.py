@@ -166,12 +166,14 @@ def progress_bar(stream=sys.stderr):
     return show
 
 
-def database(args):
+def database(args, store: bool = True):
+    """The command's database, or None with --no-db. ``store``: the command will store
+    runs, so the writer process starts now, while the command sets up."""
     from asaf_bdi.database import Database, DatabaseError
     if getattr(args, "no_db", False):
         return None
     try:
-        return Database(Path(args.db) if args.db else None)
+        return Database(Path(args.db) if args.db else None, writer=store)
     except DatabaseError as err:
         raise UserError(str(err)) from None
 

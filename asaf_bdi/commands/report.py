@@ -17,7 +17,7 @@ def add(sub) -> None:
 
 def run(args) -> int:
     from asaf_bdi.report import write_report
-    db = database(args)
+    db = database(args, store=False)
     run = db.run(args.run)
     if run is None:
         raise UserError(f"no run {args.run!r} in {db.path}; replay a trial first")

@@ -40,7 +40,7 @@ def run(args) -> int:
     except sw.SweepError as err:
         raise UserError(str(err)) from None
     job = robot("nao").episode_job
-    db = database(args)
+    db = database(args, store=False)  # one row per episode, from this process
     jobs = len(plan.jobs())
     with open_runner(args) as runner:
         if not args.json:

@@ -12,7 +12,7 @@ def add(sub) -> None:
 
 
 def run(args) -> int:
-    db = database(args)
+    db = database(args, store=False)
     trials = db.trials()
     print(f"{'trial':18} {'scenario':8} {'interaction':11} {'model':11} {'joint':15} "
           f"{'readings':>8}  source")

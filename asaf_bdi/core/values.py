@@ -53,6 +53,12 @@ def conforms(value, wanted: str) -> bool:
     return type_name(value) == wanted
 
 
+def fmt_string(value: str) -> str:
+    """A string as the plan language writes it: quoted, with its escapes."""
+    out = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n").replace("\t", "\\t")
+    return f'"{out}"'
+
+
 def show(value) -> str:
     """Plan-language text of a value."""
     t = type(value)
@@ -63,7 +69,6 @@ def show(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
-        from ..lang.formatter import fmt_string
         return fmt_string(value)
     if isinstance(value, float) and not math.isfinite(value):
         return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from typing import Iterable, Optional, Sequence
 
+from ..core.values import fmt_string
 from . import ast as A
 
 INDENT = "    "
@@ -29,11 +30,6 @@ def fmt_number(value) -> str:
         mantissa, exp = text.split("e")
         text = f"{mantissa}.0e{exp}"
     return text
-
-
-def fmt_string(value: str) -> str:
-    out = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n").replace("\t", "\\t")
-    return f'"{out}"'
 
 
 def _prec(e: A.Expr) -> int:
