@@ -70,6 +70,11 @@ class Database:
     BATCH = 64
     FLUSH_S = 0.05
     MAX_UNCOMMITTED = 3 * BATCH
+    # The run writes what it has queued to the writer in one message every SEND_EVERY
+    # readings or SEND_S seconds: a write to the pipe cost 8-30 us on this machine,
+    # more than pickling the reading.
+    SEND_EVERY = 16
+    SEND_S = 0.02
 
     def __init__(self, path: Optional[Path] = None, writer: bool = False):
         """``writer``: start the writer process now (``start_writer``), for a database
@@ -81,6 +86,8 @@ class Database:
         # readings sent to the writer, and those it answered for (committed, or failed),
         # since this database was opened
         self._queued = self._committed = 0
+        self._out: list = []  # readings pickled, not yet written to the writer
+        self._out_since = 0.0  # when the first of them was queued
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.conn = sqlite3.connect(str(self.path), check_same_thread=False,
@@ -289,26 +296,40 @@ class Database:
                                  "joint = ? ORDER BY seq", (run_id, joint)).fetchall()
 
     def record(self, run_id: int, rec: dict, cycles: list) -> None:
-        """Send one reading and the agent cycles it caused to the writer process, which
+        """Queue one reading and the agent cycles it caused for the writer process, which
         makes their rows and commits them with its next batch. The cycle's own cost is
-        one pickle and one write to a pipe; it waits only when MAX_UNCOMMITTED readings
-        are not yet committed."""
+        one pickle; what is queued goes to the writer in one write every SEND_EVERY
+        readings or SEND_S seconds. The run waits only when MAX_UNCOMMITTED readings are
+        queued and not yet committed."""
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
         if self._pipe is None:
             self.start_writer()
-        message = pickle.dumps((run_id, rec, [(cy.cycle, cy.entries) for cy in cycles]),
-                               pickle.HIGHEST_PROTOCOL)
+        # pickled now: the record is the caller's once this returns
+        out = self._out
+        out.append(pickle.dumps((run_id, rec, [(cy.cycle, cy.entries) for cy in cycles]),
+                                pickle.HIGHEST_PROTOCOL))
+        self._queued += 1
+        if len(out) == 1:
+            self._out_since = time.monotonic()
+        if self._queued - self._committed >= self.MAX_UNCOMMITTED:
+            self._send()
+            self._answers(until=self._queued - self.MAX_UNCOMMITTED + 1)
+        elif len(out) >= self.SEND_EVERY or time.monotonic() - self._out_since >= self.SEND_S:
+            self._send()
+            self._answers()
+
+    def _send(self) -> None:
+        """Write the queued readings to the writer, as one message."""
+        if not self._out:
+            return
+        message = pickle.dumps(self._out, pickle.HIGHEST_PROTOCOL)
+        self._out = []
         try:
             self._pipe.send_bytes(message)
         except (EOFError, OSError) as err:
             self._failure = f"the writer process stopped ({err})"
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}") from None
-        self._queued += 1
-        if self._queued - self._committed >= self.MAX_UNCOMMITTED:
-            self._answers(until=self._queued - self.MAX_UNCOMMITTED + 1)
-        elif not self._queued % self.BATCH:
-            self._answers()
 
     def _answers(self, until: Optional[int] = None) -> None:
         """Read the writer's answers: those waiting, or, with ``until``, every answer until
@@ -337,13 +358,14 @@ class Database:
                                                       self.FLUSH_S, self.BATCH)
 
     def flush(self) -> None:
-        """Wait until every reading sent is committed."""
+        """Wait until every reading queued is committed."""
         if self._pipe is not None and self._committed < self._queued \
                 and self._failure is None:
             try:
+                self._send()
                 self._pipe.send_bytes(db_writer.FLUSH)
-            except (EOFError, OSError) as err:
-                self._failure = f"the writer process stopped ({err})"
+            except (EOFError, OSError, DatabaseError) as err:
+                self._failure = self._failure or f"the writer process stopped ({err})"
             self._answers(until=self._queued)
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
@@ -468,9 +490,10 @@ class Database:
         """Commit what was sent, stop the writer, close the file."""
         if self._pipe is not None:
             try:
+                self._send()
                 self._pipe.send_bytes(db_writer.STOP)
                 self._answers(until=self._queued)
-            except (EOFError, OSError):
+            except (EOFError, OSError, DatabaseError):
                 pass
             self._child.wait(BUSY_TIMEOUT_S)
             self._pipe.close()

@@ -2,9 +2,10 @@
 commits them, on a core of its own, so that the run's cycle waits neither for SQLite nor
 for the GIL while rows are built, formatted and bound (asaf_bdi.database.Database).
 
-The run sends one message per reading, as it happens (the writer reads them every
-POLL_S, so the run's writes wake no one): the reading pickled (``run_id``,
-its record, its agent cycles' raw trace entries). The writer keeps them and commits them
+The run sends its readings a few at a time (Database.SEND_EVERY, SEND_S; the writer
+reads them every POLL_S, so the run's writes wake no one): one message, a pickled list
+of readings each pickled on its own (``run_id``, its record, its agent cycles' raw
+trace entries). The writer keeps them and commits them
 in one transaction every ``flush_s`` seconds after the first one waiting, or as soon as
 ``batch`` wait, then answers ``ok N`` (N readings committed), or ``error N message``
 when the batch, or one reading's rows, failed. ``FLUSH`` asks it to commit what it has
@@ -205,13 +206,20 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
                     return
                 continue
             try:
-                made = rows(*pickle.loads(message))
-            except Exception as err:  # noqa: BLE001 - a reading whose rows cannot be made
-                if not answer(f"error 1 {str(err) or type(err).__name__}"):
+                readings = pickle.loads(message)
+            except Exception as err:  # noqa: BLE001 - a message that cannot be read
+                if not answer(f"error 0 a message the writer cannot read: {err}"):
                     return
                 continue
-            if not pending:
-                deadline = time.monotonic() + flush_s
-            pending.append(made)
+            for reading in readings:
+                try:
+                    made = rows(*pickle.loads(reading))
+                except Exception as err:  # noqa: BLE001 - a reading whose rows cannot be made
+                    if not answer(f"error 1 {str(err) or type(err).__name__}"):
+                        return
+                    continue
+                if not pending:
+                    deadline = time.monotonic() + flush_s
+                pending.append(made)
     finally:
         db.close()

@@ -61,7 +61,7 @@ def full(csv: Path, db_path) -> tuple[float, int, list, float]:
     each reading took (one record to the next), the setup time before the first reading:
     loading the plan, opening and seeding the database)."""
     start = time.perf_counter()
-    db = Database(db_path) if db_path else None
+    db = Database(db_path, writer=True) if db_path else None  # as the commands open it
     marks: list = []
     res = replay(str(csv), joint="RElbowRoll", halt=False, db=db,
                  on_start=lambda _: marks.append(time.perf_counter()),
