@@ -17,6 +17,7 @@ from itertools import takewhile
 from dataclasses import dataclass, field
 from typing import Optional
 
+from ..core.beliefs import CURRENT
 from ..core.values import Atom, to_json
 from ..plugins import mind as mind_actions
 from . import pain_matrix, spd
@@ -29,6 +30,9 @@ from .special import SensorLimits, diagnose, why_special
 
 STOP_LEVEL = "stop_now"  # an alert at this level stops the interaction (Table 3.2: Stop Now)
 _SPD_DANGER = ("none", "none", "low", "medium")  # a prediction's danger by its pain region
+# the belief keys the record reads (Agent.value_of, without making them every reading)
+_CDV, _ATTENTION = (CURRENT, "cdv", 1), (CURRENT, "attention", 1)
+_NONE = (None,)
 
 
 def _pm_idle(initiation: str) -> dict:
@@ -57,6 +61,11 @@ class JointState:
     # reading
     region: Optional[FaultyRegion] = None
     limits: SensorLimits = SensorLimits()
+    trusted: int = 0  # trusted readings so far: which state the lists are in
+    # the velocity over the trusted readings, and ``trusted`` when it was found (the
+    # reflex's percept finds it; the next reading's check of what a push can do reads it)
+    velocity: float = 0.0
+    velocity_of: int = -1
 
 
 class RobotMind:
@@ -181,11 +190,12 @@ class RobotMind:
         value = float(value)
         times.append(time)
         values.append(value)
+        st.trusted += 1
         if len(values) > self.keep:
             del times[0], values[0]
         if bounds is not None:  # the reflex's percept: from the first trusted reading on
-            r = reach(value, velocity(times, values, bounds.velocity_window_s),
-                      bounds, period_of(times, self.sampling_s), region)
+            r = reach(value, self._velocity(st), bounds, period_of(times, self.sampling_s),
+                      region)
             rec["reach"] = {"angle": r.angle, "within_s": r.within_s, "region": r.region,
                             "velocity": r.velocity}
         pattern = st.pattern.observe(value)
@@ -251,13 +261,21 @@ class RobotMind:
             missing = max(missing, round((time - st.last_time) / self.sampling_s) - 1)
         return missing
 
+    def _velocity(self, st: JointState) -> float:
+        """The joint's velocity over its trusted readings (reflex.velocity), found once
+        for each last trusted reading: the lists change only when one is added."""
+        if st.velocity_of != st.trusted:
+            st.velocity = velocity(st.times, st.values, self.config.reach.velocity_window_s)
+            st.velocity_of = st.trusted
+        return st.velocity
+
     def _beyond_reach(self, st: JointState, value: float, time: float) -> Optional[str]:
         """Why a reading is impossible given the trusted ones before it: further from the
         last than the joint can travel in the time between, at the reflex's bounds
         (docs/asaf.md, "Special readings"); None when it is possible."""
         b = self.config.reach
         dt = time - st.times[-1]
-        v = velocity(st.times, st.values, b.velocity_window_s)
+        v = self._velocity(st)
         last = st.values[-1]
         # the slack is physical: reflex_margin is the reflex's choice, not this
         down, up = span(last, v, b, dt, b.impossible_margin)
@@ -299,24 +317,20 @@ class RobotMind:
         agent = self.agent
         mind_actions.tick(agent, time)  # words said by now are over (speaking/2)
         rec = self.assess(joint, seq, time, value, commanded_moving)
-        state = rec["belief"]
-        v = rec["value"]
+        push = agent.push_percept
         if self._push_joint:
-            agent.push_percept("joint", (joint, v, time), state=state, time=time)
+            push("joint", (joint, rec["value"], time), rec["belief"], time)
         if self._push_predicted:
             for p in rec["predictions"]:
-                agent.push_percept("predicted", (joint, p["step"], p["value"], p["time"]),
-                                   state="prediction", time=time)
+                push("predicted", (joint, p["step"], p["value"], p["time"]), "prediction", time)
         if self._push_reach and "reach" in rec:
             r = rec["reach"]
-            agent.push_percept("reach", (joint, r["angle"], r["within_s"], r["region"]),
-                               time=time)
-        agent.push_percept("warning", (joint, Atom(rec["warning"]), rec.get("interval", 0)),
-                           time=time)
+            push("reach", (joint, r["angle"], r["within_s"], r["region"]), CURRENT, time)
+        push("warning", (joint, Atom(rec["warning"]), rec.get("interval", 0)), CURRENT, time)
         pm = rec.get("pain_matrix")
         if self._push_pm_response and pm and pm["response_kind"]:
-            agent.push_percept("pm_response", (joint, Atom(pm["response_kind"]),
-                                               Atom(pm["response"])), time=time)
+            push("pm_response", (joint, Atom(pm["response_kind"]), Atom(pm["response"])),
+                 CURRENT, time)
         for pain in rec["pain"]:
             if pain["class"] == "PP":
                 agent.evoke_pain("pp", (joint, pain["code"], Atom(pain["level"]),
@@ -334,17 +348,24 @@ class RobotMind:
         rec["actions"], self.actions = self.actions, []
         if self.completed:
             rec["completed"], self.completed = self.completed, []
-        said = agent.outputs.since(self._outputs_seen)
-        self._outputs_seen = agent.outputs.total
-        rec["alerts"] = [{"level": o.get("level"), "text": o["text"],
-                          "time": o["time"]} for o in said]
-        rec["stop_now"] = any(o.get("level") == STOP_LEVEL for o in said)
-        failed = agent.unhandled_failures.since(self._failures_seen)
-        self._failures_seen = agent.unhandled_failures.total
-        if failed:
+        outputs = agent.outputs
+        if outputs.total != self._outputs_seen:
+            said = outputs.since(self._outputs_seen)
+            self._outputs_seen = outputs.total
+            rec["alerts"] = [{"level": o.get("level"), "text": o["text"],
+                              "time": o["time"]} for o in said]
+            rec["stop_now"] = any(o.get("level") == STOP_LEVEL for o in said)
+        else:
+            rec["alerts"], rec["stop_now"] = [], False
+        failures = agent.unhandled_failures
+        if failures.total != self._failures_seen:
+            failed = failures.since(self._failures_seen)
+            self._failures_seen = failures.total
             rec["failures"] = [{k: f[k] for k in ("goal", "error", "message", "action", "at")}
                                for f in failed]
-        rec["mind_state"] = "constrained" if mind_actions.is_constrained(agent) else "unconstrained"
-        rec["cdv"] = agent.value_of("cdv")
-        rec["region"] = agent.value_of("attention")
+        groups = agent.beliefs.group
+        rec["mind_state"] = "constrained" if mind_actions.is_constrained(agent) \
+            else "unconstrained"
+        rec["cdv"] = next(iter(groups(_CDV)), _NONE)[0]
+        rec["region"] = next(iter(groups(_ATTENTION)), _NONE)[0]
         return rec

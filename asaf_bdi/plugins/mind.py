@@ -51,8 +51,12 @@ def direction(agent) -> ConsciousnessDirection:
     return cd
 
 
+_MIND_STATE = ("current", "mind_state", 1)  # the belief key of mind_state/1
+_IS_CONSTRAINED = (CONSTRAINED,)
+
+
 def is_constrained(agent) -> bool:
-    return agent.believes("mind_state", (CONSTRAINED,))
+    return agent.beliefs.holds(_MIND_STATE, _IS_CONSTRAINED)
 
 
 def set_cdv(agent, cdv: int) -> None:
