@@ -12,9 +12,8 @@ from __future__ import annotations
 import csv
 import math
 import stat
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Optional
+from typing import Iterable, NamedTuple, Optional
 
 from ..resources import shipped
 from .manifest import declare, load_manifest
@@ -29,8 +28,7 @@ class ReplayError(Exception):
     """A CSV that cannot be replayed; the message starts with ``file:line``."""
 
 
-@dataclass(frozen=True)
-class Reading:
+class Reading(NamedTuple):
     seq: int
     time: float
     value: float
@@ -42,11 +40,11 @@ class Reading:
         return not math.isfinite(self.value)
 
 
-def _number(text: str, what: str, where: str) -> float:
+def _number(text: str, what: str, path, lineno: int) -> float:
     try:
         return float(text)
     except ValueError:
-        raise ReplayError(f"{where}: {what} {text!r} is not a number") from None
+        raise ReplayError(f"{path}:{lineno}: {what} {text!r} is not a number") from None
 
 
 def nominal_time(seq: int, anchor: Optional[tuple]) -> float:
@@ -160,30 +158,33 @@ class CsvReadings:
         _, header = next(lines)
         col = {name: header.index(name) for name in header}
         k = col.get("trial")
+        i_seq, i_time, i_value = col["seq"], col["time_s"], col["value_rad"]
+        i_joint = col.get("joint")
+        width, path, trial, joint = len(header), self.path, self.trial, self.joint
         last_seq, last_time, anchor = None, None, None
         for lineno, row in lines:
-            if self.trial is not None and (len(row) <= k or row[k] != self.trial):
+            if trial is not None and (len(row) <= k or row[k] != trial):
                 continue
-            where = f"{self.path}:{lineno}"
-            if len(row) < len(header):
-                raise ReplayError(f"{where}: {len(row)} field(s), the header has {len(header)}")
-            seq = _seq(row[col["seq"]].strip(), where)
+            if len(row) < width:
+                raise ReplayError(f"{path}:{lineno}: {len(row)} field(s), the header has "
+                                  f"{width}")
+            seq = _seq(row[i_seq].strip(), path, lineno)
             if last_seq is not None and seq <= last_seq:
                 word = "repeats" if seq == last_seq else "goes back from"
-                raise ReplayError(f"{where}: seq {seq} {word} seq {last_seq}; seq must "
-                                  f"increase")
-            t_text = row[col["time_s"]].strip()
+                raise ReplayError(f"{path}:{lineno}: seq {seq} {word} seq {last_seq}; seq "
+                                  f"must increase")
+            t_text = row[i_time].strip()
             if t_text:
-                t = _number(t_text, "time_s", where)
+                t = _number(t_text, "time_s", path, lineno)
                 if not math.isfinite(t) or (last_time is not None and t < last_time):
-                    raise ReplayError(f"{where}: time_s {t_text} goes back in time or is not "
-                                      f"finite")
+                    raise ReplayError(f"{path}:{lineno}: time_s {t_text} goes back in time "
+                                      f"or is not finite")
                 anchor = (seq, t)
             else:
                 t = nominal_time(seq, anchor)
-            v_text = row[col["value_rad"]].strip()
-            value = _number(v_text, "value_rad", where) if v_text else math.nan
-            name = self.joint or (row[col["joint"]].strip() if "joint" in col else "") \
+            v_text = row[i_value].strip()
+            value = _number(v_text, "value_rad", path, lineno) if v_text else math.nan
+            name = joint or (row[i_joint].strip() if i_joint is not None else "") \
                 or self.default_joint
             yield Reading(seq, t, value, name, lineno)
             last_seq, last_time = seq, t
@@ -201,14 +202,14 @@ def median_interval(times) -> Optional[float]:
     return gaps[len(gaps) // 2] if gaps else None
 
 
-def _seq(text: str, where: str) -> int:
+def _seq(text: str, path, lineno: int) -> int:
     try:
         seq = int(text) if len(text) <= 20 else None
     except ValueError:
-        raise ReplayError(f"{where}: seq {text!r} is not a whole number") from None
+        raise ReplayError(f"{path}:{lineno}: seq {text!r} is not a whole number") from None
     if seq is None or not 0 <= seq <= MAX_SEQ:
-        raise ReplayError(f"{where}: seq {text[:24]!r} is out of range: a seq is a whole "
-                          f"number from 0 to {MAX_SEQ}")
+        raise ReplayError(f"{path}:{lineno}: seq {text[:24]!r} is out of range: a seq is a "
+                          f"whole number from 0 to {MAX_SEQ}")
     return seq
 
 
