@@ -60,3 +60,33 @@ def test_json_lines_are_the_same_with_orjson_and_without(monkeypatch):
     assert [json.loads(x) for x in fast.getvalue().splitlines()] == \
         [json.loads(x) for x in plain.getvalue().splitlines()]
     assert len(plain.getvalue().splitlines()) > 5
+
+
+def _formatted(rec) -> dict:
+    """The reference: every raw entry through its formatter (trace.FORMAT), in order."""
+    d = {"schema": T.TRACE_SCHEMA, "agent": rec.agent, "cycle": rec.cycle, "time": rec.time}
+    d.update({name: [] for name in T.FIELDS})
+    for e in rec.raw():
+        d[T.FIELD_OF[e[0]]].append(T.FORMAT[e[0]](*e[1:]))
+    return d
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.one_of(st.integers(0, 6), st.sampled_from([0.0, -0.0, 1.0, True, 2.5])),
+                max_size=8))
+def test_to_dict_writes_out_what_the_entry_formatters_make(values):
+    """to_dict formats the common entries itself; it must make what FORMAT makes, for
+    the same numbers of every type (1, 1.0 and true read differently)."""
+    kept = T.TraceRecorder()
+    _run(values, kept)
+    for rec in kept:
+        assert rec.to_dict() == _formatted(rec)
+
+
+def test_a_literal_reads_as_its_own_arguments_whatever_was_shown_before():
+    from asaf_bdi.core.values import show_literal
+    for args, text in (((1,), "p(1)"), ((1.0,), "p(1.0)"), ((True,), "p(true)"),
+                       ((0.0,), "p(0.0)"), ((-0.0,), "p(-0.0)"), ((1, 1.0), "p(1, 1.0)")):
+        assert show_literal("current", "p", args) == text
+        assert show_literal("current", "p", tuple(list(args))) == text  # an equal tuple
+    assert show_literal("special", "p", (2.5,)) == "special p(2.5)"

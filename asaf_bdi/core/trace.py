@@ -177,17 +177,57 @@ class CycleTrace(Mapping):
     def to_dict(self) -> dict:
         d = self._dict
         if d is None:
-            d = {"schema": TRACE_SCHEMA, "agent": self.agent, "cycle": self.cycle,
-                 "time": self.time}
-            for name in FIELDS:
-                d[name] = []
+            percepts, changes, events, adopted_, selected_, steps, actions = \
+                [], [], [], [], [], [], []
+            d = self._dict = {
+                "schema": TRACE_SCHEMA, "agent": self.agent, "cycle": self.cycle,
+                "time": self.time, "percepts": percepts, "belief_changes": changes,
+                "events": events, "adopted": adopted_, "selected": selected_,
+                "steps": steps, "actions": actions, "failures": [], "finished": []}
+            # The entries' formatters (FORMAT) written out for the common codes: a call
+            # per entry was most of a record's cost. tests/test_trace.py holds the two
+            # the same.
             flat, i, n = self.entries, 0, len(self.entries)
             while i < n:
                 code = flat[i]
-                k = i + 1 + ARITY[code]
-                d[FIELD_OF[code]].append(FORMAT[code](*flat[i + 1:k]))
-                i = k
-            self._dict = d
+                if code == STEP:
+                    steps.append({"intention": flat[i + 1],
+                                  "goal": show_literal(CURRENT, flat[i + 2], flat[i + 3]),
+                                  "node": flat[i + 4], "at": flat[i + 5]})
+                    i += 6
+                elif code == CHANGE:
+                    key = flat[i + 2]
+                    changes.append({"op": flat[i + 1],
+                                    "belief": show_literal(key[0], key[1], flat[i + 3])})
+                    i += 4
+                elif code == EVENT:
+                    events.append({"trigger": event_text(flat[i + 1])})
+                    i += 2
+                elif code == PERCEPT:
+                    key = flat[i + 1]
+                    percepts.append({"belief": show_literal(key[0], key[1], flat[i + 2]),
+                                     "time": flat[i + 3]})
+                    i += 4
+                elif code == SELECTED:
+                    entry = {"pair": flat[i + 1],
+                             "goal": show_literal(CURRENT, flat[i + 2], flat[i + 3]),
+                             "priority": flat[i + 4], "intention": flat[i + 5]}
+                    trigger = flat[i + 6]
+                    if trigger is not None:
+                        entry["trigger"] = trigger if isinstance(trigger, str) \
+                            else event_text(trigger)
+                    selected_.append(entry)
+                    i += 7
+                elif code == ADOPTED:
+                    adopted_.append({"pair": flat[i + 1],
+                                     "goal": show_literal(CURRENT, flat[i + 2], flat[i + 3]),
+                                     "priority": flat[i + 4],
+                                     "trigger": event_text(flat[i + 5])})
+                    i += 6
+                else:
+                    k = i + 1 + ARITY[code]
+                    d[FIELD_OF[code]].append(FORMAT[code](*flat[i + 1:k]))
+                    i = k
         return d
 
     def __getitem__(self, key):

@@ -59,10 +59,24 @@ def fmt_string(value: str) -> str:
     return f'"{out}"'
 
 
+_FLOAT_TEXT: dict = {}  # float -> repr: a reading's value is shown in several literals
+
+
 def show(value) -> str:
     """Plan-language text of a value."""
     t = type(value)
-    if t is int or (t is float and math.isfinite(value)):  # the common case, first
+    if t is float:  # the common case, first
+        text = _FLOAT_TEXT.get(value)
+        if text is not None:
+            return text
+        if math.isfinite(value):
+            text = repr(value)
+            if value:  # not 0.0, which would find -0.0's text (they are equal keys)
+                if len(_FLOAT_TEXT) >= _SHOWN_MAX:
+                    _FLOAT_TEXT.clear()
+                _FLOAT_TEXT[value] = text
+            return text
+    elif t is int:
         return repr(value)
     if t is Atom:
         return value.name
@@ -75,22 +89,26 @@ def show(value) -> str:
     return repr(value)
 
 
-_SHOWN: dict = {}  # (state, name, args, their types) -> text: the trace formats a literal once
-_SHOWN_MAX = 4096
+_SHOWN_MAX = 4096  # texts the caches below keep, at most
+# The trace shows the same argument tuple again and again (a percept's, its event's, the
+# goal a pass-through pair adopts with it, that goal's steps): a literal's text is kept by
+# (state, name, id(args)) -> (args, text), the args kept so that their id is not reused.
+# Keyed by identity, not equality: 1 == 1.0 == True, but they read "1", "1.0", "true".
+# (A cache by equal arguments, their types in the key, cost more than it saved: a
+# sensor's readings are new numbers, and their tuples new.)
+_BY_ID: dict = {}
 
 
 def show_literal(state: str, name: str, args: tuple) -> str:
-    # the types are part of the key: 1 == 1.0 == True, but they read "1", "1.0", "true"
-    key = (state, name, args, tuple(map(type, args)))
-    try:
-        return _SHOWN[key]
-    except KeyError:
-        pass
-    except TypeError:  # an argument that cannot be hashed: formatted every time
-        return _show_literal(state, name, args)
-    if len(_SHOWN) >= _SHOWN_MAX:
-        _SHOWN.clear()
-    text = _SHOWN[key] = _show_literal(state, name, args)
+    """The plan-language text of the literal ``name(args)`` in belief state ``state``."""
+    key = (state, name, id(args))
+    known = _BY_ID.get(key)
+    if known is not None and known[0] is args:
+        return known[1]
+    text = _show_literal(state, name, args)
+    if len(_BY_ID) >= _SHOWN_MAX:
+        _BY_ID.clear()
+    _BY_ID[key] = (args, text)
     return text
 
 
@@ -98,7 +116,9 @@ def _show_literal(state: str, name: str, args: tuple) -> str:
     head = "" if state == "current" else state + " "
     if not args:
         return head + name
-    return f"{head}{name}({', '.join(show(a) for a in args)})"
+    if len(args) == 1:
+        return f"{head}{name}({show(args[0])})"
+    return f"{head}{name}({', '.join([show(a) for a in args])})"
 
 
 def to_json(value):
