@@ -307,8 +307,7 @@ class Database:
             self.start_writer()
         # pickled now: the record is the caller's once this returns
         out = self._out
-        out.append(pickle.dumps((run_id, rec, [(cy.cycle, cy.entries) for cy in cycles]),
-                                pickle.HIGHEST_PROTOCOL))
+        out.append(pickle.dumps(db_writer.reading(run_id, rec, cycles), pickle.HIGHEST_PROTOCOL))
         self._queued += 1
         if len(out) == 1:
             self._out_since = time.monotonic()

@@ -4,8 +4,8 @@ for the GIL while rows are built, formatted and bound (asaf_bdi.database.Databas
 
 The run sends its readings a few at a time (Database.SEND_EVERY, SEND_S; the writer
 reads them every POLL_S, so the run's writes wake no one): one message, a pickled list
-of readings each pickled on its own (``run_id``, its record, its agent cycles' raw
-trace entries). The writer keeps them and commits them
+of readings each pickled on its own (:func:`reading`: the record's columns as plain
+tuples, and its agent cycles' raw trace entries). The writer keeps them and commits them
 in one transaction every ``flush_s`` seconds after the first one waiting, or as soon as
 ``batch`` wait, then answers ``ok N`` (N readings committed), or ``error N message``
 when the batch, or one reading's rows, failed. ``FLUSH`` asks it to commit what it has
@@ -29,7 +29,10 @@ import sqlite3
 import sys
 import time
 
-from .core.trace import FIELD_OF, action_columns, raw_entries, selected_columns, step_columns
+from .core.beliefs import CURRENT
+from .core.trace import (ACTION, ARITY, FIELD_OF, SELECTED, STEP, action_columns, args_json,
+                          event_text, selected_columns, step_columns)
+from .core.values import show_literal
 
 FLUSH = b"F"  # commit now, and answer
 STOP = b"S"  # commit, answer and end
@@ -58,32 +61,66 @@ RECORD_SQL = (
 )
 
 
-def rows(run_id: int, rec: dict, cycles: list) -> tuple:
-    """The rows of one reading, one list per table of RECORD_SQL; ``cycles``: the
-    (cycle number, flat raw entries) of its agent cycles (core/trace.py)."""
-    seq, joint = rec["seq"], rec["joint"]
-    pm = rec.get("pain_matrix") or {}
+_NO_PM: dict = {}
+
+
+def reading(run_id: int, rec: dict, cycles: list) -> tuple:
+    """What the writer needs of one reading, taken from its record in the run's process:
+    plain tuples, cheaper to pickle and unpickle than the record's dicts. ``cycles``: its
+    agent cycles' trace records (core/trace.py CycleTrace)."""
+    pm = rec.get("pain_matrix") or _NO_PM
+    return (run_id, rec["seq"], rec["joint"], rec["time"], rec["value"], rec["belief"],
+            rec.get("special"), rec.get("exteroceptive", False), rec["warning"],
+            rec.get("interval"), rec["mind_state"], rec["cdv"], rec["region"],
+            pm.get("painorg"), pm.get("sigdist"), pm.get("consciousness_modifier"),
+            pm.get("response"), rec.get("stop_now", False),
+            [(p["step"], p["value"], p["time"], p["region"], p["danger"])
+             for p in rec["predictions"]],
+            [(p["class"], p["code"], p["level"]) for p in rec["pain"]],
+            [(cy.cycle, cy.entries) for cy in cycles])
+
+
+def rows(one: tuple) -> tuple:
+    """The rows of one ``reading``, one list per table of RECORD_SQL."""
+    (run_id, seq, joint, time_s, value, belief, special, extero, warning, interval,
+     mind_state, cdv, region, painorg, sigdist, cm, response, stop_now, predictions, pain,
+     cycles) = one
     goals, steps, actions = [], [], []
-    for cycle, entries in cycles:
+    for cycle, flat in cycles:
         head = (run_id, seq, joint, cycle)
-        for e in raw_entries(entries):
-            field = FIELD_OF[e[0]]
-            if field == "steps":
-                steps.append(head + step_columns(e))
-            elif field == "selected":
-                goals.append(head + selected_columns(e))
-            elif field == "actions":
-                actions.append(head + action_columns(e))
+        i, n = 0, len(flat)
+        while i < n:
+            code = flat[i]
+            k = i + 1 + ARITY[code]
+            # the common entries' columns written out (trace.*_columns are the reference)
+            if code == STEP:  # (intention, goal name, args, node, at)
+                steps.append(head + (flat[i + 1], show_literal(CURRENT, flat[i + 2],
+                                                               flat[i + 3]),
+                                     flat[i + 4], flat[i + 5]))
+            elif code == SELECTED:  # (pair, goal name, args, priority, intention, trigger)
+                trigger = flat[i + 6]
+                goals.append(head + (
+                    flat[i + 5], show_literal(CURRENT, flat[i + 2], flat[i + 3]),
+                    trigger if trigger is None or isinstance(trigger, str)
+                    else event_text(trigger), flat[i + 1], flat[i + 4]))
+            elif code == ACTION:  # (intention, name, args, status, handle)
+                actions.append(head + (flat[i + 1], flat[i + 2], args_json(flat[i + 3]),
+                                       flat[i + 4], None))
+            else:
+                field = FIELD_OF[code]
+                if field == "steps":
+                    steps.append(head + step_columns(tuple(flat[i:k])))
+                elif field == "selected":
+                    goals.append(head + selected_columns(tuple(flat[i:k])))
+                elif field == "actions":
+                    actions.append(head + action_columns(tuple(flat[i:k])))
+            i = k
     return (
-        [(run_id, seq, joint, rec["time"], real(rec["value"]), rec["belief"],
-          rec.get("special"), int(rec.get("exteroceptive", False)))],
-        [(run_id, seq, joint, p["step"], p["value"], p["time"], p["region"], p["danger"])
-         for p in rec["predictions"]],
-        [(run_id, seq, joint, p["class"], p["code"], p["level"]) for p in rec["pain"]],
-        [(run_id, seq, joint, rec["warning"], rec.get("interval"), rec["mind_state"],
-          rec["cdv"], rec["region"], pm.get("painorg"), pm.get("sigdist"),
-          pm.get("consciousness_modifier"), pm.get("response"),
-          int(rec.get("stop_now", False)))],
+        [(run_id, seq, joint, time_s, real(value), belief, special, int(extero))],
+        [(run_id, seq, joint) + p for p in predictions],
+        [(run_id, seq, joint) + p for p in pain],
+        [(run_id, seq, joint, warning, interval, mind_state, cdv, region, painorg, sigdist,
+          cm, response, int(stop_now))],
         goals, steps, actions)
 
 
@@ -211,9 +248,9 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
                 if not answer(f"error 0 a message the writer cannot read: {err}"):
                     return
                 continue
-            for reading in readings:
+            for one in readings:
                 try:
-                    made = rows(*pickle.loads(reading))
+                    made = rows(pickle.loads(one))
                 except Exception as err:  # noqa: BLE001 - a reading whose rows cannot be made
                     if not answer(f"error 1 {str(err) or type(err).__name__}"):
                         return

@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from asaf_bdi.core import trace as T
+from asaf_bdi.core.values import Atom
 
 PLAN = """
 belief seen(v);
@@ -90,3 +91,39 @@ def test_a_literal_reads_as_its_own_arguments_whatever_was_shown_before():
         assert show_literal("current", "p", args) == text
         assert show_literal("current", "p", tuple(list(args))) == text  # an equal tuple
     assert show_literal("special", "p", (2.5,)) == "special p(2.5)"
+
+
+@given(st.lists(st.one_of(st.integers(-10**6, 10**6), st.floats(allow_nan=True),
+                          st.text(max_size=6), st.booleans(), st.none(),
+                          st.sampled_from(["stop_now", "future"]).map(lambda n: Atom(n))),
+                max_size=4).map(tuple))
+def test_action_arguments_read_as_json_dumps_writes_them(args):
+    from asaf_bdi.core.values import to_json
+    assert T.args_json(args) == json.dumps([to_json(a) for a in args])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.integers(0, 6), max_size=8))
+def test_the_writer_makes_the_columns_the_entry_readers_make(values):
+    """db_writer.rows writes out the columns of steps, goals and actions; the trace's
+    *_columns functions, over the raw entries, are the reference."""
+    from asaf_bdi import db_writer
+    kept = T.TraceRecorder()
+    _run(values, kept)
+    rec = {"seq": 1, "joint": "j", "time": 0.0, "value": 0.5, "belief": "current",
+           "predictions": [], "pain": [], "warning": "none", "mind_state": "unconstrained",
+           "cdv": 1, "region": 1}
+    made = db_writer.rows(db_writer.reading(7, rec, list(kept)))
+    goals, steps, actions = [], [], []
+    for cy in kept:
+        head = (7, 1, "j", cy.cycle)
+        for e in cy.raw():
+            field = T.FIELD_OF[e[0]]
+            if field == "steps":
+                steps.append(head + T.step_columns(e))
+            elif field == "selected":
+                goals.append(head + T.selected_columns(e))
+            elif field == "actions":
+                actions.append(head + T.action_columns(e))
+    assert made[4:] == (goals, steps, actions)
+    assert steps and goals and actions if values else True

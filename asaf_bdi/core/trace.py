@@ -17,6 +17,7 @@ as schema/trace.schema.json describes it.
 from __future__ import annotations
 
 import json
+import math
 from array import array
 from collections.abc import Mapping, Sequence
 
@@ -146,9 +147,31 @@ def action_columns(e) -> tuple:
     """(intention, name, args as JSON, status, error) of an actions entry."""
     if e[0] == ACTION:
         _, intention, name, args, status, _handle = e
-        return intention, name, json.dumps([to_json(a) for a in args]), status, None
+        return intention, name, args_json(args), status, None
     d = e[1]
     return d["intention"], d["name"], json.dumps(d["args"]), d["status"], d.get("error")
+
+
+_plain_string = json.encoder.encode_basestring_ascii  # what json.dumps writes for a str
+
+
+def args_json(args) -> str:
+    """``json.dumps([to_json(a) for a in args])``, the same text, without its encoder's
+    set-up for each call (most of the cost of a short list): an action's arguments are
+    numbers, strings and atoms."""
+    parts = []
+    for a in args:
+        a = to_json(a)
+        t = type(a)
+        if t is str:
+            parts.append(_plain_string(a))
+        elif t is int or (t is float and math.isfinite(a)):
+            parts.append(repr(a))
+        elif a is True or a is False or a is None:
+            parts.append("true" if a is True else "false" if a is False else "null")
+        else:  # anything else as json.dumps writes it
+            parts.append(json.dumps(a))
+    return "[" + ", ".join(parts) + "]"
 
 
 class CycleTrace(Mapping):
