@@ -87,6 +87,8 @@ class Database:
         # since this database was opened
         self._queued = self._committed = 0
         self._out: list = []  # readings pickled, not yet written to the writer
+        # an interrupt tore a message on the pipe, the run's or the writer's (_end_torn)
+        self._torn_send = self._torn_recv = False
         self._out_since = 0.0  # when the first of them was queued
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -303,6 +305,8 @@ class Database:
         queued and not yet committed."""
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
+        if self._torn_send or self._torn_recv:
+            self._end_torn()
         if self._pipe is None:
             self.start_writer()
         # pickled now: the record is the caller's once this returns
@@ -329,6 +333,9 @@ class Database:
         except (EOFError, OSError) as err:
             self._failure = f"the writer process stopped ({err})"
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}") from None
+        except BaseException:  # Ctrl-C or SIGTERM in the middle of the write
+            self._torn_send = True
+            raise
 
     def _answers(self, until: Optional[int] = None) -> None:
         """Read the writer's answers: those waiting, or, with ``until``, every answer until
@@ -341,6 +348,9 @@ class Database:
             except (EOFError, OSError) as err:
                 self._failure = self._failure or f"the writer process stopped ({err})"
                 return
+            except BaseException:  # Ctrl-C or SIGTERM in the middle of the read
+                self._torn_recv = True
+                raise
             status, n, *detail = text.split(" ", 2)
             self._committed += int(n)
             if status != "ok":
@@ -356,8 +366,28 @@ class Database:
             self._pipe, self._child = db_writer.start(str(self.path), BUSY_TIMEOUT_S,
                                                       self.FLUSH_S, self.BATCH)
 
+    def _end_torn(self) -> None:
+        """An interrupt came in the middle of a message on the pipe, so that neither side
+        can read the other's next one: what is queued is sent (unless the torn message
+        was the run's), and the run's end of the pipe is closed. The writer commits every
+        whole reading it got, and ends; a new one starts with the next reading."""
+        try:
+            if not self._torn_send:
+                self._send()
+                self._pipe.send_bytes(db_writer.STOP)
+        except (EOFError, OSError, DatabaseError):
+            pass
+        self._out = []
+        self._pipe.close()
+        self._child.wait(BUSY_TIMEOUT_S)
+        self._pipe = None
+        self._torn_send = self._torn_recv = False
+        self._committed = self._queued  # all the writer will ever commit of them
+
     def flush(self) -> None:
         """Wait until every reading queued is committed."""
+        if self._torn_send or self._torn_recv:
+            self._end_torn()
         if self._pipe is not None and self._committed < self._queued \
                 and self._failure is None:
             try:
@@ -487,6 +517,8 @@ class Database:
 
     def close(self) -> None:
         """Commit what was sent, stop the writer, close the file."""
+        if self._torn_send or self._torn_recv:
+            self._end_torn()
         if self._pipe is not None:
             try:
                 self._send()

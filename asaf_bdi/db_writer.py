@@ -41,6 +41,10 @@ NICE = 10  # the writer's scheduling priority below the run's
 # writer blocked on the pipe would be woken by each reading the run sends, and on a
 # virtual machine that wake-up made each of the run's writes cost tens of microseconds.
 POLL_S = 0.005
+# The writer's WAL checkpoints: every 10,000 pages (40 MB of WAL at SQLite's 4 KiB pages).
+# Storing 2,000 readings' rows in batches of 64 took 34 us a reading with SQLite's
+# default of 1,000 pages and about 25 us with this (commit 00f109f's rows, this machine).
+CHECKPOINT_PAGES = 10_000
 
 # the tables a reading writes, in the order rows() gives their rows
 RECORD_SQL = (
@@ -197,6 +201,10 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
     db.execute(f"PRAGMA busy_timeout = {int(busy_timeout_s * 1000)}")
     db.execute("PRAGMA synchronous=NORMAL")
     db.execute("PRAGMA foreign_keys=ON")
+    # Checkpoint the WAL into the file when it holds CHECKPOINT_PAGES pages, not SQLite's
+    # default 1,000: a checkpoint copies each page once however often the batches wrote
+    # it, and the tables' last pages are written by every batch.
+    db.execute(f"PRAGMA wal_autocheckpoint = {CHECKPOINT_PAGES}")
     pending: list = []
     deadline = 0.0
 

@@ -128,3 +128,40 @@ def test_ctrl_c_to_the_terminal_keeps_every_printed_reading(tmp_path):
     run_id, status = con.execute("SELECT id, status FROM runs ORDER BY id DESC").fetchone()
     stored = con.execute("SELECT count(*) FROM beliefs WHERE run_id = ?", (run_id,)).fetchone()[0]
     assert status == "interrupted" and stored >= len(seen)
+
+
+@pytest.mark.parametrize("side", ["answer", "readings"])
+def test_an_interrupt_that_tears_a_message_on_the_pipe_loses_no_reading(tmp_path, side):
+    """Ctrl-C can come in the middle of a message on the pipe to the writer, so that the
+    next one would be read from the wrong byte: the database then ends that writer, which
+    commits every whole reading it got (a new one starts for the next run)."""
+    from asaf_bdi.asaf.replay import replay
+    db = Database(tmp_path / "t.sqlite", writer=True)
+
+    def interrupt(rec):
+        if rec["seq"] != 30:
+            return
+        conn = db._pipe
+        if side == "answer":  # half an answer's header read, then Ctrl-C
+            def torn(*_):
+                conn._recv(2)
+                raise KeyboardInterrupt
+            conn.recv_bytes = torn
+            db.flush()
+        else:  # Ctrl-C as the run starts a write: nothing of it went out
+            def torn(*_):
+                raise KeyboardInterrupt
+            conn.send_bytes = torn
+            db.flush()
+
+    data = str(_long_csv(tmp_path / "long.csv", 100))
+    with pytest.raises(KeyboardInterrupt):
+        replay(data, db=db, on_record=interrupt, halt=False)
+    run = db.run("last")
+    stored = [b["seq"] for b in db.rows("beliefs", run["id"])]
+    assert run["status"] == "interrupted"
+    # a torn answer loses nothing; a torn write, the readings it carried
+    assert stored == list(range(1, 31)) if side == "answer" else stored == sorted(stored)
+    replay(data, db=db, halt=False)  # a new writer for the next run
+    assert len(db.rows("beliefs", db.run("last")["id"])) == 100
+    db.close()
