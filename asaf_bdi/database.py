@@ -62,6 +62,47 @@ def default_path() -> Path:
     return base / "asaf-bdi" / "asaf.sqlite"
 
 
+class _HeldSignals:
+    """Ctrl-C and SIGTERM held while a message crosses the pipe to or from the writer,
+    and let through once it is whole: an interrupt in the middle of one would leave
+    neither side able to read the other's next. Only the main thread can set handlers;
+    elsewhere nothing is held (and ``Database._end_torn`` copes with a torn message)."""
+
+    NAMES = ("SIGINT", "SIGTERM")
+
+    def __enter__(self):
+        import signal
+        import threading
+        self.held: list = []
+        self.saved: list = []
+        if threading.current_thread() is threading.main_thread():
+            for name in self.NAMES:
+                signum = getattr(signal, name, None)
+                if signum is None:
+                    continue
+                before = signal.getsignal(signum)
+                if before is None:  # a handler set outside Python: left alone
+                    continue
+                signal.signal(signum, self._hold)
+                self.saved.append((signum, before))
+        return self
+
+    def _hold(self, signum, frame) -> None:
+        self.held.append((signum, frame))
+
+    def __exit__(self, *exc) -> None:
+        import signal
+        for signum, before in self.saved:
+            signal.signal(signum, before)
+        handlers = dict(self.saved)
+        for signum, frame in self.held:
+            handler = handlers[signum]
+            if callable(handler):
+                handler(signum, frame)  # Ctrl-C: KeyboardInterrupt, from here
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(signum)
+
+
 class Database:
     # The writer process commits the readings sent to it in one transaction (one
     # executemany per table) every FLUSH_S seconds, or as soon as BATCH readings wait. The
@@ -328,14 +369,19 @@ class Database:
             return
         message = pickle.dumps(self._out, pickle.HIGHEST_PROTOCOL)
         self._out = []
-        try:
-            self._pipe.send_bytes(message)
-        except (EOFError, OSError) as err:
-            self._failure = f"the writer process stopped ({err})"
-            raise DatabaseError(f"{self.path}: writing failed: {self._failure}") from None
-        except BaseException:  # Ctrl-C or SIGTERM in the middle of the write
-            self._torn_send = True
-            raise
+        self._write(message)
+
+    def _write(self, message: bytes) -> None:
+        """One message to the writer, whole: an interrupt is held until it is sent."""
+        with _HeldSignals():  # a held interrupt is raised as this ends, the message whole
+            try:
+                self._pipe.send_bytes(message)
+            except (EOFError, OSError) as err:
+                self._failure = f"the writer process stopped ({err})"
+                raise DatabaseError(f"{self.path}: writing failed: {self._failure}") from None
+            except BaseException:  # an interrupt the handlers could not hold, mid-write
+                self._torn_send = True
+                raise
 
     def _answers(self, until: Optional[int] = None) -> None:
         """Read the writer's answers: those waiting, or, with ``until``, every answer until
@@ -343,14 +389,17 @@ class Database:
         pipe = self._pipe
         while (self._committed < until and self._failure is None) if until is not None \
                 else pipe.poll():
-            try:
-                text = pipe.recv_bytes().decode("utf-8")
-            except (EOFError, OSError) as err:
-                self._failure = self._failure or f"the writer process stopped ({err})"
-                return
-            except BaseException:  # Ctrl-C or SIGTERM in the middle of the read
-                self._torn_recv = True
-                raise
+            while not pipe.poll(0.5):  # waited for with Ctrl-C let through
+                pass
+            with _HeldSignals():  # read, once there, with it held
+                try:
+                    text = pipe.recv_bytes().decode("utf-8")
+                except (EOFError, OSError) as err:
+                    self._failure = self._failure or f"the writer process stopped ({err})"
+                    return
+                except BaseException:  # an interrupt the handlers could not hold, mid-read
+                    self._torn_recv = True
+                    raise
             status, n, *detail = text.split(" ", 2)
             self._committed += int(n)
             if status != "ok":
@@ -374,7 +423,7 @@ class Database:
         try:
             if not self._torn_send:
                 self._send()
-                self._pipe.send_bytes(db_writer.STOP)
+                self._write(db_writer.STOP)
         except (EOFError, OSError, DatabaseError):
             pass
         self._out = []
@@ -392,7 +441,7 @@ class Database:
                 and self._failure is None:
             try:
                 self._send()
-                self._pipe.send_bytes(db_writer.FLUSH)
+                self._write(db_writer.FLUSH)
             except (EOFError, OSError, DatabaseError) as err:
                 self._failure = self._failure or f"the writer process stopped ({err})"
             self._answers(until=self._queued)
@@ -522,7 +571,7 @@ class Database:
         if self._pipe is not None:
             try:
                 self._send()
-                self._pipe.send_bytes(db_writer.STOP)
+                self._write(db_writer.STOP)
                 self._answers(until=self._queued)
             except (EOFError, OSError, DatabaseError):
                 pass

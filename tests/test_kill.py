@@ -165,3 +165,33 @@ def test_an_interrupt_that_tears_a_message_on_the_pipe_loses_no_reading(tmp_path
     replay(data, db=db, halt=False)  # a new writer for the next run
     assert len(db.rows("beliefs", db.run("last")["id"])) == 100
     db.close()
+
+
+def test_ctrl_c_during_a_write_to_the_writer_waits_for_the_write(tmp_path):
+    """Ctrl-C that arrives while the run writes readings to the pipe is held until the
+    message is whole, then raised: every reading sent is stored."""
+    from asaf_bdi.asaf.replay import replay
+    db = Database(tmp_path / "h.sqlite", writer=True)
+    sent = []
+
+    def interrupt(rec):
+        if rec["seq"] != 30:
+            return
+        conn = db._pipe
+        real = conn.send_bytes
+
+        def ctrl_c_mid_write(buf):
+            conn.send_bytes = real  # once
+            signal.raise_signal(signal.SIGINT)  # arrives now; the write goes on
+            real(buf)
+            sent.append(len(buf))
+        conn.send_bytes = ctrl_c_mid_write
+        db.flush()
+
+    with pytest.raises(KeyboardInterrupt):
+        replay(str(_long_csv(tmp_path / "long.csv", 100)), db=db, on_record=interrupt,
+               halt=False)
+    run = db.run("last")
+    assert sent and run["status"] == "interrupted"
+    assert [b["seq"] for b in db.rows("beliefs", run["id"])] == list(range(1, 31))
+    db.close()
