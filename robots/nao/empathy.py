@@ -147,12 +147,12 @@ class _Push:
                         + er.settle_s)
 
     def step(self, med: ArmSim) -> None:
-        force = None
+        force = pos = None
         if med.time >= self.profile.onset_s:
             pos, vel = med.marker_state()
             t = med.arc_tangent(pos, JOINT)
             force = self.human.force(med.time, tuple(self.sign * x for x in t), vel, med.dt)
-        med.step(force)
+        med.step(force, at=pos)
 
     def inside(self, angle: float, threshold: float) -> bool:
         return self.sign * angle > abs(threshold)

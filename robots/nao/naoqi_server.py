@@ -146,11 +146,11 @@ class VirtualNao:
 
     def _step(self) -> None:
         sim, profile = self.sim, self.profile
-        force = None
+        force = pos = None
         if profile is not None and sim.time >= profile.onset_s and sim.time < self.horizon:
             pos, vel = sim.marker_state()
             force = self.human.force(sim.time, sim.arc_tangent(pos, JOINT), vel, sim.dt)
-        sim.step(force)
+        sim.step(force, at=pos)
         angle = sim.angle(JOINT)
         self.peak = max(self.peak, angle)
         if self.entry_s is None and angle > self.entry_at:

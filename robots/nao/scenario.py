@@ -269,11 +269,11 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
     wall = time.perf_counter()
     try:
         while sim.time < horizon - 1e-9:
-            force = None
+            force = pos = None
             if profile is not None and sim.time >= profile.onset_s:
                 pos, vel = sim.marker_state()
                 force = human.force(sim.time, sim.arc_tangent(pos, JOINT), vel, sim.dt)
-            sim.step(force)
+            sim.step(force, at=pos)
             if ep.mind:
                 plugin.tick(sim.time)
             angle = sim.angle(JOINT)

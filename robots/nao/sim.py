@@ -103,9 +103,11 @@ class ArmSim:
             physicsClientId=self.client)
 
     # ---- stepping and reading
-    def step(self, force: Optional[tuple] = None) -> None:
+    def step(self, force: Optional[tuple] = None, at: Optional[tuple] = None) -> None:
+        """One physics step; ``force`` (N, world frame) pushes the marker, at ``at`` when
+        given (its position as marker_state read it this step), else where it is."""
         if force is not None:
-            pos, _ = self.marker_state(velocity=False)
+            pos = at if at is not None else self.marker_state(velocity=False)[0]
             p.applyExternalForce(self.body, self.hand, force, pos, p.WORLD_FRAME,
                                  physicsClientId=self.client)
         p.stepSimulation(physicsClientId=self.client)
