@@ -66,7 +66,7 @@ class _HeldSignals:
     """Ctrl-C and SIGTERM held while a message crosses the pipe to or from the writer,
     and let through once it is whole: an interrupt in the middle of one would leave
     neither side able to read the other's next. Only the main thread can set handlers;
-    elsewhere nothing is held (and ``Database._end_torn`` copes with a torn message)."""
+    elsewhere nothing is held (and ``Database._stop_writer`` copes with a torn message)."""
 
     NAMES = ("SIGINT", "SIGTERM")
 
@@ -127,10 +127,10 @@ class Database:
         # readings sent to the writer, and those it answered for (committed, or failed),
         # since this database was opened
         self._queued = self._committed = 0
-        self._out: list = []  # readings pickled, not yet written to the writer
-        # an interrupt tore a message on the pipe, the run's or the writer's (_end_torn)
-        self._torn_send = self._torn_recv = False
+        self._out: list = []  # readings (db_writer.reading) not yet written to the writer
         self._out_since = 0.0  # when the first of them was queued
+        # an interrupt tore a message on the pipe, the run's or the writer's (_stop_writer)
+        self._torn_send = self._torn_recv = False
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.conn = sqlite3.connect(str(self.path), check_same_thread=False,
@@ -340,19 +340,18 @@ class Database:
 
     def record(self, run_id: int, rec: dict, cycles: list) -> None:
         """Queue one reading and the agent cycles it caused for the writer process, which
-        makes their rows and commits them with its next batch. The cycle's own cost is
-        one pickle; what is queued goes to the writer in one write every SEND_EVERY
-        readings or SEND_S seconds. The run waits only when MAX_UNCOMMITTED readings are
-        queued and not yet committed."""
+        makes their rows and commits them with its next batch. What is queued goes to the
+        writer pickled, in one write every SEND_EVERY readings or SEND_S seconds. The run
+        waits only when MAX_UNCOMMITTED readings are queued and not yet committed."""
         if self._failure is not None:
             raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
         if self._torn_send or self._torn_recv:
-            self._end_torn()
+            self._stop_writer()
         if self._pipe is None:
             self.start_writer()
-        # pickled now: the record is the caller's once this returns
+        # its columns taken now, as plain values: the record is the caller's once this returns
         out = self._out
-        out.append(pickle.dumps(db_writer.reading(run_id, rec, cycles), pickle.HIGHEST_PROTOCOL))
+        out.append(db_writer.reading(run_id, rec, cycles))
         self._queued += 1
         if len(out) == 1:
             self._out_since = time.monotonic()
@@ -415,28 +414,34 @@ class Database:
             self._pipe, self._child = db_writer.start(str(self.path), BUSY_TIMEOUT_S,
                                                       self.FLUSH_S, self.BATCH)
 
-    def _end_torn(self) -> None:
-        """An interrupt came in the middle of a message on the pipe, so that neither side
-        can read the other's next one: what is queued is sent (unless the torn message
-        was the run's), and the run's end of the pipe is closed. The writer commits every
-        whole reading it got, and ends; a new one starts with the next reading."""
+    def _stop_writer(self) -> None:
+        """Send what is queued, then STOP, read the answers, close the pipe and wait for
+        the writer to end. After an interrupt tore a message on the pipe (possible only
+        off the main thread, see _HeldSignals), neither side can read the other's next
+        one: then what cannot be said is skipped (the queue and STOP after a torn write,
+        the answers after a torn read), and closing the pipe makes the writer commit every
+        whole reading it got before it ends. A new one starts with the next reading."""
+        torn = self._torn_send or self._torn_recv
         try:
             if not self._torn_send:
                 self._send()
                 self._write(db_writer.STOP)
+                if not torn:
+                    self._answers(until=self._queued)
         except (EOFError, OSError, DatabaseError):
             pass
         self._out = []
         self._pipe.close()
         self._child.wait(BUSY_TIMEOUT_S)
         self._pipe = None
+        if torn:
+            self._committed = self._queued  # all the writer will ever commit of them
         self._torn_send = self._torn_recv = False
-        self._committed = self._queued  # all the writer will ever commit of them
 
     def flush(self) -> None:
         """Wait until every reading queued is committed."""
         if self._torn_send or self._torn_recv:
-            self._end_torn()
+            self._stop_writer()
         if self._pipe is not None and self._committed < self._queued \
                 and self._failure is None:
             try:
@@ -565,19 +570,9 @@ class Database:
             "AND (?3 IS NULL OR joint = ?3) ORDER BY seq LIMIT ?2", (run_id, limit, joint))]
 
     def close(self) -> None:
-        """Commit what was sent, stop the writer, close the file."""
-        if self._torn_send or self._torn_recv:
-            self._end_torn()
+        """Commit what was queued, stop the writer, close the file."""
         if self._pipe is not None:
-            try:
-                self._send()
-                self._write(db_writer.STOP)
-                self._answers(until=self._queued)
-            except (EOFError, OSError, DatabaseError):
-                pass
-            self._child.wait(BUSY_TIMEOUT_S)
-            self._pipe.close()
-            self._pipe = None
+            self._stop_writer()
         self.conn.close()
 
 

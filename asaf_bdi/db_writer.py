@@ -4,8 +4,8 @@ for the GIL while rows are built, formatted and bound (asaf_bdi.database.Databas
 
 The run sends its readings a few at a time (Database.SEND_EVERY, SEND_S; the writer
 reads them every POLL_S, so the run's writes wake no one): one message, a pickled list
-of readings each pickled on its own (:func:`reading`: the record's columns as plain
-tuples, and its agent cycles' raw trace entries). The writer keeps them and commits them
+of readings (:func:`reading`: the record's columns as plain tuples, and its agent
+cycles' raw trace entries). The writer keeps them and commits them
 in one transaction every ``flush_s`` seconds after the first one waiting, or as soon as
 ``batch`` wait, then answers ``ok N`` (N readings committed), or ``error N message``
 when the batch, or one reading's rows, failed. ``FLUSH`` asks it to commit what it has
@@ -258,7 +258,7 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
                 continue
             for one in readings:
                 try:
-                    made = rows(pickle.loads(one))
+                    made = rows(one)
                 except Exception as err:  # noqa: BLE001 - a reading whose rows cannot be made
                     if not answer(f"error 1 {str(err) or type(err).__name__}"):
                         return
