@@ -29,10 +29,7 @@ import sqlite3
 import sys
 import time
 
-from .core.beliefs import CURRENT
-from .core.trace import (ACTION, ARITY, FIELD_OF, SELECTED, STEP, action_columns, args_json,
-                          event_text, selected_columns, step_columns)
-from .core.values import show_literal
+from .core.trace import ARITY, FIELD_OF, action_columns, selected_columns, step_columns
 
 FLUSH = b"F"  # commit now, and answer
 STOP = b"S"  # commit, answer and end
@@ -96,28 +93,13 @@ def rows(one: tuple) -> tuple:
         while i < n:
             code = flat[i]
             k = i + 1 + ARITY[code]
-            # the common entries' columns written out (trace.*_columns are the reference)
-            if code == STEP:  # (intention, goal name, args, node, at)
-                steps.append(head + (flat[i + 1], show_literal(CURRENT, flat[i + 2],
-                                                               flat[i + 3]),
-                                     flat[i + 4], flat[i + 5]))
-            elif code == SELECTED:  # (pair, goal name, args, priority, intention, trigger)
-                trigger = flat[i + 6]
-                goals.append(head + (
-                    flat[i + 5], show_literal(CURRENT, flat[i + 2], flat[i + 3]),
-                    trigger if trigger is None or isinstance(trigger, str)
-                    else event_text(trigger), flat[i + 1], flat[i + 4]))
-            elif code == ACTION:  # (intention, name, args, status, handle)
-                actions.append(head + (flat[i + 1], flat[i + 2], args_json(flat[i + 3]),
-                                       flat[i + 4], None))
-            else:
-                field = FIELD_OF[code]
-                if field == "steps":
-                    steps.append(head + step_columns(tuple(flat[i:k])))
-                elif field == "selected":
-                    goals.append(head + selected_columns(tuple(flat[i:k])))
-                elif field == "actions":
-                    actions.append(head + action_columns(tuple(flat[i:k])))
+            field = FIELD_OF[code]
+            if field == "steps":
+                steps.append(head + step_columns(tuple(flat[i:k])))
+            elif field == "selected":
+                goals.append(head + selected_columns(tuple(flat[i:k])))
+            elif field == "actions":
+                actions.append(head + action_columns(tuple(flat[i:k])))
             i = k
     return (
         [(run_id, seq, joint, time_s, real(value), belief, special, int(extero))],

@@ -121,10 +121,6 @@ def raw_entries(flat) -> list:
     return out
 
 
-def _entry(e) -> dict:
-    return FORMAT[e[0]](*e[1:])
-
-
 # ---- the database's columns of an entry, without building the entry's dict
 
 
@@ -139,7 +135,12 @@ def step_columns(e) -> tuple:
 
 def selected_columns(e) -> tuple:
     """(intention, goal, trigger, pair, priority) of a selected entry."""
-    d = _entry(e)
+    if e[0] == SELECTED:
+        _, at, goal, args, priority, intention, trigger = e
+        return (intention, show_literal(CURRENT, goal, args),
+                trigger if trigger is None or isinstance(trigger, str) else event_text(trigger),
+                at, priority)
+    d = e[1]
     return d["intention"], d["goal"], d.get("trigger"), d["pair"], d["priority"]
 
 
@@ -200,16 +201,16 @@ class CycleTrace(Mapping):
     def to_dict(self) -> dict:
         d = self._dict
         if d is None:
-            percepts, changes, events, adopted_, selected_, steps, actions = \
-                [], [], [], [], [], [], []
+            percepts, changes, events, steps = [], [], [], []
             d = self._dict = {
                 "schema": TRACE_SCHEMA, "agent": self.agent, "cycle": self.cycle,
                 "time": self.time, "percepts": percepts, "belief_changes": changes,
-                "events": events, "adopted": adopted_, "selected": selected_,
-                "steps": steps, "actions": actions, "failures": [], "finished": []}
-            # The entries' formatters (FORMAT) written out for the common codes: a call
-            # per entry was most of a record's cost. tests/test_trace.py holds the two
-            # the same.
+                "events": events, "adopted": [], "selected": [], "steps": steps,
+                "actions": [], "failures": [], "finished": []}
+            # The entries' formatters (FORMAT) written out for the four commonest codes,
+            # several to a cycle: the call and argument slice per entry cost a traced
+            # peer benchmark 6% of its formatting instructions. tests/test_trace.py
+            # holds the two the same.
             flat, i, n = self.entries, 0, len(self.entries)
             while i < n:
                 code = flat[i]
@@ -231,22 +232,6 @@ class CycleTrace(Mapping):
                     percepts.append({"belief": show_literal(key[0], key[1], flat[i + 2]),
                                      "time": flat[i + 3]})
                     i += 4
-                elif code == SELECTED:
-                    entry = {"pair": flat[i + 1],
-                             "goal": show_literal(CURRENT, flat[i + 2], flat[i + 3]),
-                             "priority": flat[i + 4], "intention": flat[i + 5]}
-                    trigger = flat[i + 6]
-                    if trigger is not None:
-                        entry["trigger"] = trigger if isinstance(trigger, str) \
-                            else event_text(trigger)
-                    selected_.append(entry)
-                    i += 7
-                elif code == ADOPTED:
-                    adopted_.append({"pair": flat[i + 1],
-                                     "goal": show_literal(CURRENT, flat[i + 2], flat[i + 3]),
-                                     "priority": flat[i + 4],
-                                     "trigger": event_text(flat[i + 5])})
-                    i += 6
                 else:
                     k = i + 1 + ARITY[code]
                     d[FIELD_OF[code]].append(FORMAT[code](*flat[i + 1:k]))
