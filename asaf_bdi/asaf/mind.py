@@ -30,9 +30,13 @@ from .special import SensorLimits, diagnose, why_special
 
 STOP_LEVEL = "stop_now"  # an alert at this level stops the interaction (Table 3.2: Stop Now)
 _SPD_DANGER = ("none", "none", "low", "medium")  # a prediction's danger by its pain region
-# the belief keys the record reads (Agent.value_of, without making them every reading)
-_CDV, _ATTENTION = (CURRENT, "cdv", 1), (CURRENT, "attention", 1)
-_NONE = (None,)
+
+
+def _predictions(values, times, regions, dangers) -> list:
+    """The record's predictions: step j from 1, its value, time, SPD pain region and
+    danger (the model's)."""
+    return [{"step": j, "value": p, "time": t, "region": g, "danger": d}
+            for j, (p, t, g, d) in enumerate(zip(values, times, regions, dangers), start=1)]
 
 
 def _pm_idle(initiation: str) -> dict:
@@ -166,7 +170,7 @@ class RobotMind:
             # constrained itself, its own stiffened motors move the arm, and faster
             reason = self._beyond_reach(st, float(value), time)
             if reason is None and st.identical_run >= limits.stuck_after:
-                reason = self._stuck(st, float(value), time, limits)
+                reason = self._stuck(st, float(value), time)
         rec = {"seq": seq, "joint": joint, "time": time,
                "value": value if isinstance(value, (int, float)) else math.nan,
                "belief": "current", "predictions": [], "warning": "none", "pain": []}
@@ -205,11 +209,10 @@ class RobotMind:
             return rec  # the mind only collects data before the prediction start
         preds, when = self.predictors[joint].predict(times, values, pattern.direction,
                                                      cfg.horizon, self.lag)
+        regions = [pain_region(p, region) for p in preds]
         if cfg.model == "spd":
-            regions = [pain_region(p, region) for p in preds]
-            rec["predictions"] = [
-                {"step": j, "value": p, "time": t, "region": g, "danger": _SPD_DANGER[g]}
-                for j, p, t, g in zip(range(1, len(preds) + 1), preds, when, regions)]
+            rec["predictions"] = _predictions(preds, when, regions,
+                                              map(_SPD_DANGER.__getitem__, regions))
             res = spd.decide(value, pain_region(value, region), preds, regions, region,
                              cfg.pains)
             rec["warning"] = res.warning
@@ -224,10 +227,7 @@ class RobotMind:
                                  else "proprioceptive",
                                  expected=self._expected(st, time),
                                  false_rad=cfg.booster_false_rad)
-        rec["predictions"] = [
-            {"step": j, "value": p, "time": t, "region": pain_region(p, region),
-             "danger": d}
-            for j, p, t, d in zip(range(1, len(preds) + 1), preds, when, res.danger)]
+        rec["predictions"] = _predictions(preds, when, regions, res.danger)
         st.previously_warned = res.warned
         st.warned_run = st.warned_run + 1 if res.warned else 0
         if preds:
@@ -284,12 +284,12 @@ class RobotMind:
         return (f"moved {abs(value - last):.3f} rad in {dt:g} s, further than a push can move "
                 f"the joint ({(up if value > up else down) - last:+.3f} rad at most)")
 
-    def _stuck(self, st: JointState, value: float, time: float, limits) -> Optional[str]:
+    def _stuck(self, st: JointState, value: float, time: float) -> Optional[str]:
         """Why the same reading again cannot be true: the readings before showed the joint
         moving so fast that, slowing down at no more than a push can (the reflex's
         acceleration bound), it must have gone further than ``stuck_margin`` since. Not
         at the joint's mechanical stops, where a joint does stop at once."""
-        b = self.config.reach
+        b, limits = self.config.reach, st.limits
         for lim in (limits.lower, limits.upper):
             if lim is not None and abs(value - lim) <= limits.tolerance:
                 return None
@@ -363,9 +363,8 @@ class RobotMind:
             self._failures_seen = failures.total
             rec["failures"] = [{k: f[k] for k in ("goal", "error", "message", "action", "at")}
                                for f in failed]
-        groups = agent.beliefs.group
         rec["mind_state"] = "constrained" if mind_actions.is_constrained(agent) \
             else "unconstrained"
-        rec["cdv"] = next(iter(groups(_CDV)), _NONE)[0]
-        rec["region"] = next(iter(groups(_ATTENTION)), _NONE)[0]
+        rec["cdv"] = agent.value_of("cdv")
+        rec["region"] = agent.value_of("attention")
         return rec
