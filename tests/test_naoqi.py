@@ -112,7 +112,9 @@ def test_a_lost_link_is_a_sensor_fault_and_the_run_goes_on_when_it_is_back(serve
     said: list = []
 
     def client():
-        box["out"] = naoqi.run(first.url, duration_s=5.0, db=db, say=said.append)
+        # 10 s: reconnection waits back off up to 2 s (naoqi.BACKOFF_S), and a loaded
+        # machine can take seconds to start the second server; 5 s flaked under CI.
+        box["out"] = naoqi.run(first.url, duration_s=10.0, db=db, say=said.append)
     t = threading.Thread(target=client)
     t.start()
     time.sleep(1.5)
