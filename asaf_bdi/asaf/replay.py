@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from ..core.agent import Agent
+from ..core.collector import steady_collector
 from ..lang.loader import display_name
 from ..plugins import replay as replay_sensor
 from ..plugins.discovery import build_registry
@@ -235,30 +236,31 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
         db.store_program(result.run_id, program)
     if on_start is not None:
         on_start(result)
-    try:
-        for r in source.readings:
-            rec = mind.perceive(r.joint, r.seq, r.time, r.value)
-            result.count += 1
-            records = result.records
-            if not keep_records and records and records[-1]["seq"] != result.stop_seq:
-                records.pop()  # only the Stop Now record and the last one are kept
-            records.append(rec)
+    with steady_collector():  # the setup's objects out of the collector's walks
+        try:
+            for r in source.readings:
+                rec = mind.perceive(r.joint, r.seq, r.time, r.value)
+                result.count += 1
+                records = result.records
+                if not keep_records and records and records[-1]["seq"] != result.stop_seq:
+                    records.pop()  # only the Stop Now record and the last one are kept
+                records.append(rec)
+                if db is not None:
+                    db.record(result.run_id, rec, cycles)
+                cycles.clear()
+                if on_record is not None:
+                    on_record(rec)
+                if rec["stop_now"]:
+                    result.stop_seq = rec["seq"] if result.stop_seq is None else result.stop_seq
+                    if halt:
+                        break
+        except BaseException:  # Ctrl-C, SIGTERM (asaf-bdi unwinds on it), an error
             if db is not None:
-                db.record(result.run_id, rec, cycles)
-            cycles.clear()
-            if on_record is not None:
-                on_record(rec)
-            if rec["stop_now"]:
-                result.stop_seq = rec["seq"] if result.stop_seq is None else result.stop_seq
-                if halt:
-                    break
-    except BaseException:  # Ctrl-C, SIGTERM (asaf-bdi unwinds on it), an error
-        if db is not None:
-            db.finish_run(result.run_id, "interrupted", result.stop_seq)
-        raise
-    finally:
-        if db is not None:
-            db.flush()  # a stopped run keeps every completed reading
+                db.finish_run(result.run_id, "interrupted", result.stop_seq)
+            raise
+        finally:
+            if db is not None:
+                db.flush()  # a stopped run keeps every completed reading
     if db is not None:
         db.finish_run(result.run_id, "halted" if result.stop_seq else "completed", result.stop_seq)
     return result

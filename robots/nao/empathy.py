@@ -26,6 +26,7 @@ from asaf_bdi.asaf.config import (apply_booster, booster_for, from_program, thes
                                   thesis_initial_cdvs)
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import pain_region
+from asaf_bdi.core import collector
 from asaf_bdi.core.agent import Agent
 from asaf_bdi.plugins.agents import Society
 from asaf_bdi.plugins.discovery import build_registry
@@ -186,6 +187,7 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
     own_world = world is None
     world = world or World(cfg, gui)
     registry = registry or build_registry(["nao"])
+    steady = False  # the collector set for the interaction (core/collector.py)
     try:
         period = float(emp["camera"]["period_s"])
         society = Society()
@@ -223,6 +225,8 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
         seq, next_frame = 0, 0.0
         heard = None
         looking = True
+        collector.begin()  # the setup's objects out of the collector's walks
+        steady = True
         while med.time < push.horizon:
             push.step(med)
             plugin.tick(med.time)
@@ -303,6 +307,8 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
         }
         return EmpathyOutcome(summary, observer_recs, mediator_recs, cal.as_dict(), path)
     finally:
+        if steady:
+            collector.end()
         plugin.attach(None)
         if own_world:
             world.close()

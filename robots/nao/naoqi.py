@@ -279,6 +279,7 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
     from asaf_bdi.asaf.config import apply_booster, from_program
     from asaf_bdi.asaf.mind import RobotMind
     from asaf_bdi.core.agent import Agent
+    from asaf_bdi.core.collector import steady_collector
     from asaf_bdi.core.trace import collecting
     from asaf_bdi.plugins.discovery import build_registry
     from asaf_bdi.profiles import profile as profile_named
@@ -327,8 +328,9 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
             link.call("scenario", "start")
         realtime()
         epoch[0] = time.monotonic()
-        out = _loop(link, mind, joints, period, duration_s, epoch[0], db, run_id, cycles,
-                    on_record, say, until_done, keep_records)
+        with steady_collector():  # the setup's objects out of the collector's walks
+            out = _loop(link, mind, joints, period, duration_s, epoch[0], db, run_id, cycles,
+                        on_record, say, until_done, keep_records)
         out.summary.update(initial_posture=posture, profile=("custom" if plan else chosen.name)
                            if mind_on else None, plan=str(plan_path) if mind_on else None,
                            model=model, mind=mind_on, url=url, sampling_s=period,

@@ -17,6 +17,7 @@ from typing import Callable, Optional
 from asaf_bdi.asaf.config import apply_booster, from_program
 from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
+from asaf_bdi.core import collector
 from asaf_bdi.core.agent import Agent
 from asaf_bdi.core.trace import collecting
 from asaf_bdi.plugins.discovery import build_registry
@@ -266,6 +267,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
         cycles.clear()
         if on_record is not None:
             on_record(rec)
+    collector.begin()  # the setup's objects out of the collector's walks
     wall = time.perf_counter()
     try:
         while sim.time < horizon - 1e-9:
@@ -319,6 +321,7 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
             db.finish_run(run_id, "interrupted", None)
         raise
     finally:
+        collector.end()
         if ep.mind:
             plugin.attach(None)
     wall = time.perf_counter() - wall
