@@ -10,6 +10,8 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from asaf_bdi.asaf.consciousness import AwarenessRegion, ConsciousnessDirection
 from asaf_bdi.cli import INTERNAL_EXIT, main
@@ -434,3 +436,79 @@ def test_outputs_and_failures_of_a_long_run_are_bounded_and_counted(probe):
     assert agent.unhandled_failures.total == 60 and agent.unhandled_failures.dropped >= 50
     assert len(new) == 60 and new[-1]["goal"] == "g(59)"  # every failure was seen once
     assert agent.unhandled_failures[-1]["goal"] == "g(59)"
+
+
+def _reference_readings(path):
+    """The replay CSV's rules read the plain way, cell by cell (what CsvReadings'
+    fast paths must agree with): (seq, time, value) or the ReplayError's message."""
+    import csv
+    import math
+
+    from asaf_bdi.plugins.replay import MAX_SEQ, NOMINAL_PERIOD_S
+    out, last_seq, last_time, anchor = [], None, None, None
+    with open(path, newline="", encoding="utf-8-sig") as fh:
+        rows = list(csv.reader(fh))
+    for lineno, row in enumerate(rows[1:], start=2):
+        if not any(c.strip() for c in row):
+            continue
+        seq_text, t_text, v_text = (c.strip() for c in row[:3])
+        try:
+            seq = int(seq_text) if len(seq_text) <= 20 else None
+        except ValueError:
+            return f"{path}:{lineno}: seq {seq_text!r} is not a whole number"
+        if seq is None or not 0 <= seq <= MAX_SEQ:
+            return "out of range"
+        if last_seq is not None and seq <= last_seq:
+            return "must increase"
+        if t_text:
+            try:
+                t = float(t_text)
+            except ValueError:
+                return f"{path}:{lineno}: time_s {t_text!r} is not a number"
+            if not math.isfinite(t) or (last_time is not None and t < last_time):
+                return "goes back in time"
+            anchor = (seq, t)
+        else:
+            a_seq, a_t = anchor if anchor else (1, 0.0)
+            t = a_t + NOMINAL_PERIOD_S * (seq - a_seq)
+        try:
+            v = float(v_text) if v_text else math.nan
+        except ValueError:
+            return f"{path}:{lineno}: value_rad {v_text!r} is not a number"
+        out.append((seq, t, v))
+        last_seq, last_time = seq, t
+    return out
+
+
+_CELLS = st.sampled_from(["1", "2", "3", "07", " 4", "5 ", "+6", "-1", "", " ", "²", "１",
+                          "9" * 18, "9" * 19, "9" * 21, "0.5", "1e3", "nan", "inf", "x",
+                          "0.52", "1.04"])
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(_CELLS, _CELLS, _CELLS), max_size=6))
+def test_the_csv_reads_as_its_rules_say_cell_by_cell(tmp_path_factory, rows):
+    """CsvReadings reads whole numbers, times and values on fast paths; on any cells
+    (spaces, signs, digits that are not ASCII, long numbers, blanks) it reads what the
+    rules read, or fails where they fail."""
+    import math
+
+    from asaf_bdi.plugins.replay import CsvReadings
+    path = tmp_path_factory.mktemp("csv") / "r.csv"
+    path.write_text("seq,time_s,value_rad\n" + "".join(f"{a},{b},{c}\n" for a, b, c in rows),
+                    encoding="utf-8")
+    want = _reference_readings(path)
+    try:
+        got = [(r.seq, r.time, r.value) for r in CsvReadings(path)]
+    except ReplayError as err:
+        got = str(err)
+    if isinstance(want, str):
+        assert isinstance(got, str) and want in got, (want, got)
+        return
+    if not want:
+        assert isinstance(got, str) and "no readings" in got
+        return
+    assert not isinstance(got, str), got
+    assert [(s, t) for s, t, _ in got] == [(s, t) for s, t, _ in want]
+    assert all(a == b or (math.isnan(a) and math.isnan(b))
+               for (_, _, a), (_, _, b) in zip(got, want))

@@ -133,7 +133,8 @@ class CsvReadings:
                                       f"expected at least {','.join(REQUIRED)}")
                 yield None, header
                 for row in reader:
-                    if any(c.strip() for c in row):
+                    # a blank line is skipped: csv gives [] for it, or cells of spaces
+                    if row and (row[0].strip() or any(c.strip() for c in row)):
                         yield reader.line_num, row
             except UnicodeDecodeError as err:
                 raise ReplayError(f"{self.path}:{_bad_line(self.path)}: not UTF-8 text "
@@ -162,31 +163,45 @@ class CsvReadings:
         i_joint = col.get("joint")
         width, path, trial, joint = len(header), self.path, self.trial, self.joint
         last_seq, last_time, anchor = None, None, None
+        isfinite, make = math.isfinite, tuple.__new__  # a Reading without its __new__ call
         for lineno, row in lines:
             if trial is not None and (len(row) <= k or row[k] != trial):
                 continue
             if len(row) < width:
                 raise ReplayError(f"{path}:{lineno}: {len(row)} field(s), the header has "
                                   f"{width}")
-            seq = _seq(row[i_seq].strip(), path, lineno)
+            text = row[i_seq]
+            if len(text) < 19 and text.isdigit() and text.isascii():  # the usual: 0-9 only
+                seq = int(text)
+            else:  # spaces, signs, other digits, or too long: checked there
+                seq = _seq(text.strip(), path, lineno)
             if last_seq is not None and seq <= last_seq:
                 word = "repeats" if seq == last_seq else "goes back from"
                 raise ReplayError(f"{path}:{lineno}: seq {seq} {word} seq {last_seq}; seq "
                                   f"must increase")
             t_text = row[i_time].strip()
             if t_text:
-                t = _number(t_text, "time_s", path, lineno)
-                if not math.isfinite(t) or (last_time is not None and t < last_time):
+                try:
+                    t = float(t_text)
+                except ValueError:
+                    t = _number(t_text, "time_s", path, lineno)  # raises, with the line
+                if not isfinite(t) or (last_time is not None and t < last_time):
                     raise ReplayError(f"{path}:{lineno}: time_s {t_text} goes back in time "
                                       f"or is not finite")
                 anchor = (seq, t)
             else:
                 t = nominal_time(seq, anchor)
             v_text = row[i_value].strip()
-            value = _number(v_text, "value_rad", path, lineno) if v_text else math.nan
+            if v_text:
+                try:
+                    value = float(v_text)
+                except ValueError:
+                    value = _number(v_text, "value_rad", path, lineno)
+            else:
+                value = math.nan
             name = joint or (row[i_joint].strip() if i_joint is not None else "") \
                 or self.default_joint
-            yield Reading(seq, t, value, name, lineno)
+            yield make(Reading, (seq, t, value, name, lineno))
             last_seq, last_time = seq, t
 
 
