@@ -512,3 +512,20 @@ def test_the_csv_reads_as_its_rules_say_cell_by_cell(tmp_path_factory, rows):
     assert [(s, t) for s, t, _ in got] == [(s, t) for s, t, _ in want]
     assert all(a == b or (math.isnan(a) and math.isnan(b))
                for (_, _, a), (_, _, b) in zip(got, want))
+
+
+def test_what_a_reading_lacks_is_stored_as_null(tmp_path):
+    """The writer binds None as NULL (db_writer registers an adapter for it): SQL's
+    IS NULL finds every missing column."""
+    import sqlite3
+
+    from asaf_bdi.asaf.replay import replay
+    db = Database(tmp_path / "n.sqlite", writer=True)
+    res = replay("online-push-1", db=db)
+    db.close()
+    con = sqlite3.connect(tmp_path / "n.sqlite")
+    n = res.count
+    assert con.execute("SELECT count(*) FROM recommendations WHERE painorg IS NULL AND "
+                       "typeof(response) = 'null'").fetchone()[0] == n
+    assert con.execute("SELECT count(*) FROM beliefs WHERE typeof(special) = 'null'"
+                       ).fetchone()[0] == n
