@@ -56,22 +56,47 @@ def kernels_only(csv: Path) -> float:
     return len(readings) / (time.perf_counter() - start)
 
 
-def full(csv: Path, db_path) -> tuple[float, int, list, float]:
+class _Timed:
+    """RobotMind.perceive, timed: how long each reading's decision took (the kernels and
+    the agent's cycles, up to the reading's record; storing it comes after)."""
+
+    def __init__(self):
+        self.took: list = []
+        self.perceive = RobotMind.perceive
+
+    def __enter__(self):
+        clock, took, perceive = time.perf_counter, self.took, self.perceive
+
+        def timed(mind, *args, **kw):
+            t = clock()
+            rec = perceive(mind, *args, **kw)
+            took.append(clock() - t)
+            return rec
+        RobotMind.perceive = timed
+        return self
+
+    def __exit__(self, *exc):
+        RobotMind.perceive = self.perceive
+
+
+def full(csv: Path, db_path) -> tuple[float, int, list, float, list]:
     """(readings/s from the first reading to the last, readings with a warning, the time
     each reading took (one record to the next), the setup time before the first reading:
-    loading the plan, opening and seeding the database)."""
+    loading the plan, opening and seeding the database; the time each decision took)."""
     start = time.perf_counter()
     db = Database(db_path, writer=True) if db_path else None  # as the commands open it
     marks: list = []
-    res = replay(str(csv), joint="RElbowRoll", halt=False, db=db,
-                 on_start=lambda _: marks.append(time.perf_counter()),
-                 on_record=lambda _: marks.append(time.perf_counter()))
+    with _Timed() as decisions:
+        res = replay(str(csv), joint="RElbowRoll", halt=False, db=db,
+                     on_start=lambda _: marks.append(time.perf_counter()),
+                     on_record=lambda _: marks.append(time.perf_counter()))
     if db:
         db.close()  # the writer's last batch is part of the run
     end = time.perf_counter()
     steps = [b - a for a, b in zip(marks, marks[1:])]
     return (len(res.records) / (end - marks[0]),
-            sum(1 for r in res.records if r["warning"] != "none"), steps, marks[0] - start)
+            sum(1 for r in res.records if r["warning"] != "none"), steps, marks[0] - start,
+            decisions.took)
 
 
 def pct(xs, q):
@@ -89,16 +114,18 @@ def main(argv=None) -> int:
         res = {"kernels only": [], "full cycle, database off": [], "full cycle, database on": []}
         steps = {"full cycle, database off": [], "full cycle, database on": []}
         setup = {"full cycle, database off": [], "full cycle, database on": []}
+        decided = {"full cycle, database off": [], "full cycle, database on": []}
         warned = 0
         for i in range(args.runs):
             print(f"run {i + 1}/{args.runs} ...", file=sys.stderr, flush=True)
             res["kernels only"].append(kernels_only(csv))
             for name, path in (("full cycle, database off", None),
                                ("full cycle, database on", Path(tmp) / f"run{i}.sqlite")):
-                rate, warned, took, before = full(csv, path)
+                rate, warned, took, before, decisions = full(csv, path)
                 res[name].append(rate)
                 steps[name] += took
                 setup[name].append(before)
+                decided[name] += decisions
     print(f"\nRobot Mind cycle: {args.readings} readings (SPD, {warned} with a warning), "
           f"median of {args.runs} runs; setup (plan, database) excluded, reported apart")
     print(f"{'':28} {'readings/s':>12} {'per reading':>12} {'p99':>9} {'p99.9':>9} "
@@ -108,6 +135,12 @@ def main(argv=None) -> int:
         tail = (f"{pct(steps[name], 0.99) * 1e6:>6.0f} us {pct(steps[name], 0.999) * 1e6:>6.0f} us "
                 f"{statistics.median(setup[name]) * 1e3:>6.0f} ms" if name in steps else "")
         print(f"{name:28} {m:>12,.0f} {1e6 / m:>9.0f} us {tail}")
+    print(f"\nthe decision alone (RobotMind.perceive: the kernels and the agent's cycles, "
+          f"up to the reading's record; storing it follows):")
+    print(f"{'':28} {'median':>9} {'p99':>9} {'p99.9':>9}")
+    for name, took in decided.items():
+        print(f"{name:28} {statistics.median(took) * 1e6:>6.0f} us {pct(took, 0.99) * 1e6:>6.0f} us "
+              f"{pct(took, 0.999) * 1e6:>6.0f} us")
     off = statistics.median(res["full cycle, database off"])
     on = statistics.median(res["full cycle, database on"])
     print(f"\nthe database costs {1e6 / on - 1e6 / off:.0f} us per reading "
