@@ -22,11 +22,29 @@ from array import array
 from collections.abc import Mapping, Sequence
 
 from .beliefs import CURRENT
-from .values import show_literal, to_json
+from .values import _show_literal, show_literal, to_json
 
 TRACE_SCHEMA = "asaf-bdi.trace/1"
 FIELDS = ("percepts", "belief_changes", "events", "adopted", "selected", "steps", "actions",
           "failures", "finished")
+
+
+def _event_text(event, memo: dict) -> str:
+    """event_text, its literal's text kept in ``memo`` (CycleTrace.to_dict's)."""
+    kind, key, args, extra = event
+    if kind in ("+", "-", "~"):
+        k = (key[0], key[1], id(args))
+        text = memo.get(k)
+        if text is None:
+            text = memo[k] = _show_literal(key[0], key[1], args)
+        return kind + text
+    if kind in ("+!", "-!"):
+        k = (CURRENT, key[0], id(args))
+        text = memo.get(k)
+        if text is None:
+            text = memo[k] = _show_literal(CURRENT, key[0], args)
+        return kind + text
+    return event_text(event)
 
 
 def event_text(event) -> str:
@@ -201,36 +219,84 @@ class CycleTrace(Mapping):
     def to_dict(self) -> dict:
         d = self._dict
         if d is None:
-            percepts, changes, events, steps = [], [], [], []
+            percepts, changes, events, adopted, selected, steps, finished = \
+                [], [], [], [], [], [], []
             d = self._dict = {
                 "schema": TRACE_SCHEMA, "agent": self.agent, "cycle": self.cycle,
                 "time": self.time, "percepts": percepts, "belief_changes": changes,
-                "events": events, "adopted": [], "selected": [], "steps": steps,
-                "actions": [], "failures": [], "finished": []}
-            # The entries' formatters (FORMAT) written out for the four commonest codes,
-            # several to a cycle: the call and argument slice per entry cost a traced
-            # peer benchmark 6% of its formatting instructions. tests/test_trace.py
-            # holds the two the same.
+                "events": events, "adopted": adopted, "selected": selected, "steps": steps,
+                "actions": [], "failures": [], "finished": finished}
+            # The entries' formatters (FORMAT) written out for the commonest codes, several
+            # to a cycle: the call and argument slice per entry cost a traced peer
+            # benchmark 6% of its formatting instructions. A literal's text is made once a
+            # record (``memo``, by state, name and the argument tuple's identity: a
+            # reading's tuple is shown in its percept, event, goal and steps), not looked
+            # up in values.show_literal's process-wide cache, whose entries cost more to
+            # make than they save within one record. tests/test_trace.py holds the two the
+            # same.
+            memo: dict = {}
             flat, i, n = self.entries, 0, len(self.entries)
             while i < n:
                 code = flat[i]
                 if code == STEP:
-                    steps.append({"intention": flat[i + 1],
-                                  "goal": show_literal(CURRENT, flat[i + 2], flat[i + 3]),
+                    goal, args = flat[i + 2], flat[i + 3]
+                    k = (CURRENT, goal, id(args))
+                    text = memo.get(k)
+                    if text is None:
+                        text = memo[k] = _show_literal(CURRENT, goal, args)
+                    steps.append({"intention": flat[i + 1], "goal": text,
                                   "node": flat[i + 4], "at": flat[i + 5]})
                     i += 6
                 elif code == CHANGE:
-                    key = flat[i + 2]
-                    changes.append({"op": flat[i + 1],
-                                    "belief": show_literal(key[0], key[1], flat[i + 3])})
+                    key, args = flat[i + 2], flat[i + 3]
+                    k = (key[0], key[1], id(args))
+                    text = memo.get(k)
+                    if text is None:
+                        text = memo[k] = _show_literal(key[0], key[1], args)
+                    changes.append({"op": flat[i + 1], "belief": text})
                     i += 4
                 elif code == EVENT:
-                    events.append({"trigger": event_text(flat[i + 1])})
+                    events.append({"trigger": _event_text(flat[i + 1], memo)})
                     i += 2
                 elif code == PERCEPT:
-                    key = flat[i + 1]
-                    percepts.append({"belief": show_literal(key[0], key[1], flat[i + 2]),
-                                     "time": flat[i + 3]})
+                    key, args = flat[i + 1], flat[i + 2]
+                    k = (key[0], key[1], id(args))
+                    text = memo.get(k)
+                    if text is None:
+                        text = memo[k] = _show_literal(key[0], key[1], args)
+                    percepts.append({"belief": text, "time": flat[i + 3]})
+                    i += 4
+                elif code == SELECTED:
+                    goal, args, trigger = flat[i + 2], flat[i + 3], flat[i + 6]
+                    k = (CURRENT, goal, id(args))
+                    text = memo.get(k)
+                    if text is None:
+                        text = memo[k] = _show_literal(CURRENT, goal, args)
+                    out = {"pair": flat[i + 1], "goal": text, "priority": flat[i + 4],
+                           "intention": flat[i + 5]}
+                    if trigger is not None:
+                        out["trigger"] = trigger if isinstance(trigger, str) \
+                            else _event_text(trigger, memo)
+                    selected.append(out)
+                    i += 7
+                elif code == ADOPTED:
+                    goal, args = flat[i + 2], flat[i + 3]
+                    k = (CURRENT, goal, id(args))
+                    text = memo.get(k)
+                    if text is None:
+                        text = memo[k] = _show_literal(CURRENT, goal, args)
+                    adopted.append({"pair": flat[i + 1], "goal": text,
+                                    "priority": flat[i + 4],
+                                    "trigger": _event_text(flat[i + 5], memo)})
+                    i += 6
+                elif code == FINISHED:
+                    goal, args = flat[i + 2]
+                    k = (CURRENT, goal, id(args))
+                    text = memo.get(k)
+                    if text is None:
+                        text = memo[k] = _show_literal(CURRENT, goal, args)
+                    finished.append({"intention": flat[i + 1], "goal": text,
+                                     "result": flat[i + 3]})
                     i += 4
                 else:
                     k = i + 1 + ARITY[code]
