@@ -69,21 +69,29 @@ class _HeldSignals:
     elsewhere nothing is held (and ``Database._stop_writer`` copes with a torn message)."""
 
     NAMES = ("SIGINT", "SIGTERM")
+    # The handlers are swapped with the signal module's C functions (_signal): its Python
+    # wrappers turn every handler into an enum member and back, 19 us a message here
+    # against about 1 us. Their handlers are the same objects, SIG_DFL and SIG_IGN plain
+    # numbers.
+    try:
+        import _signal as _raw
+    except ImportError:  # an interpreter without it: the wrappers do the same
+        import signal as _raw
 
     def __enter__(self):
-        import signal
         import threading
         self.held: list = []
         self.saved: list = []
         if threading.current_thread() is threading.main_thread():
+            raw = self._raw
             for name in self.NAMES:
-                signum = getattr(signal, name, None)
+                signum = getattr(raw, name, None)
                 if signum is None:
                     continue
-                before = signal.getsignal(signum)
+                before = raw.getsignal(signum)
                 if before is None:  # a handler set outside Python: left alone
                     continue
-                signal.signal(signum, self._hold)
+                raw.signal(signum, self._hold)
                 self.saved.append((signum, before))
         return self
 
@@ -92,8 +100,9 @@ class _HeldSignals:
 
     def __exit__(self, *exc) -> None:
         import signal
+        raw = self._raw
         for signum, before in self.saved:
-            signal.signal(signum, before)
+            raw.signal(signum, before)
         handlers = dict(self.saved)
         for signum, frame in self.held:
             handler = handlers[signum]
