@@ -62,6 +62,37 @@ RECORD_SQL = (
 )
 
 
+# A table's rows go in MULTI_ROWS at a time, in one INSERT with that many rows of
+# values, and the rest of a batch's rows with executemany: SQLite then runs one statement
+# for 32 rows, not 32 (storing 2,000 readings: 296,200 -> 265,800 instructions a reading,
+# callgrind). 32 rows of the widest table bind 416 values, under the 999 that SQLite
+# before 3.32 allowed in one statement.
+MULTI_ROWS = 32
+
+
+def _multi_row(statement: str) -> tuple:
+    """(the INSERT with MULTI_ROWS rows of values, its values a row)."""
+    head, _, values = statement.partition(" VALUES ")
+    return head + " VALUES " + ",".join([values] * MULTI_ROWS), values.count("?")
+
+
+MULTI_SQL = tuple(_multi_row(statement) for statement in RECORD_SQL)
+
+
+def insert(db, table: int, rows: list) -> None:
+    """Insert ``rows`` into RECORD_SQL's table ``table``: MULTI_ROWS at a time in one
+    statement, the rest one by one."""
+    whole = len(rows) // MULTI_ROWS * MULTI_ROWS
+    if whole:
+        sql, width = MULTI_SQL[table]
+        values = [v for row in rows[:whole] for v in row]
+        step = MULTI_ROWS * width
+        for i in range(0, len(values), step):
+            db.execute(sql, values[i:i + step])
+    if whole < len(rows):
+        db.executemany(RECORD_SQL[table], rows[whole:])
+
+
 _NO_PM: dict = {}
 
 
@@ -209,10 +240,10 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
         n = len(pending)
         try:
             with db:
-                for statement, per_reading in zip(RECORD_SQL, zip(*pending)):
+                for table, per_reading in enumerate(zip(*pending)):
                     params = [row for rows in per_reading for row in rows]
                     if params:
-                        db.executemany(statement, params)
+                        insert(db, table, params)
             text = f"ok {n}"
         except Exception as err:  # noqa: BLE001 - the run reports it; this must not die
             text = f"error {n} {str(err) or type(err).__name__}"

@@ -529,3 +529,35 @@ def test_what_a_reading_lacks_is_stored_as_null(tmp_path):
                        "typeof(response) = 'null'").fetchone()[0] == n
     assert con.execute("SELECT count(*) FROM beliefs WHERE typeof(special) = 'null'"
                        ).fetchone()[0] == n
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 3 * 32 + 5), st.sampled_from([1, 3]))
+def test_the_writer_inserts_many_rows_as_executemany_would(tmp_path_factory, n, table):
+    """db_writer.insert puts rows in 32 at a time in one statement: the table holds the
+    same rows, in the same order and with the same rowids, as one executemany leaves."""
+    import sqlite3
+
+    from asaf_bdi import db_writer
+    folder = tmp_path_factory.mktemp("db")
+    tables = []
+    for way in ("insert", "executemany"):
+        db = Database(folder / f"{way}.sqlite")
+        run = db.start_run(source="t", model="spd", predictor="asaf", plan="p", seed=0)
+        db.close()
+        if table == 1:  # predictions
+            rows = [(run, i // 4 + 1, "j", i % 4 + 1, i * 0.1, i * 0.52, 1 + i % 3, "none")
+                    for i in range(n)]
+        else:  # recommendations, with NULLs
+            rows = [(run, i + 1, "j", "none", None if i % 2 else i, "unconstrained", 1, 2,
+                     None, None, None, None, 0) for i in range(n)]
+        con = sqlite3.connect(folder / f"{way}.sqlite")
+        with con:
+            if way == "insert":
+                db_writer.insert(con, table, rows)
+            else:
+                con.executemany(db_writer.RECORD_SQL[table], rows)
+        name = db_writer.RECORD_SQL[table].split()[2]
+        tables.append(con.execute(f"SELECT rowid, * FROM {name} ORDER BY rowid").fetchall())
+        con.close()
+    assert tables[0] == tables[1] and len(tables[0]) == n
