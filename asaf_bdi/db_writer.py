@@ -29,6 +29,7 @@ import sqlite3
 import sys
 import time
 
+from .core import collector
 from .core.trace import ARITY, FIELD_OF, action_columns, selected_columns, step_columns
 
 FLUSH = b"F"  # commit now, and answer
@@ -216,6 +217,7 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
     # once. Storing 2,000 readings: 295,600 -> 283,100 instructions a reading. The
     # process is the writer's own, so the registration touches no one else.
     sqlite3.register_adapter(type(None), {}.get)
+    collector.begin()  # what the writer was set up with, out of the collector's walks
     db = sqlite3.connect(path, timeout=busy_timeout_s)
     db.execute(f"PRAGMA busy_timeout = {int(busy_timeout_s * 1000)}")
     db.execute("PRAGMA synchronous=NORMAL")
