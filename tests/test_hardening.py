@@ -561,3 +561,25 @@ def test_the_writer_inserts_many_rows_as_executemany_would(tmp_path_factory, n, 
         tables.append(con.execute(f"SELECT rowid, * FROM {name} ORDER BY rowid").fetchall())
         con.close()
     assert tables[0] == tables[1] and len(tables[0]) == n
+
+
+def test_a_stored_pain_matrix_run_keeps_its_modules_values(tmp_path):
+    """The writer takes a reading's columns by name (db_writer.reading): the Pain
+    Matrix's values in the database are the records' own, reading by reading."""
+    import sqlite3
+
+    from asaf_bdi.asaf.replay import replay
+    db = Database(tmp_path / "pm.sqlite", writer=True)
+    res = replay("online-push-1", model="pain-matrix", db=db, halt=False)
+    db.close()
+    want = [(r["seq"], r["warning"], r["mind_state"], r["cdv"], r["region"])
+            + tuple((r.get("pain_matrix") or {}).get(k) for k in
+                    ("painorg", "sigdist", "consciousness_modifier", "response"))
+            + (int(r["stop_now"]),) for r in res.records]
+    con = sqlite3.connect(tmp_path / "pm.sqlite")
+    got = con.execute("SELECT seq, warning, mind_state, cdv, region, painorg, sigdist, "
+                      "consciousness_modifier, response, stop_now FROM recommendations "
+                      "ORDER BY seq").fetchall()
+    assert got == want and any(g[5] is not None for g in got)
+    preds = con.execute("SELECT count(*) FROM predictions").fetchone()[0]
+    assert preds == sum(len(r["predictions"]) for r in res.records)
