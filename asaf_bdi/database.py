@@ -113,8 +113,8 @@ class _HeldSignals:
 
 
 class Database:
-    # The writer process commits the readings sent to it in one transaction (one
-    # executemany per table) every FLUSH_S seconds, or as soon as BATCH readings wait. The
+    # The writer process commits the readings sent to it in one transaction (multi-row
+    # INSERTs per table, db_writer.insert) every FLUSH_S seconds, or as soon as BATCH readings wait. The
     # cycle waits for it only when MAX_UNCOMMITTED readings are sent and not yet committed
     # (docs/asaf.md, "The database").
     BATCH = 64

@@ -135,8 +135,8 @@ def main(argv=None) -> int:
         tail = (f"{pct(steps[name], 0.99) * 1e6:>6.0f} us {pct(steps[name], 0.999) * 1e6:>6.0f} us "
                 f"{statistics.median(setup[name]) * 1e3:>6.0f} ms" if name in steps else "")
         print(f"{name:28} {m:>12,.0f} {1e6 / m:>9.0f} us {tail}")
-    print(f"\nthe decision alone (RobotMind.perceive: the kernels and the agent's cycles, "
-          f"up to the reading's record; storing it follows):")
+    print("\nthe decision alone (RobotMind.perceive: the kernels and the agent's cycles, "
+          "up to the reading's record; storing it follows):")
     print(f"{'':28} {'median':>9} {'p99':>9} {'p99.9':>9}")
     for name, took in decided.items():
         print(f"{name:28} {statistics.median(took) * 1e6:>6.0f} us {pct(took, 0.99) * 1e6:>6.0f} us "
