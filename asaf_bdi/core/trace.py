@@ -29,21 +29,23 @@ FIELDS = ("percepts", "belief_changes", "events", "adopted", "selected", "steps"
           "failures", "finished")
 
 
+def _literal(memo: dict, state: str, name: str, args: tuple) -> str:
+    """show_literal's text, made once a record: ``memo`` is CycleTrace.to_dict's, by
+    state, name and the argument tuple's identity (the record keeps the tuple alive)."""
+    k = (state, name, id(args))
+    text = memo.get(k)
+    if text is None:
+        text = memo[k] = _show_literal(state, name, args)
+    return text
+
+
 def _event_text(event, memo: dict) -> str:
-    """event_text, its literal's text kept in ``memo`` (CycleTrace.to_dict's)."""
+    """event_text, its literal's text kept in ``memo``."""
     kind, key, args, extra = event
     if kind in ("+", "-", "~"):
-        k = (key[0], key[1], id(args))
-        text = memo.get(k)
-        if text is None:
-            text = memo[k] = _show_literal(key[0], key[1], args)
-        return kind + text
+        return kind + _literal(memo, key[0], key[1], args)
     if kind in ("+!", "-!"):
-        k = (CURRENT, key[0], id(args))
-        text = memo.get(k)
-        if text is None:
-            text = memo[k] = _show_literal(CURRENT, key[0], args)
-        return kind + text
+        return kind + _literal(memo, CURRENT, key[0], args)
     return event_text(event)
 
 
@@ -229,11 +231,11 @@ class CycleTrace(Mapping):
             # The entries' formatters (FORMAT) written out for the commonest codes, several
             # to a cycle: the call and argument slice per entry cost a traced peer
             # benchmark 6% of its formatting instructions. A literal's text is made once a
-            # record (``memo``, by state, name and the argument tuple's identity: a
-            # reading's tuple is shown in its percept, event, goal and steps), not looked
-            # up in values.show_literal's process-wide cache, whose entries cost more to
-            # make than they save within one record. tests/test_trace.py holds the two the
-            # same.
+            # record (``memo``, _literal: a reading's tuple is shown in its percept, event,
+            # goal and steps), not looked up in values.show_literal's process-wide cache,
+            # whose entries cost more to make than they save within one record; written
+            # out for steps and belief changes, the commonest. tests/test_trace.py holds
+            # the two the same.
             memo: dict = {}
             flat, i, n = self.entries, 0, len(self.entries)
             while i < n:
@@ -259,43 +261,30 @@ class CycleTrace(Mapping):
                     events.append({"trigger": _event_text(flat[i + 1], memo)})
                     i += 2
                 elif code == PERCEPT:
-                    key, args = flat[i + 1], flat[i + 2]
-                    k = (key[0], key[1], id(args))
-                    text = memo.get(k)
-                    if text is None:
-                        text = memo[k] = _show_literal(key[0], key[1], args)
-                    percepts.append({"belief": text, "time": flat[i + 3]})
+                    key = flat[i + 1]
+                    percepts.append({"belief": _literal(memo, key[0], key[1], flat[i + 2]),
+                                     "time": flat[i + 3]})
                     i += 4
                 elif code == SELECTED:
-                    goal, args, trigger = flat[i + 2], flat[i + 3], flat[i + 6]
-                    k = (CURRENT, goal, id(args))
-                    text = memo.get(k)
-                    if text is None:
-                        text = memo[k] = _show_literal(CURRENT, goal, args)
-                    out = {"pair": flat[i + 1], "goal": text, "priority": flat[i + 4],
-                           "intention": flat[i + 5]}
+                    trigger = flat[i + 6]
+                    out = {"pair": flat[i + 1],
+                           "goal": _literal(memo, CURRENT, flat[i + 2], flat[i + 3]),
+                           "priority": flat[i + 4], "intention": flat[i + 5]}
                     if trigger is not None:
                         out["trigger"] = trigger if isinstance(trigger, str) \
                             else _event_text(trigger, memo)
                     selected.append(out)
                     i += 7
                 elif code == ADOPTED:
-                    goal, args = flat[i + 2], flat[i + 3]
-                    k = (CURRENT, goal, id(args))
-                    text = memo.get(k)
-                    if text is None:
-                        text = memo[k] = _show_literal(CURRENT, goal, args)
-                    adopted.append({"pair": flat[i + 1], "goal": text,
+                    adopted.append({"pair": flat[i + 1],
+                                    "goal": _literal(memo, CURRENT, flat[i + 2], flat[i + 3]),
                                     "priority": flat[i + 4],
                                     "trigger": _event_text(flat[i + 5], memo)})
                     i += 6
                 elif code == FINISHED:
                     goal, args = flat[i + 2]
-                    k = (CURRENT, goal, id(args))
-                    text = memo.get(k)
-                    if text is None:
-                        text = memo[k] = _show_literal(CURRENT, goal, args)
-                    finished.append({"intention": flat[i + 1], "goal": text,
+                    finished.append({"intention": flat[i + 1],
+                                     "goal": _literal(memo, CURRENT, goal, args),
                                      "result": flat[i + 3]})
                     i += 4
                 else:
