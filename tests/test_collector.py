@@ -43,6 +43,14 @@ def test_a_user_who_turned_collection_off_keeps_it_off():
     assert gc.get_threshold()[0] == 0
 
 
+def test_objects_the_program_froze_itself_stay_frozen():
+    gc.freeze()  # as a server does before it forks its workers
+    theirs = gc.get_freeze_count()
+    with collector.steady_collector():
+        assert gc.get_threshold()[0] == collector.YOUNG_THRESHOLD
+    assert theirs > 0 and gc.get_freeze_count() > 0  # not unfrozen (some may have died)
+
+
 def test_a_run_that_raises_gives_everything_back():
     gc.set_threshold(900, 11, 12)
     with pytest.raises(KeyboardInterrupt):

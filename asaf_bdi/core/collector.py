@@ -26,17 +26,22 @@ YOUNG_THRESHOLD = 5000  # new container objects between two young collections in
 _lock = threading.Lock()
 _depth = 0  # runs inside steady_collector now (in any thread)
 _saved: tuple = ()  # the thresholds before the first of them
+_froze = False  # whether the first one froze: not when someone had frozen objects before
 
 
 def begin() -> None:
     """A run's first reading is next: the collector as a run wants it. Nested and
     concurrent runs share it: each ``begin`` is matched by an ``end``, and the last one
     out restores what the first one found."""
-    global _depth, _saved
+    global _depth, _saved, _froze
     with _lock:
         if _depth == 0:
             _saved = gc.get_threshold()
-            gc.freeze()
+            # a program that froze its own objects (before forking workers, say) keeps
+            # them frozen: unfreezing cannot tell ours from theirs, so then none is added
+            _froze = gc.get_freeze_count() == 0
+            if _froze:
+                gc.freeze()
             if 0 < _saved[0] < YOUNG_THRESHOLD:  # 0: the user turned collection off
                 gc.set_threshold(YOUNG_THRESHOLD, *_saved[1:])
         _depth += 1
@@ -51,7 +56,8 @@ def end() -> None:
         _depth -= 1
         if _depth == 0:
             gc.set_threshold(*_saved)
-            gc.unfreeze()
+            if _froze:
+                gc.unfreeze()
 
 
 @contextmanager
