@@ -114,9 +114,9 @@ class _HeldSignals:
 
 class Database:
     # The writer process commits the readings sent to it in one transaction (multi-row
-    # INSERTs per table, db_writer.insert) every FLUSH_S seconds, or as soon as BATCH readings wait. The
-    # cycle waits for it only when MAX_UNCOMMITTED readings are sent and not yet committed
-    # (docs/asaf.md, "The database").
+    # INSERTs per table, db_writer.insert) every FLUSH_S seconds, or as soon as BATCH
+    # readings wait. The cycle waits for it only when MAX_UNCOMMITTED readings are sent
+    # and not yet committed (docs/asaf.md, "The database").
     BATCH = 64
     FLUSH_S = 0.05
     MAX_UNCOMMITTED = 3 * BATCH
@@ -131,7 +131,7 @@ class Database:
         opened to store runs."""
         self.path = Path(path) if path is not None else default_path()
         self._pipe = None  # to the writer process, once it is started
-        self._child = None
+        self._wait_writer = None  # wait(timeout_s) for the writer process to end
         self._failure: Optional[str] = None
         # readings sent to the writer, and those it answered for (committed, or failed),
         # since this database was opened
@@ -420,7 +420,7 @@ class Database:
         command that will store a run opens its database with ``writer=True``, before its
         setup (plans, simulator); ``start_run`` starts it otherwise."""
         if self._pipe is None:
-            self._pipe, self._child = db_writer.start(str(self.path), BUSY_TIMEOUT_S,
+            self._pipe, self._wait_writer = db_writer.start(str(self.path), BUSY_TIMEOUT_S,
                                                       self.FLUSH_S, self.BATCH)
 
     def _stop_writer(self) -> None:
@@ -441,7 +441,7 @@ class Database:
             pass
         self._out = []
         self._pipe.close()
-        self._child.wait(BUSY_TIMEOUT_S)
+        self._wait_writer(BUSY_TIMEOUT_S)
         self._pipe = None
         if torn:
             self._committed = self._queued  # all the writer will ever commit of them

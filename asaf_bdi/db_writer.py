@@ -30,7 +30,8 @@ import sys
 import time
 
 from .core import collector
-from .core.trace import ARITY, FIELD_OF, action_columns, selected_columns, step_columns
+from .core.trace import (FIELD_OF, action_columns, raw_entries, selected_columns,
+                         step_columns)
 
 FLUSH = b"F"  # commit now, and answer
 STOP = b"S"  # commit, answer and end
@@ -119,20 +120,17 @@ def rows(one: tuple) -> tuple:
      mind_state, cdv, region, painorg, sigdist, cm, response, stop_now, predictions, pain,
      cycles) = one
     goals, steps, actions = [], [], []
+    memo: dict = {}  # the reading's literal texts: its goal is shown by several entries
     for cycle, flat in cycles:
         head = (run_id, seq, joint, cycle)
-        i, n = 0, len(flat)
-        while i < n:
-            code = flat[i]
-            k = i + 1 + ARITY[code]
-            field = FIELD_OF[code]
+        for e in raw_entries(flat):
+            field = FIELD_OF[e[0]]
             if field == "steps":
-                steps.append(head + step_columns(tuple(flat[i:k])))
+                steps.append(head + step_columns(e, memo))
             elif field == "selected":
-                goals.append(head + selected_columns(tuple(flat[i:k])))
+                goals.append(head + selected_columns(e, memo))
             elif field == "actions":
-                actions.append(head + action_columns(tuple(flat[i:k])))
-            i = k
+                actions.append(head + action_columns(e))
     return (
         [(run_id, seq, joint, time_s, real(value), belief, special, int(extero))],
         [(run_id, seq, joint) + p for p in predictions],
@@ -147,22 +145,16 @@ def real(v):
     return v if isinstance(v, (int, float)) and v == v else None
 
 
-class _Process:
-    """The writer process started by :func:`start`, waited for as one."""
-
-    def __init__(self, wait):
-        self.wait = wait  # wait(timeout_s): until it has ended, at most that long
-
-
 # how the writer's interpreter starts: without site, the package's folder first
 _BOOT = ("import sys; sys.path.insert(0, sys.argv[1]); "
          "from asaf_bdi.db_writer import main; main(sys.argv[2:])")
 
 
 def start(path: str, busy_timeout_s: float, flush_s: float, batch: int):
-    """Start the writer for the database at ``path``: (the run's end of the pipe, the
-    process). A fresh interpreter where the platform can hand it a socket (POSIX), else
-    multiprocessing's spawn."""
+    """Start the writer for the database at ``path``: (the run's end of the pipe,
+    ``wait(timeout_s)``, which returns once the writer has ended or after ``timeout_s``).
+    A fresh interpreter where the platform can hand it a socket (POSIX; killed if it
+    outlasts the wait), else multiprocessing's spawn."""
     from multiprocessing.connection import Connection
     if os.name == "posix" and sys.executable:
         import socket
@@ -183,7 +175,7 @@ def start(path: str, busy_timeout_s: float, flush_s: float, batch: int):
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
-        return Connection(ours.detach()), _Process(wait)
+        return Connection(ours.detach()), wait
     import multiprocessing
     ctx = multiprocessing.get_context("spawn")
     ours, theirs = ctx.Pipe()
@@ -191,7 +183,7 @@ def start(path: str, busy_timeout_s: float, flush_s: float, batch: int):
                         args=(path, theirs, busy_timeout_s, flush_s, batch))
     child.start()
     theirs.close()
-    return ours, _Process(lambda timeout: child.join(timeout))
+    return ours, child.join
 
 
 def main(argv: list) -> None:

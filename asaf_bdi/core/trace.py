@@ -20,9 +20,10 @@ import json
 import math
 from array import array
 from collections.abc import Mapping, Sequence
+from typing import Optional
 
 from .beliefs import CURRENT
-from .values import _show_literal, show_literal, to_json
+from .values import show_literal, to_json
 
 TRACE_SCHEMA = "asaf-bdi.trace/1"
 FIELDS = ("percepts", "belief_changes", "events", "adopted", "selected", "steps", "actions",
@@ -35,7 +36,7 @@ def _literal(memo: dict, state: str, name: str, args: tuple) -> str:
     k = (state, name, id(args))
     text = memo.get(k)
     if text is None:
-        text = memo[k] = _show_literal(state, name, args)
+        text = memo[k] = show_literal(state, name, args)
     return text
 
 
@@ -144,22 +145,25 @@ def raw_entries(flat) -> list:
 # ---- the database's columns of an entry, without building the entry's dict
 
 
-def step_columns(e) -> tuple:
-    """(intention, goal, node, at) of a steps entry."""
+def step_columns(e, memo: Optional[dict] = None) -> tuple:
+    """(intention, goal, node, at) of a steps entry; ``memo``: literal texts (_literal)
+    shared by the entries of one reading."""
     if e[0] == STEP:
         _, intention, goal, args, node, at = e
-        return intention, show_literal(CURRENT, goal, args), node, at
+        return intention, _literal({} if memo is None else memo, CURRENT, goal, args), node, at
     d = e[1]
     return d["intention"], d["goal"], d["node"], d["at"]
 
 
-def selected_columns(e) -> tuple:
-    """(intention, goal, trigger, pair, priority) of a selected entry."""
+def selected_columns(e, memo: Optional[dict] = None) -> tuple:
+    """(intention, goal, trigger, pair, priority) of a selected entry; ``memo`` as for
+    step_columns."""
     if e[0] == SELECTED:
         _, at, goal, args, priority, intention, trigger = e
-        return (intention, show_literal(CURRENT, goal, args),
-                trigger if trigger is None or isinstance(trigger, str) else event_text(trigger),
-                at, priority)
+        memo = {} if memo is None else memo
+        return (intention, _literal(memo, CURRENT, goal, args),
+                trigger if trigger is None or isinstance(trigger, str)
+                else _event_text(trigger, memo), at, priority)
     d = e[1]
     return d["intention"], d["goal"], d.get("trigger"), d["pair"], d["priority"]
 
@@ -232,10 +236,8 @@ class CycleTrace(Mapping):
             # to a cycle: the call and argument slice per entry cost a traced peer
             # benchmark 6% of its formatting instructions. A literal's text is made once a
             # record (``memo``, _literal: a reading's tuple is shown in its percept, event,
-            # goal and steps), not looked up in values.show_literal's process-wide cache,
-            # whose entries cost more to make than they save within one record; written
-            # out for steps and belief changes, the commonest. tests/test_trace.py holds
-            # the two the same.
+            # goal and steps); written out for steps and belief changes, the commonest.
+            # tests/test_trace.py holds the two the same.
             memo: dict = {}
             flat, i, n = self.entries, 0, len(self.entries)
             while i < n:
@@ -245,7 +247,7 @@ class CycleTrace(Mapping):
                     k = (CURRENT, goal, id(args))
                     text = memo.get(k)
                     if text is None:
-                        text = memo[k] = _show_literal(CURRENT, goal, args)
+                        text = memo[k] = show_literal(CURRENT, goal, args)
                     steps.append({"intention": flat[i + 1], "goal": text,
                                   "node": flat[i + 4], "at": flat[i + 5]})
                     i += 6
@@ -254,7 +256,7 @@ class CycleTrace(Mapping):
                     k = (key[0], key[1], id(args))
                     text = memo.get(k)
                     if text is None:
-                        text = memo[k] = _show_literal(key[0], key[1], args)
+                        text = memo[k] = show_literal(key[0], key[1], args)
                     changes.append({"op": flat[i + 1], "belief": text})
                     i += 4
                 elif code == EVENT:

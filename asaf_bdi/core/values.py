@@ -89,30 +89,13 @@ def show(value) -> str:
     return repr(value)
 
 
-_SHOWN_MAX = 4096  # texts the caches below keep, at most
-# The trace shows the same argument tuple again and again (a percept's, its event's, the
-# goal a pass-through pair adopts with it, that goal's steps): a literal's text is kept by
-# (state, name, id(args)) -> (args, text), the args kept so that their id is not reused.
-# Keyed by identity, not equality: 1 == 1.0 == True, but they read "1", "1.0", "true".
-# (A cache by equal arguments, their types in the key, cost more than it saved: a
-# sensor's readings are new numbers, and their tuples new.)
-_BY_ID: dict = {}
+_SHOWN_MAX = 4096  # float texts show keeps, at most
 
 
 def show_literal(state: str, name: str, args: tuple) -> str:
-    """The plan-language text of the literal ``name(args)`` in belief state ``state``."""
-    key = (state, name, id(args))
-    known = _BY_ID.get(key)
-    if known is not None and known[0] is args:
-        return known[1]
-    text = _show_literal(state, name, args)
-    if len(_BY_ID) >= _SHOWN_MAX:
-        _BY_ID.clear()
-    _BY_ID[key] = (args, text)
-    return text
-
-
-def _show_literal(state: str, name: str, args: tuple) -> str:
+    """The plan-language text of the literal ``name(args)`` in belief state ``state``.
+    (A trace record shows one reading's argument tuple in its percept, event, goal and
+    steps: CycleTrace.to_dict makes each text once a record, trace._literal.)"""
     head = "" if state == "current" else state + " "
     if not args:
         return head + name
