@@ -163,10 +163,9 @@ class Executor:
     # ---- goal adoption
     def adopt(self, intention: Intention, sig, args, rec, handles=None) -> bool:
         """Push a frame for goal ``sig(args)``; on no plan, run the goal's failure handling."""
-        facts = self._goal_facts.get(sig) or self._learn_goal(sig)
-        info, plans = facts[0], facts[1]
+        info, plans, plus, plain = self._goal_facts.get(sig) or self._learn_goal(sig)
         frames = intention.frames
-        if info is not None and info.achieve is not None and handles is None \
+        if not plain and info is not None and info.achieve is not None and handles is None \
                 and info.achieve(args):
             if frames:
                 _advance(frames[-1], True)
@@ -189,18 +188,23 @@ class Executor:
         frames.append(Frame(sig, args, plan, env, info, handles))
         if plan.maintain is not None or (info is not None and info.maintain is not None):
             intention.checked = -1  # its `while` must hold before the plan's first operation
+        if plain:
+            return True
         if info is not None and info.achieve is not None:
             intention.achieving += 1
-        if facts[2]:
+        if plus:
             self.agent.events.append(("+!", sig, args, None))
         return True
 
     def _learn_goal(self, sig) -> tuple:
-        """What ``adopt`` needs of a goal, decided once: its declaration, its plans, and
-        whether a pair listens to its adoption (``+!g``)."""
+        """What ``adopt`` needs of a goal, decided once: its declaration, its plans,
+        whether a pair listens to its adoption (``+!g``), and whether it is plain: no
+        achieve condition and no such pair, so that adopting it is finding its plan."""
         agent = self.agent
-        facts = self._goal_facts[sig] = (self.goals.get(sig), agent.program.plans.get(sig, ()),
-                                         sig in agent._on_adopted)
+        info = self.goals.get(sig)
+        plus = sig in agent._on_adopted
+        plain = not plus and (info is None or info.achieve is None)
+        facts = self._goal_facts[sig] = (info, agent.program.plans.get(sig, ()), plus, plain)
         return facts
 
     # ---- failure
