@@ -127,3 +127,65 @@ def test_the_writer_makes_the_columns_the_entry_readers_make(values):
                 actions.append(head + T.action_columns(e))
     assert made[4:] == (goals, steps, actions)
     assert steps and goals and actions if values else True
+
+
+NESTING = """
+goal react(V);
+on +reading(V) => react(V);
+plan react(V) if V == 1 { test.other(V); test.ok(V); }
+plan react(V) if V == 2 { test.ok(V); test.interrupt(V); }
+plan react(V) if V == 3 { test.clear(V); test.ok(V); }
+plan react(V) { test.ok(V); }
+"""
+
+
+def _nesting_run(values, sink, clear) -> list:
+    """An agent whose actions run another agent (its records go to the same sink while
+    one of the first agent's is open), raise a KeyboardInterrupt out of its cycle, or
+    clear what the sink kept: the records delivered, as dicts."""
+    probe = Probe()
+    reg = probe.registry()
+    agents: list = []
+
+    @reg.action("test.other", (("i", "any"),), "runs the other agent to idle")
+    def other(ctx, i):
+        agents[1].push_percept("reading", (i + 10,))
+        agents[1].run_until_idle()
+
+    @reg.action("test.interrupt", (("i", "any"),), "Ctrl-C in the middle of a cycle")
+    def interrupt(ctx, i):
+        raise KeyboardInterrupt
+
+    @reg.action("test.clear", (("i", "any"),), "the sink forgets what it kept")
+    def clear_sink(ctx, i):
+        clear()
+
+    from asaf_bdi.core.agent import Agent
+    from asaf_bdi.program import load_string
+    prog = load_string(NESTING, reg, file="nest.plan").raise_on_errors()
+    agents += [Agent(prog, reg, name="first", trace=sink),
+               Agent(prog, reg, name="second", trace=sink)]
+    for v in values:
+        agents[0].push_percept("reading", (v,))
+        try:
+            agents[0].run_until_idle()
+        except KeyboardInterrupt:
+            pass
+    return [rec.to_dict() for rec in (sink if isinstance(sink, T.TraceRecorder)
+                                      else sink.kept)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(0, 4), max_size=10))
+def test_records_written_in_place_are_the_records_delivered(values):
+    """A TraceRecorder, which the agent writes into in place, keeps what a sink handed
+    each record keeps: records of an agent run from inside a cycle (held, then placed
+    before the open one), none for a cycle that raised, none from before a clear()."""
+    kept: list = []
+    plain = T.collecting(kept)
+    plain.kept = kept
+    expected = _nesting_run(values, plain, kept.clear)
+    recorder = T.TraceRecorder()
+    assert _nesting_run(values, recorder, recorder.clear) == expected
+    assert recorder.in_place.open_at == -1 and not recorder.in_place.held
+    assert len(recorder) == len(expected)

@@ -233,6 +233,7 @@ class Agent:
         """A callable that gets each cycle's record: the CycleTrace itself when it says
         ``lazy_trace = True`` (trace.TraceRecorder, trace.JsonLinesWriter), else its dict."""
         self._trace = sink
+        self._in_place = getattr(sink, "in_place", None)  # a TraceRecorder's store
         self._deliver = sink if getattr(sink, "lazy_trace", False) else \
             (lambda rec: sink(rec.to_dict()))  # not the sink itself: the named steps run
         self.beliefs.watch_all = sink is not None and self.trace_beliefs
@@ -302,88 +303,114 @@ class Agent:
             return n
         deliver = self._trace
         traced = deliver is not None
+        # a TraceRecorder: each cycle's record is written into its store in place, as
+        # trace.InPlace describes, unless one is open there already (an agent run from
+        # a cycle). A record of its own per cycle, copied in at the end, cost a traced
+        # peer benchmark 6.4% of its instructions (callgrind).
+        in_place = self._in_place
+        if in_place is not None:
+            flat, starts = in_place.entries, in_place.starts
         (inbox, feedback, egpq, runnable, waiting, pairs_on, executor_step, adopt, match_pair,
          replace, heappush, heappop) = self._fused
         beliefs_traced = traced and self._trace_beliefs
         rec = brec = None
         n = 0
-        while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
-            n += 1
-            self.cycle_no += 1
-            if traced:
-                rec = CycleTrace(self.name, self.cycle_no, self.time)
-                brec = self._rec = rec if beliefs_traced else None
-            while inbox:  # perceive and revise beliefs
-                kind, key, args, at, extra = inbox.popleft()
-                if at is not None and at > self.time:
-                    self.time = float(at)
-                if kind == "percept":
+        try:
+            while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
+                n += 1
+                self.cycle_no += 1
+                if traced:
+                    if in_place is not None and in_place.open_at < 0:
+                        in_place.open_at = len(flat)
+                        flat += (self.name, self.cycle_no, 0.0, 0)
+                        rec = in_place
+                    else:
+                        rec = CycleTrace(self.name, self.cycle_no, self.time)
+                    brec = self._rec = rec if beliefs_traced else None
+                while inbox:  # perceive and revise beliefs
+                    kind, key, args, at, extra = inbox.popleft()
+                    if at is not None and at > self.time:
+                        self.time = float(at)
+                    if kind == "percept":
+                        if brec is not None:
+                            brec.entries.extend((T.PERCEPT, key, args, self.time))
+                        replace(key, args, extra)
+                        continue
                     if brec is not None:
-                        brec.entries.extend((T.PERCEPT, key, args, self.time))
-                    replace(key, args, extra)
-                    continue
-                if brec is not None:
-                    brec.entries.extend((T.INBOX, kind, key, args, self.time))
-                if key in pairs_on[kind]:
-                    self.events.append((kind, key, args, extra))
-            if feedback:
-                process_feedback(self, rec)
-            # the named steps reassess at every belief change when traced; untraced, only
-            # an intention that waits needs it (as cycle() does)
-            if (traced or waiting) and self.belief_version != self._reassessed:
-                reassess(self, rec)
-            events = self.events
-            if events:  # match_events and Agent.match, pass-through pairs inline
-                self.events = []
-                for event in events:
-                    if brec is not None:
-                        rec.entries.extend((T.EVENT, event))
-                    trigger = event if rec is not None else ""  # kept for the trace only
-                    for pair in pairs_on[event[0]].get(event[1], ()):
-                        direct = pair.direct
-                        if direct is None or len(egpq) >= MAX_QUEUED:
-                            match_pair(pair, event, rec, trigger)
-                            continue
-                        eargs = event[2]
-                        gargs = eargs if pair.identity else tuple([eargs[i] for i in direct])
-                        self._seq += 1
-                        heappush(egpq, (-pair.priority, self._seq, pair, gargs, trigger))
+                        brec.entries.extend((T.INBOX, kind, key, args, self.time))
+                    if key in pairs_on[kind]:
+                        self.events.append((kind, key, args, extra))
+                if feedback:
+                    process_feedback(self, rec)
+                # the named steps reassess at every belief change when traced; untraced, only
+                # an intention that waits needs it (as cycle() does)
+                if (traced or waiting) and self.belief_version != self._reassessed:
+                    reassess(self, rec)
+                events = self.events
+                if events:  # match_events and Agent.match, pass-through pairs inline
+                    self.events = []
+                    for event in events:
+                        if brec is not None:
+                            rec.entries.extend((T.EVENT, event))
+                        trigger = event if rec is not None else ""  # kept for the trace only
+                        for pair in pairs_on[event[0]].get(event[1], ()):
+                            direct = pair.direct
+                            if direct is None or len(egpq) >= MAX_QUEUED:
+                                match_pair(pair, event, rec, trigger)
+                                continue
+                            eargs = event[2]
+                            gargs = eargs if pair.identity else tuple([eargs[i] for i in direct])
+                            self._seq += 1
+                            heappush(egpq, (-pair.priority, self._seq, pair, gargs, trigger))
+                            if rec is not None:
+                                rec.entries.extend((T.ADOPTED, pair.at, pair.goal[0], gargs,
+                                                    pair.priority, event))
+                if egpq:
+                    chosen = heappop(egpq)
+                    if len(runnable) + len(waiting) < _cycle.MAX_INTENTIONS:  # applicable_plans
+                        _, _, pair, args, trigger = chosen
+                        goal = pair.goal
+                        self._next_intention += 1
+                        intention = Intention(self._next_intention, (goal[0], args))
                         if rec is not None:
-                            rec.entries.extend((T.ADOPTED, pair.at, pair.goal[0], gargs,
-                                                pair.priority, event))
-            if egpq:
-                chosen = heappop(egpq)
-                if len(runnable) + len(waiting) < _cycle.MAX_INTENTIONS:  # applicable_plans
-                    _, _, pair, args, trigger = chosen
-                    goal = pair.goal
-                    self._next_intention += 1
-                    intention = Intention(self._next_intention, (goal[0], args))
-                    if rec is not None:
-                        rec.entries.extend((T.SELECTED, pair.at, goal[0], args, pair.priority,
-                                            intention.id, trigger))
-                    adopt(intention, goal, args, rec)
+                            rec.entries.extend((T.SELECTED, pair.at, goal[0], args, pair.priority,
+                                                intention.id, trigger))
+                        adopt(intention, goal, args, rec)
+                        if intention.frames:
+                            runnable.append(intention)
+                        elif rec is not None:
+                            self.finished(intention, rec)
+                    else:
+                        self._selected = chosen
+                        applicable_plans(self, rec)
+                if runnable:  # one step of the next intention, round robin; then requeue it
+                    intention = runnable.popleft()
+                    executor_step(intention, rec)
                     if intention.frames:
-                        runnable.append(intention)
+                        if intention.waiting is None:
+                            runnable.append(intention)
+                        else:
+                            handle, leaf = intention.waiting
+                            waiting[handle.id] = (intention, leaf)
                     elif rec is not None:
                         self.finished(intention, rec)
-                else:
-                    self._selected = chosen
-                    applicable_plans(self, rec)
-            if runnable:  # one step of the next intention, round robin; then requeue it
-                intention = runnable.popleft()
-                executor_step(intention, rec)
-                if intention.frames:
-                    if intention.waiting is None:
-                        runnable.append(intention)
+                if traced:
+                    self._rec = None
+                    if rec is in_place:
+                        head = in_place.open_at
+                        flat[head + 2] = self.time
+                        flat[head + 3] = len(flat) - head - 4
+                        starts.append(head)
+                        in_place.open_at = -1
+                        if in_place.held:
+                            in_place.place_held(head)
                     else:
-                        handle, leaf = intention.waiting
-                        waiting[handle.id] = (intention, leaf)
-                elif rec is not None:
-                    self.finished(intention, rec)
-            if traced:
-                self._rec = None
-                rec.time = self.time
-                deliver(rec)
+                        rec.time = self.time
+                        deliver(rec)
+        except BaseException:
+            if rec is in_place and rec is not None:
+                in_place.drop_open()  # as an undelivered record: it is not kept
+            raise
         return n
 
     def requeue(self, intention) -> bool:

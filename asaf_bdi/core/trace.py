@@ -308,6 +308,61 @@ class CycleTrace(Mapping):
         return f"CycleTrace({self.to_dict()!r})"
 
 
+class InPlace:
+    """Where an agent writes its cycles' records in place (a :class:`TraceRecorder`'s
+    store): the flat list (``entries``, as a CycleTrace's), where each closed record
+    starts (``starts``), where the open one starts (``open_at``, -1 when none is) and
+    the records delivered while it was open (``held``).
+
+    Agent.run_until_idle opens a record by setting ``open_at`` to the list's length and
+    extending it with the record's head (agent, cycle, and two zeros), then extends it
+    with the cycle's entries. It closes the record by filling in the head's time and
+    number of values, appending ``open_at`` to ``starts``, setting it back to -1, and
+    placing the records held meanwhile before it (:meth:`place_held`)."""
+
+    __slots__ = ("entries", "starts", "open_at", "held")
+
+    def __init__(self):
+        self.entries: list = []
+        self.starts = array("q")
+        self.open_at = -1
+        self.held: list = []
+
+    def add(self, rec: CycleTrace) -> None:
+        """A record made apart (a CycleTrace), copied in, or held while one is open."""
+        if self.open_at >= 0:
+            self.held.append(rec)
+            return
+        flat = self.entries
+        self.starts.append(len(flat))
+        entries = rec.entries
+        flat += (rec.agent, rec.cycle, rec.time, len(entries))
+        flat += entries
+
+    def drop_open(self) -> None:
+        """The open record's cycle raised: what it wrote goes, as an undelivered record
+        is not kept; the records held meanwhile stay."""
+        if self.open_at >= 0:
+            del self.entries[self.open_at:]
+            self.open_at = -1
+            self.place_held(None)
+
+    def place_held(self, before) -> None:
+        """Copy the held records in, before the record that starts at ``before`` (the
+        last one: it closed after them), or at the end when ``before`` is None."""
+        flat, last = self.entries, None
+        if before is not None:
+            self.starts.pop()
+            last = flat[before:]
+            del flat[before:]
+        held, self.held = self.held, []
+        for rec in held:
+            self.add(rec)
+        if last is not None:
+            self.starts.append(len(flat))
+            flat += last
+
+
 class TraceRecorder(Sequence):
     """A trace sink that keeps the records, unformatted until they are read, and read
     back as CycleTraces: read-only mappings with the schema's keys (``rec["steps"]``,
@@ -319,20 +374,23 @@ class TraceRecorder(Sequence):
     what its entries point at: the events and argument tuples the agent made anyway),
     and the one list is walked only by the collector's rare full passes. A tuple per
     entry made the collector's passes the larger part of a traced run's cost; chunks
-    frozen into tuples cost more than they saved (bench/peer.py, measured)."""
+    frozen into tuples cost more than they saved (bench/peer.py, measured).
+
+    An agent's fused loop writes its records here in place (``in_place``, an
+    :class:`InPlace`), without a CycleTrace of its own. A record counts, and can be
+    read, from when it closes. Records delivered while one is open (another agent run
+    from inside a cycle) are held and placed before it when it closes, as they ended
+    first; a record whose cycle raised is dropped, as an undelivered one is."""
 
     lazy_trace = True
 
     def __init__(self) -> None:
-        self._flat: list = []
-        self._start = array("q")  # where each record starts in _flat
+        self.in_place = InPlace()
+        self._flat = self.in_place.entries
+        self._start = self.in_place.starts  # where each record starts in _flat
 
     def __call__(self, rec: CycleTrace) -> None:
-        flat = self._flat
-        self._start.append(len(flat))
-        entries = rec.entries
-        flat += (rec.agent, rec.cycle, rec.time, len(entries))
-        flat += entries
+        self.in_place.add(rec)
 
     def __len__(self) -> int:
         return len(self._start)
@@ -347,7 +405,13 @@ class TraceRecorder(Sequence):
         return rec
 
     def clear(self) -> None:
-        self._flat.clear()
+        """Forget the records kept so far (a record open now is kept, and closes)."""
+        store = self.in_place
+        if store.open_at >= 0:
+            del self._flat[:store.open_at]
+            store.open_at = 0
+        else:
+            self._flat.clear()
         del self._start[:]
 
 
