@@ -412,3 +412,21 @@ def test_a_maintenance_condition_is_checked_like_a_context(probe):
     diags = diagnostics("goal g; on +reading(_) => g;\nplan g while nothere(X) { succeed; }\n",
                         probe)
     assert any(d.message == "unknown belief nothere/1" and d.line == 2 for d in diags)
+
+
+def test_a_step_runs_at_most_max_ops_mental_operations(probe):
+    """A chain of sub-goals, two `let`s at its end, then every frame closing, one
+    operation each: an intention runs MAX_OPS (256) of them a step, a step a cycle, so it takes as
+    many cycles as its count of operations says."""
+    import math
+    text = """
+        goal count(N);
+        on +reading(N) => count(N);
+        plan count(N) if N > 0 { !count(N - 1); }
+        plan count(N) { let X = N; let Y = X; }
+    """
+    for n in (0, 1, 126, 127, 128, 254, 255, 256, 300, 382, 383, 600):
+        a = make_agent(text, probe)
+        ops = n + 2 + (n + 1)  # the sub-goals, the lets, a frame closing per goal
+        assert run(a, [n]) == math.ceil(ops / 256), n
+        assert not a.intentions()

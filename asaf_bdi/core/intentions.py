@@ -362,8 +362,16 @@ class Executor:
                 if ops >= MAX_OPS:
                     frame.pc = pc
                     break
-            else:
-                frame.pc = pc  # the plan ended: the outer loop closes the frame
+            else:  # the plan ended
+                frame.pc = pc
+                if pc == DONE and not watch and frame.handles is None:
+                    # the outer loop's usual case, here: no condition to check first (and
+                    # ops < MAX_OPS: the loop breaks as soon as an operation reaches it)
+                    ops += 1
+                    frames.pop()
+                    if not frames:
+                        return
+                    _advance(frames[-1], True)
 
     def _unwind(self, intention: Intention, rec) -> None:
         """After the step's action: close the frames whose plans have ended, so an
