@@ -3,7 +3,7 @@ commits them, on a core of its own, so that the run's cycle waits neither for SQ
 for the GIL while rows are built, formatted and bound (asaf_bdi.database.Database).
 
 The run sends its readings a few at a time (Database.SEND_EVERY, SEND_S; the writer
-reads them every POLL_S, so the run's writes wake no one): one message, a pickled list
+looks at the pipe every POLL_S, so the run's writes wake no one): one message, a pickled list
 of readings (:func:`reading`: the record's columns as plain tuples, and its agent
 cycles' raw trace entries). The writer keeps them and commits them
 in one transaction every ``flush_s`` seconds after the first one waiting, or as soon as
@@ -39,7 +39,15 @@ NICE = 10  # the writer's scheduling priority below the run's
 # The writer looks at the pipe this often when it is empty, and sleeps in between: a
 # writer blocked on the pipe would be woken by each reading the run sends, and on a
 # virtual machine that wake-up made each of the run's writes cost tens of microseconds.
-POLL_S = 0.005
+# Every 1 ms while readings come; every 5 ms once none has come for IDLE_AFTER_S, so an
+# idle writer wakes 200 times a second, not 1,000. Looking every 5 ms throughout, a run
+# storing as fast as it can spent 5-8 us a reading reading the writer's answers (waits
+# with 192 readings uncommitted included) and stored 10,800-10,900 readings/s in three
+# runs of bench/asaf_cycle.py; looking every 1 ms, 2-3 us and 11,400-13,500 readings/s
+# (alternated, this machine).
+POLL_S = 0.001
+IDLE_POLL_S = 0.005
+IDLE_AFTER_S = 0.05
 # The writer's WAL checkpoints: every 10,000 pages (40 MB of WAL at SQLite's 4 KiB pages).
 # Storing 2,000 readings' rows in batches of 64 took 34 us a reading with SQLite's
 # default of 1,000 pages and about 25 us with this (commit 00f109f's rows, this machine).
@@ -220,6 +228,7 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
     db.execute(f"PRAGMA wal_autocheckpoint = {CHECKPOINT_PAGES}")
     pending: list = []
     deadline = 0.0
+    last_message = time.monotonic()  # when the run last sent something
 
     def answer(text: str) -> bool:
         try:
@@ -257,8 +266,11 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
                 commit()  # the run is gone (killed): keep what it sent
                 return
             if message is None:  # nothing sent: sleep rather than wait on the pipe
-                time.sleep(POLL_S if timeout is None else min(POLL_S, timeout))
+                now = time.monotonic()
+                pause = POLL_S if now - last_message < IDLE_AFTER_S else IDLE_POLL_S
+                time.sleep(pause if timeout is None else min(pause, timeout))
                 continue
+            last_message = time.monotonic()
             if message == FLUSH or message == STOP:
                 if not commit(always=True) or message == STOP:
                     return
