@@ -140,6 +140,7 @@ class Database:
         self._out_since = 0.0  # when the first of them was queued
         # an interrupt tore a message on the pipe, the run's or the writer's (_stop_writer)
         self._torn_send = self._torn_recv = False
+        self._heard = False  # an answer came from the writer: it has started (ready)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.conn = sqlite3.connect(str(self.path), check_same_thread=False,
@@ -274,8 +275,10 @@ class Database:
     # ---- temporary data
     def start_run(self, **run) -> int:
         """A new run, ``running``; its readings will be recorded, so the writer process
-        starts now if it has not (``start_writer``)."""
+        starts now if it has not (``start_writer``), and the run is not under way until it
+        has (``ready``)."""
         self.start_writer()
+        self.ready()
         with self.conn:
             cur = self.conn.execute(
                 "INSERT INTO runs (started, source, trial_id, model, predictor, joint, plan, "
@@ -391,12 +394,23 @@ class Database:
                 self._torn_send = True
                 raise
 
-    def _answers(self, until: Optional[int] = None) -> None:
-        """Read the writer's answers: those waiting, or, with ``until``, every answer until
-        that many readings are committed (or the writer failed or stopped)."""
+    def ready(self) -> None:
+        """Wait until the writer process has opened the database: it answers ``ok 0``
+        then, before anything else. A run's first readings so do not wait for it to start
+        (some 40 ms, more than a replay's setup): storing 2,000 readings as fast as they
+        came, the run stopped at its 192nd for 24 to 42 ms (three runs) when it did not
+        wait here."""
+        if self._pipe is not None and not self._torn_send and not self._torn_recv:
+            self._answers(started=True)
+
+    def _answers(self, until: Optional[int] = None, started: bool = False) -> None:
+        """Read the writer's answers: those waiting; with ``until``, every answer until
+        that many readings are committed; with ``started``, until the writer's first
+        answer has come (or, for both, until the writer failed or stopped)."""
         pipe = self._pipe
-        while (self._committed < until and self._failure is None) if until is not None \
-                else pipe.poll():
+        while ((not self._heard and self._failure is None) if started else
+               (self._committed < until and self._failure is None) if until is not None
+               else pipe.poll()):
             while not pipe.poll(0.5):  # waited for with Ctrl-C let through
                 pass
             with _HeldSignals():  # read, once there, with it held
@@ -408,6 +422,7 @@ class Database:
                 except BaseException:  # an interrupt the handlers could not hold, mid-read
                     self._torn_recv = True
                     raise
+            self._heard = True
             status, n, *detail = text.split(" ", 2)
             self._committed += int(n)
             if status != "ok":
@@ -422,6 +437,7 @@ class Database:
         if self._pipe is None:
             self._pipe, self._wait_writer = db_writer.start(str(self.path), BUSY_TIMEOUT_S,
                                                       self.FLUSH_S, self.BATCH)
+            self._heard = False
 
     def _stop_writer(self) -> None:
         """Send what is queued, then STOP, read the answers, close the pipe and wait for

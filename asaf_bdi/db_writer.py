@@ -5,7 +5,8 @@ for the GIL while rows are built, formatted and bound (asaf_bdi.database.Databas
 The run sends its readings a few at a time (Database.SEND_EVERY, SEND_S; the writer
 looks at the pipe every POLL_S, so the run's writes wake no one): one message, a pickled list
 of readings (:func:`reading`: the record's columns as plain tuples, and its agent
-cycles' raw trace entries). The writer keeps them and commits them
+cycles' raw trace entries). Once it has opened the database the writer answers
+``ok 0`` (Database.ready waits for it); then it keeps the readings and commits them
 in one transaction every ``flush_s`` seconds after the first one waiting, or as soon as
 ``batch`` wait, then answers ``ok N`` (N readings committed), or ``error N message``
 when the batch, or one reading's rows, failed. ``FLUSH`` asks it to commit what it has
@@ -253,6 +254,9 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
         pending.clear()
         return answer(text)
 
+    if not answer("ok 0"):  # started: the run may go on (Database.ready)
+        db.close()
+        return
     try:
         while True:
             timeout = None if not pending else max(0.0, deadline - time.monotonic())

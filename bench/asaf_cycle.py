@@ -79,24 +79,48 @@ class _Timed:
         RobotMind.perceive = self.perceive
 
 
-def full(csv: Path, db_path) -> tuple[float, int, list, float, list]:
-    """(readings/s from the first reading to the last, readings with a warning, the time
-    each reading took (one record to the next), the setup time before the first reading:
-    loading the plan, opening and seeding the database; the time each decision took)."""
+class _Committed:
+    """Database.flush, its end noted: replay flushes once its last reading is recorded,
+    and the flush returns when the writer has committed every reading."""
+
+    def __init__(self):
+        self.at = None
+        self.flush = Database.flush
+
+    def __enter__(self):
+        flush = self.flush
+
+        def noted(db):
+            flush(db)
+            self.at = time.perf_counter()
+        Database.flush = noted
+        return self
+
+    def __exit__(self, *exc):
+        Database.flush = self.flush
+
+
+def full(csv: Path, db_path) -> tuple:
+    """(readings/s from the first reading until the last is done: recorded, and with the
+    database on, committed; readings with a warning; the time each reading took (one
+    record to the next); the setup time before the first reading: loading the plan,
+    opening and seeding the database; the time each decision took; the teardown: the
+    run's end marked in the database, the writer stopped and the file closed)."""
     start = time.perf_counter()
     db = Database(db_path, writer=True) if db_path else None  # as the commands open it
     marks: list = []
-    with _Timed() as decisions:
+    with _Timed() as decisions, _Committed() as committed:
         res = replay(str(csv), joint="RElbowRoll", halt=False, db=db,
                      on_start=lambda _: marks.append(time.perf_counter()),
                      on_record=lambda _: marks.append(time.perf_counter()))
     if db:
-        db.close()  # the writer's last batch is part of the run
+        db.close()
     end = time.perf_counter()
+    done = committed.at if db else marks[-1]
     steps = [b - a for a, b in zip(marks, marks[1:])]
-    return (len(res.records) / (end - marks[0]),
+    return (len(res.records) / (done - marks[0]),
             sum(1 for r in res.records if r["warning"] != "none"), steps, marks[0] - start,
-            decisions.took)
+            decisions.took, end - done)
 
 
 def pct(xs, q):
@@ -114,6 +138,7 @@ def main(argv=None) -> int:
         res = {"kernels only": [], "full cycle, database off": [], "full cycle, database on": []}
         steps = {"full cycle, database off": [], "full cycle, database on": []}
         setup = {"full cycle, database off": [], "full cycle, database on": []}
+        teardown = {"full cycle, database off": [], "full cycle, database on": []}
         decided = {"full cycle, database off": [], "full cycle, database on": []}
         warned = 0
         for i in range(args.runs):
@@ -121,26 +146,31 @@ def main(argv=None) -> int:
             res["kernels only"].append(kernels_only(csv))
             for name, path in (("full cycle, database off", None),
                                ("full cycle, database on", Path(tmp) / f"run{i}.sqlite")):
-                rate, warned, took, before, decisions = full(csv, path)
+                rate, warned, took, before, decisions, after = full(csv, path)
                 res[name].append(rate)
                 steps[name] += took
                 setup[name].append(before)
+                teardown[name].append(after)
                 decided[name] += decisions
     print(f"\nRobot Mind cycle: {args.readings} readings (SPD, {warned} with a warning), "
-          f"median of {args.runs} runs; setup (plan, database) excluded, reported apart")
+          f"median of {args.runs} runs; readings/s from the first reading until the last "
+          f"is done (with the database on: committed); setup (plan, database) and teardown "
+          f"(the run's end stored, the writer stopped, the file closed) excluded, "
+          f"reported apart")
     print(f"{'':28} {'readings/s':>12} {'per reading':>12} {'p99':>9} {'p99.9':>9} "
-          f"{'setup':>9}")
+          f"{'setup':>9} {'teardown':>9}")
     for name, rates in res.items():
         m = statistics.median(rates)
         tail = (f"{pct(steps[name], 0.99) * 1e6:>6.0f} us {pct(steps[name], 0.999) * 1e6:>6.0f} us "
-                f"{statistics.median(setup[name]) * 1e3:>6.0f} ms" if name in steps else "")
+                f"{statistics.median(setup[name]) * 1e3:>6.0f} ms "
+                f"{statistics.median(teardown[name]) * 1e3:>6.1f} ms" if name in steps else "")
         print(f"{name:28} {m:>12,.0f} {1e6 / m:>9.0f} us {tail}")
     print("\nthe decision alone (RobotMind.perceive: the kernels and the agent's cycles, "
           "up to the reading's record; storing it follows):")
     print(f"{'':28} {'median':>9} {'p99':>9} {'p99.9':>9}")
     for name, took in decided.items():
-        print(f"{name:28} {statistics.median(took) * 1e6:>6.0f} us {pct(took, 0.99) * 1e6:>6.0f} us "
-              f"{pct(took, 0.999) * 1e6:>6.0f} us")
+        print(f"{name:28} {statistics.median(took) * 1e6:>6.0f} us "
+              f"{pct(took, 0.99) * 1e6:>6.0f} us {pct(took, 0.999) * 1e6:>6.0f} us")
     off = statistics.median(res["full cycle, database off"])
     on = statistics.median(res["full cycle, database on"])
     print(f"\nthe database costs {1e6 / on - 1e6 / off:.0f} us per reading "

@@ -583,3 +583,29 @@ def test_a_stored_pain_matrix_run_keeps_its_modules_values(tmp_path):
     assert got == want and any(g[5] is not None for g in got)
     preds = con.execute("SELECT count(*) FROM predictions").fetchone()[0]
     assert preds == sum(len(r["predictions"]) for r in res.records)
+
+
+def test_a_run_starts_once_the_writer_has_and_not_on_a_writer_that_died(tmp_path):
+    """start_run waits for the writer's first answer (Database.ready), so a run's first
+    readings never wait for the writer to start; a writer that cannot open the file
+    answers nothing, and the wait ends with the run's first write failing, not a hang."""
+    db = Database(tmp_path / "r.sqlite", writer=True)
+    assert not db._heard
+    run = db.start_run(source="t", model="spd", predictor="asaf", plan="p", seed=0)
+    assert db._heard and db._committed == 0 and db._failure is None
+    rec = {"seq": 1, "joint": "j", "time": 0.0, "value": 0.1, "belief": "current",
+           "predictions": [], "pain": [], "warning": "none", "mind_state": "unconstrained",
+           "cdv": 1, "region": 1}
+    db.record(run, rec, [])
+    db.flush()
+    assert [b["seq"] for b in db.rows("beliefs", run)] == [1]
+    db.close()
+
+    broken = Database(tmp_path / "b.sqlite")
+    (tmp_path / "a-folder").mkdir()
+    broken.path = tmp_path / "a-folder"  # the writer cannot open a folder as a database
+    run = broken.start_run(source="t", model="spd", predictor="asaf", plan="p", seed=0)
+    assert broken._failure is not None
+    with pytest.raises(DatabaseError, match="writing failed"):
+        broken.record(run, rec, [])
+    broken.close()
