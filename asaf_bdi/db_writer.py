@@ -45,7 +45,7 @@ NICE = 10  # the writer's scheduling priority below the run's
 # storing as fast as it can spent 5-8 us a reading reading the writer's answers (waits
 # with 192 readings uncommitted included) and stored 10,800-10,900 readings/s in three
 # runs of bench/asaf_cycle.py; looking every 1 ms, 2-3 us and 11,400-13,500 readings/s
-# (alternated, this machine).
+# (alternated, this machine; counted until the database closed).
 POLL_S = 0.001
 IDLE_POLL_S = 0.005
 IDLE_AFTER_S = 0.05
