@@ -408,9 +408,13 @@ class Database:
         that many readings are committed; with ``started``, until the writer's first
         answer has come (or, for both, until the writer failed or stopped)."""
         pipe = self._pipe
-        while ((not self._heard and self._failure is None) if started else
-               (self._committed < until and self._failure is None) if until is not None
-               else pipe.poll()):
+        while True:
+            if started or until is not None:
+                if self._failure is not None or (
+                        self._heard if started else self._committed >= until):
+                    return
+            elif not pipe.poll():
+                return
             while not pipe.poll(0.5):  # waited for with Ctrl-C let through
                 pass
             with _HeldSignals():  # read, once there, with it held

@@ -254,10 +254,9 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
         pending.clear()
         return answer(text)
 
-    if not answer("ok 0"):  # started: the run may go on (Database.ready)
-        db.close()
-        return
     try:
+        if not answer("ok 0"):  # started: the run may go on (Database.ready)
+            return
         while True:
             timeout = None if not pending else max(0.0, deadline - time.monotonic())
             if pending and (len(pending) >= batch or timeout == 0.0):

@@ -362,6 +362,15 @@ class InPlace:
             self.starts.append(len(flat))
             flat += last
 
+    def clear(self) -> None:
+        """Forget the closed records; the open one, if any, stays and closes."""
+        if self.open_at >= 0:
+            del self.entries[:self.open_at]
+            self.open_at = 0
+        else:
+            self.entries.clear()
+        del self.starts[:]
+
 
 class TraceRecorder(Sequence):
     """A trace sink that keeps the records, unformatted until they are read, and read
@@ -386,33 +395,26 @@ class TraceRecorder(Sequence):
 
     def __init__(self) -> None:
         self.in_place = InPlace()
-        self._flat = self.in_place.entries
-        self._start = self.in_place.starts  # where each record starts in _flat
 
     def __call__(self, rec: CycleTrace) -> None:
         self.in_place.add(rec)
 
     def __len__(self) -> int:
-        return len(self._start)
+        return len(self.in_place.starts)
 
     def __getitem__(self, i):
         if isinstance(i, slice):
             return [self[j] for j in range(*i.indices(len(self)))]
-        at = self._start[i]  # out of range: IndexError, as a list's
-        agent, cycle, time, n = self._flat[at:at + 4]
+        flat = self.in_place.entries
+        at = self.in_place.starts[i]  # out of range: IndexError, as a list's
+        agent, cycle, time, n = flat[at:at + 4]
         rec = CycleTrace(agent, cycle, time)
-        rec.entries = self._flat[at + 4:at + 4 + n]
+        rec.entries = flat[at + 4:at + 4 + n]
         return rec
 
     def clear(self) -> None:
         """Forget the records kept so far (a record open now is kept, and closes)."""
-        store = self.in_place
-        if store.open_at >= 0:
-            del self._flat[:store.open_at]
-            store.open_at = 0
-        else:
-            self._flat.clear()
-        del self._start[:]
+        self.in_place.clear()
 
 
 def collecting(into: list):

@@ -40,11 +40,9 @@ class Reading(NamedTuple):
         return not math.isfinite(self.value)
 
 
-def _number(text: str, what: str, path, lineno: int) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise ReplayError(f"{path}:{lineno}: {what} {text!r} is not a number") from None
+def _not_a_number(text: str, what: str, path, lineno: int) -> ReplayError:
+    """The error for a cell that ``float()`` refused."""
+    return ReplayError(f"{path}:{lineno}: {what} {text!r} is not a number")
 
 
 def nominal_time(seq: int, anchor: Optional[tuple]) -> float:
@@ -184,7 +182,7 @@ class CsvReadings:
                 try:
                     t = float(t_text)
                 except ValueError:
-                    t = _number(t_text, "time_s", path, lineno)  # raises, with the line
+                    raise _not_a_number(t_text, "time_s", path, lineno) from None
                 if not isfinite(t) or (last_time is not None and t < last_time):
                     raise ReplayError(f"{path}:{lineno}: time_s {t_text} goes back in time "
                                       f"or is not finite")
@@ -196,7 +194,7 @@ class CsvReadings:
                 try:
                     value = float(v_text)
                 except ValueError:
-                    value = _number(v_text, "value_rad", path, lineno)
+                    raise _not_a_number(v_text, "value_rad", path, lineno) from None
             else:
                 value = math.nan
             name = joint or (row[i_joint].strip() if i_joint is not None else "") \
