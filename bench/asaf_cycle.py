@@ -18,6 +18,7 @@ import statistics
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from asaf_bdi.asaf.config import from_program
@@ -56,48 +57,24 @@ def kernels_only(csv: Path) -> float:
     return len(readings) / (time.perf_counter() - start)
 
 
-class _Timed:
-    """RobotMind.perceive, timed: how long each reading's decision took (the kernels and
-    the agent's cycles, up to the reading's record; storing it comes after)."""
+@contextmanager
+def _watching(cls, name: str, note):
+    """``cls.name`` wrapped for the ``with`` block: ``note(start, end)`` after each call.
+    RobotMind.perceive so gives each reading's decision (the kernels and the agent's
+    cycles, up to the reading's record; storing it comes after); Database.flush, when
+    the writer had committed every reading (replay flushes after its last one)."""
+    method, clock = getattr(cls, name), time.perf_counter
 
-    def __init__(self):
-        self.took: list = []
-        self.perceive = RobotMind.perceive
-
-    def __enter__(self):
-        clock, took, perceive = time.perf_counter, self.took, self.perceive
-
-        def timed(mind, *args, **kw):
-            t = clock()
-            rec = perceive(mind, *args, **kw)
-            took.append(clock() - t)
-            return rec
-        RobotMind.perceive = timed
-        return self
-
-    def __exit__(self, *exc):
-        RobotMind.perceive = self.perceive
-
-
-class _Committed:
-    """Database.flush, its end noted: replay flushes once its last reading is recorded,
-    and the flush returns when the writer has committed every reading."""
-
-    def __init__(self):
-        self.at = None
-        self.flush = Database.flush
-
-    def __enter__(self):
-        flush = self.flush
-
-        def noted(db):
-            flush(db)
-            self.at = time.perf_counter()
-        Database.flush = noted
-        return self
-
-    def __exit__(self, *exc):
-        Database.flush = self.flush
+    def watched(obj, *args, **kw):
+        t = clock()
+        out = method(obj, *args, **kw)
+        note(t, clock())
+        return out
+    setattr(cls, name, watched)
+    try:
+        yield
+    finally:
+        setattr(cls, name, method)
 
 
 def full(csv: Path, db_path) -> tuple:
@@ -109,18 +86,21 @@ def full(csv: Path, db_path) -> tuple:
     start = time.perf_counter()
     db = Database(db_path, writer=True) if db_path else None  # as the commands open it
     marks: list = []
-    with _Timed() as decisions, _Committed() as committed:
+    took: list = []
+    flushed: list = []
+    with _watching(RobotMind, "perceive", lambda a, b: took.append(b - a)), \
+            _watching(Database, "flush", lambda a, b: flushed.append(b)):
         res = replay(str(csv), joint="RElbowRoll", halt=False, db=db,
                      on_start=lambda _: marks.append(time.perf_counter()),
                      on_record=lambda _: marks.append(time.perf_counter()))
     if db:
         db.close()
     end = time.perf_counter()
-    done = committed.at if db else marks[-1]
+    done = flushed[-1] if db else marks[-1]
     steps = [b - a for a, b in zip(marks, marks[1:])]
     return (len(res.records) / (done - marks[0]),
             sum(1 for r in res.records if r["warning"] != "none"), steps, marks[0] - start,
-            decisions.took, end - done)
+            took, end - done)
 
 
 def pct(xs, q):
