@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Optional
 
 from . import db_writer
+from .helper import HeldSignals as _HeldSignals
 from .migrations import MIGRATIONS, SCHEMA_VERSION
 from .resources import shipped
 
@@ -60,56 +61,6 @@ def default_path() -> Path:
     else:
         base = Path(os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share")
     return base / "asaf-bdi" / "asaf.sqlite"
-
-
-class _HeldSignals:
-    """Ctrl-C and SIGTERM held while a message crosses the pipe to or from the writer,
-    and let through once it is whole: an interrupt in the middle of one would leave
-    neither side able to read the other's next. Only the main thread can set handlers;
-    elsewhere nothing is held (and ``Database._stop_writer`` copes with a torn message)."""
-
-    NAMES = ("SIGINT", "SIGTERM")
-    # The handlers are swapped with the signal module's C functions (_signal): its Python
-    # wrappers turn every handler into an enum member and back, 19 us a message here
-    # against about 1 us. Their handlers are the same objects, SIG_DFL and SIG_IGN plain
-    # numbers.
-    try:
-        import _signal as _raw
-    except ImportError:  # an interpreter without it: the wrappers do the same
-        import signal as _raw
-
-    def __enter__(self):
-        import threading
-        self.held: list = []
-        self.saved: list = []
-        if threading.current_thread() is threading.main_thread():
-            raw = self._raw
-            for name in self.NAMES:
-                signum = getattr(raw, name, None)
-                if signum is None:
-                    continue
-                before = raw.getsignal(signum)
-                if before is None:  # a handler set outside Python: left alone
-                    continue
-                raw.signal(signum, self._hold)
-                self.saved.append((signum, before))
-        return self
-
-    def _hold(self, signum, frame) -> None:
-        self.held.append((signum, frame))
-
-    def __exit__(self, *exc) -> None:
-        import signal
-        raw = self._raw
-        for signum, before in self.saved:
-            raw.signal(signum, before)
-        handlers = dict(self.saved)
-        for signum, frame in self.held:
-            handler = handlers[signum]
-            if callable(handler):
-                handler(signum, frame)  # Ctrl-C: KeyboardInterrupt, from here
-            elif handler == signal.SIG_DFL:
-                signal.raise_signal(signum)
 
 
 class Database:

@@ -14,11 +14,7 @@ now (it answers even when that is nothing); ``STOP``, or the pipe closing (the r
 killed), ends it, and what it has received by then is still committed: a reading the run
 has sent is lost only with the machine.
 
-The writer is a fresh interpreter (:func:`start`), not a fork of the run: a forked child
-shares the run's memory pages, and every page the run then writes is copied once. On
-this machine that was about 1,900 page faults, some 50 ms, per run: twice the cycle's
-own time on a 3 s run sampled every 10 ms. It starts without ``site`` and imports only
-this module and what unpickling a reading needs, in about 40 ms.
+The writer is a fresh interpreter (:func:`start`, asaf_bdi/helper.py: why not a fork).
 """
 
 from __future__ import annotations
@@ -27,16 +23,15 @@ import os
 import pickle
 import signal
 import sqlite3
-import sys
 import time
 
+from . import helper
 from .core import collector
 from .core.trace import (FIELD_OF, action_columns, raw_entries, selected_columns,
                          step_columns)
 
 FLUSH = b"F"  # commit now, and answer
 STOP = b"S"  # commit, answer and end
-NICE = 10  # the writer's scheduling priority below the run's
 # The writer looks at the pipe this often when it is empty, and sleeps in between: a
 # writer blocked on the pipe would be woken by each reading the run sends, and on a
 # virtual machine that wake-up made each of the run's writes cost tens of microseconds.
@@ -154,37 +149,14 @@ def real(v):
     return v if isinstance(v, (int, float)) and v == v else None
 
 
-# how the writer's interpreter starts: without site, the package's folder first
-_BOOT = ("import sys; sys.path.insert(0, sys.argv[1]); "
-         "from asaf_bdi.db_writer import main; main(sys.argv[2:])")
-
-
 def start(path: str, busy_timeout_s: float, flush_s: float, batch: int):
     """Start the writer for the database at ``path``: (the run's end of the pipe,
     ``wait(timeout_s)``, which returns once the writer has ended or after ``timeout_s``).
     A fresh interpreter where the platform can hand it a socket (POSIX; killed if it
-    outlasts the wait), else multiprocessing's spawn."""
-    from multiprocessing.connection import Connection
-    if os.name == "posix" and sys.executable:
-        import socket
-        import subprocess
-        ours, theirs = socket.socketpair()
-        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-        try:
-            proc = subprocess.Popen(
-                [sys.executable, "-S", "-c", _BOOT, root, str(theirs.fileno()), path,
-                 repr(busy_timeout_s), repr(flush_s), str(batch)],
-                pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL)
-        finally:
-            theirs.close()
-
-        def wait(timeout: float) -> None:
-            try:
-                proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-        return Connection(ours.detach()), wait
+    outlasts the wait; asaf_bdi/helper.py), else multiprocessing's spawn."""
+    if helper.can_spawn():
+        return helper.spawn("asaf_bdi.db_writer",
+                            [path, repr(busy_timeout_s), repr(flush_s), str(batch)])
     import multiprocessing
     ctx = multiprocessing.get_context("spawn")
     ours, theirs = ctx.Pipe()
@@ -209,7 +181,7 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
     # the writer (STOP, or the pipe closing), which must not die first with its batch
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:  # the run's cycle comes first when the two share a core
-        os.nice(NICE)
+        os.nice(helper.NICE)
     except (AttributeError, OSError):
         pass
     # None, bound as NULL: CPython's sqlite3 (3.11) looks every parameter that is not an
