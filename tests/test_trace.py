@@ -82,6 +82,9 @@ def test_to_dict_writes_out_what_the_entry_formatters_make(values):
     _run(values, kept)
     for rec in kept:
         assert rec.to_dict() == _formatted(rec)
+    memo: dict = {}  # shared by every record, all kept alive: as the JSON writers share it
+    for rec in kept:  # fresh CycleTraces of the same entries
+        assert rec.to_dict(memo) == _formatted(rec)
 
 
 def test_a_literal_reads_as_its_own_arguments_whatever_was_shown_before():

@@ -222,7 +222,11 @@ class CycleTrace(Mapping):
         """The raw entries of one field."""
         return [e for e in self.raw() if FIELD_OF[e[0]] == field]
 
-    def to_dict(self) -> dict:
+    def to_dict(self, memo: Optional[dict] = None) -> dict:
+        """The schema's dict of the record, made once. ``memo``: literal texts (_literal)
+        to share with other records, for a caller that keeps those records alive while
+        it uses the memo (a key holds an argument tuple's identity); else the record's
+        own."""
         d = self._dict
         if d is None:
             percepts, changes, events, adopted, selected, steps, finished = \
@@ -233,61 +237,70 @@ class CycleTrace(Mapping):
                 "events": events, "adopted": adopted, "selected": selected, "steps": steps,
                 "actions": [], "failures": [], "finished": finished}
             # The entries' formatters (FORMAT) written out for the commonest codes, several
-            # to a cycle: the call and argument slice per entry cost a traced peer
-            # benchmark 6% of its formatting instructions. A literal's text is made once a
-            # record (``memo``, _literal: a reading's tuple is shown in its percept, event,
-            # goal and steps); written out for steps and belief changes, the commonest.
+            # to a cycle, each entry's values taken in one slice: the call and argument
+            # slice per entry cost a traced peer benchmark 6% of its formatting
+            # instructions. A literal's text is made once a record (``memo``, _literal: a
+            # reading's tuple is shown in its percept, event, goal and steps), and the
+            # goal's text of the last goal entry is kept by identity (``g_*``): a cycle's
+            # adopted, selected, steps and finished entries mostly show one goal.
             # tests/test_trace.py holds the two the same.
-            memo: dict = {}
+            if memo is None:
+                memo = {}
+            g_goal = g_args = g_text = None
             flat, i, n = self.entries, 0, len(self.entries)
             while i < n:
                 code = flat[i]
-                if code == STEP:
-                    goal, args = flat[i + 2], flat[i + 3]
-                    k = (CURRENT, goal, id(args))
-                    text = memo.get(k)
-                    if text is None:
-                        text = memo[k] = show_literal(CURRENT, goal, args)
-                    steps.append({"intention": flat[i + 1], "goal": text,
-                                  "node": flat[i + 4], "at": flat[i + 5]})
-                    i += 6
-                elif code == CHANGE:
-                    key, args = flat[i + 2], flat[i + 3]
+                if code == CHANGE:
+                    _, op, key, args = flat[i:i + 4]
                     k = (key[0], key[1], id(args))
                     text = memo.get(k)
                     if text is None:
                         text = memo[k] = show_literal(key[0], key[1], args)
-                    changes.append({"op": flat[i + 1], "belief": text})
+                    changes.append({"op": op, "belief": text})
                     i += 4
+                elif code == STEP:
+                    _, intention, goal, args, node, at = flat[i:i + 6]
+                    if args is not g_args or goal is not g_goal:
+                        g_goal, g_args = goal, args
+                        g_text = _literal(memo, CURRENT, goal, args)
+                    steps.append({"intention": intention, "goal": g_text, "node": node,
+                                  "at": at})
+                    i += 6
                 elif code == EVENT:
                     events.append({"trigger": _event_text(flat[i + 1], memo)})
                     i += 2
                 elif code == PERCEPT:
-                    key = flat[i + 1]
-                    percepts.append({"belief": _literal(memo, key[0], key[1], flat[i + 2]),
-                                     "time": flat[i + 3]})
+                    _, key, args, t = flat[i:i + 4]
+                    percepts.append({"belief": _literal(memo, key[0], key[1], args),
+                                     "time": t})
                     i += 4
+                elif code == ADOPTED:
+                    _, at, goal, args, priority, ev = flat[i:i + 6]
+                    if args is not g_args or goal is not g_goal:
+                        g_goal, g_args = goal, args
+                        g_text = _literal(memo, CURRENT, goal, args)
+                    adopted.append({"pair": at, "goal": g_text, "priority": priority,
+                                    "trigger": _event_text(ev, memo)})
+                    i += 6
                 elif code == SELECTED:
-                    trigger = flat[i + 6]
-                    out = {"pair": flat[i + 1],
-                           "goal": _literal(memo, CURRENT, flat[i + 2], flat[i + 3]),
-                           "priority": flat[i + 4], "intention": flat[i + 5]}
+                    _, at, goal, args, priority, intention, trigger = flat[i:i + 7]
+                    if args is not g_args or goal is not g_goal:
+                        g_goal, g_args = goal, args
+                        g_text = _literal(memo, CURRENT, goal, args)
+                    out = {"pair": at, "goal": g_text, "priority": priority,
+                           "intention": intention}
                     if trigger is not None:
                         out["trigger"] = trigger if isinstance(trigger, str) \
                             else _event_text(trigger, memo)
                     selected.append(out)
                     i += 7
-                elif code == ADOPTED:
-                    adopted.append({"pair": flat[i + 1],
-                                    "goal": _literal(memo, CURRENT, flat[i + 2], flat[i + 3]),
-                                    "priority": flat[i + 4],
-                                    "trigger": _event_text(flat[i + 5], memo)})
-                    i += 6
                 elif code == FINISHED:
-                    goal, args = flat[i + 2]
-                    finished.append({"intention": flat[i + 1],
-                                     "goal": _literal(memo, CURRENT, goal, args),
-                                     "result": flat[i + 3]})
+                    _, intention, (goal, args), result = flat[i:i + 4]
+                    if args is not g_args or goal is not g_goal:
+                        g_goal, g_args = goal, args
+                        g_text = _literal(memo, CURRENT, goal, args)
+                    finished.append({"intention": intention, "goal": g_text,
+                                     "result": result})
                     i += 4
                 else:
                     k = i + 1 + ARITY[code]
@@ -437,13 +450,43 @@ def _dumps():
 
 
 class JsonLinesWriter:
-    """A trace sink that writes each record as one line of JSON to ``stream``."""
+    """A trace sink that writes each record as one line of JSON to ``stream``, in the
+    run's process (asaf_bdi/trace_writer.py: in a process of their own)."""
 
     lazy_trace = True
+    # Records share their literal texts (CycleTrace.to_dict's memo) MEMO_SPAN at a time,
+    # and their entries are kept alive until the memo is dropped, as its keys hold
+    # argument tuples' identities: a reading's tuple is shown again by the next cycle (the belief it
+    # replaces). 191.0k -> 185.2k instructions a percept (callgrind), the peer benchmark's records.
+    MEMO_SPAN = 64
 
     def __init__(self, stream):
         self.stream = stream
         self.dumps = _dumps()
+        self._memo: dict = {}
+        self._alive: list = []
 
     def __call__(self, rec: CycleTrace) -> None:
-        self.stream.write(self.dumps(rec.to_dict()) + "\n")
+        alive = self._alive
+        if len(alive) >= self.MEMO_SPAN:
+            self._memo, self._alive = {}, []
+            alive = self._alive
+        alive.append(rec.entries)  # what the memo's keys point into, not the dicts
+        self.stream.write(self.dumps(rec.to_dict(self._memo)) + "\n")
+
+    def close(self) -> None:
+        """Flush the stream (which stays open: it is the caller's)."""
+        self._memo, self._alive = {}, []
+        self.stream.flush()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, err, tb) -> None:
+        if kind is None:
+            self.close()
+            return
+        try:
+            self.close()
+        except OSError:
+            pass  # the error that ended the run is the one to report
