@@ -77,9 +77,13 @@ def ours_setup():
 
 def ours_run(values, trace: str = ""):
     """``trace``: "" off; "memory": every cycle's record kept (trace.TraceRecorder, built
-    lazily, never read); "jsonl": every record written as a JSON line to a file."""
+    lazily, never read); "jsonl": every record written as a JSON line to a file by the
+    run's process (trace.JsonLinesWriter); "jsonl-helper": the same lines written by a
+    helper process (trace_writer.JsonLinesProcess, as `run --json` writes them), its
+    start before the clock and the wait for its last line within it."""
     import tempfile
     from asaf_bdi.core.trace import JsonLinesWriter, TraceRecorder
+    from asaf_bdi.trace_writer import JsonLinesProcess
     program, reg, counts = ours_setup()
     sink = out = None
     if trace == "memory":
@@ -87,6 +91,9 @@ def ours_run(values, trace: str = ""):
     elif trace == "jsonl":
         out = tempfile.TemporaryFile("w+", encoding="utf-8")
         sink = JsonLinesWriter(out)
+    elif trace == "jsonl-helper":
+        out = tempfile.TemporaryFile("w+", encoding="utf-8")
+        sink = JsonLinesProcess(out)
     agent = Agent(program, reg, trace=sink)
     lat = []
     clock = time.perf_counter
@@ -97,6 +104,8 @@ def ours_run(values, trace: str = ""):
         push("joint", (v,))
         run()
         lat.append(clock() - t0)
+    if sink is not None and hasattr(sink, "close"):
+        sink.close()  # every line written
     total = clock() - start
     if out is not None:
         out.close()
@@ -146,7 +155,8 @@ def main(argv=None) -> int:
     expected = plain_loop(values)
     python = peer_python()
     sides = {"asaf-bdi": [], "asaf-bdi, trace in memory": [],
-             "asaf-bdi, trace to JSON lines": [], "python-agentspeak 0.2.2": [],
+             "asaf-bdi, trace to JSON lines": [], "asaf-bdi, JSON lines by helper": [],
+             "python-agentspeak 0.2.2": [],
              "plain Python loop": []}
     lats = {k: [] for k in sides}
     for i in range(args.runs):
@@ -154,7 +164,9 @@ def main(argv=None) -> int:
         for name, fn in (("asaf-bdi", lambda: ours_run(values)),
                          ("python-agentspeak 0.2.2", lambda: peer_run(python, args.n)),
                          ("asaf-bdi, trace in memory", lambda: ours_run(values, "memory")),
-                         ("asaf-bdi, trace to JSON lines", lambda: ours_run(values, "jsonl"))):
+                         ("asaf-bdi, trace to JSON lines", lambda: ours_run(values, "jsonl")),
+                         ("asaf-bdi, JSON lines by helper",
+                          lambda: ours_run(values, "jsonl-helper"))):
             counts, total, lat = fn()
             got = {k: counts[k] for k in ("protect", "alert")}
             want = {k: expected[k] for k in ("protect", "alert")}
@@ -177,7 +189,8 @@ def main(argv=None) -> int:
                              for k, v in lats.items() if v},
               "ratio_vs_agentspeak": ratio,
               "ratio_trace_in_memory": med["asaf-bdi, trace in memory"] / peer,
-              "ratio_trace_to_json_lines": med["asaf-bdi, trace to JSON lines"] / peer}
+              "ratio_trace_to_json_lines": med["asaf-bdi, trace to JSON lines"] / peer,
+              "ratio_json_lines_by_helper": med["asaf-bdi, JSON lines by helper"] / peer}
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
@@ -194,7 +207,10 @@ def main(argv=None) -> int:
     print(f"\nratio asaf-bdi / python-agentspeak: {ratio:.1f}x with the trace off; "
           f"{result['ratio_trace_in_memory']:.1f}x with every cycle's record kept in memory "
           f"(built lazily, not read); {result['ratio_trace_to_json_lines']:.1f}x with every "
-          f"record written to a file as a JSON line")
+          f"record written to a file as a JSON line by the run's process; "
+          f"{result['ratio_json_lines_by_helper']:.1f}x with the same lines formatted and "
+          f"written by a helper process (two processes; `run --json` writes so), counted "
+          f"until its last line is written")
     return 0
 
 

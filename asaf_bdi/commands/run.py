@@ -127,16 +127,22 @@ def _run_replay_sensor(args) -> int:
         raise UserError(str(err)) from None
 
     out = sys.stdout
-    from asaf_bdi.core.trace import JsonLinesWriter
-    trace = JsonLinesWriter(out) if args.json else None
-    agent = api.agent(prog, seed=args.seed, name=plan.stem, registry=reg, trace=trace)
-    if not args.json:
-        agent.on_output = lambda e: print(f"  t={e['time']:.2f}s  {e['kind']} "
-                                          f"[{e.get('level', '')}] {e['text']}")
-        print(f"asaf-bdi run: {plan} on {len(readings)} reading(s) from {data}, seed {args.seed}")
-    failures = FailureReport()
-    agent.on_unhandled = failures.add
-    cycles = replay.feed(agent, readings, max_cycles=args.max_cycles)
+    from contextlib import nullcontext
+
+    from asaf_bdi.trace_writer import json_lines
+    # --json: each cycle's record a JSON line, formatted and written by a helper process
+    # where the platform allows it (asaf_bdi/trace_writer.py); every line is written
+    # before the summary, and before an error or Ctrl-C is reported
+    with json_lines(out) if args.json else nullcontext() as trace:
+        agent = api.agent(prog, seed=args.seed, name=plan.stem, registry=reg, trace=trace)
+        if not args.json:
+            agent.on_output = lambda e: print(f"  t={e['time']:.2f}s  {e['kind']} "
+                                              f"[{e.get('level', '')}] {e['text']}")
+            print(f"asaf-bdi run: {plan} on {len(readings)} reading(s) from {data}, "
+                  f"seed {args.seed}")
+        failures = FailureReport()
+        agent.on_unhandled = failures.add
+        cycles = replay.feed(agent, readings, max_cycles=args.max_cycles)
     summary = {"plan": str(plan), "data": str(data), "seed": args.seed, "readings": len(readings),
                "cycles": cycles, "intentions": agent._next_intention,
                "outputs": agent.outputs, "unhandled_failures": agent.unhandled_failures,
