@@ -29,7 +29,7 @@ import struct
 import time
 
 from . import helper
-from .core.trace import CycleTrace, JsonLinesWriter, _dumps
+from .core.trace import ClosedAtEnd, CycleTrace, JsonLinesWriter, _dumps
 
 RECORDS = b"R"  # a pickled list of (agent, cycle, time, entries)
 TEXT = b"T"  # JSON lines already made
@@ -40,7 +40,7 @@ class TraceWriteError(OSError):
     """The trace's lines could not all be written."""
 
 
-class JsonLinesProcess:
+class JsonLinesProcess(ClosedAtEnd):
     """A trace sink that has a helper process write each record as one line of JSON to
     ``stream``'s file descriptor. :meth:`close` (or leaving a ``with`` block) writes
     what is left, waits for the helper and raises :class:`TraceWriteError` if a line
@@ -161,18 +161,6 @@ class JsonLinesProcess:
             self._buf = []
             self._conn.close()
             self._wait(5.0)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, kind, err, tb) -> None:
-        if kind is None:
-            self.close()
-            return
-        try:  # the records made before the error are still written
-            self.close()
-        except OSError:
-            pass  # the error that ended the run is the one to report
 
 
 def json_lines(stream):

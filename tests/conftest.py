@@ -84,3 +84,35 @@ def diagnostics(text: str, probe: Probe):
 def _private_database(tmp_path, monkeypatch):
     """No test writes to the user's data folder."""
     monkeypatch.setenv("ASAF_BDI_DB", str(tmp_path / "asaf.sqlite"))
+
+
+# the trace tests' program: two pairs of one trigger, a failure handler, a maintenance-free
+# any-block, actions completed at once and later, a string argument with non-ASCII text
+TRACE_PLAN = """
+belief seen(v);
+goal react(V); goal recover(V);
+on +reading(V) => react(V);
+on +reading(V) if V > 2 => react(V * 2) priority 1;
+on -!react(V) => recover(V);
+plan react(V) if V > 3 {
+    +seen(V); test.ok("é\\n"); test.ok(V); any { test.bad(V); test.later(V); }
+}
+plan react(V) { -seen(_); test.ok(V); test.bad(V); }
+plan recover(V) { test.ok(V); }
+"""
+
+
+def feed_readings(plan: str, values, sink):
+    """Run ``plan`` with trace ``sink`` on one ``reading`` percept per value (at time
+    i), completing every pending ``test.later`` action after each: the trace tests'
+    run."""
+    probe = Probe()
+    agent = make_agent(plan, probe, seed=1, trace=sink)
+    for i, v in enumerate(values):
+        agent.push_percept("reading", (v,), time=float(i))
+        agent.run_until_idle()
+        for h in probe.pending:
+            h.succeed()
+        probe.pending.clear()
+        agent.run_until_idle()
+    return agent

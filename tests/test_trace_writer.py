@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import Probe, make_agent
+from conftest import TRACE_PLAN, feed_readings
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -27,28 +27,10 @@ pytestmark = pytest.mark.skipif(os.name != "posix", reason="the helper needs POS
 
 REPO = Path(__file__).resolve().parent.parent
 
-PLAN = """
-belief seen(v);
-goal react(V); goal recover(V);
-on +reading(V) => react(V);
-on +reading(V) if V > 2 => react(V * 2) priority 1;
-on -!react(V) => recover(V);
-plan react(V) if V > 3 { +seen(V); test.ok("é\\n"); test.ok(V); any { test.bad(V); test.later(V); } }
-plan react(V) { -seen(_); test.ok(V); test.bad(V); }
-plan recover(V) { test.ok(V); }
-"""
 
 
 def _run(values, sink):
-    probe = Probe()
-    agent = make_agent(PLAN, probe, seed=1, trace=sink)
-    for i, v in enumerate(values):
-        agent.push_percept("reading", (v,), time=float(i))
-        agent.run_until_idle()
-        for h in probe.pending:
-            h.succeed()
-        probe.pending.clear()
-        agent.run_until_idle()
+    return feed_readings(TRACE_PLAN, values, sink)
 
 
 def _in_process(values) -> str:

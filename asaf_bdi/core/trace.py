@@ -449,7 +449,25 @@ def _dumps():
     return lambda obj: dumps(obj).decode()
 
 
-class JsonLinesWriter:
+class ClosedAtEnd:
+    """A sink that is closed when its ``with`` block ends: at an error too, so that the
+    records made before it are written, without hiding that error behind one of its
+    own."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, err, tb) -> None:
+        if kind is None:
+            self.close()
+            return
+        try:
+            self.close()
+        except OSError:
+            pass  # the error that ended the run is the one to report
+
+
+class JsonLinesWriter(ClosedAtEnd):
     """A trace sink that writes each record as one line of JSON to ``stream``, in the
     run's process (asaf_bdi/trace_writer.py: in a process of their own)."""
 
@@ -479,14 +497,3 @@ class JsonLinesWriter:
         self._memo, self._alive = {}, []
         self.stream.flush()
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, kind, err, tb) -> None:
-        if kind is None:
-            self.close()
-            return
-        try:
-            self.close()
-        except OSError:
-            pass  # the error that ended the run is the one to report
