@@ -96,9 +96,11 @@ class JsonLinesProcess(ClosedAtEnd):
         reads it with one). The socket does not block: while it is full, the run waits
         in select, where Ctrl-C stops it; a message an interrupt stopped part-way is
         torn, and the helper then gets no more (close)."""
-        if self._torn or self.closed:
-            raise TraceWriteError(_errno.EPIPE, "the trace's writer was stopped by an "
-                                  "interrupt; no more records can be written")
+        if self._torn:
+            raise TraceWriteError(_errno.EPIPE, "an interrupt stopped a message to the "
+                                  "trace's writer part-way; no more records can be written")
+        if self.closed:
+            raise TraceWriteError(_errno.EPIPE, "the trace's sink is closed")
         data = memoryview(struct.pack("!i", len(message)) + message)
         sent, fd = 0, self._sock
         try:

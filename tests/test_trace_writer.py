@@ -162,3 +162,12 @@ def test_ctrl_c_mid_run_leaves_whole_lines_and_exit_130(tmp_path):
     assert "interrupted" in err
     cycles = [json.loads(x)["cycle"] for x in lines]  # every line whole
     assert cycles == list(range(1, len(cycles) + 1)) and len(cycles) > 100
+
+
+def test_a_closed_sink_takes_no_more_records():
+    with tempfile.TemporaryFile("w+") as out:
+        sink = JsonLinesProcess(out)
+        sink.BATCH = 1
+        sink.close()
+        with pytest.raises(TraceWriteError, match="closed"):
+            _run([1, 2], sink)
