@@ -150,8 +150,7 @@ class _Push:
     def step(self, med: ArmSim) -> None:
         force = pos = None
         if med.time >= self.profile.onset_s:
-            pos, vel = med.marker_state()
-            t = med.arc_tangent(pos, JOINT)
+            pos, vel, t = med.push_frame(JOINT)
             force = self.human.force(med.time, tuple(self.sign * x for x in t), vel, med.dt)
         med.step(force, at=pos)
 

@@ -148,8 +148,8 @@ class VirtualNao:
         sim, profile = self.sim, self.profile
         force = pos = None
         if profile is not None and sim.time >= profile.onset_s and sim.time < self.horizon:
-            pos, vel = sim.marker_state()
-            force = self.human.force(sim.time, sim.arc_tangent(pos, JOINT), vel, sim.dt)
+            pos, vel, tangent = sim.push_frame(JOINT)
+            force = self.human.force(sim.time, tangent, vel, sim.dt)
         sim.step(force, at=pos)
         angle = sim.angle(JOINT)
         self.peak = max(self.peak, angle)

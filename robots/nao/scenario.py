@@ -273,8 +273,8 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
         while sim.time < horizon - 1e-9:
             force = pos = None
             if profile is not None and sim.time >= profile.onset_s:
-                pos, vel = sim.marker_state()
-                force = human.force(sim.time, sim.arc_tangent(pos, JOINT), vel, sim.dt)
+                pos, vel, tangent = sim.push_frame(JOINT)
+                force = human.force(sim.time, tangent, vel, sim.dt)
             sim.step(force, at=pos)
             if ep.mind:
                 plugin.tick(sim.time)

@@ -29,6 +29,16 @@ def _need_display() -> None:
                          "run without --gui (headless)")
 
 
+# How many times each physics client's world has changed (stepped, or a joint reset): an
+# arm's joint angles, read once per change (ArmSim.angle), are read anew after one. Two
+# arms may share one world (empathy): stepping it moves both.
+_CHANGES: dict = {}
+
+
+def _changed(client) -> None:
+    _CHANGES[client] = _CHANGES.get(client, 0) + 1
+
+
 class ArmSim:
     def __init__(self, config: dict, model: str = "v3.2", gui: bool = False,
                  client: Optional[int] = None, base=(0.0, 0.0, 0.0), yaw: float = 0.0):
@@ -70,12 +80,15 @@ class ArmSim:
         self.time = 0.0
         self.target: dict = {}
         self.stiffness: dict = {}
+        self._angles: dict = {}  # joint -> angle, as read since the world last changed
+        self._angles_at = -1  # the world's change (_CHANGES) they were read at
 
     # ---- posture and stiffness
     def reset(self, pose: dict, stiffness: dict) -> None:
         self.time = 0.0
         for j, q in pose.items():
             p.resetJointState(self.body, self.joint_index[j], q, 0.0, physicsClientId=self.client)
+        _changed(self.client)
         self.target = dict(pose)
         self.stiffness = {j: 0.0 for j in ARM}
         self.set_stiffness(stiffness)
@@ -111,10 +124,24 @@ class ArmSim:
             p.applyExternalForce(self.body, self.hand, force, pos, p.WORLD_FRAME,
                                  physicsClientId=self.client)
         p.stepSimulation(physicsClientId=self.client)
+        _changed(self.client)
         self.time += self.dt
 
     def angle(self, joint: str) -> float:
-        return p.getJointState(self.body, self.joint_index[joint], physicsClientId=self.client)[0]
+        """The joint's angle now. Read from the engine once per step of the world: a
+        request for one joint's state copies the whole body's state (about 36,000
+        instructions here), and a step's angle is read by the scenario loop and again
+        by the encoder's reading."""
+        changes = _CHANGES.get(self.client, 0)
+        angles = self._angles
+        if self._angles_at != changes:
+            angles.clear()
+            self._angles_at = changes
+        a = angles.get(joint)
+        if a is None:
+            a = angles[joint] = p.getJointState(self.body, self.joint_index[joint],
+                                                physicsClientId=self.client)[0]
+        return a
 
     def lever(self, joint: str) -> float:
         """The distance from ``joint``'s axis to the marker, m: how far the hand goes along
@@ -133,9 +160,13 @@ class ArmSim:
         this runs every physics step)."""
         st = p.getLinkState(self.body, self.hand, computeLinkVelocity=int(velocity),
                             computeForwardKinematics=1, physicsClientId=self.client)
-        pos = _transform(st[4], st[5], self.offset)
         if not velocity:
-            return pos, None
+            return _transform(st[4], st[5], self.offset), None
+        return self._marker(st)
+
+    def _marker(self, st):
+        """The marker's position and velocity from its link's state (with velocities)."""
+        pos = _transform(st[4], st[5], self.offset)
         v, w, com = st[6], st[7], st[0]
         r = (pos[0] - com[0], pos[1] - com[1], pos[2] - com[2])
         return pos, (v[0] + w[1] * r[2] - w[2] * r[1], v[1] + w[2] * r[0] - w[0] * r[2],
@@ -147,12 +178,26 @@ class ArmSim:
         child = self.joint_index[joint]
         st = p.getLinkState(self.body, child, computeForwardKinematics=1,
                             physicsClientId=self.client)
+        return self._tangent(st, pos, joint)
+
+    def _tangent(self, st, pos, joint: str):
         origin, orn = st[4], st[5]
         ax = _rotate(orn, self.axes[joint])
         r = (pos[0] - origin[0], pos[1] - origin[1], pos[2] - origin[2])
         t = (ax[1] * r[2] - ax[2] * r[1], ax[2] * r[0] - ax[0] * r[2], ax[0] * r[1] - ax[1] * r[0])
         n = math.sqrt(t[0] ** 2 + t[1] ** 2 + t[2] ** 2)
         return (t[0] / n, t[1] / n, t[2] / n)
+
+    def push_frame(self, joint: str = "RElbowRoll"):
+        """(marker position, marker velocity, arc tangent of ``joint``): marker_state()
+        and arc_tangent() of this step, read in one call to the engine (getLinkStates:
+        one forward-kinematics pass for both links; 3.9-5.0 against 5.3-7.2 us for two
+        calls here). A person's push reads them at every physics step."""
+        hand, child = p.getLinkStates(self.body, (self.hand, self.joint_index[joint]),
+                                      computeLinkVelocity=1, computeForwardKinematics=1,
+                                      physicsClientId=self.client)
+        pos, vel = self._marker(hand)
+        return pos, vel, self._tangent(child, pos, joint)
 
     def close(self) -> None:
         if self.client is not None:
