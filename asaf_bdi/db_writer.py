@@ -24,6 +24,7 @@ import pickle
 import signal
 import sqlite3
 import time
+from operator import attrgetter, itemgetter
 
 from . import helper
 from .core import collector
@@ -112,10 +113,15 @@ def reading(run_id: int, rec: dict, cycles: list) -> tuple:
             rec.get("interval"), rec["mind_state"], rec["cdv"], rec["region"],
             pm.get("painorg"), pm.get("sigdist"), pm.get("consciousness_modifier"),
             pm.get("response"), rec.get("stop_now", False),
-            [(p["step"], p["value"], p["time"], p["region"], p["danger"])
-             for p in rec["predictions"]],
-            [(p["class"], p["code"], p["level"]) for p in rec["pain"]],
-            [(cy.cycle, cy.entries) for cy in cycles])
+            list(map(_PREDICTION, rec["predictions"])), list(map(_PAIN, rec["pain"])),
+            list(map(_CYCLE, cycles)))
+
+
+# a reading's predictions, pain and cycles as plain tuples, taken in C (a comprehension
+# is a function made and called for each reading in this Python)
+_PREDICTION = itemgetter("step", "value", "time", "region", "danger")
+_PAIN = itemgetter("class", "code", "level")
+_CYCLE = attrgetter("cycle", "entries")
 
 
 def rows(one: tuple) -> tuple:
