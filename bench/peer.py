@@ -10,7 +10,9 @@ asaf-bdi. Each side must report the plain loop's counts or the comparison is voi
 
 Reported: percepts/s (median of the runs, a fresh agent each run), per-percept latency
 (median and p99 over all runs) and the ratio of asaf-bdi's percepts/s to
-python-agentspeak's, measured in the same invocation.
+python-agentspeak's, measured in the same invocation: asaf-bdi with the trace off, with
+every cycle's record kept in memory, written as JSON lines by the run's process, and
+written by a helper process (two processes; counted until the helper's last line).
 """
 
 from __future__ import annotations
