@@ -167,15 +167,19 @@ class JsonLinesProcess(ClosedAtEnd):
 
 def json_lines(stream):
     """A trace sink writing JSON lines to ``stream``: a :class:`JsonLinesProcess` where
-    the platform can start its helper and the stream has a file descriptor, else a
-    JsonLinesWriter in the run's process. Close it when the run ends."""
+    the platform can start its helper and the stream has a file descriptor, else (or when
+    the helper cannot be started) a JsonLinesWriter in the run's process. Close it when
+    the run ends."""
     if helper.can_spawn():
         try:
             stream.fileno()
         except (AttributeError, OSError, ValueError):
             pass  # io.StringIO and the like: no descriptor to hand on
         else:
-            return JsonLinesProcess(stream)
+            try:
+                return JsonLinesProcess(stream)
+            except OSError:  # no process to be had (too many open, say): written here
+                pass
     return JsonLinesWriter(stream)
 
 

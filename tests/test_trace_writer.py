@@ -20,6 +20,7 @@ from conftest import TRACE_PLAN, feed_readings
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from asaf_bdi import helper
 from asaf_bdi.core import trace as T
 from asaf_bdi.trace_writer import JsonLinesProcess, TraceWriteError, json_lines
 
@@ -118,11 +119,17 @@ def test_a_helper_that_died_is_reported_at_the_next_send():
         sink.close()  # once closed, closing again does nothing
 
 
-def test_json_lines_writes_in_the_run_without_a_file_descriptor():
+def test_json_lines_writes_in_the_run_without_a_file_descriptor_or_a_helper(monkeypatch):
     assert isinstance(json_lines(io.StringIO()), T.JsonLinesWriter)
     with tempfile.TemporaryFile("w+") as out:
         with json_lines(out) as sink:
             assert isinstance(sink, JsonLinesProcess)
+
+        def no_process(*args, **kwargs):
+            raise OSError(24, "Too many open files")
+        monkeypatch.setattr(helper, "spawn", no_process)
+        with json_lines(out) as sink:
+            assert isinstance(sink, T.JsonLinesWriter)
 
 
 def test_run_json_on_a_pipe_writes_every_line_then_the_summary(tmp_path):
