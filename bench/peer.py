@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -32,15 +30,11 @@ REPO = HERE.parent
 PEER_ENV = HERE / ".venv-peer"
 PEER_PACKAGE = "agentspeak==0.2.2"
 
-try:
-    import asaf_bdi  # noqa: F401
-except ImportError:  # run with a Python that lacks the project: use the project's venv
-    venv_python = REPO / ".venv" / "bin" / "python"
-    if venv_python.exists() and Path(sys.executable).resolve() != venv_python.resolve():
-        os.execv(str(venv_python), [str(venv_python), __file__, *sys.argv[1:]])
-    sys.exit("bench/peer.py: asaf_bdi is not importable; run `make bench` instead")
-
 sys.path.insert(0, str(HERE))
+from machine import machine, use_project_python  # noqa: E402
+
+use_project_python(__file__)
+
 from peer_input import N, plain_loop, readings  # noqa: E402
 
 from asaf_bdi.core.agent import Agent  # noqa: E402
@@ -131,19 +125,6 @@ def peer_run(python: Path, n: int):
 def pct(xs, q):
     xs = sorted(xs)
     return xs[min(len(xs) - 1, int(q * len(xs)))]
-
-
-def machine() -> str:
-    model = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
-            f"CPython {platform.python_version()}")
 
 
 def main(argv=None) -> int:

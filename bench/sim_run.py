@@ -19,8 +19,6 @@ three ways so that the machine's drift falls on all of them.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import sys
 import tempfile
@@ -29,13 +27,10 @@ from contextlib import contextmanager
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-try:
-    import asaf_bdi  # noqa: F401
-except ImportError:  # run with a Python that lacks the project: use the project's venv
-    venv_python = REPO / ".venv" / "bin" / "python"
-    if venv_python.exists() and Path(sys.executable).resolve() != venv_python.resolve():
-        os.execv(str(venv_python), [str(venv_python), __file__, *sys.argv[1:]])
-    sys.exit("bench/sim_run.py: asaf_bdi is not importable; run `make test` first")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import machine, use_project_python  # noqa: E402
+
+use_project_python(__file__)
 
 sys.path.insert(0, str(REPO))
 from asaf_bdi.asaf.mind import RobotMind  # noqa: E402
@@ -67,19 +62,6 @@ def timed(spent: dict):
     finally:
         for cls, attr, original in saved:
             setattr(cls, attr, original)
-
-
-def machine() -> str:
-    model = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
-            f"CPython {platform.python_version()}")
 
 
 def one(ctx, ep: Episode, db_path) -> dict:
