@@ -8,6 +8,11 @@ interleaved run by run in one invocation. python-agentspeak 0.2.2 is GPL, so it 
 in its own environment, bench/.venv-peer, made on first use; it is not a dependency of
 asaf-bdi. Each side must report the plain loop's counts or the comparison is void.
 
+With --instructions, each side is counted in machine instructions a percept instead
+(valgrind's callgrind: a run of 2,000 percepts less a run of none), which the machine's
+speed does not move; each side's loop runs bare there (no latency taken per percept),
+and the helper process's row is not counted (callgrind follows one process).
+
 Reported: percepts/s (median of the runs, a fresh agent each run), per-percept latency
 (median and p99 over all runs) and the ratio of asaf-bdi's percepts/s to
 python-agentspeak's, measured in the same invocation: asaf-bdi with the trace off, with
@@ -19,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -71,12 +77,13 @@ def ours_setup():
     return program, reg, counts
 
 
-def ours_run(values, trace: str = ""):
+def ours_run(values, trace: str = "", bare: bool = False):
     """``trace``: "" off; "memory": every cycle's record kept (trace.TraceRecorder, built
     lazily, never read); "jsonl": every record written as a JSON line to a file by the
     run's process (trace.JsonLinesWriter); "jsonl-helper": the same lines written by a
     helper process (trace_writer.JsonLinesProcess, as `run --json` writes them), its
-    start before the clock and the wait for its last line within it."""
+    start before the clock and the wait for its last line within it. ``bare``: no
+    latency taken per percept (for --instructions, which counts the loop alone)."""
     import tempfile
     from asaf_bdi.core.trace import JsonLinesWriter, TraceRecorder
     from asaf_bdi.trace_writer import JsonLinesProcess
@@ -95,11 +102,16 @@ def ours_run(values, trace: str = ""):
     clock = time.perf_counter
     push, run = agent.push_percept, agent.run_until_idle
     start = clock()
-    for v in values:
-        t0 = clock()
-        push("joint", (v,))
-        run()
-        lat.append(clock() - t0)
+    if bare:
+        for v in values:
+            push("joint", (v,))
+            run()
+    else:
+        for v in values:
+            t0 = clock()
+            push("joint", (v,))
+            run()
+            lat.append(clock() - t0)
     if sink is not None and hasattr(sink, "close"):
         sink.close()  # every line written
     total = clock() - start
@@ -127,12 +139,69 @@ def pct(xs, q):
     return xs[min(len(xs) - 1, int(q * len(xs)))]
 
 
+# --instructions: each side counted by valgrind's callgrind, which the machine's speed
+# does not move: a run of COUNTED percepts less a run of none (the set-up cancels out)
+COUNTED = 2000
+TRACES = {"asaf-bdi": "", "asaf-bdi, trace in memory": "memory",
+          "asaf-bdi, trace to JSON lines": "jsonl"}
+
+
+def callgrind(argv: list) -> int:
+    """The instructions callgrind counts for the command ``argv``."""
+    import re
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    out = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
+                          *argv], capture_output=True, text=True, env=env)
+    found = re.search(r"Collected\s*:\s*(\d+)", out.stderr)
+    if out.returncode != 0 or not found:
+        raise SystemExit(f"bench/peer.py: callgrind failed on {' '.join(argv)}:\n"
+                         f"{out.stderr[-2000:]}")
+    return int(found.group(1))
+
+
+def instructions(python: Path) -> int:
+    """Print each side's instructions a percept, and the ratios to python-agentspeak."""
+    import shutil
+    from concurrent.futures import ThreadPoolExecutor
+    if shutil.which("valgrind") is None:
+        print("bench/peer.py: --instructions needs valgrind (its callgrind tool); install "
+              "it (Debian/Ubuntu: apt install valgrind)", file=sys.stderr)
+        return 2
+    sides = {name: lambda n, mode=mode: [sys.executable, __file__, "--one", mode or "off",
+                                         "--n", str(n)] for name, mode in TRACES.items()}
+    sides["python-agentspeak 0.2.2"] = lambda n: [str(python), str(HERE / "agentspeak_side.py"),
+                                                  str(n), "1", "bare"]
+    runs = [(name, n) for name in sides for n in (COUNTED, 0)]
+    print(f"counting {len(runs)} runs under callgrind ...", file=sys.stderr, flush=True)
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        counted = dict(zip(runs, pool.map(lambda r: callgrind(sides[r[0]](r[1])), runs)))
+    per = {name: (counted[(name, COUNTED)] - counted[(name, 0)]) / COUNTED for name in sides}
+    peer = per["python-agentspeak 0.2.2"]
+    print(f"\npeer benchmark in instructions: {COUNTED} percepts less none, callgrind, "
+          f"PYTHONHASHSEED=0")
+    print(f"machine: {machine()}\n")
+    print(f"{'':30} {'instructions a percept':>23} {'python-agentspeak / this':>26}")
+    for name, n in per.items():
+        print(f"{name:30} {n:>23,.0f} {peer / n:>25.1f}x")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--n", type=int, default=N, help="number of percepts (default 20000)")
     ap.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    ap.add_argument("--instructions", action="store_true",
+                    help="count each side's instructions a percept with valgrind's callgrind "
+                         "instead of timing it (a few minutes; the machine's speed does not "
+                         "move the counts)")
+    ap.add_argument("--one", choices=("off", "memory", "jsonl"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.one:  # one side's run for --instructions, under callgrind
+        ours_run(readings(args.n), "" if args.one == "off" else args.one, bare=True)
+        return 0
+    if args.instructions:
+        return instructions(peer_python())
 
     values = readings(args.n)
     expected = plain_loop(values)
