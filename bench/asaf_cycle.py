@@ -1,6 +1,6 @@
 """Per-reading cost of a full Robot Mind cycle, with the database on and off.
 
-    .venv/bin/python bench/asaf_cycle.py [--readings 2000] [--runs 5]
+    .venv/bin/python bench/asaf_cycle.py [--readings 2000] [--runs 5] [--instructions]
 
 A full cycle per reading: special check, pattern data acquisition, prediction, SPD,
 the warning and pain events into the agent, the agent's cycles running spd.plan, and,
@@ -20,6 +20,11 @@ import tempfile
 import time
 from contextlib import contextmanager
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from harness import callgrind, have_callgrind, machine, use_project_python  # noqa: E402
+
+use_project_python(__file__)
 
 from asaf_bdi.asaf.config import from_program
 from asaf_bdi.asaf.mind import RobotMind
@@ -108,11 +113,62 @@ def pct(xs, q):
     return xs[min(len(xs) - 1, int(q * len(xs)))]
 
 
+def bare(readings: int, store: bool) -> None:
+    """One replay of the swing, nothing timed (for --instructions, under callgrind)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        csv = write_trial(Path(tmp) / "swing.csv", readings)
+        db = Database(Path(tmp) / "run.sqlite", writer=True) if store else None
+        replay(str(csv), joint="RElbowRoll", halt=False, db=db)
+        if db:
+            db.close()
+
+
+def instructions(readings: int) -> int:
+    """Print the full cycle's instructions a reading, database off and on (the run's
+    process and the writer's), counted by callgrind: a replay of ``readings`` less one of
+    two."""
+    if not have_callgrind():
+        return 2
+    from concurrent.futures import ThreadPoolExecutor
+    runs = [(store, n) for store in (False, True) for n in (readings, 2)]
+    print(f"counting {len(runs)} replays under callgrind ...", file=sys.stderr, flush=True)
+
+    def count(run):
+        store, n = run
+        return callgrind([sys.executable, __file__, "--bare", "db" if store else "off",
+                          "--readings", str(n)], children=store)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        counted = dict(zip(runs, pool.map(count, runs)))
+    per = {run: [(a - b) / (readings - 2) for a, b in zip(counted[run], counted[(run[0], 2)])]
+           for run in runs if run[1] == readings}
+    print(f"\nRobot Mind cycle in instructions: a replay of {readings} readings less one of "
+          f"2, callgrind, PYTHONHASHSEED=0")
+    print(f"machine: {machine()}\n")
+    print(f"{'':28} {'the run':>12} {'the writer':>12}")
+    print(f"{'full cycle, database off':28} {per[(False, readings)][0]:>12,.0f}")
+    on = per[(True, readings)]
+    writer = f"{on[1]:>12,.0f}" if len(on) > 1 else f"{'-':>12}"
+    print(f"{'full cycle, database on':28} {on[0]:>12,.0f} {writer}")
+    print("\n(instructions a reading; with the database on they spread by a few thousand "
+          "from run to run, with the two processes' timing)")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--readings", type=int, default=2000)
     ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--instructions", action="store_true",
+                    help="count the cycle's instructions a reading with valgrind's callgrind "
+                         "instead of timing it (a few minutes; the machine's speed does not "
+                         "move the counts)")
+    ap.add_argument("--bare", choices=("off", "db"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.bare:
+        bare(args.readings, args.bare == "db")
+        return 0
+    if args.instructions:
+        return instructions(args.readings)
     with tempfile.TemporaryDirectory() as tmp:
         csv = write_trial(Path(tmp) / "swing.csv", args.readings)
         res = {"kernels only": [], "full cycle, database off": [], "full cycle, database on": []}

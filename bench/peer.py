@@ -37,7 +37,7 @@ PEER_ENV = HERE / ".venv-peer"
 PEER_PACKAGE = "agentspeak==0.2.2"
 
 sys.path.insert(0, str(HERE))
-from machine import machine, use_project_python  # noqa: E402
+from harness import callgrind, have_callgrind, machine, use_project_python  # noqa: E402
 
 use_project_python(__file__)
 
@@ -146,26 +146,10 @@ TRACES = {"asaf-bdi": "", "asaf-bdi, trace in memory": "memory",
           "asaf-bdi, trace to JSON lines": "jsonl"}
 
 
-def callgrind(argv: list) -> int:
-    """The instructions callgrind counts for the command ``argv``."""
-    import re
-    env = dict(os.environ, PYTHONHASHSEED="0")
-    out = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
-                          *argv], capture_output=True, text=True, env=env)
-    found = re.search(r"Collected\s*:\s*(\d+)", out.stderr)
-    if out.returncode != 0 or not found:
-        raise SystemExit(f"bench/peer.py: callgrind failed on {' '.join(argv)}:\n"
-                         f"{out.stderr[-2000:]}")
-    return int(found.group(1))
-
-
 def instructions(python: Path) -> int:
     """Print each side's instructions a percept, and the ratios to python-agentspeak."""
-    import shutil
     from concurrent.futures import ThreadPoolExecutor
-    if shutil.which("valgrind") is None:
-        print("bench/peer.py: --instructions needs valgrind (its callgrind tool); install "
-              "it (Debian/Ubuntu: apt install valgrind)", file=sys.stderr)
+    if not have_callgrind():
         return 2
     sides = {name: lambda n, mode=mode: [sys.executable, __file__, "--one", mode or "off",
                                          "--n", str(n)] for name, mode in TRACES.items()}
@@ -174,7 +158,7 @@ def instructions(python: Path) -> int:
     runs = [(name, n) for name in sides for n in (COUNTED, 0)]
     print(f"counting {len(runs)} runs under callgrind ...", file=sys.stderr, flush=True)
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-        counted = dict(zip(runs, pool.map(lambda r: callgrind(sides[r[0]](r[1])), runs)))
+        counted = dict(zip(runs, pool.map(lambda r: callgrind(sides[r[0]](r[1]))[0], runs)))
     per = {name: (counted[(name, COUNTED)] - counted[(name, 0)]) / COUNTED for name in sides}
     peer = per["python-agentspeak 0.2.2"]
     print(f"\npeer benchmark in instructions: {COUNTED} percepts less none, callgrind, "

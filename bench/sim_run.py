@@ -28,7 +28,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from machine import machine, use_project_python  # noqa: E402
+from harness import machine, use_project_python  # noqa: E402
 
 use_project_python(__file__)
 

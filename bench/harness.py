@@ -1,0 +1,65 @@
+"""What the benchmarks share: the line they print about the machine, how they find the
+project's interpreter when started with another, and instruction counts by valgrind's
+callgrind (which the machine's speed does not move)."""
+
+from __future__ import annotations
+
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def use_project_python(script: str) -> None:
+    """Run ``script`` again with the project's venv when this Python lacks asaf_bdi."""
+    try:
+        import asaf_bdi  # noqa: F401
+    except ImportError:
+        venv_python = REPO / ".venv" / "bin" / "python"
+        if venv_python.exists() and Path(sys.executable).resolve() != venv_python.resolve():
+            os.execv(str(venv_python), [str(venv_python), script, *sys.argv[1:]])
+        sys.exit(f"{Path(script).name}: asaf_bdi is not importable; run `make test` first")
+
+
+def machine() -> str:
+    """CPU model, cores, system and Python, on one line."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
+            f"CPython {platform.python_version()}")
+
+
+def have_callgrind() -> bool:
+    """Whether valgrind is installed; when not, say how to get it."""
+    if shutil.which("valgrind") is not None:
+        return True
+    print("counting instructions needs valgrind (its callgrind tool); install it "
+          "(Debian/Ubuntu: apt install valgrind)", file=sys.stderr)
+    return False
+
+
+def callgrind(argv: list, children: bool = False) -> list:
+    """The instructions callgrind counts running ``argv`` (``PYTHONHASHSEED=0``): the
+    command's own process first, then, with ``children``, each process it started, in
+    the order they ended."""
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    out = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
+                          f"--trace-children={'yes' if children else 'no'}", *argv],
+                         capture_output=True, text=True, env=env)
+    counts = re.findall(r"==(\d+)== Collected\s*:\s*(\d+)", out.stderr)
+    first = re.search(r"==(\d+)==", out.stderr)
+    if out.returncode != 0 or not counts or first is None:
+        raise SystemExit(f"callgrind failed on {' '.join(argv)}:\n{out.stderr[-2000:]}")
+    own = [int(n) for pid, n in counts if pid == first.group(1)]
+    return own + [int(n) for pid, n in counts if pid != first.group(1)]
