@@ -342,9 +342,9 @@ class Agent:
                         self.events.append((kind, key, args, extra))
                 if feedback:
                     process_feedback(self, rec)
-                # the named steps reassess at every belief change when traced; untraced, only
-                # an intention that waits needs it (as cycle() does)
-                if (traced or waiting) and self.belief_version != self._reassessed:
+                # only an intention that waits needs reassessing (as cycle() does; with
+                # none waiting, reassess only notes the belief version and records nothing)
+                if waiting and self.belief_version != self._reassessed:
                     reassess(self, rec)
                 events = self.events
                 if events:  # match_events and Agent.match, pass-through pairs inline
@@ -493,8 +493,7 @@ class Agent:
                     bucket[args] = None
                 rec = self._rec
                 if rec is not None:
-                    rec.entries.extend((T.CHANGE, "-", key, old))
-                    rec.entries.extend((T.CHANGE, "+", key, args))
+                    rec.entries.extend((T.CHANGE, "-", key, old, T.CHANGE, "+", key, args))
                 if raises is not None:  # what on_change would have done for the two changes
                     maintained, removed, added, changed = raises
                     if maintained:
