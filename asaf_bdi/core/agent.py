@@ -392,8 +392,11 @@ class Agent:
                         else:
                             handle, leaf = intention.waiting
                             waiting[handle.id] = (intention, leaf)
-                    elif rec is not None:
-                        self.finished(intention, rec)
+                    elif rec is not None:  # finished(), written out: one a percept, traced
+                        failure = intention.failure
+                        rec.entries.extend((T.FINISHED, intention.id, intention.goal,
+                                            "success" if failure is None else "dropped"
+                                            if failure.kind == "dropped" else "failure"))
                 if traced:
                     self._rec = None
                     if rec is in_place:
