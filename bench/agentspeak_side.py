@@ -66,7 +66,9 @@ def build(counts):
 
 
 def bare_run(values):
-    """The loop alone, no latency taken per percept (bench/peer.py --instructions)."""
+    """The loop alone, no latency taken per percept (bench/peer.py --instructions). It
+    repeats one_run's loop rather than sharing it, so that the timed loop keeps no call
+    or test of its own that python-agentspeak would be charged for."""
     counts = {"set_stiffness": 0, "say": 0, "alert": 0}
     agent = build(counts)
     old = None
