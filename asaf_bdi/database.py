@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Optional
 
 from . import db_writer
-from .helper import HeldSignals as _HeldSignals
+from .helper import HeldSignals
 from .migrations import MIGRATIONS, SCHEMA_VERSION
 from .resources import shipped
 
@@ -335,7 +335,7 @@ class Database:
 
     def _write(self, message: bytes) -> None:
         """One message to the writer, whole: an interrupt is held until it is sent."""
-        with _HeldSignals():  # a held interrupt is raised as this ends, the message whole
+        with HeldSignals():  # a held interrupt is raised as this ends, the message whole
             try:
                 self._pipe.send_bytes(message)
             except (EOFError, OSError) as err:
@@ -368,7 +368,7 @@ class Database:
                 return
             while not pipe.poll(0.5):  # waited for with Ctrl-C let through
                 pass
-            with _HeldSignals():  # read, once there, with it held
+            with HeldSignals():  # read, once there, with it held
                 try:
                     text = pipe.recv_bytes().decode("utf-8")
                 except (EOFError, OSError) as err:
@@ -397,7 +397,7 @@ class Database:
     def _stop_writer(self) -> None:
         """Send what is queued, then STOP, read the answers, close the pipe and wait for
         the writer to end. After an interrupt tore a message on the pipe (possible only
-        off the main thread, see _HeldSignals), neither side can read the other's next
+        off the main thread, see HeldSignals), neither side can read the other's next
         one: then what cannot be said is skipped (the queue and STOP after a torn write,
         the answers after a torn read), and closing the pipe makes the writer commit every
         whole reading it got before it ends. A new one starts with the next reading."""

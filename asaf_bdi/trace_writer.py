@@ -197,13 +197,7 @@ def serve(conn, fd: int) -> None:
         os.nice(helper.NICE)
     except (AttributeError, OSError):
         pass
-    dumps = _dumps()
-    try:
-        import orjson
-        encode = orjson.dumps  # bytes at once
-    except ImportError:
-        def encode(obj) -> bytes:
-            return dumps(obj).encode()
+    encode = _dumps(text=False)
     written, failed = 0, None
     while True:
         try:
@@ -237,15 +231,16 @@ def serve(conn, fd: int) -> None:
             failed = f"error {err.errno or 0} {err.strerror or err}"
         except Exception as err:  # noqa: BLE001 - a message that cannot be read or shown
             failed = f"error {_errno.EIO} {type(err).__name__}: {err}"
-        if failed is not None:
+        if failed is not None:  # said at once; the run reads it at its next send
             try:
                 conn.send_bytes(failed.encode("utf-8"))
             except OSError:
                 return
-    try:
-        conn.send_bytes((failed or f"done {written}").encode("utf-8"))
-    except OSError:
-        pass
+    if failed is None:  # a failure was said already, and the run has read nothing since
+        try:
+            conn.send_bytes(f"done {written}".encode("utf-8"))
+        except OSError:
+            pass
 
 
 def _write_all(fd: int, data: bytes) -> None:

@@ -173,3 +173,13 @@ def test_records_written_in_place_are_the_records_delivered(values):
     assert _nesting_run(values, recorder, recorder.clear) == expected
     assert recorder.in_place.open_at == -1 and not recorder.in_place.held
     assert len(recorder) == len(expected)
+
+
+def test_the_bytes_encoder_writes_the_text_encoders_json(monkeypatch):
+    """_dumps(text=False), which the JSON lines helper writes with, gives the UTF-8 of
+    what _dumps() gives, with orjson and without it."""
+    import sys
+    obj = {"goal": "é(1.5)", "n": [1, 2.5, None, True]}
+    assert T._dumps(text=False)(obj) == T._dumps()(obj).encode()
+    monkeypatch.setitem(sys.modules, "orjson", None)  # import orjson raises ImportError
+    assert T._dumps(text=False)(obj) == json.dumps(obj).encode() == T._dumps()(obj).encode()

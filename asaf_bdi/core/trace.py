@@ -438,15 +438,16 @@ def collecting(into: list):
     return sink
 
 
-def _dumps():
+def _dumps(text: bool = True):
     """orjson's encoder when it is installed (the ``fast`` extra), else the standard
-    library's. Both write the same JSON; orjson's has no spaces after separators."""
+    library's, giving a str (``text``) or UTF-8 bytes. Both write the same JSON;
+    orjson's has no spaces after separators."""
     try:
         import orjson
     except ImportError:
-        return json.dumps
+        return json.dumps if text else (lambda obj: json.dumps(obj).encode())
     dumps = orjson.dumps
-    return lambda obj: dumps(obj).decode()
+    return (lambda obj: dumps(obj).decode()) if text else dumps
 
 
 class ClosedAtEnd:
@@ -474,8 +475,9 @@ class JsonLinesWriter(ClosedAtEnd):
     lazy_trace = True
     # Records share their literal texts (CycleTrace.to_dict's memo) MEMO_SPAN at a time,
     # and their entries are kept alive until the memo is dropped, as its keys hold
-    # argument tuples' identities: a reading's tuple is shown again by the next cycle (the belief it
-    # replaces). 191.0k -> 185.2k instructions a percept (callgrind), the peer benchmark's records.
+    # argument tuples' identities: a reading's tuple is shown again by the next cycle
+    # (the belief it replaces). 191.0k -> 185.2k instructions a percept (callgrind), the
+    # peer benchmark's records.
     MEMO_SPAN = 64
 
     def __init__(self, stream):
