@@ -65,24 +65,6 @@ def build(counts):
     return env.build_agent(source, actions)
 
 
-def bare_run(values):
-    """The loop alone, no latency taken per percept (bench/peer.py --instructions). It
-    repeats one_run's loop rather than sharing it, so that the timed loop keeps no call
-    or test of its own that python-agentspeak would be charged for."""
-    counts = {"set_stiffness": 0, "say": 0, "alert": 0}
-    agent = build(counts)
-    old = None
-    for v in values:
-        if old is not None:
-            agent.call(Trigger.removal, GoalType.belief, old, Intention())
-        old = Literal("joint", (v,))
-        agent.call(Trigger.addition, GoalType.belief, old, Intention())
-        while agent.step():
-            pass
-    counts["protect"] = counts["say"]
-    return counts
-
-
 def one_run(values):
     counts = {"set_stiffness": 0, "say": 0, "alert": 0}
     agent = build(counts)
@@ -107,9 +89,6 @@ def one_run(values):
 def main():
     values = readings(int(sys.argv[1]) if len(sys.argv) > 1 else 20_000)
     runs = int(sys.argv[2]) if len(sys.argv) > 2 else 1
-    if len(sys.argv) > 3 and sys.argv[3] == "bare":
-        json.dump({"counts": [bare_run(values) for _ in range(runs)]}, sys.stdout)
-        return
     out = []
     for _ in range(runs):
         counts, total, lat = one_run(values)

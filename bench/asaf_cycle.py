@@ -22,7 +22,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import callgrind, have_callgrind, machine, use_project_python  # noqa: E402
+from harness import counted_per, have_callgrind, machine, use_project_python  # noqa: E402
 
 use_project_python(__file__)
 
@@ -129,24 +129,15 @@ def instructions(readings: int) -> int:
     two."""
     if not have_callgrind():
         return 2
-    from concurrent.futures import ThreadPoolExecutor
-    runs = [(store, n) for store in (False, True) for n in (readings, 2)]
-    print(f"counting {len(runs)} replays under callgrind ...", file=sys.stderr, flush=True)
-
-    def count(run):
-        store, n = run
-        return callgrind([sys.executable, __file__, "--bare", "db" if store else "off",
-                          "--readings", str(n)], children=store)
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        counted = dict(zip(runs, pool.map(count, runs)))
-    per = {run: [(a - b) / (readings - 2) for a, b in zip(counted[run], counted[(run[0], 2)])]
-           for run in runs if run[1] == readings}
+    modes = {mode: lambda n, mode=mode: [sys.executable, __file__, "--bare", mode,
+                                         "--readings", str(n)] for mode in ("off", "db")}
+    per = counted_per(modes, readings, 2, children=True)  # the writer, with the database
+    off, on = per["off"], per["db"]
     print(f"\nRobot Mind cycle in instructions: a replay of {readings} readings less one of "
           f"2, callgrind, PYTHONHASHSEED=0")
     print(f"machine: {machine()}\n")
     print(f"{'':28} {'the run':>12} {'the writer':>12}")
-    print(f"{'full cycle, database off':28} {per[(False, readings)][0]:>12,.0f}")
-    on = per[(True, readings)]
+    print(f"{'full cycle, database off':28} {off[0]:>12,.0f}")
     writer = f"{on[1]:>12,.0f}" if len(on) > 1 else f"{'-':>12}"
     print(f"{'full cycle, database on':28} {on[0]:>12,.0f} {writer}")
     print("\n(instructions a reading; with the database on they spread by a few thousand "

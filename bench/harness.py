@@ -63,3 +63,19 @@ def callgrind(argv: list, children: bool = False) -> list:
         raise SystemExit(f"callgrind failed on {' '.join(argv)}:\n{out.stderr[-2000:]}")
     own = [int(n) for pid, n in counts if pid == first.group(1)]
     return own + [int(n) for pid, n in counts if pid != first.group(1)]
+
+
+def counted_per(commands: dict, more: int, fewer: int, children: bool = False) -> dict:
+    """For each ``name: argv_for(n)`` of ``commands``, its instructions per unit of n:
+    a run of ``more`` less a run of ``fewer`` (the set-up cancels out), divided by the
+    difference; a list, the command's own process first (``callgrind``). The runs go two
+    at a time, a core each."""
+    from concurrent.futures import ThreadPoolExecutor
+    runs = [(name, n) for name in commands for n in (more, fewer)]
+    print(f"counting {len(runs)} runs under callgrind ...", file=sys.stderr, flush=True)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        got = dict(zip(runs, pool.map(lambda r: callgrind(commands[r[0]](r[1]), children),
+                                      runs)))
+    return {name: [(a - b) / (more - fewer) for a, b in zip(got[(name, more)],
+                                                            got[(name, fewer)])]
+            for name in commands}

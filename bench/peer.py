@@ -10,8 +10,9 @@ asaf-bdi. Each side must report the plain loop's counts or the comparison is voi
 
 With --instructions, each side is counted in machine instructions a percept instead
 (valgrind's callgrind: a run of 2,000 percepts less a run of none), which the machine's
-speed does not move; each side's loop runs bare there (no latency taken per percept),
-and the helper process's row is not counted (callgrind follows one process).
+speed does not move: each side's loop as the timed runs go, a clock read around every
+percept on both sides; the helper process's row is not counted (callgrind follows one
+process).
 
 Reported: percepts/s (median of the runs, a fresh agent each run), per-percept latency
 (median and p99 over all runs) and the ratio of asaf-bdi's percepts/s to
@@ -24,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import subprocess
 import sys
@@ -37,7 +37,7 @@ PEER_ENV = HERE / ".venv-peer"
 PEER_PACKAGE = "agentspeak==0.2.2"
 
 sys.path.insert(0, str(HERE))
-from harness import callgrind, have_callgrind, machine, use_project_python  # noqa: E402
+from harness import counted_per, have_callgrind, machine, use_project_python  # noqa: E402
 
 use_project_python(__file__)
 
@@ -77,13 +77,12 @@ def ours_setup():
     return program, reg, counts
 
 
-def ours_run(values, trace: str = "", bare: bool = False):
+def ours_run(values, trace: str = ""):
     """``trace``: "" off; "memory": every cycle's record kept (trace.TraceRecorder, built
     lazily, never read); "jsonl": every record written as a JSON line to a file by the
     run's process (trace.JsonLinesWriter); "jsonl-helper": the same lines written by a
     helper process (trace_writer.JsonLinesProcess, as `run --json` writes them), its
-    start before the clock and the wait for its last line within it. ``bare``: no
-    latency taken per percept (for --instructions, which counts the loop alone)."""
+    start before the clock and the wait for its last line within it."""
     import tempfile
     from asaf_bdi.core.trace import JsonLinesWriter, TraceRecorder
     from asaf_bdi.trace_writer import JsonLinesProcess
@@ -102,16 +101,11 @@ def ours_run(values, trace: str = "", bare: bool = False):
     clock = time.perf_counter
     push, run = agent.push_percept, agent.run_until_idle
     start = clock()
-    if bare:
-        for v in values:
-            push("joint", (v,))
-            run()
-    else:
-        for v in values:
-            t0 = clock()
-            push("joint", (v,))
-            run()
-            lat.append(clock() - t0)
+    for v in values:
+        t0 = clock()
+        push("joint", (v,))
+        run()
+        lat.append(clock() - t0)
     if sink is not None and hasattr(sink, "close"):
         sink.close()  # every line written
     total = clock() - start
@@ -148,18 +142,13 @@ TRACES = {"asaf-bdi": "", "asaf-bdi, trace in memory": "memory",
 
 def instructions(python: Path) -> int:
     """Print each side's instructions a percept, and the ratios to python-agentspeak."""
-    from concurrent.futures import ThreadPoolExecutor
     if not have_callgrind():
         return 2
     sides = {name: lambda n, mode=mode: [sys.executable, __file__, "--one", mode or "off",
                                          "--n", str(n)] for name, mode in TRACES.items()}
     sides["python-agentspeak 0.2.2"] = lambda n: [str(python), str(HERE / "agentspeak_side.py"),
-                                                  str(n), "1", "bare"]
-    runs = [(name, n) for name in sides for n in (COUNTED, 0)]
-    print(f"counting {len(runs)} runs under callgrind ...", file=sys.stderr, flush=True)
-    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-        counted = dict(zip(runs, pool.map(lambda r: callgrind(sides[r[0]](r[1]))[0], runs)))
-    per = {name: (counted[(name, COUNTED)] - counted[(name, 0)]) / COUNTED for name in sides}
+                                                  str(n), "1"]
+    per = {name: n[0] for name, n in counted_per(sides, COUNTED, 0).items()}
     peer = per["python-agentspeak 0.2.2"]
     print(f"\npeer benchmark in instructions: {COUNTED} percepts less none, callgrind, "
           f"PYTHONHASHSEED=0")
@@ -182,7 +171,7 @@ def main(argv=None) -> int:
     ap.add_argument("--one", choices=("off", "memory", "jsonl"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:  # one side's run for --instructions, under callgrind
-        ours_run(readings(args.n), "" if args.one == "off" else args.one, bare=True)
+        ours_run(readings(args.n), "" if args.one == "off" else args.one)
         return 0
     if args.instructions:
         return instructions(peer_python())
