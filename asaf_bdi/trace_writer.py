@@ -55,19 +55,22 @@ class JsonLinesProcess(ClosedAtEnd):
 
     def __init__(self, stream):
         stream.flush()  # what the run wrote before comes first
-        self.fd = stream.fileno()
-        self._conn, self._wait = helper.spawn("asaf_bdi.trace_writer", [str(self.fd)],
-                                              pass_fds=(self.fd,))
+        fd = stream.fileno()
+        self._conn, self._wait = helper.spawn("asaf_bdi.trace_writer", [str(fd)],
+                                              pass_fds=(fd,))
         # the run's end written without blocking (_write), so that Ctrl-C is let through
         # while a slow reader of the stream keeps the helper from reading
-        self.pid = self._wait.pid  # the helper's
         self._sock = self._conn.fileno()
         os.set_blocking(self._sock, False)
         self._buf: list = []
         self._since = 0.0
         self._torn = False  # an interrupt stopped a message part-way
-        self.sent = 0  # records sent to the helper
         self.closed = False
+
+    @property
+    def pid(self) -> int:
+        """The helper's process id."""
+        return self._wait.pid
 
     def __call__(self, rec: CycleTrace) -> None:
         buf = self._buf
@@ -87,7 +90,6 @@ class JsonLinesProcess(ClosedAtEnd):
             message = TEXT + "".join([dumps(r.to_dict()) + "\n" for r in buf]).encode()
         self._write(message)
         self._buf = []
-        self.sent += len(buf)
         if self._conn.poll():  # the helper speaks only when a write failed, or at the end
             self._answer()
 
