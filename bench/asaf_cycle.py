@@ -18,11 +18,11 @@ import statistics
 import sys
 import tempfile
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import counted_per, have_callgrind, machine, use_project_python  # noqa: E402
+from harness import (counted_per, have_callgrind, machine, use_project_python,  # noqa: E402
+                     watching)
 
 use_project_python(__file__)
 
@@ -62,26 +62,6 @@ def kernels_only(csv: Path) -> float:
     return len(readings) / (time.perf_counter() - start)
 
 
-@contextmanager
-def _watching(cls, name: str, note):
-    """``cls.name`` wrapped for the ``with`` block: ``note(start, end)`` after each call.
-    RobotMind.perceive so gives each reading's decision (the kernels and the agent's
-    cycles, up to the reading's record; storing it comes after); Database.flush, when
-    the writer had committed every reading (replay flushes after its last one)."""
-    method, clock = getattr(cls, name), time.perf_counter
-
-    def watched(obj, *args, **kw):
-        t = clock()
-        out = method(obj, *args, **kw)
-        note(t, clock())
-        return out
-    setattr(cls, name, watched)
-    try:
-        yield
-    finally:
-        setattr(cls, name, method)
-
-
 def full(csv: Path, db_path) -> tuple:
     """(readings/s from the first reading until the last is done: recorded, and with the
     database on, committed; readings with a warning; the time each reading took (one
@@ -93,8 +73,8 @@ def full(csv: Path, db_path) -> tuple:
     marks: list = []
     took: list = []
     flushed: list = []
-    with _watching(RobotMind, "perceive", lambda a, b: took.append(b - a)), \
-            _watching(Database, "flush", lambda a, b: flushed.append(b)):
+    with watching(RobotMind, "perceive", lambda a, b: took.append(b - a)), \
+            watching(Database, "flush", lambda a, b: flushed.append(b)):
         res = replay(str(csv), joint="RElbowRoll", halt=False, db=db,
                      on_start=lambda _: marks.append(time.perf_counter()),
                      on_record=lambda _: marks.append(time.perf_counter()))

@@ -10,6 +10,8 @@ import re
 import shutil
 import subprocess
 import sys
+import time
+from contextlib import contextmanager
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -79,3 +81,23 @@ def counted_per(commands: dict, more: int, fewer: int, children: bool = False) -
     return {name: [(a - b) / (more - fewer) for a, b in zip(got[(name, more)],
                                                             got[(name, fewer)])]
             for name in commands}
+
+
+@contextmanager
+def watching(cls, name: str, note):
+    """``cls.name`` wrapped for the ``with`` block: ``note(start, end)`` after each call.
+    (bench/asaf_cycle.py: RobotMind.perceive gives each reading's decision, Database.flush
+    when the writer had committed every reading; bench/sim_run.py: where a reading's
+    time goes)."""
+    method, clock = getattr(cls, name), time.perf_counter
+
+    def watched(obj, *args, **kw):
+        t = clock()
+        out = method(obj, *args, **kw)
+        note(t, clock())
+        return out
+    setattr(cls, name, watched)
+    try:
+        yield
+    finally:
+        setattr(cls, name, method)

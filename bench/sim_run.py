@@ -23,12 +23,12 @@ import statistics
 import sys
 import tempfile
 import time
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import machine, use_project_python  # noqa: E402
+from harness import machine, use_project_python, watching  # noqa: E402
 
 use_project_python(__file__)
 
@@ -45,23 +45,11 @@ PARTS = (("physics steps", ArmSim, "step"), ("decision", RobotMind, "perceive"),
 @contextmanager
 def timed(spent: dict):
     """Add the time spent in each of PARTS' methods to ``spent``, by part."""
-    saved = []
-    for name, cls, attr in PARTS:
-        original = getattr(cls, attr)
-
-        def wrapper(*args, _original=original, _name=name, **kwargs):
-            start = time.perf_counter()
-            try:
-                return _original(*args, **kwargs)
-            finally:
-                spent[_name] += time.perf_counter() - start
-        saved.append((cls, attr, original))
-        setattr(cls, attr, wrapper)
-    try:
+    with ExitStack() as stack:
+        for name, cls, attr in PARTS:
+            stack.enter_context(watching(cls, attr, lambda a, b, name=name: spent.__setitem__(
+                name, spent[name] + b - a)))
         yield spent
-    finally:
-        for cls, attr, original in saved:
-            setattr(cls, attr, original)
 
 
 def one(ctx, ep: Episode, db_path) -> dict:
