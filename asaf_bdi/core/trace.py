@@ -242,7 +242,9 @@ class CycleTrace(Mapping):
             # instructions. A literal's text is made once a record (``memo``, _literal: a
             # reading's tuple is shown in its percept, event, goal and steps), and the
             # goal's text of the last goal entry is kept by identity (``g_*``): a cycle's
-            # adopted, selected, steps and finished entries mostly show one goal.
+            # adopted, selected, steps and finished entries mostly show one goal (kept for
+            # the steps alone, the memo finding the rest: 183.0k -> 187.9k instructions a
+            # percept written as JSON lines, callgrind).
             # tests/test_trace.py holds the two the same.
             if memo is None:
                 memo = {}
