@@ -2,9 +2,11 @@
 values, conditions, the builtins, and the constant folding the checker and the hot guards
 use. Nothing here turns plan text into Python source or calls ``eval``.
 
-A condition compiles to a generator of solutions when it binds variables (a belief query,
-an ``and`` of them), or to a plain test when it binds nothing; ``Compiler`` (compile.py)
-combines this with the belief queries (queries.py) and plan bodies (bodies.py).
+A condition compiles to a plain test when it binds nothing, and to a search for its first
+solution when it binds variables (a belief query, an ``and`` or ``or`` of them): each
+query loops over its candidates and calls the rest of the condition on each, so
+backtracking makes no generator. ``Compiler`` (compile.py) combines this with the belief
+queries (queries.py) and plan bodies (bodies.py).
 """
 
 from __future__ import annotations
@@ -173,49 +175,45 @@ class Expressions:
     # ---- conditions
     def condition(self, e: A.Expr, sc: Scope) -> Callable:
         """Compile a condition; returns env -> bool that leaves the first solution bound."""
-        gen, pure = self._cond(e, sc)
-        if pure is not None:
-            return pure
-        if isinstance(gen, _Query):
-            return gen.first
-        def first(env, gen=gen):
-            for _ in gen(env):
-                return True
-            return False
-        return first
+        make, pure = self._cond(e, sc)
+        return pure if pure is not None else make(None)
 
     def _cond(self, e: A.Expr, sc: Scope):
-        """-> (generator function or None, pure test or None). Exactly one is set when the
-        condition binds nothing (pure); a binding condition gives a generator, and a
-        single binding query also gives a direct first-solution test."""
+        """-> (search maker or None, pure test or None); exactly one is set. A condition
+        that binds nothing is a pure test. One that binds (a belief query, an ``and`` or
+        ``or`` of them) gives a maker: ``make(then)`` is env -> bool, the search for the
+        first solution for which ``then(env)`` also holds (``then`` None: any solution),
+        which leaves that solution bound, or unbinds what it bound and is False. A
+        conjunction's left side searches with its right side as ``then``: backtracking
+        is a loop over the candidates that calls the rest, with no generator, and every
+        search is put together once, when the plan is compiled."""
         if isinstance(e, A.Lit) and not (e.state is None and e.name in RESERVED):
             return self._query(e, sc)
         if isinstance(e, A.Unary) and e.op == "not":
             inner = self.condition(e.operand, sc.fork())
             return None, (lambda env: not inner(env))
         if isinstance(e, A.Binary) and e.op == "and":
-            lg, lp = self._cond(e.left, sc)
-            rg, rp = self._cond(e.right, sc)
-            if lg is None and rg is None:
+            lm, lp = self._cond(e.left, sc)
+            rm, rp = self._cond(e.right, sc)
+            if lm is None and rm is None:
                 return None, (lambda env: lp(env) and rp(env))
-            lgen = lg if lg is not None else _pure_gen(lp)
-            rgen = rg if rg is not None else _pure_gen(rp)
-            def conj(env):
-                for _ in lgen(env):
-                    yield from rgen(env)
+
+            def conj(then):
+                right = rm(then) if rm is not None else _then(rp, then)
+                return lm(right) if lm is not None else _then(lp, right)
             return conj, None
         if isinstance(e, A.Binary) and e.op == "or":
             left, right = sc.fork(), sc.fork()
-            lg, lp = self._cond(e.left, left)
-            rg, rp = self._cond(e.right, right)
+            lm, lp = self._cond(e.left, left)
+            rm, rp = self._cond(e.right, right)
             sc.bound |= left.bound & right.bound  # bound after only if both sides bind it
-            if lg is None and rg is None:
+            if lm is None and rm is None:
                 return None, (lambda env: lp(env) or rp(env))
-            lgen = lg if lg is not None else _pure_gen(lp)
-            rgen = rg if rg is not None else _pure_gen(rp)
-            def disj(env):
-                yield from lgen(env)
-                yield from rgen(env)
+
+            def disj(then):
+                lf = lm(then) if lm is not None else _then(lp, then)
+                rf = rm(then) if rm is not None else _then(rp, then)
+                return lambda env: lf(env) or rf(env)
             return disj, None
         f = self.value(e, sc)
         if isinstance(e, A.Binary) and e.op in _COMPARE or isinstance(e, A.Bool):
@@ -223,16 +221,11 @@ class Expressions:
         return None, (lambda env: bool(f(env)))
 
 
-class _Query:
-    """A single-binding query: a generator for backtracking plus a direct first test."""
-
-    __slots__ = ("gen", "first")
-
-    def __init__(self, gen, first):
-        self.gen, self.first = gen, first
-
-    def __call__(self, env):
-        return self.gen(env)
+def _then(test: Callable, then: Optional[Callable]) -> Callable:
+    """A pure test followed by the rest of a search (``then``; None: nothing)."""
+    if then is None:
+        return test
+    return lambda env: test(env) and then(env)
 
 
 def tuple_of(fns) -> Callable:
@@ -257,13 +250,6 @@ def tuple_of(fns) -> Callable:
         f0, f1, f2 = fns
         return lambda env: (f0(env), f1(env), f2(env))
     return lambda env: tuple([f(env) for f in fns])
-
-
-def _pure_gen(test):
-    def gen(env):
-        if test(env):
-            yield True
-    return gen
 
 
 _NOT_CONST = object()

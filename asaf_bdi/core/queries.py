@@ -13,7 +13,7 @@ from typing import Callable
 
 from ..lang import ast as A
 from .beliefs import CURRENT
-from .expressions import UNBOUND, Scope, _Query
+from .expressions import UNBOUND, Scope, tuple_of
 
 
 class Queries:
@@ -55,60 +55,22 @@ class Queries:
             if arity == 1:
                 f0 = fns[0]
                 return None, (lambda env: bb.holds(key, (f0(env),)))
-            return None, (lambda env: bb.holds(key, tuple(f(env) for f in fns)))
+            args_of = tuple_of(fns)
+            return None, (lambda env: bb.holds(key, args_of(env)))
         has_first = bool(ground) and ground[0][0] == 0
         first_fn = ground[0][1] if has_first else None
         if has_first:
             bb.index(key)
-        checks = [(i, f) for i, f in ground if not (has_first and i == 0)]
-
-        def matches(args, env):
-            for i, f in checks:
-                if args[i] != f(env):
-                    return False
-            for i, j in same:
-                if args[i] != args[j]:
-                    return False
-            return True
-
-        def candidates(env):
-            if has_first:
-                return bb.with_first(key, first_fn(env))
-            return bb.group(key)
-
+        checks = tuple((i, f) for i, f in ground if not (has_first and i == 0))
+        same = tuple(same)
+        binds = tuple(binds)
+        groups = bb._groups
+        # A search reads the belief base's dicts as they are: nothing changes a belief
+        # while a condition is evaluated.
         if len(binds) == 1 and not checks and not same:
             (bpos, bslot), = binds
-            if has_first:
-                def first1(env):
-                    for args in bb.with_first(key, first_fn(env)):
-                        env[bslot] = args[bpos]
-                        return True
-                    return False
-            else:
-                groups = bb._groups
-                def first1(env):
-                    group = groups.get(key)
-                    if group:
-                        for args in group:
-                            env[bslot] = args[bpos]
-                            return True
-                    return False
-            def gen1(env):
-                for args in list(candidates(env)):
-                    env[bslot] = args[bpos]
-                    yield True
-                env[bslot] = UNBOUND
-            return _Query(gen1, first1), None
-
-        def gen(env):
-            for args in list(candidates(env)):
-                if matches(args, env):
-                    for i, s in binds:
-                        env[s] = args[i]
-                    yield True
-            for _, s in binds:
-                env[s] = UNBOUND
-        return gen, None
+            return _search1(bb, groups, key, first_fn, bpos, bslot), None
+        return _search(bb, groups, key, first_fn, checks, same, binds), None
 
     # ---- patterns (triggers, plan heads)
     def pattern(self, args, sc: Scope) -> Callable:
@@ -151,3 +113,79 @@ class Queries:
                     return False
             return True
         return match
+
+
+def _search1(bb, groups, key, first_fn, bpos, bslot) -> Callable:
+    """The maker of a query that binds one slot and checks nothing else: the first
+    belief (of those with the first argument ``first_fn`` gives, when it is set) for
+    which the rest of the condition holds (Expressions._cond)."""
+    def make(then):
+        if first_fn is not None:
+            if then is None:
+                def first1(env):
+                    for args in bb.with_first(key, first_fn(env)):
+                        env[bslot] = args[bpos]
+                        return True
+                    return False
+                return first1
+
+            def search1(env):
+                for args in bb.with_first(key, first_fn(env)):
+                    env[bslot] = args[bpos]
+                    if then(env):
+                        return True
+                env[bslot] = UNBOUND
+                return False
+            return search1
+        if then is None:
+            def first1(env):
+                group = groups.get(key)
+                if group:
+                    for args in group:
+                        env[bslot] = args[bpos]
+                        return True
+                return False
+            return first1
+
+        def search1(env):
+            group = groups.get(key)
+            if group:
+                for args in group:
+                    env[bslot] = args[bpos]
+                    if then(env):
+                        return True
+            env[bslot] = UNBOUND
+            return False
+        return search1
+    return make
+
+
+def _search(bb, groups, key, first_fn, checks, same, binds) -> Callable:
+    """The maker of any other query: candidates by the first argument when it is ground
+    (else all of the name's beliefs), each checked against the other ground arguments
+    (computed once a search) and the repeated variables, then its free slots bound."""
+    def make(then):
+        def search(env):
+            if first_fn is not None:
+                candidates = bb.with_first(key, first_fn(env))
+            else:
+                candidates = groups.get(key) or ()
+            want = [(i, f(env)) for i, f in checks]
+            for args in candidates:
+                for i, v in want:
+                    if args[i] != v:
+                        break
+                else:
+                    for i, j in same:
+                        if args[i] != args[j]:
+                            break
+                    else:
+                        for i, s in binds:
+                            env[s] = args[i]
+                        if then is None or then(env):
+                            return True
+            for _, s in binds:
+                env[s] = UNBOUND
+            return False
+        return search
+    return make
