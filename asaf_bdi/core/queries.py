@@ -62,15 +62,13 @@ class Queries:
         if has_first:
             bb.index(key)
         checks = tuple((i, f) for i, f in ground if not (has_first and i == 0))
-        same = tuple(same)
-        binds = tuple(binds)
         groups = bb._groups
         # A search reads the belief base's dicts as they are: nothing changes a belief
         # while a condition is evaluated.
         if len(binds) == 1 and not checks and not same:
             (bpos, bslot), = binds
             return _search1(bb, groups, key, first_fn, bpos, bslot), None
-        return _search(bb, groups, key, first_fn, checks, same, binds), None
+        return _search(bb, groups, key, first_fn, checks, tuple(same), tuple(binds)), None
 
     # ---- patterns (triggers, plan heads)
     def pattern(self, args, sc: Scope) -> Callable:
