@@ -107,23 +107,45 @@ beliefs_st = st.fixed_dictionaries({
     "q": st.lists(st.tuples(st.integers(0, 2)), unique=True, max_size=3)})
 
 
-@SETTINGS
-@given(conditions(), beliefs_st)
-def test_a_condition_finds_its_first_solution_in_order(cond, beliefs):
-    """A plan's context condition selects the plan with the first solution's bindings,
-    or the plan after it when there is none."""
-    tree, after = cond
+def run_condition(tree, after, beliefs, where: str) -> list:
+    """The ``test.ok`` calls of a program that tests ``tree`` as a plan's context
+    condition (``where`` "context"), as an event-goal pair's ("pair") or as a guard
+    ("guard"): "found" and the value of each variable bound after it, or "none"."""
     names = sorted(after)
     initial = "".join(f"initial {name}({', '.join(map(str, args))});\n"
                       for name in sorted(ARITY) for args in beliefs[name])
-    body = " ".join(f"test.ok({v});" for v in names) or "succeed;"
-    plan = (f"belief p(a, b); belief q(a);\n{initial}goal g;\non +reading(_) => g;\n"
-            f"plan g if {text(tree)} {{ test.ok(\"found\"); {body} }}\n"
-            f"plan g {{ test.ok(\"none\"); }}\n")
+    oks = " ".join(f"test.ok({v});" for v in names)
+    head = f"belief p(a, b); belief q(a);\n{initial}"
+    cond = text(tree)
+    if where == "context":
+        plan = (f"{head}goal g;\non +reading(_) => g;\n"
+                f"plan g if {cond} {{ test.ok(\"found\"); {oks} }}\n"
+                f"plan g {{ test.ok(\"none\"); }}\n")
+    elif where == "pair":
+        params = ", ".join(names)
+        goal = f"found({params})" if names else "found"
+        plan = (f"{head}goal {goal}; goal none;\n"
+                f"on +reading(_) if {cond} => {goal} priority 1;\n"
+                f"on +reading(_) if not ({cond}) => none;\n"
+                f"plan {goal} {{ test.ok(\"found\"); {oks} }}\n"
+                f"plan none {{ test.ok(\"none\"); }}\n")
+    else:
+        plan = (f"{head}goal g;\non +reading(_) => g;\n"
+                f"plan g {{ any {{ [{cond}] all {{ test.ok(\"found\"); {oks} }}\n"
+                f"test.ok(\"none\"); }} }}\n")
     probe = Probe()
     agent = make_agent(plan, probe)
     agent.push_percept("reading", (0,))
     agent.run_until_idle()
+    return [c[1] for c in probe.calls]
+
+
+@SETTINGS
+@given(conditions(), beliefs_st, st.sampled_from(["context", "pair", "guard"]))
+def test_a_condition_finds_its_first_solution_in_order(cond, beliefs, where):
+    """A condition, as a plan's context, an event-goal pair's or a guard, holds with its
+    first solution's bindings, or does not hold when it has none."""
+    tree, after = cond
     first = next(solutions(tree, {}, beliefs), None)
-    want = ["none"] if first is None else ["found", *(first[v] for v in names)]
-    assert [c[1] for c in probe.calls] == want, plan
+    want = ["none"] if first is None else ["found", *(first[v] for v in sorted(after))]
+    assert run_condition(tree, after, beliefs, where) == want, (where, text(tree))
