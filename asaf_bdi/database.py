@@ -18,6 +18,7 @@ import csv
 import json
 import os
 import pickle
+import select
 import socket
 import sqlite3
 import sys
@@ -82,6 +83,9 @@ class Database:
         opened to store runs."""
         self.path = Path(path) if path is not None else default_path()
         self._pipe = None  # to the writer process, once it is started
+        # waits(timeout_s) -> whether the writer's answer (or its end) can be read: a
+        # select.poll of the pipe's descriptor where there is one, else the pipe's poll
+        self._readable = None
         self._wait_writer = None  # wait(timeout_s) for the writer process to end
         self._failure: Optional[str] = None
         # readings sent to the writer, and those it answered for (committed, or failed),
@@ -358,15 +362,15 @@ class Database:
         """Read the writer's answers: those waiting; with ``until``, every answer until
         that many readings are committed; with ``started``, until the writer's first
         answer has come (or, for both, until the writer failed or stopped)."""
-        pipe = self._pipe
+        pipe, readable = self._pipe, self._readable
         while True:
             if started or until is not None:
                 if self._failure is not None or (
                         self._heard if started else self._committed >= until):
                     return
-            elif not pipe.poll():
+            elif not readable(0):
                 return
-            while not pipe.poll(0.5):  # waited for with Ctrl-C let through
+            while not readable(0.5):  # waited for with Ctrl-C let through
                 pass
             with HeldSignals():  # read, once there, with it held
                 try:
@@ -392,6 +396,7 @@ class Database:
         if self._pipe is None:
             self._pipe, self._wait_writer = db_writer.start(str(self.path), BUSY_TIMEOUT_S,
                                                       self.FLUSH_S, self.BATCH)
+            self._readable = _readable(self._pipe)
             self._heard = False
 
     def _stop_writer(self) -> None:
@@ -413,7 +418,7 @@ class Database:
         self._out = []
         self._pipe.close()
         self._wait_writer(BUSY_TIMEOUT_S)
-        self._pipe = None
+        self._pipe = self._readable = None
         if torn:
             self._committed = self._queued  # all the writer will ever commit of them
         self._torn_send = self._torn_recv = False
@@ -554,6 +559,22 @@ class Database:
         if self._pipe is not None:
             self._stop_writer()
         self.conn.close()
+
+
+def _readable(pipe):
+    """``readable(timeout_s)`` for the writer's end of ``pipe``: whether an answer, or the
+    pipe's end, is there to read within ``timeout_s``. One ``select.poll`` of its
+    descriptor, made once, where the platform has it (0.35 against 3.5 us a call for
+    the pipe's own poll, which builds a selector each time; the run asks after every
+    message it sends); else the pipe's poll."""
+    try:
+        fd = pipe.fileno()
+        poller = select.poll()
+    except (AttributeError, OSError, ValueError):
+        return pipe.poll
+    poller.register(fd, select.POLLIN)
+    wait = poller.poll
+    return lambda timeout_s: bool(wait(int(timeout_s * 1000)))
 
 
 def _sha256(text: str) -> str:
