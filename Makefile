@@ -14,7 +14,8 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: run test bench bench-check bench-naoqi safety faults fuzz empathy check fmt clean
 
-$(STAMP): pyproject.toml
+# the compiled core (asaf_bdi/compiled.py) is built again when its sources change
+$(STAMP): pyproject.toml setup.py $(wildcard asaf_bdi/core/*.py asaf_bdi/core/*.pxd)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
 	touch $(STAMP)

@@ -39,7 +39,20 @@ def machine() -> str:
     except OSError:
         pass
     return (f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
-            f"CPython {platform.python_version()}")
+            f"CPython {platform.python_version()}, {core_build()}")
+
+
+def core_build() -> str:
+    """How the interpreter's core runs here: compiled (asaf_bdi/compiled.py) or not."""
+    import importlib
+
+    from asaf_bdi import compiled
+    for name in compiled.MODULES:
+        importlib.import_module(name)
+    n = len(compiled.in_use())
+    if n == len(compiled.MODULES):
+        return "core compiled"
+    return f"core as Python source ({n} of {len(compiled.MODULES)} modules compiled)"
 
 
 def have_callgrind() -> bool:

@@ -175,25 +175,18 @@ plan query(N) if sample(N, V) { test.ok(400 + 10 * N + V); }
 plan query(N) { test.ok(500 + N); }"""
 
 
-def _keyed_run(seen: list, general: bool, monkeypatch) -> dict:
-    from asaf_bdi.core.agent import Agent
-    if general:  # the reference: every replace through BeliefBase.replace
-        learn = Agent._learn_key
-
-        def no_swap(self, key):
-            group, _index, raises = learn(self, key)
-            facts = self._facts[key] = (group, {}, raises)  # no bucket: never swapped
-            return facts
-        monkeypatch.setattr(Agent, "_learn_key", no_swap)
+def _keyed_run(seen: list, general: bool) -> dict:
     probe = Probe()
     records: list = []
     agent = make_agent(KEYED, probe, trace=records.append)
+    key = ("current", "sample", 2)
+    if general:  # the reference: every replace through BeliefBase.replace
+        group, _index, raises = agent._learn_key(key)
+        agent._facts[key] = (group, {}, raises)  # no bucket: never swapped
     for i, args in enumerate(seen):
         agent.push_percept("sample", args, time=float(i))
         agent.run_until_idle()
     bb = agent.beliefs
-    key = ("current", "sample", 2)
-    monkeypatch.undo()
     return {"calls": probe.calls, "records": records,
             "beliefs": sorted(map(repr, bb.all())),
             "by_first": {n: sorted(bb.with_first(key, n)) for n in range(3)},
@@ -206,10 +199,7 @@ def test_a_keyed_percept_swapped_in_place_is_what_the_belief_base_replace_does(s
     """The agent swaps a keyed percept's one belief per key for the next in place (the
     group and the first-argument index); the belief base's replace is the reference:
     the same beliefs, index, events, plans and trace."""
-    import pytest
-    with pytest.MonkeyPatch.context() as mp:
-        reference = _keyed_run(seen, True, mp)
-    with pytest.MonkeyPatch.context() as mp:
-        fast = _keyed_run(seen, False, mp)
+    reference = _keyed_run(seen, True)
+    fast = _keyed_run(seen, False)
     assert reference["indexed"]
     assert fast == reference

@@ -1,0 +1,98 @@
+"""The interpreter's hot modules, built as C extensions where the machine can build them.
+
+Installing the package (``pip install .``, ``pip install -e .``, ``make test``) compiles
+MODULES with Cython when Cython and a C compiler are there (setup.py); the same modules'
+Python source is always installed beside them and is what runs when they could not be
+built. Nothing in them depends on being compiled: the ``.pxd`` files beside two of them
+(core/bodies.pxd, core/intentions.pxd) give the compiler the attribute types of the
+instructions, frames, intentions and the executor, and the Python source reads the same
+either way (docs/performance.md, "The compiled core").
+
+The source runs instead of a built module when
+
+- ``ASAF_BDI_PURE=1`` is set (the tests run the interpreter's properties so too), or
+- the module's source is newer than its build (an edited file in a clone installed with
+  ``pip install -e .``): a warning says so once, and ``make test`` (or ``pip install -e
+  .``) builds it again.
+
+``in_use()`` says which modules run compiled.
+"""
+
+from __future__ import annotations
+
+import importlib.machinery
+import importlib.util
+import os
+import sys
+import warnings
+
+# the modules setup.py compiles (and the order it lists them in)
+MODULES = (
+    "asaf_bdi.core.agent", "asaf_bdi.core.beliefs", "asaf_bdi.core.bodies",
+    "asaf_bdi.core.compile", "asaf_bdi.core.cycle", "asaf_bdi.core.expressions",
+    "asaf_bdi.core.intentions", "asaf_bdi.core.queries", "asaf_bdi.core.values",
+)
+PURE_ENV = "ASAF_BDI_PURE"
+
+
+def built_file(source: str):
+    """The extension module built from ``source`` (a ``.py`` path) beside it, or None."""
+    stem = source[:-3]
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        if os.path.exists(stem + suffix):
+            return stem + suffix
+    return None
+
+
+def prefer_source(source: str, built, pure: bool) -> bool:
+    """Whether ``source`` runs rather than its build ``built`` (None: none was built)."""
+    if built is None or pure:
+        return True
+    try:
+        return os.stat(source).st_mtime > os.stat(built).st_mtime
+    except OSError:
+        return False
+
+
+class _SourceWhenAsked:
+    """A meta path finder ahead of the standard ones: for MODULES, the Python source's
+    spec when it is to run (``prefer_source``); otherwise it leaves the module to the
+    standard finders, which take the built extension first."""
+
+    warned: set = set()
+
+    def find_spec(self, name, path, target=None):
+        if name not in MODULES or not path:
+            return None
+        leaf = name.rpartition(".")[2]
+        for folder in path:
+            source = os.path.join(folder, leaf + ".py")
+            if not os.path.exists(source):
+                continue
+            built = built_file(source)
+            pure = os.environ.get(PURE_ENV, "") not in ("", "0")
+            if built is None or not prefer_source(source, built, pure):
+                return None
+            if not pure and name not in self.warned:
+                self.warned.add(name)
+                warnings.warn(f"{name}: its source is newer than its compiled module; "
+                              f"running the source (build it again: make test, or pip "
+                              f"install -e .)", RuntimeWarning, stacklevel=2)
+            return importlib.util.spec_from_file_location(name, source)
+        return None
+
+
+def install() -> None:
+    """Put the finder first on ``sys.meta_path`` (once)."""
+    if not any(isinstance(f, _SourceWhenAsked) for f in sys.meta_path):
+        sys.meta_path.insert(0, _SourceWhenAsked())
+
+
+def in_use() -> list:
+    """The MODULES imported so far that run as compiled extensions."""
+    out = []
+    for name in MODULES:
+        module = sys.modules.get(name)
+        if module is not None and not str(getattr(module, "__file__", "")).endswith(".py"):
+            out.append(name)
+    return out

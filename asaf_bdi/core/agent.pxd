@@ -1,0 +1,17 @@
+# The compiled core's types for agent.py (asaf_bdi/compiled.py): the fields the cycle's
+# fused loop reads and writes at every percept, and its locals. Any other attribute an
+# agent is given (plugins set some) goes in its __dict__, as for any Python object.
+cimport cython
+from asaf_bdi.core.intentions cimport Intention
+
+cdef class Agent:
+    cdef dict __dict__
+    cdef object __weakref__
+    cdef public object inbox, feedback, runnable, events, egpq, waiting
+    cdef public object _fused, _deliver, _in_place, _trace, _rec, _facts
+    cdef public object name, time, beliefs, executor, pairs_on
+    cdef public object cycle_no, _seq, _next_intention, belief_version, _reassessed
+    cdef public object _trace_beliefs
+
+    @cython.locals(intention=Intention, n=Py_ssize_t, traced=bint, beliefs_traced=bint)
+    cpdef run_until_idle(self, max_cycles=*)

@@ -1,0 +1,93 @@
+"""The compiled core (asaf_bdi/compiled.py): built and in use where Cython and a C compiler
+are there, and its Python source, which runs where they are not, does the same."""
+
+from __future__ import annotations
+
+import importlib.machinery
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import warnings
+from pathlib import Path
+
+import pytest
+
+from asaf_bdi import compiled
+
+ROOT = Path(__file__).resolve().parent.parent
+# the interpreter's reference tests: the fused loop against the named steps, conditions,
+# the AND/OR semantics and failures, and the thesis's tables
+REFERENCE_TESTS = ("tests/test_fast_path.py", "tests/test_conditions.py",
+                   "tests/test_interpreter.py", "tests/test_golden.py")
+
+
+def _in_use(pure: bool) -> list:
+    """compiled.in_use() in a fresh interpreter that imported every compiled module."""
+    env = dict(os.environ, ASAF_BDI_PURE="1" if pure else "")
+    code = ("import importlib, asaf_bdi.compiled as c\n"
+            "for m in c.MODULES: importlib.import_module(m)\n"
+            "print(' '.join(c.in_use()))")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True, cwd=ROOT)
+    return out.stdout.split()
+
+
+def _can_build() -> bool:
+    if importlib.util.find_spec("Cython") is None:
+        return False
+    cc = (sysconfig.get_config_var("CC") or "cc").split()[0]
+    return shutil.which(cc) is not None
+
+
+def test_the_core_runs_compiled_where_it_could_be_built():
+    if not _can_build():
+        pytest.skip("no Cython or no C compiler here: the core runs as Python")
+    assert _in_use(pure=False) == list(compiled.MODULES), (
+        "a compiled module is missing or older than its source: build it again with "
+        "make test, or pip install -e .")
+
+
+def test_asaf_bdi_pure_runs_the_source():
+    assert _in_use(pure=True) == []
+
+
+def test_the_reference_tests_pass_on_the_python_source():
+    env = dict(os.environ, ASAF_BDI_PURE="1")
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          *REFERENCE_TESTS], env=env, capture_output=True, text=True,
+                         cwd=ROOT)
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-2000:]
+
+
+def _pair(folder: Path, source_newer: bool) -> tuple:
+    source = folder / "agent.py"
+    built = folder / ("agent" + importlib.machinery.EXTENSION_SUFFIXES[0])
+    source.write_text("x = 1\n")
+    built.write_bytes(b"not really built")
+    old, new = 1_000_000_000, 1_000_000_100
+    os.utime(source, (new, new) if source_newer else (old, old))
+    os.utime(built, (old, old) if source_newer else (new, new))
+    return source, built
+
+
+def test_a_source_newer_than_its_build_runs_and_says_so(tmp_path):
+    finder = compiled._SourceWhenAsked()
+    finder.warned = set()
+    source, built = _pair(tmp_path, source_newer=True)
+    assert compiled.built_file(str(source)) == str(built)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        spec = finder.find_spec("asaf_bdi.core.agent", [str(tmp_path)])
+        again = finder.find_spec("asaf_bdi.core.agent", [str(tmp_path)])
+    assert spec.origin == str(source) and again.origin == str(source)
+    assert len(caught) == 1 and "newer than its compiled module" in str(caught[0].message)
+
+
+def test_a_build_newer_than_its_source_is_left_to_the_standard_finders(tmp_path):
+    finder = compiled._SourceWhenAsked()
+    _pair(tmp_path, source_newer=False)
+    assert finder.find_spec("asaf_bdi.core.agent", [str(tmp_path)]) is None
+    assert finder.find_spec("asaf_bdi.core.trace", [str(tmp_path)]) is None  # not compiled
