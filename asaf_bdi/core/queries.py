@@ -118,23 +118,14 @@ def _search1(bb, groups, key, first_fn, bpos, bslot) -> Callable:
     belief (of those with the first argument ``first_fn`` gives, when it is set) for
     which the rest of the condition holds (Expressions._cond)."""
     def make(then):
-        if first_fn is not None:
-            if then is None:
-                def first1(env):
-                    for args in bb.with_first(key, first_fn(env)):
-                        env[bslot] = args[bpos]
-                        return True
-                    return False
-                return first1
-
-            def search1(env):
+        # nothing after it (then None): the first belief is the solution
+        if then is None and first_fn is not None:
+            def first1(env):
                 for args in bb.with_first(key, first_fn(env)):
                     env[bslot] = args[bpos]
-                    if then(env):
-                        return True
-                env[bslot] = UNBOUND
+                    return True
                 return False
-            return search1
+            return first1
         if then is None:
             def first1(env):
                 group = groups.get(key)
@@ -146,12 +137,14 @@ def _search1(bb, groups, key, first_fn, bpos, bslot) -> Callable:
             return first1
 
         def search1(env):
-            group = groups.get(key)
-            if group:
-                for args in group:
-                    env[bslot] = args[bpos]
-                    if then(env):
-                        return True
+            if first_fn is not None:
+                candidates = bb.with_first(key, first_fn(env))
+            else:
+                candidates = groups.get(key) or ()
+            for args in candidates:
+                env[bslot] = args[bpos]
+                if then(env):
+                    return True
             env[bslot] = UNBOUND
             return False
         return search1
