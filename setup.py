@@ -6,6 +6,7 @@ built, the build goes on and that module runs from its Python source, which is i
 either way."""
 
 import importlib.util
+import json
 import os
 from pathlib import Path
 
@@ -14,12 +15,27 @@ from setuptools import Extension, setup
 HERE = Path(__file__).resolve().parent
 
 
-def _modules() -> tuple:
+def _compiled():
+    """asaf_bdi/compiled.py, loaded on its own (the package's dependencies may not be
+    installed yet)."""
     spec = importlib.util.spec_from_file_location("_asaf_compiled",
                                                   HERE / "asaf_bdi" / "compiled.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.MODULES
+    return module
+
+
+def _record(compiled, names) -> None:
+    """Write each compiled module's source digest beside it (compiled.RECORD): the
+    installed package runs a module's source instead when the two differ."""
+    by_folder: dict = {}
+    for name in names:
+        source = name.replace(".", "/") + ".py"
+        folder = os.path.dirname(source)
+        by_folder.setdefault(folder, {})[name] = compiled.source_digest(str(HERE / source))
+    for folder, record in by_folder.items():
+        (HERE / folder / compiled.RECORD).write_text(json.dumps(record, indent=1,
+                                                                sort_keys=True) + "\n")
 
 
 def _extensions() -> list:
@@ -29,8 +45,10 @@ def _extensions() -> list:
         from Cython.Build import cythonize
     except ImportError:
         return []
+    compiled = _compiled()
     exts = [Extension(name, [name.replace(".", "/") + ".py"], optional=True)
-            for name in _modules()]
+            for name in compiled.MODULES]
+    _record(compiled, compiled.MODULES)
     # annotation_typing off: the annotations are for readers and checkers; the types the
     # compiler uses are the .pxd files' (a function annotated -> dict may return a Mapping)
     return cythonize(exts, nthreads=os.cpu_count() or 1, quiet=True,

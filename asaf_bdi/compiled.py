@@ -11,17 +11,21 @@ either way (docs/performance.md, "The compiled core").
 The source runs instead of a built module when
 
 - ``ASAF_BDI_PURE=1`` is set (the tests run the interpreter's properties so too), or
-- the module's source is newer than its build (an edited file in a clone installed with
-  ``pip install -e .``): a warning says so once, and ``make test`` (or ``pip install -e
-  .``) builds it again.
+- the module's source is not the one it was built from (an edited file in a clone
+  installed with ``pip install -e .``): the build records each source's SHA-256 in
+  ``core/built_from.json``, a warning says so once, and ``make test`` (or ``pip install
+  -e .``) builds it again. (Not file times: an installed wheel's files all have the time
+  they were unpacked at, in any order.)
 
 ``in_use()`` says which modules run compiled.
 """
 
 from __future__ import annotations
 
+import hashlib
 import importlib.machinery
 import importlib.util
+import json
 import os
 import sys
 import warnings
@@ -35,6 +39,9 @@ MODULES = (
 PURE_ENV = "ASAF_BDI_PURE"
 
 
+RECORD = "built_from.json"  # beside the built modules: module -> its source's SHA-256
+
+
 def built_file(source: str):
     """The extension module built from ``source`` (a ``.py`` path) beside it, or None."""
     stem = source[:-3]
@@ -44,12 +51,35 @@ def built_file(source: str):
     return None
 
 
-def prefer_source(source: str, built, pure: bool) -> bool:
-    """Whether ``source`` runs rather than its build ``built`` (None: none was built)."""
+def source_digest(source: str) -> str:
+    with open(source, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+_records: dict = {}  # folder -> its RECORD, read once
+
+
+def built_from(folder: str) -> dict:
+    """The folder's record of the sources its modules were built from ({} if none)."""
+    record = _records.get(folder)
+    if record is None:
+        try:
+            with open(os.path.join(folder, RECORD), encoding="utf-8") as f:
+                record = json.load(f)
+        except (OSError, ValueError):
+            record = {}
+        _records[folder] = record if isinstance(record, dict) else {}
+    return _records[folder]
+
+
+def prefer_source(name: str, source: str, built, pure: bool) -> bool:
+    """Whether ``source`` runs rather than ``built`` (None: nothing was built): asked
+    to, or the source is not the one the build recorded."""
     if built is None or pure:
         return True
+    recorded = built_from(os.path.dirname(source)).get(name)
     try:
-        return os.stat(source).st_mtime > os.stat(built).st_mtime
+        return recorded != source_digest(source)
     except OSError:
         return False
 
@@ -71,13 +101,13 @@ class _SourceWhenAsked:
                 continue
             built = built_file(source)
             pure = os.environ.get(PURE_ENV, "") not in ("", "0")
-            if built is None or not prefer_source(source, built, pure):
+            if built is None or not prefer_source(name, source, built, pure):
                 return None
             if not pure and name not in self.warned:
                 self.warned.add(name)
-                warnings.warn(f"{name}: its source is newer than its compiled module; "
-                              f"running the source (build it again: make test, or pip "
-                              f"install -e .)", RuntimeWarning, stacklevel=2)
+                warnings.warn(f"{name}: its source is not the one its compiled module was "
+                              f"built from; running the source (build it again: make test, "
+                              f"or pip install -e .)", RuntimeWarning, stacklevel=2)
             return importlib.util.spec_from_file_location(name, source)
         return None
 

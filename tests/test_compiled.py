@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.machinery
 import importlib.util
+import json
 import os
 import shutil
 import subprocess
@@ -62,32 +63,35 @@ def test_the_reference_tests_pass_on_the_python_source():
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-2000:]
 
 
-def _pair(folder: Path, source_newer: bool) -> tuple:
+def _built(folder: Path, recorded: str) -> tuple:
+    """A folder with agent.py, a file named as its extension, and a build record that
+    says the extension was built from ``recorded`` ("this": the source as it is)."""
     source = folder / "agent.py"
     built = folder / ("agent" + importlib.machinery.EXTENSION_SUFFIXES[0])
     source.write_text("x = 1\n")
     built.write_bytes(b"not really built")
-    old, new = 1_000_000_000, 1_000_000_100
-    os.utime(source, (new, new) if source_newer else (old, old))
-    os.utime(built, (old, old) if source_newer else (new, new))
+    digest = compiled.source_digest(str(source)) if recorded == "this" else "0" * 64
+    (folder / compiled.RECORD).write_text(json.dumps({"asaf_bdi.core.agent": digest}))
     return source, built
 
 
-def test_a_source_newer_than_its_build_runs_and_says_so(tmp_path):
+def test_a_source_changed_since_its_build_runs_and_says_so(tmp_path):
     finder = compiled._SourceWhenAsked()
     finder.warned = set()
-    source, built = _pair(tmp_path, source_newer=True)
+    source, built = _built(tmp_path, recorded="another")
     assert compiled.built_file(str(source)) == str(built)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         spec = finder.find_spec("asaf_bdi.core.agent", [str(tmp_path)])
         again = finder.find_spec("asaf_bdi.core.agent", [str(tmp_path)])
     assert spec.origin == str(source) and again.origin == str(source)
-    assert len(caught) == 1 and "newer than its compiled module" in str(caught[0].message)
+    assert len(caught) == 1 and "not the one its compiled module" in str(caught[0].message)
 
 
-def test_a_build_newer_than_its_source_is_left_to_the_standard_finders(tmp_path):
+def test_a_build_of_the_source_as_it_is_is_left_to_the_standard_finders(tmp_path):
     finder = compiled._SourceWhenAsked()
-    _pair(tmp_path, source_newer=False)
+    source, _ = _built(tmp_path, recorded="this")
+    later = 2_000_000_000  # the source's file time says nothing (a wheel's are unpacked)
+    os.utime(source, (later, later))
     assert finder.find_spec("asaf_bdi.core.agent", [str(tmp_path)]) is None
     assert finder.find_spec("asaf_bdi.core.trace", [str(tmp_path)]) is None  # not compiled

@@ -5,6 +5,7 @@ Installed outside the source tree, the package finds its grammar and plans by it
 
 from __future__ import annotations
 
+import importlib.machinery
 import os
 import subprocess
 import sys
@@ -41,6 +42,18 @@ def test_wheel_installs_and_works_outside_the_source_tree(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "ok:" in proc.stdout
+    # the compiled core, where this machine built it into the wheel, runs as installed
+    built = [n for n in names if n.startswith("asaf_bdi/core/agent.") and n.endswith(
+        tuple(importlib.machinery.EXTENSION_SUFFIXES))]
+    if built:
+        probe = ("import importlib, asaf_bdi.compiled as c\n"
+                 "for m in c.MODULES: importlib.import_module(m)\n"
+                 "print(len(c.in_use()), len(c.MODULES))\n")
+        proc = subprocess.run([sys.executable, "-W", "error", "-c", probe], cwd=tmp_path,
+                              env=env, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        used, total = proc.stdout.split()
+        assert used == total, proc.stdout
 
 
 def _tracked(*suffixes):
