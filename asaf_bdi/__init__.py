@@ -14,7 +14,7 @@ __version__ = "0.1.0"
 
 from . import compiled as _compiled  # noqa: E402
 
-_compiled.install()  # ASAF_BDI_PURE=1, or a source newer than its build: the source runs
+_compiled.install()  # ASAF_BDI_PURE=1, or a source changed since its build: the source runs
 
 __all__ = ["Agent", "Diagnostic", "MindRun", "PlanError", "Program", "Registry", "SimRun",
            "agent", "benign_push", "check", "empathy", "hand_push", "load_plan", "registry",
