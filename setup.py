@@ -11,6 +11,7 @@ import os
 from pathlib import Path
 
 from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
 
 HERE = Path(__file__).resolve().parent
 
@@ -25,16 +26,29 @@ def _compiled():
     return module
 
 
-def _record(compiled, names) -> None:
-    """Write each compiled module's source digest beside it (compiled.RECORD): the
-    installed package runs a module's source instead when the two differ."""
-    by_folder: dict = {}
-    for name in names:
-        source = name.replace(".", "/") + ".py"
-        folder = os.path.dirname(source)
-        by_folder.setdefault(folder, {})[name] = compiled.source_digest(str(HERE / source))
-    for folder, record in by_folder.items():
-        (HERE / folder / compiled.RECORD).write_text(json.dumps(record, indent=1,
+class _BuildExt(build_ext):
+    """build_ext, then the record of what it built (compiled.RECORD), written beside the
+    built modules: each one's source digest, for the modules built (or up to date) now.
+    The installed package runs a module's source when the two differ, and a module that
+    failed to build this time has no entry, so a build left from an earlier source
+    never runs."""
+
+    def build_extension(self, ext):
+        super().build_extension(ext)  # an optional one that fails raises past this
+        self._built.add(ext.name)
+
+    def run(self):
+        self._built: set = set()
+        super().run()
+        compiled = _compiled()
+        by_folder: dict = {}
+        for ext in self.extensions:
+            if ext.name in self._built:
+                source = HERE / (ext.name.replace(".", "/") + ".py")
+                folder = os.path.dirname(self.get_ext_fullpath(ext.name))
+                by_folder.setdefault(folder, {})[ext.name] = compiled.source_digest(str(source))
+        for folder, record in by_folder.items():
+            Path(folder, compiled.RECORD).write_text(json.dumps(record, indent=1,
                                                                 sort_keys=True) + "\n")
 
 
@@ -45,15 +59,13 @@ def _extensions() -> list:
         from Cython.Build import cythonize
     except ImportError:
         return []
-    compiled = _compiled()
     exts = [Extension(name, [name.replace(".", "/") + ".py"], optional=True)
-            for name in compiled.MODULES]
-    _record(compiled, compiled.MODULES)
+            for name in _compiled().MODULES]
     # annotation_typing off: the annotations are for readers and checkers; the types the
     # compiler uses are the .pxd files' (a function annotated -> dict may return a Mapping)
     return cythonize(exts, nthreads=os.cpu_count() or 1, quiet=True,
                      compiler_directives={"language_level": 3, "annotation_typing": False})
 
 
-setup(ext_modules=_extensions(),
+setup(ext_modules=_extensions(), cmdclass={"build_ext": _BuildExt},
       options={"build_ext": {"parallel": os.cpu_count() or 1}})
