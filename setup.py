@@ -8,6 +8,7 @@ either way."""
 import importlib.util
 import json
 import os
+import sys
 from pathlib import Path
 
 from setuptools import Extension, setup
@@ -59,12 +60,24 @@ def _extensions() -> list:
         from Cython.Build import cythonize
     except ImportError:
         return []
+    from Cython.Compiler.Errors import CompileError
     exts = [Extension(name, [name.replace(".", "/") + ".py"], optional=True)
             for name in _compiled().MODULES]
     # annotation_typing off: the annotations are for readers and checkers; the types the
     # compiler uses are the .pxd files' (a function annotated -> dict may return a Mapping)
-    return cythonize(exts, nthreads=os.cpu_count() or 1, quiet=True,
-                     compiler_directives={"language_level": 3, "annotation_typing": False})
+    options = dict(quiet=True, compiler_directives={"language_level": 3,
+                                                    "annotation_typing": False})
+    try:
+        return cythonize(exts, nthreads=os.cpu_count() or 1, **options)
+    except CompileError:  # one at a time: those Cython cannot translate run as Python
+        out = []
+        for ext in exts:
+            try:
+                out += cythonize([ext], **options)
+            except CompileError:
+                print(f"asaf-bdi: {ext.name} is not compiled (Cython could not translate "
+                      f"it); it runs as Python", file=sys.stderr)
+        return out
 
 
 setup(ext_modules=_extensions(), cmdclass={"build_ext": _BuildExt},
