@@ -18,7 +18,6 @@ import csv
 import json
 import os
 import pickle
-import select
 import socket
 import sqlite3
 import sys
@@ -27,7 +26,7 @@ from pathlib import Path
 from typing import Optional
 
 from . import db_writer
-from .helper import HeldSignals
+from .helper import HeldSignals, readable
 from .migrations import MIGRATIONS, SCHEMA_VERSION
 from .resources import shipped
 
@@ -83,8 +82,8 @@ class Database:
         opened to store runs."""
         self.path = Path(path) if path is not None else default_path()
         self._pipe = None  # to the writer process, once it is started
-        # waits(timeout_s) -> whether the writer's answer (or its end) can be read: a
-        # select.poll of the pipe's descriptor where there is one, else the pipe's poll
+        # readable(timeout_s): whether the writer's answer (or its end) is there to read
+        # (helper.readable)
         self._readable = None
         self._wait_writer = None  # wait(timeout_s) for the writer process to end
         self._failure: Optional[str] = None
@@ -396,7 +395,7 @@ class Database:
         if self._pipe is None:
             self._pipe, self._wait_writer = db_writer.start(str(self.path), BUSY_TIMEOUT_S,
                                                       self.FLUSH_S, self.BATCH)
-            self._readable = _readable(self._pipe)
+            self._readable = readable(self._pipe)
             self._heard = False
 
     def _stop_writer(self) -> None:
@@ -559,22 +558,6 @@ class Database:
         if self._pipe is not None:
             self._stop_writer()
         self.conn.close()
-
-
-def _readable(pipe):
-    """``readable(timeout_s)`` for the writer's end of ``pipe``: whether an answer, or the
-    pipe's end, is there to read within ``timeout_s``. One ``select.poll`` of its
-    descriptor, made once, where the platform has it (0.35 against 3.5 us a call for
-    the pipe's own poll, which builds a selector each time; the run asks after every
-    message it sends); else the pipe's poll."""
-    try:
-        fd = pipe.fileno()
-        poller = select.poll()
-    except (AttributeError, OSError, ValueError):
-        return pipe.poll
-    poller.register(fd, select.POLLIN)
-    wait = poller.poll
-    return lambda timeout_s: bool(wait(int(timeout_s * 1000)))
 
 
 def _sha256(text: str) -> str:

@@ -208,6 +208,7 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
     pending: list = []
     deadline = 0.0
     last_message = time.monotonic()  # when the run last sent something
+    waiting = helper.readable(conn)  # a message (or the run's end) to read
 
     def answer(text: str) -> bool:
         try:
@@ -242,7 +243,7 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
                     return
                 continue
             try:
-                message = conn.recv_bytes() if conn.poll(0) else None
+                message = conn.recv_bytes() if waiting(0) else None
             except (EOFError, OSError):
                 commit()  # the run is gone (killed): keep what it sent
                 return

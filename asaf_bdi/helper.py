@@ -70,6 +70,24 @@ class _Waiter:
             self.proc.wait()
 
 
+def readable(conn):
+    """``readable(timeout_s)`` for the run's or the helper's end of a socket or pipe
+    (a multiprocessing Connection): whether a message, or the other end's close, is
+    there to read within ``timeout_s``. One ``select.poll`` of its descriptor, made
+    once, where the platform has it: 0.35 against 3.5 us a call for the Connection's
+    own poll, which builds a selector each time (each side asks after every message it
+    sends, the database writer every millisecond while it waits); else that poll."""
+    import select
+    try:
+        fd = conn.fileno()
+        poller = select.poll()
+    except (AttributeError, OSError, ValueError):
+        return conn.poll
+    poller.register(fd, select.POLLIN)
+    wait = poller.poll
+    return lambda timeout_s: bool(wait(int(timeout_s * 1000)))
+
+
 class HeldSignals:
     """Ctrl-C and SIGTERM held while a message crosses the socket to or from a helper,
     and let through once it is whole: an interrupt in the middle of one would leave

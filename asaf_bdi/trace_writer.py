@@ -61,6 +61,7 @@ class JsonLinesProcess(ClosedAtEnd):
         # the run's end written without blocking (_write), so that Ctrl-C is let through
         # while a slow reader of the stream keeps the helper from reading
         self._sock = self._conn.fileno()
+        self._readable = helper.readable(self._conn)
         os.set_blocking(self._sock, False)
         self._buf: list = []
         self._since = 0.0
@@ -90,7 +91,7 @@ class JsonLinesProcess(ClosedAtEnd):
             message = TEXT + "".join([dumps(r.to_dict()) + "\n" for r in buf]).encode()
         self._write(message)
         self._buf = []
-        if self._conn.poll():  # the helper speaks only when a write failed, or at the end
+        if self._readable(0):  # the helper speaks only when a write failed, or at the end
             self._answer()
 
     def _write(self, message: bytes) -> None:
@@ -124,9 +125,9 @@ class JsonLinesProcess(ClosedAtEnd):
 
     def _answer(self) -> int:
         """The helper's answer: the number of lines it wrote, or its error raised."""
-        conn = self._conn
+        conn, readable = self._conn, self._readable
         try:
-            while not conn.poll(0.5):  # waited for with Ctrl-C let through
+            while not readable(0.5):  # waited for with Ctrl-C let through
                 pass
             with helper.HeldSignals():
                 text = conn.recv_bytes().decode("utf-8", "replace")
