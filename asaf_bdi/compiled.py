@@ -72,10 +72,10 @@ def built_from(folder: str) -> dict:
     return _records[folder]
 
 
-def prefer_source(name: str, source: str, built, pure: bool) -> bool:
-    """Whether ``source`` runs rather than ``built`` (None: nothing was built): asked
-    to, or the source is not the one the build recorded."""
-    if built is None or pure:
+def prefer_source(name: str, source: str, pure: bool) -> bool:
+    """Whether a built module's ``source`` runs rather than its build: asked to, or the
+    source is not the one the build recorded."""
+    if pure:
         return True
     recorded = built_from(os.path.dirname(source)).get(name)
     try:
@@ -99,9 +99,8 @@ class _SourceWhenAsked:
             source = os.path.join(folder, leaf + ".py")
             if not os.path.exists(source):
                 continue
-            built = built_file(source)
             pure = os.environ.get(PURE_ENV, "") not in ("", "0")
-            if built is None or not prefer_source(name, source, built, pure):
+            if built_file(source) is None or not prefer_source(name, source, pure):
                 return None
             if not pure and name not in self.warned:
                 self.warned.add(name)
@@ -116,6 +115,13 @@ def install() -> None:
     """Put the finder first on ``sys.meta_path`` (once)."""
     if not any(isinstance(f, _SourceWhenAsked) for f in sys.meta_path):
         sys.meta_path.insert(0, _SourceWhenAsked())
+
+
+def load_all() -> list:
+    """Import every one of MODULES; the ones that run compiled (``in_use``)."""
+    for name in MODULES:
+        importlib.import_module(name)
+    return in_use()
 
 
 def in_use() -> list:

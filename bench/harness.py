@@ -44,12 +44,8 @@ def machine() -> str:
 
 def core_build() -> str:
     """How the interpreter's core runs here: compiled (asaf_bdi/compiled.py) or not."""
-    import importlib
-
     from asaf_bdi import compiled
-    for name in compiled.MODULES:
-        importlib.import_module(name)
-    n = len(compiled.in_use())
+    n = len(compiled.load_all())
     if n == len(compiled.MODULES):
         return "core compiled"
     return f"core as Python source ({n} of {len(compiled.MODULES)} modules compiled)"

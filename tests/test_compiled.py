@@ -28,9 +28,7 @@ REFERENCE_TESTS = ("tests/test_fast_path.py", "tests/test_conditions.py",
 def _in_use(pure: bool) -> list:
     """compiled.in_use() in a fresh interpreter that imported every compiled module."""
     env = dict(os.environ, ASAF_BDI_PURE="1" if pure else "")
-    code = ("import importlib, asaf_bdi.compiled as c\n"
-            "for m in c.MODULES: importlib.import_module(m)\n"
-            "print(' '.join(c.in_use()))")
+    code = "import asaf_bdi.compiled as c; print(' '.join(c.load_all()))"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True, cwd=ROOT)
     return out.stdout.split()

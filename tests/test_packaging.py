@@ -46,9 +46,7 @@ def test_wheel_installs_and_works_outside_the_source_tree(tmp_path):
     built = [n for n in names if n.startswith("asaf_bdi/core/agent.") and n.endswith(
         tuple(importlib.machinery.EXTENSION_SUFFIXES))]
     if built:
-        probe = ("import importlib, asaf_bdi.compiled as c\n"
-                 "for m in c.MODULES: importlib.import_module(m)\n"
-                 "print(len(c.in_use()), len(c.MODULES))\n")
+        probe = "import asaf_bdi.compiled as c; print(len(c.load_all()), len(c.MODULES))"
         proc = subprocess.run([sys.executable, "-W", "error", "-c", probe], cwd=tmp_path,
                               env=env, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
