@@ -14,8 +14,13 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: run test bench bench-check bench-naoqi safety faults fuzz empathy check fmt clean
 
-# the compiled core (asaf_bdi/compiled.py) is built again when its sources change
-$(STAMP): pyproject.toml setup.py $(wildcard asaf_bdi/core/*.py asaf_bdi/core/*.pxd)
+# the compiled modules (asaf_bdi/compiled.py, MODULES) are built again when their sources
+# or their .pxd types change
+COMPILED := $(shell $(PYTHON) -c "import ast; t = ast.parse(open('asaf_bdi/compiled.py').read()); \
+  print(*[m.replace('.', '/') + '.py' for n in t.body if isinstance(n, ast.Assign) \
+  and getattr(n.targets[0], 'id', '') == 'MODULES' for m in ast.literal_eval(n.value)])")
+$(STAMP): pyproject.toml setup.py asaf_bdi/compiled.py $(COMPILED) \
+          $(wildcard asaf_bdi/*.pxd asaf_bdi/*/*.pxd)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
 	touch $(STAMP)

@@ -34,6 +34,13 @@ class _BuildExt(build_ext):
     failed to build this time has no entry, so a build left from an earlier source
     never runs."""
 
+    def finalize_options(self):
+        super().finalize_options()
+        # every core at once: an editable install (pip install -e .) builds its extensions
+        # with this command set up anew, without setup()'s options
+        if not self.parallel:
+            self.parallel = os.cpu_count() or 1
+
     def build_extension(self, ext):
         super().build_extension(ext)  # an optional one that fails raises past this
         self._built.add(ext.name)
@@ -61,7 +68,9 @@ def _extensions() -> list:
     except ImportError:
         return []
     from Cython.Compiler.Errors import CompileError
-    exts = [Extension(name, [name.replace(".", "/") + ".py"], optional=True)
+    # -g0: no debug information (Python's own flags ask for it), a third less build time
+    exts = [Extension(name, [name.replace(".", "/") + ".py"], optional=True,
+                      extra_compile_args=["-g0"])
             for name in _compiled().MODULES]
     # annotation_typing off: the annotations are for readers and checkers; the types the
     # compiler uses are the .pxd files' (a function annotated -> dict may return a Mapping)
@@ -80,5 +89,4 @@ def _extensions() -> list:
         return out
 
 
-setup(ext_modules=_extensions(), cmdclass={"build_ext": _BuildExt},
-      options={"build_ext": {"parallel": os.cpu_count() or 1}})
+setup(ext_modules=_extensions(), cmdclass={"build_ext": _BuildExt})

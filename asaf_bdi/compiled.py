@@ -1,21 +1,24 @@
-"""The interpreter's hot modules, built as C extensions where the machine can build them.
+"""The modules a reading passes through, built as C extensions where the machine can
+build them.
 
 Installing the package (``pip install .``, ``pip install -e .``, ``make test``) compiles
-MODULES with Cython when Cython and a C compiler are there (setup.py); the same modules'
+MODULES with Cython when Cython and a C compiler are there (setup.py): the interpreter's
+core, the ASAF kernels and the Robot Mind, the replay's loop and sensor, the trace's
+records and the database's and JSON lines' run side and helpers. The same modules'
 Python source is always installed beside them and is what runs when they could not be
-built. Nothing in them depends on being compiled: the ``.pxd`` files beside two of them
-(core/bodies.pxd, core/intentions.pxd) give the compiler the attribute types of the
-instructions, frames, intentions and the executor, and the Python source reads the same
-either way (docs/performance.md, "The compiled core").
+built. Nothing in them depends on being compiled: the ``.pxd`` files beside some of them
+(core/bodies.pxd, core/intentions.pxd, core/agent.pxd) give the compiler the attribute
+types of the instructions, frames, intentions, the executor and the agent, and the
+Python source reads the same either way (docs/performance.md, "The compiled core").
 
 The source runs instead of a built module when
 
-- ``ASAF_BDI_PURE=1`` is set (the tests run the interpreter's properties so too), or
+- ``ASAF_BDI_PURE=1`` is set (the tests run the reference tests so too), or
 - the module's source is not the one it was built from (an edited file in a clone
-  installed with ``pip install -e .``): the build records each source's SHA-256 in
-  ``core/built_from.json``, a warning says so once, and ``make test`` (or ``pip install
-  -e .``) builds it again. (Not file times: an installed wheel's files all have the time
-  they were unpacked at, in any order.)
+  installed with ``pip install -e .``): the build records each source's SHA-256 in a
+  ``built_from.json`` beside the modules, a warning says so once, and ``make test`` (or
+  ``pip install -e .``) builds it again. (Not file times: an installed wheel's files all
+  have the time they were unpacked at, in any order.)
 
 ``in_use()`` says which modules run compiled.
 """
@@ -30,11 +33,17 @@ import os
 import sys
 import warnings
 
-# the modules setup.py compiles (and the order it lists them in)
+# the modules setup.py compiles (and the order it lists them in): the core, then what a
+# replayed or simulated reading runs through beside it
 MODULES = (
     "asaf_bdi.core.agent", "asaf_bdi.core.beliefs", "asaf_bdi.core.bodies",
     "asaf_bdi.core.compile", "asaf_bdi.core.cycle", "asaf_bdi.core.expressions",
     "asaf_bdi.core.intentions", "asaf_bdi.core.queries", "asaf_bdi.core.values",
+    "asaf_bdi.asaf.mind", "asaf_bdi.asaf.spd", "asaf_bdi.asaf.predict", "asaf_bdi.asaf.reflex",
+    "asaf_bdi.asaf.regions", "asaf_bdi.asaf.special", "asaf_bdi.asaf.pattern",
+    "asaf_bdi.asaf.pain_matrix", "asaf_bdi.asaf.replay", "asaf_bdi.plugins.mind",
+    "asaf_bdi.plugins.replay", "asaf_bdi.core.trace", "asaf_bdi.trace_writer",
+    "asaf_bdi.db_writer", "asaf_bdi.database",
 )
 PURE_ENV = "ASAF_BDI_PURE"
 

@@ -19,10 +19,13 @@ import pytest
 from asaf_bdi import compiled
 
 ROOT = Path(__file__).resolve().parent.parent
-# the interpreter's reference tests: the fused loop against the named steps, conditions,
-# the AND/OR semantics and failures, and the thesis's tables
+# the reference tests of what is compiled: the fused loop against the named steps,
+# conditions, the AND/OR semantics and failures, the thesis's tables, the ASAF kernels and
+# their properties, and the trace's records against their dicts
 REFERENCE_TESTS = ("tests/test_fast_path.py", "tests/test_conditions.py",
-                   "tests/test_interpreter.py", "tests/test_golden.py")
+                   "tests/test_interpreter.py", "tests/test_golden.py",
+                   "tests/test_asaf_kernels.py", "tests/test_pain_matrix.py",
+                   "tests/test_asaf_properties.py", "tests/test_trace.py")
 
 
 def _in_use(pure: bool) -> list:

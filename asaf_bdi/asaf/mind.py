@@ -34,9 +34,14 @@ _SPD_DANGER = ("none", "none", "low", "medium")  # a prediction's danger by its 
 
 def _predictions(values, times, regions, dangers) -> list:
     """The record's predictions: step j from 1, its value, time, SPD pain region and
-    danger (the model's)."""
-    return [{"step": j, "value": p, "time": t, "region": g, "danger": d}
-            for j, (p, t, g, d) in enumerate(zip(values, times, regions, dangers), start=1)]
+    danger (the model's); ``dangers`` None: SPD's, by pain region. (An index loop: it
+    runs for every reading, and zip and enumerate cost it half its instructions.)"""
+    out = []
+    for i in range(len(values)):
+        g = regions[i]
+        out.append({"step": i + 1, "value": values[i], "time": times[i], "region": g,
+                    "danger": _SPD_DANGER[g] if dangers is None else dangers[i]})
+    return out
 
 
 def _pm_idle(initiation: str) -> dict:
@@ -211,8 +216,7 @@ class RobotMind:
                                                      cfg.horizon, self.lag)
         regions = [pain_region(p, region) for p in preds]
         if cfg.model == "spd":
-            rec["predictions"] = _predictions(preds, when, regions,
-                                              map(_SPD_DANGER.__getitem__, regions))
+            rec["predictions"] = _predictions(preds, when, regions, None)
             res = spd.decide(value, pain_region(value, region), preds, regions, region,
                              cfg.pains)
             rec["warning"] = res.warning

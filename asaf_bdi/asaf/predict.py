@@ -44,6 +44,19 @@ def _span(times, values, lag):
     return (values[-1] - values[-1 - i]) * scale, (times[-1] - times[-1 - i]) * scale
 
 
+def _line(d_k, t_k, step, dt, horizon) -> Forecast:
+    """``horizon`` predictions on a straight line from (t_k, d_k): j steps and j
+    intervals on for the j-th."""
+    values, times = [], []
+    for j in range(1, horizon + 1):
+        values.append(d_k + j * step)
+        times.append(t_k + j * dt)
+    return _forecast(Forecast, (tuple(values), tuple(times)))
+
+
+_forecast = tuple.__new__  # a Forecast made without its generated __new__'s Python call
+
+
 class AsafPredictor:
     name = "asaf"
     signed = False  # the rule's step: the magnitude of the change, in the fixed direction
@@ -52,12 +65,9 @@ class AsafPredictor:
         pass
 
     def predict(self, times, values, direction, horizon, lag=1) -> Forecast:
-        d_k, t_k = values[-1], times[-1]
         change, dt = _span(times, values, lag)
         step = change if self.signed else direction * abs(change)
-        steps = range(1, horizon + 1)
-        return Forecast(tuple([d_k + j * step for j in steps]),
-                        tuple([t_k + j * dt for j in steps]))
+        return _line(values[-1], times[-1], step, dt, horizon)
 
 
 class VelocityPredictor(AsafPredictor):

@@ -40,11 +40,14 @@ def decide(current: float, current_region: int, predictions, regions, region: Fa
     current reading, ``regions[j - 1]`` of prediction j (the Robot Mind finds them once
     for its record and for this)."""
     if current_region >= 2:
-        return SpdResult("in_pain", None,
-                         (pains.evoke(CURRENT_PAIN, intensity(current, region)),))
-    for j, r in enumerate(regions, start=1):
-        if r >= 2:
-            p = predictions[j - 1]
-            warning = "next_pain" if j == 1 else "future_pain"
-            return SpdResult(warning, j, (pains.evoke(PREDICTED_PAIN, intensity(p, region)),))
+        return _result(SpdResult, ("in_pain", None,
+                                   (pains.evoke(CURRENT_PAIN, intensity(current, region)),)))
+    for i in range(len(regions)):
+        if regions[i] >= 2:
+            return _result(SpdResult, ("next_pain" if i == 0 else "future_pain", i + 1,
+                                       (pains.evoke(PREDICTED_PAIN,
+                                                    intensity(predictions[i], region)),)))
     return NO_DANGER
+
+
+_result = tuple.__new__  # an SpdResult made without its generated __new__'s Python call

@@ -16,6 +16,7 @@ as schema/trace.schema.json describes it.
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 from array import array
@@ -199,6 +200,89 @@ def args_json(args) -> str:
     return "[" + ", ".join(parts) + "]"
 
 
+def _fill(d: dict, flat: list, memo: dict) -> None:
+    """The entries of a record's flat list, formatted into its dict's lists (d, made by
+    CycleTrace.to_dict)."""
+    percepts, changes, events = d["percepts"], d["belief_changes"], d["events"]
+    adopted, selected, steps, finished = d["adopted"], d["selected"], d["steps"], d["finished"]
+    # The entries' formatters (FORMAT) written out for the commonest codes, several
+    # to a cycle, each entry's values taken in one slice: the call and argument
+    # slice per entry cost a traced peer benchmark 6% of its formatting
+    # instructions. A literal's text is made once a record (``memo``, _literal: a
+    # reading's tuple is shown in its percept, event, goal and steps), and the
+    # goal's text of the last goal entry is kept by identity (``g_*``): a cycle's
+    # adopted, selected, steps and finished entries mostly show one goal (kept for
+    # the steps alone, the memo finding the rest: 183.0k -> 187.9k instructions a
+    # percept written as JSON lines, callgrind).
+    # tests/test_trace.py holds the two the same.
+    g_goal = g_args = g_text = None
+    i, n = 0, len(flat)
+    while i < n:
+        code = flat[i]
+        if code == CHANGE:
+            entry = flat[i:i + 4]
+            _, op, key, args = entry
+            lit = (key[0], key[1], id(args))
+            text = memo.get(lit)
+            if text is None:
+                text = memo[lit] = show_literal(key[0], key[1], args)
+            changes.append({"op": op, "belief": text})
+            i += 4
+        elif code == STEP:
+            entry = flat[i:i + 6]
+            _, intention, goal, args, node, at = entry
+            if args is not g_args or goal is not g_goal:
+                g_goal, g_args = goal, args
+                g_text = _literal(memo, CURRENT, goal, args)
+            steps.append({"intention": intention, "goal": g_text, "node": node,
+                          "at": at})
+            i += 6
+        elif code == EVENT:
+            events.append({"trigger": _event_text(flat[i + 1], memo)})
+            i += 2
+        elif code == PERCEPT:
+            entry = flat[i:i + 4]
+            _, key, args, t = entry
+            percepts.append({"belief": _literal(memo, key[0], key[1], args),
+                             "time": t})
+            i += 4
+        elif code == ADOPTED:
+            entry = flat[i:i + 6]
+            _, at, goal, args, priority, ev = entry
+            if args is not g_args or goal is not g_goal:
+                g_goal, g_args = goal, args
+                g_text = _literal(memo, CURRENT, goal, args)
+            adopted.append({"pair": at, "goal": g_text, "priority": priority,
+                            "trigger": _event_text(ev, memo)})
+            i += 6
+        elif code == SELECTED:
+            entry = flat[i:i + 7]
+            _, at, goal, args, priority, intention, trigger = entry
+            if args is not g_args or goal is not g_goal:
+                g_goal, g_args = goal, args
+                g_text = _literal(memo, CURRENT, goal, args)
+            out = {"pair": at, "goal": g_text, "priority": priority,
+                   "intention": intention}
+            if trigger is not None:
+                out["trigger"] = trigger if isinstance(trigger, str) \
+                    else _event_text(trigger, memo)
+            selected.append(out)
+            i += 7
+        elif code == FINISHED:
+            entry = flat[i:i + 4]
+            _, intention, (goal, args), result = entry
+            if args is not g_args or goal is not g_goal:
+                g_goal, g_args = goal, args
+                g_text = _literal(memo, CURRENT, goal, args)
+            finished.append({"intention": intention, "goal": g_text,
+                             "result": result})
+            i += 4
+        else:
+            k = i + 1 + ARITY[code]
+            d[FIELD_OF[code]].append(FORMAT[code](*flat[i + 1:k]))
+            i = k
+
+
 class CycleTrace(Mapping):
     """One cycle's trace record: raw entries now, the schema's dict when read. The
     entries of every field share one flat list, in the order they were made: each
@@ -236,78 +320,7 @@ class CycleTrace(Mapping):
                 "time": self.time, "percepts": percepts, "belief_changes": changes,
                 "events": events, "adopted": adopted, "selected": selected, "steps": steps,
                 "actions": [], "failures": [], "finished": finished}
-            # The entries' formatters (FORMAT) written out for the commonest codes, several
-            # to a cycle, each entry's values taken in one slice: the call and argument
-            # slice per entry cost a traced peer benchmark 6% of its formatting
-            # instructions. A literal's text is made once a record (``memo``, _literal: a
-            # reading's tuple is shown in its percept, event, goal and steps), and the
-            # goal's text of the last goal entry is kept by identity (``g_*``): a cycle's
-            # adopted, selected, steps and finished entries mostly show one goal (kept for
-            # the steps alone, the memo finding the rest: 183.0k -> 187.9k instructions a
-            # percept written as JSON lines, callgrind).
-            # tests/test_trace.py holds the two the same.
-            if memo is None:
-                memo = {}
-            g_goal = g_args = g_text = None
-            flat, i, n = self.entries, 0, len(self.entries)
-            while i < n:
-                code = flat[i]
-                if code == CHANGE:
-                    _, op, key, args = flat[i:i + 4]
-                    k = (key[0], key[1], id(args))
-                    text = memo.get(k)
-                    if text is None:
-                        text = memo[k] = show_literal(key[0], key[1], args)
-                    changes.append({"op": op, "belief": text})
-                    i += 4
-                elif code == STEP:
-                    _, intention, goal, args, node, at = flat[i:i + 6]
-                    if args is not g_args or goal is not g_goal:
-                        g_goal, g_args = goal, args
-                        g_text = _literal(memo, CURRENT, goal, args)
-                    steps.append({"intention": intention, "goal": g_text, "node": node,
-                                  "at": at})
-                    i += 6
-                elif code == EVENT:
-                    events.append({"trigger": _event_text(flat[i + 1], memo)})
-                    i += 2
-                elif code == PERCEPT:
-                    _, key, args, t = flat[i:i + 4]
-                    percepts.append({"belief": _literal(memo, key[0], key[1], args),
-                                     "time": t})
-                    i += 4
-                elif code == ADOPTED:
-                    _, at, goal, args, priority, ev = flat[i:i + 6]
-                    if args is not g_args or goal is not g_goal:
-                        g_goal, g_args = goal, args
-                        g_text = _literal(memo, CURRENT, goal, args)
-                    adopted.append({"pair": at, "goal": g_text, "priority": priority,
-                                    "trigger": _event_text(ev, memo)})
-                    i += 6
-                elif code == SELECTED:
-                    _, at, goal, args, priority, intention, trigger = flat[i:i + 7]
-                    if args is not g_args or goal is not g_goal:
-                        g_goal, g_args = goal, args
-                        g_text = _literal(memo, CURRENT, goal, args)
-                    out = {"pair": at, "goal": g_text, "priority": priority,
-                           "intention": intention}
-                    if trigger is not None:
-                        out["trigger"] = trigger if isinstance(trigger, str) \
-                            else _event_text(trigger, memo)
-                    selected.append(out)
-                    i += 7
-                elif code == FINISHED:
-                    _, intention, (goal, args), result = flat[i:i + 4]
-                    if args is not g_args or goal is not g_goal:
-                        g_goal, g_args = goal, args
-                        g_text = _literal(memo, CURRENT, goal, args)
-                    finished.append({"intention": intention, "goal": g_text,
-                                     "result": result})
-                    i += 4
-                else:
-                    k = i + 1 + ARITY[code]
-                    d[FIELD_OF[code]].append(FORMAT[code](*flat[i + 1:k]))
-                    i = k
+            _fill(d, self.entries, {} if memo is None else memo)
         return d
 
     def __getitem__(self, key):
@@ -422,7 +435,8 @@ class TraceRecorder(Sequence):
             return [self[j] for j in range(*i.indices(len(self)))]
         flat = self.in_place.entries
         at = self.in_place.starts[i]  # out of range: IndexError, as a list's
-        agent, cycle, time, n = flat[at:at + 4]
+        head = flat[at:at + 4]
+        agent, cycle, time, n = head
         rec = CycleTrace(agent, cycle, time)
         rec.entries = flat[at + 4:at + 4 + n]
         return rec
@@ -444,8 +458,9 @@ def _dumps(text: bool = True):
     """orjson's encoder when it is installed (the ``fast`` extra), else the standard
     library's, giving a str (``text``) or UTF-8 bytes. Both write the same JSON;
     orjson's has no spaces after separators."""
-    try:
-        import orjson
+    try:  # import_module: the import system's own answer, compiled too (a module set
+        # to None in sys.modules is not installed, and raises ImportError)
+        orjson = importlib.import_module("orjson")
     except ImportError:
         return json.dumps if text else (lambda obj: json.dumps(obj).encode())
     dumps = orjson.dumps
