@@ -43,7 +43,7 @@ MODULES = (
     "asaf_bdi.asaf.regions", "asaf_bdi.asaf.special", "asaf_bdi.asaf.pattern",
     "asaf_bdi.asaf.pain_matrix", "asaf_bdi.asaf.replay", "asaf_bdi.plugins.mind",
     "asaf_bdi.plugins.replay", "asaf_bdi.core.trace", "asaf_bdi.trace_writer",
-    "asaf_bdi.db_writer", "asaf_bdi.database",
+    "asaf_bdi.db_writer", "asaf_bdi.database", "asaf_bdi.plugins.registry",
 )
 PURE_ENV = "ASAF_BDI_PURE"
 
