@@ -88,6 +88,30 @@ def full(csv: Path, db_path) -> tuple:
             took, end - done)
 
 
+def _spin(n: int) -> int:
+    s = 0
+    for i in range(n):
+        s += i * i
+    return s
+
+
+def fixed_loop(like_s: float, count: int) -> list:
+    """The times of ``count`` passes of a loop of plain Python that does the same work
+    each time, sized to take about ``like_s`` a pass: the spread this machine gives a
+    task of the decision's size by itself (a reference for the decision's p99)."""
+    clock, n = time.perf_counter, 1000
+    start = clock()
+    for _ in range(20):
+        _spin(n)
+    n = max(1, round(n * like_s / ((clock() - start) / 20)))
+    out = []
+    for _ in range(count):
+        t = clock()
+        _spin(n)
+        out.append(clock() - t)
+    return out
+
+
 def pct(xs, q):
     xs = sorted(xs)
     return xs[min(len(xs) - 1, int(q * len(xs)))]
@@ -148,6 +172,7 @@ def main(argv=None) -> int:
         teardown = {"full cycle, database off": [], "full cycle, database on": []}
         decided = {"full cycle, database off": [], "full cycle, database on": []}
         warned = 0
+        loop: list = []
         for i in range(args.runs):
             print(f"run {i + 1}/{args.runs} ...", file=sys.stderr, flush=True)
             res["kernels only"].append(kernels_only(csv))
@@ -159,6 +184,9 @@ def main(argv=None) -> int:
                 setup[name].append(before)
                 teardown[name].append(after)
                 decided[name] += decisions
+            # the machine's own spread, timed between the runs, as often as the decisions
+            loop += fixed_loop(statistics.median(decided["full cycle, database off"]),
+                               len(decisions))
     print(f"\nRobot Mind cycle: {args.readings} readings (SPD, {warned} with a warning), "
           f"median of {args.runs} runs; readings/s from the first reading until the last "
           f"is done (with the database on: committed); setup (plan, database) and teardown "
@@ -175,9 +203,12 @@ def main(argv=None) -> int:
     print("\nthe decision alone (RobotMind.perceive: the kernels and the agent's cycles, "
           "up to the reading's record; storing it follows):")
     print(f"{'':28} {'median':>9} {'p99':>9} {'p99.9':>9}")
-    for name, took in decided.items():
+    for name, took in (*decided.items(), ("a fixed loop, for reference", loop)):
         print(f"{name:28} {statistics.median(took) * 1e6:>6.0f} us "
               f"{pct(took, 0.99) * 1e6:>6.0f} us {pct(took, 0.999) * 1e6:>6.0f} us")
+    print("(a fixed loop: plain Python doing the same work each pass, sized to the "
+          "decision's median without the database and timed between the runs as often: "
+          "its p99 is what this machine's noise alone gives a task of that size)")
     off = statistics.median(res["full cycle, database off"])
     on = statistics.median(res["full cycle, database on"])
     print(f"\nthe database costs {1e6 / on - 1e6 / off:.0f} us per reading "
