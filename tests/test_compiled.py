@@ -58,9 +58,15 @@ def test_asaf_bdi_pure_runs_the_source():
 
 def test_the_reference_tests_pass_on_the_python_source():
     env = dict(os.environ, ASAF_BDI_PURE="1")
-    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                          *REFERENCE_TESTS], env=env, capture_output=True, text=True,
-                         cwd=ROOT)
+    # they take some 15 s; a hang fails here with what the run printed (its stacks after
+    # 5 minutes: pyproject.toml's faulthandler_timeout) instead of stopping the suite
+    try:
+        run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                              *REFERENCE_TESTS], env=env, capture_output=True, text=True,
+                             cwd=ROOT, timeout=420)
+    except subprocess.TimeoutExpired as err:
+        pytest.fail(f"the reference tests on the Python source ran past 7 minutes:\n"
+                    f"{(err.stdout or b'')[-6000:]!r}\n{(err.stderr or b'')[-6000:]!r}")
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-2000:]
 
 
