@@ -68,9 +68,11 @@ def _extensions() -> list:
     except ImportError:
         return []
     from Cython.Compiler.Errors import CompileError
-    # -g0: no debug information (Python's own flags ask for it), a third less build time
+    # -g0: no debug information (Python's own flags ask for it); -O2 rather than Python's
+    # -O3: one module took 8.6 s to compile with Python's flags and 4.7 s with these, for
+    # 0.5-1% more instructions a percept (bench/peer.py --instructions)
     exts = [Extension(name, [name.replace(".", "/") + ".py"], optional=True,
-                      extra_compile_args=["-g0"])
+                      extra_compile_args=["-g0", "-O2"])
             for name in _compiled().MODULES]
     # annotation_typing off: the annotations are for readers and checkers; the types the
     # compiler uses are the .pxd files' (a function annotated -> dict may return a Mapping)
