@@ -380,11 +380,14 @@ class Database:
                 except BaseException:  # an interrupt the handlers could not hold, mid-read
                     self._torn_recv = True
                     raise
-            self._heard = True
-            status, n, *detail = text.split(" ", 2)
-            self._committed += int(n)
-            if status != "ok":
-                self._failure = self._failure or (detail[0] if detail else status)
+                # counted before the block ends, where a Ctrl-C held during the read is
+                # raised: an answer read and not counted left the run's last flush
+                # waiting for commits the writer had already reported
+                self._heard = True
+                status, n, *detail = text.split(" ", 2)
+                self._committed += int(n)
+                if status != "ok":
+                    self._failure = self._failure or (detail[0] if detail else status)
 
     def start_writer(self) -> None:
         """Start the writer, a process that makes the rows and commits them

@@ -167,6 +167,44 @@ def test_an_interrupt_that_tears_a_message_on_the_pipe_loses_no_reading(tmp_path
     db.close()
 
 
+def test_ctrl_c_while_an_answer_is_read_counts_the_answer(tmp_path):
+    """Ctrl-C that arrives while the run reads the writer's answer is held until the
+    answer is whole, then raised: the answer still counts, so the run's end does not wait
+    for commits the writer has already reported (it waited for ever)."""
+    from asaf_bdi.asaf.replay import replay
+    db = Database(tmp_path / "a.sqlite", writer=True)
+
+    def interrupt(rec):
+        if rec["seq"] != 30:
+            return
+        conn = db._pipe
+        real = conn.recv_bytes
+
+        def ctrl_c_mid_read(*args):
+            conn.recv_bytes = real  # once
+            signal.raise_signal(signal.SIGINT)  # arrives now; the read goes on
+            return real(*args)
+        conn.recv_bytes = ctrl_c_mid_read
+        db.flush()
+
+    def waited(*_):  # the run's end waiting for ever, cut short
+        raise TimeoutError("the run's end waits for commits the writer already reported")
+    before = signal.signal(signal.SIGALRM, waited)
+    signal.setitimer(signal.ITIMER_REAL, 30, 1)  # again every second: the run flushes twice
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            replay(str(_long_csv(tmp_path / "long.csv", 100)), db=db, on_record=interrupt,
+                   halt=False)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, before)
+    assert db._committed == db._queued  # every answer read was counted
+    run = db.run("last")
+    assert run["status"] == "interrupted"
+    assert [b["seq"] for b in db.rows("beliefs", run["id"])] == list(range(1, 31))
+    db.close()
+
+
 def test_ctrl_c_during_a_write_to_the_writer_waits_for_the_write(tmp_path):
     """Ctrl-C that arrives while the run writes readings to the pipe is held until the
     message is whole, then raised: every reading sent is stored."""

@@ -213,7 +213,8 @@ def _fill(d: dict, flat: list, memo: dict) -> None:
     # goal's text of the last goal entry is kept by identity (``g_*``): a cycle's
     # adopted, selected, steps and finished entries mostly show one goal (kept for
     # the steps alone, the memo finding the rest: 183.0k -> 187.9k instructions a
-    # percept written as JSON lines, callgrind).
+    # percept written as JSON lines, callgrind; compiled, with no such cache at all,
+    # 136.0k -> 141.2k).
     # tests/test_trace.py holds the two the same.
     g_goal = g_args = g_text = None
     i, n = 0, len(flat)
