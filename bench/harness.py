@@ -43,12 +43,11 @@ def machine() -> str:
 
 
 def core_build() -> str:
-    """How the interpreter's core runs here: compiled (asaf_bdi/compiled.py) or not."""
+    """How the modules asaf_bdi/compiled.py lists run here: how many of them compiled."""
     from asaf_bdi import compiled
-    n = len(compiled.load_all())
-    if n == len(compiled.MODULES):
-        return "core compiled"
-    return f"core as Python source ({n} of {len(compiled.MODULES)} modules compiled)"
+    n, total = len(compiled.load_all()), len(compiled.MODULES)
+    return f"{n} of {total} modules compiled" + ("" if n == total else
+                                                  ", the rest running as Python source")
 
 
 def have_callgrind() -> bool:

@@ -314,14 +314,12 @@ class CycleTrace(Mapping):
         own."""
         d = self._dict
         if d is None:
-            percepts, changes, events, adopted, selected, steps, finished = \
-                [], [], [], [], [], [], []
             d = self._dict = {
                 "schema": TRACE_SCHEMA, "agent": self.agent, "cycle": self.cycle,
-                "time": self.time, "percepts": percepts, "belief_changes": changes,
-                "events": events, "adopted": adopted, "selected": selected, "steps": steps,
-                "actions": [], "failures": [], "finished": finished}
-            _fill(d, self.entries, {} if memo is None else memo)
+                "time": self.time, "percepts": [], "belief_changes": [], "events": [],
+                "adopted": [], "selected": [], "steps": [], "actions": [], "failures": [],
+                "finished": []}
+            _fill(d, self.entries, {} if memo is None else memo)  # fills the lists
         return d
 
     def __getitem__(self, key):
