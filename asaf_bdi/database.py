@@ -329,15 +329,18 @@ class Database:
             self._answers()
 
     def _send(self) -> None:
-        """Write the queued readings to the writer, as one message."""
-        if not self._out:
-            return
-        message = pickle.dumps(self._out, pickle.HIGHEST_PROTOCOL)
-        self._out = []
-        self._write(message)
+        """Write the queued readings to the writer, as one message; they leave the queue
+        once it is whole (_write)."""
+        if self._out:
+            self._write(pickle.dumps(self._out, pickle.HIGHEST_PROTOCOL), sent=self._out)
 
-    def _write(self, message: bytes) -> None:
-        """One message to the writer, whole: an interrupt is held until it is sent."""
+    def _write(self, message: bytes, sent: Optional[list] = None) -> None:
+        """One message to the writer, whole: an interrupt is held until it is sent.
+        ``sent``: the queue it carries, emptied inside the hold once the message is
+        whole. A Ctrl-C that came before the hold began is raised as it begins, with
+        nothing sent and the queue kept; one held meanwhile is raised as it ends, the
+        queue emptied (emptied before the write, a queue lost so left the run's last
+        flush waiting for ever for readings it had counted)."""
         with HeldSignals():  # a held interrupt is raised as this ends, the message whole
             try:
                 self._pipe.send_bytes(message)
@@ -347,6 +350,8 @@ class Database:
             except BaseException:  # an interrupt the handlers could not hold, mid-write
                 self._torn_send = True
                 raise
+            if sent is not None:
+                sent.clear()
 
     def ready(self) -> None:
         """Wait until the writer process has opened the database: it answers ``ok 0``

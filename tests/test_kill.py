@@ -205,6 +205,42 @@ def test_ctrl_c_while_an_answer_is_read_counts_the_answer(tmp_path):
     db.close()
 
 
+def test_ctrl_c_just_before_a_write_to_the_writer_keeps_its_readings(tmp_path, monkeypatch):
+    """Ctrl-C pending as the run starts a write to the writer is raised as the hold on
+    interrupts begins, before anything is sent: the readings stay queued and the run's
+    end sends them (it lost them and waited for ever for their commits)."""
+    from asaf_bdi import database
+    from asaf_bdi.asaf.replay import replay
+    db = Database(tmp_path / "b.sqlite", writer=True)
+    real = database.HeldSignals
+
+    class PendingCtrlC(real):
+        def __enter__(self):  # the pending Ctrl-C runs at the hold's first line
+            database.HeldSignals = real  # once
+            raise KeyboardInterrupt
+
+    def interrupt(rec):
+        if rec["seq"] == 30:
+            monkeypatch.setattr(database, "HeldSignals", PendingCtrlC)
+            db.flush()
+
+    def waited(*_):  # the run's end waiting for ever, cut short
+        raise TimeoutError("the run's end waits for readings it never sent")
+    before = signal.signal(signal.SIGALRM, waited)
+    signal.setitimer(signal.ITIMER_REAL, 30, 1)  # again every second: the run flushes twice
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            replay(str(_long_csv(tmp_path / "long.csv", 100)), db=db, on_record=interrupt,
+                   halt=False)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, before)
+    run = db.run("last")
+    assert run["status"] == "interrupted"
+    assert [b["seq"] for b in db.rows("beliefs", run["id"])] == list(range(1, 31))
+    db.close()
+
+
 def test_ctrl_c_during_a_write_to_the_writer_waits_for_the_write(tmp_path):
     """Ctrl-C that arrives while the run writes readings to the pipe is held until the
     message is whole, then raised: every reading sent is stored."""
