@@ -12,6 +12,7 @@ import signal
 import sqlite3
 import subprocess
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -20,6 +21,21 @@ from asaf_bdi.database import Database
 
 BOUND = Database.MAX_UNCOMMITTED  # readings printed but not yet committed, at most
 
+
+
+@contextmanager
+def _cut_short(why: str, after_s: float = 30):
+    """A wait for ever inside the block raises TimeoutError(why) after ``after_s``, and
+    again every second (a replay that hangs in its end flushes twice)."""
+    def waited(*_):
+        raise TimeoutError(why)
+    before = signal.signal(signal.SIGALRM, waited)
+    signal.setitimer(signal.ITIMER_REAL, after_s, 1)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, before)
 
 def _long_csv(path: Path, n: int = 6000) -> Path:
     rows = ["seq,time_s,value_rad"] + [f"{i},{(i - 1) * 0.01:.2f},{0.5 + 0.2 * ((i // 50) % 2)}"
@@ -187,17 +203,10 @@ def test_ctrl_c_while_an_answer_is_read_counts_the_answer(tmp_path):
         conn.recv_bytes = ctrl_c_mid_read
         db.flush()
 
-    def waited(*_):  # the run's end waiting for ever, cut short
-        raise TimeoutError("the run's end waits for commits the writer already reported")
-    before = signal.signal(signal.SIGALRM, waited)
-    signal.setitimer(signal.ITIMER_REAL, 30, 1)  # again every second: the run flushes twice
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            replay(str(_long_csv(tmp_path / "long.csv", 100)), db=db, on_record=interrupt,
-                   halt=False)
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, before)
+    with _cut_short("the run's end waits for commits the writer already reported"), \
+            pytest.raises(KeyboardInterrupt):
+        replay(str(_long_csv(tmp_path / "long.csv", 100)), db=db, on_record=interrupt,
+               halt=False)
     assert db._committed == db._queued  # every answer read was counted
     run = db.run("last")
     assert run["status"] == "interrupted"
@@ -224,17 +233,10 @@ def test_ctrl_c_just_before_a_write_to_the_writer_keeps_its_readings(tmp_path, m
             monkeypatch.setattr(database, "HeldSignals", PendingCtrlC)
             db.flush()
 
-    def waited(*_):  # the run's end waiting for ever, cut short
-        raise TimeoutError("the run's end waits for readings it never sent")
-    before = signal.signal(signal.SIGALRM, waited)
-    signal.setitimer(signal.ITIMER_REAL, 30, 1)  # again every second: the run flushes twice
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            replay(str(_long_csv(tmp_path / "long.csv", 100)), db=db, on_record=interrupt,
-                   halt=False)
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, before)
+    with _cut_short("the run's end waits for readings it never sent"), \
+            pytest.raises(KeyboardInterrupt):
+        replay(str(_long_csv(tmp_path / "long.csv", 100)), db=db, on_record=interrupt,
+               halt=False)
     run = db.run("last")
     assert run["status"] == "interrupted"
     assert [b["seq"] for b in db.rows("beliefs", run["id"])] == list(range(1, 31))
