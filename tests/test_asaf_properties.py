@@ -210,3 +210,25 @@ def test_reach_is_at_least_as_far_as_the_motion_goes(value, v, b, period, th):
     from asaf_bdi.asaf.regions import pain_region
     assert r.region == pain_region(r.angle, region)
     assert r.region >= pain_region(ahead, region)
+
+
+# (11) the stuck check's run of identical trusted readings, kept as they come, is the one
+# a walk back through the kept values finds -----------------------------------------------
+
+repeating = st.one_of(st.sampled_from([0.5, 0.5000001, 0.75, -0.2]), anything)
+
+
+@SETTINGS
+@given(st.lists(repeating, max_size=140), st.integers(4, 60))
+def test_the_run_of_identical_trusted_readings_is_the_walked_one(values, keep):
+    mind = mind_for("spd")
+    mind.keep = keep  # short lists (4 at the least, as 2 * lag + 2): runs outgrow them
+    for i, v in enumerate(values, start=1):
+        mind.assess("RElbowRoll", i, 0.01 * i, v)
+        st_ = mind.joints["RElbowRoll"]
+        walked = 0
+        for x in reversed(st_.values):
+            if x != st_.values[-1]:
+                break
+            walked += 1
+        assert min(st_.same_tail, len(st_.values)) == walked

@@ -13,7 +13,6 @@ keys of ``asaf-bdi replay --json``, documented as
 from __future__ import annotations
 
 import math
-from itertools import takewhile
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -76,6 +75,10 @@ class JointState:
     # reflex's percept finds it; the next reading's check of what a push can do reads it)
     velocity: float = 0.0
     velocity_of: int = -1
+    # how many trusted values at the end of ``values`` equal the last (0 with none): the
+    # stuck check's run of identical readings, kept as they come instead of walked back
+    # at each reading of a joint at rest (as many as ``keep``: 54 at 10 ms sensing)
+    same_tail: int = 0
 
 
 class RobotMind:
@@ -198,6 +201,7 @@ class RobotMind:
             return rec
         st.special_run = 0
         value = float(value)
+        st.same_tail = st.same_tail + 1 if values and value == values[-1] else 1
         times.append(time)
         values.append(value)
         st.trusted += 1
@@ -299,8 +303,9 @@ class RobotMind:
             if lim is not None and abs(value - lim) <= limits.tolerance:
                 return None
         values = st.values
-        # the trusted readings at the end equal to this one (a float: __eq__ is exact)
-        same = len(list(takewhile(value.__eq__, reversed(values))))
+        # the trusted readings at the end equal to this one (floats: == is exact); the
+        # run may have begun before the oldest value kept
+        same = min(st.same_tail, len(values)) if values and value == values[-1] else 0
         if same == len(values):
             return None  # it never moved: a joint at rest reads the same value
         first = len(values) - same  # the first of the identical readings

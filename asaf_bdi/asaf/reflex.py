@@ -88,8 +88,11 @@ def reach(value: float, v: float, bounds: ReachBounds, period_s: float,
     down, up = span(value, v, bounds, within, bounds.margin)
     r_up, r_down = pain_region(up, region), pain_region(down, region)
     if r_up > r_down or (r_up == r_down and v >= 0):
-        return Reach(up, within, r_up, v)
-    return Reach(down, within, r_down, v)
+        return _reach(Reach, (up, within, r_up, v))
+    return _reach(Reach, (down, within, r_down, v))
+
+
+_reach = tuple.__new__  # a Reach made without its generated __new__'s Python call
 
 
 def period_of(times: list, sampling_s: Optional[float]) -> float:
