@@ -75,6 +75,49 @@ def callgrind(argv: list, children: bool = False) -> list:
     return own + [int(n) for pid, n in counts if pid != first.group(1)]
 
 
+def callgrind_split(argv: list, parts: dict, children: bool = False) -> dict:
+    """Run ``argv`` under callgrind (``PYTHONHASHSEED=0``) and return, for each ``name:
+    regex`` of ``parts``, the instructions of the C functions of the command's own
+    process whose names match it, each inclusive of what it calls, summed (so a
+    pattern is to match functions that do not call one another); "all": the whole of
+    the command's own process; with ``children``, "children": every process it started,
+    summed. A compiled module's function is named after its Python name
+    (``RobotMind.perceive`` in ``__pyx_pw_..._RobotMind_21perceive``); a function that
+    ran as Python source has no name of its own here and counts in no part."""
+    import tempfile
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = subprocess.run(["valgrind", "--tool=callgrind",
+                              f"--callgrind-out-file={tmp}/cg.%p",
+                              f"--trace-children={'yes' if children else 'no'}", *argv],
+                             capture_output=True, text=True, env=env)
+        first = re.search(r"==(\d+)==", out.stderr)
+        if out.returncode != 0 or first is None:
+            raise SystemExit(f"callgrind failed on {' '.join(argv)}:\n{out.stderr[-2000:]}")
+        own, got = first.group(1), {name: 0 for name in parts}
+        got["all"], got["children"] = 0, 0
+        for f in Path(tmp).glob("cg.*"):
+            text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100",
+                                   str(f)], capture_output=True, text=True).stdout
+            rows = [(int(m.group(1).replace(",", "")), m.group(2)) for m in re.finditer(
+                r"^\s*([\d,]+) \([^)]*\)\s+(\S+)", text, re.M)]
+            total = next((n for n, name in rows if name == "PROGRAM"), 0)
+            if not f.name.endswith("." + own):
+                got["children"] += total
+                continue
+            got["all"] = total
+            for name, pattern in parts.items():
+                # one figure a function: its outermost level when it recursed ('2, ...)
+                best: dict = {}
+                for n, fn in rows:
+                    fn = fn.split(":")[-1]
+                    base = fn.split("'")[0]
+                    if re.search(pattern, base):
+                        best[base] = max(best.get(base, 0), n)
+                got[name] = sum(best.values())
+    return got
+
+
 def counted_per(commands: dict, more: int, fewer: int, children: bool = False) -> dict:
     """For each ``name: argv_for(n)`` of ``commands``, its instructions per unit of n:
     a run of ``more`` less a run of ``fewer`` (the set-up cancels out), divided by the

@@ -1,7 +1,7 @@
 """Real-time factor of the simulated hand push, storing its run and not, and where a
 reading's time goes.
 
-    .venv/bin/python bench/sim_run.py [--runs 8] [--period 0.01] [--seed 0]
+    .venv/bin/python bench/sim_run.py [--runs 8] [--period 0.01] [--seed 0] [--instructions]
 
 Each round runs the same episode (`asaf-bdi run --period 0.01 --seed 0`'s hand push on
 the embedded defaults: the protective profile, SPD) three ways, one after another, in
@@ -14,6 +14,11 @@ last commit); and the loop's time a reading split into the physics steps
 (ArmSim.step), the mind's decision (RobotMind.perceive), storing (Database.record) and
 the rest of the loop (the person's push, the encoder, the records). Rounds alternate the
 three ways so that the machine's drift falls on all of them.
+
+With --instructions, the same three ways are counted by valgrind's callgrind instead of
+timed (the machine's speed does not move the counts): a reading's instructions, split
+into the engine's physics steps, the engine's state queries (the joint angle, the hand's
+frame), the decision, storing and the rest, and the writer process's.
 """
 
 from __future__ import annotations
@@ -28,7 +33,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import machine, use_project_python, watching  # noqa: E402
+from harness import (callgrind_split, have_callgrind, machine, use_project_python,  # noqa: E402
+                     watching)
 
 use_project_python(__file__)
 
@@ -69,17 +75,93 @@ def one(ctx, ep: Episode, db_path) -> dict:
             "readings": len(out.angles), "wall": s["wall_time_s"], "spent": spent}
 
 
+def ways_of(seed: int, period: float) -> dict:
+    return {"storing its run": Episode(seed=seed, period_s=period),
+            "without the database": Episode(seed=seed, period_s=period),
+            "simulator alone, no mind": Episode(seed=seed, period_s=period, mind=False)}
+
+
+def bare(way: str, episodes: int, seed: int, period: float) -> None:
+    """``episodes`` of one way in this process, nothing timed (for --instructions);
+    storing, into one database opened with its writer before the first, so that what a
+    reading costs is not lost among a database's opening and a writer's start."""
+    ep = ways_of(seed, period)[way]
+    ctx = Context()
+    with tempfile.TemporaryDirectory() as tmp:
+        db = Database(Path(tmp) / "runs.sqlite", writer=True) \
+            if way == "storing its run" else None
+        for _ in range(episodes):
+            run_episode(ep, ctx, db=db)
+        if db is not None:
+            db.close()
+    ctx.close()
+
+
+# the C functions each part of a reading is counted in (bench/harness.py, callgrind_split)
+SPLIT = {"engine steps": r"^pybullet_(stepSimulation|applyExternalForce)$",
+         "engine queries": r"^pybullet_get",
+         "decision": r"^__pyx_pw_.*RobotMind_\d+perceive$",
+         "storing": r"^__pyx_pw_.*Database_\d+record$"}
+
+
+def instructions(seed: int, period: float) -> int:
+    """Print a reading's instructions in each way: 3 episodes less 1 in one process
+    (the set-up, the first episode's warm-up included, cancels out; storing, an
+    episode's own start and end of its run are left in), split by SPLIT."""
+    if not have_callgrind():
+        return 2
+    readings = len(run_episode(ways_of(seed, period)["without the database"]).angles)
+    got = {}
+    print("counting 6 runs under callgrind ...", file=sys.stderr, flush=True)
+    from concurrent.futures import ThreadPoolExecutor
+
+    def count(job):
+        way, n = job
+        return callgrind_split([sys.executable, __file__, "--bare", way, str(n), "--seed",
+                                str(seed), "--period", str(period)], SPLIT,
+                               children=way == "storing its run")
+    jobs = [(way, n) for way in ways_of(seed, period) for n in (3, 1)]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        got = dict(zip(jobs, pool.map(count, jobs)))
+    print(f"\nsimulated hand push in instructions a reading, seed {seed}, sampled every "
+          f"{period:g} s ({readings} readings an episode): 3 episodes less 1 in one "
+          f"process, callgrind, PYTHONHASHSEED=0")
+    print(f"machine: {machine()}\n")
+    cols = ("all", *SPLIT, "the rest", "the writer")
+    print(f"{'':26}" + "".join(f"{c:>15}" for c in cols))
+    for way in ways_of(seed, period):
+        a, b = got[(way, 3)], got[(way, 1)]
+        per = {k: (a[k] - b[k]) / (2 * readings) for k in a}
+        rest = per["all"] - sum(per[k] for k in SPLIT)
+        cells = [per["all"], *(per[k] for k in SPLIT), rest]
+        writer = f"{per['children']:>15,.0f}" if way == "storing its run" else f"{'-':>15}"
+        print(f"{way:26}" + "".join(f"{c:>15,.0f}" for c in cells) + writer)
+    print("\n(the engine: PyBullet's calls, the steps with the push's force and the state "
+          "read back; the decision: RobotMind.perceive, the agent's cycles included; "
+          "storing: the run's share, Database.record; the rest: the scenario's loop, the "
+          "person's push, the encoder and the records; the writer: the process that makes "
+          "the rows and commits them. The decision and storing show only where those "
+          "modules are compiled)")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=8)
     ap.add_argument("--period", type=float, default=0.01)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--instructions", action="store_true",
+                    help="count a reading's instructions with valgrind's callgrind instead "
+                         "of timing it (a few minutes)")
+    ap.add_argument("--bare", nargs=2, metavar=("WAY", "EPISODES"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.bare:
+        bare(args.bare[0], int(args.bare[1]), args.seed, args.period)
+        return 0
+    if args.instructions:
+        return instructions(args.seed, args.period)
     ctx = Context()
-    ways = {"storing its run": Episode(seed=args.seed, period_s=args.period),
-            "without the database": Episode(seed=args.seed, period_s=args.period),
-            "simulator alone, no mind": Episode(seed=args.seed, period_s=args.period,
-                                                mind=False)}
+    ways = ways_of(args.seed, args.period)
     results: dict = {name: [] for name in ways}
     with tempfile.TemporaryDirectory() as tmp:
         run_episode(ways["without the database"], ctx)  # warm: imports, the plan's load
