@@ -82,7 +82,7 @@ def callgrind_split(argv: list, parts: dict, children: bool = False) -> dict:
     pattern is to match functions that do not call one another); "all": the whole of
     the command's own process; with ``children``, "children": every process it started,
     summed. A compiled module's function is named after its Python name
-    (``RobotMind.perceive`` in ``__pyx_pw_..._RobotMind_21perceive``); a function that
+    (``MindCore.perceive`` in ``__pyx_pw_..._MindCore_21perceive``); a function that
     ran as Python source has no name of its own here and counts in no part."""
     import tempfile
     env = dict(os.environ, PYTHONHASHSEED="0")

@@ -100,7 +100,7 @@ def bare(way: str, episodes: int, seed: int, period: float) -> None:
 # the C functions each part of a reading is counted in (bench/harness.py, callgrind_split)
 SPLIT = {"engine steps": r"^pybullet_(stepSimulation|applyExternalForce)$",
          "engine queries": r"^pybullet_get",
-         "decision": r"^__pyx_pw_.*RobotMind_\d+perceive$",
+         "decision": r"^__pyx_pw_.*Mind\w*_\d+perceive$",  # MindCore.perceive
          "storing": r"^__pyx_pw_.*Database_\d+record$"}
 
 

@@ -13,7 +13,6 @@ keys of ``asaf-bdi replay --json``, documented as
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Optional
 
 from ..core.beliefs import CURRENT
@@ -44,6 +43,12 @@ def _predictions(values, times, regions, dangers) -> list:
     return out
 
 
+def _first_danger(dangers) -> int:
+    """The step (from 1) of the first prediction in a danger zone. (A function of its own:
+    compiled, the mind's assess cannot hold a generator.)"""
+    return next(j for j, d in enumerate(dangers, 1) if d != "none")
+
+
 def _pm_idle(initiation: str) -> dict:
     """A Pain Matrix record whose modules did not run (Table 3.3: Ignored)."""
     return {"painorg": None, "sigdist": None, "booster": None, "consciousness_modifier": None,
@@ -51,37 +56,45 @@ def _pm_idle(initiation: str) -> dict:
             "booster_feedback": None}
 
 
-@dataclass
 class JointState:
-    """What the mind keeps per monitored joint."""
+    """What the mind keeps per monitored joint. (A plain class, not a dataclass: compiled,
+    it is an extension type whose fields mind.pxd types.)"""
 
-    pattern: Pattern
-    times: list = field(default_factory=list)  # trusted readings only
-    values: list = field(default_factory=list)
-    special_run: int = 0
-    identical_run: int = 0
-    previously_warned: bool = False  # the last reading's predictions were in a danger zone
-    warned_run: int = 0  # readings in a row, up to the last, whose predictions warned
-    last_seq: Optional[int] = None  # of the last reading, trusted or not
-    last_time: Optional[float] = None
-    # (time, value) of the first predictions made, for the Booster's counter-feedback
-    expected: list = field(default_factory=list)
-    # the configuration's faulty region and sensor limits of the joint, read at its first
-    # reading
-    region: Optional[FaultyRegion] = None
-    limits: SensorLimits = SensorLimits()
-    trusted: int = 0  # trusted readings so far: which state the lists are in
-    # the velocity over the trusted readings, and ``trusted`` when it was found (the
-    # reflex's percept finds it; the next reading's check of what a push can do reads it)
-    velocity: float = 0.0
-    velocity_of: int = -1
-    # how many trusted values at the end of ``values`` equal the last (0 with none): the
-    # stuck check's run of identical readings, kept as they come instead of walked back
-    # at each reading of a joint at rest (as many as ``keep``: 54 at 10 ms sensing)
-    same_tail: int = 0
+    def __init__(self, pattern: Pattern, region: Optional[FaultyRegion] = None,
+                 limits: Optional[SensorLimits] = None):
+        self.pattern = pattern
+        self.times: list = []  # trusted readings only
+        self.values: list = []
+        self.special_run = 0
+        self.identical_run = 0
+        self.previously_warned = False  # the last reading's predictions were in a danger zone
+        self.warned_run = 0  # readings in a row, up to the last, whose predictions warned
+        self.last_seq: Optional[int] = None  # of the last reading, trusted or not
+        self.last_time: Optional[float] = None
+        # (time, value) of the first predictions made, for the Booster's counter-feedback
+        self.expected: list = []
+        # the configuration's faulty region and sensor limits of the joint, read at its
+        # first reading
+        self.region = region
+        self.limits = limits if limits is not None else SensorLimits()
+        self.trusted = 0  # trusted readings so far: which state the lists are in
+        # the velocity over the trusted readings, and ``trusted`` when it was found (the
+        # reflex's percept finds it; the next reading's check of what a push can do reads
+        # it)
+        self.velocity = 0.0
+        self.velocity_of = -1
+        # how many trusted values at the end of ``values`` equal the last (0 with none):
+        # the stuck check's run of identical readings, kept as they come instead of walked
+        # back at each reading of a joint at rest (as many as ``keep``: 54 at 10 ms
+        # sensing)
+        self.same_tail = 0
 
 
-class RobotMind:
+class MindCore:
+    """The Robot Mind's state and its reading's path; RobotMind is the class to use.
+    (Compiled, this is an extension type whose fields mind.pxd types, and RobotMind a
+    Python class on it, which the benchmarks can wrap a method of.)"""
+
     def __init__(self, agent, config: AsafConfig, predictor: str = "asaf",
                  exteroceptive: bool = False, cdv: Optional[int] = None,
                  sampling_s: Optional[float] = None):
@@ -250,7 +263,7 @@ class RobotMind:
                               "response_kind": res.response_kind,
                               "booster_feedback": res.feedback}
         if res.warning == "future_pain":
-            rec["interval"] = next(j for j, d in enumerate(res.danger, 1) if d != "none")
+            rec["interval"] = _first_danger(res.danger)
         return rec
 
     def _expected(self, st: JointState, time: float) -> Optional[float]:
@@ -378,3 +391,8 @@ class RobotMind:
         rec["cdv"] = agent.value_of("cdv")
         rec["region"] = agent.value_of("attention")
         return rec
+
+
+class RobotMind(MindCore):
+    """The Robot Mind of one agent (Sec. 4.1): each reading is assessed by the ASAF
+    kernels, the agent's plans respond, and the reading's record says what happened."""
