@@ -18,7 +18,10 @@ The source runs instead of a built module when
   installed with ``pip install -e .``): the build records each source's SHA-256 in a
   ``built_from.json`` beside the modules, a warning says so once, and ``make test`` (or
   ``pip install -e .``) builds it again. (Not file times: an installed wheel's files all
-  have the time they were unpacked at, in any order.)
+  have the time they were unpacked at, in any order.) Or
+- a module whose types it was built with (its ``.pxd`` cimports them: the agent holds
+  the intentions' ``Intention``) runs as its source or was not built: the build's
+  struct layouts would not match, and its import would fail.
 
 ``in_use()`` says which modules run compiled.
 """
@@ -30,8 +33,10 @@ import importlib.machinery
 import importlib.util
 import json
 import os
+import re
 import sys
 import warnings
+from typing import Optional
 
 # the modules setup.py compiles (and the order it lists them in): the core, then what a
 # replayed or simulated reading runs through beside it
@@ -93,9 +98,43 @@ def prefer_source(name: str, source: str, pure: bool) -> bool:
         return False
 
 
+_CIMPORT = re.compile(r"^\s*(?:from\s+([\w.]+)\s+cimport\b|cimport\s+([\w.]+))", re.M)
+
+
+def cimported(source: str) -> list:
+    """The MODULES whose types the build of ``source`` holds: those its ``.pxd``
+    cimports."""
+    try:
+        with open(source[:-3] + ".pxd", encoding="utf-8") as f:
+            text = f.read()
+    except OSError:
+        return []
+    return [m for pair in _CIMPORT.findall(text) for m in pair if m in MODULES]
+
+
+def why_source(name: str, source: str, pure: bool) -> Optional[str]:
+    """Why the built module ``name`` (of ``source``) cannot run and its source runs
+    instead, or None when the build runs: asked for the source, the source changed since
+    the build, or a module whose types the build holds runs as its source or was not
+    built (its struct layout would not be the build's)."""
+    if pure:
+        return "asked"
+    if prefer_source(name, source, False):
+        return "its source is not the one its compiled module was built from"
+    root = source
+    for _ in name.split("."):
+        root = os.path.dirname(root)
+    for other in cimported(source):
+        other_source = os.path.join(root, *other.split(".")) + ".py"
+        if built_file(other_source) is None or why_source(other, other_source, False):
+            return (f"it was built with the types of {other}, which runs as its source "
+                    f"(its source changed since its build, or it was not built)")
+    return None
+
+
 class _SourceWhenAsked:
     """A meta path finder ahead of the standard ones: for MODULES, the Python source's
-    spec when it is to run (``prefer_source``); otherwise it leaves the module to the
+    spec when it is to run (``why_source``); otherwise it leaves the module to the
     standard finders, which take the built extension first."""
 
     warned: set = set()
@@ -109,13 +148,13 @@ class _SourceWhenAsked:
             if not os.path.exists(source):
                 continue
             pure = os.environ.get(PURE_ENV, "") not in ("", "0")
-            if built_file(source) is None or not prefer_source(name, source, pure):
+            why = why_source(name, source, pure) if built_file(source) is not None else None
+            if why is None:
                 return None
             if not pure and name not in self.warned:
                 self.warned.add(name)
-                warnings.warn(f"{name}: its source is not the one its compiled module was "
-                              f"built from; running the source (build it again: make test, "
-                              f"or pip install -e .)", RuntimeWarning, stacklevel=2)
+                warnings.warn(f"{name}: {why}; running the source (build it again: make "
+                              f"test, or pip install -e .)", RuntimeWarning, stacklevel=2)
             return importlib.util.spec_from_file_location(name, source)
         return None
 

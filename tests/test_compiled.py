@@ -102,3 +102,75 @@ def test_a_build_of_the_source_as_it_is_is_left_to_the_standard_finders(tmp_path
     os.utime(source, (later, later))
     assert finder.find_spec("asaf_bdi.core.agent", [str(tmp_path)]) is None
     assert finder.find_spec("asaf_bdi.core.trace", [str(tmp_path)]) is None  # not compiled
+
+
+def _tree(root: Path, stale=(), unbuilt=()) -> Path:
+    """asaf_bdi/core under ``root`` with agent (its .pxd cimports the intentions' types),
+    intentions (its .pxd the bodies') and bodies: each a source, a file named as its
+    extension (but those ``unbuilt``) and a build record, wrong for those ``stale``."""
+    folder = root / "asaf_bdi" / "core"
+    folder.mkdir(parents=True)
+    pxd = {"agent": "cimport cython\nfrom asaf_bdi.core.intentions cimport Intention\n",
+           "intentions": "from asaf_bdi.core.bodies cimport Leaf\n", "bodies": ""}
+    record = {}
+    for leaf, text in pxd.items():
+        source = folder / f"{leaf}.py"
+        source.write_text(f"{leaf} = 1\n")
+        (folder / f"{leaf}.pxd").write_text(text)
+        if leaf not in unbuilt:
+            (folder / (leaf + importlib.machinery.EXTENSION_SUFFIXES[0])).write_bytes(b"")
+        record[f"asaf_bdi.core.{leaf}"] = "0" * 64 if leaf in stale else \
+            compiled.source_digest(str(source))
+    (folder / compiled.RECORD).write_text(json.dumps(record))
+    return folder
+
+
+def _found(folder: Path) -> dict:
+    """What the finder gives each of the tree's modules: "build" (left to the standard
+    finders), else the source's spec's origin; and the warnings it gave."""
+    finder = compiled._SourceWhenAsked()
+    finder.warned = set()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        got = {leaf: finder.find_spec(f"asaf_bdi.core.{leaf}", [str(folder)])
+               for leaf in ("agent", "intentions", "bodies")}
+    return ({leaf: "build" if spec is None else Path(spec.origin).name
+             for leaf, spec in got.items()}, [str(w.message) for w in caught])
+
+
+def test_a_module_built_with_the_types_of_one_that_runs_as_source_runs_as_source(tmp_path):
+    found, said = _found(_tree(tmp_path / "a", stale={"bodies"}))
+    assert found == {"agent": "agent.py", "intentions": "intentions.py", "bodies": "bodies.py"}
+    assert any(m.startswith("asaf_bdi.core.agent: it was built with the types of "
+                            "asaf_bdi.core.intentions, which runs as its source") for m in said)
+    assert any(m.startswith("asaf_bdi.core.bodies: its source is not the one") for m in said)
+    # the modules it was built with are not the ones built with it
+    found, _ = _found(_tree(tmp_path / "b", stale={"agent"}))
+    assert found == {"agent": "agent.py", "intentions": "build", "bodies": "build"}
+    found, said = _found(_tree(tmp_path / "c"))
+    assert found == {"agent": "build", "intentions": "build", "bodies": "build"} and not said
+    # one whose build failed: the ones built with its types run as source
+    found, _ = _found(_tree(tmp_path / "d", unbuilt={"intentions"}))
+    assert found == {"agent": "agent.py", "intentions": "build", "bodies": "build"}
+
+
+def test_editing_a_module_whose_types_another_was_built_with_leaves_both_importable(tmp_path):
+    """A clone's edited intentions.py: the agent, built with its Intention, runs as its
+    source too (compiled, its import failed on the struct's size)."""
+    if compiled.built_file(str(ROOT / "asaf_bdi" / "core" / "intentions.py")) is None:
+        pytest.skip("the core is not compiled here")
+    shutil.copytree(Path(compiled.__file__).parent, tmp_path / "asaf_bdi",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.c"))
+    with open(tmp_path / "asaf_bdi" / "core" / "intentions.py", "a") as f:
+        f.write("\n# an edit\n")
+    code = ("import asaf_bdi.compiled as c; from asaf_bdi.core import agent; "
+            "print(' '.join(c.load_all()))")
+    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                         text=True, env=dict(os.environ, PYTHONPATH=str(tmp_path),
+                                             ASAF_BDI_PURE=""))
+    assert run.returncode == 0, run.stderr[-3000:]
+    in_use = run.stdout.split()
+    assert "asaf_bdi.core.agent" not in in_use and "asaf_bdi.core.intentions" not in in_use
+    assert "asaf_bdi.core.bodies" in in_use and "asaf_bdi.asaf.mind" in in_use
+    assert "asaf_bdi.core.agent: it was built with the types of asaf_bdi.core.intentions" \
+        in run.stderr

@@ -1,8 +1,11 @@
 # The compiled Robot Mind's types for mind.py (asaf_bdi/compiled.py): the record's list
 # of predictions built with a C index; a joint's state and the mind's fields that a
 # reading reads and writes, as fields of extension types (any other attribute a mind is
-# given goes in its __dict__, as for any Python object); the reading's helpers as C calls.
+# given goes in its __dict__, as for any Python object); the reading's helpers, the pain
+# region and the sensor check as C calls.
 cimport cython
+from asaf_bdi.asaf.regions cimport pain_region
+from asaf_bdi.asaf.special cimport why_special
 
 @cython.locals(i=Py_ssize_t)
 cpdef list _predictions(values, times, regions, dangers)

@@ -1,7 +1,8 @@
 # The compiled reflex's types for reflex.py (asaf_bdi/compiled.py): the worst-case travel,
 # the reach and the velocity in C doubles (the same IEEE arithmetic as Python's floats),
-# found at every reading of the protective profile.
+# found at every reading of the protective profile; the pain region as a C call.
 cimport cython
+from asaf_bdi.asaf.regions cimport pain_region
 
 @cython.locals(v=double, t_top=double)
 cpdef double worst_travel(double speed_now, double acceleration, double top_speed,
