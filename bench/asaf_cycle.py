@@ -138,7 +138,7 @@ def instructions(readings: int) -> int:
     per = counted_per(modes, readings, 2, children=True)  # the writer, with the database
     off, on = per["off"], per["db"]
     print(f"\nRobot Mind cycle in instructions: a replay of {readings} readings less one of "
-          f"2, callgrind, PYTHONHASHSEED=0")
+          f"2, callgrind, PYTHONHASHSEED=0, OPENBLAS_NUM_THREADS=1")
     print(f"machine: {machine()}\n")
     print(f"{'':28} {'the run':>12} {'the writer':>12}")
     print(f"{'full cycle, database off':28} {off[0]:>12,.0f}")

@@ -59,11 +59,19 @@ def have_callgrind() -> bool:
     return False
 
 
+# The environment a count runs in: str hashes seeded, and numpy's OpenBLAS with no
+# threads of its own. At numpy's import OpenBLAS starts a thread a core that spins a
+# while; callgrind counts its spinning, and how much it spins follows the threads'
+# timing: a replay of 2 readings counted 1,733.5 and 1,739.5 million instructions in two
+# runs, and 1,703.2 million both times with OPENBLAS_NUM_THREADS=1 (2026-12-21).
+COUNT_ENV = {"PYTHONHASHSEED": "0", "OPENBLAS_NUM_THREADS": "1"}
+
+
 def callgrind(argv: list, children: bool = False) -> list:
-    """The instructions callgrind counts running ``argv`` (``PYTHONHASHSEED=0``): the
-    command's own process first, then, with ``children``, each process it started, in
-    the order they ended."""
-    env = dict(os.environ, PYTHONHASHSEED="0")
+    """The instructions callgrind counts running ``argv`` (in COUNT_ENV): the command's
+    own process first, then, with ``children``, each process it started, in the order
+    they ended."""
+    env = dict(os.environ, **COUNT_ENV)
     out = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
                           f"--trace-children={'yes' if children else 'no'}", *argv],
                          capture_output=True, text=True, env=env)
@@ -76,7 +84,7 @@ def callgrind(argv: list, children: bool = False) -> list:
 
 
 def callgrind_split(argv: list, parts: dict, children: bool = False) -> dict:
-    """Run ``argv`` under callgrind (``PYTHONHASHSEED=0``) and return, for each ``name:
+    """Run ``argv`` under callgrind (in COUNT_ENV) and return, for each ``name:
     regex`` of ``parts``, the instructions of the C functions of the command's own
     process whose names match it, each inclusive of what it calls, summed (so a
     pattern is to match functions that do not call one another); "all": the whole of
@@ -85,7 +93,7 @@ def callgrind_split(argv: list, parts: dict, children: bool = False) -> dict:
     (``MindCore.perceive`` in ``__pyx_pw_..._MindCore_21perceive``); a function that
     ran as Python source has no name of its own here and counts in no part."""
     import tempfile
-    env = dict(os.environ, PYTHONHASHSEED="0")
+    env = dict(os.environ, **COUNT_ENV)
     with tempfile.TemporaryDirectory() as tmp:
         out = subprocess.run(["valgrind", "--tool=callgrind",
                               f"--callgrind-out-file={tmp}/cg.%p",

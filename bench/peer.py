@@ -151,7 +151,7 @@ def instructions(python: Path) -> int:
     per = {name: n[0] for name, n in counted_per(sides, COUNTED, 0).items()}
     peer = per["python-agentspeak 0.2.2"]
     print(f"\npeer benchmark in instructions: {COUNTED} percepts less none, callgrind, "
-          f"PYTHONHASHSEED=0")
+          f"PYTHONHASHSEED=0, OPENBLAS_NUM_THREADS=1")
     print(f"machine: {machine()}\n")
     print(f"{'':30} {'instructions a percept':>23} {'python-agentspeak / this':>26}")
     for name, n in per.items():

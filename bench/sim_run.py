@@ -125,7 +125,7 @@ def instructions(seed: int, period: float) -> int:
         got = dict(zip(jobs, pool.map(count, jobs)))
     print(f"\nsimulated hand push in instructions a reading, seed {seed}, sampled every "
           f"{period:g} s ({readings} readings an episode): 3 episodes less 1 in one "
-          f"process, callgrind, PYTHONHASHSEED=0")
+          f"process, callgrind, PYTHONHASHSEED=0, OPENBLAS_NUM_THREADS=1")
     print(f"machine: {machine()}\n")
     cols = ("all", *SPLIT, "the rest", "the writer")
     print(f"{'':26}" + "".join(f"{c:>15}" for c in cols))
