@@ -93,6 +93,8 @@ def callgrind_split(argv: list, parts: dict, children: bool = False) -> dict:
     (``MindCore.perceive`` in ``__pyx_pw_..._MindCore_21perceive``); a function that
     ran as Python source has no name of its own here and counts in no part."""
     import tempfile
+    if shutil.which("callgrind_annotate") is None:
+        raise SystemExit("splitting a count needs callgrind_annotate (it comes with valgrind)")
     env = dict(os.environ, **COUNT_ENV)
     with tempfile.TemporaryDirectory() as tmp:
         out = subprocess.run(["valgrind", "--tool=callgrind",

@@ -110,8 +110,8 @@ def instructions(seed: int, period: float) -> int:
     episode's own start and end of its run are left in), split by SPLIT."""
     if not have_callgrind():
         return 2
-    readings = len(run_episode(ways_of(seed, period)["without the database"]).angles)
-    got = {}
+    # each way's readings an episode (storing changes none of the run's decisions)
+    readings = {way: len(run_episode(ep).angles) for way, ep in ways_of(seed, period).items()}
     print("counting 6 runs under callgrind ...", file=sys.stderr, flush=True)
     from concurrent.futures import ThreadPoolExecutor
 
@@ -123,15 +123,16 @@ def instructions(seed: int, period: float) -> int:
     jobs = [(way, n) for way in ways_of(seed, period) for n in (3, 1)]
     with ThreadPoolExecutor(max_workers=2) as pool:
         got = dict(zip(jobs, pool.map(count, jobs)))
+    counts = sorted(set(readings.values()))
     print(f"\nsimulated hand push in instructions a reading, seed {seed}, sampled every "
-          f"{period:g} s ({readings} readings an episode): 3 episodes less 1 in one "
-          f"process, callgrind, PYTHONHASHSEED=0, OPENBLAS_NUM_THREADS=1")
+          f"{period:g} s ({' or '.join(map(str, counts))} readings an episode): 3 episodes "
+          f"less 1 in one process, callgrind, PYTHONHASHSEED=0, OPENBLAS_NUM_THREADS=1")
     print(f"machine: {machine()}\n")
     cols = ("all", *SPLIT, "the rest", "the writer")
     print(f"{'':26}" + "".join(f"{c:>15}" for c in cols))
     for way in ways_of(seed, period):
         a, b = got[(way, 3)], got[(way, 1)]
-        per = {k: (a[k] - b[k]) / (2 * readings) for k in a}
+        per = {k: (a[k] - b[k]) / (2 * readings[way]) for k in a}
         rest = per["all"] - sum(per[k] for k in SPLIT)
         cells = [per["all"], *(per[k] for k in SPLIT), rest]
         writer = f"{per['children']:>15,.0f}" if way == "storing its run" else f"{'-':>15}"

@@ -83,10 +83,10 @@ class JointState:
         # it)
         self.velocity = 0.0
         self.velocity_of = -1
-        # how many trusted values at the end of ``values`` equal the last (0 with none):
-        # the stuck check's run of identical readings, kept as they come instead of walked
-        # back at each reading of a joint at rest (as many as ``keep``: 54 at 10 ms
-        # sensing)
+        # how many trusted readings in a row, up to the last, have the last's value (0
+        # with none; it may exceed the values kept): the stuck check's run of identical
+        # readings, counted as they come rather than by walking back through up to
+        # ``keep`` values (54 at 10 ms sensing) at each reading of a joint at rest
         self.same_tail = 0
 
 
