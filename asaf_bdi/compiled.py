@@ -86,11 +86,8 @@ def built_from(folder: str) -> dict:
     return _records[folder]
 
 
-def prefer_source(name: str, source: str, pure: bool) -> bool:
-    """Whether a built module's ``source`` runs rather than its build: asked to, or the
-    source is not the one the build recorded."""
-    if pure:
-        return True
+def source_changed(name: str, source: str) -> bool:
+    """Whether a built module's ``source`` is not the one its build recorded."""
     recorded = built_from(os.path.dirname(source)).get(name)
     try:
         return recorded != source_digest(source)
@@ -119,7 +116,7 @@ def why_source(name: str, source: str, pure: bool) -> Optional[str]:
     built (its struct layout would not be the build's)."""
     if pure:
         return "asked"
-    if prefer_source(name, source, False):
+    if source_changed(name, source):
         return "its source is not the one its compiled module was built from"
     root = source
     for _ in name.split("."):

@@ -67,20 +67,29 @@ def have_callgrind() -> bool:
 COUNT_ENV = {"PYTHONHASHSEED": "0", "OPENBLAS_NUM_THREADS": "1"}
 
 
+def _valgrind(argv: list, children: bool, out_file: str) -> tuple:
+    """Run ``argv`` under callgrind in COUNT_ENV, its profiles to ``out_file``: (what
+    valgrind printed, the pid of the command's own process)."""
+    env = dict(os.environ, **COUNT_ENV)
+    out = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}",
+                          f"--trace-children={'yes' if children else 'no'}", *argv],
+                         capture_output=True, text=True, env=env)
+    first = re.search(r"==(\d+)==", out.stderr)
+    if out.returncode != 0 or first is None:
+        raise SystemExit(f"callgrind failed on {' '.join(argv)}:\n{out.stderr[-2000:]}")
+    return out.stderr, first.group(1)
+
+
 def callgrind(argv: list, children: bool = False) -> list:
     """The instructions callgrind counts running ``argv`` (in COUNT_ENV): the command's
     own process first, then, with ``children``, each process it started, in the order
     they ended."""
-    env = dict(os.environ, **COUNT_ENV)
-    out = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
-                          f"--trace-children={'yes' if children else 'no'}", *argv],
-                         capture_output=True, text=True, env=env)
-    counts = re.findall(r"==(\d+)== Collected\s*:\s*(\d+)", out.stderr)
-    first = re.search(r"==(\d+)==", out.stderr)
-    if out.returncode != 0 or not counts or first is None:
-        raise SystemExit(f"callgrind failed on {' '.join(argv)}:\n{out.stderr[-2000:]}")
-    own = [int(n) for pid, n in counts if pid == first.group(1)]
-    return own + [int(n) for pid, n in counts if pid != first.group(1)]
+    printed, own = _valgrind(argv, children, "/dev/null")
+    counts = re.findall(r"==(\d+)== Collected\s*:\s*(\d+)", printed)
+    if not counts:
+        raise SystemExit(f"callgrind counted nothing of {' '.join(argv)}:\n{printed[-2000:]}")
+    return [int(n) for pid, n in counts if pid == own] + \
+        [int(n) for pid, n in counts if pid != own]
 
 
 def callgrind_split(argv: list, parts: dict, children: bool = False) -> dict:
@@ -95,16 +104,9 @@ def callgrind_split(argv: list, parts: dict, children: bool = False) -> dict:
     import tempfile
     if shutil.which("callgrind_annotate") is None:
         raise SystemExit("splitting a count needs callgrind_annotate (it comes with valgrind)")
-    env = dict(os.environ, **COUNT_ENV)
     with tempfile.TemporaryDirectory() as tmp:
-        out = subprocess.run(["valgrind", "--tool=callgrind",
-                              f"--callgrind-out-file={tmp}/cg.%p",
-                              f"--trace-children={'yes' if children else 'no'}", *argv],
-                             capture_output=True, text=True, env=env)
-        first = re.search(r"==(\d+)==", out.stderr)
-        if out.returncode != 0 or first is None:
-            raise SystemExit(f"callgrind failed on {' '.join(argv)}:\n{out.stderr[-2000:]}")
-        own, got = first.group(1), {name: 0 for name in parts}
+        _, own = _valgrind(argv, children, f"{tmp}/cg.%p")
+        got = dict.fromkeys(parts, 0)
         got["all"], got["children"] = 0, 0
         for f in Path(tmp).glob("cg.*"):
             text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100",
@@ -120,28 +122,32 @@ def callgrind_split(argv: list, parts: dict, children: bool = False) -> dict:
                 # one figure a function: its outermost level when it recursed ('2, ...)
                 best: dict = {}
                 for n, fn in rows:
-                    fn = fn.split(":")[-1]
-                    base = fn.split("'")[0]
+                    base = fn.split(":")[-1].split("'")[0]
                     if re.search(pattern, base):
                         best[base] = max(best.get(base, 0), n)
                 got[name] = sum(best.values())
     return got
 
 
-def counted_per(commands: dict, more: int, fewer: int, children: bool = False) -> dict:
+def counted_per(commands: dict, more: int, fewer: int, children: bool = False,
+                count=callgrind) -> dict:
     """For each ``name: argv_for(n)`` of ``commands``, its instructions per unit of n:
     a run of ``more`` less a run of ``fewer`` (the set-up cancels out), divided by the
-    difference; a list, the command's own process first (``callgrind``). The runs go two
-    at a time, a core each."""
+    difference. ``count(argv, children)`` counts a run: by default ``callgrind``, a list,
+    the command's own process first; a dict (``callgrind_split``) is subtracted key by
+    key. The runs go two at a time, a core each."""
     from concurrent.futures import ThreadPoolExecutor
     runs = [(name, n) for name in commands for n in (more, fewer)]
     print(f"counting {len(runs)} runs under callgrind ...", file=sys.stderr, flush=True)
     with ThreadPoolExecutor(max_workers=2) as pool:
-        got = dict(zip(runs, pool.map(lambda r: callgrind(commands[r[0]](r[1]), children),
+        got = dict(zip(runs, pool.map(lambda r: count(commands[r[0]](r[1]), children),
                                       runs)))
-    return {name: [(a - b) / (more - fewer) for a, b in zip(got[(name, more)],
-                                                            got[(name, fewer)])]
-            for name in commands}
+    per = {}
+    for name in commands:
+        a, b = got[(name, more)], got[(name, fewer)]
+        per[name] = ({k: (a[k] - b[k]) / (more - fewer) for k in a} if isinstance(a, dict)
+                     else [(x - y) / (more - fewer) for x, y in zip(a, b)])
+    return per
 
 
 @contextmanager

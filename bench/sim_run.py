@@ -33,8 +33,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import (callgrind_split, have_callgrind, machine, use_project_python,  # noqa: E402
-                     watching)
+from harness import (callgrind_split, counted_per, have_callgrind, machine,  # noqa: E402
+                     use_project_python, watching)
 
 use_project_python(__file__)
 
@@ -112,17 +112,12 @@ def instructions(seed: int, period: float) -> int:
         return 2
     # each way's readings an episode (storing changes none of the run's decisions)
     readings = {way: len(run_episode(ep).angles) for way, ep in ways_of(seed, period).items()}
-    print("counting 6 runs under callgrind ...", file=sys.stderr, flush=True)
-    from concurrent.futures import ThreadPoolExecutor
-
-    def count(job):
-        way, n = job
-        return callgrind_split([sys.executable, __file__, "--bare", way, str(n), "--seed",
-                                str(seed), "--period", str(period)], SPLIT,
-                               children=way == "storing its run")
-    jobs = [(way, n) for way in ways_of(seed, period) for n in (3, 1)]
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        got = dict(zip(jobs, pool.map(count, jobs)))
+    ways = {way: lambda n, way=way: [sys.executable, __file__, "--bare", way, str(n),
+                                     "--seed", str(seed), "--period", str(period)]
+            for way in readings}
+    # a writer process only when storing; the other ways start none
+    got = counted_per(ways, 3, 1, children=True,
+                      count=lambda argv, children: callgrind_split(argv, SPLIT, children))
     counts = sorted(set(readings.values()))
     print(f"\nsimulated hand push in instructions a reading, seed {seed}, sampled every "
           f"{period:g} s ({' or '.join(map(str, counts))} readings an episode): 3 episodes "
@@ -130,9 +125,8 @@ def instructions(seed: int, period: float) -> int:
     print(f"machine: {machine()}\n")
     cols = ("all", *SPLIT, "the rest", "the writer")
     print(f"{'':26}" + "".join(f"{c:>15}" for c in cols))
-    for way in ways_of(seed, period):
-        a, b = got[(way, 3)], got[(way, 1)]
-        per = {k: (a[k] - b[k]) / (2 * readings[way]) for k in a}
+    for way in ways:
+        per = {k: v / readings[way] for k, v in got[way].items()}
         rest = per["all"] - sum(per[k] for k in SPLIT)
         cells = [per["all"], *(per[k] for k in SPLIT), rest]
         writer = f"{per['children']:>15,.0f}" if way == "storing its run" else f"{'-':>15}"
