@@ -325,3 +325,26 @@ def test_a_maintenance_condition_that_holds_throughout_changes_nothing(trees):
         return probe.calls, list(agent.unhandled_failures), json.dumps(records)
     held = A.Lit("reading", (A.Var("_"),))
     assert run(held) == run(None)
+
+
+# (9) a float's text is its repr, whichever encoder made it ----------------------------
+
+@settings(max_examples=3000, deadline=None)
+@given(st.one_of(st.floats(allow_nan=False, allow_infinity=False),
+                 st.floats(min_value=1e-4, max_value=1e16, allow_nan=False),
+                 st.floats(min_value=-1e16, max_value=-1e-4, allow_nan=False),
+                 st.integers(-10**6, 10**6).map(float),
+                 st.tuples(st.integers(-10**7, 10**7), st.integers(0, 8))
+                 .map(lambda t: round(t[0] / 10 ** t[1], t[1]))))
+def test_a_floats_text_is_its_repr(x):
+    from asaf_bdi.core import values
+    assert values.float_text(x) == repr(x)
+    assert values.show(x) == repr(x)
+
+
+def test_the_fast_float_text_is_the_one_tested():
+    """The property above checks orjson's texts where the test set-up installs it (the
+    ``fast`` extra); without it, float_text is repr itself."""
+    import importlib.util
+    from asaf_bdi.core import values
+    assert (values._JSON_FLOAT is not None) == (importlib.util.find_spec("orjson") is not None)

@@ -36,13 +36,48 @@ def test_a_lazy_record_reads_as_the_dict_read_at_once(values):
 
 def test_json_lines_are_the_same_with_orjson_and_without(monkeypatch):
     fast, plain = io.StringIO(), io.StringIO()
-    _run([1, 4, 5], T.JsonLinesWriter(fast))
+    with T.JsonLinesWriter(fast) as sink:
+        _run([1, 4, 5], sink)
     monkeypatch.setattr(T, "_dumps", lambda: json.dumps)
-    _run([1, 4, 5], T.JsonLinesWriter(plain))
+    with T.JsonLinesWriter(plain) as sink:
+        _run([1, 4, 5], sink)
     assert [json.loads(x) for x in fast.getvalue().splitlines()] == \
         [json.loads(x) for x in plain.getvalue().splitlines()]
     assert len(plain.getvalue().splitlines()) > 5
 
+
+
+def test_json_lines_are_written_a_batch_at_a_time_and_all_at_the_end(monkeypatch):
+    """Held until BATCH records or WRITE_S since the batch's first have come, written
+    as one write; flush() and close() write what is held, and no line is lost or
+    reordered."""
+    out = io.StringIO()
+    writes = []
+    real_write = out.write
+    monkeypatch.setattr(out, "write", lambda text: writes.append(text) or real_write(text))
+    sink = T.JsonLinesWriter(out)
+    sink.BATCH = 3
+    agent = _run([1, 4, 5, 0, 6], sink)
+    total = agent.cycle_no
+    assert total >= 7
+    assert all(w.count("\n") == 3 for w in writes) and len(writes) == total // 3
+    held = total % 3
+    sink.flush()
+    assert len(writes) == total // 3 + (1 if held else 0)
+    sink.close()
+    cycles = [json.loads(x)["cycle"] for x in out.getvalue().splitlines()]
+    assert cycles == list(range(1, total + 1))
+
+    out, clock = io.StringIO(), [100.0]
+    monkeypatch.setattr(T, "_monotonic", lambda: clock[0])
+    sink = T.JsonLinesWriter(out)
+    sink(T.CycleTrace("a", 1, 0.0))
+    clock[0] += sink.WRITE_S / 2
+    sink(T.CycleTrace("a", 2, 0.0))
+    assert out.getvalue() == ""  # within WRITE_S of the first: held
+    clock[0] += sink.WRITE_S * 0.6
+    sink(T.CycleTrace("a", 3, 0.0))
+    assert [json.loads(x)["cycle"] for x in out.getvalue().splitlines()] == [1, 2, 3]
 
 def _formatted(rec) -> dict:
     """The reference: every raw entry through its formatter (trace.FORMAT), in order."""

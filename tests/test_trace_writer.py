@@ -36,7 +36,8 @@ def _run(values, sink):
 
 def _in_process(values) -> str:
     out = io.StringIO()
-    _run(values, T.JsonLinesWriter(out))
+    with T.JsonLinesWriter(out) as sink:
+        _run(values, sink)
     return out.getvalue()
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 import json
 import math
+from time import monotonic as _monotonic
 from array import array
 from collections.abc import Mapping, Sequence
 from typing import Optional
@@ -486,32 +487,51 @@ class ClosedAtEnd:
 
 class JsonLinesWriter(ClosedAtEnd):
     """A trace sink that writes each record as one line of JSON to ``stream``, in the
-    run's process (asaf_bdi/trace_writer.py: in a process of their own)."""
+    run's process (asaf_bdi/trace_writer.py: in a process of their own).
+
+    The lines are written BATCH at a time, or with the first record that comes WRITE_S
+    or more after the batch's first, as one write: a write a line cost the peer
+    benchmark 7% of its percepts a second (79,140 against 85,230, bench/peer.py's
+    records to a temporary file, median of 5). :meth:`flush` writes what is held, for a
+    caller that writes to the same stream itself; :meth:`close` (or leaving a ``with``
+    block) writes it and flushes the stream."""
 
     lazy_trace = True
-    # Records share their literal texts (CycleTrace.to_dict's memo) MEMO_SPAN at a time,
-    # and their entries are kept alive until the memo is dropped, as its keys hold
-    # argument tuples' identities: a reading's tuple is shown again by the next cycle
-    # (the belief it replaces). 191.0k -> 185.2k instructions a percept (callgrind), the
-    # peer benchmark's records.
-    MEMO_SPAN = 64
+    # Records share their literal texts (CycleTrace.to_dict's memo) for a batch, and
+    # their entries are kept alive until the memo is dropped, as its keys hold argument
+    # tuples' identities: a reading's tuple is shown again by the next cycle (the belief
+    # it replaces). 191.0k -> 185.2k instructions a percept (callgrind), the peer
+    # benchmark's records.
+    BATCH = 64
+    WRITE_S = 0.2
 
     def __init__(self, stream):
         self.stream = stream
         self.dumps = _dumps()
         self._memo: dict = {}
-        self._alive: list = []
+        self._alive: list = []  # the held records' entries, which the memo's keys point into
+        self._lines: list = []
+        self._since = 0.0
 
     def __call__(self, rec: CycleTrace) -> None:
-        alive = self._alive
-        if len(alive) >= self.MEMO_SPAN:
-            self._memo, self._alive = {}, []
-            alive = self._alive
-        alive.append(rec.entries)  # what the memo's keys point into, not the dicts
-        self.stream.write(self.dumps(rec.to_dict(self._memo)) + "\n")
+        lines = self._lines
+        self._alive.append(rec.entries)
+        lines.append(self.dumps(rec.to_dict(self._memo)))
+        if len(lines) == 1:
+            self._since = _monotonic()
+        elif len(lines) >= self.BATCH or _monotonic() - self._since >= self.WRITE_S:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the lines held (the stream's own buffer is the stream's)."""
+        lines = self._lines
+        self._memo, self._alive, self._lines = {}, [], []
+        if lines:
+            lines.append("")
+            self.stream.write("\n".join(lines))
 
     def close(self) -> None:
-        """Flush the stream (which stays open: it is the caller's)."""
-        self._memo, self._alive = {}, []
+        """Write what is held and flush the stream (which stays open: it is the
+        caller's)."""
+        self.flush()
         self.stream.flush()
-

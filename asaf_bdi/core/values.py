@@ -62,6 +62,33 @@ def fmt_string(value: str) -> str:
 _FLOAT_TEXT: dict = {}  # float -> repr: a reading's value is shown in several literals
 
 
+def _json_float():
+    """orjson's encoder where it is installed (the ``fast`` extra), else None."""
+    try:
+        import orjson
+    except ImportError:
+        return None
+    return orjson.dumps
+
+
+_JSON_FLOAT = _json_float()
+
+
+def float_text(value: float) -> str:
+    """``repr(value)`` of a finite float, the same text, made faster where it can be.
+    For 1e-4 <= |value| < 1e16, repr writes the shortest decimal that reads back as the
+    value, in fixed notation; orjson writes the same shortest digits, about 8 times faster
+    (100 against 790 ns here), and its text is used when it is in fixed notation too (a
+    point, no exponent). Anything else is repr's. tests/test_properties.py checks the two
+    agree for any float."""
+    dumps = _JSON_FLOAT
+    if dumps is not None and 1e-4 <= abs(value) < 1e16:
+        text = dumps(value).decode()
+        if "." in text and "e" not in text and "E" not in text:
+            return text
+    return repr(value)
+
+
 def show(value) -> str:
     """Plan-language text of a value."""
     t = type(value)
@@ -70,7 +97,7 @@ def show(value) -> str:
         if text is not None:
             return text
         if math.isfinite(value):
-            text = repr(value)
+            text = float_text(value)
             if value:  # not 0.0, which would find -0.0's text (they are equal keys)
                 if len(_FLOAT_TEXT) >= _SHOWN_MAX:
                     _FLOAT_TEXT.clear()
