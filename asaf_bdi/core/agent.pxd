@@ -8,10 +8,12 @@ cdef class Agent:
     cdef dict __dict__
     cdef object __weakref__
     cdef public object inbox, feedback, runnable, events, egpq, waiting
-    cdef public object _fused, _deliver, _in_place, _trace, _rec, _facts
+    cdef public object _fused, _deliver, _in_place, _trace, _facts
+    cdef public list _rec  # the flat list the cycle's record's beliefs go to, or None
     cdef public object name, time, beliefs, executor, pairs_on
     cdef public object cycle_no, _seq, _next_intention, belief_version, _reassessed
     cdef public object _trace_beliefs
 
-    @cython.locals(intention=Intention, n=Py_ssize_t, traced=bint, beliefs_traced=bint)
+    @cython.locals(intention=Intention, n=Py_ssize_t, traced=bint, beliefs_traced=bint,
+                   rec=list, brec=list)
     cpdef run_until_idle(self, max_cycles=*)

@@ -17,8 +17,8 @@ from .cycle import (STEPS, applicable_plans, clear_finished, execute,
                     match_events, perceive, process_feedback, reassess, revise_beliefs,
                     select_intention, select_pair)
 from .intentions import Executor, GoalFailure, Intention, first_applicable
-from . import trace as T
-from .trace import CycleTrace
+from .trace import (ACTION, ADOPTED, CHANGE, EVENT, FINISHED, GIVEN, INBOX, PERCEPT, SELECTED,
+                    CycleTrace)
 from .values import show_literal, to_json
 
 MAX_BELIEFS = 100_000  # beliefs an agent may hold; a `+b` past it fails its step
@@ -275,14 +275,15 @@ class Agent:
         """The same steps, recording what each does into the cycle's trace record (built
         lazily: core/trace.py)."""
         self.cycle_no += 1
-        rec = CycleTrace(self.name, self.cycle_no, self.time)
+        record = CycleTrace(self.name, self.cycle_no, self.time)
+        rec = record.entries  # what the steps extend
         self._rec = rec if self._trace_beliefs else None
         for step in STEPS:
             step(self, rec)
         self._rec = None
-        rec.time = self.time
-        self._deliver(rec)
-        return rec
+        record.time = self.time
+        self._deliver(record)
+        return record
 
     def run_until_idle(self, max_cycles: int = 10_000) -> int:
         """Run cycles until nothing is left to do (waiting actions aside).
@@ -313,7 +314,7 @@ class Agent:
         (inbox, feedback, egpq, runnable, waiting, pairs_on, executor_step, adopt, match_pair,
          replace, heappush, heappop) = self._fused
         beliefs_traced = traced and self._trace_beliefs
-        rec = brec = None
+        record = rec = brec = None  # the cycle's record; the flat list its entries go to
         n = 0
         try:
             while n < max_cycles and (inbox or self.events or egpq or runnable or feedback):
@@ -323,9 +324,10 @@ class Agent:
                     if in_place is not None and in_place.open_at < 0:
                         in_place.open_at = len(flat)
                         flat += (self.name, self.cycle_no, 0.0, 0)
-                        rec = in_place
+                        record, rec = in_place, flat
                     else:
-                        rec = CycleTrace(self.name, self.cycle_no, self.time)
+                        record = CycleTrace(self.name, self.cycle_no, self.time)
+                        rec = record.entries
                     brec = self._rec = rec if beliefs_traced else None
                 while inbox:  # perceive and revise beliefs
                     kind, key, args, at, extra = inbox.popleft()
@@ -333,11 +335,11 @@ class Agent:
                         self.time = float(at)
                     if kind == "percept":
                         if brec is not None:
-                            brec.entries.extend((T.PERCEPT, key, args, self.time))
+                            brec.extend((PERCEPT, key, args, self.time))
                         replace(key, args, extra)
                         continue
                     if brec is not None:
-                        brec.entries.extend((T.INBOX, kind, key, args, self.time))
+                        brec.extend((INBOX, kind, key, args, self.time))
                     if key in pairs_on[kind]:
                         self.events.append((kind, key, args, extra))
                 if feedback:
@@ -351,7 +353,7 @@ class Agent:
                     self.events = []
                     for event in events:
                         if brec is not None:
-                            rec.entries.extend((T.EVENT, event))
+                            rec.extend((EVENT, event))
                         trigger = event if rec is not None else ""  # kept for the trace only
                         for pair in pairs_on[event[0]].get(event[1], ()):
                             direct = pair.direct
@@ -363,8 +365,8 @@ class Agent:
                             self._seq += 1
                             heappush(egpq, (-pair.priority, self._seq, pair, gargs, trigger))
                             if rec is not None:
-                                rec.entries.extend((T.ADOPTED, pair.at, pair.goal[0], gargs,
-                                                    pair.priority, event))
+                                rec.extend((ADOPTED, pair.at, pair.goal[0], gargs,
+                                            pair.priority, event))
                 if egpq:
                     chosen = heappop(egpq)
                     if len(runnable) + len(waiting) < _cycle.MAX_INTENTIONS:  # applicable_plans
@@ -373,8 +375,8 @@ class Agent:
                         self._next_intention += 1
                         intention = Intention(self._next_intention, (goal[0], args))
                         if rec is not None:
-                            rec.entries.extend((T.SELECTED, pair.at, goal[0], args, pair.priority,
-                                                intention.id, trigger))
+                            rec.extend((SELECTED, pair.at, goal[0], args, pair.priority,
+                                        intention.id, trigger))
                         adopt(intention, goal, args, rec)
                         if intention.frames:
                             runnable.append(intention)
@@ -394,12 +396,12 @@ class Agent:
                             waiting[handle.id] = (intention, leaf)
                     elif rec is not None:  # finished(), written out: one a percept, traced
                         failure = intention.failure
-                        rec.entries.extend((T.FINISHED, intention.id, intention.goal,
-                                            "success" if failure is None else "dropped"
-                                            if failure.kind == "dropped" else "failure"))
+                        rec.extend((FINISHED, intention.id, intention.goal,
+                                    "success" if failure is None else "dropped"
+                                    if failure.kind == "dropped" else "failure"))
                 if traced:
                     self._rec = None
-                    if rec is in_place:
+                    if record is in_place:
                         head = in_place.open_at
                         flat[head + 2] = self.time
                         flat[head + 3] = len(flat) - head - 4
@@ -408,10 +410,10 @@ class Agent:
                         if in_place.held:
                             in_place.place_held(head)
                     else:
-                        rec.time = self.time
-                        deliver(rec)
+                        record.time = self.time
+                        deliver(record)
         except BaseException:
-            if rec is in_place and rec is not None:
+            if record is in_place and record is not None:
                 in_place.drop_open()  # as an undelivered record: it is not kept
             raise
         return n
@@ -437,11 +439,11 @@ class Agent:
         rec = self._rec  # None unless beliefs are traced
         if kind == "percept":
             if rec is not None:
-                rec.entries.extend((T.PERCEPT, key, args, self.time))
+                rec.extend((PERCEPT, key, args, self.time))
             self._replace(key, args, extra)
             return
         if rec is not None:
-            rec.entries.extend((T.INBOX, kind, key, args, self.time))
+            rec.extend((INBOX, kind, key, args, self.time))
         if key in self.pairs_on[kind]:
             self.events.append((kind, key, args, extra))
 
@@ -450,7 +452,7 @@ class Agent:
             self.belief_version += 1
         rec = self._rec
         if rec is not None:
-            rec.entries.extend((T.CHANGE, op, key, args))
+            rec.extend((CHANGE, op, key, args))
         if key in (self._on_added if op == "+" else self._on_removed):
             self.events.append((op, key, args, None))
 
@@ -496,7 +498,7 @@ class Agent:
                     bucket[args] = None
                 rec = self._rec
                 if rec is not None:
-                    rec.entries.extend((T.CHANGE, "-", key, old, T.CHANGE, "+", key, args))
+                    rec.extend((CHANGE, "-", key, old, CHANGE, "+", key, args))
                 if raises is not None:  # what on_change would have done for the two changes
                     maintained, removed, added, changed = raises
                     if maintained:
@@ -534,7 +536,7 @@ class Agent:
         pairs = self.pairs_on[event[0]].get(event[1])
         trigger = event if rec is not None else ""  # the selected pair's trigger, in the trace
         if self._rec is not None:
-            rec.entries.extend((T.EVENT, event))
+            rec.extend((EVENT, event))
         if pairs:
             for pair in pairs:
                 self.match_pair(pair, event, rec, trigger)
@@ -546,7 +548,7 @@ class Agent:
             args = _pair_goal(pair, event)
         except _EVAL_ERRORS as err:
             if rec is not None:
-                rec.entries.extend((T.GIVEN["failures"], {
+                rec.extend((GIVEN["failures"], {
                     "intention": 0, "goal": pair.text, "handled": False, "error": "eval",
                     "message": str(err), "action": "", "at": pair.at}))
             return
@@ -558,7 +560,7 @@ class Agent:
         self._seq += 1
         heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, trigger))
         if rec is not None:
-            rec.entries.extend((T.ADOPTED, pair.at, pair.goal[0], args, pair.priority, event))
+            rec.extend((ADOPTED, pair.at, pair.goal[0], args, pair.priority, event))
 
     def _overload(self, pair, args, why: str = "") -> None:
         """An event storm filled the Event-Goal Pair Queue (or the agent's intentions): the
@@ -609,8 +611,8 @@ class Agent:
             if done is not None:
                 done(self._handle_ids, intention.id, spec.name, args, ActionHandle.SUCCEEDED, "")
             if rec is not None:
-                rec.entries.extend((T.ACTION, intention.id, spec.name, args, "succeeded",
-                                    self._handle_ids))
+                rec.extend((ACTION, intention.id, spec.name, args, "succeeded",
+                            self._handle_ids))
             return None
         out.id = self._handle_ids
         if not out.name:
@@ -622,8 +624,8 @@ class Agent:
         if not out.done:
             out._feedback = self.feedback
             if rec is not None:
-                rec.entries.extend((T.ACTION, intention.id, spec.name, args, "dispatched",
-                                    out.id))
+                rec.extend((ACTION, intention.id, spec.name, args, "dispatched",
+                            out.id))
         return out
 
     def action_completed(self, handle) -> None:
@@ -647,7 +649,7 @@ class Agent:
             failure = intention.failure
             result = "success" if failure is None else \
                 "dropped" if failure.kind == "dropped" else "failure"
-            rec.entries.extend((T.FINISHED, intention.id, intention.goal, result))
+            rec.extend((FINISHED, intention.id, intention.goal, result))
 
 
 def _pair_goal(pair, event):

@@ -1,8 +1,8 @@
 """The reasoning cycle, as named steps (Jason's TransitionSystem, Gwendolen's rules).
 
-Each step is a small function of the agent and the cycle's trace record (None when no
-one is tracing). ``STEPS`` is the cycle, in order; ``Agent.cycle`` runs them, skipping
-a step whose input is empty.
+Each step is a small function of the agent and ``rec``, the flat list the cycle's trace
+record's entries go to (core/trace.py; None when no one is tracing). ``STEPS`` is the
+cycle, in order; ``Agent.cycle`` runs them, skipping a step whose input is empty.
 
     perceive -> revise beliefs -> action feedback -> reassess waiting intentions -> events
     -> select event-goal pair -> applicable plans -> select intention (round robin)
@@ -14,7 +14,7 @@ from __future__ import annotations
 import heapq
 
 from .intentions import Intention
-from . import trace as T
+from .trace import SELECTED
 
 
 def perceive(agent, rec) -> None:
@@ -93,8 +93,8 @@ def applicable_plans(agent, rec) -> None:
     agent._next_intention += 1
     intention = Intention(agent._next_intention, (pair.goal[0], args))
     if rec is not None:
-        rec.entries.extend((T.SELECTED, pair.at, pair.goal[0], args, pair.priority,
-                            intention.id, trigger))
+        rec.extend((SELECTED, pair.at, pair.goal[0], args, pair.priority,
+                    intention.id, trigger))
     agent.executor.adopt(intention, pair.goal, args, rec)
     if intention.frames:
         agent.runnable.append(intention)

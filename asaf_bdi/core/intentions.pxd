@@ -23,13 +23,16 @@ cdef class Executor:
 
     @cython.locals(frames=list, ops=int, frame=Frame, pc=Py_ssize_t, instr=Leaf, kind=int,
                    code=list, env=list, watch=bint)
-    cpdef step(self, Intention intention, rec)
+    cpdef step(self, Intention intention, list rec)
 
     @cython.locals(frames=list)
-    cpdef adopt(self, Intention intention, sig, args, rec, handles=*)
+    cpdef adopt(self, Intention intention, sig, args, list rec, handles=*)
 
     @cython.locals(env=list)
-    cpdef _act(self, Intention intention, Frame frame, Leaf instr, rec)
+    cpdef _act(self, Intention intention, Frame frame, Leaf instr, list rec)
+
+
+cpdef _trace_step(list rec, Intention intention, Frame frame, instr)
 
 
 @cython.locals(instr=Leaf)

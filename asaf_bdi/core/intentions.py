@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from .compile import (DONE, FAILED, K_ACTION, K_GUARD, K_LET, K_SUBGOAL, K_SUCCEED, K_UPDATE,
                       UNBOUND)
-from . import trace as T
+from .trace import GIVEN, SELECTED, STEP
 from .values import Atom, conforms, show, show_literal, to_json
 
 MAX_OPS = 256  # mental operations one step may run before it yields to other intentions
@@ -130,7 +130,7 @@ def first_applicable(plans, args):
 def _trace_step(rec, intention: Intention, frame: Frame, instr) -> None:
     """A steps entry: the operation ``instr`` of ``frame``'s plan ran (its goal formatted
     when the record is read)."""
-    rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args, instr.text, instr.at))
+    rec.extend((STEP, intention.id, frame.sig[0], frame.args, instr.text, instr.at))
 
 
 def _where(pos) -> str:
@@ -216,13 +216,13 @@ class Executor:
         if rec is not None:
             entry = {"intention": intention.id, "goal": goal, "handled": handler is not None}
             entry.update(failure.as_dict())
-            rec.entries.extend((T.GIVEN["failures"], entry))
-            rec.entries.extend((T.GIVEN["events"], {"trigger": f"-!{goal}"}))
+            rec.extend((GIVEN["failures"], entry))
+            rec.extend((GIVEN["events"], {"trigger": f"-!{goal}"}))
         if handler is not None:
             pair, hargs = handler
             if rec is not None:
-                rec.entries.extend((T.SELECTED, pair.at, pair.goal[0], hargs, pair.priority,
-                                    intention.id, None))
+                rec.extend((SELECTED, pair.at, pair.goal[0], hargs, pair.priority,
+                            intention.id, None))
             self.adopt(intention, pair.goal, hargs, rec, handles=failure)
             return
         if intention.frames:
@@ -264,7 +264,7 @@ class Executor:
                                       "", _where(pos))
             frame.pc = FAILED
             if rec is not None:
-                rec.entries.extend((T.GIVEN["steps"], {
+                rec.extend((GIVEN["steps"], {
                     "intention": intention.id, "goal": frame.goal_text(),
                     "node": f"while {text}", "at": _where(pos)}))
             self._frame_done(intention, frame, rec)
@@ -357,8 +357,8 @@ class Executor:
                     pc = instr.f
                 if rec is not None:  # _trace_step, written out: a call here cost a traced
                     # run about 3.5% of its instructions (callgrind, bench/peer.plan)
-                    rec.entries.extend((T.STEP, intention.id, frame.sig[0], frame.args,
-                                        instr.text, instr.at))
+                    rec.extend((STEP, intention.id, frame.sig[0], frame.args,
+                                instr.text, instr.at))
                 if ops >= MAX_OPS:
                     frame.pc = pc
                     break
@@ -477,7 +477,7 @@ class Executor:
             elif handle.result is not None:
                 entry["result"] = to_json(handle.result) if isinstance(
                     handle.result, (int, float, str, bool, Atom)) else repr(handle.result)
-            rec.entries.extend((T.GIVEN["actions"], entry))
+            rec.extend((GIVEN["actions"], entry))
         if handle.status == handle.SUCCEEDED:
             frame.pc = instr.s
         else:
