@@ -229,11 +229,11 @@ def main(argv=None) -> int:
         lm = f"{lat['median']:.1f} us" if lat else "-"
         lp = f"{lat['p99']:.1f} us" if lat else "-"
         print(f"{name:30} {med[name]:>12,.0f} {lm:>15} {lp:>10}")
-    print(f"\nratio asaf-bdi / python-agentspeak: {ratio:.1f}x with the trace off; "
-          f"{result['ratio_trace_in_memory']:.1f}x with every cycle's record kept in memory "
-          f"(built lazily, not read); {result['ratio_trace_to_json_lines']:.1f}x with every "
+    print(f"\nratio asaf-bdi / python-agentspeak: {ratio:.2f}x with the trace off; "
+          f"{result['ratio_trace_in_memory']:.2f}x with every cycle's record kept in memory "
+          f"(built lazily, not read); {result['ratio_trace_to_json_lines']:.2f}x with every "
           f"record written to a file as a JSON line by the run's process; "
-          f"{result['ratio_json_lines_by_helper']:.1f}x with the same lines formatted and "
+          f"{result['ratio_json_lines_by_helper']:.2f}x with the same lines formatted and "
           f"written by a helper process (two processes; `run --json` writes so), counted "
           f"until its last line is written")
     return 0

@@ -38,7 +38,7 @@ def test_json_lines_are_the_same_with_orjson_and_without(monkeypatch):
     fast, plain = io.StringIO(), io.StringIO()
     with T.JsonLinesWriter(fast) as sink:
         _run([1, 4, 5], sink)
-    monkeypatch.setattr(T, "_dumps", lambda: json.dumps)
+    monkeypatch.setattr(T, "_dumps", lambda text=True: json.dumps)
     with T.JsonLinesWriter(plain) as sink:
         _run([1, 4, 5], sink)
     assert [json.loads(x) for x in fast.getvalue().splitlines()] == \
@@ -78,6 +78,29 @@ def test_json_lines_are_written_a_batch_at_a_time_and_all_at_the_end(monkeypatch
     clock[0] += sink.WRITE_S * 0.6
     sink(T.CycleTrace("a", 3, 0.0))
     assert [json.loads(x)["cycle"] for x in out.getvalue().splitlines()] == [1, 2, 3]
+
+
+def test_json_lines_to_a_utf8_binary_stream_are_the_lines_of_a_text_one():
+    """Over a binary stream the writer hands orjson's bytes on as they are (where it is
+    installed): the same lines, after what was written to the stream as text before."""
+    text = io.StringIO()
+    with T.JsonLinesWriter(text) as sink:
+        _run([1, 4, 5], sink)
+        _run([0, 6], sink)
+    raw = io.BytesIO()
+    stream = io.TextIOWrapper(raw, encoding="utf-8", newline="")
+    stream.write("before\n")
+    with T.JsonLinesWriter(stream) as sink:
+        assert (sink._raw is not None) == T._have_orjson()
+        first = _run([1, 4, 5], sink).cycle_no
+        sink.flush()
+        stream.write("between\n")
+        _run([0, 6], sink)
+    got = raw.getvalue().decode("utf-8").splitlines()
+    assert got[0] == "before" and got[1 + first] == "between"
+    lines = got[1:1 + first] + got[2 + first:]
+    assert [json.loads(x) for x in lines] == [json.loads(x) for x in text.getvalue().splitlines()]
+    assert len(lines) > first > 3
 
 def _formatted(rec) -> dict:
     """The reference: every raw entry through its formatter (trace.FORMAT), in order."""

@@ -6,5 +6,7 @@ cpdef _literal(dict memo, state, name, args)
 
 cpdef _event_text(event, dict memo)
 
-@cython.locals(i=Py_ssize_t, n=Py_ssize_t, k=Py_ssize_t)
+@cython.locals(i=Py_ssize_t, n=Py_ssize_t, k=Py_ssize_t, code=Py_ssize_t, c_change=Py_ssize_t,
+               c_step=Py_ssize_t, c_event=Py_ssize_t, c_percept=Py_ssize_t, c_adopted=Py_ssize_t,
+               c_selected=Py_ssize_t, c_finished=Py_ssize_t)
 cpdef _fill(dict d, list flat, dict memo)

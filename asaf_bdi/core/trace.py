@@ -218,10 +218,13 @@ def _fill(d: dict, flat: list, memo: dict) -> None:
     # 136.0k -> 141.2k).
     # tests/test_trace.py holds the two the same.
     g_goal = g_args = g_text = None
+    # the codes as locals (C integers where compiled): compared at every entry
+    c_change, c_step, c_event, c_percept = CHANGE, STEP, EVENT, PERCEPT
+    c_adopted, c_selected, c_finished = ADOPTED, SELECTED, FINISHED
     i, n = 0, len(flat)
     while i < n:
         code = flat[i]
-        if code == CHANGE:
+        if code == c_change:
             entry = flat[i:i + 4]
             _, op, key, args = entry
             lit = (key[0], key[1], id(args))
@@ -230,7 +233,7 @@ def _fill(d: dict, flat: list, memo: dict) -> None:
                 text = memo[lit] = show_literal(key[0], key[1], args)
             changes.append({"op": op, "belief": text})
             i += 4
-        elif code == STEP:
+        elif code == c_step:
             entry = flat[i:i + 6]
             _, intention, goal, args, node, at = entry
             if args is not g_args or goal is not g_goal:
@@ -239,16 +242,16 @@ def _fill(d: dict, flat: list, memo: dict) -> None:
             steps.append({"intention": intention, "goal": g_text, "node": node,
                           "at": at})
             i += 6
-        elif code == EVENT:
+        elif code == c_event:
             events.append({"trigger": _event_text(flat[i + 1], memo)})
             i += 2
-        elif code == PERCEPT:
+        elif code == c_percept:
             entry = flat[i:i + 4]
             _, key, args, t = entry
             percepts.append({"belief": _literal(memo, key[0], key[1], args),
                              "time": t})
             i += 4
-        elif code == ADOPTED:
+        elif code == c_adopted:
             entry = flat[i:i + 6]
             _, at, goal, args, priority, ev = entry
             if args is not g_args or goal is not g_goal:
@@ -257,7 +260,7 @@ def _fill(d: dict, flat: list, memo: dict) -> None:
             adopted.append({"pair": at, "goal": g_text, "priority": priority,
                             "trigger": _event_text(ev, memo)})
             i += 6
-        elif code == SELECTED:
+        elif code == c_selected:
             entry = flat[i:i + 7]
             _, at, goal, args, priority, intention, trigger = entry
             if args is not g_args or goal is not g_goal:
@@ -270,7 +273,7 @@ def _fill(d: dict, flat: list, memo: dict) -> None:
                     else _event_text(trigger, memo)
             selected.append(out)
             i += 7
-        elif code == FINISHED:
+        elif code == c_finished:
             entry = flat[i:i + 4]
             _, intention, (goal, args), result = entry
             if args is not g_args or goal is not g_goal:
@@ -454,6 +457,15 @@ def collecting(into: list):
     return sink
 
 
+def _have_orjson() -> bool:
+    """Is orjson installed (the ``fast`` extra)?"""
+    try:
+        importlib.import_module("orjson")
+    except ImportError:
+        return False
+    return True
+
+
 def _dumps(text: bool = True):
     """orjson's encoder when it is installed (the ``fast`` extra), else the standard
     library's, giving a str (``text``) or UTF-8 bytes. Both write the same JSON;
@@ -507,7 +519,14 @@ class JsonLinesWriter(ClosedAtEnd):
 
     def __init__(self, stream):
         self.stream = stream
-        self.dumps = _dumps()
+        # A UTF-8 text stream over a binary one (a file, the terminal) is given orjson's
+        # bytes as they are, after the text it holds (flushed), instead of their text
+        # decoded and encoded again.
+        encoding = (getattr(stream, "encoding", None) or "").lower().replace("_", "-")
+        raw = getattr(stream, "buffer", None)
+        self._raw = raw if raw is not None and encoding in ("utf-8", "utf8") \
+            and _have_orjson() else None
+        self.dumps = _dumps(text=self._raw is None)
         self._memo: dict = {}
         self._alive: list = []  # the held records' entries, which the memo's keys point into
         self._lines: list = []
@@ -526,9 +545,16 @@ class JsonLinesWriter(ClosedAtEnd):
         """Write the lines held (the stream's own buffer is the stream's)."""
         lines = self._lines
         self._memo, self._alive, self._lines = {}, [], []
-        if lines:
+        if not lines:
+            return
+        raw = self._raw
+        if raw is None:
             lines.append("")
             self.stream.write("\n".join(lines))
+        else:
+            lines.append(b"")
+            self.stream.flush()  # what was written to the stream as text comes first
+            raw.write(b"\n".join(lines))
 
     def close(self) -> None:
         """Write what is held and flush the stream (which stays open: it is the
