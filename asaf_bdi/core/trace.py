@@ -19,9 +19,9 @@ from __future__ import annotations
 import importlib
 import json
 import math
-from time import monotonic as _monotonic
 from array import array
 from collections.abc import Mapping, Sequence
+from time import monotonic as _monotonic
 from typing import Optional
 
 from .beliefs import CURRENT
