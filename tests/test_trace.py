@@ -3,8 +3,13 @@ read, and write the same JSON whichever encoder writes them."""
 
 from __future__ import annotations
 
+import gc
 import io
 import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
 
 from conftest import TRACE_PLAN, Probe, feed_readings
 from hypothesis import given, settings
@@ -101,6 +106,45 @@ def test_json_lines_to_a_utf8_binary_stream_are_the_lines_of_a_text_one():
     lines = got[1:1 + first] + got[2 + first:]
     assert [json.loads(x) for x in lines] == [json.loads(x) for x in text.getvalue().splitlines()]
     assert len(lines) > first > 3
+
+
+def test_a_json_lines_writer_never_closed_still_writes_every_line(tmp_path, capsys):
+    """Dropped without close(), or alive when the interpreter exits, a writer writes
+    what it holds; a stream closed before it is said on stderr, with the lines lost."""
+    out = io.StringIO()
+    sink = T.JsonLinesWriter(out)
+    cycles = _run([1, 4, 5], sink).cycle_no
+    assert 0 < cycles < sink.BATCH and out.getvalue() == ""  # all of them held
+    del sink
+    gc.collect()
+    assert [json.loads(x)["cycle"] for x in out.getvalue().splitlines()] == \
+        list(range(1, cycles + 1))
+
+    path = tmp_path / "trace.jsonl"
+    script = textwrap.dedent(f"""
+        import asaf_bdi
+        from asaf_bdi.core.trace import JsonLinesWriter
+        out = open({str(path)!r}, "w", encoding="utf-8")
+        a = asaf_bdi.agent("plans/examples/elbow_guard.plan", robots=["replay"],
+                           trace=JsonLinesWriter(out))
+        for i in range(5):
+            a.push_percept("joint", ("RElbowRoll", 1.2 + i / 100, i / 100))
+            a.run_until_idle()
+        print(a.cycle_no)
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          cwd=Path(__file__).resolve().parent.parent, timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert len(lines) == int(done.stdout) > 0 and done.stderr == ""
+
+    closed = io.StringIO()
+    sink = T.JsonLinesWriter(closed)
+    _run([1, 4], sink)
+    closed.close()
+    del sink
+    gc.collect()
+    assert "trace line(s) not written: the stream was closed" in capsys.readouterr().err
 
 def _formatted(rec) -> dict:
     """The reference: every raw entry through its formatter (trace.FORMAT), in order."""

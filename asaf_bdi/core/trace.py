@@ -19,6 +19,8 @@ from __future__ import annotations
 import importlib
 import json
 import math
+import sys
+import weakref
 from array import array
 from collections.abc import Mapping, Sequence
 from time import monotonic as _monotonic
@@ -506,7 +508,8 @@ class JsonLinesWriter(ClosedAtEnd):
     benchmark 7% of its percepts a second (79,140 against 85,230, bench/peer.py's
     records to a temporary file, median of 5). :meth:`flush` writes what is held, for a
     caller that writes to the same stream itself; :meth:`close` (or leaving a ``with``
-    block) writes it and flushes the stream."""
+    block) writes it and flushes the stream. A writer never closed writes what it holds
+    when it is dropped or when the interpreter exits."""
 
     lazy_trace = True
     # Records share their literal texts (CycleTrace.to_dict's memo) for a batch, and
@@ -529,8 +532,11 @@ class JsonLinesWriter(ClosedAtEnd):
         self.dumps = _dumps(text=self._raw is None)
         self._memo: dict = {}
         self._alive: list = []  # the held records' entries, which the memo's keys point into
-        self._lines: list = []
+        self._lines: list = []  # one list for the writer's life, emptied as it is written
         self._since = 0.0
+        # A writer that is never closed (dropped, or alive when the interpreter exits)
+        # still writes what it holds, as a stream's own buffer would be
+        self._at_end = weakref.finalize(self, _write_held, self._lines, stream, self._raw)
 
     def __call__(self, rec: CycleTrace) -> None:
         lines = self._lines
@@ -543,21 +549,42 @@ class JsonLinesWriter(ClosedAtEnd):
 
     def flush(self) -> None:
         """Write the lines held (the stream's own buffer is the stream's)."""
-        lines = self._lines
-        self._memo, self._alive, self._lines = {}, [], []
-        if not lines:
-            return
-        raw = self._raw
-        if raw is None:
-            lines.append("")
-            self.stream.write("\n".join(lines))
-        else:
-            lines.append(b"")
-            self.stream.flush()  # what was written to the stream as text comes first
-            raw.write(b"\n".join(lines))
+        self._memo, self._alive = {}, []
+        _write(self._lines, self.stream, self._raw)
 
     def close(self) -> None:
         """Write what is held and flush the stream (which stays open: it is the
         caller's)."""
         self.flush()
+        self._at_end.detach()
         self.stream.flush()
+
+
+def _write(lines: list, stream, raw) -> None:
+    """Write ``lines`` (JsonLinesWriter's held lines: text, or bytes for ``raw``, the
+    stream's binary buffer) to ``stream`` in one write, and empty the list."""
+    if not lines:
+        return
+    if raw is None:
+        text = "\n".join(lines) + "\n"
+        lines.clear()
+        stream.write(text)
+    else:
+        data = b"\n".join(lines) + b"\n"
+        lines.clear()
+        stream.flush()  # what was written to the stream as text comes first
+        raw.write(data)
+
+
+def _write_held(lines: list, stream, raw) -> None:
+    """A JsonLinesWriter that was not closed: what it holds, written and flushed; if its
+    stream was closed first, the number of lines that could not be written is said on
+    stderr."""
+    held = len(lines)
+    try:
+        _write(lines, stream, raw)
+        stream.flush()
+    except ValueError:  # I/O on a closed file
+        if held:
+            print(f"asaf-bdi: {held} trace line(s) not written: the stream was closed "
+                  f"before the JsonLinesWriter that held them", file=sys.stderr)
