@@ -16,7 +16,6 @@ as schema/trace.schema.json describes it.
 
 from __future__ import annotations
 
-import importlib
 import json
 import math
 import sys
@@ -27,7 +26,7 @@ from time import monotonic as _monotonic
 from typing import Optional
 
 from .beliefs import CURRENT
-from .values import show_literal, to_json
+from .values import orjson_module, show_literal, to_json
 
 TRACE_SCHEMA = "asaf-bdi.trace/1"
 FIELDS = ("percepts", "belief_changes", "events", "adopted", "selected", "steps", "actions",
@@ -461,21 +460,15 @@ def collecting(into: list):
 
 def _have_orjson() -> bool:
     """Is orjson installed (the ``fast`` extra)?"""
-    try:
-        importlib.import_module("orjson")
-    except ImportError:
-        return False
-    return True
+    return orjson_module() is not None
 
 
 def _dumps(text: bool = True):
     """orjson's encoder when it is installed (the ``fast`` extra), else the standard
     library's, giving a str (``text``) or UTF-8 bytes. Both write the same JSON;
     orjson's has no spaces after separators."""
-    try:  # import_module: the import system's own answer, compiled too (a module set
-        # to None in sys.modules is not installed, and raises ImportError)
-        orjson = importlib.import_module("orjson")
-    except ImportError:
+    orjson = orjson_module()
+    if orjson is None:
         return json.dumps if text else (lambda obj: json.dumps(obj).encode())
     dumps = orjson.dumps
     return (lambda obj: dumps(obj).decode()) if text else dumps

@@ -3,6 +3,7 @@ arguments are values, never nested structures, so unification is a comparison.""
 
 from __future__ import annotations
 
+import importlib
 import math
 
 
@@ -62,16 +63,17 @@ def fmt_string(value: str) -> str:
 _FLOAT_TEXT: dict = {}  # float -> repr: a reading's value is shown in several literals
 
 
-def _json_float():
-    """orjson's encoder where it is installed (the ``fast`` extra), else None."""
-    try:
-        import orjson
+def orjson_module():
+    """orjson where it is installed (the ``fast`` extra), else None."""
+    try:  # import_module: the import system's own answer, compiled too (a module set
+        # to None in sys.modules is not installed, and raises ImportError)
+        return importlib.import_module("orjson")
     except ImportError:
         return None
-    return orjson.dumps
 
 
-_JSON_FLOAT = _json_float()
+_ORJSON = orjson_module()
+_JSON_FLOAT = None if _ORJSON is None else _ORJSON.dumps
 
 
 def float_text(value: float) -> str:
