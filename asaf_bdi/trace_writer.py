@@ -26,10 +26,9 @@ import pickle
 import select
 import signal
 import struct
-import time
 
 from . import helper
-from .core.trace import ClosedAtEnd, CycleTrace, JsonLinesWriter, _dumps
+from .core.trace import CycleTrace, HeldInBatches, JsonLinesWriter, _dumps
 
 RECORDS = b"R"  # a pickled list of (agent, cycle, time, entries)
 TEXT = b"T"  # JSON lines already made
@@ -40,7 +39,7 @@ class TraceWriteError(OSError):
     """The trace's lines could not all be written."""
 
 
-class JsonLinesProcess(ClosedAtEnd):
+class JsonLinesProcess(HeldInBatches):
     """A trace sink that has a helper process write each record as one line of JSON to
     ``stream``'s file descriptor. :meth:`close` (or leaving a ``with`` block) writes
     what is left, waits for the helper and raises :class:`TraceWriteError` if a line
@@ -50,7 +49,6 @@ class JsonLinesProcess(ClosedAtEnd):
     # A message every BATCH records: one write to the socket and one wake-up of the
     # helper per 64 records, not per record. SEND_S: what a slow run makes still reaches
     # the stream within a fifth of a second.
-    BATCH = 64
     SEND_S = 0.2
 
     def __init__(self, stream):
@@ -64,7 +62,6 @@ class JsonLinesProcess(ClosedAtEnd):
         self._readable = helper.readable(self._conn)
         os.set_blocking(self._sock, False)
         self._buf: list = []
-        self._since = 0.0
         self._torn = False  # an interrupt stopped a message part-way
         self.closed = False
 
@@ -76,9 +73,7 @@ class JsonLinesProcess(ClosedAtEnd):
     def __call__(self, rec: CycleTrace) -> None:
         buf = self._buf
         buf.append(rec)
-        if len(buf) == 1:
-            self._since = time.monotonic()
-        elif len(buf) >= self.BATCH or time.monotonic() - self._since >= self.SEND_S:
+        if self._due(len(buf), self.SEND_S):
             self._send()
 
     def _send(self) -> None:

@@ -492,7 +492,23 @@ class ClosedAtEnd:
             pass  # the error that ended the run is the one to report
 
 
-class JsonLinesWriter(ClosedAtEnd):
+class HeldInBatches(ClosedAtEnd):
+    """A sink that holds what it is given and writes it BATCH at a time, or with the first
+    that comes ``wait_s`` or more after the first held (JsonLinesWriter here, and the
+    helper process's JsonLinesProcess): :meth:`_due` after each is held."""
+
+    BATCH = 64
+    _since = 0.0  # when the first of those held came
+
+    def _due(self, held: int, wait_s: float) -> bool:
+        """Is it time to write the ``held`` things held (the last one just added)?"""
+        if held == 1:
+            self._since = _monotonic()
+            return False
+        return held >= self.BATCH or _monotonic() - self._since >= wait_s
+
+
+class JsonLinesWriter(HeldInBatches):
     """A trace sink that writes each record as one line of JSON to ``stream``, in the
     run's process (asaf_bdi/trace_writer.py: in a process of their own).
 
@@ -510,7 +526,6 @@ class JsonLinesWriter(ClosedAtEnd):
     # tuples' identities: a reading's tuple is shown again by the next cycle (the belief
     # it replaces). 191.0k -> 185.2k instructions a percept (callgrind), the peer
     # benchmark's records.
-    BATCH = 64
     WRITE_S = 0.2
 
     def __init__(self, stream):
@@ -526,7 +541,6 @@ class JsonLinesWriter(ClosedAtEnd):
         self._memo: dict = {}
         self._alive: list = []  # the held records' entries, which the memo's keys point into
         self._lines: list = []  # one list for the writer's life, emptied as it is written
-        self._since = 0.0
         # A writer that is never closed (dropped, or alive when the interpreter exits)
         # still writes what it holds, as a stream's own buffer would be
         self._at_end = weakref.finalize(self, _write_held, self._lines, stream, self._raw)
@@ -535,9 +549,7 @@ class JsonLinesWriter(ClosedAtEnd):
         lines = self._lines
         self._alive.append(rec.entries)
         lines.append(self.dumps(rec.to_dict(self._memo)))
-        if len(lines) == 1:
-            self._since = _monotonic()
-        elif len(lines) >= self.BATCH or _monotonic() - self._since >= self.WRITE_S:
+        if self._due(len(lines), self.WRITE_S):
             self.flush()
 
     def flush(self) -> None:
