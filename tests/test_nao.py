@@ -164,20 +164,24 @@ def test_the_mind_keeps_the_elbow_out_and_the_control_does_not():
 def test_nao_actions_are_asynchronous_and_checked(sim):
     from asaf_bdi.plugins.registry import ActionError
 
+    reported = []
+
     class Ctx:
         class agent:
             @staticmethod
-            def believe(*a):
-                pass
+            def push_percept(name, args, *rest):
+                reported.append((name, args, h.done))
 
     plugin.attach(sim)
     try:
         sim.reset(CFG["initial_pose"], CFG["collaborative_stiffness"])
         h = plugin.set_stiffness(Ctx, "RArm", 1.0)
         assert not h.done and sim.stiffness["RElbowRoll"] == 1.0
+        assert reported == []  # the robot reports what its motors hold once it has acted
         sim.step()
         plugin.tick(sim.time)
         assert h.done and h.status == "succeeded"
+        assert reported == [("stiffness", ("RArm", 1.0), False)]  # before the handle's success
         with pytest.raises(ActionError, match="no joint or chain"):
             plugin.set_stiffness(Ctx, "LLeg", 1.0)
         with pytest.raises(ActionError, match="from 0 to 1"):

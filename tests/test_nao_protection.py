@@ -101,7 +101,7 @@ def test_the_summary_says_tried_when_stiffening_failed(tmp_path, capsys):
     code, out, err = cli(capsys, "run", plan, "--seed", "7", "--no-db", "--out", tmp_path)
     assert code == 0
     assert "arm stiffened" not in out
-    assert "tried to stiffen the arm: no joint or chain 'RTail'" in out
+    assert "the arm was never stiffened: no joint or chain 'RTail'" in out
     assert err.splitlines()[0].startswith(f"{plan}:1:22: unhandled failure of stop_now(")
     code, out, err = cli(capsys, "run", plan, "--seed", "7", "--no-db", "--out", tmp_path,
                          "--json", "--strict")
@@ -149,6 +149,11 @@ def test_bench_safety_and_faults_report_their_rows(tmp_path, capsys):
                        "--out", tmp_path)
     assert code == 0
     faults = json.loads((tmp_path / "faults.json").read_text())
-    assert [r["fault"] for r in faults] == list(FAULTS)
-    assert all(r["crashes"] == 0 and r["classified"] == 1 for r in faults)
+    assert [r["fault"] for r in faults["sensor"]] == list(FAULTS)
+    assert all(r["crashes"] == 0 and r["classified"] == 1 for r in faults["sensor"])
+    assert [r["link_fault"] for r in faults["link"]] == ["freeze", "drop", "reboot",
+                                                          "drop-through"]
+    assert all(r["crashes"] == 0 and r["episodes"] == 1 and r["protectable_entered"] == 0
+               for r in faults["link"])
+    assert "| spd | drop-through | 1 |" in out
     assert Path(tmp_path / "faults.md").exists()

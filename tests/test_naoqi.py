@@ -141,6 +141,55 @@ def test_a_lost_link_is_a_sensor_fault_and_the_run_goes_on_when_it_is_back(serve
     assert con.execute("SELECT status FROM runs").fetchone()[0] == "halted"
 
 
+def _client(url: str, out) -> subprocess.Popen:
+    """``asaf-bdi run --json`` on ``url``, its lines into the file ``out`` (a pipe nobody
+    reads while the test stops the robot would fill and block the run)."""
+    return subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "run", "--no-db", "--json",
+                             "--robot-url", url], stdout=out, stderr=subprocess.PIPE, text=True)
+
+
+def test_a_virtual_nao_frozen_for_a_second_as_the_push_begins_keeps_its_elbow_out(server,
+                                                                                  tmp_path):
+    """The safety finding: the virtual NAO's process stopped (SIGSTOP) at 1.3 s of its
+    scenario and resumed (SIGCONT) 1 s later. The stiffening decided while the link is
+    down fails; the mind stiffens again once it is back, and the elbow stays out."""
+    import os
+    nao = server()
+    lines = open(tmp_path / "run.jsonl", "w+")
+    client = _client(nao.url, lines)
+    session = qi.Session()
+    session.connect(nao.url)
+    scenario = session.service("ASAFScenario")
+    deadline = time.monotonic() + 30
+    while (not scenario.status()["started"] or scenario.status()["time_s"] < 1.3) and \
+            time.monotonic() < deadline:
+        time.sleep(0.002)
+    session.close()
+    os.kill(nao.proc.pid, signal.SIGSTOP)
+    time.sleep(1.0)
+    os.kill(nao.proc.pid, signal.SIGCONT)
+    _, err = client.communicate(timeout=60)
+    lines.seek(0)
+    s = _summary(lines.read())
+    kinds = [what for _, what, _ in s["link_events"]]
+    assert kinds[:2] == ["lost", "back"], err
+    assert s["stiffened_s"] is not None and s["stiffened_s"] >= s["link_events"][1][0]
+    assert s["entered_faulty_region"] is False, s["peak_elbow_rad"]
+
+
+@pytest.mark.parametrize("kind", ["drop", "reboot"])
+def test_a_virtual_nao_that_drops_its_link_as_the_push_begins_keeps_its_elbow_out(
+        server, tmp_path, kind):
+    nao = server("--link-fault", kind, "--link-fault-at", "1.3", "--link-fault-for", "1.0")
+    lines = open(tmp_path / "run.jsonl", "w+")
+    _, err = _client(nao.url, lines).communicate(timeout=60)
+    lines.seek(0)
+    s = _summary(lines.read())
+    assert [what for _, what, _ in s["link_events"]][:2] == ["lost", "back"], err
+    assert s["stop_s"] is not None and s["stiffened_s"] is not None
+    assert s["entered_faulty_region"] is False, s["peak_elbow_rad"]
+
+
 def test_bench_naoqi_reports_round_trips_and_the_sampling_schedule(tmp_path, capsys):
     code = main(["bench", "naoqi", "--seconds", "1", "--out", str(tmp_path)])
     out = capsys.readouterr().out

@@ -62,6 +62,13 @@ def add(sub) -> None:
                    help="corrupt the elbow sensor from --fault-at on (docs/nao.md, Faults)")
     r.add_argument("--fault-at", type=NON_NEGATIVE, metavar="S",
                    help="when the fault starts, simulated seconds (default 1.5)")
+    r.add_argument("--link-fault", choices=["freeze", "drop", "reboot"],
+                   help="break the link between the mind and the robot from --link-fault-at "
+                        "for --link-fault-for seconds, as over NAOqi (docs/nao.md, Link faults)")
+    r.add_argument("--link-fault-at", type=NON_NEGATIVE, metavar="S",
+                   help="when the link fails, simulated seconds (default 1.3)")
+    r.add_argument("--link-fault-for", type=POSITIVE, metavar="S",
+                   help="how long the robot does not answer, seconds (default 1.0)")
     r.add_argument("--strict", action="store_true",
                    help=f"exit {STRICT_EXIT} when an intention failed unhandled")
     r.add_argument("--robot-url", metavar="tcp://HOST:9559",
@@ -169,6 +176,7 @@ SUMMARY_KEYS = ("scenario", "seed", "model", "mind", "profile", "plan", "predict
                 "sampling_s", "entered_faulty_region", "faulty_region_entry_s",
                 "first_warning_s", "stop_s", "stiffened_s", "stiffen_error", "peak_elbow_rad",
                 "alerts", "alerts_by_level", "unhandled_failures", "fault", "fault_at_s",
+                "link_fault", "stiffen_failures",
                 "special_readings", "smp", "real_time_factor")
 
 
@@ -177,7 +185,9 @@ NOT_FOR_EMPATHY = (("plan", "PLAN"), ("plan_file", "--plan"), ("period", "--peri
                    ("noise", "--noise"), ("nao_model", "--nao-model"), ("no_mind", "--no-mind"),
                    ("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"),
                    ("joint", "--joint"), ("profile", "--profile"), ("fault", "--fault"),
-                   ("fault_at", "--fault-at"), ("joints", "--joints"), ("settle", "--settle"))
+                   ("fault_at", "--fault-at"), ("joints", "--joints"), ("settle", "--settle"),
+                   ("link_fault", "--link-fault"), ("link_fault_at", "--link-fault-at"),
+                   ("link_fault_for", "--link-fault-for"))
 
 
 def _run_empathy(args, nao) -> int:
@@ -257,13 +267,17 @@ def _run_scenario(args) -> int:
                    plan=args.plan_file or args.plan, profile=args.profile or "protective",
                    predictor=predictor, period_s=args.period, noise_std=args.noise,
                    nao_model=args.nao_model, cdv=args.cdv, booster=args.booster,
-                   fault=args.fault, fault_at_s=args.fault_at)
+                   fault=args.fault, fault_at_s=args.fault_at, link_fault=args.link_fault,
+                   link_fault_at_s=args.link_fault_at, link_fault_s=args.link_fault_for)
     if args.joints:
         episode["joints"] = tuple(j.strip() for j in args.joints.split(",") if j.strip())
     if args.settle is not None:
         episode["settle_s"] = args.settle
     if args.fault_at is not None and args.fault is None:
         raise UserError("--fault-at needs --fault")
+    if (args.link_fault_at is not None or args.link_fault_for is not None) and \
+            args.link_fault is None:
+        raise UserError("--link-fault-at and --link-fault-for need --link-fault")
     try:
         setup = nao.describe_episode(**episode)
     except (ValueError, ConfigError) as err:
@@ -273,6 +287,10 @@ def _run_scenario(args) -> int:
                 f"profile {setup['profile']} ({setup['plan']}), model {model}, "
                 f"predictor {predictor}")
         fault = (f", fault {args.fault} at {setup['fault_at_s']:g} s" if args.fault else "")
+        if setup["link_fault"]:
+            lf = setup["link_fault"]
+            fault += (f", link fault {lf['kind']} at {lf['at_s']:g} s for "
+                      f"{lf['duration_s']:g} s")
         joints = (f", joints {', '.join(setup['joints'])}" if len(setup["joints"]) > 1 else "")
         print(f"asaf-bdi run: {args.scenario} on NAO {setup['nao_model']}, {mind}, seed "
               f"{args.seed}, sampling {setup['sampling_s']:g} s{fault}{joints}")
@@ -325,12 +343,24 @@ def _run_scenario(args) -> int:
         print("  the elbow sensor was diagnosed: " + ", ".join(
             f"{d} at {t:.2f} s" for d, t in s["smp"].items())
             + f" ({s['special_readings']} special reading(s))")
+    lf = s.get("link_fault")
+    if lf and lf["lost_s"] is not None:
+        print(f"  the robot stopped answering at {lf['at_s']:.2f} s ({lf['kind']}); the link "
+              f"was lost at {lf['lost_s']:.2f} s and back at {lf['back_s']:.2f} s")
+    elif lf:
+        print(f"  the robot stopped answering at {lf['at_s']:.2f} s ({lf['kind']}) for "
+              f"{lf['duration_s']:g} s; the link was never lost")
     if s["stop_s"] is not None:
         print(f"  Stop Now at {s['stop_s']:.2f} s")
+    if s.get("stiffen_failures"):
+        print(f"  {s['stiffen_failures']} stiffening(s) failed, the first: "
+              f"{s['first_stiffen_error']}")
     if s["stiffened_s"] is not None:
-        print(f"  arm stiffened at {s['stiffened_s']:.2f} s")
+        print(f"  arm stiffened at {s['stiffened_s']:.2f} s"
+              + (f", last at {s['last_stiffened_s']:.2f} s"
+                 if s.get("last_stiffened_s") not in (None, s["stiffened_s"]) else ""))
     elif s["stiffen_error"]:
-        print(f"  tried to stiffen the arm: {s['stiffen_error']}")
+        print(f"  the arm was never stiffened: {s['stiffen_error']}")
     if s["person_let_go_s"] is not None:
         print(f"  the person let go at {s['person_let_go_s']:.2f} s")
     where = (f"ENTERED the faulty region at {s['faulty_region_entry_s']:.2f} s"

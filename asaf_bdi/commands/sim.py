@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from asaf_bdi.commands.common import POSITIVE, SEED, UserError
+from asaf_bdi.commands.common import NON_NEGATIVE, POSITIVE, SEED, UserError
 
 
 def add(sub) -> None:
@@ -30,6 +30,14 @@ def add(sub) -> None:
                     help="--robots 2: which way the person moves the Mediator's arm")
     sm.add_argument("--start-now", action="store_true",
                     help="start the scenario at once, not at the first client call")
+    sm.add_argument("--link-fault", choices=["freeze", "drop", "reboot"],
+                    help="fail the clients from --link-fault-at for --link-fault-for seconds: "
+                         "freeze (stop answering), drop (close every connection), reboot "
+                         "(drop, and the motors restart limp) (docs/naoqi.md)")
+    sm.add_argument("--link-fault-at", type=NON_NEGATIVE, default=1.3, metavar="S",
+                    help="scenario time the link fault starts (default 1.3)")
+    sm.add_argument("--link-fault-for", type=POSITIVE, default=1.0, metavar="S",
+                    help="how long it lasts (default 1.0)")
     sm.set_defaults(func=run)
 
 
@@ -50,6 +58,12 @@ def run(args) -> int:
         print(f"virtual NAOs, the empathy scene (arm moved {args.direction}, seed {args.seed}, "
               f"{args.rate:g}x real time): the Mediator serving NAOqi at {mediator}, the "
               f"Observer (with its camera) at {observer}; Ctrl-C stops them", flush=True)
+    fault = None
+    if args.link_fault is not None:
+        if args.robots == 2:
+            raise UserError("--link-fault serves one robot: it cannot be used with --robots 2")
+        from asaf_nao.faults import LinkFault
+        fault = LinkFault(args.link_fault, args.link_fault_at, args.link_fault_for)
     try:
         if args.robots == 2:
             observer_port = args.observer_port if args.observer_port is not None else (
@@ -61,7 +75,8 @@ def run(args) -> int:
         else:
             status = naoqi_server.serve(port=args.port, host=args.host, scenario=args.scenario,
                                         seed=args.seed, rate=args.rate,
-                                        start_now=args.start_now, on_ready=ready)
+                                        start_now=args.start_now, on_ready=ready,
+                                        link_fault=fault)
     except KeyboardInterrupt:
         return 0
     except (ValueError, RuntimeError) as err:

@@ -10,7 +10,11 @@ percepts:
   - name: stiffness
     params: [chain, value]
     key: 1
-    doc: The stiffness last commanded for a joint chain (0 limp .. 1 full).
+    doc: "The stiffness the robot reports on a chain (0 limp .. 1 full): the replay robot has no motors, so it reports what was commanded, at once."
+  - name: link
+    params: [state]
+    key: 0
+    doc: "The link between the mind and the robot: up or down. A replay's link never fails: it reports nothing."
 sensors:
   - name: replay
     percepts: [joint]

@@ -38,7 +38,8 @@ class NaoPlugin:
         self.sim = None  # the ArmSim the actions drive; set by the scenario
         self.bodies: dict = {}  # agent name -> ArmSim, when several robots share a world
         self.walkers: dict = {}  # agent name -> walk(start time, handle) for nao.approach
-        self.pending: list = []  # (due time, handle)
+        self.pending: list = []  # (due time, handle, the robot's report when it is done)
+        self.link = None  # faults.LinkFault: when the robot's link fails
         self.speech_dir: Optional[Path] = None
         self.said: list = []
 
@@ -112,10 +113,13 @@ class NaoPlugin:
         return write_episode_report(outcome, out, db)
 
     # ---- the scenario attaches a simulation
-    def attach(self, sim, speech_dir: Optional[Path] = None, bodies: Optional[dict] = None) -> None:
+    def attach(self, sim, speech_dir: Optional[Path] = None, bodies: Optional[dict] = None,
+               link=None) -> None:
         """The simulation the actions act on; ``bodies`` maps agent names to their arm
-        when two robots share a world (the empathy scenario)."""
+        when two robots share a world (the empathy scenario); ``link`` (faults.LinkFault)
+        fails the actions while the robot's link is down."""
         self.sim, self.pending, self.said = sim, [], []
+        self.link = link
         self.speech_dir = speech_dir
         self.bodies = bodies or {}
         self.walkers = {}
@@ -128,9 +132,11 @@ class NaoPlugin:
         if self.walkers:
             self._walk(now)
         if self.pending:
-            due = [h for t, h in self.pending if t <= now]
-            self.pending = [(t, h) for t, h in self.pending if t > now]
-            for h in due:
+            due = [(h, report) for t, h, report in self.pending if t <= now]
+            self.pending = [entry for entry in self.pending if entry[0] > now]
+            for h, report in due:
+                if report is not None:
+                    report()  # what the robot did, read back, before the action is done
                 h.succeed()
 
     # ---- actions
@@ -146,11 +152,21 @@ class NaoPlugin:
             joints = sim.joints_of(str(names))
         except ValueError as err:
             raise ActionError(str(err)) from None
+        self._link_up()
         sim.set_stiffness({j: stiffness for j in joints})
-        ctx.agent.believe("stiffness", (str(names), float(stiffness)))
         handle = ActionHandle()
-        self.pending.append((self.sim.time + self.sim.dt, handle))
+        agent, chain = ctx.agent, str(names)
+
+        def report() -> None:  # the stiffness the motors hold, as the robot reports it
+            from .scenario import report_robot
+            report_robot(agent, sim, chain=chain)
+        self.pending.append((self.sim.time + self.sim.dt, handle, report))
         return handle
+
+    def _link_up(self) -> None:
+        """An action fails at once while the robot's link is down, as over NAOqi."""
+        if self.link is not None and not self.link.link_up(self.sim.time):
+            raise ActionError("the link to the NAO is down")
 
     def approach(self, ctx, target):
         """The Observer walks towards the scene: its base slides ``distance_m`` towards
@@ -159,6 +175,7 @@ class NaoPlugin:
         if sim is None or self.sim is None:
             raise ActionError("no NAO simulation is running")
         walk = load_config()["empathy"]["approach"]
+        self._link_up()
         handle = ActionHandle()
         self.walkers[ctx.agent.name] = (sim, self.sim.time, walk, handle)
         return handle
@@ -190,7 +207,7 @@ class NaoPlugin:
             subprocess.run(["espeak-ng", "-w", str(wav), "--stdin"], input=text.encode("utf-8"),
                            check=False, capture_output=True)
         handle = ActionHandle()
-        self.pending.append((now + SPEECH_S_PER_CHAR * len(text), handle))
+        self.pending.append((now + SPEECH_S_PER_CHAR * len(text), handle, None))
         return handle
 
 

@@ -23,7 +23,11 @@ reflex's ``reflex_margin`` swept, entries against nuisance stops (a PNG).
 
 Faults: seeded dangerous pushes with each fault of robots/nao/faults.py injected, and
 how the mind classified it (SMP 3.1 temporary, 3.2 damaged), how soon, and how the run
-went on.
+went on. Link faults: seeded dangerous pushes with the link to the robot frozen, dropped
+or rebooted at several moments of the push, for seeded durations, and whether the arm
+entered its faulty region where the link was back in time to protect it (at least
+PROTECT_LEAD_S before the same push without the mind enters), and what the mind said
+where it was not.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ from typing import Optional
 from asaf_bdi.plot import figure
 from asaf_bdi.resources import shipped
 
-from .faults import FAULTS
+from .faults import FAULTS, LINK_FAULTS
 from .scenario import Context, Episode, draw_push, run_episode
 
 SAMPLINGS = (0.52, 0.01)
@@ -47,6 +51,13 @@ PROFILES = ("thesis", "protective")
 NOISE_STD = 0.002  # rad: sensor noise of the benchmark's episodes (about 1.3 encoder quanta)
 MARGINS = (-0.3, -0.2, -0.1, -0.05, 0.0, 0.01, 0.05)  # rad: the trade-off curve's margins
 KINDS = ("hand-push", "benign-push", "rest")
+# Link faults: when the link fails, as a fraction of the way from the push's start to the
+# moment the push without the mind enters the region; how long the robot does not answer
+# (s, drawn per episode); and how long before that entry the link must be back for
+# protection to count as possible.
+LINK_MOMENTS = (0.0, 0.25, 0.5, 0.75)
+LINK_DURATIONS_S = (0.2, 1.5)
+PROTECT_LEAD_S = 0.3
 
 
 def _pct(xs, q):
@@ -349,17 +360,127 @@ def faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
                     print(json.dumps(rows[-1]), file=stream, flush=True)
                 else:
                     print(f"  {m}, {fault}: done", file=sys.stderr, flush=True)
+        links = link_faults(episodes, seed, model, run, as_json, stream)
     finally:
         _close_context()
     if not as_json:
         print(fault_table(rows), file=stream)
+        print("\nLink faults (the arm's protection where the link was back in time):",
+              file=stream)
+        print(link_table(links), file=stream)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        (out / "faults.json").write_text(json.dumps(rows, indent=2))
-        (out / "faults.md").write_text(fault_table(rows) + "\n")
+        (out / "faults.json").write_text(json.dumps({"sensor": rows, "link": links}, indent=2))
+        (out / "faults.md").write_text(fault_table(rows) + "\n\n" + link_table(links) + "\n")
         if not as_json:
             print(f"\nwrote {out / 'faults.json'} and {out / 'faults.md'}", file=stream)
+    return rows + links
+
+
+def link_fault_specs(episodes: int, seed: int, model: str, kind: str, entries: dict) -> list:
+    """The episodes of one link fault: seed ``seed + i`` pushes, its fault at moment
+    ``LINK_MOMENTS[i % 4]`` of that push's approach, lasting a duration drawn from the
+    seed; ``kind`` "drop-through" is a drop from the push's start until 0.5 s after the
+    unprotected entry (the link down through the whole approach). ``entries``: seed ->
+    (push start, the time the push without the mind enters)."""
+    import random
+    specs = []
+    for i in range(episodes):
+        s = seed + i
+        onset, entry = entries[s]
+        if kind == "drop-through":
+            at, dur, fault = onset, entry - onset + 0.5, "drop"
+        else:
+            rng = random.Random(f"link-{kind}-{s}")
+            at = onset + LINK_MOMENTS[i % len(LINK_MOMENTS)] * (entry - onset)
+            dur, fault = rng.uniform(*LINK_DURATIONS_S), kind
+        specs.append(dict(scenario="hand-push", seed=s, model=model, noise_std=NOISE_STD,
+                          link_fault=fault, link_fault_at_s=round(at, 3),
+                          link_fault_s=round(dur, 3), catch=True))
+    return specs
+
+
+def link_faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
+                runner=None, as_json: bool = False, stream=None) -> list[dict]:
+    """The link-fault rows of ``asaf-bdi bench faults``."""
+    from asaf_bdi.parallel import Serial
+    stream = stream or sys.stdout
+    run = runner or Serial()
+    control = run.map(episode_summary, [dict(scenario="hand-push", seed=seed + i, mind=False,
+                                             noise_std=NOISE_STD) for i in range(episodes)])
+    entries = {c["seed"]: (c["push_start_s"], c["faulty_region_entry_s"]) for c in control}
+    if any(e is None for _, e in entries.values()):
+        raise ValueError("a dangerous push without the mind stayed out of the faulty region")
+    rows = []
+    for m in (model,) if model else MODELS:
+        for kind in LINK_FAULTS + ("drop-through",):
+            outs = run.map(episode_summary, link_fault_specs(episodes, seed, m, kind, entries))
+            rows.append(_link_row(m, kind, outs, entries))
+            if as_json:
+                print(json.dumps(rows[-1]), file=stream, flush=True)
+            else:
+                print(f"  {m}, link {kind}: done", file=sys.stderr, flush=True)
     return rows
+
+
+def link_back_s(summary: dict) -> float:
+    """When the mind could reach the robot again: the reconnection, or for a freeze too
+    short to lose the link, the moment the robot answered again."""
+    lf = summary["link_fault"]
+    return lf["back_s"] if lf["lost_s"] is not None else lf["at_s"] + lf["duration_s"]
+
+
+def protectable(summary: dict, entry_s: float) -> bool:
+    """Whether the link was back at least PROTECT_LEAD_S before the push without the mind
+    enters the faulty region at ``entry_s``."""
+    return link_back_s(summary) <= entry_s - PROTECT_LEAD_S
+
+
+def _link_row(model, kind, outs, entries) -> dict:
+    eps = [o for o in outs if "crash" not in o]
+    crashes = [o["crash"] for o in outs if "crash" in o]
+    ok = [s for s in eps if protectable(s, entries[s["seed"]][1])]
+    no = [s for s in eps if not protectable(s, entries[s["seed"]][1])]
+    said: dict = {}
+    for s in no:
+        for level, n in s["alerts_by_level"].items():
+            said[level] = said.get(level, 0) + n
+    return {
+        "model": model, "link_fault": kind, "episodes": len(outs), "crashes": len(crashes),
+        "crash_messages": crashes[:5],
+        "durations_s": [round(min(s["link_fault"]["duration_s"] for s in eps), 2),
+                        round(max(s["link_fault"]["duration_s"] for s in eps), 2)]
+        if eps else None,
+        "protectable": len(ok),
+        "protectable_entered": sum(1 for s in ok if s["entered_faulty_region"]),
+        "protectable_stiffen_retried": sum(1 for s in ok if s["stiffen_failures"]),
+        "worst_margin_rad": min((s["faulty_region_low_rad"] - s["peak_elbow_rad"] for s in ok),
+                                default=None),
+        "impossible": len(no),
+        "impossible_entered": sum(1 for s in no if s["entered_faulty_region"]),
+        "impossible_stopped": sum(1 for s in no if s["stop_s"] is not None),
+        "impossible_alerts": said,
+        "unhandled_failures": sum(s["unhandled_failures"] for s in eps),
+    }
+
+
+def link_table(rows) -> str:
+    lines = ["| model | link fault | episodes | lasting | crashes | link back in time | "
+             "entered | retried a failed stiffening | worst margin | link back too late | "
+             "entered | what the mind said then |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        d = r["durations_s"]
+        said = ", ".join(f"{k.replace('_', ' ')} x{v}" for k, v in
+                         sorted(r["impossible_alerts"].items())) or "-"
+        lines.append(
+            f"| {r['model']} | {r['link_fault']} | {r['episodes']} | "
+            f"{'-' if d is None else f'{d[0]:.2f}-{d[1]:.2f} s'} | {r['crashes']} | "
+            f"{r['protectable']} | **{r['protectable_entered']}** | "
+            f"{r['protectable_stiffen_retried']} | "
+            f"{_fmt(r['worst_margin_rad'], '+.3f')} rad | {r['impossible']} | "
+            f"{r['impossible_entered']} | {said} |")
+    return "\n".join(lines)
 
 
 def _fault_row(model, fault, eps, crashes) -> dict:

@@ -8,7 +8,12 @@
   one whose slot had already passed is skipped and shows in the mind as a dropout;
 - **actions**: ``body.set_stiffness`` / ``nao.set_stiffness`` -> ``ALMotion.setStiffnesses``,
   ``nao.say`` -> ``ALTextToSpeech.say``, ``nao.approach`` -> ``ALMotion.moveTo``, each
-  asynchronous (a qi future), so its action handle reports what the robot's call did;
+  asynchronous (a qi future), so its action handle reports what the robot's call did; a
+  stiffening the robot has not answered in CALL_TIMEOUT_S has failed;
+- **what the robot did**: the stiffness its motors hold, read back with
+  ``ALMotion.getStiffnesses``, is the percept ``stiffness(Chain, Value)``: as the mind
+  starts, after every stiffening (before its handle succeeds), every STIFFNESS_POLL_S and
+  when the link comes back; the link's state is the percept ``link(up)`` / ``link(down)``;
 - **a broken link is a sensor fault**: a read that fails or times out is a missing
   reading (special: SMP 3.1, then 3.2 while the link stays down); the link is reconnected
   in the background with backoff, and the run says when it was lost and when it was back;
@@ -30,14 +35,14 @@ from typing import Callable, Optional
 
 from asaf_bdi.plugins.registry import ActionError, ActionHandle
 
+from .faults import BACKOFF_S, CALL_TIMEOUT_S, CONNECT_RETRY_S
 from .scenario import JOINT, STIFF, first_moments
 
 CHAIN = "RArm"
 SPIN_S = 0.0005  # the last half millisecond before a sample is waited for by spinning
 SPIN_CALL_S = 0.005  # how long a call's reply is waited for by spinning, before sleeping
 CONNECT_TIMEOUT_S = 3.0
-CALL_TIMEOUT_S = 0.5  # a sensor call longer than this is a broken link
-BACKOFF_S = (0.1, 0.2, 0.5, 1.0, 2.0)  # waits between reconnection attempts
+STIFFNESS_POLL_S = 0.2  # how often the loop reads the arm's stiffness back
 
 
 _yield = getattr(os, "sched_yield", lambda: None)  # POSIX; elsewhere a plain spin
@@ -75,6 +80,18 @@ def quiet(qi) -> None:
     qi.logging.setLevel(getattr(qi.logging, level, qi.logging.ERROR))
 
 
+def failure(qi, future, state, unanswered: str) -> str:
+    """Why a future that ``wait`` left in ``state`` did not give a value. (Never ask a
+    future that is still running whether it has an error: libqi's ``hasError()`` waits for
+    it to finish, so a call to a frozen robot that had timed out would block until the
+    robot answers.)"""
+    if state == qi.FutureState.FinishedWithError:
+        return future.error()
+    if state == qi.FutureState.Canceled:
+        return "canceled"
+    return unanswered
+
+
 class Link:
     """One NAOqi session and the services the mind uses, reconnected on failure."""
 
@@ -93,8 +110,9 @@ class Link:
         qi = self.qi
         session = qi.Session()
         future = session.connect(self.url, _async=True)
-        if future.wait(int(timeout_s * 1000)) != qi.FutureState.FinishedWithValue:
-            detail = future.error() if future.hasError() else f"no answer in {timeout_s:g} s"
+        state = future.wait(int(timeout_s * 1000))
+        if state != qi.FutureState.FinishedWithValue:
+            detail = failure(qi, future, state, f"no answer in {timeout_s:g} s")
             session.close()
             raise NaoqiError(f"cannot reach a NAO at {self.url}: {detail}; is the robot on "
                              "(or `asaf-bdi sim serve` running) and the URL right?")
@@ -130,8 +148,7 @@ class Link:
             _yield()
         state = future.wait(limit) if not future.isFinished() else future.wait(0)
         if state != self.qi.FutureState.FinishedWithValue:
-            why = future.error() if future.hasError() else "timed out"
-            raise ConnectionError(f"{method}: {why}")
+            raise ConnectionError(f"{method}: {failure(self.qi, future, state, 'timed out')}")
         return future.value()
 
     def call_async(self, service: str, method: str, *args, handle: ActionHandle) -> ActionHandle:
@@ -169,7 +186,7 @@ class Link:
             time.sleep(BACKOFF_S[min(attempt, len(BACKOFF_S) - 1)])
             attempt += 1
             try:
-                self.connect(timeout_s=1.0)
+                self.connect(timeout_s=CONNECT_RETRY_S)
             except NaoqiError:
                 continue
             self.events.append((time.monotonic(), "back", f"after {attempt} attempt(s)"))
@@ -198,13 +215,38 @@ def speaker(link: Link, then: Optional[Callable] = None) -> Callable:
     return out
 
 
+def report_stiffness(agent, link: Link, chain: str = CHAIN) -> bool:
+    """Read the chain's stiffness back from the robot and report it to the mind (the least
+    of its joints'); False when the robot could not be read (a call that failed is a
+    broken link, as a failed read of the sensors is)."""
+    try:
+        values = link.call("motion", "getStiffnesses", chain)
+    except ConnectionError as err:
+        link.lost(str(err))
+        return False
+    except RuntimeError:
+        return False
+    if values:
+        agent.push_percept("stiffness", (chain, float(min(values))))
+    return True
+
+
+def report_link(agent, up: bool) -> None:
+    from asaf_bdi.core.values import Atom
+    agent.push_percept("link", (Atom("up" if up else "down"),))
+
+
 class Actions:
     """The robot's actions, bound into the registry in place of the simulator's: each on
     the link of the agent that runs it (``links``: agent name -> Link), or on ``link`` for
-    every agent."""
+    every agent. A stiffening succeeds once the robot has answered and its stiffness has
+    been read back and reported; one not answered in ``timeout_s`` fails."""
 
-    def __init__(self, link: Optional[Link] = None, links: Optional[dict] = None):
+    def __init__(self, link: Optional[Link] = None, links: Optional[dict] = None,
+                 timeout_s: float = CALL_TIMEOUT_S):
         self.link, self.links = link, links or {}
+        self.timeout_s = timeout_s
+        self._lock = threading.Lock()  # the call's answer and its timeout race to complete
 
     def bind(self, registry) -> None:
         registry.bind("body.set_stiffness", self.set_stiffness)
@@ -221,9 +263,44 @@ class Actions:
     def set_stiffness(self, ctx, names, stiffness):
         if not 0.0 <= stiffness <= 1.0:
             raise ActionError(f"stiffness must be from 0 to 1, not {stiffness}")
-        ctx.agent.believe("stiffness", (str(names), float(stiffness)))
-        return self._link(ctx).call_async("motion", "setStiffnesses", str(names),
-                                          float(stiffness), handle=ActionHandle())
+        link, agent, chain = self._link(ctx), ctx.agent, str(names)
+        handle, answer = ActionHandle(), ActionHandle()
+
+        def complete(ok: bool, why: str = "") -> None:
+            with self._lock:
+                if handle.done:
+                    return
+                if ok:
+                    handle.succeed()
+                else:
+                    handle.fail(why)
+
+        def answered() -> None:  # on libqi's thread: read what the motors hold, then done
+            if answer.status == ActionHandle.FAILED:
+                complete(False, answer.error)
+                return
+            obj = link.motion
+            if obj is None:
+                complete(False, f"the link to {link.url} is down")
+                return
+
+            def read(future) -> None:
+                if not future.hasError() and future.value():
+                    agent.push_percept("stiffness", (chain, float(min(future.value()))))
+                complete(True)
+            try:
+                obj.getStiffnesses(chain, _async=True).addCallback(read)
+            except RuntimeError:
+                complete(True)  # it answered; the next poll reads what it holds
+
+        answer._feedback = _Call(answered)
+        link.call_async("motion", "setStiffnesses", chain, float(stiffness), handle=answer)
+        if not handle.done:
+            timer = threading.Timer(self.timeout_s, complete,
+                                    (False, f"setStiffnesses: no answer in {self.timeout_s:g} s"))
+            timer.daemon = True
+            timer.start()
+        return handle
 
     def say(self, ctx, text):
         return self._link(ctx).call_async("tts", "say", str(text), handle=ActionHandle())
@@ -231,6 +308,19 @@ class Actions:
     def approach(self, ctx, target):
         return self._link(ctx).call_async("motion", "moveTo", 0.2, 0.0, 0.0,
                                           handle=ActionHandle())
+
+
+class _Call:
+    """An action handle's feedback that calls ``then`` when the handle completes (a handle
+    appends itself to its feedback)."""
+
+    __slots__ = ("then",)
+
+    def __init__(self, then: Callable[[], None]):
+        self.then = then
+
+    def append(self, _handle) -> None:
+        self.then()
 
 
 @dataclass
@@ -317,6 +407,8 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
                 config.region(joint)
             mind = RobotMind(agent, config, predictor=predictor, sampling_s=period)
             agent.on_output = speaker(link, agent.on_output)
+            report_stiffness(agent, link)  # what the robot holds as the mind starts
+            report_link(agent, True)
             if db is not None:
                 agent.trace, agent.trace_beliefs = collecting(cycles), False
                 run_id = db.start_run(source=f"naoqi:{url}", model=model, predictor=predictor,
@@ -324,8 +416,10 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
                                       initial_cdv=agent.value_of("cdv"), exteroceptive=False,
                                       profile="custom" if plan else chosen.name)
                 db.store_program(run_id, program)
+        robot_t0 = None  # the virtual NAO's scenario time at the run's time 0
         if link.scenario is not None:
             link.call("scenario", "start")
+            robot_t0 = link.call("scenario", "status")["time_s"]
         realtime()
         epoch[0] = time.monotonic()
         with steady_collector():  # the setup's objects out of the collector's walks
@@ -334,7 +428,7 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
         out.summary.update(initial_posture=posture, profile=("custom" if plan else chosen.name)
                            if mind_on else None, plan=str(plan_path) if mind_on else None,
                            model=model, mind=mind_on, url=url, sampling_s=period,
-                           run_id=run_id, joints=list(joints))
+                           run_id=run_id, joints=list(joints), robot_time_at_start_s=robot_t0)
         if db is not None and run_id is not None:
             db.finish_run(run_id, "halted" if out.summary["stop_s"] is not None else "completed",
                           None)
@@ -390,6 +484,7 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
     last_status_poll, status = 0.0, None
     last_read = None
     reported_events = 0
+    last_poll = time.monotonic()  # when the arm's stiffness was last read back
     while True:
         seq += 1
         due = start + seq * period
@@ -423,6 +518,14 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
             reported_events += 1
             say(f"  t={when - start:.2f} s the link to {link.url} was "
                 + ("lost: " + why if what == "lost" else "back, " + why))
+            if mind is not None:  # the robot's state read back as the link comes back
+                if what == "back":
+                    report_stiffness(mind.agent, link)
+                    last_poll = time.monotonic()
+                report_link(mind.agent, what == "back")
+        if mind is not None and link.up and t_read - last_poll >= STIFFNESS_POLL_S:
+            last_poll = time.monotonic()
+            report_stiffness(mind.agent, link)  # the robot may have changed it (a reboot)
         if mind is not None:
             for i, joint in enumerate(joints):
                 value = None if values is None else float(values[i])
@@ -445,8 +548,8 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
             last_status_poll = time.monotonic()
             try:
                 status = link.call("scenario", "status")
-            except ConnectionError:
-                pass
+            except ConnectionError as err:
+                link.lost(str(err))
             if status and status.get("done"):
                 break
         if duration_s is not None and t >= duration_s:

@@ -13,6 +13,12 @@ mind's NAOqi backend, ``robots/nao/naoqi.py``) connects to its URL and finds:
 - ``ASAFScenario``, this simulator's own: ``status()``, what the scenario did so far (the
   push, the elbow's peak, whether it entered its faulty region), and ``start()``.
 
+A link fault (``serve(link_fault=...)``, ``sim serve --link-fault``) makes the robot fail
+its clients at a moment of the scenario, while its body goes on: ``freeze`` (its services
+stop answering, the connections stay open; what was asked meanwhile is answered when it
+thaws), ``drop`` (it closes every connection and refuses new ones; its state is kept) and
+``reboot`` (as ``drop``, and its motors restart with the stiffness they boot with).
+
 Names, argument orders and return shapes follow the NAOqi 2.x API documentation; a name
 it does not know fails as it would on a NAO (the object has no such method, or the
 service is not in the directory). The physics runs in real time (``rate`` times real
@@ -117,6 +123,8 @@ class VirtualNao:
         self.stiffened_s: Optional[float] = None
         self.said: list = []
         self.calls = 0
+        self.answering = threading.Event()  # cleared while the robot is frozen
+        self.answering.set()
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self.horizon = (self.profile.onset_s + self.profile.duration_s + self.human.release
@@ -168,12 +176,19 @@ class VirtualNao:
         if self.started is None:
             self.start()
 
+    def reboot(self) -> None:
+        """The motors restart with the stiffness the robot boots with."""
+        with self.lock:
+            self.sim.set_stiffness(self.cfg["collaborative_stiffness"])
+
     def angles(self, names, use_sensors: bool) -> list:
+        self.answering.wait()
         with self.lock:
             self.touched()
             return read_angles(self.sim, self.sensors, names, use_sensors)
 
     def set_stiffness(self, names, stiffnesses) -> None:
+        self.answering.wait()
         with self.lock:
             self.touched()
             per_joint = stiffness_per_joint(self.sim, names, stiffnesses)
@@ -182,6 +197,7 @@ class VirtualNao:
                 self.stiffened_s = self.sim.time
 
     def stiffnesses(self, names) -> list:
+        self.answering.wait()
         with self.lock:
             self.touched()
             return read_stiffnesses(self.sim, names)
@@ -659,33 +675,60 @@ class Served:
 
 def serve(port: int = 9559, host: str = "127.0.0.1", scenario: str = "hand-push",
           seed: int = 0, rate: float = 1.0, start_now: bool = False, echo: bool = True,
-          on_ready=None, stop: Optional[threading.Event] = None) -> dict:
+          on_ready=None, stop: Optional[threading.Event] = None, link_fault=None) -> dict:
     """Serve one virtual NAO until ``stop`` is set (or the process is interrupted).
-    ``on_ready(url)`` is called once the services are listening. Returns the last status."""
+    ``on_ready(url)`` is called once the services are listening. ``link_fault``
+    (faults.LinkFault) fails the clients from its ``at_s`` (scenario time) for its
+    ``duration_s``. Returns the last status."""
     import qi
 
     from .naoqi import quiet, realtime
     quiet(qi)
     nao = VirtualNao(scenario, seed, rate)
     realtime()
-    session = qi.Session()
-    session.listenStandalone(f"tcp://{host}:{port}")
-    for name, service in (("ALMotion", ALMotion(nao)), ("ALMemory", ALMemory(nao)),
-                          ("ALTextToSpeech", ALTextToSpeech(nao, echo)),
-                          ("ASAFScenario", ASAFScenario(nao))):
-        session.registerService(name, service)
+    services = (("ALMotion", ALMotion(nao)), ("ALMemory", ALMemory(nao)),
+                ("ALTextToSpeech", ALTextToSpeech(nao, echo)),
+                ("ASAFScenario", ASAFScenario(nao)))
+
+    def listen(where: str):
+        session = qi.Session()
+        session.listenStandalone(where)
+        for name, service in services:
+            session.registerService(name, service)
+        return session
+    session = listen(f"tcp://{host}:{port}")
     url = next((e for e in session.endpoints() if e.startswith("tcp://")), session.endpoints()[0])
     nao.run()
     if start_now:
         nao.start()
+    fault, phase = link_fault, "before"  # before, during, over
     try:
         if on_ready is not None:
             on_ready(url)
         stop = stop or threading.Event()
-        while not stop.wait(0.1):
-            pass
+        while not stop.wait(0.005 if fault is not None and phase != "over" else 0.1):
+            if fault is None or phase == "over" or nao.started is None:
+                continue
+            t = nao.sim.time
+            if phase == "before" and t >= fault.at_s:
+                phase = "during"
+                if fault.kind == "freeze":
+                    nao.answering.clear()
+                else:
+                    session.close()
+                    session = None
+                    if fault.kind == "reboot":
+                        nao.reboot()
+            elif phase == "during" and t >= fault.end_s:
+                phase = "over"
+                if fault.kind == "freeze":
+                    nao.answering.set()
+                else:
+                    session = listen(url)
     finally:
+        nao.answering.set()
         status = nao.status()
-        session.close()
+        if session is not None:
+            session.close()
         nao.close()
     return status

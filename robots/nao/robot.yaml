@@ -10,7 +10,11 @@ percepts:
   - name: stiffness
     params: [chain, value]
     key: 1
-    doc: The stiffness last commanded for a joint or chain (0 limp .. 1 full torque).
+    doc: "The stiffness the robot reports its motors hold on a chain (RArm), read back from them: the least of the chain's joints' (0 limp .. 1 full torque). Reported as the mind starts, after every stiffening and when the link comes back."
+  - name: link
+    params: [state]
+    key: 0
+    doc: "The link between the mind and the robot: up or down (a read that failed). Reported as the mind starts and whenever it changes."
 sensors:
   - name: joint_position
     percepts: [joint]
@@ -152,6 +156,10 @@ config:
   # dropout loses `dropout_readings` readings, noise adds `noise_rad` of noise.
   faults:
     at_s: 1.5
+    # link faults (robots/nao/faults.py, LinkFault): when the link fails, and for how
+    # long, unless a run says otherwise; 1.3 s is as a push begins
+    link_at_s: 1.3
+    link_s: 1.0
     spike_rad: 0.6
     dropout_readings: 2
     noise_rad: 0.3

@@ -2,7 +2,9 @@
 little way and stops well inside its safe range (``benign-push``), or leaves it alone
 (``rest``), with the Robot Mind in the loop on the live elbow sensor, or without it
 (``mind=False``, the control). A fault (``fault``) corrupts the elbow sensor from
-``fault_at_s`` on (robots/nao/faults.py)."""
+``fault_at_s`` on (robots/nao/faults.py); a link fault (``link_fault``) breaks the link
+between the mind and the robot from ``link_fault_at_s`` for ``link_fault_s``, as the
+NAOqi backend would meet it (faults.LinkFault)."""
 
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.core import collector
 from asaf_bdi.core.agent import Agent
+from asaf_bdi.core.values import Atom
 from asaf_bdi.core.trace import collecting
 from asaf_bdi.plugins.discovery import build_registry
 from asaf_bdi.lang.loader import display_name
@@ -26,7 +29,7 @@ from asaf_bdi.profiles import profile as profile_named
 from asaf_bdi.program import load
 
 from . import load_config, plugin, sensor_limits
-from .faults import FAULTS, FaultySensor
+from .faults import FAULTS, LINK_FAULTS, MISSING, OK, SKIPPED, FaultySensor, LinkFault
 from .sim import ArmSim, Human, JointSensor, PushProfile
 
 SCENARIOS = ("hand-push", "benign-push", "rest")
@@ -58,6 +61,9 @@ class Episode:
     # the person's hand speed (m/s) instead of the one drawn from robot.yaml's range; the
     # push's other features are drawn from the seed as without it
     push_speed_m_s: Optional[float] = None
+    link_fault: Optional[str] = None  # faults.LINK_FAULTS: freeze, drop, reboot
+    link_fault_at_s: Optional[float] = None  # None: robot.yaml's faults.link_at_s
+    link_fault_s: Optional[float] = None  # how long it lasts; None: faults.link_s
 
 
 @dataclass
@@ -146,6 +152,8 @@ def describe(ep: Episode, cfg: dict) -> dict:
         raise ValueError(f"unknown NAO model {nao_model!r}; choose {', '.join(cfg['models'])}")
     if ep.fault is not None and ep.fault not in FAULTS:
         raise ValueError(f"unknown fault {ep.fault!r}; choose {', '.join(FAULTS)}")
+    if ep.link_fault is not None and ep.link_fault not in LINK_FAULTS:
+        raise ValueError(f"unknown link fault {ep.link_fault!r}; choose {', '.join(LINK_FAULTS)}")
     if ep.model not in ("spd", "pain_matrix"):
         raise ValueError(f"unknown model {ep.model!r}; use spd or pain-matrix")
     period = sampling_of(ep, cfg)
@@ -165,12 +173,20 @@ def describe(ep: Episode, cfg: dict) -> dict:
     if not (noise >= 0 and math.isfinite(noise)):
         raise ValueError(f"the sensor noise must be a number of radians of 0 or more, not "
                          f"{noise:g}")
+    link = None
+    if ep.link_fault is not None:
+        faults = cfg["faults"]
+        link = LinkFault(ep.link_fault, float(ep.link_fault_at_s if ep.link_fault_at_s is not None
+                                              else faults["link_at_s"]),
+                         float(ep.link_fault_s if ep.link_fault_s is not None
+                               else faults["link_s"]))  # a ValueError for a bad time
     chosen = profile_named(ep.profile)
     return {"profile": "custom" if ep.plan else chosen.name,
             "plan": display_name(Path(ep.plan) if ep.plan else chosen.plan(ep.model)),
             "sampling_s": period, "noise_std": noise, "nao_model": nao_model, "joints": joints,
             "fault_at_s": (float(ep.fault_at_s if ep.fault_at_s is not None
-                                 else cfg["faults"]["at_s"]) if ep.fault else None)}
+                                 else cfg["faults"]["at_s"]) if ep.fault else None),
+            "link_fault": link.describe() if link else None}
 
 
 def draw_push(ep: Episode, cfg: dict):
@@ -227,12 +243,19 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
     moving_speed = float(sensor_cfg["moving_speed"])
     moving_rad = float(sensor_cfg["moving_rad"])
 
+    link = None
+    if setup["link_fault"] is not None:
+        spec = setup["link_fault"]
+        link = LinkFault(spec["kind"], spec["at_s"], spec["duration_s"])
+    rebooted = False
+
     agent = mind = plan = run_id = None
     cycles: list = []
     if ep.mind:
         agent, mind, plan = _mind(ctx, ep, nao_model, period)
         agent.clock = lambda: round(sim.time, 6)
-        plugin.attach(sim, speech_dir)
+        plugin.attach(sim, speech_dir, link=link)
+        report_robot(agent, sim, link_up=True)  # what the robot holds as the mind starts
         if on_cycle is not None:
             def traced(rec) -> None:
                 cycles.append(rec)
@@ -253,6 +276,8 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
     angles: list = []  # (time, true angle, sensor reading) at every sample
     path: list = []  # (time, true angle) at every physics step
     peak, entry_s = -math.inf, None
+    link_down = False  # the backend has found the link broken, and it is not back yet
+    skipped = 0  # sample slots that passed while a read of a frozen robot waited
     failures: list = []
     next_sample, seq = 0.0, 0
     seen_first = {}  # first warning, Stop Now, stiffening, over every monitored joint
@@ -276,6 +301,10 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
                 pos, vel, tangent = sim.push_frame(JOINT)
                 force = human.force(sim.time, tangent, vel, sim.dt)
             sim.step(force, at=pos)
+            if link is not None and not rebooted and link.kind == "reboot" and \
+                    sim.time + 1e-9 >= link.at_s:
+                rebooted = True  # the motors restart with the stiffness they boot with
+                sim.set_stiffness(cfg["collaborative_stiffness"])
             if ep.mind:
                 plugin.tick(sim.time)
             angle = sim.angle(JOINT)
@@ -283,10 +312,25 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
             peak = max(peak, angle)
             if entry_s is None and angle > entry_threshold:
                 entry_s = sim.time
-            if sim.time + 1e-9 >= next_sample:
+            due = sim.time + 1e-9 >= next_sample
+            if due:
                 next_sample += period
                 seq += 1
+                got = link.sample(sim.time) if link is not None else OK
+                if got == SKIPPED:  # the backend still waits for a frozen robot's answer
+                    skipped += 1
+                    due = False
+            if due:
                 reading = sensor.read()
+                if got == MISSING:
+                    reading = None
+                    if not link_down and mind is not None:
+                        link_down = True
+                        report_link(agent, False)
+                elif link_down:  # the reconnection succeeded: the robot's state read back
+                    link_down = False
+                    if mind is not None:
+                        report_robot(agent, sim, link_up=True)
                 angles.append((sim.time, angle, math.nan if reading is None else reading))
                 if mind is not None:
                     # the motor's own measurement says whether the joint moves (the
@@ -305,11 +349,12 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
                         del seen[:-6]
                         moved = abs(seen[-1][1] - seen[0][1]) > max(
                             moving_speed * (sim.time - seen[0][0]), moving_rad)
-                        extra = mind.perceive(joint, seq, round(sim.time, 6), other.read(),
+                        extra = mind.perceive(joint, seq, round(sim.time, 6),
+                                              None if got == MISSING else other.read(),
                                               commanded_moving=moved)
                         joint_records.append(extra)
                         observe(extra)
-            elif mind is not None:
+            elif mind is not None and (link is None or not link.waiting(sim.time)):
                 mind.settle()  # completed actions let the plans go on
             if human.released_at is not None and \
                     sim.time > human.released_at + human.release + ep.settle_s:
@@ -350,12 +395,17 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
         "stop_s": stop_s,
         "stiffened_s": stiffened_s,
         "stiffen_error": stiffen_error if stiffened_s is None else None,
+        "last_stiffened_s": seen_first.get("last_stiffened"),
+        "stiffen_failures": seen_first.get("stiffen_failures", 0),
+        "first_stiffen_error": seen_first.get("first_stiffen_error"),
         "alerts": len(alerts),
         "alerts_by_level": dict(Counter(a["level"] for a in alerts)),
         "unhandled_failures": len(failures),
         "person_let_go_s": human.released_at,
         "peak_elbow_rad": peak,
         "fault": ep.fault, "fault_at_s": fault_at,
+        "link_fault": link.describe() if link is not None else None,
+        "skipped_samples": skipped,
         "special_readings": sum(1 for r in records if r["belief"] == "special"),
         "smp": _smp(records),
         "sim_time_s": sim.time,
@@ -370,21 +420,41 @@ def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
 
 
 STIFFENING = ("body.set_stiffness", "nao.set_stiffness")
+CHAIN = "RArm"  # the chain whose stiffness the robot reports
+
+
+def report_robot(agent, sim, link_up: Optional[bool] = None, chain: str = CHAIN) -> None:
+    """The robot's report to the mind: the stiffness its motors hold on ``chain`` (the
+    least of its joints': the arm is held only as well as its weakest motor), read back
+    from the simulation, and the link's state when ``link_up`` is given."""
+    agent.push_percept("stiffness", (chain, min(sim.stiffness[j] for j in sim.joints_of(chain))))
+    if link_up is not None:
+        report_link(agent, link_up)
+
+
+def report_link(agent, up: bool) -> None:
+    agent.push_percept("link", (Atom("up" if up else "down"),))
 
 
 def first_moments(first: dict, rec: dict) -> None:
     """Note in ``first`` when a run first warned ("warning"), decided Stop Now ("stop")
-    and stiffened the arm ("stiffened"; "stiffen_error" if a stiffening failed first)."""
+    and stiffened the arm ("stiffened"; "stiffen_error" if a stiffening failed first),
+    when it last stiffened it ("last_stiffened") and how many stiffenings failed
+    ("stiffen_failures", the first's error "first_stiffen_error")."""
     if "warning" not in first and rec["warning"] != "none":
         first["warning"] = rec["time"]
     if "stop" not in first and rec["stop_now"]:
         first["stop"] = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
     for a in rec["actions"] + rec.get("completed", []):
-        if a["name"] in STIFFENING and a["args"][1] >= STIFF and "stiffened" not in first:
+        if a["name"] in STIFFENING and a["args"][1] >= STIFF:
             if a["status"] == "succeeded":
-                first["stiffened"] = a["time"]
+                first.setdefault("stiffened", a["time"])
+                first["last_stiffened"] = a["time"]
             elif a["status"] == "failed":
-                first.setdefault("stiffen_error", a.get("error", "failed"))
+                first["stiffen_failures"] = first.get("stiffen_failures", 0) + 1
+                first.setdefault("first_stiffen_error", a.get("error", "failed"))
+                if "stiffened" not in first:
+                    first.setdefault("stiffen_error", a.get("error", "failed"))
 
 
 def _store_recording(db, ep: Episode, setup: dict, angles: list) -> str:
