@@ -46,6 +46,9 @@ class LocatedYaml:
         try:
             self.data = yaml.safe_load(text)
             self.root = yaml.compose(text, Loader=yaml.SafeLoader)
+        except RecursionError:  # PyYAML's composer and constructor recurse per level
+            raise error(f"{self.path}:1:1: the {what} nests too deeply (lists and mappings "
+                        "inside each other, hundreds of levels)") from None
         except yaml.YAMLError as err:
             m = getattr(err, "problem_mark", None)
             where = f"{m.line + 1}:{m.column + 1}" if m else "1:1"

@@ -37,13 +37,19 @@ def _number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+# the sensing periods an episode takes (robots/nao/scenario.py refuses others too)
+MIN_PERIOD_S, MAX_PERIOD_S = 0.001, 10.0
+MAX_SEED = 2 ** 63 - 1  # a seed is stored with its episode (SQLite INTEGER)
+
+
 # grid parameter -> (what its values must be, a check)
 PARAMETERS = {
     "model": ("spd or pain_matrix", lambda v: v in ("spd", "pain_matrix")),
     "profile": ("protective or thesis", lambda v: v in ("protective", "thesis")),
     "predictor": ("asaf, velocity or kalman", lambda v: v in ("asaf", "velocity", "kalman")),
     "mind": ("true or false", lambda v: isinstance(v, bool)),
-    "period_s": ("a number > 0", lambda v: _number(v) and v > 0),
+    "period_s": (f"a number of seconds from {MIN_PERIOD_S:g} to {MAX_PERIOD_S:g}",
+                 lambda v: _number(v) and MIN_PERIOD_S <= v <= MAX_PERIOD_S),
     "noise_std": ("a number >= 0", lambda v: _number(v) and v >= 0),
     "push_speed_m_s": ("a number > 0", lambda v: _number(v) and v > 0),
     "reflex_margin": ("a number", _number),
@@ -70,7 +76,32 @@ class Sweep:
     scenarios: tuple
     grid: dict  # parameter -> list of values, in the file's order
     source: str = ""
-    points: list = field(default_factory=list)  # each: {parameter: value}
+
+    @property
+    def size(self) -> int:
+        """How many grid points there are, without making them."""
+        n = 1
+        for values in self.grid.values():
+            n *= len(values)
+        return n
+
+    def point(self, i: int) -> dict:
+        """Grid point ``i`` ({parameter: value}), in itertools.product's order."""
+        out, keys = {}, list(self.grid)
+        for key in reversed(keys):
+            values = self.grid[key]
+            i, j = divmod(i, len(values))
+            out[key] = values[j]
+        return {k: out[k] for k in keys}
+
+    @property
+    def points(self):
+        """Every grid point, made one at a time."""
+        return (self.point(i) for i in range(self.size))
+
+    @property
+    def episode_count(self) -> int:
+        return self.size * len(self.scenarios) * self.episodes
 
     @property
     def digest(self) -> str:
@@ -79,14 +110,14 @@ class Sweep:
                            sort_keys=True)
         return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
-    def jobs(self) -> list:
-        """(point index, scenario, seed, the episode's spec) of every episode."""
-        out = []
-        for i, point in enumerate(self.points):
+    def jobs(self):
+        """(point index, scenario, seed, the episode's spec) of every episode, one at a
+        time: a sweep of any size is streamed, never built up front."""
+        for i in range(self.size):
+            point = self.point(i)
             for scenario in self.scenarios:
                 for seed in range(self.seed, self.seed + self.episodes):
-                    out.append((i, scenario, seed, dict(point, scenario=scenario, seed=seed)))
-        return out
+                    yield i, scenario, seed, dict(point, scenario=scenario, seed=seed)
 
 
 def load(path: Path) -> Sweep:
@@ -103,6 +134,9 @@ def load(path: Path) -> Sweep:
     episodes = data.get("episodes", 10)
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         fail("episodes must be a whole number >= 1", "episodes")
+    if seed + episodes - 1 > MAX_SEED:
+        fail(f"the seeds run from seed to seed + episodes - 1, which must be at most "
+             f"{MAX_SEED} (2^63 - 1)", "seed" if "seed" in data else "episodes")
     scenarios = data.get("scenarios", ["hand-push"])
     if not isinstance(scenarios, list) or not scenarios:
         fail(f"scenarios must be a list of {', '.join(SCENARIOS)}", "scenarios")
@@ -122,12 +156,11 @@ def load(path: Path) -> Sweep:
         for i, v in enumerate(values):
             if not ok(v):
                 fail(f"{key} must be {want}, not {v!r}", "grid", key, i)
-    sweep = Sweep(name, seed, episodes, tuple(scenarios), {k: list(v) for k, v in grid.items()},
-                  str(path))
-    keys = list(sweep.grid)
-    sweep.points = [dict(zip(keys, combo))
-                    for combo in itertools.product(*(sweep.grid[k] for k in keys))]
-    return sweep
+    if "booster" in grid and grid.get("model", ["spd"]) != ["pain_matrix"]:
+        fail("booster belongs to the Pain Matrix model: give the grid model: [pain_matrix] "
+             "(the default model is spd)", "grid", "booster", at_key=True)
+    return Sweep(name, seed, episodes, tuple(scenarios), {k: list(v) for k, v in grid.items()},
+                 str(path))
 
 
 def run(sweep: Sweep, db, job: Callable, runner, progress: Optional[Callable] = None) -> dict:
@@ -138,19 +171,23 @@ def run(sweep: Sweep, db, job: Callable, runner, progress: Optional[Callable] = 
         {"seed": sweep.seed, "episodes": sweep.episodes, "scenarios": list(sweep.scenarios),
          "grid": sweep.grid}))
     done = db.sweep_done(sweep_id)
-    jobs = sweep.jobs()
-    todo = [j for j in jobs if (j[0], j[1], j[2]) not in done]
+    total = sweep.episode_count
+    todo = (j for j in sweep.jobs() if (j[0], j[1], j[2]) not in done)
     start = time.perf_counter()
-    for at in range(0, len(todo), CHUNK):
-        chunk = todo[at:at + CHUNK]
+    ran = 0
+    while True:
+        chunk = list(itertools.islice(todo, CHUNK))
+        if not chunk:
+            break
         results = runner.map(job, [spec for *_, spec in chunk])
         db.store_sweep_episodes(sweep_id, [
-            (point, scenario, seed, json.dumps(sweep.points[point]), json.dumps(summary))
+            (point, scenario, seed, json.dumps(sweep.point(point)), json.dumps(summary))
             for (point, scenario, seed, _), summary in zip(chunk, results)])
+        ran += len(chunk)
         if progress is not None:
-            progress(at + len(chunk), len(todo))
-    return {"sweep_id": sweep_id, "episodes": len(jobs), "already": len(jobs) - len(todo),
-            "ran": len(todo), "seconds": time.perf_counter() - start}
+            progress(ran + len(done), total)
+    return {"sweep_id": sweep_id, "episodes": total, "already": total - ran,
+            "ran": ran, "seconds": time.perf_counter() - start}
 
 
 def summarise(sweep: Sweep, db, sweep_id: int) -> list[dict]:

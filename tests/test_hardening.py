@@ -98,7 +98,40 @@ def test_a_hard_link_inside_the_include_tree_is_refused(tmp_path, capsys):
     os.link(outside, tree / "inner.plan")
     main_plan = write(tree, "main.plan", 'include "inner.plan";\n')
     code, out, _ = cli(capsys, "check", main_plan)
-    assert code == 1 and "it has 2 hard links" in out and "not for you" not in out
+    assert code == 1 and "has 2 hard links" in out and "not for you" not in out
+
+
+def test_an_include_never_follows_a_link_swapped_in_after_it_was_checked(tmp_path,
+                                                                         monkeypatch):
+    """The loader checks where an include resolves, then opens it: a link put in its
+    place in between (a race another process can win) is refused, not followed out of the
+    tree, for the file and for a folder on its way."""
+    from asaf_bdi.lang import loader
+    secret = write(tmp_path, "secret.plan", "belief secret;\n")
+    tree = tmp_path / "tree"
+    (tree / "sub").mkdir(parents=True)
+    write(tree / "sub", "inner.plan", "belief inner;\n")
+    main_plan = write(tree, "main.plan", 'include "sub/inner.plan";\n')
+    real_read = loader.read_source
+
+    def swapped(path, root=None):  # the swap lands between the check and the open
+        if Path(path).name == "inner.plan":
+            (tree / "sub" / "inner.plan").unlink()
+            (tree / "sub" / "inner.plan").symlink_to(secret)
+        return real_read(path, root)
+    out = loader.load_file(main_plan, read=swapped)
+    assert [d.message for d in out.diagnostics] == [
+        "cannot include 'sub/inner.plan': is a symbolic link, or is reached through one "
+        "(not followed)"]
+    assert "secret" not in str(out.items)
+    (tree / "sub" / "inner.plan").unlink()
+    (tmp_path / "elsewhere").mkdir()
+    write(tmp_path / "elsewhere", "inner.plan", "belief elsewhere;\n")
+    (tree / "sub").rename(tree / "sub.real")
+    (tree / "sub").symlink_to(tmp_path / "elsewhere")  # a folder on the way, swapped
+    assert loader.read_source(tree / "sub" / "inner.plan", tree)[1] == \
+        "is a symbolic link, or is reached through one (not followed)"
+    assert loader.read_source(tree / "main.plan", tree)[0] == 'include "sub/inner.plan";\n'
 
 
 # ---- no traceback
@@ -609,3 +642,142 @@ def test_a_run_starts_once_the_writer_has_and_not_on_a_writer_that_died(tmp_path
     with pytest.raises(DatabaseError, match="writing failed"):
         broken.record(run, rec, [])
     broken.close()
+
+
+# ---- bounds on what a plan's text can make the checker and the interpreter do
+
+def test_whole_numbers_are_bounded_at_run_time_with_a_located_failure(tmp_path, capsys):
+    """A literal has at most 18 digits; a result past them fails its step (eval,
+    overflow) where it was computed, instead of growing without bound."""
+    plan = write(tmp_path, "square.plan", "belief seed(n);\ngoal g(N);\n"
+                 "initial seed(999999999999999999);\n"
+                 "on +joint(J, V, T) if seed(N) => g(N);\n"
+                 "plan g(X) {\n    !g(X * X);\n}\n")
+    data = write(tmp_path, "one.csv", "seq,time_s,value_rad\n1,0.0,0.5\n")
+    started = time.monotonic()
+    code, out, err = cli(capsys, "run", plan, "--sensor", "replay", "--data", data)
+    assert code == 0 and time.monotonic() - started < 60
+    assert f"{plan}:6:5: unhandled failure of g(999999999999999999): " in err
+    assert "overflow: a whole number past 18 digits [eval]" in err
+    from asaf_bdi.core.expressions import _add, _mul, _sub
+    assert _add(10 ** 18 - 2, 1) == 10 ** 18 - 1 and _sub(-(10 ** 18) + 2, 1) == -(10 ** 18) + 1
+    for op, a, b in ((_add, 10 ** 18 - 1, 1), (_sub, -(10 ** 18) + 1, 1), (_mul, 10 ** 9, 10 ** 9)):
+        with pytest.raises(OverflowError, match="overflow"):
+            op(a, b)
+    assert _mul(1.0e300, 10.0) == 1.0e301  # floats are floats: no bound but their own
+
+
+@pytest.mark.parametrize("command", ["check", "fmt"])
+def test_a_long_chain_of_operators_is_a_located_error_not_a_crash(tmp_path, capsys, command):
+    plan = write(tmp_path, "chain.plan", "goal g(V);\nplan g(V) {\n    let W = "
+                 + " + ".join(["V"] * 500) + ";\n}\n")
+    param = write(tmp_path, "param.plan", "param prediction_horizon = "
+                  + " + ".join(["1"] * 500) + ";\n")
+    for path, where in ((plan, ":3:13:"), (param, ":1:28:")):
+        code, out, err = cli(capsys, command, path)
+        assert code == 1, (out, err)
+        text = out + err
+        assert "this expression nests more than 128 operators deep" in text or \
+            "fix the syntax errors first" in text
+        assert "internal error" not in text
+    code, out, _ = cli(capsys, "check", plan)
+    assert f"{plan}:3:13: error: this expression nests more than 128 operators deep" in out
+    ok = write(tmp_path, "ok.plan", "goal g(V);\nplan g(V) {\n    let W = "
+               + " + ".join(["V"] * 129) + ";\n    [" + " and ".join(["V > 0"] * 128)
+               + "] succeed;\n}\n")
+    assert cli(capsys, "check", ok)[0] == 0  # 128 operators deep: checked and compiled
+
+
+def test_a_long_string_is_read_in_memory_of_its_own_size(tmp_path):
+    import tracemalloc
+    from asaf_bdi.lang.parser import parse
+    text = 'goal g;\nplan g {\n    mind.alert(x, "' + "a" * 2_000_000 + '");\n}\n'
+    tracemalloc.start()
+    try:
+        module, diags = parse(text, "long.plan")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert module is not None and not diags
+    assert peak < 10 * len(text), peak  # an alternation per character kept ~200 bytes each
+
+
+def test_a_plan_the_mind_cannot_run_is_refused_with_its_file_named(tmp_path, capsys):
+    plan = write(tmp_path, "nopain.plan", "goal g;\nplan g {\n    succeed;\n}\n")
+    assert cli(capsys, "check", plan)[0] == 0
+    code, _, err = cli(capsys, "run", "--plan", plan, "--no-db", "--out", tmp_path)
+    assert code == 1
+    assert f"{plan}: the program declares no pain dictionary" in err
+    assert 'include "asaf:asaf.plan";' in err
+
+
+# ---- sweeps, the virtual NAO and readings files: refused at their place, never a bug
+
+@pytest.mark.parametrize("text, where, says", [
+    ("name: d\ngrid: " + "[" * 10_000 + "]" * 10_000 + "\n", ":1:1:", "nests too deeply"),
+    ("name: s\nseed: 9223372036854775807\nepisodes: 2\n", ":2:7:",
+     "seed + episodes - 1, which must be at most 9223372036854775807"),
+    ("name: p\nepisodes: 1\ngrid:\n  period_s: [1.0e-300]\n", ":4:14:",
+     "period_s must be a number of seconds from 0.001 to 10, not 1e-300"),
+    ("name: b\nepisodes: 1\ngrid:\n  booster: [1]\n", ":4:3:",
+     "booster belongs to the Pain Matrix model: give the grid model: [pain_matrix]"),
+])
+def test_a_sweep_a_user_got_wrong_is_refused_at_its_line(tmp_path, capsys, text, where, says):
+    config = write(tmp_path, "sweep.yaml", text)
+    code, _, err = cli(capsys, "sweep", config, "--db", tmp_path / "s.sqlite")
+    assert code == 1 and f"{config}{where} " in err and says in err, err
+    assert "This is a bug" not in err
+
+
+def test_a_manifest_nested_too_deeply_is_refused(tmp_path, capsys):
+    manifest = write(tmp_path, "robot.yaml", "robot: r\npercepts: " + "[" * 10_000
+                     + "]" * 10_000 + "\n")
+    code, out, err = cli(capsys, "check", "--manifest", manifest, tmp_path / "none.plan")
+    assert code == 1 and f"{manifest}:1:1: the manifest nests too deeply" in out + err
+
+
+def test_a_sweep_of_any_size_is_streamed_and_stops_on_sigterm(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    from asaf_bdi import sweep as sw
+    big = write(tmp_path, "big.yaml", "name: big\nepisodes: 1000000000\ngrid:\n  noise_std: ["
+                + ", ".join(f"{i / 1e6:.6f}" for i in range(3000)) + "]\n")
+    plan = sw.load(big)
+    assert plan.size == 3000 and plan.episode_count == 3_000_000_000_000
+    assert plan.point(2999) == {"noise_std": 0.002999}
+    first = next(plan.jobs())
+    assert first[:3] == (0, "hand-push", 0)
+    proc = subprocess.Popen([sys.executable, "-m", "asaf_bdi.cli", "sweep", str(big), "--db",
+                             str(tmp_path / "big.sqlite"), "--out", str(tmp_path / "out")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    header = proc.stdout.readline()  # printed before the first episode runs
+    assert "3000 grid point(s) x 1 scenario(s) x 1000000000 seed(s)" in header
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 143
+
+
+def test_the_virtual_nao_refuses_a_nan_angle_and_its_world_goes_on():
+    pytest.importorskip("pybullet")
+    from asaf_nao.naoqi_server import VirtualPair
+    pair = VirtualPair()
+    try:
+        before = dict(pair.sims["mediator"].target)
+        with pytest.raises(RuntimeError, match="an angle is a finite number of radians"):
+            pair.set_angles("mediator", ["RShoulderPitch", "RElbowRoll"], [0.5, float("nan")])
+        assert pair.sims["mediator"].target == before  # all or nothing
+        pair.set_angles("mediator", ["RShoulderPitch"], [0.5])
+        assert pair.sims["mediator"].target["RShoulderPitch"] == 0.5
+    finally:
+        pair.close()
+
+
+def test_a_readings_file_with_a_huge_header_is_refused_at_once(tmp_path, capsys):
+    data = write(tmp_path, "wide.csv", ",".join(["seq", "time_s", "value_rad"]
+                                                + [f"c{i}" for i in range(100_000)]) + "\n"
+                 + "1,0.0,0.5" + ",0" * 100_000 + "\n")
+    started = time.monotonic()
+    code, _, err = cli(capsys, "replay", data, "--no-db")
+    assert code == 1 and time.monotonic() - started < 30
+    assert f"{data}:1: the header has 100003 columns; a readings file has at most 64" in err

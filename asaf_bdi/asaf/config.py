@@ -167,7 +167,18 @@ def _limits(data: dict) -> dict:
 
 
 def from_program(program, model: Optional[str] = None, limits: Optional[dict] = None) -> AsafConfig:
-    """``program`` is a CompiledProgram (``Agent.program``)."""
+    """``program`` is a CompiledProgram (``Agent.program``). A ConfigError names the
+    program's file."""
+    try:
+        return _from_program(program, model, limits)
+    except ConfigError as err:
+        root = getattr(program, "root", "")
+        if root and not str(err).startswith(root):
+            raise ConfigError(f"{root}: {err}") from None
+        raise
+
+
+def _from_program(program, model: Optional[str], limits: Optional[dict]) -> AsafConfig:
     params = program.params
     declared = params.get("model")
     declared = declared.name if isinstance(declared, Atom) else declared
@@ -185,7 +196,8 @@ def from_program(program, model: Optional[str] = None, limits: Optional[dict] = 
     regions = {j: FaultyRegion(j, s.get("positive"), s.get("negative")) for j, s in sides.items()}
     if not program.pains:
         raise ConfigError("the program declares no pain dictionary (`pain ...;`, Table 3.1); "
-                          "include asaf.plan")
+                          'include "asaf:asaf.plan"; (or a model\'s plan, such as '
+                          '"asaf:spd.plan")')
     pains = PainDictionary(PainKind(code, cls, tuple(levels), meaning)
                            for code, cls, levels, meaning in program.pains)
     for needed in ("1.0", "2.2", "3.1", "3.2"):

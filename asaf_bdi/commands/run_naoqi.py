@@ -123,8 +123,10 @@ def run_naoqi(args) -> int:
     if s.get("entered_faulty_region") is not None:
         where = (f"ENTERED the faulty region at {s['faulty_region_entry_s']:.2f} s"
                  if s["entered_faulty_region"] else "stayed out of the faulty region")
-        print(f"  the virtual NAO: peak elbow angle {s['peak_elbow_rad']:.4f} rad (region "
-              f"from {s['faulty_region_low_rad']:g} rad): {where}")
+        stale = (f" (as it said at t={s['robot_status_at_s']:.2f} s, before it stopped "
+                 "answering)" if s.get("robot_gone_s") is not None else "")
+        print(f"  the virtual NAO{stale}: peak elbow angle {s['peak_elbow_rad']:.4f} rad "
+              f"(region from {s['faulty_region_low_rad']:g} rad): {where}")
     if s.get("run_id"):
         print(f"  run {s['run_id']} stored in {db.path}")
     if s.get("recorded_trial"):

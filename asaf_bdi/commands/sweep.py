@@ -35,23 +35,24 @@ def add(sub) -> None:
 
 def run(args) -> int:
     from asaf_bdi import sweep as sw
+    from asaf_bdi.asaf.config import ConfigError
     try:
         plan = sw.load(Path(args.config))
     except sw.SweepError as err:
         raise UserError(str(err)) from None
     job = robot("nao").episode_job
     db = database(args, store=False)  # one row per episode, from this process
-    jobs = len(plan.jobs())
+    jobs = plan.episode_count
     with open_runner(args) as runner:
         if not args.json:
-            print(f"asaf-bdi sweep: {plan.name}, {len(plan.points)} grid point(s) x "
+            print(f"asaf-bdi sweep: {plan.name}, {plan.size} grid point(s) x "
                   f"{len(plan.scenarios)} scenario(s) x {plan.episodes} seed(s) = {jobs} "
                   f"episodes, on {runner.describe()}")
         show = progress_bar() if not args.json and sys.stderr.isatty() else None
         try:
             done = sw.run(plan, db, job, runner,
                           progress=(lambda n, of: show(n / of)) if show else None)
-        except ValueError as err:  # an episode the simulator refused (Episode's checks)
+        except (ValueError, ConfigError) as err:  # an episode the simulator refused
             raise UserError(f"{args.config}: {err}") from None
     rows = sw.summarise(plan, db, done["sweep_id"])
     out = Path(args.out) if args.out else Path("out") / f"sweep-{plan.name}"

@@ -92,6 +92,7 @@ class CompiledProgram:
     # belief keys that maintenance conditions (`while`) read: a change to one of them
     # has the agent reassess its intentions
     maintained_keys: set = field(default_factory=set)
+    root: str = ""  # the program's own file, as diagnostics name it (its refusals name it)
 
 
 class Compiler(Expressions, Queries, Bodies):
@@ -207,6 +208,7 @@ def compile_program(items, registry, sources: SourceMap, runtime=None):
     comp = Compiler(registry, declared_beliefs(items, registry), declared_goals(items),
                     sources, runtime)
     prog = CompiledProgram()
+    prog.root = sources.root()
     for it in items:
         if isinstance(it, A.GoalDecl):
             prog.goals[(it.name, len(it.params))] = _goal_info(comp, it)

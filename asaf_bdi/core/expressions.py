@@ -35,9 +35,31 @@ def _long(out: str) -> str:
     return out
 
 
+# A whole number stays below this in magnitude, as a literal does (18 digits,
+# lang/parser.py MAX_DIGITS): every operation that can make a larger one fails its step
+# instead, so no plan can build numbers whose arithmetic grows without bound
+# (docs/plan-language.md, Limits).
+MAX_WHOLE = 10 ** 18
+
+
+def _whole(out):
+    """A whole number a step computed, refused past MAX_WHOLE."""
+    if -MAX_WHOLE < out < MAX_WHOLE:
+        return out
+    raise OverflowError("overflow: a whole number past 18 digits")
+
+
 def _add(a, b):
     out = a + b
-    return out if out.__class__ is not str else _long(out)
+    cls = out.__class__
+    if cls is int:
+        return _whole(out)
+    return out if cls is not str else _long(out)
+
+
+def _sub(a, b):
+    out = a - b
+    return _whole(out) if out.__class__ is int else out
 
 
 def _mul(a, b):
@@ -46,7 +68,13 @@ def _mul(a, b):
         text, times = (a, b) if a.__class__ is str else (b, a)
         if isinstance(times, int) and len(text) * max(times, 0) > MAX_STRING:
             raise _too_long(len(text) * times)
-    return a * b
+    out = a * b
+    return _whole(out) if out.__class__ is int else out
+
+
+def _rounded(fn: Callable) -> Callable:
+    """round, floor or ceil, whose whole number from a large float is bounded too."""
+    return lambda x: _whole(fn(x))
 
 
 def _mod(a, b):
@@ -57,7 +85,7 @@ def _mod(a, b):
     return a % b
 
 
-_ARITH = {"+": _add, "-": operator.sub, "*": _mul, "/": operator.truediv, "%": _mod}
+_ARITH = {"+": _add, "-": _sub, "*": _mul, "/": operator.truediv, "%": _mod}
 
 
 _COMPARE = {"==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
@@ -70,8 +98,9 @@ def _sign(x):
 
 # Pure builtin functions a plan may call in an expression: name -> (arity, function).
 BUILTINS: dict[str, tuple[int, Callable]] = {
-    "abs": (1, abs), "min": (2, min), "max": (2, max), "round": (1, round),
-    "floor": (1, math.floor), "ceil": (1, math.ceil), "sqrt": (1, math.sqrt),
+    "abs": (1, abs), "min": (2, min), "max": (2, max), "round": (1, _rounded(round)),
+    "floor": (1, _rounded(math.floor)), "ceil": (1, _rounded(math.ceil)),
+    "sqrt": (1, math.sqrt),
     "sign": (1, _sign), "is_finite": (1, math.isfinite),
 }
 
@@ -290,7 +319,7 @@ _VAR_CONST = {
 
 # Subtraction, division and comparisons of two variables, written out per operator.
 _VAR_VAR = {
-    operator.sub: lambda i, j: lambda env: env[i] - env[j],
+    _sub: lambda i, j: lambda env: _sub(env[i], env[j]),
     operator.truediv: lambda i, j: lambda env: env[i] / env[j],
     operator.gt: lambda i, j: lambda env: env[i] > env[j],
     operator.ge: lambda i, j: lambda env: env[i] >= env[j],
@@ -303,24 +332,28 @@ _VAR_VAR = {
 
 def _plus(i, lf, j, rf):
     """``+`` with the addition inline: ``i``/``j`` the operands' slots when they are
-    variables (else None, and ``lf``/``rf`` compute them). Numbers, the hot case, pay
-    one class test for the string limit."""
+    variables (else None, and ``lf``/``rf`` compute them). A float, the hot case, pays
+    two class tests for the whole-number and string limits."""
     if i is not None and j is not None:
         def plus(env):
             out = env[i] + env[j]
-            return out if out.__class__ is not str else _long(out)
+            cls = out.__class__
+            return out if cls is float else _whole(out) if cls is int else _long(out)
     elif i is not None:
         def plus(env):
             out = env[i] + rf(env)
-            return out if out.__class__ is not str else _long(out)
+            cls = out.__class__
+            return out if cls is float else _whole(out) if cls is int else _long(out)
     elif j is not None:
         def plus(env):
             out = lf(env) + env[j]
-            return out if out.__class__ is not str else _long(out)
+            cls = out.__class__
+            return out if cls is float else _whole(out) if cls is int else _long(out)
     else:
         def plus(env):
             out = lf(env) + rf(env)
-            return out if out.__class__ is not str else _long(out)
+            cls = out.__class__
+            return out if cls is float else _whole(out) if cls is int else _long(out)
     return plus
 
 

@@ -32,6 +32,12 @@ def _pos() -> Optional[Pos]:
     return field(default=None, compare=False, repr=False)
 
 
+def _depth() -> int:
+    """How many operators deep an expression nests (the parser's bound on it keeps every
+    recursive pass over expressions within Python's stack); not part of equality."""
+    return field(default=1, compare=False, repr=False)
+
+
 # ---- expressions ----------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -81,6 +87,7 @@ class Unary:
     op: str  # "-" | "not"
     operand: "Expr"
     pos: Optional[Pos] = _pos()
+    depth: int = _depth()
 
 
 @dataclass(frozen=True)
@@ -89,6 +96,7 @@ class Binary:
     left: "Expr"
     right: "Expr"
     pos: Optional[Pos] = _pos()
+    depth: int = _depth()
 
 
 Expr = Union[Num, Str, Bool, Var, Lit, Unary, Binary]

@@ -56,6 +56,10 @@ class SourceMap:
     def add(self, file: str, text: str) -> None:
         self._lines[file] = text.split("\n")  # only \n ends a line (not U+2028), as in the parser
 
+    def root(self) -> str:
+        """The first file loaded: the program's own (its includes come after)."""
+        return next(iter(self._lines), "")
+
     def files(self) -> dict[str, str]:
         """file -> its whole text, in the order the files were loaded."""
         return {file: "\n".join(lines) for file, lines in self._lines.items()}

@@ -42,14 +42,16 @@ KNOWN_PATTERNS = {
     "WS": "[ \t\r\n\f]+",
 }  # as Lark holds them: the grammar's escapes of newline, tab and so on already read
 
-# Blanks and comments before a token; possessive (*+, Python 3.11), so that a failed match
-# never backtracks into them.
+# Blanks and comments before a token, and a string's characters, possessive (*+, ++,
+# Python 3.11), so that a failed match never backtracks into them, and a long string is
+# matched in memory of its own size (an alternation repeated per character kept a
+# backtracking entry for each: 2 GB for a 10 MB string).
 _SKIP = re.compile(r"(?:[ \t\r\n\f]++|#[^\n]*+)*+")
 _LEX = re.compile(r'''
     (?:[ \t\r\n\f]++|\#[^\n]*+)*+
     (?: (?P<word>[a-z][A-Za-z0-9_]*(?:\.[a-z][A-Za-z0-9_]*)*|[A-Z][A-Za-z0-9_]*|_[A-Za-z0-9_]*)
   | (?P<number>[0-9]+(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?)
-  | (?P<string>"(?:\\[nt"\\]|[^"\\\n])*")
+  | (?P<string>"(?:[^"\\\n]++|\\[nt"\\])*+")
   | (?P<punct>=>|\+!|-!|-\+|==|!=|<=|>=|[;,(){}\[\]=!+\-~<>*/%]))
 ''', re.X)
 

@@ -9,6 +9,8 @@ plan order (which decides the first applicable plan) reads top to bottom.
 
 from __future__ import annotations
 
+import errno
+import os
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,7 +31,8 @@ class Loaded:
     # file -> [(include item, the included file's name)]: the include statements that
     # loaded a file, in order (a file included twice is listed at its first include)
     includes: dict = field(default_factory=dict)
-    read: Callable = field(default=None, repr=False)  # Path -> (text, why): read_source
+    # (path, root) -> (text, why): read_source; root is the folder an include is confined to
+    read: Callable = field(default=None, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -46,22 +49,73 @@ def display_name(path: Path) -> str:
 MAX_SOURCE_BYTES = 10_000_000  # a .plan file larger than this is refused, not read
 
 
-def read_source(path: Path) -> tuple[Optional[str], Optional[str]]:
-    """(text, None) or (None, reason). Only a regular file is read: a FIFO or a device
-    would block or never end."""
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
+_NONBLOCK = getattr(os, "O_NONBLOCK", 0)  # a FIFO opened to be refused must not block
+_DIRECTORY = getattr(os, "O_DIRECTORY", 0)
+
+
+def _open_confined(path: Path, root: Path) -> int:
+    """A descriptor of ``path``, opened one component at a time from ``root`` without
+    following a symbolic link anywhere below it: a link swapped into the tree after the
+    path was checked is refused (OSError ELOOP or ENOTDIR), not followed out of it."""
+    parts = path.relative_to(root).parts
+    if not parts or not _NOFOLLOW or os.open not in os.supports_dir_fd:
+        return os.open(path, os.O_RDONLY | _NOFOLLOW | _NONBLOCK)
+    fd = os.open(root, os.O_RDONLY | _DIRECTORY)
     try:
-        mode = path.stat().st_mode
-        if stat.S_ISDIR(mode):
-            return None, "is a folder, not a .plan file"
-        if not stat.S_ISREG(mode):
-            return None, "is not a regular file (a FIFO, socket or device is not read)"
-        if path.stat().st_size > MAX_SOURCE_BYTES:
-            return None, f"is larger than {MAX_SOURCE_BYTES // 1_000_000} MB"
-        data = path.read_bytes()
+        for part in parts[:-1]:
+            nxt = os.open(part, os.O_RDONLY | _DIRECTORY | _NOFOLLOW, dir_fd=fd)
+            os.close(fd)
+            fd = nxt
+        return os.open(parts[-1], os.O_RDONLY | _NOFOLLOW | _NONBLOCK, dir_fd=fd)
+    finally:
+        os.close(fd)
+
+
+def read_source(path: Path, root: Optional[Path] = None) -> tuple[Optional[str], Optional[str]]:
+    """(text, None) or (None, reason). The file is opened once and what was opened is
+    checked (fstat) and read: only a regular file with one hard link, at most
+    MAX_SOURCE_BYTES (a FIFO or a device would block or never end). With ``root`` (the
+    folder an include is confined to) no symbolic link below it is followed."""
+    path = Path(path)
+    try:
+        fd = _open_confined(path, root) if root is not None else \
+            os.open(path, os.O_RDONLY | _NONBLOCK)
     except FileNotFoundError:
         return None, "no such file"
-    except (OSError, ValueError) as err:  # ValueError: a NUL byte in the path
-        return None, getattr(err, "strerror", None) or str(err)
+    except IsADirectoryError:
+        return None, "is a folder, not a .plan file"
+    except OSError as err:
+        if err.errno in (errno.ELOOP, errno.ENOTDIR, errno.EMLINK) and root is not None:
+            return None, "is a symbolic link, or is reached through one (not followed)"
+        return None, err.strerror or str(err)
+    except ValueError as err:  # a NUL byte in the path
+        return None, str(err)
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            return None, "is a folder, not a .plan file"
+        if not stat.S_ISREG(st.st_mode):
+            return None, "is not a regular file (a FIFO, socket or device is not read)"
+        if root is not None and st.st_nlink > 1:
+            return None, (f"has {st.st_nlink} hard links, so it may be a file from outside "
+                          "the include tree")
+        if st.st_size > MAX_SOURCE_BYTES:
+            return None, f"is larger than {MAX_SOURCE_BYTES // 1_000_000} MB"
+        chunks, size = [], 0
+        while True:  # what was opened, up to the limit (it may grow while it is read)
+            chunk = os.read(fd, min(1 << 20, MAX_SOURCE_BYTES + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+            if size > MAX_SOURCE_BYTES:
+                return None, f"is larger than {MAX_SOURCE_BYTES // 1_000_000} MB"
+        data = b"".join(chunks)
+    except OSError as err:
+        return None, err.strerror or str(err)
+    finally:
+        os.close(fd)
     try:
         return data.decode("utf-8"), None
     except UnicodeDecodeError as err:
@@ -71,8 +125,8 @@ def read_source(path: Path) -> tuple[Optional[str], Optional[str]]:
 def load_text(text: str, file: str = "<string>", base: Optional[Path] = None,
               read: Optional[Callable] = None) -> Loaded:
     """Load a program from text; includes resolve against ``base`` (default: none allowed).
-    ``read(path) -> (text, why)`` reads an included file (default :func:`read_source`); an
-    editor passes one that gives its unsaved buffers."""
+    ``read(path, root) -> (text, why)`` reads an included file, confined to ``root``
+    (default :func:`read_source`); an editor passes one that gives its unsaved buffers."""
     out = Loaded(read=read or read_source)
     _load_module(out, text, file, base, [], set())
     return out
@@ -137,17 +191,10 @@ def _include(out: Loaded, item: A.Include, folder: Optional[Path], stack: list, 
         return
     if target in seen:
         return
-    try:
-        links = target.stat().st_nlink
-    except OSError:
-        links = 1  # read_source says what is wrong with it
-    if links > 1:
-        report(f"cannot include {item.path!r}: it has {links} hard links, so it may be a file "
-               "from outside the include tree", "include a plain copy of the file")
-        return
-    text, why = out.read(target)
+    text, why = out.read(target, folder)  # opened once, below folder, no link followed
     if text is None:
-        report(f"cannot include {item.path!r}: {why}")
+        report(f"cannot include {item.path!r}: {why}",
+               "include a plain copy of the file" if "hard links" in why else "")
         return
     seen.add(target)
     name = display_name(target)

@@ -60,12 +60,13 @@ class PlanServer(LanguageServer):
                 out[Path(path).resolve()] = uri
         return out
 
-    def read(self, path: Path):
-        """An open document's buffer, else the file on disk: (text, why)."""
+    def read(self, path: Path, root: Optional[Path] = None):
+        """An open document's buffer, else the file on disk (confined to ``root``, as the
+        loader reads it): (text, why)."""
         uri = self.open_paths().get(Path(path).resolve())
         if uri is not None:
             return self.workspace.get_text_document(uri).source, None
-        return read_source(Path(path))
+        return read_source(Path(path), root)
 
     def uri_of(self, file: str, root_uri: str) -> str:
         """The URI of a file as diagnostics name it (relative to the working folder)."""

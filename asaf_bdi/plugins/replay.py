@@ -21,6 +21,7 @@ from .manifest import declare, load_manifest
 NOMINAL_PERIOD_S = 0.52  # Table 6.10: the thesis's average sampling interval
 REQUIRED = ("seq", "time_s", "value_rad")
 MAX_SEQ = 2 ** 63 - 1  # what the database (SQLite's INTEGER) can store
+MAX_COLUMNS = 64  # a header wider than this is refused (a recording has 3 to 5 columns)
 MANIFEST = Path(__file__).with_name("replay.yaml")
 
 
@@ -124,6 +125,11 @@ class CsvReadings:
                 if header is None or not any(cell.strip() for cell in header):
                     raise ReplayError(f"{self.path}:1: the file is empty; expected a header "
                                       f"with {','.join(REQUIRED)}")
+                if len(header) > MAX_COLUMNS:
+                    raise ReplayError(f"{self.path}:1: the header has {len(header)} columns; "
+                                      f"a readings file has at most {MAX_COLUMNS} (it needs "
+                                      f"{','.join(REQUIRED)}, and trial and joint if it "
+                                      "holds several)")
                 header = [h.strip() for h in header]
                 missing = [c for c in REQUIRED if c not in header]
                 if missing:
@@ -155,7 +161,9 @@ class CsvReadings:
     def __iter__(self):
         lines = self._lines()
         _, header = next(lines)
-        col = {name: header.index(name) for name in header}
+        col: dict = {}
+        for i, name in enumerate(header):  # a name given twice: its first column
+            col.setdefault(name, i)
         k = col.get("trial")
         i_seq, i_time, i_value = col["seq"], col["time_s"], col["value_rad"]
         i_joint = col.get("joint")

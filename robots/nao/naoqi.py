@@ -43,6 +43,7 @@ SPIN_S = 0.0005  # the last half millisecond before a sample is waited for by sp
 SPIN_CALL_S = 0.005  # how long a call's reply is waited for by spinning, before sleeping
 CONNECT_TIMEOUT_S = 3.0
 STIFFNESS_POLL_S = 0.2  # how often the loop reads the arm's stiffness back
+ROBOT_GONE_S = 10.0  # a link down this long ends a run that has no --duration
 
 
 _yield = getattr(os, "sched_yield", lambda: None)  # POSIX; elsewhere a plain spin
@@ -361,11 +362,12 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
         seed: int = 0, duration_s: Optional[float] = None, joints: tuple = (JOINT,),
         nao_model: Optional[str] = None, db=None, on_record: Optional[Callable] = None,
         say: Callable[[str], None] = print, until_done: bool = True,
-        keep_records: bool = True) -> RemoteOutcome:
+        keep_records: bool = True, gone_after_s: float = ROBOT_GONE_S) -> RemoteOutcome:
     """The hand-push, or whatever the person does, on the NAO at ``url``, until
     ``duration_s`` has passed or (``until_done``) the virtual NAO's scenario is over.
     Without ``keep_records`` the outcome keeps no reading records (they go to ``on_record``
-    and the database), so that a run of any length runs in flat memory."""
+    and the database), so that a run of any length runs in flat memory. Without
+    ``duration_s``, a run whose robot has not answered for ``gone_after_s`` ends."""
     from asaf_bdi.asaf.config import apply_booster, from_program
     from asaf_bdi.asaf.mind import RobotMind
     from asaf_bdi.core.agent import Agent
@@ -424,7 +426,7 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
         epoch[0] = time.monotonic()
         with steady_collector():  # the setup's objects out of the collector's walks
             out = _loop(link, mind, joints, period, duration_s, epoch[0], db, run_id, cycles,
-                        on_record, say, until_done, keep_records)
+                        on_record, say, until_done, keep_records, gone_after_s)
         out.summary.update(initial_posture=posture, profile=("custom" if plan else chosen.name)
                            if mind_on else None, plan=str(plan_path) if mind_on else None,
                            model=model, mind=mind_on, url=url, sampling_s=period,
@@ -473,7 +475,8 @@ def realtime() -> None:
 
 
 def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycles,
-          on_record, say, until_done=True, keep_records=True) -> RemoteOutcome:
+          on_record, say, until_done=True, keep_records=True,
+          gone_after_s=ROBOT_GONE_S) -> RemoteOutcome:
     records, others, failures, raw = [], [], [], []
     counts = {"readings": 0, "alerts": 0, "special": 0}
     first = {}
@@ -481,7 +484,8 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
     intervals: list = []
     outage_readings = 0
     seq = 0
-    last_status_poll, status = 0.0, None
+    last_status_poll, status, status_at = 0.0, None, None
+    gone = None  # when the robot vanished for longer than ROBOT_GONE_S
     last_read = None
     reported_events = 0
     last_poll = time.monotonic()  # when the arm's stiffness was last read back
@@ -548,11 +552,18 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
             last_status_poll = time.monotonic()
             try:
                 status = link.call("scenario", "status")
+                status_at = round(time.monotonic() - start, 3)
             except ConnectionError as err:
                 link.lost(str(err))
             if status and status.get("done"):
                 break
         if duration_s is not None and t >= duration_s:
+            break
+        down = link.events[-1][0] if link.events and link.events[-1][1] == "lost" else None
+        if duration_s is None and down is not None and time.monotonic() - down > gone_after_s:
+            gone = round(down - start, 3)
+            say(f"  the robot has not answered for {gone_after_s:g} s since t={gone:.2f} s: "
+                "the run ends (give --duration to wait longer)")
             break
     summary = {
         "readings": counts["readings"] if mind is not None else len(raw),
@@ -568,6 +579,8 @@ def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycle
         "special_readings": counts["special"],
         "unhandled_failures": len(failures),
         "robot": status,
+        "robot_status_at_s": status_at,  # when ``robot`` was read (it may be older than the end)
+        "robot_gone_s": gone,
     }
     if status:
         summary.update(entered_faulty_region=status.get("entered_faulty_region"),

@@ -77,7 +77,7 @@ def stiffness_per_joint(sim, names, stiffnesses) -> dict:
     per_joint = {}
     for n, v in zip(names, values):
         v = float(v)
-        if not 0.0 <= v <= 1.0:
+        if not 0.0 <= v <= 1.0:  # NaN too: it compares false
             raise RuntimeError(f"setStiffnesses: a stiffness is from 0 to 1, not {v}")
         for j in sim.joints_of(n):
             per_joint[j] = v
@@ -434,9 +434,17 @@ class VirtualPair:
             sim = self.sims[robot]
             names = _names(names)
             values = angles if isinstance(angles, (list, tuple)) else [angles] * len(names)
+            if len(values) != len(names):
+                raise RuntimeError("setAngles: give one angle, or one per name")
+            targets = {}
             for n, v in zip(names, values):
+                v = float(v)
+                if not math.isfinite(v):  # a NaN target would break the world's physics
+                    raise RuntimeError(f"setAngles: an angle is a finite number of radians, "
+                                       f"not {v}")
                 for j in sim.joints_of(n):
-                    sim.target[j] = float(v)
+                    targets[j] = v
+            sim.target.update(targets)  # all or none: a refused call changes nothing
             sim.set_stiffness({})  # the motors take the new targets
 
     def set_stiffness(self, robot: str, names, stiffnesses) -> None:

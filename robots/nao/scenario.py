@@ -33,6 +33,7 @@ from .faults import FAULTS, LINK_FAULTS, MISSING, OK, SKIPPED, FaultySensor, Lin
 from .sim import ArmSim, Human, JointSensor, PushProfile
 
 SCENARIOS = ("hand-push", "benign-push", "rest")
+MIN_PERIOD_S, MAX_PERIOD_S = 0.001, 10.0  # the sensing periods an episode takes
 JOINT = "RElbowRoll"
 STIFF = 0.9  # a stiffness command at least this high on the elbow's chain stiffens the arm
 
@@ -168,8 +169,9 @@ def describe(ep: Episode, cfg: dict) -> dict:
     if len(set(joints)) != len(joints):
         raise ValueError("--joints names a joint twice")
     noise = float(ep.noise_std if ep.noise_std is not None else cfg["sensor"]["noise_std"])
-    if not (period > 0 and math.isfinite(period)):
-        raise ValueError(f"the sensing period must be a number of seconds above 0, not {period:g}")
+    if not (MIN_PERIOD_S <= period <= MAX_PERIOD_S):
+        raise ValueError(f"the sensing period must be from {MIN_PERIOD_S:g} to "
+                         f"{MAX_PERIOD_S:g} s, not {period:g}")
     if not (noise >= 0 and math.isfinite(noise)):
         raise ValueError(f"the sensor noise must be a number of radians of 0 or more, not "
                          f"{noise:g}")
