@@ -57,6 +57,14 @@ def _stop_on_sigterm() -> None:
         signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
 
 
+def _database_error(err) -> None:
+    """Say what is wrong with the database; only a damaged one gets the advice to move
+    it away (a read-only or full one is healthy, and moving it would lose its runs)."""
+    advice = ("; move it away (asaf-bdi makes a new one) or name another with --db"
+              if getattr(err, "damaged", False) else "")
+    print(f"asaf-bdi: {err}{advice}", file=sys.stderr)
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -83,13 +91,11 @@ def main(argv=None) -> int:
         print(f"asaf-bdi: cannot use{where}: {err.strerror or err}", file=sys.stderr)
         return 1
     except DatabaseError as err:
-        print(f"asaf-bdi: {err}; if the database is damaged, move it away (asaf-bdi makes a "
-              "new one) or name another with --db", file=sys.stderr)
+        _database_error(err)
         return 1
-    except sqlite3.DatabaseError as err:
-        print(f"asaf-bdi: the database is damaged or is not an asaf-bdi database ({err}); "
-              "move it away (asaf-bdi makes a new one) or name another with --db",
-              file=sys.stderr)
+    except sqlite3.Error as err:  # met by a command after the database opened
+        from .database import explain
+        _database_error(explain(getattr(args, "db", None) or "the database", err))
         return 1
     except Exception as err:  # noqa: BLE001 - the last line of defence, not the fix
         print(f"asaf-bdi: internal error: {type(err).__name__}: {err}. This is a bug in "

@@ -36,18 +36,70 @@ BUSY_TIMEOUT_S = 30.0  # how long a writer waits for another process's write loc
 
 
 class DatabaseError(Exception):
-    pass
+    """What keeps the database from being used; the message says what and what to do.
+    ``damaged``: the file itself is not a sound asaf-bdi database (only then is moving
+    it away the advice)."""
+
+    def __init__(self, message: str, damaged: bool = False):
+        super().__init__(message)
+        self.damaged = damaged
+
+
+def explain(path, err: BaseException) -> DatabaseError:
+    """A clear DatabaseError for what SQLite (or the file system under it) said."""
+    text = str(err)
+    low = text.lower()
+    if isinstance(err, UnicodeDecodeError) or "not utf-8" in low:
+        return DatabaseError(f"{path}: the database is damaged or is not an asaf-bdi "
+                             f"database: {text}", damaged=True)
+    if "readonly" in low or "read-only" in low:
+        return DatabaseError(f"{path}: the database is read-only ({text}); reading it works, "
+                             "but a run cannot be stored in it: give --db a file you can "
+                             "write, or --no-db")
+    if "disk is full" in low or "database or disk is full" in low or \
+            getattr(err, "errno", None) == 28:
+        return DatabaseError(f"{path}: the disk is full ({text}); free some space or give "
+                             "--db a file on another disk; what was committed is kept")
+    if "unable to open" in low or isinstance(err, PermissionError):
+        return DatabaseError(f"{path}: cannot open the database ({text}); check that its "
+                             "folder exists and that you may read it (and write it, to store "
+                             "runs)")
+    if "locked" in low or "busy" in low:
+        return DatabaseError(f"{path}: the database is locked by another process ({text}); "
+                             "try again when it is done")
+    if "malformed" in low or "not a database" in low or "encrypted" in low or \
+            "corrupt" in low or "no such table" in low or "no such column" in low:
+        return DatabaseError(f"{path}: the database is damaged or is not an asaf-bdi "
+                             f"database ({text})", damaged=True)
+    return DatabaseError(f"{path}: the database failed: {text}")
+
+
+def _text(raw: bytes) -> str:
+    """A TEXT value read from the database; one that is not UTF-8 is a DataError (a
+    damaged file), not a UnicodeDecodeError from deep inside a command."""
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise sqlite3.DataError(f"it holds text that is not UTF-8 (byte {err.start} of a "
+                                "value)") from None
 
 
 def _alive(pid: int) -> bool:
     """Whether a process of this host with this id exists."""
+    if not isinstance(pid, int) or not 0 < pid <= _MAX_PID:
+        return False  # no process can have it: the row was written by something else
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except (PermissionError, OverflowError, ValueError):
-        return True  # it exists (another user's), or it is not ours to judge
+    except PermissionError:
+        return True  # it exists: another user's
+    except (OverflowError, ValueError):
+        return False
     return True
+
+
+_MAX_PID = 2 ** 22  # the largest process id Linux gives (pid_max's ceiling); macOS's is lower
 
 
 def default_path() -> Path:
@@ -65,17 +117,21 @@ def default_path() -> Path:
 
 class Database:
     # The writer process commits the readings sent to it in one transaction (multi-row
-    # INSERTs per table, db_writer.insert) every FLUSH_S seconds, or as soon as BATCH
-    # readings wait. The cycle waits for it only when MAX_UNCOMMITTED readings are sent
-    # and not yet committed (docs/asaf.md, "The database").
+    # INSERTs per table, db_writer.insert) FLUSH_S seconds after the first of them came,
+    # or as soon as BATCH readings wait. The cycle waits for it only when MAX_UNCOMMITTED
+    # readings are sent and not yet committed (docs/asaf.md, "The database").
     BATCH = 64
-    FLUSH_S = 0.05
+    FLUSH_S = 0.03
     MAX_UNCOMMITTED = 3 * BATCH
     # The run writes what it has queued to the writer in one message every SEND_EVERY
-    # readings or SEND_S seconds: a write to the pipe cost 8-30 us on this machine,
-    # more than pickling the reading.
+    # readings, or at once when its last message is SEND_S old: a write to the pipe costs
+    # more than pickling the reading, so a run storing as fast as it can sends 16 at a
+    # time, and one sensing every 10 ms sends each reading as it comes. A reading printed
+    # at 10 ms sensing is so committed within SEND_S + FLUSH_S plus a poll of the writer,
+    # under 50 ms: a hard kill of the run's whole process group loses at most the last
+    # 5 readings (docs/asaf.md, "The database").
     SEND_EVERY = 16
-    SEND_S = 0.02
+    SEND_S = 0.005
 
     def __init__(self, path: Optional[Path] = None, writer: bool = False):
         """``writer``: start the writer process now (``start_writer``), for a database
@@ -95,22 +151,73 @@ class Database:
         # an interrupt tore a message on the pipe, the run's or the writer's (_stop_writer)
         self._torn_send = self._torn_recv = False
         self._heard = False  # an answer came from the writer: it has started (ready)
+        self.read_only = False  # opened for reading only: the file or its folder is
         try:
+            if self.path.exists() and not self.path.is_file():
+                raise DatabaseError(f"{self.path}: not a database file (a folder, a device or "
+                                    "a pipe); give --db a file, or --no-db")
             self.path.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                self._open()
+            except sqlite3.OperationalError as err:
+                if not self._read_only_reason(err):
+                    raise
+                try:
+                    self._open(read_only="ro")
+                except sqlite3.OperationalError:
+                    # a WAL database whose folder cannot be written: its shared-memory
+                    # file cannot be made, and nobody can be writing it either
+                    self._open(read_only="immutable")
+        except DatabaseError:
+            raise
+        except (sqlite3.Error, OSError, UnicodeDecodeError) as err:
+            raise explain(self.path, err) from None
+        if writer and self.read_only:
+            self.conn.close()
+            raise DatabaseError(f"{self.path}: the database is read-only (the file or its "
+                                "folder cannot be written); reading it works, but a run cannot "
+                                "be stored in it: give --db a file you can write, or --no-db")
+        if writer:
+            self.start_writer()
+
+    def _open(self, read_only: str = "") -> None:
+        """Connect, set WAL up and migrate; ``read_only`` ("ro", or "immutable" where the
+        folder cannot be written either), only check that the schema is this asaf-bdi's."""
+        if read_only:
+            from urllib.parse import quote
+            mode = "mode=ro" if read_only == "ro" else "immutable=1"
+            self.conn = sqlite3.connect(f"file:{quote(str(self.path.resolve()))}?{mode}",
+                                        uri=True, check_same_thread=False,
+                                        timeout=BUSY_TIMEOUT_S)
+        else:
             self.conn = sqlite3.connect(str(self.path), check_same_thread=False,
                                         timeout=BUSY_TIMEOUT_S)
-            self.conn.execute(f"PRAGMA busy_timeout = {int(BUSY_TIMEOUT_S * 1000)}")
-            self._wal()
-            self.conn.execute("PRAGMA synchronous=NORMAL")
-            self.conn.execute("PRAGMA foreign_keys=ON")
-            self.migrate()
-        except (sqlite3.Error, OSError) as err:
-            raise DatabaseError(f"{self.path}: cannot open the database: {err}") from None
+        self.conn.text_factory = _text
+        self.conn.execute(f"PRAGMA busy_timeout = {int(BUSY_TIMEOUT_S * 1000)}")
+        if read_only:
+            self.read_only = True
+            if self._check_version() != SCHEMA_VERSION:
+                raise DatabaseError(f"{self.path}: the database is read-only and its schema "
+                                    f"(version {self.version}) is older than this asaf-bdi's "
+                                    f"({SCHEMA_VERSION}): it cannot be brought up to date; "
+                                    "copy it somewhere you can write and open the copy")
+            return
+        self._wal()
+        self.conn.execute("PRAGMA synchronous=NORMAL")
+        self.conn.execute("PRAGMA foreign_keys=ON")
+        self.migrate()
         if not self.conn.execute("SELECT 1 FROM trials LIMIT 1").fetchone():
             self.seed()
         self.mark_stale_runs()
-        if writer:
-            self.start_writer()
+
+    def _read_only_reason(self, err) -> bool:
+        """Whether opening for writing failed only because the file or its folder cannot
+        be written, while the file is there to be read."""
+        low = str(err).lower()
+        return self.path.is_file() and ("readonly" in low or "read-only" in low
+                                        or "unable to open" in low
+                                        or not os.access(self.path.parent, os.W_OK)
+                                        or not os.access(self.path, os.W_OK))
 
     def _wal(self) -> None:
         """Switch to WAL. SQLite does not wait for a lock on a journal mode change (no busy
@@ -156,6 +263,10 @@ class Database:
 
     def _check_version(self) -> int:
         current = self.version
+        if current < 0:
+            raise DatabaseError(f"{self.path}: schema version {current} is not one asaf-bdi "
+                                "ever wrote: it is not an asaf-bdi database, or it is damaged",
+                                damaged=True)
         if current > SCHEMA_VERSION:
             raise DatabaseError(f"{self.path}: schema version {current} is newer than this "
                                 f"asaf-bdi ({SCHEMA_VERSION}); upgrade asaf-bdi")
@@ -310,7 +421,7 @@ class Database:
         writer pickled, in one write every SEND_EVERY readings or SEND_S seconds. The run
         waits only when MAX_UNCOMMITTED readings are queued and not yet committed."""
         if self._failure is not None:
-            raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
+            raise self._write_failed()
         if self._torn_send or self._torn_recv:
             self._stop_writer()
         if self._pipe is None:
@@ -319,8 +430,6 @@ class Database:
         out = self._out
         out.append(db_writer.reading(run_id, rec, cycles))
         self._queued += 1
-        if len(out) == 1:
-            self._out_since = time.monotonic()
         if self._queued - self._committed >= self.MAX_UNCOMMITTED:
             self._send()
             self._answers(until=self._queued - self.MAX_UNCOMMITTED + 1)
@@ -328,11 +437,18 @@ class Database:
             self._send()
             self._answers()
 
+    def _write_failed(self) -> DatabaseError:
+        """What the writer's failure means for the user (a full disk is not damage)."""
+        err = explain(self.path, RuntimeError(self._failure))
+        return DatabaseError(str(err).replace(f"{self.path}: ", f"{self.path}: writing "
+                                              "failed: ", 1), damaged=err.damaged)
+
     def _send(self) -> None:
         """Write the queued readings to the writer, as one message; they leave the queue
         once it is whole (_write)."""
         if self._out:
             self._write(pickle.dumps(self._out, pickle.HIGHEST_PROTOCOL), sent=self._out)
+            self._out_since = time.monotonic()  # the last message's time (SEND_S)
 
     def _write(self, message: bytes, sent: Optional[list] = None) -> None:
         """One message to the writer, whole: an interrupt is held until it is sent.
@@ -346,7 +462,7 @@ class Database:
                 self._pipe.send_bytes(message)
             except (EOFError, OSError) as err:
                 self._failure = f"the writer process stopped ({err})"
-                raise DatabaseError(f"{self.path}: writing failed: {self._failure}") from None
+                raise self._write_failed() from None
             except BaseException:  # an interrupt the handlers could not hold, mid-write
                 self._torn_send = True
                 raise
@@ -443,7 +559,7 @@ class Database:
                 self._failure = self._failure or f"the writer process stopped ({err})"
             self._answers(until=self._queued)
         if self._failure is not None:
-            raise DatabaseError(f"{self.path}: writing failed: {self._failure}")
+            raise self._write_failed()
 
     # ---- sweeps (asaf_bdi/sweep.py)
     def sweep_id(self, name: str, digest: str, config: str) -> int:

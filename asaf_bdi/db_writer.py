@@ -183,9 +183,12 @@ def main(argv: list) -> None:
 def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) -> None:
     """Make and commit the rows of the readings that come over ``conn`` until STOP or
     the run's end of it closes."""
-    # Ctrl-C reaches the whole terminal's process group: the run stops on it and tells
-    # the writer (STOP, or the pipe closing), which must not die first with its batch
+    # Ctrl-C reaches the whole terminal's process group, and SIGTERM the whole group when
+    # `timeout`, systemd or a `kill -- -PGID` sends it: the run stops on it and tells the
+    # writer (STOP, or the pipe closing), which must not die first with its batch. The
+    # run's end always ends it (the pipe closes, even on kill -9 of the run).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     try:  # the run's cycle comes first when the two share a core
         os.nice(helper.NICE)
     except (AttributeError, OSError):

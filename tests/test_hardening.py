@@ -781,3 +781,105 @@ def test_a_readings_file_with_a_huge_header_is_refused_at_once(tmp_path, capsys)
     code, _, err = cli(capsys, "replay", data, "--no-db")
     assert code == 1 and time.monotonic() - started < 30
     assert f"{data}:1: the header has 100003 columns; a readings file has at most 64" in err
+
+
+# ---- the database: every failure a clear message, damage advice only for damage
+
+def _stored_db(tmp_path, capsys) -> Path:
+    db = tmp_path / "d.sqlite"
+    assert cli(capsys, "trials", "--db", db)[0] == 0  # made and seeded
+    return db
+
+
+def test_a_database_of_a_schema_version_never_written_is_refused(tmp_path, capsys):
+    import sqlite3
+    db = _stored_db(tmp_path, capsys)
+    con = sqlite3.connect(db)
+    con.execute("PRAGMA user_version = -3")
+    con.commit()
+    con.close()
+    code, _, err = cli(capsys, "trials", "--db", db)
+    assert code == 1 and "schema version -3 is not one asaf-bdi ever wrote" in err
+    assert "move it away" in err  # this one is damage
+
+
+def test_text_that_is_not_utf8_in_the_database_is_a_clear_error(tmp_path, capsys):
+    import sqlite3
+    db = _stored_db(tmp_path, capsys)
+    con = sqlite3.connect(db)
+    con.execute("UPDATE trials SET source = CAST(X'4142FF' AS TEXT) WHERE rowid = 1")
+    con.commit()
+    con.close()
+    code, _, err = cli(capsys, "trials", "--db", db)
+    assert code == 1 and "it holds text that is not UTF-8 (byte 2 of a value)" in err
+    assert "internal error" not in err and "move it away" in err
+
+
+def test_a_device_or_a_folder_is_not_taken_for_a_database(tmp_path, capsys):
+    for where in ("/dev/null", tmp_path):
+        code, _, err = cli(capsys, "trials", "--db", where)
+        assert code == 1 and f"{where}: not a database file" in err
+        assert "cannot rollback" not in err and "damaged" not in err
+
+
+def test_a_run_left_by_a_process_id_no_process_can_have_is_interrupted(tmp_path, capsys):
+    import socket
+    import sqlite3
+    db = _stored_db(tmp_path, capsys)
+    d = Database(db)
+    run = d.start_run(source="x", model="spd", predictor="asaf", joint="RElbowRoll", plan="p",
+                      seed=0, initial_cdv=None, exteroceptive=False, profile="thesis")
+    d.close()
+    con = sqlite3.connect(db)
+    con.execute("UPDATE runs SET pid = ?, host = ? WHERE id = ?",
+                (2 ** 40, socket.gethostname(), run))
+    con.commit()
+    con.close()
+    d = Database(db)
+    assert d.conn.execute("SELECT status FROM runs").fetchone()[0] == "interrupted"
+    d.close()
+
+
+def _in_a_mount_namespace(script: str) -> "subprocess.CompletedProcess":
+    """``script`` (sh) in a mount namespace of its own, where it may mount; skipped where
+    that is not allowed (not root, or no unshare)."""
+    import shutil
+    import subprocess
+    if os.geteuid() != 0 or not shutil.which("unshare"):
+        pytest.skip("needs root and unshare for a mount of its own")
+    probe = subprocess.run(["unshare", "-m", "true"], capture_output=True)
+    if probe.returncode != 0:
+        pytest.skip("mount namespaces are not allowed here")
+    return subprocess.run(["unshare", "-m", "sh", "-c", script], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_a_read_only_database_is_read_and_is_not_called_damaged(tmp_path, capsys):
+    import sys
+    db = _stored_db(tmp_path, capsys)
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    cmd = f"{sys.executable} -m asaf_bdi.cli"
+    out = _in_a_mount_namespace(
+        f"mount --bind {tmp_path} {ro} && mount -o remount,bind,ro {ro} && "
+        f"{cmd} trials --db {ro / db.name}; echo rc=$?; "
+        f"{cmd} replay pm-push-up --db {ro / db.name}; echo rc=$?")
+    assert "28 trials in" in out.stdout and out.stdout.count("rc=") == 2, out
+    assert "rc=0" in out.stdout.split("trials in")[1].split("\n")[1]  # reading worked
+    assert out.stdout.rstrip().endswith("rc=1")
+    assert "the database is read-only" in out.stderr and "move it away" not in out.stderr
+
+
+def test_a_full_disk_says_so_and_keeps_what_was_committed(tmp_path, capsys):
+    import sys
+    full = tmp_path / "full"
+    full.mkdir()
+    data = tmp_path / "long.csv"
+    data.write_text("seq,time_s,value_rad\n" + "".join(
+        f"{i},{(i - 1) * 0.01:.2f},{0.5 + 0.2 * ((i // 50) % 2)}\n" for i in range(1, 20001)))
+    out = _in_a_mount_namespace(
+        f"mount -t tmpfs -o size=1200k tmpfs {full} && {sys.executable} -m asaf_bdi.cli "
+        f"replay {data} --no-halt --db {full / 'f.sqlite'} > /dev/null; echo rc=$?")
+    assert out.stdout.strip() == "rc=1", out
+    assert "the disk is full" in out.stderr and "damaged" not in out.stderr
+    assert "internal error" not in out.stderr

@@ -271,3 +271,56 @@ def test_ctrl_c_during_a_write_to_the_writer_waits_for_the_write(tmp_path):
     assert sent and run["status"] == "interrupted"
     assert [b["seq"] for b in db.rows("beliefs", run["id"])] == list(range(1, 31))
     db.close()
+
+
+# ---- at a robot's 10 ms sensing: what a hard kill or a SIGTERM of the group loses
+
+REALTIME_BOUND = 5  # readings: 50 ms at 10 ms sensing (Database.SEND_S + FLUSH_S + a poll)
+
+
+def kill_during_a_naoqi_run(tmp_path: Path, how: str, after: int) -> tuple:
+    """``asaf-bdi run --robot-url`` on a virtual NAO at rest, storing, stopped once it has
+    printed ``after`` readings: ``how`` is "run" (kill -9 of the run alone), "group"
+    (kill -9 of its process group: the run and its writer) or "term" (SIGTERM to the
+    group). Returns (readings printed, readings stored, the run's exit status)."""
+    from asaf_nao.naoqi_server import Served
+    db = tmp_path / f"{how}-{after}.sqlite"
+    with Served("--scenario", "rest") as nao:
+        proc = subprocess.Popen([sys.executable, "-u", "-m", "asaf_bdi.cli", "run",
+                                 "--robot-url", nao.url, "--json", "--db", str(db),
+                                 "--duration", "20"],
+                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                                env=_env(tmp_path), start_new_session=True)
+        printed = 0
+        try:
+            for line in proc.stdout:
+                printed += line.startswith('{"seq"')
+                if printed >= after:
+                    if how == "run":
+                        proc.send_signal(signal.SIGKILL)
+                    else:
+                        os.killpg(proc.pid, signal.SIGKILL if how == "group" else
+                                  signal.SIGTERM)
+                    break
+            printed += sum(line.startswith('{"seq"') for line in proc.stdout)
+        finally:
+            proc.wait(timeout=60)
+    con = sqlite3.connect(db)
+    assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    stored = con.execute("SELECT count(*) FROM beliefs").fetchone()[0]
+    con.close()
+    return printed, stored, proc.returncode
+
+
+@pytest.mark.parametrize("how, after", [("run", 60), ("group", 90), ("group", 150),
+                                        ("term", 120)])
+def test_a_kill_at_10_ms_sensing_loses_at_most_50_ms_of_readings(tmp_path, how, after):
+    pytest.importorskip("qi")
+    pytest.importorskip("pybullet")
+    printed, stored, code = kill_during_a_naoqi_run(tmp_path, how, after)
+    assert printed - REALTIME_BOUND <= stored <= printed + 1, (printed, stored)
+    if how == "term":
+        assert code == 128 + signal.SIGTERM  # the run unwound and said so
+        assert stored >= printed  # its writer outlived the group's SIGTERM: nothing lost
+    else:
+        assert code == -signal.SIGKILL

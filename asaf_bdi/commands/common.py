@@ -169,13 +169,10 @@ def progress_bar(stream=sys.stderr):
 def database(args, store: bool = True):
     """The command's database, or None with --no-db. ``store``: the command will store
     runs, so the writer process starts now, while the command sets up."""
-    from asaf_bdi.database import Database, DatabaseError
+    from asaf_bdi.database import Database
     if getattr(args, "no_db", False):
         return None
-    try:
-        return Database(Path(args.db) if args.db else None, writer=store)
-    except DatabaseError as err:
-        raise UserError(str(err)) from None
+    return Database(Path(args.db) if args.db else None, writer=store)  # cli says what failed
 
 
 def db_options(p) -> None:
