@@ -9,7 +9,10 @@ splices of two files. Then:
   replay;
 - a manifest is loaded; the only acceptable failure is a located ManifestError;
 - a CSV is loaded; the only acceptable failure is a located ReplayError; one that loads
-  is replayed (its first readings) through the thesis's SPD mind.
+  is replayed (its first readings) through the thesis's SPD mind;
+- a language server stream (framed JSON-RPC messages, mutated: headers, lengths, bodies)
+  goes through the server's framing (asaf_bdi/lsp/framing.py) to its end; nothing may
+  escape it, and a message it reads whole must reach the protocol or be answered.
 
 Anything else is a crash; an input that takes longer than ``--timeout`` seconds of CPU
 time is a hang (CPU time, so that a loaded machine does not make a slow input look like
@@ -43,6 +46,8 @@ TOKENS = [
     "and", "or", "let", "succeed;", "fail;", '"', "#", "\n", "\t", "mind.alert(x, \"y\");",
     "body.set_stiffness(\"RArm\", 2);", "9" * 30, "1e999", "-0.0", "\u2028", "\x00", "\ufeff",
     "é", "_", "X", "asaf:", "{ " * 70, "(" * 70, "-" * 70, "not " * 70, "!g(X);",
+    " + V" * 300, " and X" * 300, "999999999999999999 * 999999999999999999",
+    "Content-Length: 30000000000\r\n", "Content-Length: -5\r\n", "\r\n\r\n",
 ]
 
 
@@ -66,7 +71,28 @@ def corpus() -> dict:
     out = {kind: [p.read_bytes() for p in paths] for kind, paths in files.items()}
     out["csv"].append(b"seq,time_s,value_rad\n" + b"".join(
         f"{i},{i * 0.52:.2f},{0.2 + 0.1 * i:.5f}\n".encode() for i in range(1, 16)))
+    out["lsp"] = [_framed(messages) for messages in LSP_SESSIONS]
     return out
+
+
+def _framed(messages: list) -> bytes:
+    import json
+    out = b""
+    for m in messages:
+        body = json.dumps(m).encode()
+        out += b"Content-Length: %d\r\n\r\n" % len(body) + body
+    return out
+
+
+_DOC = {"uri": "file:///f.plan", "languageId": "asaf", "version": 1,
+        "text": "goal g;\nplan g {\n    succeed;\n}\n"}
+LSP_SESSIONS = [  # what an editor sends, to be mutated
+    [{"jsonrpc": "2.0", "id": 1, "method": "initialize", "params": {"capabilities": {}}},
+     {"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": _DOC}},
+     {"jsonrpc": "2.0", "id": 2, "method": "textDocument/hover", "params": {
+         "textDocument": {"uri": _DOC["uri"]}, "position": {"line": 1, "character": 6}}},
+     {"jsonrpc": "2.0", "id": 3, "method": "shutdown"}],
+]
 
 
 def mutate(data: bytes, other: bytes, rng: random.Random) -> bytes:
@@ -174,9 +200,32 @@ class Harness:
             except ReplayInputError:
                 pass
 
+    def _lsp(self, data: bytes, n: int) -> None:
+        import asyncio
+        import io
+        import threading
+        from concurrent.futures import ThreadPoolExecutor
+
+        from asaf_bdi.lsp.framing import read_messages
+
+        class Protocol:  # pygls's side: every message it is handed is counted
+            handled: list = []
+
+            def structure_message(self, data):
+                return data
+
+            def handle_message(self, message):
+                self.handled.append(message)
+        answered: list = []
+        with ThreadPoolExecutor(1) as pool:
+            asyncio.run(read_messages(io.BytesIO(data), Protocol(), pool, threading.Event(),
+                                      lambda text: None,
+                                      lambda i, code, why: answered.append((i, code))))
+        assert all(isinstance(code, int) for _, code in answered)
+
     def _keep(self, bucket: list, kind: str, data: bytes, why: str) -> None:
         digest = hashlib.sha1(data).hexdigest()[:12]
-        ext = {"plan": "plan", "yaml": "yaml", "csv": "csv"}[kind]
+        ext = {"plan": "plan", "yaml": "yaml", "csv": "csv", "lsp": "lsp"}[kind]
         bucket.append((kind, digest, why))
         REGRESSIONS.mkdir(parents=True, exist_ok=True)
         (REGRESSIONS / f"{kind}-{digest}.{ext}").write_bytes(data)
@@ -186,7 +235,7 @@ def fuzz(inputs: int, seed: int = 0, timeout: float = 2.0, stream=sys.stdout) ->
     rng = random.Random(seed)
     files = corpus()
     harness = Harness(timeout)
-    kinds = ["plan"] * 6 + ["yaml", "csv"] * 2
+    kinds = ["plan"] * 6 + ["yaml", "csv"] * 2 + ["lsp"]
     start = time.perf_counter()
     for n in range(inputs):
         kind = rng.choice(kinds)

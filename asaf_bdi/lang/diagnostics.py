@@ -60,6 +60,10 @@ class SourceMap:
         """The first file loaded: the program's own (its includes come after)."""
         return next(iter(self._lines), "")
 
+    def text_lines(self, file: str) -> list[str]:
+        """The lines of one file loaded (the list kept, not a copy: do not change it)."""
+        return self._lines.get(file, [])
+
     def files(self) -> dict[str, str]:
         """file -> its whole text, in the order the files were loaded."""
         return {file: "\n".join(lines) for file, lines in self._lines.items()}

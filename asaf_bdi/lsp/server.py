@@ -11,6 +11,15 @@ seen by the files that include it. What it serves (docs/editors.md):
 - hover, go to definition, find references, completion, document symbols
   (:mod:`asaf_bdi.lsp.index`);
 - formatting: the canonical form ``asaf-bdi fmt`` writes, comments kept.
+
+What it stands (docs/editors.md, "Robustness"): any framing (asaf_bdi/lsp/framing.py);
+every request answered, with an LSP error code and no traceback (a request before
+``initialize`` with ServerNotInitialized); checks debounced (CHECK_DELAY_S after the
+last change) and run on a thread of their own, a check superseded by a newer version
+dropped, so hovers and completions are answered while a large plan is checked; positions
+from one line index per document version, so every answer is linear in the document;
+and a document whose URI names no file it can read is checked on its own, never
+stopping the others.
 """
 
 from __future__ import annotations
@@ -19,8 +28,14 @@ import re
 from pathlib import Path
 from typing import Optional
 
+import sys
+import threading
+
+from urllib.parse import unquote
+
 from lsprotocol import types as T
 from pygls.lsp.server import LanguageServer
+from pygls.protocol import LanguageServerProtocol
 from pygls.uris import from_fs_path, to_fs_path
 
 from .. import __version__
@@ -38,6 +53,48 @@ COMPLETION_KIND = {"action": T.CompletionItemKind.Function,
                    "pain_event": T.CompletionItemKind.Event,
                    "keyword": T.CompletionItemKind.Keyword}
 WORD = re.compile(r"[A-Za-z0-9_]")
+CHECK_DELAY_S = 0.25  # a document is checked this long after its last change
+SERVER_NOT_INITIALIZED = -32002
+
+
+class PlanProtocol(LanguageServerProtocol):
+    """pygls's protocol, with the answers LSP asks for: a request before ``initialize``
+    is refused with ServerNotInitialized, and an error never carries a traceback."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.asked_to_initialize = False
+
+    def handle_message(self, message) -> None:
+        method = getattr(message, "method", None)
+        if method == T.INITIALIZE:
+            self.asked_to_initialize = True
+        elif not self.asked_to_initialize and method not in (None, T.EXIT):
+            if getattr(message, "id", None) is not None:  # a request: answered
+                self._send_response(message.id, error=T.ResponseError(
+                    code=SERVER_NOT_INITIALIZED,
+                    message=f"{method}: the server has not been initialized"))
+            return  # a notification before initialize is dropped, as LSP says
+        super().handle_message(message)
+
+    def _send_response(self, msg_id, result=None, error=None) -> None:
+        if error is not None and error.data is not None:  # pygls puts a traceback there
+            error = T.ResponseError(code=error.code, message=error.message)
+        super()._send_response(msg_id, result=result, error=error)
+
+
+def _path_of(uri: str) -> Optional[Path]:
+    """The file a ``file:`` URI names, or None for one that names none this process can
+    use (another scheme, a NUL byte, an undecodable path)."""
+    if not uri.startswith("file:"):
+        return None
+    try:
+        path = to_fs_path(uri)
+        if not path or "\x00" in path:
+            return None
+        return Path(path).resolve()
+    except (ValueError, OSError):
+        return None
 
 
 class PlanServer(LanguageServer):
@@ -45,19 +102,53 @@ class PlanServer(LanguageServer):
     open document its last check."""
 
     def __init__(self, registry) -> None:
-        super().__init__("asaf-bdi", __version__)
+        super().__init__("asaf-bdi", __version__, protocol_cls=PlanProtocol)
         self.registry = registry
         self.programs: dict[str, object] = {}  # uri -> Program of its last check
         self.indexes: dict[str, Index] = {}  # uri -> Index of its last check that parsed
         self.published: dict[str, set] = {}  # root uri -> uris it published diagnostics to
+        self._lines: dict = {}  # (uri or file, version or text id) -> its lines: one index each
+        self._pending: dict = {}  # uri -> the asyncio handle of its debounced check
+        self._checking: set = set()  # uris a check thread is working on
+        self._again: set = set()  # uris changed while their check ran: checked again after
+        self._lock = threading.Lock()  # the check threads' hand-over of results
+
+    # ---- the stdio loop: framing that no input can break (lsp/framing.py)
+    def start_io(self, stdin=None, stdout=None) -> None:
+        import asyncio
+        from pygls.io_ import StdoutWriter
+
+        from .framing import read_messages
+        self._stop_event = threading.Event()
+        self.protocol.set_writer(StdoutWriter(stdout or sys.stdout.buffer))
+
+        def answer(msg_id, code: int, message: str) -> None:
+            self.protocol._send_response(msg_id, error=T.ResponseError(code=code,
+                                                                       message=message))
+
+        def say(text: str) -> None:
+            print(text, file=sys.stderr, flush=True)
+        try:
+            asyncio.run(read_messages(stdin or sys.stdin.buffer, self.protocol,
+                                      self.thread_pool, self._stop_event, say, answer))
+        except BrokenPipeError:
+            pass
+        except (KeyboardInterrupt, SystemExit):
+            pass
+        finally:
+            self.shutdown()
 
     # ---- files and names
+    def is_open(self, uri: str) -> bool:
+        """Whether the editor has the document open (pygls keys them unquoted)."""
+        return unquote(uri) in self.workspace.text_documents
+
     def open_paths(self) -> dict[Path, str]:
         out = {}
         for uri in list(self.workspace.text_documents):
-            path = to_fs_path(uri) if uri.startswith("file:") else None
-            if path:
-                out[Path(path).resolve()] = uri
+            path = _path_of(uri)
+            if path is not None:
+                out[path] = uri
         return out
 
     def read(self, path: Path, root: Optional[Path] = None):
@@ -75,40 +166,127 @@ class PlanServer(LanguageServer):
         return from_fs_path(str((Path.cwd() / file).resolve()))
 
     def lines_of(self, uri: str, file: str, program) -> list[str]:
-        if uri in self.workspace.text_documents:
-            return self.workspace.get_text_document(uri).source.split("\n")
+        """The lines of a document (its open buffer) or of a file a program loaded, split
+        once per version of it: every position of an answer is found in them."""
+        if self.is_open(uri):
+            doc = self.workspace.get_text_document(uri)
+            key = (uri, doc.version, len(doc.source))
+            lines = self._lines.get(key)
+            if lines is None:
+                self._forget_lines(uri)
+                lines = self._lines[key] = doc.source.split("\n")
+            return lines
         if program is not None:
-            return program.sources.files().get(file, "").split("\n")
+            key = (file, id(program))
+            lines = self._lines.get(key)
+            if lines is None:
+                self._forget_lines(file)
+                lines = self._lines[key] = program.sources.text_lines(file)
+            return lines
         return []
 
-    # ---- checking
-    def check(self, uri: str) -> None:
-        from ..program import load, load_string
-        doc = self.workspace.get_text_document(uri)
-        path = to_fs_path(uri) if uri.startswith("file:") else None
-        if path:
-            program = load(path, self.registry, read=self.read)
-        else:
-            program = load_string(doc.source, self.registry, file=uri)
-        self.programs[uri] = program
-        if program.loaded is not None and program.loaded.ok:
-            self.indexes[uri] = Index(program, self.registry)
-        self.publish(uri, program)
+    def _forget_lines(self, name: str) -> None:
+        for key in [k for k in self._lines if k[0] == name]:
+            del self._lines[key]
 
-    def check_with_includers(self, changed: str) -> None:
-        """Check a changed document, and every open document that includes it."""
-        self.check(changed)
-        path = to_fs_path(changed) if changed.startswith("file:") else None
-        if not path:
+    # ---- checking
+    def analyse(self, uri: str, text: str):
+        """(program, index or None) of a document's text: pure, run on a check thread."""
+        from ..program import load, load_string
+        path = _path_of(uri)
+        if path is not None:
+            program = load(path, self.registry, read=self.read)
+        else:  # an untitled buffer, or a URI that names no file: the text on its own
+            program = load_string(text, self.registry, file=uri)
+        index = Index(program, self.registry) \
+            if program.loaded is not None and program.loaded.ok else None
+        return program, index
+
+    def check(self, uri: str) -> None:
+        """Check a document now, in this thread (tests, and what the thread runs)."""
+        if not self.is_open(uri):
+            return
+        doc = self.workspace.get_text_document(uri)
+        program, index = self.analyse(uri, doc.source)
+        self.adopt(uri, doc.version, program, index)
+
+    def adopt(self, uri: str, version, program, index) -> bool:
+        """Take a check's result, unless the document has changed or closed since."""
+        if not self.is_open(uri) or \
+                self.workspace.get_text_document(uri).version != version:
+            return False  # superseded: a newer check is on its way
+        self.programs[uri] = program
+        if index is not None:
+            self.indexes[uri] = index
+        self.publish(uri, program)
+        return True
+
+    def schedule(self, uri: str, delay: float = CHECK_DELAY_S) -> None:
+        """Check a document ``delay`` after its last change, on a thread of its own, and
+        the open documents that include it after it; a change while a check of it runs
+        has it checked again once that one ends (its result is dropped)."""
+        import asyncio
+        loop = asyncio.get_running_loop()
+        old = self._pending.pop(uri, None)
+        if old is not None:
+            old.cancel()
+        self._pending[uri] = loop.call_later(delay, self._start_check, uri)
+
+    def _start_check(self, uri: str) -> None:
+        import asyncio
+        self._pending.pop(uri, None)
+        if not self.is_open(uri):
+            return
+        if uri in self._checking:
+            self._again.add(uri)
+            return
+        doc = self.workspace.get_text_document(uri)
+        version, text = doc.version, doc.source
+        self._checking.add(uri)
+        loop = asyncio.get_running_loop()
+
+        def work() -> None:
+            try:
+                result = self.analyse(uri, text)
+                failure = None
+            except Exception as err:  # noqa: BLE001 - one document's failure is its own
+                result, failure = None, err
+            loop.call_soon_threadsafe(self._finish_check, uri, version, result, failure)
+        threading.Thread(target=work, name=f"check {uri[-40:]}", daemon=True).start()
+
+    def _finish_check(self, uri: str, version, result, failure) -> None:
+        self._checking.discard(uri)
+        if failure is not None:
+            print(f"asaf-bdi lsp: checking {uri} failed: {type(failure).__name__}: {failure}",
+                  file=sys.stderr)
+        elif self.adopt(uri, version, *result):
+            self._check_includers(uri)
+        if uri in self._again:
+            self._again.discard(uri)
+            self.schedule(uri, 0.0)
+
+    def _check_includers(self, changed: str) -> None:
+        path = _path_of(changed)
+        if path is None:
             return
         for uri, program in list(self.programs.items()):
-            if uri != changed and uri in self.workspace.text_documents and _includes(
-                    program, Path(path).resolve()):
+            if uri != changed and self.is_open(uri) and \
+                    _includes(program, path):
+                self.schedule(uri, 0.0)
+
+    def check_with_includers(self, changed: str) -> None:
+        """Check a changed document, and every open document that includes it, now."""
+        self.check(changed)
+        path = _path_of(changed)
+        if path is None:
+            return
+        for uri, program in list(self.programs.items()):
+            if uri != changed and self.is_open(uri) and \
+                    _includes(program, path):
                 self.check(uri)
 
     def publish(self, uri: str, program) -> None:
         root = program.root
-        open_uris = set(self.workspace.text_documents)
         by_uri: dict[str, list] = {uri: []}
         elsewhere: dict[str, list] = {}  # file -> its diagnostics, for a file not the root
         for d in program.diagnostics:
@@ -118,12 +296,12 @@ class PlanServer(LanguageServer):
                 elsewhere.setdefault(d.file, []).append(d)
         for file, diags in elsewhere.items():
             target = self.uri_of(file, uri)
-            if target not in open_uris:  # an open file shows its own check
+            if not self.is_open(target):  # an open file shows its own check
                 by_uri.setdefault(target, []).extend(
                     self.diagnostic(d, target, file, program) for d in diags)
         by_uri[uri] += self.include_summaries(program, elsewhere, uri)
         for stale in self.published.get(uri, set()) - set(by_uri):
-            if stale not in open_uris:
+            if not self.is_open(stale):
                 self.send(stale, [])
         self.published[uri] = set(by_uri)
         for target, diags in by_uri.items():
@@ -223,24 +401,28 @@ def build(registry) -> PlanServer:
 
     @server.feature(T.TEXT_DOCUMENT_DID_OPEN)
     def did_open(ls: PlanServer, params: T.DidOpenTextDocumentParams):
-        ls.check(params.text_document.uri)
+        ls.schedule(params.text_document.uri, 0.0)
 
     @server.feature(T.TEXT_DOCUMENT_DID_CHANGE)
     def did_change(ls: PlanServer, params: T.DidChangeTextDocumentParams):
-        ls.check_with_includers(params.text_document.uri)
+        ls.schedule(params.text_document.uri)
 
     @server.feature(T.TEXT_DOCUMENT_DID_SAVE)
     def did_save(ls: PlanServer, params: T.DidSaveTextDocumentParams):
-        ls.check_with_includers(params.text_document.uri)
+        ls.schedule(params.text_document.uri, 0.0)
 
     @server.feature(T.TEXT_DOCUMENT_DID_CLOSE)
     def did_close(ls: PlanServer, params: T.DidCloseTextDocumentParams):
         uri = params.text_document.uri
+        pending = ls._pending.pop(uri, None)
+        if pending is not None:
+            pending.cancel()
         for target in ls.published.pop(uri, set()):
-            if target not in ls.workspace.text_documents or target == uri:
+            if not ls.is_open(target) or target == uri:
                 ls.send(target, [])
         ls.programs.pop(uri, None)
         ls.indexes.pop(uri, None)
+        ls._forget_lines(uri)
 
     @server.feature(T.TEXT_DOCUMENT_HOVER)
     def hover(ls: PlanServer, params: T.HoverParams) -> Optional[T.Hover]:
@@ -341,6 +523,9 @@ def _includes(program, path: Path) -> bool:
         return False
     for edges in loaded.includes.values():
         for _item, target in edges:
-            if (Path.cwd() / target).resolve() == path:
-                return True
+            try:
+                if (Path.cwd() / target).resolve() == path:
+                    return True
+            except (ValueError, OSError):
+                continue
     return False
