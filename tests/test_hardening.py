@@ -883,3 +883,12 @@ def test_a_full_disk_says_so_and_keeps_what_was_committed(tmp_path, capsys):
     assert out.stdout.strip() == "rc=1", out
     assert "the disk is full" in out.stderr and "damaged" not in out.stderr
     assert "internal error" not in out.stderr
+
+
+def test_an_include_chain_deeper_than_the_bound_is_a_located_error(tmp_path, capsys):
+    for i in range(200):
+        write(tmp_path, f"c{i}.plan", f'include "c{i + 1}.plan";\n')
+    write(tmp_path, "c200.plan", "belief end;\n")
+    code, out, _ = cli(capsys, "check", tmp_path / "c0.plan")
+    assert code == 1 and "includes nest more than 64 files deep here" in out
+    assert "internal error" not in out

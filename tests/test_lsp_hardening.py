@@ -209,4 +209,15 @@ def test_positions_come_from_one_line_index_per_version():
         assert ls.lines_of("file:///d.plan", "d.plan", None) is first  # split once
         Doc.version, Doc.source = 4, "a\nb"
         assert ls.lines_of("file:///d.plan", "d.plan", None) == ["a", "b"]
-        assert len(ls._lines) == 1  # the old version's index is dropped
+        assert len(ls._lines) == 1  # the old version's index is replaced
+
+
+def test_a_document_over_the_size_bound_is_not_checked_and_says_so(raw, tmp_path):
+    raw.initialize(tmp_path)
+    for uri in (from_fs_path(str(tmp_path / "huge.plan")), "untitled:huge"):
+        raw.open(uri, "# " + "x" * 10_500_000 + "\n")
+        found = _diagnostics_of(raw, uri)
+        assert any("larger than 10 MB" in d["message"] for d in found), found
+    raw.request(8, "textDocument/documentSymbol",
+                {"textDocument": {"uri": from_fs_path(str(tmp_path / "huge.plan"))}})
+    assert raw.answer(8)["result"] == []

@@ -190,6 +190,25 @@ def test_a_virtual_nao_that_drops_its_link_as_the_push_begins_keeps_its_elbow_ou
     assert s["entered_faulty_region"] is False, s["peak_elbow_rad"]
 
 
+def test_a_run_without_a_duration_ends_when_the_robot_is_gone(server):
+    """The robot dies mid-run: the run ends once it has not answered for gone_after_s,
+    says so, and says that the robot's last status is from before it went."""
+    from asaf_nao import naoqi
+    nao = server("--scenario", "rest", "--start-now")
+    box: dict = {}
+    said: list = []
+    t = threading.Thread(target=lambda: box.setdefault("out", naoqi.run(
+        nao.url, say=said.append, gone_after_s=1.0)))
+    t.start()
+    time.sleep(1.5)
+    nao.kill()
+    t.join(30)
+    assert not t.is_alive(), "the run went on after the robot was gone"
+    s = box["out"].summary
+    assert s["robot_gone_s"] is not None and s["robot_status_at_s"] <= s["robot_gone_s"]
+    assert any("the robot has not answered for 1 s" in line for line in said)
+
+
 def test_bench_naoqi_reports_round_trips_and_the_sampling_schedule(tmp_path, capsys):
     code = main(["bench", "naoqi", "--seconds", "1", "--out", str(tmp_path)])
     out = capsys.readouterr().out

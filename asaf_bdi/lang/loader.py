@@ -47,6 +47,7 @@ def display_name(path: Path) -> str:
 
 
 MAX_SOURCE_BYTES = 10_000_000  # a .plan file larger than this is refused, not read
+MAX_INCLUDE_DEPTH = 64  # files an include chain may nest (each level recurses here)
 
 
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
@@ -188,6 +189,10 @@ def _include(out: Loaded, item: A.Include, folder: Optional[Path], stack: list, 
     if target in stack:
         chain = " -> ".join(display_name(p) for p in stack[stack.index(target):] + [target])
         report(f"include cycle: {chain}")
+        return
+    if len(stack) >= MAX_INCLUDE_DEPTH:
+        report(f"cannot include {item.path!r}: includes nest more than {MAX_INCLUDE_DEPTH} "
+               "files deep here", "include the files from one file instead of a chain")
         return
     if target in seen:
         return

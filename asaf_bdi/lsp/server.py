@@ -39,7 +39,8 @@ from pygls.protocol import LanguageServerProtocol
 from pygls.uris import from_fs_path, to_fs_path
 
 from .. import __version__
-from ..lang.loader import read_source
+from ..lang.diagnostics import Diagnostic
+from ..lang.loader import MAX_SOURCE_BYTES, read_source
 from .index import Index
 
 SEVERITY = {"error": T.DiagnosticSeverity.Error, "warning": T.DiagnosticSeverity.Warning}
@@ -53,7 +54,10 @@ COMPLETION_KIND = {"action": T.CompletionItemKind.Function,
                    "pain_event": T.CompletionItemKind.Event,
                    "keyword": T.CompletionItemKind.Keyword}
 WORD = re.compile(r"[A-Za-z0-9_]")
-CHECK_DELAY_S = 0.25  # a document is checked this long after its last change
+# A document is checked this long after its last change at most; a document whose last
+# check took less waits only that long, so a small plan is checked at once and a large
+# one once the typing pauses.
+CHECK_DELAY_S = 0.25
 SERVER_NOT_INITIALIZED = -32002
 
 
@@ -107,10 +111,11 @@ class PlanServer(LanguageServer):
         self.programs: dict[str, object] = {}  # uri -> Program of its last check
         self.indexes: dict[str, Index] = {}  # uri -> Index of its last check that parsed
         self.published: dict[str, set] = {}  # root uri -> uris it published diagnostics to
-        self._lines: dict = {}  # (uri or file, version or text id) -> its lines: one index each
+        self._lines: dict = {}  # uri -> (its version, its lines): one index a version
         self._pending: dict = {}  # uri -> the asyncio handle of its debounced check
         self._checking: set = set()  # uris a check thread is working on
         self._again: set = set()  # uris changed while their check ran: checked again after
+        self._cost: dict = {}  # uri -> how long its last check took (s)
         self._lock = threading.Lock()  # the check threads' hand-over of results
 
     # ---- the stdio loop: framing that no input can break (lsp/framing.py)
@@ -156,7 +161,10 @@ class PlanServer(LanguageServer):
         loader reads it): (text, why)."""
         uri = self.open_paths().get(Path(path).resolve())
         if uri is not None:
-            return self.workspace.get_text_document(uri).source, None
+            text = self.workspace.get_text_document(uri).source
+            if len(text) > MAX_SOURCE_BYTES:  # as a file on disk is refused
+                return None, f"is larger than {MAX_SOURCE_BYTES // 1_000_000} MB"
+            return text, None
         return read_source(Path(path), root)
 
     def uri_of(self, file: str, root_uri: str) -> str:
@@ -170,24 +178,17 @@ class PlanServer(LanguageServer):
         once per version of it: every position of an answer is found in them."""
         if self.is_open(uri):
             doc = self.workspace.get_text_document(uri)
-            key = (uri, doc.version, len(doc.source))
-            lines = self._lines.get(key)
-            if lines is None:
-                self._forget_lines(uri)
-                lines = self._lines[key] = doc.source.split("\n")
-            return lines
+            version = (doc.version, len(doc.source))
+            known = self._lines.get(uri)
+            if known is None or known[0] != version:
+                known = self._lines[uri] = (version, doc.source.split("\n"))
+            return known[1]
         if program is not None:
-            key = (file, id(program))
-            lines = self._lines.get(key)
-            if lines is None:
-                self._forget_lines(file)
-                lines = self._lines[key] = program.sources.text_lines(file)
-            return lines
+            return program.sources.text_lines(file)  # split once, as the file was loaded
         return []
 
-    def _forget_lines(self, name: str) -> None:
-        for key in [k for k in self._lines if k[0] == name]:
-            del self._lines[key]
+    def _forget_lines(self, uri: str) -> None:
+        self._lines.pop(uri, None)
 
     # ---- checking
     def analyse(self, uri: str, text: str):
@@ -196,6 +197,11 @@ class PlanServer(LanguageServer):
         path = _path_of(uri)
         if path is not None:
             program = load(path, self.registry, read=self.read)
+        elif len(text) > MAX_SOURCE_BYTES:  # as a file that large is refused, unread
+            program = load_string("", self.registry, file=uri)
+            program.diagnostics.append(Diagnostic(
+                "error", f"this document is larger than {MAX_SOURCE_BYTES // 1_000_000} MB: "
+                "it is not checked", uri, 1, 1))
         else:  # an untitled buffer, or a URI that names no file: the text on its own
             program = load_string(text, self.registry, file=uri)
         index = Index(program, self.registry) \
@@ -221,12 +227,15 @@ class PlanServer(LanguageServer):
         self.publish(uri, program)
         return True
 
-    def schedule(self, uri: str, delay: float = CHECK_DELAY_S) -> None:
-        """Check a document ``delay`` after its last change, on a thread of its own, and
-        the open documents that include it after it; a change while a check of it runs
-        has it checked again once that one ends (its result is dropped)."""
+    def schedule(self, uri: str, delay: Optional[float] = None) -> None:
+        """Check a document ``delay`` after its last change (default: as long as its last
+        check took, at most CHECK_DELAY_S), on a thread of its own, and the open documents
+        that include it after it; a change while a check of it runs has it checked again
+        once that one ends (its result is dropped)."""
         import asyncio
         loop = asyncio.get_running_loop()
+        if delay is None:
+            delay = min(CHECK_DELAY_S, self._cost.get(uri, CHECK_DELAY_S))
         old = self._pending.pop(uri, None)
         if old is not None:
             old.cancel()
@@ -246,11 +255,14 @@ class PlanServer(LanguageServer):
         loop = asyncio.get_running_loop()
 
         def work() -> None:
+            import time
+            started = time.perf_counter()
             try:
                 result = self.analyse(uri, text)
                 failure = None
             except Exception as err:  # noqa: BLE001 - one document's failure is its own
                 result, failure = None, err
+            self._cost[uri] = time.perf_counter() - started
             loop.call_soon_threadsafe(self._finish_check, uri, version, result, failure)
         threading.Thread(target=work, name=f"check {uri[-40:]}", daemon=True).start()
 
@@ -405,7 +417,7 @@ def build(registry) -> PlanServer:
 
     @server.feature(T.TEXT_DOCUMENT_DID_CHANGE)
     def did_change(ls: PlanServer, params: T.DidChangeTextDocumentParams):
-        ls.schedule(params.text_document.uri)
+        ls.schedule(params.text_document.uri)  # debounced by the cost of its last check
 
     @server.feature(T.TEXT_DOCUMENT_DID_SAVE)
     def did_save(ls: PlanServer, params: T.DidSaveTextDocumentParams):
@@ -422,6 +434,7 @@ def build(registry) -> PlanServer:
                 ls.send(target, [])
         ls.programs.pop(uri, None)
         ls.indexes.pop(uri, None)
+        ls._cost.pop(uri, None)
         ls._forget_lines(uri)
 
     @server.feature(T.TEXT_DOCUMENT_HOVER)
