@@ -201,7 +201,8 @@ def test_a_damaged_database_is_a_message(tmp_path, capsys):
     code, _, err = cli(capsys, "report", "last", "--db", path, "--out", tmp_path / "r")
     assert code == 1 and "the database is damaged or is not an asaf-bdi database" in err
     code, _, err = cli(capsys, "replay", "online-push-1", "--db", path)
-    assert code == 1 and "writing failed: no such table: beliefs" in err and "--db" in err
+    assert code == 1 and "writing failed: the database is damaged" in err
+    assert "(no such table: beliefs)" in err and "--db" in err
     garbage = write(tmp_path, "g.sqlite", b"\x00" * 100 + b"not a database" * 300)
     code, _, err = cli(capsys, "trials", "--db", garbage)
     assert code == 1 and "asaf-bdi:" in err and "Traceback" not in err
@@ -785,31 +786,29 @@ def test_a_readings_file_with_a_huge_header_is_refused_at_once(tmp_path, capsys)
 
 # ---- the database: every failure a clear message, damage advice only for damage
 
-def _stored_db(tmp_path, capsys) -> Path:
+def _stored_db(tmp_path, capsys, sql: str = "") -> Path:
+    """A database made and seeded, then altered by ``sql`` behind asaf-bdi's back."""
+    import sqlite3
     db = tmp_path / "d.sqlite"
-    assert cli(capsys, "trials", "--db", db)[0] == 0  # made and seeded
+    assert cli(capsys, "trials", "--db", db)[0] == 0
+    if sql:
+        con = sqlite3.connect(db)
+        con.execute(sql)
+        con.commit()
+        con.close()
     return db
 
 
 def test_a_database_of_a_schema_version_never_written_is_refused(tmp_path, capsys):
-    import sqlite3
-    db = _stored_db(tmp_path, capsys)
-    con = sqlite3.connect(db)
-    con.execute("PRAGMA user_version = -3")
-    con.commit()
-    con.close()
+    db = _stored_db(tmp_path, capsys, "PRAGMA user_version = -3")
     code, _, err = cli(capsys, "trials", "--db", db)
     assert code == 1 and "schema version -3 is not one asaf-bdi ever wrote" in err
     assert "move it away" in err  # this one is damage
 
 
 def test_text_that_is_not_utf8_in_the_database_is_a_clear_error(tmp_path, capsys):
-    import sqlite3
-    db = _stored_db(tmp_path, capsys)
-    con = sqlite3.connect(db)
-    con.execute("UPDATE trials SET source = CAST(X'4142FF' AS TEXT) WHERE rowid = 1")
-    con.commit()
-    con.close()
+    db = _stored_db(tmp_path, capsys,
+                    "UPDATE trials SET source = CAST(X'4142FF' AS TEXT) WHERE rowid = 1")
     code, _, err = cli(capsys, "trials", "--db", db)
     assert code == 1 and "it holds text that is not UTF-8 (byte 2 of a value)" in err
     assert "internal error" not in err and "move it away" in err

@@ -79,7 +79,8 @@ def add(sub) -> None:
                         "watches the Mediator at --robot-url")
     r.add_argument("--duration", type=POSITIVE, metavar="S",
                    help="with --robot-url: stop after S seconds (default: when the virtual "
-                        "NAO's scenario ends, or Ctrl-C)")
+                        "NAO's scenario ends, when the robot has not answered for 10 s, or "
+                        "Ctrl-C)")
     r.add_argument("--joints", metavar="NAME,NAME",
                    help="the joints the mind monitors, each with its own encoder (default "
                         "RElbowRoll; e.g. RElbowRoll,RShoulderPitch)")

@@ -208,14 +208,6 @@ class PlanServer(LanguageServer):
             if program.loaded is not None and program.loaded.ok else None
         return program, index
 
-    def check(self, uri: str) -> None:
-        """Check a document now, in this thread (tests, and what the thread runs)."""
-        if not self.is_open(uri):
-            return
-        doc = self.workspace.get_text_document(uri)
-        program, index = self.analyse(uri, doc.source)
-        self.adopt(uri, doc.version, program, index)
-
     def adopt(self, uri: str, version, program, index) -> bool:
         """Take a check's result, unless the document has changed or closed since."""
         if not self.is_open(uri) or \
@@ -278,24 +270,13 @@ class PlanServer(LanguageServer):
             self.schedule(uri, 0.0)
 
     def _check_includers(self, changed: str) -> None:
+        """Check the open documents that include a document that changed."""
         path = _path_of(changed)
         if path is None:
             return
         for uri, program in list(self.programs.items()):
-            if uri != changed and self.is_open(uri) and \
-                    _includes(program, path):
+            if uri != changed and self.is_open(uri) and _includes(program, path):
                 self.schedule(uri, 0.0)
-
-    def check_with_includers(self, changed: str) -> None:
-        """Check a changed document, and every open document that includes it, now."""
-        self.check(changed)
-        path = _path_of(changed)
-        if path is None:
-            return
-        for uri, program in list(self.programs.items()):
-            if uri != changed and self.is_open(uri) and \
-                    _includes(program, path):
-                self.check(uri)
 
     def publish(self, uri: str, program) -> None:
         root = program.root

@@ -36,7 +36,7 @@ from typing import Callable, Optional
 from asaf_bdi.plugins.registry import ActionError, ActionHandle
 
 from .faults import BACKOFF_S, CALL_TIMEOUT_S, CONNECT_RETRY_S
-from .scenario import JOINT, STIFF, first_moments
+from .scenario import JOINT, STIFF, first_moments, report_link
 
 CHAIN = "RArm"
 SPIN_S = 0.0005  # the last half millisecond before a sample is waited for by spinning
@@ -152,22 +152,22 @@ class Link:
             raise ConnectionError(f"{method}: {failure(self.qi, future, state, 'timed out')}")
         return future.value()
 
-    def call_async(self, service: str, method: str, *args, handle: ActionHandle) -> ActionHandle:
-        """Start a call; its future completes the action handle."""
+    def call_async(self, service: str, method: str, *args, handle: Optional[ActionHandle] = None,
+                   on_done: Optional[Callable[[str], None]] = None) -> Optional[ActionHandle]:
+        """Start a call; its future completes the action handle, or calls ``on_done`` with
+        why it failed ("" when it did not)."""
+        finish = on_done or (lambda why: handle.fail(why) if why else handle.succeed())
         obj = getattr(self, service)
         if obj is None or not self.up:
-            handle.fail(f"the link to {self.url} is down")
+            finish(f"the link to {self.url} is down")
             return handle
 
         def done(future):
-            if future.hasError():
-                handle.fail(f"{method}: {future.error()}")
-            else:
-                handle.succeed()
+            finish(f"{method}: {future.error()}" if future.hasError() else "")
         try:
             getattr(obj, method)(*args, _async=True).addCallback(done)
         except RuntimeError as err:
-            handle.fail(f"{method}: {err}")
+            finish(f"{method}: {err}")
         return handle
 
     def lost(self, why: str) -> None:
@@ -232,11 +232,6 @@ def report_stiffness(agent, link: Link, chain: str = CHAIN) -> bool:
     return True
 
 
-def report_link(agent, up: bool) -> None:
-    from asaf_bdi.core.values import Atom
-    agent.push_percept("link", (Atom("up" if up else "down"),))
-
-
 class Actions:
     """The robot's actions, bound into the registry in place of the simulator's: each on
     the link of the agent that runs it (``links``: agent name -> Link), or on ``link`` for
@@ -265,7 +260,7 @@ class Actions:
         if not 0.0 <= stiffness <= 1.0:
             raise ActionError(f"stiffness must be from 0 to 1, not {stiffness}")
         link, agent, chain = self._link(ctx), ctx.agent, str(names)
-        handle, answer = ActionHandle(), ActionHandle()
+        handle = ActionHandle()
 
         def complete(ok: bool, why: str = "") -> None:
             with self._lock:
@@ -276,9 +271,9 @@ class Actions:
                 else:
                     handle.fail(why)
 
-        def answered() -> None:  # on libqi's thread: read what the motors hold, then done
-            if answer.status == ActionHandle.FAILED:
-                complete(False, answer.error)
+        def answered(why: str) -> None:  # on libqi's thread: read what the motors hold
+            if why:
+                complete(False, why)
                 return
             obj = link.motion
             if obj is None:
@@ -294,8 +289,7 @@ class Actions:
             except RuntimeError:
                 complete(True)  # it answered; the next poll reads what it holds
 
-        answer._feedback = _Call(answered)
-        link.call_async("motion", "setStiffnesses", chain, float(stiffness), handle=answer)
+        link.call_async("motion", "setStiffnesses", chain, float(stiffness), on_done=answered)
         if not handle.done:
             timer = threading.Timer(self.timeout_s, complete,
                                     (False, f"setStiffnesses: no answer in {self.timeout_s:g} s"))
@@ -309,19 +303,6 @@ class Actions:
     def approach(self, ctx, target):
         return self._link(ctx).call_async("motion", "moveTo", 0.2, 0.0, 0.0,
                                           handle=ActionHandle())
-
-
-class _Call:
-    """An action handle's feedback that calls ``then`` when the handle completes (a handle
-    appends itself to its feedback)."""
-
-    __slots__ = ("then",)
-
-    def __init__(self, then: Callable[[], None]):
-        self.then = then
-
-    def append(self, _handle) -> None:
-        self.then()
 
 
 @dataclass

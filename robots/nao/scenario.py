@@ -21,8 +21,8 @@ from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.core import collector
 from asaf_bdi.core.agent import Agent
-from asaf_bdi.core.values import Atom
 from asaf_bdi.core.trace import collecting
+from asaf_bdi.core.values import Atom
 from asaf_bdi.plugins.discovery import build_registry
 from asaf_bdi.lang.loader import display_name
 from asaf_bdi.profiles import profile as profile_named
