@@ -105,6 +105,7 @@ class Link:
         self.up = False
         self._lock = threading.Lock()
         self._reconnecting: Optional[threading.Thread] = None
+        self.closed = False  # closed by the run: no reconnection after it
         self.events: list = []  # (monotonic time, "lost" | "back", detail)
 
     def connect(self, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
@@ -127,9 +128,12 @@ class Link:
         except RuntimeError:
             scenario = None
         with self._lock:
-            old, self.session = self.session, session
-            self.motion, self.tts, self.scenario = motion, tts, scenario
-            self.up = True
+            if self.closed:  # the run ended while this connection was being made
+                old = session
+            else:
+                old, self.session = self.session, session
+                self.motion, self.tts, self.scenario = motion, tts, scenario
+                self.up = True
         if old is not None:
             old.close()
 
@@ -183,21 +187,28 @@ class Link:
 
     def _reconnect(self) -> None:
         attempt = 0
-        while True:
+        while not self.closed:
             time.sleep(BACKOFF_S[min(attempt, len(BACKOFF_S) - 1)])
             attempt += 1
             try:
                 self.connect(timeout_s=CONNECT_RETRY_S)
             except NaoqiError:
                 continue
-            self.events.append((time.monotonic(), "back", f"after {attempt} attempt(s)"))
+            if not self.closed:
+                self.events.append((time.monotonic(), "back", f"after {attempt} attempt(s)"))
             return
 
     def close(self) -> None:
+        """End the session, and the reconnection if one is trying (it is waited for: a
+        thread still making libqi sessions as the interpreter exits can crash it)."""
         with self._lock:
+            self.closed = True
             session, self.session, self.up = self.session, None, False
+            trying = self._reconnecting
         if session is not None:
             session.close()
+        if trying is not None and trying is not threading.current_thread():
+            trying.join(timeout=CONNECT_RETRY_S + 1.0)
 
 
 def speaker(link: Link, then: Optional[Callable] = None) -> Callable:
