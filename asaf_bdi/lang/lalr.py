@@ -44,8 +44,8 @@ KNOWN_PATTERNS = {
 
 # Blanks and comments before a token, and a string's characters, possessive (*+, ++,
 # Python 3.11), so that a failed match never backtracks into them, and a long string is
-# matched in memory of its own size (an alternation repeated per character kept a
-# backtracking entry for each: 2 GB for a 10 MB string).
+# matched in memory of its own size (an alternation repeated per character keeps a
+# backtracking entry for each; docs/performance.md has the measurement).
 _SKIP = re.compile(r"(?:[ \t\r\n\f]++|#[^\n]*+)*+")
 _LEX = re.compile(r'''
     (?:[ \t\r\n\f]++|\#[^\n]*+)*+

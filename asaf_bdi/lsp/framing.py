@@ -1,9 +1,9 @@
 """The language server's stdio framing: ``Content-Length`` headers and JSON-RPC bodies,
 read so that no input can end the server or leave it deaf.
 
-pygls's own loop reads a body of whatever length a header says (a ``Content-Length`` of
-30 GB is a MemoryError and the end of the server) and, after a header it cannot read,
-waits for ever for a length that never comes. Here:
+pygls's own loop reads a body of whatever length a header says (a huge
+``Content-Length`` is a MemoryError and the end of the server) and, after a header it
+cannot read, waits for ever for a length that never comes. Here:
 
 - a header line is read up to MAX_HEADER_LINE bytes; a longer one is skipped;
 - a ``Content-Length`` that is not a whole number of bytes (``abc``, ``-5``), a message
