@@ -668,25 +668,57 @@ def test_whole_numbers_are_bounded_at_run_time_with_a_located_failure(tmp_path, 
     assert _mul(1.0e300, 10.0) == 1.0e301  # floats are floats: no bound but their own
 
 
-@pytest.mark.parametrize("command", ["check", "fmt"])
-def test_a_long_chain_of_operators_is_a_located_error_not_a_crash(tmp_path, capsys, command):
-    plan = write(tmp_path, "chain.plan", "goal g(V);\nplan g(V) {\n    let W = "
-                 + " + ".join(["V"] * 500) + ";\n}\n")
-    param = write(tmp_path, "param.plan", "param prediction_horizon = "
-                  + " + ".join(["1"] * 500) + ";\n")
-    for path, where in ((plan, ":3:13:"), (param, ":1:28:")):
-        code, out, err = cli(capsys, command, path)
-        assert code == 1, (out, err)
-        text = out + err
-        assert "this expression nests more than 128 operators deep" in text or \
-            "fix the syntax errors first" in text
-        assert "internal error" not in text
+def test_a_chain_of_operators_of_any_length_is_checked_formatted_and_run(tmp_path, capsys):
+    """``V + V + ...`` and ``a and b and ...`` are walked in loops (the formatter, the
+    compiler, equality and hashing, the evaluation), not one call per operator."""
+    n = 5000
+    plan = write(tmp_path, "chain.plan", 'include "asaf:spd.plan";\n\ngoal g(V);\n\n'
+                 "on +joint(J, V, T) => g(V);\n\nplan g(V) {\n    let W = "
+                 + " + ".join(["V"] * n) + ";\n    [W > 1 and " + " and ".join(["V > 0"] * n)
+                 + " or " + " or ".join(["V < 0"] * n) + '] mind.alert(x, "y");\n}\n')
+    assert cli(capsys, "check", plan)[0] == 0
+    code, out, err = cli(capsys, "fmt", "--check", plan)
+    assert code == 0, out + err
+    data = write(tmp_path, "one.csv", "seq,time_s,value_rad\n1,0.0,0.5\n")
+    code, out, err = cli(capsys, "run", plan, "--sensor", "replay", "--data", data)
+    assert code == 0 and "alert [x] y" in out and "internal error" not in err
+
+
+def test_a_long_chain_computes_what_the_short_nested_one_does(probe):
+    """Past SHORT_CHAIN operators a chain is one loop: the same values, in the same order
+    (floats are not associative), as the closures of a short one, and the same first
+    solution of a condition."""
+    from asaf_bdi.core.expressions import SHORT_CHAIN, _constant
+    from asaf_bdi.lang.parser import parse
+    terms = [f"{0.1 * (i + 1):.1f}" for i in range(SHORT_CHAIN * 3)]
+    text = "param prediction_horizon = " + " - ".join(terms[:3]) + " + " + \
+        " * ".join(terms[3:6]) + " + " + " + ".join(terms[6:]) + ";\n"
+    module, _ = parse(text, "c.plan")
+    expected = 0.1 - 0.2 - 0.3 + 0.4 * 0.5 * 0.6
+    for t in terms[6:]:
+        expected = expected + float(t)
+    assert _constant(module.items[0].value) == expected  # left to right, exactly
+    for long in (False, True):  # the same condition, short and past SHORT_CHAIN
+        tests = SHORT_CHAIN * 2 if long else 1
+        agent = make_agent(
+            "belief item(n, w);\nbelief found(n);\ngoal look(V);\n"
+            + "".join(f"initial item({i}, {i % 5});\n" for i in range(40))
+            + "on +reading(V) => look(V);\nplan look(V) if "
+            + " and ".join(["V >= 0"] * tests) + " and item(N, W) and W > 3 and "
+            + " and ".join(["N >= 2"] * tests) + " {\n    +found(N);\n}\n", probe)
+        agent.push_percept("reading", (1,))
+        agent.run_until_idle()
+        assert agent.beliefs_of("found") == [(4,)], long  # the first item with W > 3
+
+
+def test_a_condition_that_chains_too_many_searches_is_a_located_error(tmp_path, capsys):
+    plan = write(tmp_path, "search.plan", "belief item(n);\ngoal look;\n"
+                 "on +item(N) => look;\nplan look if "
+                 + " and ".join(f"item(N{i}) and N{i} >= 0" for i in range(200))
+                 + " {\n    succeed;\n}\n")
     code, out, _ = cli(capsys, "check", plan)
-    assert f"{plan}:3:13: error: this expression nests more than 128 operators deep" in out
-    ok = write(tmp_path, "ok.plan", "goal g(V);\nplan g(V) {\n    let W = "
-               + " + ".join(["V"] * 129) + ";\n    [" + " and ".join(["V > 0"] * 128)
-               + "] succeed;\n}\n")
-    assert cli(capsys, "check", ok)[0] == 0  # 128 operators deep: checked and compiled
+    assert code == 1 and "chains 200 belief queries that bind variables; one condition may " \
+        "chain at most 128" in out
 
 
 def test_a_long_string_is_read_in_memory_of_its_own_size(tmp_path):

@@ -163,12 +163,19 @@ def test_a_document_that_names_no_file_is_checked_on_its_own(raw, tmp_path):
     assert _diagnostics_of(raw, good) == []  # the other documents go on being checked
 
 
-def test_an_expression_too_deep_is_a_diagnostic_not_a_server_error(raw, tmp_path):
+def test_a_chain_of_thousands_of_operators_is_checked_and_outlined(raw, tmp_path):
+    """A 2,000-term sum (once a RecursionError and no diagnostics) is checked like any
+    other expression: here a param must be a literal, and the server says so."""
     raw.initialize(tmp_path)
     uri = from_fs_path(str(tmp_path / "deep.plan"))
-    raw.open(uri, "param prediction_horizon = " + " + ".join(["1"] * 2000) + ";\n")
+    raw.open(uri, "param prediction_horizon = " + " + ".join(["1"] * 2000) + ";\n"
+             "goal g(V);\nplan g(V) {\n    let W = " + " + ".join(["V"] * 2000) + ";\n}\n")
     found = _diagnostics_of(raw, uri)
-    assert any("nests more than 128 operators deep" in d["message"] for d in found)
+    assert any(d["message"].startswith("param prediction_horizon must be a whole number")
+               for d in found)
+    assert not any("Error" in d["message"] for d in found)
+    raw.request(6, "textDocument/documentSymbol", {"textDocument": {"uri": uri}})
+    assert "result" in raw.answer(6)
 
 
 def test_typing_fast_in_a_large_plan_is_checked_once_it_settles(raw, tmp_path):

@@ -169,6 +169,17 @@ class Expressions:
         if isinstance(e, A.Binary):
             if e.op in ("and", "or"):
                 return self.condition(e, sc.fork())
+            first, rights = _chain(e, _ARITH)
+            if len(rights) > SHORT_CHAIN:  # V + V + ...: folded in a loop, left to right
+                f0 = self.value(first, sc)
+                steps = tuple((_ARITH[op], self.value(r, sc)) for op, r in reversed(rights))
+
+                def fold(env):
+                    acc = f0(env)
+                    for op, f in steps:
+                        acc = op(acc, f(env))
+                    return acc
+                return fold
             lf, rf = self.value(e.left, sc), self.value(e.right, sc)
             op = _ARITH.get(e.op) or _COMPARE[e.op]
             return _binary(op, lf, rf, e.left, e.right, sc)
@@ -221,6 +232,12 @@ class Expressions:
         if isinstance(e, A.Unary) and e.op == "not":
             inner = self.condition(e.operand, sc.fork())
             return None, (lambda env: not inner(env))
+        if isinstance(e, A.Binary) and e.op in ("and", "or"):
+            first, rights = _chain(e, (e.op,))
+            if len(rights) > SHORT_CHAIN:
+                operands = [first] + [r for _, r in reversed(rights)]
+                return (self._all(operands, sc) if e.op == "and" else
+                        self._any(operands, sc))
         if isinstance(e, A.Binary) and e.op == "and":
             lm, lp = self._cond(e.left, sc)
             rm, rp = self._cond(e.right, sc)
@@ -248,6 +265,98 @@ class Expressions:
         if isinstance(e, A.Binary) and e.op in _COMPARE or isinstance(e, A.Bool):
             return None, f  # already a bool
         return None, (lambda env: bool(f(env)))
+
+    def _all(self, operands: list, sc: Scope):
+        """A long conjunction, as _cond gives one: its pure tests in runs, each run one
+        loop; the searches (queries that bind) each call the rest of it."""
+        parts: list = []  # ("test", [tests]) and ("search", make), in order
+        searches = 0  # queries that bind a variable: known from the text, checked or run
+        for o in operands:
+            searches += isinstance(o, A.Lit) and any(
+                isinstance(a, A.Var) and not a.anonymous and a.name not in sc.bound
+                for a in o.args or ())
+            m, p = self._cond(o, sc)
+            if m is None:
+                if parts and parts[-1][0] == "test":
+                    parts[-1][1].append(p)
+                else:
+                    parts.append(("test", [p]))
+            else:
+                parts.append(("search", m))
+        if searches > MAX_SEARCHES:
+            self.error(f"this condition chains {searches} belief queries that bind variables; "
+                       f"one condition may chain at most {MAX_SEARCHES}", operands[0].pos,
+                       "split it over a guard and a sub-goal, or test fewer beliefs at once")
+        tests = [_all_of(ps) if kind == "test" else ps for kind, ps in parts]
+        if all(kind == "test" for kind, _ in parts):
+            return None, tests[0]
+
+        def conj(then):
+            f = then
+            for (kind, _), t in zip(reversed(parts), reversed(tests)):
+                f = t(f) if kind == "search" else _then(t, f)
+            return f
+        return conj, None
+
+    def _any(self, operands: list, sc: Scope):
+        """A long disjunction: each side in a scope of its own (what all of them bind is
+        bound after), tried in order in one loop."""
+        forks = [sc.fork() for _ in operands]
+        compiled = [self._cond(o, f) for o, f in zip(operands, forks)]
+        bound = forks[0].bound
+        for f in forks[1:]:
+            bound = bound & f.bound
+        sc.bound |= bound
+        if all(m is None for m, _ in compiled):
+            return None, _any_of([p for _, p in compiled])
+
+        def disj(then):
+            return _any_of([m(then) if m is not None else _then(p, then)
+                            for m, p in compiled])
+        return disj, None
+
+
+# A chain of more operators than this (``V + V + ...``, ``a and b and ...``) is compiled
+# into one loop over its operands rather than a closure per operator, so that its length
+# is not bounded by the stack; shorter ones keep the specialised closures.
+SHORT_CHAIN = 8
+# Searches one condition may chain: each query that binds calls the rest of the
+# condition for each candidate, so they nest at run time.
+MAX_SEARCHES = 128
+
+
+def _chain(e, ops) -> tuple:
+    """(the leftmost operand, [(op, right), ...] from the last back) of the left spine of
+    operators in ``ops`` under ``e``."""
+    rights = []
+    while e.__class__ is A.Binary and e.op in ops:
+        rights.append((e.op, e.right))
+        e = e.left
+    return e, rights
+
+
+def _all_of(tests: list) -> Callable:
+    if len(tests) == 1:
+        return tests[0]
+    tests = tuple(tests)
+
+    def all_of(env):
+        for t in tests:
+            if not t(env):
+                return False
+        return True
+    return all_of
+
+
+def _any_of(tests: list) -> Callable:
+    tests = tuple(tests)
+
+    def any_of(env):
+        for t in tests:
+            if t(env):
+                return True
+        return False
+    return any_of
 
 
 def _then(test: Callable, then: Optional[Callable]) -> Callable:
@@ -295,13 +404,17 @@ def _constant(e):
     if isinstance(e, A.Lit) and e.args is None and e.state is None and e.name not in RESERVED:
         return Atom(e.name)
     if isinstance(e, A.Binary) and e.op in _ARITH:
-        lv, rv = _constant(e.left), _constant(e.right)
-        if _NOT_CONST in (lv, rv):
-            return _NOT_CONST
-        try:
-            return _ARITH[e.op](lv, rv)
-        except (ArithmeticError, TypeError, ValueError):
-            return _NOT_CONST
+        first, rights = _chain(e, _ARITH)  # folded left to right, in a loop
+        acc = _constant(first)
+        for op, right in reversed(rights):
+            rv = _constant(right)
+            if _NOT_CONST in (acc, rv):
+                return _NOT_CONST
+            try:
+                acc = _ARITH[op](acc, rv)
+            except (ArithmeticError, TypeError, ValueError):
+                return _NOT_CONST
+        return acc
     return _NOT_CONST
 
 

@@ -32,10 +32,6 @@ def _pos() -> Optional[Pos]:
     return field(default=None, compare=False, repr=False)
 
 
-def _depth() -> int:
-    """How many operators deep an expression nests (the parser's bound on it keeps every
-    recursive pass over expressions within Python's stack); not part of equality."""
-    return field(default=1, compare=False, repr=False)
 
 
 # ---- expressions ----------------------------------------------------------------------
@@ -87,7 +83,6 @@ class Unary:
     op: str  # "-" | "not"
     operand: "Expr"
     pos: Optional[Pos] = _pos()
-    depth: int = _depth()
 
 
 @dataclass(frozen=True)
@@ -96,7 +91,35 @@ class Binary:
     left: "Expr"
     right: "Expr"
     pos: Optional[Pos] = _pos()
-    depth: int = _depth()
+
+    # Equality and hashing walk a chain's left spine (``V + V + ...``) in a loop: the
+    # generated ones recurse once per operator, and a long chain would exhaust the stack.
+    def spine(self) -> tuple:
+        """(the leftmost operand, [(op, right), ...] from the last operator back)."""
+        e, rights = self, []
+        while isinstance(e, Binary):
+            rights.append((e.op, e.right))
+            e = e.left
+        return e, rights
+
+    def __eq__(self, other) -> bool:
+        if other.__class__ is not Binary:
+            return NotImplemented
+        a, b = self, other
+        while a.__class__ is Binary and b.__class__ is Binary:
+            if a is b:
+                return True
+            if a.op != b.op or a.right != b.right:
+                return False
+            a, b = a.left, b.left
+        return a == b
+
+    def __hash__(self) -> int:
+        first, rights = self.spine()
+        h = hash(first)
+        for op, right in reversed(rights):
+            h = hash((h, op, right))
+        return h
 
 
 Expr = Union[Num, Str, Bool, Var, Lit, Unary, Binary]

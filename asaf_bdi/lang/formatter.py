@@ -64,7 +64,16 @@ def _expr(e: A.Expr) -> str:
         p = _PREC[e.op]
         if p == 4:  # comparisons do not chain
             return f"{fmt_expr(e.left, 5)} {e.op} {fmt_expr(e.right, 5)}"
-        return f"{fmt_expr(e.left, p)} {e.op} {fmt_expr(e.right, p + 1)}"
+        # a chain of operators of one precedence (``V + V - V``) is a left spine: walked
+        # in a loop, so that a chain of any length is formatted without recursing down it
+        rights = []
+        while isinstance(e, A.Binary) and _PREC[e.op] == p:
+            rights.append((e.op, e.right))
+            e = e.left
+        parts = [fmt_expr(e, p)]
+        for op, right in reversed(rights):
+            parts.append(f"{op} {fmt_expr(right, p + 1)}")
+        return " ".join(parts)
     raise TypeError(f"not an expression: {e!r}")
 
 

@@ -71,9 +71,6 @@ def _engine() -> Engine:
 
 MAX_DIGITS = 18  # a whole number has at most this many digits (it fits in 64 bits)
 MAX_NESTING = 64  # blocks, brackets and unary operators nest at most this deep
-# operators one expression nests at most (``V + V + ...`` is a chain this deep): every pass
-# over an expression (checker, formatter, compiler, evaluation) recurses through it
-MAX_EXPRESSION_DEPTH = 128
 
 
 def _whole(token) -> int:
@@ -325,41 +322,19 @@ class _Build:
         return A.Bool(False, pos=pos)
 
     def neg(self, pos, c):
-        return A.Unary("-", c[0], pos=pos, depth=_deeper(pos, c[0]))
+        return A.Unary("-", c[0], pos=pos)
 
     def not_op(self, pos, c):
-        return A.Unary("not", c[0], pos=pos, depth=_deeper(pos, c[0]))
+        return A.Unary("not", c[0], pos=pos)
 
     def binary(self, pos, c):
-        return A.Binary(c[1], c[0], c[2], pos=pos, depth=_deeper(pos, c[0], c[2]))
+        return A.Binary(c[1], c[0], c[2], pos=pos)
 
     def or_op(self, pos, c):
-        return A.Binary("or", c[0], c[1], pos=pos, depth=_deeper(pos, c[0], c[1]))
+        return A.Binary("or", c[0], c[1], pos=pos)
 
     def and_op(self, pos, c):
-        return A.Binary("and", c[0], c[1], pos=pos, depth=_deeper(pos, c[0], c[1]))
-
-
-def _depth_of(e) -> int:
-    """How many operators deep ``e`` nests: an operator's own count, a literal's deepest
-    argument's (a query's arguments are expressions too)."""
-    d = getattr(e, "depth", None)
-    if d is not None:
-        return d
-    args = getattr(e, "args", None)
-    return max((_depth_of(a) for a in args), default=0) if args else 0
-
-
-def _deeper(pos, *operands) -> int:
-    """The depth of an operator over ``operands``, refused past MAX_EXPRESSION_DEPTH."""
-    d = 1 + max(_depth_of(o) for o in operands)
-    if d > MAX_EXPRESSION_DEPTH:
-        err = _SyntaxProblem(f"this expression nests more than {MAX_EXPRESSION_DEPTH} "
-                             "operators deep; split it, for example with let",
-                             pos.line, pos.column)
-        err.in_file = True  # pos is the file's line already, not the piece's
-        raise err
-    return d
+        return A.Binary("and", c[0], c[1], pos=pos)
 
 
 def _with_guard(node, guard, pos):
@@ -376,7 +351,7 @@ def _parse_once(text: str, file: str, line0: int = 0):
         return _engine().parse(text, make_pos), None
     except _SyntaxProblem as err:
         msg = err.message or f"unexpected {err.found}; expected {_describe_expected(err.expected)}"
-        line, col = err.line - (line0 if getattr(err, "in_file", False) else 0), err.column
+        line, col = err.line, err.column
     except RecursionError:
         msg, line, col = "the text nests too deeply to parse", 1, 1
     return None, (msg, line + line0, col)

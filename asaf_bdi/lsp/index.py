@@ -163,32 +163,35 @@ class Index:
 
     def _cond(self, e) -> None:
         """An expression where a literal is a belief query."""
-        if e is None:
-            return
-        if isinstance(e, A.Lit) and not (e.state is None and e.name in RESERVED):
-            self._lit("belief", e)
-        elif isinstance(e, A.Unary) and e.op == "not":
-            self._cond(e.operand)
-        elif isinstance(e, A.Binary) and e.op in ("and", "or"):
-            self._cond(e.left)
-            self._cond(e.right)
-        else:
-            self._value(e)
+        self._walk(e, True)
 
     def _value(self, e) -> None:
         """An expression where a literal is an atom or a builtin call."""
-        if e is None:
-            return
-        if isinstance(e, A.Str) and e.value in self._codes:
-            self._add("pain_code", e.value, e.pos)
-        elif isinstance(e, A.Lit):
-            self._args(e.args)
-        elif isinstance(e, A.Unary):
-            (self._cond if e.op == "not" else self._value)(e.operand)
-        elif isinstance(e, A.Binary):
-            f = self._cond if e.op in ("and", "or") else self._value
-            f(e.left)
-            f(e.right)
+        self._walk(e, False)
+
+    def _walk(self, e, query: bool) -> None:
+        """Every name in an expression, left to right, with a stack of its own rather than
+        a call per operator (a chain of any length); ``query``: a literal here is a
+        belief query."""
+        todo = [(e, query)]
+        while todo:
+            e, query = todo.pop()
+            if e is None:
+                continue
+            if isinstance(e, A.Lit):
+                if query and not (e.state is None and e.name in RESERVED):
+                    self._lit("belief", e)
+                else:
+                    self._args(e.args)
+            elif isinstance(e, A.Str):
+                if e.value in self._codes:
+                    self._add("pain_code", e.value, e.pos)
+            elif isinstance(e, A.Unary):  # under not, a literal is a query again
+                todo.append((e.operand, e.op == "not"))
+            elif isinstance(e, A.Binary):  # under and/or too; under the others, values
+                side = e.op in ("and", "or")
+                todo.append((e.right, side))
+                todo.append((e.left, side))
 
     def _body(self, body) -> None:
         for n in body:
