@@ -116,7 +116,6 @@ class PlanServer(LanguageServer):
         self._checking: set = set()  # uris a check thread is working on
         self._again: set = set()  # uris changed while their check ran: checked again after
         self._cost: dict = {}  # uri -> how long its last check took (s)
-        self._lock = threading.Lock()  # the check threads' hand-over of results
 
     # ---- the stdio loop: framing that no input can break (lsp/framing.py)
     def start_io(self, stdin=None, stdout=None) -> None:

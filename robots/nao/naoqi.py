@@ -36,9 +36,8 @@ from typing import Callable, Optional
 from asaf_bdi.plugins.registry import ActionError, ActionHandle
 
 from .faults import BACKOFF_S, CALL_TIMEOUT_S, CONNECT_RETRY_S
-from .scenario import JOINT, STIFF, first_moments, report_link
+from .scenario import CHAIN, JOINT, STIFF, first_moments, report_link
 
-CHAIN = "RArm"
 SPIN_S = 0.0005  # the last half millisecond before a sample is waited for by spinning
 SPIN_CALL_S = 0.005  # how long a call's reply is waited for by spinning, before sleeping
 CONNECT_TIMEOUT_S = 3.0
