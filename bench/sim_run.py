@@ -41,8 +41,8 @@ use_project_python(__file__)
 sys.path.insert(0, str(REPO))
 from asaf_bdi.asaf.mind import RobotMind  # noqa: E402
 from asaf_bdi.database import Database  # noqa: E402
-from robots.nao.scenario import Context, Episode, run_episode  # noqa: E402
-from robots.nao.sim import ArmSim  # noqa: E402
+from asaf_nao.scenario import Context, Episode, run_episode  # noqa: E402
+from asaf_nao.sim import ArmSim  # noqa: E402
 
 PARTS = (("physics steps", ArmSim, "step"), ("decision", RobotMind, "perceive"),
          ("storing", Database, "record"))
@@ -72,7 +72,31 @@ def one(ctx, ep: Episode, db_path) -> dict:
         committed = s["sim_time_s"] / (s["wall_time_s"] + time.perf_counter() - start)
         db.close()
     return {"rtf": s["real_time_factor"], "committed": committed,
-            "readings": len(out.angles), "wall": s["wall_time_s"], "spent": spent}
+            "readings": len(out.angles), "wall": s["wall_time_s"], "spent": spent,
+            "summary": s}
+
+
+class BrokenRun(Exception):
+    """A timed run that did not do its job: its figure would measure something else."""
+
+
+def did_its_job(name: str, s: dict) -> str:
+    """What the run did, in words; BrokenRun when a run with the mind did not protect
+    the arm (the stiffening succeeded, the elbow stayed out of its faulty region) or the
+    control did not show that there was something to protect."""
+    if not s["mind"]:
+        if not s["entered_faulty_region"]:
+            raise BrokenRun(f"{name}: without the mind the elbow stayed out of its faulty "
+                            f"region, so the push tests no protection")
+        return f"{name}: the elbow entered its faulty region at {s['faulty_region_entry_s']:.3f} s"
+    if s["stiffened_s"] is None:
+        raise BrokenRun(f"{name}: the arm was never stiffened ({s['stiffen_error']})")
+    if s["entered_faulty_region"]:
+        raise BrokenRun(f"{name}: the elbow entered its faulty region at "
+                        f"{s['faulty_region_entry_s']:.3f} s")
+    return (f"{name}: Stop Now at {s['stop_s']:.3f} s, the arm stiffened at "
+            f"{s['stiffened_s']:.3f} s, the elbow stayed out (peak {s['peak_elbow_rad']:.4f} "
+            f"rad, region from {s['faulty_region_low_rad']:g} rad)")
 
 
 def ways_of(seed: int, period: float) -> dict:
@@ -111,7 +135,14 @@ def instructions(seed: int, period: float) -> int:
     if not have_callgrind():
         return 2
     # each way's readings an episode (storing changes none of the run's decisions)
-    readings = {way: len(run_episode(ep).angles) for way, ep in ways_of(seed, period).items()}
+    runs = {way: run_episode(ep) for way, ep in ways_of(seed, period).items()}
+    try:
+        for way, out in runs.items():
+            did_its_job(way, out.summary)
+    except BrokenRun as err:
+        print(f"sim_run: not counted: {err}", file=sys.stderr)
+        return 1
+    readings = {way: len(out.angles) for way, out in runs.items()}
     ways = {way: lambda n, way=way: [sys.executable, __file__, "--bare", way, str(n),
                                      "--seed", str(seed), "--period", str(period)]
             for way in readings}
@@ -166,6 +197,12 @@ def main(argv=None) -> int:
                 path = Path(tmp) / f"run{i}.sqlite" if name == "storing its run" else None
                 results[name].append(one(ctx, ep, path))
     ctx.close()
+    try:
+        checked = {name: {did_its_job(name, r["summary"]) for r in runs}
+                   for name, runs in results.items()}
+    except BrokenRun as err:
+        print(f"sim_run: not measured: {err}", file=sys.stderr)
+        return 1
     readings = results["without the database"][0]["readings"]
     print(f"\nsimulated hand push, seed {args.seed}, sampled every {args.period:g} s "
           f"({readings} readings), {args.runs} alternated rounds, one process")
@@ -177,6 +214,13 @@ def main(argv=None) -> int:
         tail = f"{statistics.median(done):>15.0f}x" if done else f"{'-':>16}"
         print(f"{name:28} {statistics.median(rtf):>16.0f}x "
               f"{min(rtf):>6.0f}-{max(rtf):.0f}x {tail}")
+    print("\nwhat the timed runs did (every round the same):")
+    for name, said in checked.items():
+        if len(said) != 1:
+            print(f"sim_run: not measured: the rounds of {name!r} differ: {sorted(said)}",
+                  file=sys.stderr)
+            return 1
+        print(f"  {next(iter(said))}")
     print("\nthe loop's time a reading (medians over the rounds):")
     head = "".join(f"{name:>15}" for name, _, _ in PARTS)
     print(f"{'':28} {'all':>9}{head} {'the rest':>10}")

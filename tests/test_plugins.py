@@ -119,3 +119,45 @@ def test_special_readings_become_special_beliefs(tmp_path):
     replay.feed(agent, replay.load_readings(f))
     assert [o["text"] for o in agent.outputs] == ["sensor fault"]
     assert agent.believes("joint", ("joint", 0.1, 0.0))
+
+
+def _plugin_packages():
+    """(installed name, folder) of every robot plugin shipped in robots/."""
+    import importlib
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1] / "robots"
+    found = []
+    for ep in discovery.entry_points(group=discovery.GROUP):
+        module = ep.value.split(":")[0]
+        if module.startswith("asaf_bdi"):
+            continue
+        spec = importlib.util.find_spec(module)
+        folder = Path(spec.origin).parent
+        if folder.parent == root:
+            found.append((module, folder))
+    return found
+
+
+def test_every_shipped_robot_plugin_is_found():
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1] / "robots"
+    shipped = {p.name for p in root.iterdir() if (p / "__init__.py").exists()}
+    assert {folder.name for _, folder in _plugin_packages()} == shipped and "nao" in shipped
+
+
+@pytest.mark.parametrize("module, folder", _plugin_packages(), ids=lambda v: str(v))
+def test_a_plugin_module_loads_under_one_name_only(module, folder):
+    """A second copy of a plugin (robots.nao beside asaf_nao) has its own module-level
+    plugin and simulation: bound actions in one would act on nothing in the other."""
+    import subprocess
+    import sys
+    repo = folder.parents[1]
+    other = f"{folder.parent.name}.{folder.name}"
+    code = (f"import sys; sys.path.insert(0, {str(repo)!r})\n"
+            f"import {module}\n"
+            f"try:\n    import {other}\nexcept ImportError as e:\n    print('refused:', e)\n"
+            f"else:\n    print('loaded twice')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("refused:") and module in out.stdout, out.stdout

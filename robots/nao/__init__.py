@@ -6,6 +6,11 @@ see and do is declared in ``robot.yaml``; every number the arm is built from is 
 
 from __future__ import annotations
 
+if __name__ != "asaf_nao":  # e.g. robots.nao from a checkout: a second copy of the plugin
+    raise ImportError(f"the NAO plugin is the package asaf_nao, not {__name__}: a second copy "
+                      f"would have its own actions and simulation, and a run through one "
+                      f"would stiffen nothing in the other (import asaf_nao)")
+
 import shutil
 import subprocess
 from pathlib import Path
