@@ -202,11 +202,11 @@ class SimRun(MindRun):
 
 
 def _nao():
-    from .plugins.discovery import discover
-    nao = discover().get("nao")
-    if nao is None:
-        raise RuntimeError("the simulated scenarios need the NAO plugin (asaf-bdi's robots/nao)")
-    return nao
+    from .plugins.discovery import PluginError, load
+    try:
+        return load("nao")
+    except PluginError as err:
+        raise RuntimeError(f"the simulated scenarios need the NAO plugin: {err}") from None
 
 
 def _episode(scenario: str, seed: int, trace: bool, db, options: dict) -> SimRun:

@@ -161,3 +161,44 @@ def test_a_plugin_module_loads_under_one_name_only(module, folder):
                          timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith("refused:") and module in out.stdout, out.stdout
+
+
+def _broken_plugin_env(tmp_path):
+    """An environment in which a third party's robot plugin is installed whose import
+    raises: a distribution's metadata naming an entry point, and the module it names."""
+    import os
+    site = tmp_path / "site"
+    (site / "brokenbot-1.0.dist-info").mkdir(parents=True)
+    (site / "brokenbot-1.0.dist-info" / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: brokenbot\nVersion: 1.0\n")
+    (site / "brokenbot-1.0.dist-info" / "entry_points.txt").write_text(
+        f"[{discovery.GROUP}]\nbrokenbot = brokenbot:plugin\n")
+    (site / "brokenbot.py").write_text("raise RuntimeError('the arm driver is missing')\n")
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(site)] + [p for p in
+                                         [env.get("PYTHONPATH")] if p])
+    return env
+
+
+def _asaf(env, *argv):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "asaf_bdi", *map(str, argv)], env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_a_plugin_whose_import_raises_stops_only_what_needs_it(tmp_path):
+    from pathlib import Path
+    env = _broken_plugin_env(tmp_path)
+    plan = Path(__file__).resolve().parents[1] / "plans" / "examples" / "elbow_guard.plan"
+    named = "robot plugin 'brokenbot' (brokenbot:plugin) failed to load: RuntimeError: " \
+            "the arm driver is missing"
+    only_replay = _asaf(env, "check", "--robot", "replay", plan)
+    assert only_replay.returncode == 0 and only_replay.stdout.startswith("ok:"), only_replay
+    assert "brokenbot" not in only_replay.stderr
+    every = _asaf(env, "check", plan)  # every installed robot: the broken one is left out
+    assert every.returncode == 0 and every.stdout.startswith("ok:"), every
+    assert [line for line in every.stderr.splitlines() if "brokenbot" in line] == \
+        [f"asaf-bdi: {named}; skipped"]
+    asked = _asaf(env, "check", "--robot", "brokenbot", plan)
+    assert asked.returncode != 0 and named in asked.stderr and "Traceback" not in asked.stderr

@@ -142,15 +142,12 @@ def registry_for_checking(robots=None, manifests=None):
 
 
 def robot(name: str):
-    from asaf_bdi.plugins.discovery import PluginError, discover
+    """The robot plugin named ``name`` (imported now, by itself), or a UserError."""
+    from asaf_bdi.plugins.discovery import PluginError, load
     try:
-        robots = discover()
+        return load(name)
     except PluginError as err:
         raise UserError(str(err)) from None
-    if name not in robots:
-        raise UserError(f"this needs the {name!r} robot plugin, which is not installed "
-                        f"(installed: {', '.join(sorted(robots)) or 'none'})")
-    return robots[name]
 
 
 def progress_bar(stream=sys.stderr):

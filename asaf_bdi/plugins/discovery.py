@@ -1,52 +1,93 @@
 """Finding robot plugins and building the registry a program is checked and run against.
 
 A robot plugin is any object exposing ``name``, ``manifest_path`` (its robot.yaml),
-``declare(registry)`` and ``bind(registry)``. Packages announce one through the entry
-point group ``asaf_bdi.robots``; the built-in ``replay`` robot comes that way too.
+``declare(registry)`` and ``bind(registry)`` (the rest of the protocol is in
+``docs/plugins.md``). Packages announce one through the entry point group
+``asaf_bdi.robots``; the built-in ``replay`` robot comes that way too.
+
+Entry points are loaded lazily, by name: listing the installed robots imports none of
+them, and a command that needs only ``replay`` never imports a third party's package, so
+one whose import raises breaks only the commands that name it.
 """
 
 from __future__ import annotations
 
+import sys
 from importlib.metadata import entry_points
-from typing import Iterable, Optional
+from typing import Callable, Iterable, Optional
 
 from . import agents, asaf, mind
 from .registry import Registry
 
 GROUP = "asaf_bdi.robots"
+REQUIRED = ("name", "manifest_path", "declare", "bind")
+
+_loaded: dict = {}  # (name, entry point value) -> plugin object
 
 
 class PluginError(Exception):
     pass
 
 
-def discover() -> dict:
-    """name -> plugin object, for every installed robot plugin."""
-    found = {}
-    for ep in entry_points(group=GROUP):
+def installed() -> dict:
+    """name -> entry point, for every installed robot plugin; nothing is imported."""
+    return {ep.name: ep for ep in entry_points(group=GROUP)}
+
+
+def load(name: str, available: Optional[dict] = None):
+    """The plugin named ``name``, imported now if it was not before; a PluginError that
+    names it when it is not installed, its import raises or it lacks the protocol."""
+    available = installed() if available is None else available
+    ep = available.get(name)
+    if ep is None:
+        known = ", ".join(sorted(available)) or "none"
+        raise PluginError(f"no robot plugin named {name!r}; installed: {known}")
+    key = (ep.name, ep.value)
+    if key not in _loaded:
         try:
             obj = ep.load()
         except Exception as err:  # a broken third-party package must not break the CLI
             raise PluginError(f"robot plugin {ep.name!r} ({ep.value}) failed to load: "
                               f"{type(err).__name__}: {err}") from None
-        for attr in ("name", "manifest_path", "declare", "bind"):
+        for attr in REQUIRED:
             if not hasattr(obj, attr):
                 raise PluginError(f"robot plugin {ep.name!r} ({ep.value}) has no {attr!r}")
-        found[ep.name] = obj
+        _loaded[key] = obj
+    return _loaded[key]
+
+
+def warn(err: PluginError) -> None:
+    print(f"asaf-bdi: {err}; skipped", file=sys.stderr)
+
+
+def discover(on_broken: Optional[Callable[[PluginError], None]] = None) -> dict:
+    """name -> plugin object, for every installed robot plugin. A plugin that fails to
+    load raises its PluginError, or with ``on_broken`` is passed to it and left out."""
+    found = {}
+    available = installed()
+    for name in available:
+        try:
+            found[name] = load(name, available)
+        except PluginError as err:
+            if on_broken is None:
+                raise
+            on_broken(err)
     return found
 
 
-def build_registry(robots: Optional[Iterable[str]] = None, bind: bool = True) -> Registry:
-    """The mind's actions plus the chosen robots' declarations (all installed robots
-    when ``robots`` is None). With ``bind`` the robots' implementations are bound too."""
+def build_registry(robots: Optional[Iterable[str]] = None, bind: bool = True,
+                   on_broken: Optional[Callable[[PluginError], None]] = warn) -> Registry:
+    """The mind's actions plus the chosen robots' declarations. With ``robots`` None:
+    every installed robot that loads, each one that does not given to ``on_broken`` (by
+    default one line on stderr naming it) and left out; a named robot that does not load
+    is a PluginError. With ``bind`` the robots' implementations are bound too."""
     registry = agents.register(asaf.register(mind.register(Registry())))
-    available = discover()
-    names = list(available) if robots is None else list(robots)
-    for name in names:
-        if name not in available:
-            known = ", ".join(sorted(available)) or "none"
-            raise PluginError(f"no robot plugin named {name!r}; installed: {known}")
-        plugin = available[name]
+    if robots is None:
+        chosen = list(discover(on_broken).values())
+    else:
+        available = installed()
+        chosen = [load(name, available) for name in robots]
+    for plugin in chosen:
         plugin.declare(registry)
         if bind:
             plugin.bind(registry)
