@@ -1,6 +1,7 @@
-"""Attention that moves (plans/attention.plan): the unconstrained mind explores its
-regions, a Future Pain focuses it on the joint's body part, Next Pain constrains it, and
-it releases itself once no joint has been in danger for release_after_s."""
+"""Attention that moves (plans/attention.plan, on the NAO's arm: nao_attention.plan): the
+unconstrained mind explores its regions, a Future Pain focuses it on the joint's body
+part, Next Pain constrains it, and it releases itself once no joint has been in danger
+for release_after_s."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ ELBOW, SHOULDER = "RElbowRoll", "RShoulderPitch"
 
 def mind(seed: int = 0, responses: bool = False) -> Agent:
     registry = build_registry(["replay"])
-    text = 'include "asaf:attention.plan";\n'
+    text = 'include "asaf:nao_attention.plan";\n'  # attention on the NAO's arm
     if responses:  # the SPD's Stop Now, which constrains the mind
         text = 'include "asaf:spd.plan";\n' + text
     program = load_string(text, registry, file="attention-test.plan",
