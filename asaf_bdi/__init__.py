@@ -18,7 +18,7 @@ _compiled.install()  # ASAF_BDI_PURE=1, or a source changed since its build: the
 
 __all__ = ["Agent", "Diagnostic", "MindRun", "PlanError", "Program", "Registry", "SimRun",
            "agent", "benign_push", "check", "empathy", "hand_push", "load_plan", "registry",
-           "replay", "rest"]
+           "replay", "rest", "simulate"]
 
 
 def __getattr__(name: str):

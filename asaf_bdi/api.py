@@ -10,8 +10,10 @@ One function per job, named as the CLI names it:
   its beliefs, intentions, outputs and unhandled failures;
 - ``replay(source)``: the Robot Mind over readings (a list, a CSV, a shipped trial, a
   stored run), as ``asaf-bdi replay``; a :class:`MindRun` back;
-- ``hand_push(seed)``, ``benign_push(seed)``, ``rest(seed)``, ``empathy(direction, seed)``:
-  the simulated scenarios, as ``asaf-bdi run --scenario ...``.
+- ``simulate(scenario, seed, robot=...)``, and for short ``hand_push(seed)``,
+  ``benign_push(seed)``, ``rest(seed)``: a robot plugin's simulated scenarios, as
+  ``asaf-bdi run --robot NAME --scenario ...``; ``empathy(direction, seed)``: the NAO's
+  empathy scenario.
 """
 
 from __future__ import annotations
@@ -206,36 +208,44 @@ def _nao():
     try:
         return load("nao")
     except PluginError as err:
-        raise RuntimeError(f"the simulated scenarios need the NAO plugin: {err}") from None
+        raise RuntimeError(f"the empathy scenario needs the NAO plugin: {err}") from None
 
 
-def _episode(scenario: str, seed: int, trace: bool, db, options: dict) -> SimRun:
-    """``options`` may also hold the CLI's live hooks: ``on_record`` (each reading's record
-    as it is made), ``on_progress`` (the fraction done), ``speech_dir`` (where the alerts'
-    audio goes) and ``gui`` (PyBullet's window)."""
+def simulate(scenario: str = "hand-push", seed: int = 0, *, robot: str = "nao",
+             trace: bool = False, db=None, **options) -> SimRun:
+    """One simulated episode of a robot plugin's scenario (``asaf-bdi run --robot NAME
+    --scenario NAME``). ``options``: the mind's (mind, model, plan, profile, predictor,
+    cdv, booster, reflex_margin), period_s, and the robot's own (the NAO: noise_std,
+    nao_model, fault, fault_at_s, link_fault, joints, push_speed_m_s, settle_s, rest_s,
+    gui, speech_dir; docs/plugins.md lists each robot's). Also the CLI's live hooks:
+    ``on_record`` (each reading's record as it is made) and ``on_progress`` (the fraction
+    done). A ValueError names what the robot cannot run."""
+    from .plugins import episode
     cycles: list = []
-    outcome = _nao().run_episode(db=db, scenario=scenario, seed=seed,
-                              on_cycle=cycles.append if trace else None, **options)
+    outcome = episode.simulate(robot, scenario, seed, db=db,
+                               on_cycle=cycles.append if trace else None, **options)
     return SimRun(outcome.records, cycles, outcome.summary, outcome.angles, outcome.path,
                   outcome.others)
 
 
-def hand_push(seed: int = 0, *, trace: bool = False, db=None, **options) -> SimRun:
-    """The simulated hand push (``asaf-bdi run``): a person pushes the NAO's forearm
-    towards its faulty region, the mind (protective profile, SPD, 10 ms) protects it.
-    ``options``: mind, model, plan, profile, predictor, period_s, noise_std, nao_model,
-    cdv, booster, fault, fault_at_s, joints (``asaf-bdi run --help`` describes each)."""
-    return _episode("hand-push", seed, trace, db, options)
+def hand_push(seed: int = 0, *, robot: str = "nao", trace: bool = False, db=None,
+              **options) -> SimRun:
+    """The simulated hand push (``asaf-bdi run``): a person pushes the robot's arm
+    towards its faulty region, the mind (protective profile, SPD, the robot's sensing
+    period) protects it. ``options`` as for :func:`simulate`."""
+    return simulate("hand-push", seed, robot=robot, trace=trace, db=db, **options)
 
 
-def benign_push(seed: int = 0, *, trace: bool = False, db=None, **options) -> SimRun:
+def benign_push(seed: int = 0, *, robot: str = "nao", trace: bool = False, db=None,
+                **options) -> SimRun:
     """A push that stays short of the faulty region: the mind should let it be."""
-    return _episode("benign-push", seed, trace, db, options)
+    return simulate("benign-push", seed, robot=robot, trace=trace, db=db, **options)
 
 
-def rest(seed: int = 0, *, trace: bool = False, db=None, **options) -> SimRun:
-    """The arm at rest, nobody touching it (``rest_s`` long)."""
-    return _episode("rest", seed, trace, db, options)
+def rest(seed: int = 0, *, robot: str = "nao", trace: bool = False, db=None,
+         **options) -> SimRun:
+    """The arm at rest, nobody touching it."""
+    return simulate("rest", seed, robot=robot, trace=trace, db=db, **options)
 
 
 def empathy(direction: str = "up", seed: int = 0, *, db=None, **options):
@@ -248,4 +258,4 @@ def empathy(direction: str = "up", seed: int = 0, *, db=None, **options):
 
 __all__ = ["Agent", "Diagnostic", "MindRun", "PlanError", "Program", "Registry", "SimRun",
            "agent", "benign_push", "check", "empathy", "hand_push", "load_plan", "registry",
-           "replay", "rest"]
+           "replay", "rest", "simulate"]

@@ -1,9 +1,11 @@
 """Sweeps: a grid of episode parameters times a range of seeds, run on a Runner, one row
 per episode in the database, resumable (``asaf-bdi sweep CONFIG.yaml``, docs/scaling.md).
 
-A configuration names the sweep, the scenarios, the seeds and the grid::
+A configuration names the sweep, the robot (default nao), the scenarios, the seeds and
+the grid::
 
     name: reflex-margins
+    robot: nao          # the robot plugin whose scenarios run
     seed: 0             # each grid point runs seeds seed .. seed + episodes - 1
     episodes: 20
     scenarios: [hand-push, benign-push]
@@ -30,14 +32,14 @@ from typing import Callable, Optional
 
 from .located_yaml import LocatedYaml
 
-SCENARIOS = ("hand-push", "benign-push", "rest")
+SCENARIOS = ("hand-push", "benign-push", "rest")  # the scenarios of the shipped robots
 
 
 def _number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-# the sensing periods an episode takes (robots/nao/scenario.py refuses others too)
+# the sensing periods an episode takes (a robot may refuse more)
 MIN_PERIOD_S, MAX_PERIOD_S = 0.001, 10.0
 MAX_SEED = 2 ** 63 - 1  # a seed is stored with its episode (SQLite INTEGER)
 
@@ -60,7 +62,7 @@ PARAMETERS = {
               lambda v: v in ("nan", "stuck", "spike", "dropout", "noise")),
     "settle_s": ("a number >= 0", lambda v: _number(v) and v >= 0),
 }
-KEYS = ("name", "seed", "episodes", "scenarios", "grid")
+KEYS = ("name", "robot", "seed", "episodes", "scenarios", "grid")
 CHUNK = 64  # episodes per round trip to the runner and per transaction
 
 
@@ -76,6 +78,7 @@ class Sweep:
     scenarios: tuple
     grid: dict  # parameter -> list of values, in the file's order
     source: str = ""
+    robot: str = "nao"
 
     @property
     def size(self) -> int:
@@ -105,9 +108,11 @@ class Sweep:
 
     @property
     def digest(self) -> str:
-        canon = json.dumps({"name": self.name, "seed": self.seed, "episodes": self.episodes,
-                            "scenarios": list(self.scenarios), "grid": self.grid},
-                           sort_keys=True)
+        fields = {"name": self.name, "seed": self.seed, "episodes": self.episodes,
+                  "scenarios": list(self.scenarios), "grid": self.grid}
+        if self.robot != "nao":  # a NAO sweep keeps the identity it had before robots
+            fields["robot"] = self.robot
+        canon = json.dumps(fields, sort_keys=True)
         return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
     def jobs(self):
@@ -117,7 +122,8 @@ class Sweep:
             point = self.point(i)
             for scenario in self.scenarios:
                 for seed in range(self.seed, self.seed + self.episodes):
-                    yield i, scenario, seed, dict(point, scenario=scenario, seed=seed)
+                    yield i, scenario, seed, dict(point, robot=self.robot, scenario=scenario,
+                                                  seed=seed)
 
 
 def load(path: Path) -> Sweep:
@@ -137,12 +143,17 @@ def load(path: Path) -> Sweep:
     if seed + episodes - 1 > MAX_SEED:
         fail(f"the seeds run from seed to seed + episodes - 1, which must be at most "
              f"{MAX_SEED} (2^63 - 1)", "seed" if "seed" in data else "episodes")
+    robot = data.get("robot", "nao")
+    if not isinstance(robot, str) or not robot:
+        fail("robot: the name of a robot plugin, e.g. nao or panda", "robot")
+    known = _scenarios_of(robot, lambda msg: fail(msg, "robot"))
     scenarios = data.get("scenarios", ["hand-push"])
     if not isinstance(scenarios, list) or not scenarios:
-        fail(f"scenarios must be a list of {', '.join(SCENARIOS)}", "scenarios")
+        fail(f"scenarios must be a list of {', '.join(known)}", "scenarios")
     for i, s in enumerate(scenarios):
-        if s not in SCENARIOS:
-            fail(f"unknown scenario {s!r}; choose {', '.join(SCENARIOS)}", "scenarios", i)
+        if s not in known:
+            fail(f"unknown scenario {s!r} for the {robot} robot; choose {', '.join(known)}",
+                 "scenarios", i)
     grid = data.get("grid") or {}
     if not isinstance(grid, dict):
         fail("grid must map parameters to lists of values", "grid")
@@ -160,7 +171,20 @@ def load(path: Path) -> Sweep:
         fail("booster belongs to the Pain Matrix model: give the grid model: [pain_matrix] "
              "(the default model is spd)", "grid", "booster", at_key=True)
     return Sweep(name, seed, episodes, tuple(scenarios), {k: list(v) for k, v in grid.items()},
-                 str(path))
+                 str(path), robot)
+
+
+def _scenarios_of(robot: str, fail) -> tuple:
+    """The scenarios the robot's manifest declares (the plugin is loaded, by name)."""
+    from .plugins.discovery import PluginError, load
+    from .plugins.manifest import ManifestError, load_manifest
+    try:
+        manifest = load_manifest(Path(load(robot).manifest_path))
+    except (PluginError, ManifestError) as err:
+        fail(str(err))
+    if not manifest.get("scenarios"):
+        fail(f"the {robot} robot has no simulated scenarios")
+    return tuple(manifest["scenarios"])
 
 
 def run(sweep: Sweep, db, job: Callable, runner, progress: Optional[Callable] = None) -> dict:

@@ -202,7 +202,7 @@ def test_run_json_ends_with_the_summary(tmp_path, capsys):
     assert summary["entered_faulty_region"] is False
     assert all("seq" in json.loads(line) for line in lines[:-1])
     report = tmp_path / f"run-{summary['run_id']}"
-    assert (report / "elbow.png").exists() and (report / "report.md").exists()
+    assert (report / "RElbowRoll.png").exists() and (report / "report.md").exists()
 
 
 def test_run_no_mind_shows_the_elbow_entering(tmp_path, capsys):
@@ -264,7 +264,7 @@ def test_a_two_joint_run_shows_attention_moving(tmp_path, capsys):
     assert "mind.explore" in names[names.index("mind.release"):]  # and explores again
     assert all(r["region"] == 1 for r in records
                if r["mind_state"] == "constrained")
-    from asaf_nao.report import plot_episode
+    from asaf_bdi.episode_report import plot_episode
     assert plot_episode(out, tmp_path / "elbow.png").stat().st_size > 10_000
     code = main(["run", "--no-db", "--joints", "RElbowRoll,RBicep", "--out", str(tmp_path)])
     assert code == 1 and "unknown joint 'RBicep'" in capsys.readouterr().err

@@ -1,8 +1,9 @@
-"""``asaf-bdi bench safety|empathy|faults|naoqi``: the benchmarks."""
+"""``asaf-bdi bench safety|empathy|faults|naoqi``: the benchmarks. ``safety`` is the
+framework's, for any robot with simulated episodes (asaf_bdi/safety.py); the others are
+the robot plugin's own (its ``bench_names`` and ``bench``)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from asaf_bdi.commands.common import (COUNT, POSITIVE, SEED, UserError, open_runner,
@@ -18,7 +19,14 @@ def add(sub) -> None:
                        "asaf-bdi bench empathy: seeded empathy runs per model, Pain Matrix "
                        "Booster and direction. asaf-bdi bench faults: seeded pushes with each "
                        "sensor fault injected, and how the mind classified it.")
-    b.add_argument("which", choices=["safety", "empathy", "faults", "naoqi"])
+    b.add_argument("which", metavar="WHICH",
+                   help="safety (any robot with simulated episodes), or one of the robot's "
+                        "own: the NAO's empathy, faults and naoqi")
+    b.add_argument("--robot", default="nao", metavar="NAME",
+                   help="the robot plugin benchmarked (default nao; panda: the Franka Panda)")
+    b.add_argument("--period", type=POSITIVE, action="append", metavar="S",
+                   help="safety: a sampling to run (repeatable; default the thesis's 0.52 s "
+                        "and the robot's own)")
     b.add_argument("--seconds", type=POSITIVE, default=60.0,
                    help="naoqi: how long the 10 ms sampling runs, alone and with the mind "
                         "(default 60)")
@@ -33,7 +41,7 @@ def add(sub) -> None:
                    help="safety: only this profile's rows (default: both)")
     b.add_argument("--margins", metavar="RAD,RAD,...",
                    help="safety: the reflex margins of the trade-off curve (default "
-                        "-0.3,-0.2,-0.1,-0.05,0,0.01,0.05)")
+                        "-0.3,-0.2,-0.1,-0.05,0,0.01,0.05; none: no curve)")
     b.add_argument("--booster", metavar="VALUE",
                    help="empathy: only the Pain Matrix with this Booster (a number or "
                         "predicted_advance)")
@@ -46,51 +54,50 @@ def add(sub) -> None:
 
 
 def run(args) -> int:
-    nao = robot("nao")
+    plugin = robot(args.robot)
+    own = tuple(getattr(plugin, "bench_names", ()))
+    if args.which != "safety" and args.which not in own:
+        raise UserError(f"the {args.robot} robot has no benchmark {args.which!r}; it has "
+                        f"{', '.join(('safety',) + own)}")
     model = args.model.replace("-", "_") if args.model else None
     out = Path(args.out) if args.out else None
     if args.which != "empathy" and args.booster is not None:
         raise UserError("--booster belongs to bench empathy")
-    if args.which != "safety" and (args.profile or args.margins):
-        raise UserError("--profile and --margins belong to bench safety")
+    if args.which != "safety" and (args.profile or args.margins or args.period):
+        raise UserError("--profile, --margins and --period belong to bench safety")
     if args.which == "naoqi" and (args.workers > 1 or args.ray is not None):
         raise UserError("bench naoqi measures one link in real time: --workers and --ray "
                         "belong to bench safety, empathy and faults")
     with open_runner(args) as runner:
-        return _bench(args, nao, model, out, runner)
+        return _bench(args, plugin, model, out, runner)
 
 
-def _bench(args, nao, model, out, runner) -> int:
+def _margins(text):
+    if text is None:
+        return None
+    if text.strip() == "none":
+        return ()
+    try:
+        return [float(m) for m in text.split(",")]
+    except ValueError:
+        raise UserError(f"--margins takes numbers separated by commas, or none, not "
+                        f"{text!r}") from None
+
+
+def _bench(args, plugin, model, out, runner) -> int:
     from asaf_bdi.asaf.config import ConfigError
     try:
-        if args.which == "naoqi":
-            from asaf_nao import naoqi_bench
-            from asaf_nao.naoqi import NaoqiError
-            try:
-                report = naoqi_bench.bench(seconds=args.seconds, as_json=args.json)
-            except NaoqiError as err:
-                raise UserError(str(err)) from None
-            if out is not None:
-                out.mkdir(parents=True, exist_ok=True)
-                (out / "naoqi.json").write_text(json.dumps(report, indent=2))
-                (out / "naoqi.md").write_text(naoqi_bench.table(report) + "\n")
-        elif args.which == "empathy":
-            nao.bench_empathy(runs=args.episodes or 50, seed=args.seed, as_json=args.json,
-                              model=model, booster=args.booster, out=out, runner=runner)
-        elif args.which == "faults":
-            nao.bench_faults(episodes=args.episodes or 20, seed=args.seed, as_json=args.json,
-                             model=model, out=out, runner=runner)
+        if args.which == "safety":
+            from asaf_bdi import safety
+            safety.safety(robot=args.robot, episodes=args.episodes or 200, seed=args.seed,
+                          model=model, profile=args.profile, as_json=args.json, out=out,
+                          margins=_margins(args.margins), samplings=args.period,
+                          runner=runner)
         else:
-            margins = None
-            if args.margins:
-                try:
-                    margins = [float(m) for m in args.margins.split(",")]
-                except ValueError:
-                    raise UserError(f"--margins takes numbers separated by commas, not "
-                                    f"{args.margins!r}") from None
-            nao.bench_safety(episodes=args.episodes or 200, seed=args.seed, model=model,
-                             profile=args.profile, as_json=args.json, out=out,
-                             margins=margins, runner=runner)
+            options = dict(seconds=args.seconds, episodes=args.episodes, seed=args.seed,
+                           model=model, booster=args.booster, as_json=args.json, out=out,
+                           runner=runner)
+            plugin.bench(args.which, **options)
     except (ConfigError, ValueError) as err:
         raise UserError(str(err)) from None
     return 0

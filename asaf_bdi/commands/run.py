@@ -31,10 +31,13 @@ def add(sub) -> None:
                "--data plans/examples/online-push-1.csv")
     r.add_argument("plan", metavar="PLAN", nargs="?",
                    help="the response plan (default: the shipped plan of --model)")
+    r.add_argument("--robot", default="nao", metavar="NAME",
+                   help="the robot plugin whose simulated scenario runs (default nao; panda: "
+                        "the Franka Panda)")
     r.add_argument("--scenario", default="hand-push",
-                   choices=["hand-push", "benign-push", "rest", "empathy"],
                    help="hand-push: a push towards the faulty region (default); benign-push: "
-                        "one that stops well inside the safe range; rest: nobody touches it")
+                        "one that stops well inside the safe range; rest: nobody touches it "
+                        "(the robot's manifest lists its scenarios); empathy: the NAO's")
     r.add_argument("--profile", choices=["protective", "thesis"],
                    help="protective (default): the AND-OR reflex and paced alerts at NAO's "
                         "10 ms sensing; thesis: the thesis's plans at its 0.52 s sampling")
@@ -173,7 +176,7 @@ def _run_replay_sensor(args) -> int:
     return failures.exit_status(args.strict)
 
 
-SUMMARY_KEYS = ("scenario", "seed", "model", "mind", "profile", "plan", "predictor", "nao_model",
+SUMMARY_KEYS = ("robot", "joint", "scenario", "seed", "model", "mind", "profile", "plan", "predictor", "nao_model",
                 "sampling_s", "entered_faulty_region", "faulty_region_entry_s",
                 "first_warning_s", "stop_s", "stiffened_s", "stiffen_error", "peak_elbow_rad",
                 "alerts", "alerts_by_level", "unhandled_failures", "fault", "fault_at_s",
@@ -249,13 +252,29 @@ def _run_empathy(args, nao) -> int:
     return failures.exit_status(args.strict)
 
 
+def _world_options(args) -> dict:
+    """The robot's own options (protocol: environment(**options)), only those given, so
+    that a robot refuses by name one it does not take."""
+    given = {"noise_std": args.noise, "nao_model": args.nao_model, "fault": args.fault,
+             "fault_at_s": args.fault_at, "link_fault": args.link_fault,
+             "link_fault_at_s": args.link_fault_at, "link_fault_s": args.link_fault_for,
+             "settle_s": args.settle}
+    out = {k: v for k, v in given.items() if v is not None}
+    if args.joints:
+        out["joints"] = tuple(j.strip() for j in args.joints.split(",") if j.strip())
+    if args.gui:
+        out["gui"] = True
+    return out
+
+
 def _run_scenario(args) -> int:
-    from asaf_bdi import api
     from asaf_bdi.asaf.config import ConfigError
-    SCENARIOS = {"hand-push": api.hand_push, "benign-push": api.benign_push, "rest": api.rest}
-    nao = robot("nao")
+    from asaf_bdi.plugins import episode
     if args.scenario == "empathy":
-        return _run_empathy(args, nao)
+        if args.robot != "nao":
+            raise UserError("the empathy scenario is the NAO's: it needs --robot nao")
+        return _run_empathy(args, robot("nao"))
+    plugin = robot(args.robot)
     db = database(args)  # without the mind, the readings are stored as a trial
     out = sys.stdout
     model = (args.model or "spd").replace("-", "_")
@@ -264,36 +283,31 @@ def _run_scenario(args) -> int:
     if args.json:
         show = lambda rec: out.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
     progress = progress_bar() if not args.json and sys.stderr.isatty() else None
-    episode = dict(scenario=args.scenario, seed=args.seed, mind=not args.no_mind, model=model,
-                   plan=args.plan_file or args.plan, profile=args.profile or "protective",
-                   predictor=predictor, period_s=args.period, noise_std=args.noise,
-                   nao_model=args.nao_model, cdv=args.cdv, booster=args.booster,
-                   fault=args.fault, fault_at_s=args.fault_at, link_fault=args.link_fault,
-                   link_fault_at_s=args.link_fault_at, link_fault_s=args.link_fault_for)
-    if args.joints:
-        episode["joints"] = tuple(j.strip() for j in args.joints.split(",") if j.strip())
-    if args.settle is not None:
-        episode["settle_s"] = args.settle
     if args.fault_at is not None and args.fault is None:
         raise UserError("--fault-at needs --fault")
     if (args.link_fault_at is not None or args.link_fault_for is not None) and \
             args.link_fault is None:
         raise UserError("--link-fault-at and --link-fault-for need --link-fault")
+    out_dir = Path(args.out) if args.out else Path("out")
+    options = dict(mind=not args.no_mind, model=model, plan=args.plan_file or args.plan,
+                   profile=args.profile or "protective", predictor=predictor,
+                   period_s=args.period, cdv=args.cdv, booster=args.booster,
+                   speech_dir=out_dir / "speech", **_world_options(args))
     try:
-        setup = nao.describe_episode(**episode)
+        bot, env, mind, setup = episode.prepare(args.robot, args.scenario, args.seed, **options)
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
     if not args.json:
-        mind = ("no mind (control)" if args.no_mind else
+        said = ("no mind (control)" if args.no_mind else
                 f"profile {setup['profile']} ({setup['plan']}), model {model}, "
                 f"predictor {predictor}")
         fault = (f", fault {args.fault} at {setup['fault_at_s']:g} s" if args.fault else "")
-        if setup["link_fault"]:
+        if setup.get("link_fault"):
             lf = setup["link_fault"]
             fault += (f", link fault {lf['kind']} at {lf['at_s']:g} s for "
                       f"{lf['duration_s']:g} s")
         joints = (f", joints {', '.join(setup['joints'])}" if len(setup["joints"]) > 1 else "")
-        print(f"asaf-bdi run: {args.scenario} on NAO {setup['nao_model']}, {mind}, seed "
+        print(f"asaf-bdi run: {args.scenario} on {setup['robot']}, {said}, seed "
               f"{args.seed}, sampling {setup['sampling_s']:g} s{fault}{joints}")
     out_dir = Path(args.out) if args.out else Path("out")
     failures = FailureReport()
@@ -303,9 +317,11 @@ def _run_scenario(args) -> int:
         if show is not None:
             show(rec)
     try:
-        outcome = SCENARIOS[episode.pop("scenario")](
-            episode.pop("seed"), db=db, gui=args.gui, on_record=on_record, on_progress=progress,
-            speech_dir=out_dir / "speech", **episode)
+        try:
+            outcome = episode.run(bot, env, mind, db=db, on_record=on_record,
+                                  on_progress=progress)
+        finally:
+            env.close()
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
     except PlanError as err:
@@ -315,9 +331,12 @@ def _run_scenario(args) -> int:
     s = outcome.summary
     run_dir = out_dir / (f"run-{s['run_id']}" if s.get("run_id") else
                          f"{args.scenario}-seed{args.seed}{'-no-mind' if args.no_mind else ''}")
-    files = nao.write_report(outcome, run_dir, db)
+    write = getattr(plugin, "write_report", None)
+    if write is None:
+        from asaf_bdi.episode_report import write_episode_report as write
+    files = write(outcome, run_dir, db)
     if args.json:
-        out.write(json.dumps({k: s[k] for k in SUMMARY_KEYS} | {
+        out.write(json.dumps({k: s[k] for k in SUMMARY_KEYS if k in s} | {
             "push": s["push"], "person_let_go_s": s["person_let_go_s"],
             "readings": s["readings"], "run_id": s["run_id"], "report": str(run_dir),
             "recorded_trial": s.get("recorded_trial")}) + "\n")
@@ -366,7 +385,7 @@ def _run_scenario(args) -> int:
         print(f"  the person let go at {s['person_let_go_s']:.2f} s")
     where = (f"ENTERED the faulty region at {s['faulty_region_entry_s']:.2f} s"
              if s["entered_faulty_region"] else "stayed out of the faulty region")
-    print(f"  peak elbow angle {s['peak_elbow_rad']:.4f} rad (region from "
+    print(f"  peak {s['joint']} angle {s['peak_elbow_rad']:.4f} rad (region from "
           f"{s['faulty_region_low_rad']:g} rad): {where}")
     print(f"  simulated {s['sim_time_s']:.2f} s at {s['real_time_factor']:.0f}x real time"
           + (f"; run {s['run_id']} stored in {db.path}" if s.get("run_id") else ""))

@@ -9,12 +9,13 @@ import sys
 from pathlib import Path
 
 from asaf_bdi.commands.common import (UserError, database, db_options, open_runner,
-                                      parallel_options, progress_bar, robot)
+                                      parallel_options, progress_bar)
 
 DESCRIPTION = """\
 Run every combination of the grid's parameters (model, profile, predictor, mind,
 period_s, noise_std, push_speed_m_s, reflex_margin, nao_model, booster, fault, settle_s)
-for every scenario and seed of CONFIG.yaml, on the simulated NAO. Each episode's summary
+for every scenario and seed of CONFIG.yaml, on the simulated robot it names (robot:,
+default nao; nao_model and fault are the NAO's). Each episode's summary
 is stored in the database as it comes back; run the same file again and only the missing
 episodes run. Ends with a table per grid point (summary.md, summary.json) and a plot
 (sweep.png) in --out. docs/scaling.md has an example configuration."""
@@ -40,7 +41,7 @@ def run(args) -> int:
         plan = sw.load(Path(args.config))
     except sw.SweepError as err:
         raise UserError(str(err)) from None
-    job = robot("nao").episode_job
+    from asaf_bdi.plugins.episode import summary_job as job
     db = database(args, store=False)  # one row per episode, from this process
     jobs = plan.episode_count
     with open_runner(args) as runner:

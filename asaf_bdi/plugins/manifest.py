@@ -36,11 +36,13 @@ def load_manifest(path: Path) -> dict:
 
 def _load_manifest(path: Path) -> dict:
     doc = LocatedYaml(path, ManifestError, "manifest")
-    data = doc.mapping(("robot", "doc", "percepts", "sensors", "actions", "config"),
+    data = doc.mapping(("robot", "doc", "percepts", "sensors", "actions", "period_s",
+                        "scenarios", "plans", "config"),
                        "a manifest is a mapping with robot, percepts, sensors and actions")
     fail = doc.fail
     if not isinstance(data.get("robot"), str):
         fail("robot: the plugin's name is required", "robot")
+    _check_episodes(data, fail)
     for section in ("percepts", "sensors", "actions"):
         value = data.setdefault(section, [])
         if value is None:
@@ -84,6 +86,41 @@ def _load_manifest(path: Path) -> dict:
         if not isinstance(a.get("doc", ""), str) or not a.get("doc"):
             fail(f"action {a['name']} needs a one-line doc", "actions", i)
     return data
+
+
+SCENARIO_KINDS = ("dangerous", "benign", "rest")  # protocol.KINDS
+PLAN_MODELS = ("spd", "pain_matrix")
+
+
+def _check_episodes(data: dict, fail) -> None:
+    """What a robot with simulated episodes declares: its sensing period, its scenarios
+    (name: kind) and its plans (profile: {spd: FILE, pain_matrix: FILE}, each relative to
+    the manifest or asaf:NAME for a shipped one)."""
+    if "period_s" in data:
+        v = data["period_s"]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v <= 10:
+            fail("period_s: the sensing period, in seconds, more than 0 and at most 10",
+                 "period_s")
+    scenarios = data.get("scenarios")
+    if scenarios is not None:
+        if not isinstance(scenarios, dict) or not scenarios:
+            fail("scenarios: a mapping of scenario names to their kind", "scenarios")
+        for name, kind in scenarios.items():
+            if kind not in SCENARIO_KINDS:
+                fail(f"scenario {name}: its kind is one of {', '.join(SCENARIO_KINDS)}, "
+                     f"not {kind!r}", "scenarios", name)
+    plans = data.get("plans")
+    if plans is not None:
+        if not isinstance(plans, dict) or not plans:
+            fail("plans: a mapping of profiles to {spd: FILE, pain_matrix: FILE}", "plans")
+        for profile, files in plans.items():
+            if not isinstance(files, dict) or set(files) != set(PLAN_MODELS) or \
+                    not all(isinstance(f, str) and f for f in files.values()):
+                fail(f"plans: profile {profile}: a plan file for each of "
+                     f"{', '.join(PLAN_MODELS)}", "plans", profile)
+    if (scenarios is None) != (plans is None) or (scenarios is not None and "period_s" not in data):
+        fail("a robot with simulated episodes declares period_s, scenarios and plans "
+             "together", *[k for k in ("scenarios", "plans", "period_s") if k in data][:1])
 
 
 def declare(registry: Registry, manifest: dict) -> None:

@@ -21,11 +21,19 @@ from asaf_bdi.plugins.manifest import declare, load_manifest
 from asaf_bdi.plugins.registry import ActionError, ActionHandle
 
 MANIFEST = Path(__file__).with_name("robot.yaml")
+# the fields of scenario.Episode that choose the mind, not the world
+MIND_FIELDS = ("scenario", "seed", "period_s", "mind", "model", "plan", "profile", "predictor",
+               "cdv", "booster")
 SPEECH_S_PER_CHAR = 0.07  # how long speaking takes, for the completion of nao.say
 
 
 def load_config() -> dict:
     return load_manifest(MANIFEST)["config"]
+
+
+def sensing_period() -> float:
+    """The robot's sensing period (robot.yaml's period_s): NAO's DCM, 10 ms."""
+    return float(load_manifest(MANIFEST)["period_s"])
 
 
 def sensor_limits(cfg: dict, model: str, tolerance: float) -> dict:
@@ -47,6 +55,7 @@ class NaoPlugin:
         self.link = None  # faults.LinkFault: when the robot's link fails
         self.speech_dir: Optional[Path] = None
         self.said: list = []
+        self._context = None  # scenario.Context: the simulators episodes share
 
     def declare(self, registry) -> None:
         declare(registry, load_manifest(self.manifest_path))
@@ -57,24 +66,34 @@ class NaoPlugin:
         registry.bind("nao.say", self.say)
         registry.bind("nao.approach", self.approach)
 
-    # ---- what the command line runs (asaf-bdi run, asaf-bdi bench safety)
-    def run_episode(self, gui: bool = False, db=None, on_record=None, on_progress=None,
-                    speech_dir=None, on_cycle=None, **episode):
-        """One episode of a scenario; ``episode`` holds scenario.Episode's fields."""
-        from . import scenario
-        ctx = scenario.Context(gui=gui)
-        try:
-            return scenario.run_episode(scenario.Episode(**episode), ctx, db=db,
-                                        speech_dir=speech_dir, on_record=on_record,
-                                        on_progress=on_progress, on_cycle=on_cycle)
-        finally:
-            ctx.close()
+    # ---- the protocol's scenario factory (asaf_bdi/plugins/protocol.py)
+    def environment(self, scenario: str, seed: int, *, period_s: float, gui: bool = False,
+                    speech_dir=None, **options):
+        """A seeded NAO environment; ``options``: scenario.Episode's fields for the
+        world (noise_std, nao_model, joints, fault, link_fault, ...)."""
+        from dataclasses import fields
 
-    def describe_episode(self, **episode) -> dict:
-        """What an episode will run with, for a run's header: its profile and plan, its
-        sampling, the NAO model and when a fault starts. Refuses what it cannot run."""
-        from . import scenario
-        return scenario.describe(scenario.Episode(**episode), load_config())
+        from . import scenario as sc
+        takes = sorted({f.name for f in fields(sc.Episode)} - set(MIND_FIELDS))
+        unknown = sorted(set(options) - set(takes))
+        if unknown:
+            raise ValueError(f"the nao robot takes no option {unknown[0]!r}; it takes "
+                             f"{', '.join(takes)}")
+        if gui:
+            ctx, own = sc.Context(gui=True), True
+        else:
+            if self._context is None:
+                self._context = sc.Context()
+            ctx, own = self._context, False
+        env = sc.NaoEnvironment(ctx, sc.Episode(scenario=scenario, seed=seed, **options),
+                                period_s, speech_dir, own_context=own)
+        return env
+
+    def close(self) -> None:
+        """Close the simulators this process's episodes shared."""
+        if self._context is not None:
+            self._context.close()
+            self._context = None
 
     def run_empathy(self, gui: bool = False, db=None, **options):
         """One run of the empathy scenario; ``options`` holds empathy.EmpathyRun's fields."""
@@ -94,28 +113,38 @@ class NaoPlugin:
         from .report import plot_empathy
         return plot_empathy(outcome, path)
 
-    def bench_empathy(self, **options):
-        from .empathy import bench
-        return bench(**options)
+    # ---- its own benchmarks (asaf-bdi bench NAME; bench safety is the framework's)
+    bench_names = ("empathy", "faults", "naoqi")
 
-    def bench_safety(self, **options):
-        from .bench import safety
-        return safety(**options)
+    def bench(self, which: str, *, seconds, episodes, seed, model, booster, as_json, out,
+              runner):
+        if which == "empathy":
+            from .empathy import bench
+            return bench(runs=episodes or 50, seed=seed, as_json=as_json, model=model,
+                         booster=booster, out=out, runner=runner)
+        if which == "faults":
+            from .bench import faults
+            return faults(episodes=episodes or 20, seed=seed, as_json=as_json, model=model,
+                          out=out, runner=runner)
+        if which == "naoqi":
+            return self._bench_naoqi(seconds, as_json, out)
+        raise ValueError(f"the nao robot has no benchmark {which!r}")
 
-    def bench_faults(self, **options):
-        from .bench import faults
-        return faults(**options)
+    @staticmethod
+    def _bench_naoqi(seconds, as_json, out):
+        import json
 
-    @property
-    def episode_job(self):
-        """The function a runner maps over episode specs (asaf_bdi.parallel): one
-        episode's summary, run in whichever process gets it."""
-        from .bench import episode_summary
-        return episode_summary
-
-    def write_report(self, outcome, out, db=None):
-        from .report import write_episode_report
-        return write_episode_report(outcome, out, db)
+        from . import naoqi_bench
+        from .naoqi import NaoqiError
+        try:
+            report = naoqi_bench.bench(seconds=seconds, as_json=as_json)
+        except NaoqiError as err:
+            raise ValueError(str(err)) from None
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "naoqi.json").write_text(json.dumps(report, indent=2))
+            (out / "naoqi.md").write_text(naoqi_bench.table(report) + "\n")
+        return report
 
     # ---- the scenario attaches a simulation
     def attach(self, sim, speech_dir: Optional[Path] = None, bodies: Optional[dict] = None,

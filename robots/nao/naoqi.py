@@ -368,13 +368,13 @@ def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "prot
     from asaf_bdi.profiles import profile as profile_named
     from asaf_bdi.program import load
 
-    from . import load_config, sensor_limits
+    from . import load_config, sensing_period, sensor_limits
     from .scenario import _faulty_region
 
     cfg = load_config()
     model_name = nao_model or cfg["default_model"]
     region = _faulty_region(cfg, model_name)
-    period = float(period_s if period_s is not None else cfg["sensor"]["period_s"])
+    period = float(period_s if period_s is not None else sensing_period())
     link = Link(url)
     link.connect()
     epoch = [time.monotonic()]  # the run's time 0: reset when the sampling starts

@@ -35,6 +35,16 @@ actions:
   - name: nao.say
     params: [{name: text, type: string}]
     doc: "Say a text: printed, traced, and spoken to a WAV file when espeak-ng is installed."
+# NAO's DCM reads its joint sensors every 10 ms; the thesis sampled every 0.52 s
+# (Table 6.10), which is what the thesis profile runs at (asaf_bdi/profiles.py).
+period_s: 0.01
+# The simulated episodes (asaf-bdi run --scenario, bench safety): a push towards the
+# elbow's faulty region, one that stops well inside its safe range, nobody touching it.
+scenarios: {hand-push: dangerous, benign-push: benign, rest: rest}
+# The plans of each profile and model (asaf-bdi run --profile, --model): the shipped ones.
+plans:
+  protective: {spd: "asaf:protective_spd.plan", pain_matrix: "asaf:protective_pain_matrix.plan"}
+  thesis: {spd: "asaf:spd.plan", pain_matrix: "asaf:pain_matrix.plan"}
 config:
   default_model: v3.2
   models:
@@ -98,9 +108,6 @@ config:
     # epsilon of pattern data acquisition, docs/rules.md, section 2): at rest a noisy
     # sensor then shows no direction, and prediction starts upwards (+1, docs/rules.md §3).
     similarity_sigmas: 5
-    # NAO's DCM reads its joint sensors every 10 ms; the thesis sampled every 0.52 s
-    # (Table 6.10), which is what the thesis profile runs at (asaf_bdi/profiles.py).
-    period_s: 0.01
     range_tolerance: 0.02      # rad past the joint's range a reading may still be true
     # The motor's own measurement (in the simulator, the joint's true net motion over the
     # last 5 readings; on a NAO its current and back-EMF) says the joint moves faster

@@ -10,25 +10,16 @@ from __future__ import annotations
 
 import math
 import random
-from collections import Counter
-import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Callable, Optional
 
-from asaf_bdi.asaf.config import apply_booster, from_program
-from asaf_bdi.asaf.mind import RobotMind
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
-from asaf_bdi.core import collector
-from asaf_bdi.core.agent import Agent
-from asaf_bdi.core.trace import collecting
 from asaf_bdi.core.values import Atom
-from asaf_bdi.plugins.discovery import build_registry
-from asaf_bdi.lang.loader import display_name
+from asaf_bdi.plugins import episode, protocol
 from asaf_bdi.profiles import profile as profile_named
-from asaf_bdi.program import load
 
-from . import load_config, plugin, sensor_limits
+from . import load_config, plugin, sensing_period, sensor_limits
 from .faults import FAULTS, LINK_FAULTS, MISSING, OK, SKIPPED, FaultySensor, LinkFault
 from .sim import ArmSim, Human, JointSensor, PushProfile
 
@@ -67,14 +58,7 @@ class Episode:
     link_fault_s: Optional[float] = None  # how long it lasts; None: faults.link_s
 
 
-@dataclass
-class Outcome:
-    summary: dict
-    records: list = field(default_factory=list)
-    angles: list = field(default_factory=list)  # (time, true angle, reading) per sample
-    path: list = field(default_factory=list)  # (time, true angle) per physics step
-    failures: list = field(default_factory=list)  # unhandled failures, as reading records carry
-    others: list = field(default_factory=list)  # records of the other monitored joints
+Outcome = episode.Outcome
 
 
 def _faulty_region(cfg: dict, nao_model: str) -> FaultyRegion:
@@ -86,21 +70,27 @@ def _faulty_region(cfg: dict, nao_model: str) -> FaultyRegion:
 
 
 class Context:
-    """What episodes can share: the configuration, the registry, the parsed plans and
-    one simulator per NAO model (reset between episodes)."""
+    """What episodes can share: the configuration, the robot (its registry and parsed
+    plans, episode.Robot) and one simulator per NAO model (reset between episodes)."""
 
     def __init__(self, gui: bool = False):
         self.cfg = load_config()
         self.gui = gui
-        self.registry = build_registry(["nao"])
-        self.programs: dict = {}
+        self._robot = None
         self.sims: dict = {}
 
+    @property
+    def robot(self) -> episode.Robot:
+        if self._robot is None:
+            self._robot = episode.Robot("nao")
+        return self._robot
+
+    @property
+    def registry(self):
+        return self.robot.registry
+
     def program(self, path: Path):
-        key = str(path)
-        if key not in self.programs:
-            self.programs[key] = load(path, self.registry).raise_on_errors()
-        return self.programs[key]
+        return self.robot.program(path)
 
     def sim(self, nao_model: str) -> ArmSim:
         if nao_model not in self.sims:
@@ -113,34 +103,27 @@ class Context:
         self.sims.clear()
 
 
-def _mind(ctx: Context, ep: Episode, nao_model: str, period: float):
-    cfg = ctx.cfg
-    plan = Path(ep.plan) if ep.plan else profile_named(ep.profile).plan(ep.model)
-    agent = Agent(ctx.program(plan), ctx.registry, seed=ep.seed, name="nao-mind")
-    config = apply_booster(from_program(agent.program, ep.model), ep.booster)
-    # The robot's own faulty region and sensor limits replace the replay defaults.
-    config.regions[JOINT] = _faulty_region(cfg, nao_model)
-    config.limits = sensor_limits(cfg, nao_model, cfg["sensor"]["range_tolerance"])
-    noise = float(ep.noise_std if ep.noise_std is not None else cfg["sensor"]["noise_std"])
-    config.eps = max(config.eps, float(cfg["sensor"]["similarity_sigmas"]) * noise)
-    for joint in ep.joints:
-        config.region(joint)  # refused before the run: no faulty region for this joint
-    return agent, RobotMind(agent, config, predictor=ep.predictor, sampling_s=period,
-                            cdv=ep.cdv), str(plan)
-
-
 def run_episode(ep: Episode, ctx: Optional[Context] = None, db=None,
                 speech_dir: Optional[Path] = None, on_record: Optional[Callable] = None,
                 on_progress: Optional[Callable[[float], None]] = None,
                 on_cycle: Optional[Callable[[dict], None]] = None) -> Outcome:
-    """One episode; ``on_cycle`` sees every reasoning cycle's trace record."""
+    """One episode through the framework's episode loop; ``on_cycle`` sees every
+    reasoning cycle's trace record."""
     own = ctx is None
     ctx = ctx or Context()
     try:
-        return _run(ctx, ep, db, speech_dir, on_record, on_progress, on_cycle)
+        mind = mind_of(ep)
+        env = NaoEnvironment(ctx, ep, ctx.robot.period(mind, ep.period_s), speech_dir)
+        return episode.run(ctx.robot, env, mind, db=db, on_record=on_record,
+                           on_progress=on_progress, on_cycle=on_cycle)
     finally:
         if own:
             ctx.close()
+
+
+def mind_of(ep: Episode) -> episode.Mind:
+    return episode.Mind(on=ep.mind, model=ep.model, plan=ep.plan, profile=ep.profile,
+                        predictor=ep.predictor, cdv=ep.cdv, booster=ep.booster)
 
 
 def describe(ep: Episode, cfg: dict) -> dict:
@@ -182,10 +165,8 @@ def describe(ep: Episode, cfg: dict) -> dict:
                                               else faults["link_at_s"]),
                          float(ep.link_fault_s if ep.link_fault_s is not None
                                else faults["link_s"]))  # a ValueError for a bad time
-    chosen = profile_named(ep.profile)
-    return {"profile": "custom" if ep.plan else chosen.name,
-            "plan": display_name(Path(ep.plan) if ep.plan else chosen.plan(ep.model)),
-            "sampling_s": period, "noise_std": noise, "nao_model": nao_model, "joints": joints,
+    profile_named(ep.profile)  # a ValueError for an unknown one
+    return {"sampling_s": period, "noise_std": noise, "nao_model": nao_model, "joints": joints,
             "fault_at_s": (float(ep.fault_at_s if ep.fault_at_s is not None
                                  else cfg["faults"]["at_s"]) if ep.fault else None),
             "link_fault": link.describe() if link else None}
@@ -211,214 +192,197 @@ def sampling_of(ep: Episode, cfg: dict) -> float:
     if ep.period_s is not None:
         return float(ep.period_s)
     own = profile_named(ep.profile).sampling_s if ep.plan is None else None
-    return float(own if own is not None else cfg["sensor"]["period_s"])
+    return float(own if own is not None else sensing_period())
 
 
-def _run(ctx: Context, ep: Episode, db, speech_dir, on_record, on_progress,
-         on_cycle=None) -> Outcome:
-    cfg = ctx.cfg
-    setup = describe(ep, cfg)
-    sensor_cfg = cfg["sensor"]
-    nao_model, period, noise = setup["nao_model"], setup["sampling_s"], setup["noise_std"]
-    profile_name, fault_at = setup["profile"], setup["fault_at_s"]
-    profile, push_rng = draw_push(ep, cfg)
-    sense_rng = random.Random(f"sensor-{ep.seed}")
+class NaoEnvironment(protocol.Environment):
+    """One episode of a NAO scenario (protocol.Environment): the arm in PyBullet, the
+    person pushing its hand, the encoders, and the faults an episode injects."""
 
-    sim = ctx.sim(nao_model)
-    pose = dict(cfg["initial_pose"])
-    if profile is not None and profile.direction == "vertical":
-        pose["RElbowYaw"] = float(cfg["human"]["vertical_elbow_yaw"])
-    sim.reset(pose, cfg["collaborative_stiffness"])
-    human = Human(profile, cfg["human"], push_rng, reach_m=sim.lever(JOINT),
-                  start_rad=sim.angle(JOINT))
-    sensor = JointSensor(sim, JOINT, int(sensor_cfg["bits"]), noise, sense_rng)
-    if ep.fault is not None:
-        sensor = FaultySensor(sensor, ep.fault, fault_at, cfg["faults"], period,
-                              random.Random(f"fault-{ep.seed}"))
-    # the other monitored joints, each with an encoder and a noise of its own
-    others = {j: JointSensor(sim, j, int(sensor_cfg["bits"]), noise,
-                             random.Random(f"sensor-{j}-{ep.seed}"))
-              for j in setup["joints"] if j != JOINT}
-    other_angles: dict = {j: [] for j in others}  # (time, true angle) of each sample
-    region = _faulty_region(cfg, nao_model)
-    entry_threshold = region.positive.low if region.positive else math.inf
-    moving_speed = float(sensor_cfg["moving_speed"])
-    moving_rad = float(sensor_cfg["moving_rad"])
+    robot = "nao"
+    stiffening = {name: STIFF for name in ("body.set_stiffness", "nao.set_stiffness")}
 
-    link = None
-    if setup["link_fault"] is not None:
-        spec = setup["link_fault"]
-        link = LinkFault(spec["kind"], spec["at_s"], spec["duration_s"])
-    rebooted = False
+    def __init__(self, ctx: Context, ep: Episode, period_s: float,
+                 speech_dir: Optional[Path] = None, own_context: bool = False):
+        self.ctx, self.cfg, self.own_context = ctx, ctx.cfg, own_context
+        self.ep = replace(ep, period_s=period_s)
+        self.setup = describe(self.ep, self.cfg)  # a ValueError for what it cannot run
+        self.scenario, self.seed, self.joint = ep.scenario, ep.seed, JOINT
+        self.joints = tuple(self.setup["joints"])
+        self.period_s, self.noise_std = self.setup["sampling_s"], self.setup["noise_std"]
+        self.source = f"sim:{ep.scenario}"
+        self.speech_dir = speech_dir
+        self.agent = None
+        self.sim = None
 
-    agent = mind = plan = run_id = None
-    cycles: list = []
-    if ep.mind:
-        agent, mind, plan = _mind(ctx, ep, nao_model, period)
+    def describe(self) -> dict:
+        return {"robot": f"NAO {self.setup['nao_model']}", "nao_model": self.setup["nao_model"],
+                "fault_at_s": self.setup["fault_at_s"], "link_fault": self.setup["link_fault"]}
+
+    def configure(self, config) -> None:
+        cfg = self.cfg
+        # The robot's own faulty region and sensor limits replace the replay defaults.
+        config.regions[JOINT] = _faulty_region(cfg, self.setup["nao_model"])
+        config.limits = sensor_limits(cfg, self.setup["nao_model"],
+                                      cfg["sensor"]["range_tolerance"])
+        config.eps = max(config.eps, float(cfg["sensor"]["similarity_sigmas"]) * self.noise_std)
+
+    def reset(self) -> None:
+        cfg, ep, setup = self.cfg, self.ep, self.setup
+        sensor_cfg = cfg["sensor"]
+        period, noise = self.period_s, self.noise_std
+        self.profile, push_rng = draw_push(ep, cfg)
+        sense_rng = random.Random(f"sensor-{ep.seed}")
+        sim = self.sim = self.ctx.sim(setup["nao_model"])
+        pose = dict(cfg["initial_pose"])
+        if self.profile is not None and self.profile.direction == "vertical":
+            pose["RElbowYaw"] = float(cfg["human"]["vertical_elbow_yaw"])
+        sim.reset(pose, cfg["collaborative_stiffness"])
+        self.human = Human(self.profile, cfg["human"], push_rng, reach_m=sim.lever(JOINT),
+                           start_rad=sim.angle(JOINT))
+        sensor = JointSensor(sim, JOINT, int(sensor_cfg["bits"]), noise, sense_rng)
+        if ep.fault is not None:
+            sensor = FaultySensor(sensor, ep.fault, setup["fault_at_s"], cfg["faults"], period,
+                                  random.Random(f"fault-{ep.seed}"))
+        self.sensor = sensor
+        # the other monitored joints, each with an encoder and a noise of its own
+        self.others = {j: JointSensor(sim, j, int(sensor_cfg["bits"]), noise,
+                                      random.Random(f"sensor-{j}-{ep.seed}"))
+                       for j in self.joints if j != JOINT}
+        self.other_angles: dict = {j: [] for j in self.others}  # (time, true angle) a sample
+        region = _faulty_region(cfg, setup["nao_model"])
+        self.entry_threshold = region.positive.low if region.positive else math.inf
+        self.moving_speed = float(sensor_cfg["moving_speed"])
+        self.moving_rad = float(sensor_cfg["moving_rad"])
+        self.link = None
+        if setup["link_fault"] is not None:
+            spec = setup["link_fault"]
+            self.link = LinkFault(spec["kind"], spec["at_s"], spec["duration_s"])
+        self.rebooted = False
+        profile = self.profile
+        self.horizon = (profile.onset_s + profile.duration_s + self.human.release + ep.settle_s
+                        if profile else ep.rest_s)
+        self.angles: list = []  # (time, true angle, sensor reading) at every sample
+        self.path: list = []  # (time, true angle) at every physics step
+        self.peak, self.entry_s = -math.inf, None
+        self.link_down = False  # the backend has found the link broken, and it is not back
+        self.skipped = 0  # sample slots that passed while a read of a frozen robot waited
+        self.next_sample, self.seq = 0.0, 0
+
+    def attach(self, agent) -> None:
+        self.agent = agent
+        sim = self.sim
         agent.clock = lambda: round(sim.time, 6)
-        plugin.attach(sim, speech_dir, link=link)
+        plugin.attach(sim, self.speech_dir, link=self.link)
         report_robot(agent, sim, link_up=True)  # what the robot holds as the mind starts
-        if on_cycle is not None:
-            def traced(rec) -> None:
-                cycles.append(rec)
-                on_cycle(rec if getattr(on_cycle, "lazy_trace", False) else rec.to_dict())
-            traced.lazy_trace = True  # the records stay raw until someone reads them
-            agent.trace = traced
-        elif db is not None:
-            agent.trace, agent.trace_beliefs = collecting(cycles), False
-        if db is not None:
-            run_id = db.start_run(source=f"sim:{ep.scenario}", model=ep.model,
-                                  predictor=ep.predictor, joint=JOINT, plan=plan, seed=ep.seed,
-                                  initial_cdv=None, exteroceptive=False, profile=profile_name)
-            db.store_program(run_id, ctx.program(Path(plan)))
-    horizon = (profile.onset_s + profile.duration_s + human.release + ep.settle_s
-               if profile else ep.rest_s)
-    records: list = []  # the elbow's
-    joint_records: list = []  # the other monitored joints'
-    angles: list = []  # (time, true angle, sensor reading) at every sample
-    path: list = []  # (time, true angle) at every physics step
-    peak, entry_s = -math.inf, None
-    link_down = False  # the backend has found the link broken, and it is not back yet
-    skipped = 0  # sample slots that passed while a read of a frozen robot waited
-    failures: list = []
-    next_sample, seq = 0.0, 0
-    seen_first = {}  # first warning, Stop Now, stiffening, over every monitored joint
 
-    def observe(rec) -> None:
-        """What a reading's record says of the whole run; then it is stored and shown."""
-        nonlocal failures
-        first_moments(seen_first, rec)
-        failures += rec.get("failures", [])
-        if db is not None:
-            db.record(run_id, rec, cycles)
-        cycles.clear()
-        if on_record is not None:
-            on_record(rec)
-    collector.begin()  # the setup's objects out of the collector's walks
-    wall = time.perf_counter()
-    try:
-        while sim.time < horizon - 1e-9:
-            force = pos = None
-            if profile is not None and sim.time >= profile.onset_s:
-                pos, vel, tangent = sim.push_frame(JOINT)
-                force = human.force(sim.time, tangent, vel, sim.dt)
-            sim.step(force, at=pos)
-            if link is not None and not rebooted and link.kind == "reboot" and \
-                    sim.time + 1e-9 >= link.at_s:
-                rebooted = True  # the motors restart with the stiffness they boot with
-                sim.set_stiffness(cfg["collaborative_stiffness"])
-            if ep.mind:
-                plugin.tick(sim.time)
-            angle = sim.angle(JOINT)
-            path.append((sim.time, angle))
-            peak = max(peak, angle)
-            if entry_s is None and angle > entry_threshold:
-                entry_s = sim.time
-            due = sim.time + 1e-9 >= next_sample
-            if due:
-                next_sample += period
-                seq += 1
-                got = link.sample(sim.time) if link is not None else OK
-                if got == SKIPPED:  # the backend still waits for a frozen robot's answer
-                    skipped += 1
-                    due = False
-            if due:
-                reading = sensor.read()
-                if got == MISSING:
-                    reading = None
-                    if not link_down and mind is not None:
-                        link_down = True
-                        report_link(agent, False)
-                elif link_down:  # the reconnection succeeded: the robot's state read back
-                    link_down = False
-                    if mind is not None:
-                        report_robot(agent, sim, link_up=True)
-                angles.append((sim.time, angle, math.nan if reading is None else reading))
-                if mind is not None:
-                    # the motor's own measurement says whether the joint moves (the
-                    # kernel's "stuck while it moves" check, docs/asaf.md): its net motion
-                    # over the last readings, so that a joint shaking in place is not moving
-                    back = angles[-6] if len(angles) > 5 else angles[0]
-                    moving = abs(angle - back[1]) > max(moving_speed * (sim.time - back[0]),
-                                                        moving_rad)
-                    rec = mind.perceive(JOINT, seq, round(sim.time, 6), reading,
-                                        commanded_moving=moving)
-                    records.append(rec)
-                    observe(rec)
-                    for joint, other in others.items():
-                        seen = other_angles[joint]
-                        seen.append((sim.time, sim.angle(joint)))
-                        del seen[:-6]
-                        moved = abs(seen[-1][1] - seen[0][1]) > max(
-                            moving_speed * (sim.time - seen[0][0]), moving_rad)
-                        extra = mind.perceive(joint, seq, round(sim.time, 6),
-                                              None if got == MISSING else other.read(),
-                                              commanded_moving=moved)
-                        joint_records.append(extra)
-                        observe(extra)
-            elif mind is not None and (link is None or not link.waiting(sim.time)):
-                mind.settle()  # completed actions let the plans go on
-            if human.released_at is not None and \
-                    sim.time > human.released_at + human.release + ep.settle_s:
-                break
-            if on_progress is not None:
-                on_progress(min(1.0, sim.time / horizon))
-    except BaseException:  # Ctrl-C, SIGTERM (asaf-bdi unwinds on it), an error
-        if db is not None and run_id is not None:
-            db.finish_run(run_id, "interrupted", None)
-        raise
-    finally:
-        collector.end()
-        if ep.mind:
-            plugin.attach(None)
-    wall = time.perf_counter() - wall
-    if on_progress is not None:
-        on_progress(1.0)
-    first_warning_s, stop_s = seen_first.get("warning"), seen_first.get("stop")
-    stiffened_s, stiffen_error = seen_first.get("stiffened"), seen_first.get("stiffen_error")
-    if db is not None and run_id is not None:
-        db.finish_run(run_id, "halted" if stop_s is not None else "completed",
-                      next((r["seq"] for r in records + joint_records if r["stop_now"]), None))
-    recorded = None
-    if db is not None and not ep.mind:  # the offline pipeline: record now, replay later
-        recorded = _store_recording(db, ep, setup, angles)
-    alerts = [a for r in records + joint_records for a in r["alerts"]]
-    summary = {
-        "scenario": ep.scenario, "seed": ep.seed, "model": ep.model, "mind": ep.mind,
-        "profile": profile_name if ep.mind else None, "plan": plan,
-        "predictor": ep.predictor, "nao_model": nao_model, "sampling_s": period,
-        "sensor_noise_rad": noise,
-        "push": asdict(profile) if profile else None,
-        "push_start_s": profile.onset_s if profile else None,
-        "entered_faulty_region": entry_s is not None,
-        "faulty_region_entry_s": entry_s,
-        "faulty_region_low_rad": entry_threshold,
-        "first_warning_s": first_warning_s,
-        "stop_s": stop_s,
-        "stiffened_s": stiffened_s,
-        "stiffen_error": stiffen_error if stiffened_s is None else None,
-        "last_stiffened_s": seen_first.get("last_stiffened"),
-        "stiffen_failures": seen_first.get("stiffen_failures", 0),
-        "first_stiffen_error": seen_first.get("first_stiffen_error"),
-        "alerts": len(alerts),
-        "alerts_by_level": dict(Counter(a["level"] for a in alerts)),
-        "unhandled_failures": len(failures),
-        "person_let_go_s": human.released_at,
-        "peak_elbow_rad": peak,
-        "fault": ep.fault, "fault_at_s": fault_at,
-        "link_fault": link.describe() if link is not None else None,
-        "skipped_samples": skipped,
-        "special_readings": sum(1 for r in records if r["belief"] == "special"),
-        "smp": _smp(records),
-        "sim_time_s": sim.time,
-        "wall_time_s": wall,
-        "real_time_factor": sim.time / wall if wall > 0 else math.inf,
-        "readings": seq,
-        "joints": list(setup["joints"]),
-        "run_id": run_id,
-        "recorded_trial": recorded,
-    }
-    return Outcome(summary, records, angles, path, failures, joint_records)
+    def detach(self) -> None:
+        plugin.attach(None)
+        self.agent = None
+
+    def progress(self) -> float:
+        return min(1.0, self.sim.time / self.horizon)
+
+    def step(self):
+        sim, human, link, agent = self.sim, self.human, self.link, self.agent
+        if sim.time >= self.horizon - 1e-9 or (
+                human.released_at is not None and
+                sim.time > human.released_at + human.release + self.ep.settle_s):
+            return None
+        profile = self.profile
+        force = pos = None
+        if profile is not None and sim.time >= profile.onset_s:
+            pos, vel, tangent = sim.push_frame(JOINT)
+            force = human.force(sim.time, tangent, vel, sim.dt)
+        sim.step(force, at=pos)
+        if link is not None and not self.rebooted and link.kind == "reboot" and \
+                sim.time + 1e-9 >= link.at_s:
+            self.rebooted = True  # the motors restart with the stiffness they boot with
+            sim.set_stiffness(self.cfg["collaborative_stiffness"])
+        if agent is not None:
+            plugin.tick(sim.time)
+        angle = sim.angle(JOINT)
+        self.path.append((sim.time, angle))
+        if angle > self.peak:
+            self.peak = angle
+        if self.entry_s is None and angle > self.entry_threshold:
+            self.entry_s = sim.time
+        due = sim.time + 1e-9 >= self.next_sample
+        if due:
+            self.next_sample += self.period_s
+            self.seq += 1
+            got = link.sample(sim.time) if link is not None else OK
+            if got == SKIPPED:  # the backend still waits for a frozen robot's answer
+                self.skipped += 1
+                due = False
+        if not due:
+            return protocol.WAIT if link is not None and link.waiting(sim.time) else ()
+        reading = self.sensor.read()
+        if got == MISSING:
+            reading = None
+            if not self.link_down and agent is not None:
+                self.link_down = True
+                report_link(agent, False)
+        elif self.link_down:  # the reconnection succeeded: the robot's state read back
+            self.link_down = False
+            report_robot(agent, sim, link_up=True)
+        angles = self.angles
+        angles.append((sim.time, angle, math.nan if reading is None else reading))
+        if agent is None:
+            return ()
+        now = round(sim.time, 6)
+        # the motor's own measurement says whether the joint moves (the kernel's "stuck
+        # while it moves" check, docs/asaf.md): its net motion over the last readings, so
+        # that a joint shaking in place is not moving
+        back = angles[-6] if len(angles) > 5 else angles[0]
+        moving = abs(angle - back[1]) > max(self.moving_speed * (sim.time - back[0]),
+                                            self.moving_rad)
+        out = [protocol.Reading(JOINT, self.seq, now, reading, moving)]
+        for joint, other in self.others.items():
+            seen = self.other_angles[joint]
+            seen.append((sim.time, sim.angle(joint)))
+            del seen[:-6]
+            moved = abs(seen[-1][1] - seen[0][1]) > max(
+                self.moving_speed * (sim.time - seen[0][0]), self.moving_rad)
+            out.append(protocol.Reading(joint, self.seq, now,
+                                        None if got == MISSING else other.read(), moved))
+        return tuple(out)
+
+    def summary(self) -> dict:
+        profile, human, setup = self.profile, self.human, self.setup
+        return {
+            "nao_model": setup["nao_model"],
+            "push": asdict(profile) if profile else None,
+            "push_start_s": profile.onset_s if profile else None,
+            "entered_faulty_region": self.entry_s is not None,
+            "faulty_region_entry_s": self.entry_s,
+            "faulty_region_low_rad": self.entry_threshold,
+            "faulty_region_side": "positive",
+            "person_let_go_s": human.released_at,
+            "peak_elbow_rad": self.peak,
+            "fault": self.ep.fault, "fault_at_s": setup["fault_at_s"],
+            "link_fault": self.link.describe() if self.link is not None else None,
+            "skipped_samples": self.skipped,
+            "sim_time_s": self.sim.time,
+            "readings": self.seq,
+        }
+
+    def close(self) -> None:
+        if self.own_context:  # a window of its own (--gui)
+            self.ctx.close()
+
+    def recording(self) -> dict:
+        """A run without the mind stores the elbow's readings as a trial, ``run-N``, that
+        ``asaf-bdi replay run-N`` feeds into the mind (Sec. 5.2.1: record first, then
+        replay)."""
+        ep, setup = self.ep, self.setup
+        return dict(
+            source=f"sim:{ep.scenario}", joint=JOINT, seed=ep.seed,
+            interaction="rest" if ep.scenario == "rest" else "push",
+            described=f"asaf-bdi run --no-mind --scenario {ep.scenario} --seed {ep.seed} (NAO "
+                      f"{setup['nao_model']}, every {setup['sampling_s']:g} s)",
+            rows=[(seq, round(t, 6), reading)
+                  for seq, (t, _, reading) in enumerate(self.angles, 1)])
 
 
 STIFFENING = ("body.set_stiffness", "nao.set_stiffness")
@@ -439,41 +403,5 @@ def report_link(agent, up: bool) -> None:
 
 
 def first_moments(first: dict, rec: dict) -> None:
-    """Note in ``first`` when a run first warned ("warning"), decided Stop Now ("stop")
-    and stiffened the arm ("stiffened"; "stiffen_error" if a stiffening failed first),
-    when it last stiffened it ("last_stiffened") and how many stiffenings failed
-    ("stiffen_failures", the first's error "first_stiffen_error")."""
-    if "warning" not in first and rec["warning"] != "none":
-        first["warning"] = rec["time"]
-    if "stop" not in first and rec["stop_now"]:
-        first["stop"] = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
-    for a in rec["actions"] + rec.get("completed", []):
-        if a["name"] in STIFFENING and a["args"][1] >= STIFF:
-            if a["status"] == "succeeded":
-                first.setdefault("stiffened", a["time"])
-                first["last_stiffened"] = a["time"]
-            elif a["status"] == "failed":
-                first["stiffen_failures"] = first.get("stiffen_failures", 0) + 1
-                first.setdefault("first_stiffen_error", a.get("error", "failed"))
-                if "stiffened" not in first:
-                    first.setdefault("stiffen_error", a.get("error", "failed"))
-
-
-def _store_recording(db, ep: Episode, setup: dict, angles: list) -> str:
-    """A run without the mind stores the elbow's readings as a trial, ``run-N``, that
-    ``asaf-bdi replay run-N`` feeds into the mind (Sec. 5.2.1: record first, then replay)."""
-    return db.store_recording(
-        f"sim:{ep.scenario}", JOINT, ep.seed, "rest" if ep.scenario == "rest" else "push",
-        f"asaf-bdi run --no-mind --scenario {ep.scenario} --seed {ep.seed} (NAO "
-        f"{setup['nao_model']}, every {setup['sampling_s']:g} s)",
-        [(seq, round(t, 6), reading) for seq, (t, _, reading) in enumerate(angles, 1)])
-
-
-def _smp(records: list) -> dict:
-    """How the mind classified the special readings: the first time of each diagnosis."""
-    out: dict = {}
-    for r in records:
-        d = r.get("diagnosis")
-        if d is not None and d not in out:
-            out[d] = r["time"]
-    return out
+    """episode.first_moments with the NAO's stiffening actions."""
+    episode.first_moments(first, rec, NaoEnvironment.stiffening)

@@ -1,0 +1,371 @@
+"""The episode loop: one environment (protocol.Environment) times one mind times the
+sinks (the database, a live record hook, the trace), for every robot and every command
+that runs a simulated episode: ``asaf-bdi run``, ``bench safety``, ``sweep`` and the API.
+
+``Robot`` holds what the episodes of one robot in one process share: its plugin, its
+registry, its manifest's scenarios and plans and the parsed programs. ``run`` is the
+loop; ``Mind`` says which mind runs, or none (the control).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable, Optional
+
+from . import protocol
+from .discovery import build_registry, load
+from .manifest import load_manifest
+
+MODELS = ("spd", "pain_matrix")
+
+
+@dataclass
+class Mind:
+    """The mind of an episode. ``on`` False: no mind (the control run)."""
+    on: bool = True
+    model: str = "spd"
+    plan: Optional[str] = None  # replaces the profile's plan
+    profile: str = "protective"
+    predictor: str = "asaf"
+    cdv: Optional[int] = None  # the initial consciousness direction; None: seeded random
+    booster: Optional[str] = None  # the Pain Matrix's Booster; None: the plan's
+    reflex_margin: Optional[float] = None  # replaces the plan's param reflex_margin
+
+
+# the options of a simulated episode that choose its mind (the rest are the robot's)
+MIND_OPTIONS = {"mind": "on", "model": "model", "plan": "plan", "profile": "profile",
+                "predictor": "predictor", "cdv": "cdv", "booster": "booster",
+                "reflex_margin": "reflex_margin"}
+
+
+@dataclass
+class Outcome:
+    summary: dict
+    records: list = field(default_factory=list)  # the scenario's joint's reading records
+    angles: list = field(default_factory=list)  # (time, true angle, reading) per sample
+    path: list = field(default_factory=list)  # (time, true angle) per step of the world
+    failures: list = field(default_factory=list)  # unhandled failures, as records carry
+    others: list = field(default_factory=list)  # records of the other monitored joints
+
+
+class Robot:
+    """A robot's plugin, registry, scenarios and plans, and the programs parsed so far:
+    what the episodes of one process share."""
+
+    def __init__(self, name: str):
+        self.plugin = load(name)
+        self.name = name
+        self.manifest = load_manifest(Path(self.plugin.manifest_path))
+        self.registry = build_registry([name])
+        self.scenarios: dict = dict(self.manifest.get("scenarios") or {})  # name -> kind
+        self.programs: dict = {}
+
+    def scenario_of(self, kind: str) -> str:
+        """The scenario of a kind (protocol.KINDS) this robot runs for ``bench safety``."""
+        for name, k in self.scenarios.items():
+            if k == kind:
+                return name
+        raise ValueError(f"the {self.name} robot has no {kind} scenario")
+
+    def plan(self, mind: Mind) -> Path:
+        """The plan a mind runs: the one named, else the robot's for its profile and model."""
+        if mind.plan:
+            return Path(mind.plan)
+        plans = self.manifest.get("plans") or {}
+        if mind.profile not in plans:
+            raise ValueError(f"unknown profile {mind.profile!r} for the {self.name} robot; "
+                             f"choose {', '.join(plans) or 'none'}")
+        if mind.model not in plans[mind.profile]:
+            raise ValueError(f"unknown model {mind.model!r}; use spd or pain-matrix")
+        return _resolve(plans[mind.profile][mind.model], Path(self.plugin.manifest_path))
+
+    def program(self, path: Path):
+        from ..program import load as load_program
+        key = str(path)
+        if key not in self.programs:
+            self.programs[key] = load_program(path, self.registry).raise_on_errors()
+        return self.programs[key]
+
+    def period(self, mind: Mind, period_s: Optional[float]) -> float:
+        """The sensing period: asked for, else the profile's own (the thesis's 0.52 s),
+        else the robot's."""
+        from ..profiles import profile as profile_named
+        if period_s is not None:
+            return float(period_s)
+        own = profile_named(mind.profile).sampling_s if mind.plan is None else None
+        return float(own if own is not None else self.manifest["period_s"])
+
+    def environment(self, scenario: str, seed: int, mind: Mind,
+                    period_s: Optional[float] = None, **options) -> protocol.Environment:
+        """The plugin's seeded environment for ``scenario``, at the mind's period."""
+        if scenario not in self.scenarios:
+            raise ValueError(f"unknown scenario {scenario!r} for the {self.name} robot; "
+                             f"choose {', '.join(self.scenarios)}")
+        if mind.model not in MODELS:
+            raise ValueError(f"unknown model {mind.model!r}; use spd or pain-matrix")
+        return self.plugin.environment(scenario, seed, period_s=self.period(mind, period_s),
+                                       **options)
+
+    def describe(self, env: protocol.Environment, mind: Mind) -> dict:
+        """A run's header: the environment's description, the profile and plan, the
+        sampling, the noise and the monitored joints."""
+        from ..lang.loader import display_name
+        if mind.on:
+            self.plan(mind)  # an unknown profile or model is refused before the run
+        return env.describe() | {
+            "profile": "custom" if mind.plan else mind.profile,
+            "plan": display_name(self.plan(mind)) if mind.on else None,
+            "sampling_s": env.period_s, "noise_std": env.noise_std, "joints": env.joints}
+
+    def close(self) -> None:
+        close = getattr(self.plugin, "close", None)
+        if close is not None:
+            close()
+
+
+def _resolve(name: str, manifest: Path) -> Path:
+    from ..lang.loader import LIBRARY
+    from ..resources import shipped
+    if name.startswith(LIBRARY):
+        return shipped("plans", name[len(LIBRARY):])
+    return (manifest.parent / name).resolve()
+
+
+def first_moments(first: dict, rec: dict, stiffening: dict) -> None:
+    """Note in ``first`` when a run first warned ("warning"), decided Stop Now ("stop")
+    and stiffened the robot ("stiffened"; "stiffen_error" if a stiffening failed first),
+    when it last stiffened it ("last_stiffened") and how many stiffenings failed
+    ("stiffen_failures", the first's error "first_stiffen_error"). ``stiffening``: action
+    name -> the least level (its second argument) that holds the robot."""
+    if "warning" not in first and rec["warning"] != "none":
+        first["warning"] = rec["time"]
+    if "stop" not in first and rec["stop_now"]:
+        first["stop"] = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
+    for a in rec["actions"] + rec.get("completed", []):
+        least = stiffening.get(a["name"])
+        if least is not None and a["args"][1] >= least:
+            if a["status"] == "succeeded":
+                first.setdefault("stiffened", a["time"])
+                first["last_stiffened"] = a["time"]
+            elif a["status"] == "failed":
+                first["stiffen_failures"] = first.get("stiffen_failures", 0) + 1
+                first.setdefault("first_stiffen_error", a.get("error", "failed"))
+                if "stiffened" not in first:
+                    first.setdefault("stiffen_error", a.get("error", "failed"))
+
+
+def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
+    from ..asaf.config import apply_booster, from_program
+    from ..asaf.mind import RobotMind
+    from ..core.agent import Agent
+    plan = robot.plan(mind)
+    agent = Agent(robot.program(plan), robot.registry, seed=env.seed,
+                  name=f"{robot.name}-mind")
+    config = apply_booster(from_program(agent.program, mind.model), mind.booster)
+    if mind.reflex_margin is not None:
+        if config.reach is None:
+            raise ValueError(f"{plan.name} has no AND-OR reflex (reflex.plan) whose margin "
+                             f"could be replaced")
+        config.reach = replace(config.reach, margin=float(mind.reflex_margin))
+    env.configure(config)  # the robot's own regions, limits and noise
+    for joint in env.joints:
+        config.region(joint)  # refused before the run: no faulty region for this joint
+    return agent, RobotMind(agent, config, predictor=mind.predictor, sampling_s=env.period_s,
+                            cdv=mind.cdv), plan
+
+
+def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
+        on_record: Optional[Callable] = None,
+        on_progress: Optional[Callable[[float], None]] = None,
+        on_cycle: Optional[Callable] = None) -> Outcome:
+    """One episode: the environment stepped until it ends, every reading it gives
+    perceived by the mind, each reading's record stored (``db``), passed to ``on_record``
+    and kept; ``on_cycle`` sees every reasoning cycle's trace record."""
+    from ..core import collector
+    from ..core.trace import collecting
+    setup = robot.describe(env, mind)
+    agent = brain = plan = run_id = None
+    cycles: list = []
+    env.reset()
+    if mind.on:
+        agent, brain, plan = _build_mind(robot, env, mind)
+        env.attach(agent)
+        if on_cycle is not None:
+            def traced(rec) -> None:
+                cycles.append(rec)
+                on_cycle(rec if getattr(on_cycle, "lazy_trace", False) else rec.to_dict())
+            traced.lazy_trace = True  # the records stay raw until someone reads them
+            agent.trace = traced
+        elif db is not None:
+            agent.trace, agent.trace_beliefs = collecting(cycles), False
+        if db is not None:
+            run_id = db.start_run(source=env.source, model=mind.model,
+                                  predictor=mind.predictor, joint=env.joint, plan=str(plan),
+                                  seed=env.seed, initial_cdv=None, exteroceptive=False,
+                                  profile=setup["profile"])
+            db.store_program(run_id, robot.program(plan))
+    records: list = []  # the scenario's joint's
+    others: list = []  # the other monitored joints'
+    failures: list = []
+    seen_first: dict = {}
+    stiffening = env.stiffening
+    main = env.joint
+
+    def observe(rec) -> None:
+        """What a reading's record says of the whole run; then it is stored and shown."""
+        first_moments(seen_first, rec, stiffening)
+        if rec.get("failures"):
+            failures.extend(rec["failures"])
+        if db is not None:
+            db.record(run_id, rec, cycles)
+        cycles.clear()
+        if on_record is not None:
+            on_record(rec)
+
+    collector.begin()  # the setup's objects out of the collector's walks
+    wall = time.perf_counter()
+    try:
+        while True:
+            got = env.step()
+            if got is None:
+                break
+            if brain is not None:
+                if got is protocol.WAIT:
+                    pass
+                elif got:
+                    for r in got:
+                        rec = brain.perceive(r.joint, r.seq, r.time, r.value,
+                                             commanded_moving=r.moving)
+                        (records if r.joint == main else others).append(rec)
+                        observe(rec)
+                else:
+                    brain.settle()  # completed actions let the plans go on
+            if on_progress is not None:
+                on_progress(env.progress())
+    except BaseException:  # Ctrl-C, SIGTERM (asaf-bdi unwinds on it), an error
+        if db is not None and run_id is not None:
+            db.finish_run(run_id, "interrupted", None)
+        raise
+    finally:
+        collector.end()
+        if mind.on:
+            env.detach()
+    wall = time.perf_counter() - wall
+    if on_progress is not None:
+        on_progress(1.0)
+    world = env.summary()
+    stop_s, stiffened_s = seen_first.get("stop"), seen_first.get("stiffened")
+    if db is not None and run_id is not None:
+        db.finish_run(run_id, "halted" if stop_s is not None else "completed",
+                      next((r["seq"] for r in records + others if r["stop_now"]), None))
+    recorded = None
+    if db is not None and not mind.on:  # the offline pipeline: record now, replay later
+        rec = env.recording()
+        recorded = db.store_recording(**rec) if rec is not None else None
+    alerts = [a for r in records + others for a in r["alerts"]]
+    summary = {
+        "robot": robot.name, "scenario": env.scenario, "seed": env.seed, "model": mind.model,
+        "mind": mind.on, "profile": setup["profile"] if mind.on else None,
+        "plan": str(plan) if plan is not None else None, "predictor": mind.predictor,
+        "sampling_s": env.period_s, "sensor_noise_rad": env.noise_std,
+        "joint": main,
+        "first_warning_s": seen_first.get("warning"),
+        "stop_s": stop_s,
+        "stiffened_s": stiffened_s,
+        "stiffen_error": seen_first.get("stiffen_error") if stiffened_s is None else None,
+        "last_stiffened_s": seen_first.get("last_stiffened"),
+        "stiffen_failures": seen_first.get("stiffen_failures", 0),
+        "first_stiffen_error": seen_first.get("first_stiffen_error"),
+        "alerts": len(alerts),
+        "alerts_by_level": dict(Counter(a["level"] for a in alerts)),
+        "unhandled_failures": len(failures),
+        "special_readings": sum(1 for r in records if r["belief"] == "special"),
+        "smp": _smp(records),
+    } | world | {
+        "wall_time_s": wall,
+        "real_time_factor": world["sim_time_s"] / wall if wall > 0 else math.inf,
+        "joints": list(env.joints),
+        "run_id": run_id,
+        "recorded_trial": recorded,
+    }
+    return Outcome(summary, records, env.angles, env.path, failures, others)
+
+
+def _smp(records: list) -> dict:
+    """How the mind classified the special readings: the first time of each diagnosis."""
+    out: dict = {}
+    for r in records:
+        d = r.get("diagnosis")
+        if d is not None and d not in out:
+            out[d] = r["time"]
+    return out
+
+
+# ---- simulated episodes by robot name: the API, the CLI and the jobs of bench and sweep
+
+_ROBOTS: dict = {}  # name -> this process's Robot
+
+
+def robot(name: str) -> Robot:
+    """This process's Robot of that name (made once: its registry and parsed plans are
+    shared by the episodes the process runs)."""
+    if name not in _ROBOTS:
+        _ROBOTS[name] = Robot(name)
+    return _ROBOTS[name]
+
+
+def close_robots() -> None:
+    """Free the simulators of every robot this process ran."""
+    for r in _ROBOTS.values():
+        r.close()
+
+
+def split(options: dict):
+    """(Mind, the sensing period or None, the robot's own options) of an episode's
+    options, as the API and the jobs take them."""
+    rest = dict(options)
+    mind = Mind(**{field_: rest.pop(key) for key, field_ in MIND_OPTIONS.items()
+                   if key in rest})
+    return mind, rest.pop("period_s", None), rest
+
+
+def prepare(name_or_robot, scenario: str, seed: int = 0, **options):
+    """(robot, environment, mind, the run's header) of an episode, before it runs: a
+    ValueError for what it cannot run."""
+    r = name_or_robot if isinstance(name_or_robot, Robot) else robot(name_or_robot)
+    mind, period, rest = split(options)
+    env = r.environment(scenario, seed, mind, period, **rest)
+    return r, env, mind, r.describe(env, mind)
+
+
+def simulate(name_or_robot, scenario: str, seed: int = 0, *, db=None,
+             on_record: Optional[Callable] = None,
+             on_progress: Optional[Callable[[float], None]] = None,
+             on_cycle: Optional[Callable] = None, **options) -> Outcome:
+    """One simulated episode of a robot's scenario. ``options``: the mind's
+    (MIND_OPTIONS), ``period_s`` and the robot's own."""
+    r, env, mind, _ = prepare(name_or_robot, scenario, seed, **options)
+    try:
+        return run(r, env, mind, db=db, on_record=on_record, on_progress=on_progress,
+                   on_cycle=on_cycle)
+    finally:
+        env.close()
+
+
+def summary_job(spec: dict) -> dict:
+    """One episode's summary, run in whichever process gets it (asaf_bdi.parallel): the
+    function ``bench safety`` and ``sweep`` map over their episodes. ``spec``: ``robot``,
+    ``scenario``, ``seed`` and the episode's options; with ``catch`` a crash is returned
+    as ``{"crash": message}``, not raised."""
+    spec = dict(spec)
+    name, scenario, seed = spec.pop("robot"), spec.pop("scenario"), spec.pop("seed")
+    if not spec.pop("catch", False):
+        return simulate(name, scenario, seed, **spec).summary
+    try:
+        return simulate(name, scenario, seed, **spec).summary
+    except Exception as err:  # a crash is what a benchmark counts
+        return {"crash": f"seed {seed}: {type(err).__name__}: {err}"}

@@ -1,0 +1,151 @@
+"""The robot protocol: what a robot plugin gives the framework, and what one seeded
+episode of one of its scenarios does in the framework's episode loop (episode.py).
+
+It is modelled on Gymnasium's ``Env`` (``reset(seed)``, ``step()``, ``close()``: a seeded
+environment stepped by a driver that owns the loop) and on Jason's agent architecture
+(the robot's perception and its actions are bound to the agent, not called by it). The
+environment owns the world (a simulator, a person, the sensors); the loop owns the mind,
+the sinks (database, console, JSON lines, report) and the facts every robot's run
+reports. ``docs/plugins.md`` describes each part and how to write a plugin.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Optional
+
+
+class Reading(NamedTuple):
+    """One joint position reading, as the robot's sensor gave it: ``value`` None when the
+    read failed (the link is down); ``moving`` what the motor's own measurement says of
+    the joint's motion (None: the robot cannot tell)."""
+    joint: str
+    seq: int
+    time: float
+    value: Optional[float]
+    moving: Optional[bool] = None
+
+
+class _Wait:
+    """step(): nothing was sampled, and the mind must not settle its actions (the robot
+    has not answered a read yet, so nothing it did can be known)."""
+
+    def __repr__(self) -> str:
+        return "WAIT"
+
+
+WAIT = _Wait()
+
+KINDS = ("dangerous", "benign", "rest")  # what a scenario is, for `asaf-bdi bench safety`
+
+
+class Environment:
+    """One episode of one scenario of a robot, made by its plugin's ``environment()``.
+
+    The loop calls, in order: ``configure(config)`` (before the mind starts),
+    ``reset()``, ``attach(agent)`` when a mind runs, then ``step()`` until it returns
+    None, then ``detach()``, ``summary()`` and, when the environment is not needed
+    again, ``close()``. Attributes the loop reads:
+
+    - ``robot``, ``scenario``, ``seed``;
+    - ``joint``: the joint the scenario acts on, the one the summary's figures are of;
+      ``joints``: every monitored joint, ``joint`` first;
+    - ``period_s``: the sensing period; ``noise_std``: the sensor noise (rad);
+    - ``stiffening``: action name -> the least level (its second argument) that holds the
+      robot, for the run's "stiffened" moments;
+    - ``angles``: (time, true angle, reading) of ``joint`` at every sample; ``path``:
+      (time, true angle) at every step of the world.
+    """
+
+    robot: str = ""
+    scenario: str = ""
+    seed: int = 0
+    joint: str = ""
+    joints: tuple = ()
+    period_s: float = 0.0
+    noise_std: float = 0.0
+    stiffening: dict = {}
+
+    def describe(self) -> dict:
+        """What the episode runs on, for a run's header and summary: at least ``robot``
+        (e.g. "NAO v3.2"); robot-specific keys may follow."""
+        raise NotImplementedError
+
+    def configure(self, config) -> None:
+        """Give the mind's configuration (asaf_bdi.asaf.config.MindConfig) the robot's
+        faulty regions, sensor limits and noise before the mind starts; a ValueError for
+        a monitored joint the mind cannot protect."""
+        raise NotImplementedError
+
+    def reset(self) -> None:
+        """Put the world in its starting state for the episode's seed."""
+        raise NotImplementedError
+
+    def attach(self, agent) -> None:
+        """Bind the plugin's actions to this world for ``agent`` and push what the robot
+        reports as the mind starts (e.g. the stiffness its motors hold)."""
+        raise NotImplementedError
+
+    def detach(self) -> None:
+        """Unbind what ``attach`` bound: the world's actions refuse from now on."""
+        raise NotImplementedError
+
+    def step(self):
+        """Advance the world one step. Returns a tuple of Readings (the readings sampled
+        at this step, the scenario's joint first; an empty tuple when none was due: the
+        mind may settle its completed actions), ``WAIT`` (none sampled, and the mind must
+        not settle) or None (the episode is over; the world did not move)."""
+        raise NotImplementedError
+
+    def progress(self) -> float:
+        """The fraction of the episode done, 0 to 1."""
+        raise NotImplementedError
+
+    def summary(self) -> dict:
+        """What the world did, measured: at least ``entered_faulty_region``,
+        ``faulty_region_entry_s``, ``faulty_region_low_rad`` (the threshold whose crossing
+        is an entry), ``faulty_region_side`` (positive: entering means rising past it,
+        negative: falling past it), ``peak_elbow_rad`` (the scenario's joint's extreme
+        towards the region: its highest angle, or its lowest on the negative side),
+        ``push``, ``push_start_s``, ``person_let_go_s``, ``sim_time_s`` and
+        ``readings`` (the sampling slots that passed); robot-specific keys may follow."""
+        raise NotImplementedError
+
+    def recording(self) -> Optional[dict]:
+        """A run without the mind, stored: the readings as a trial (the arguments of
+        Database.store_recording), or None when this robot stores none."""
+        return None
+
+    def close(self) -> None:
+        """Free the world (a simulator reused by later episodes may stay open)."""
+
+
+class RobotPlugin:
+    """The object a robot package announces through the ``asaf_bdi.robots`` entry point.
+
+    Required: ``name``, ``manifest_path`` (its robot.yaml), ``declare(registry)`` (put
+    the manifest's percepts, sensors and actions in a registry) and ``bind(registry)``
+    (bind the actions' implementations). For ``asaf-bdi run``, ``bench safety``,
+    ``sweep`` and the API's simulated episodes also ``environment(...)``, and the
+    manifest's ``scenarios`` and ``plans``. The rest is optional: ``close()``,
+    ``add_commands(subparsers)``, ``bench_names``/``bench(which, ...)`` and
+    ``write_report(outcome, out, db)``.
+    """
+
+    name: str = ""
+    manifest_path = None
+
+    def declare(self, registry) -> None:
+        raise NotImplementedError
+
+    def bind(self, registry) -> None:
+        raise NotImplementedError
+
+    def environment(self, scenario: str, seed: int, *, period_s: float,
+                    noise_std: Optional[float] = None, joints: Optional[tuple] = None,
+                    **options) -> Environment:
+        """A seeded environment for a named scenario; ``options`` are the robot's own
+        (a ValueError names one it does not take, and any value it refuses)."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Free what environments of this process shared (simulators)."""
