@@ -135,3 +135,64 @@ def test_consciousness_direction_regions():
     assert cd.cdv_for(1) == 24
     a, b = random.Random(7), random.Random(7)
     assert cd.random_cdv(a) == cd.random_cdv(b)
+
+
+# ---- a joint hurt only below 0 rad, and a noisy sensor read every millisecond
+
+def test_prediction_starts_towards_a_region_below_zero_only_when_asked():
+    flat = [-2.356, -2.356, -2.356, -2.356]
+    up, down = Pattern(3, 0.01), Pattern(3, 0.01, at_rest=-1)
+    for v in flat:
+        up.observe(v)
+        down.observe(v)
+    assert up.started and up.direction == 1  # the thesis's: +1 when there is no direction
+    assert down.started and down.direction == -1
+    moving = Pattern(3, 0.01, at_rest=-1)
+    for v in (0.0, 0.05, 0.1, 0.15):
+        moving.observe(v)
+    assert moving.direction == 1  # a direction the readings show wins over at_rest
+
+
+def test_the_mind_predicts_downwards_for_a_joint_hurt_only_below_zero():
+    from asaf_bdi.asaf.config import from_program
+    from asaf_bdi.asaf.mind import RobotMind
+    from asaf_bdi.core.agent import Agent
+    from asaf_bdi.plugins.discovery import build_registry
+    from asaf_bdi.program import load_string
+    from asaf_bdi.resources import shipped
+    registry = build_registry(["replay"])
+
+    def first_predictions(at_rest: str):
+        text = ('include "asaf:spd.plan";\n'
+                'faulty_region "J4" negative low -3.07 medium -3.14 high -3.24;\n'
+                + (f"param prediction_at_rest = {at_rest};\n" if at_rest else ""))
+        program = load_string(text, registry, file="down.plan",
+                              base=shipped("plans")).raise_on_errors()
+        agent = Agent(program, registry, seed=0, name="down")
+        mind = RobotMind(agent, from_program(agent.program, "spd"))
+        for i in range(1, 12):  # still: prediction starts with no direction shown
+            rec = mind.perceive("J4", i, i * 0.52, -2.356)
+        assert rec["predictions"]
+        rec = mind.perceive("J4", 12, 12 * 0.52, -2.5)  # then the elbow folds
+        return rec["predictions"][0]["value"]
+    assert first_predictions("") > -2.5  # up: the thesis's rule, away from the region
+    assert first_predictions("towards_region") < -2.5
+
+
+def test_a_noisy_sensor_read_fast_is_not_faster_than_its_motor():
+    limits = SensorLimits(-3.14, 0.0, 0.02, 2.175)
+    # 4 mrad in 1 ms is 4 rad/s: noise of 0.002 rad, not motion
+    assert why_special(-2.352, 0.002, -2.356, 0.001, limits) == "moved faster than 2.175 rad/s"
+    assert why_special(-2.352, 0.002, -2.356, 0.001, limits, noise=0.01) is None
+    # a real jump is still one
+    assert why_special(-2.2, 0.002, -2.356, 0.001, limits, noise=0.01) is not None
+
+
+def test_an_early_prediction_scales_up_the_change_beyond_noise_only():
+    asaf = make_predictor("asaf")
+    times, values = [0.001, 0.002, 0.003], [-2.356, -2.358, -2.353]
+    loud = asaf.predict(times, values, -1, 4, lag=260)
+    asaf.noise = 0.01
+    quiet = asaf.predict(times, values, -1, 4, lag=260)
+    assert loud.values[0] < -2.5  # 3 mrad of noise scaled 130 times: a push
+    assert quiet.values[0] == pytest.approx(-2.353)  # within the noise: no change

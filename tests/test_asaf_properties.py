@@ -232,3 +232,19 @@ def test_the_run_of_identical_trusted_readings_is_the_walked_one(values, keep):
                 break
             walked += 1
         assert min(st_.same_tail, len(st_.values)) == walked
+
+
+@given(st.lists(st.floats(-3.0, 3.0), min_size=2, max_size=40), st.integers(1, 300),
+       st.floats(0.0, 0.05))
+def test_noise_only_quietens_a_scaled_up_change_and_never_a_full_period(values, lag, noise):
+    """The change over one prediction period (predict._span): with a noise allowance it
+    is never larger, it keeps its sign, and once a whole period of readings has come the
+    allowance changes nothing."""
+    from asaf_bdi.asaf.predict import _span
+    times = [0.001 * i for i in range(len(values))]
+    plain, _ = _span(times, values, lag)
+    quiet, _ = _span(times, values, lag, noise)
+    assert abs(quiet) <= abs(plain) + 1e-12
+    assert quiet == 0 or math.copysign(1, quiet) == math.copysign(1, plain)
+    if lag <= len(values) - 1:
+        assert quiet == plain

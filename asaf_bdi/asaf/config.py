@@ -47,6 +47,9 @@ class AsafConfig:
     # readings in a row whose predictions must have warned before the Pain Matrix acts on
     # current data (1: the thesis's, the previous reading; 0: act on the first detection)
     pm_confirm: int = 1
+    # the direction prediction takes when the first readings show none: +1 (the thesis's),
+    # or towards a joint's faulty region when it has one only below 0 rad
+    at_rest_towards_region: bool = False
 
     def region(self, joint: str) -> FaultyRegion:
         try:
@@ -218,4 +221,14 @@ def _from_program(program, model: Optional[str], limits: Optional[dict]) -> Asaf
         limits=load_limits() if limits is None else limits,
         reach=reach_bounds(params),
         booster_false_rad=_param(params, "booster_false_rad", float, 0),
-        pm_confirm=_param(params, "pm_confirm", int, 1))
+        pm_confirm=_param(params, "pm_confirm", int, 1),
+        at_rest_towards_region=_at_rest(params.get("prediction_at_rest")))
+
+
+def _at_rest(value) -> bool:
+    name = value.name if isinstance(value, Atom) else value
+    if name in (None, "up"):
+        return False
+    if name == "towards_region":
+        return True
+    raise ConfigError(f"param prediction_at_rest must be up or towards_region, not {name!r}")

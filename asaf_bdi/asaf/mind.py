@@ -161,11 +161,14 @@ class MindCore:
         st = self.joints.get(joint)
         if st is None:
             cfg = self.config
-            st = JointState(Pattern(cfg.c, cfg.eps),
-                            region=cfg.region(joint),  # no thresholds for it: refused here
+            region = cfg.region(joint)  # no thresholds for it: refused here
+            down = cfg.at_rest_towards_region and region.negative is not None and \
+                region.positive is None
+            st = JointState(Pattern(cfg.c, cfg.eps, -1 if down else 1), region=region,
                             limits=cfg.limits.get(joint, SensorLimits()))
             self.joints[joint] = st
             self.predictors[joint] = make_predictor(self.predictor_name)
+            self.predictors[joint].noise = cfg.eps
         return st
 
     # ---- one reading
@@ -184,7 +187,7 @@ class MindCore:
             last_v = last_t = None
             st.identical_run = 0
         reason = why_special(value, time, last_v, last_t, limits, commanded_moving,
-                             st.identical_run)
+                             st.identical_run, cfg.eps)
         bounds = cfg.reach
         if reason is None and bounds is not None and last_t is not None and time > last_t \
                 and not mind_actions.is_constrained(self.agent):

@@ -34,10 +34,13 @@ class Pattern:
     """The online form of the same rule: one trusted reading at a time. ``observe``
     updates the counts in place (it runs on every reading of a live sensor)."""
 
-    __slots__ = ("c", "eps", "count", "first", "last", "same", "diff", "started", "direction")
+    __slots__ = ("c", "eps", "count", "first", "last", "same", "diff", "started", "direction",
+                 "at_rest")
 
-    def __init__(self, c: int, eps: float = 0.0):
-        self.c, self.eps = c, eps
+    def __init__(self, c: int, eps: float = 0.0, at_rest: int = 1):
+        """``at_rest``: the direction when d_m - d_1 is within ``eps`` (+1, the thesis's;
+        -1 for a joint whose only faulty region is below 0 rad, param prediction_at_rest)."""
+        self.c, self.eps, self.at_rest = c, eps, at_rest
         self.count = self.same = self.diff = 0
         self.first: Optional[float] = None
         self.last: Optional[float] = None
@@ -55,7 +58,9 @@ class Pattern:
         self.count += 1
         self.last = value
         if not self.started and (self.same == self.c or self.diff == self.c):
-            # s = sign(d_m - d_1), +1 when it is zero: within eps, a change is no change
+            # s = sign(d_m - d_1), at_rest (+1) when it is zero: within eps, a change is no
+            # change
             s = value - self.first
-            self.started, self.direction = True, (1 if s >= -self.eps else -1)
+            self.started = True
+            self.direction = self.at_rest if -self.eps <= s <= self.eps else (1 if s > 0 else -1)
         return self

@@ -17,6 +17,7 @@ Two others are there for comparison: ``velocity`` (constant velocity, signed ste
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -36,12 +37,17 @@ class Predictor(Protocol):
                 lag: int = 1) -> Forecast: ...
 
 
-def _span(times, values, lag):
+def _span(times, values, lag, noise=0.0):
     """(change, time) over one prediction period: the last ``lag`` readings, scaled up
-    while fewer have come."""
+    while fewer have come. What is scaled up is the change beyond ``noise`` (the
+    similarity epsilon): a few readings of a still joint, a millisecond apart, show noise
+    alone, and scaled to a prediction period it would look like a push."""
     i = min(lag, len(values) - 1)
     scale = lag / i
-    return (values[-1] - values[-1 - i]) * scale, (times[-1] - times[-1 - i]) * scale
+    change = values[-1] - values[-1 - i]
+    if i < lag and noise > 0.0:
+        change = math.copysign(max(0.0, abs(change) - noise), change)
+    return change * scale, (times[-1] - times[-1 - i]) * scale
 
 
 def _line(d_k, t_k, step, dt, horizon) -> Forecast:
@@ -60,12 +66,13 @@ _forecast = tuple.__new__  # a Forecast made without its generated __new__'s Pyt
 class AsafPredictor:
     name = "asaf"
     signed = False  # the rule's step: the magnitude of the change, in the fixed direction
+    noise = 0.0  # the change noise alone may show (the mind sets the similarity epsilon)
 
     def reset(self) -> None:
         pass
 
     def predict(self, times, values, direction, horizon, lag=1) -> Forecast:
-        change, dt = _span(times, values, lag)
+        change, dt = _span(times, values, lag, self.noise)
         step = change if self.signed else direction * abs(change)
         return _line(values[-1], times[-1], step, dt, horizon)
 

@@ -29,8 +29,10 @@ class SensorLimits:
 
 def why_special(value, time: float, last_value: Optional[float], last_time: Optional[float],
                 limits: SensorLimits, commanded_moving: bool = False,
-                identical_run: int = 0) -> Optional[str]:
-    """The reason a reading cannot be true, or None when it can."""
+                identical_run: int = 0, noise: float = 0.0) -> Optional[str]:
+    """The reason a reading cannot be true, or None when it can. ``noise``: the change two
+    true readings of a still joint may show (the similarity epsilon): the motor's speed
+    limit is judged beyond it, so a noisy sensor read fast is not taken as too fast."""
     if value is None:
         return "missing: the sensor gave no reading"
     if not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -41,7 +43,7 @@ def why_special(value, time: float, last_value: Optional[float], last_time: Opti
         return f"above the joint's range ({limits.upper:g} rad)"
     if limits.max_speed is not None and last_value is not None and last_time is not None:
         dt = time - last_time
-        if dt > 0 and abs(value - last_value) / dt > limits.max_speed:
+        if dt > 0 and abs(value - last_value) > limits.max_speed * dt + noise:
             return f"moved faster than {limits.max_speed:g} rad/s"
     if commanded_moving and identical_run >= limits.stuck_after:
         return "stuck while the joint is commanded to move"

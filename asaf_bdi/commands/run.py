@@ -343,7 +343,8 @@ def _run_scenario(args) -> int:
         return failures.exit_status(args.strict)
     push = s["push"]
     if push:
-        print(f"  the person pushed {push['direction']}ly from {push['onset_s']:.2f} s, up to "
+        how = f" {push['direction']}ly" if push.get("direction") else ""
+        print(f"  the person pushed{how} from {push['onset_s']:.2f} s, up to "
               f"{push['peak_force_n']:.1f} N at {push['speed_m_s']:.2f} m/s")
     else:
         print("  nobody touched the arm")

@@ -26,7 +26,7 @@ ASAF_PARAMS = {
     "actuation_latency_s": NONNEGATIVE, "reflex_velocity_window_s": NONNEGATIVE,
     "reflex_margin": NUMBER, "speech_s_per_char": NONNEGATIVE,
     "booster_false_rad": NONNEGATIVE, "pm_confirm": COUNT, "impossible_margin": NONNEGATIVE,
-    "stuck_margin": NONNEGATIVE,
+    "stuck_margin": NONNEGATIVE, "prediction_at_rest": ("up", "towards_region"),
 }
 
 # What each means, one line (docs/asaf.md, "The ASAF's parameters", says the same).
@@ -48,6 +48,9 @@ PARAM_DOCS = {
     "reflex_velocity_window_s": "s: the joint's velocity is taken over at least this long",
     "impossible_margin": "rad beyond a push's worst-case travel at which a reading is special",
     "stuck_margin": "rad: the least motion an unchanged reading can hide",
+    "prediction_at_rest": "the direction prediction takes when the first readings show "
+                          "none: up (the thesis's) or towards_region (a joint whose only "
+                          "faulty region is below 0 rad predicts downwards)",
     "speech_s_per_char": "how long mind.alert holds speaking/2 per character",
     "pm_confirm": "readings in a row whose predictions must have warned before the Pain "
                   "Matrix acts on current data",
