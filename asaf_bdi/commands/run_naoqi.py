@@ -6,7 +6,8 @@ from __future__ import annotations
 import json
 import sys
 
-from asaf_bdi.commands.common import (FailureReport, UserError, database, reading_json)
+from asaf_bdi.commands.common import (FailureReport, UserError, database, reading_json,
+                                      robot)
 from asaf_bdi.lang.diagnostics import PlanError, render_all
 
 
@@ -19,12 +20,13 @@ NOT_FOR_NAOQI = (("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"
 def run_naoqi_empathy(args) -> int:
     """The empathy scenario over NAOqi: the Observer's and the Mediator's minds here, each
     robot through its own link (robots/nao/naoqi_empathy.py)."""
+    nao = robot("nao")
     try:
-        from asaf_nao.empathy import EmpathyRun
-        from asaf_nao.naoqi import NaoqiError
-        from asaf_nao.naoqi_empathy import run
+        naoqi_empathy, EmpathyRun = nao.naoqi_empathy()
+        NaoqiError = nao.naoqi().NaoqiError
     except ImportError as err:
-        raise UserError(f"the NAO plugin is not installed: {err}") from None
+        raise UserError(f"the empathy scenario over NAOqi cannot start: {err}") from None
+    run = naoqi_empathy.run
     model = (args.model or "spd").replace("-", "_")
     er = EmpathyRun(direction=args.direction, model=model, seed=args.seed,
                     setting=args.setting, booster=args.booster, cdv=args.cdv,
@@ -70,9 +72,9 @@ def run_naoqi(args) -> int:
     if given:
         raise UserError(f"{', '.join(given)} cannot be used with --robot-url")
     try:
-        from asaf_nao import naoqi
+        naoqi = robot("nao").naoqi()
     except ImportError as err:
-        raise UserError(f"the NAO plugin is not installed: {err}") from None
+        raise UserError(f"the NAO over NAOqi cannot start: {err}") from None
     db = database(args)
     model = (args.model or "spd").replace("-", "_")
     joints = tuple(j.strip() for j in (args.joints or "RElbowRoll").split(",") if j.strip())

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from asaf_bdi.commands.common import NON_NEGATIVE, POSITIVE, SEED, UserError
+from asaf_bdi.commands.common import NON_NEGATIVE, POSITIVE, SEED, UserError, robot
 
 
 def add(sub) -> None:
@@ -43,8 +43,9 @@ def add(sub) -> None:
 
 def run(args) -> int:
     """asaf-bdi sim serve: a virtual NAO that speaks NAOqi."""
+    nao = robot("nao")
     try:
-        from asaf_nao import naoqi_server
+        naoqi_server = nao.naoqi_server()
         import qi  # noqa: F401
     except ImportError as err:
         raise UserError(f"sim serve needs libqi's Python bindings: pip install "
@@ -62,8 +63,7 @@ def run(args) -> int:
     if args.link_fault is not None:
         if args.robots == 2:
             raise UserError("--link-fault serves one robot: it cannot be used with --robots 2")
-        from asaf_nao.faults import LinkFault
-        fault = LinkFault(args.link_fault, args.link_fault_at, args.link_fault_for)
+        fault = nao.link_fault(args.link_fault, args.link_fault_at, args.link_fault_for)
     try:
         if args.robots == 2:
             observer_port = args.observer_port if args.observer_port is not None else (

@@ -113,6 +113,31 @@ class NaoPlugin:
         from .report import plot_empathy
         return plot_empathy(outcome, path)
 
+    # ---- over NAOqi (asaf-bdi run --robot-url, asaf-bdi sim serve): the CLI reaches these
+    # modules through this object, which the framework loads by name
+    @staticmethod
+    def naoqi():
+        """The mind on a NAO over NAOqi (naoqi.py: run, store_recording, NaoqiError)."""
+        from . import naoqi
+        return naoqi
+
+    @staticmethod
+    def naoqi_empathy():
+        """The empathy scenario over NAOqi (naoqi_empathy.run, empathy.EmpathyRun)."""
+        from . import empathy, naoqi_empathy
+        return naoqi_empathy, empathy.EmpathyRun
+
+    @staticmethod
+    def naoqi_server():
+        """The virtual NAO that speaks NAOqi (naoqi_server.serve, serve_pair)."""
+        from . import naoqi_server
+        return naoqi_server
+
+    @staticmethod
+    def link_fault(kind: str, at_s: float, duration_s: float):
+        from .faults import LinkFault
+        return LinkFault(kind, at_s, duration_s)
+
     # ---- its own benchmarks (asaf-bdi bench NAME; bench safety is the framework's)
     bench_names = ("empathy", "faults", "naoqi")
 
