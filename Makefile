@@ -42,6 +42,7 @@ empathy: $(STAMP)
 	$(BIN)/python bench/empathy_speeds.py
 
 test: $(STAMP)
+	$(BIN)/lint-imports
 	$(BIN)/python -m pytest
 
 check: $(STAMP)

@@ -24,7 +24,7 @@ from typing import Callable, Iterable, Optional, Union
 
 from .core.agent import Agent
 from .lang.diagnostics import Diagnostic, PlanError
-from .plugins.registry import Registry
+from .core.registry import Registry
 from .program import Program
 
 PlanSource = Union[str, Path, Program]
@@ -170,7 +170,7 @@ def replay(source, *, model: Optional[str] = None, plan: Optional[PlanSource] = 
     summary still counts every reading). ``on_start`` is called once the source and the
     plan are known, before the first reading, with an object naming them (``source``,
     ``model``, ``profile``, ``plan``)."""
-    from .asaf.replay import replay as run
+    from .plugins.replay_episode import replay as run
     cycles: list = []
     counts = {"first_warning_seq": None, "alerts": 0, "unhandled_failures": 0}
 

@@ -46,9 +46,9 @@ MODULES = (
     "asaf_bdi.core.intentions", "asaf_bdi.core.queries", "asaf_bdi.core.values",
     "asaf_bdi.asaf.mind", "asaf_bdi.asaf.spd", "asaf_bdi.asaf.predict", "asaf_bdi.asaf.reflex",
     "asaf_bdi.asaf.regions", "asaf_bdi.asaf.special", "asaf_bdi.asaf.pattern",
-    "asaf_bdi.asaf.pain_matrix", "asaf_bdi.asaf.replay", "asaf_bdi.plugins.mind",
+    "asaf_bdi.asaf.pain_matrix", "asaf_bdi.plugins.replay_episode", "asaf_bdi.asaf.actions",
     "asaf_bdi.plugins.replay", "asaf_bdi.core.trace", "asaf_bdi.trace_writer",
-    "asaf_bdi.db_writer", "asaf_bdi.database", "asaf_bdi.plugins.registry",
+    "asaf_bdi.db_writer", "asaf_bdi.database", "asaf_bdi.core.registry",
 )
 PURE_ENV = "ASAF_BDI_PURE"
 

@@ -274,11 +274,10 @@ class Database:
 
     # ---- permanent data
     def seed(self) -> None:
-        """The recorded trials and the pre-defined values of the shipped plans."""
+        """The recorded trials and the pre-defined values of the shipped plans (data:
+        asaf_bdi/predefined.py)."""
         from .asaf.config import thesis_initial_cdvs
-        from .core.compile import compile_program
-        from .plugins.discovery import build_registry
-        from .program import load
+        from .predefined import load_rows
 
         with self.conn:
             with shipped("data", "thesis_trials.csv").open(newline="") as fh:
@@ -295,27 +294,13 @@ class Database:
                 "INSERT OR IGNORE INTO trial_readings VALUES (?,?,?,?)",
                 [(r["trial"], int(r["seq"]), float(r["time_s"]) if r["time_s"] else None,
                   float(r["value_rad"])) for r in rows])
-            registry = build_registry(bind=False)
-            for model, plan in (("spd", "spd.plan"), ("pain_matrix", "pain_matrix.plan")):
-                program = load(shipped("plans", plan), registry).raise_on_errors()
-                compiled, _ = compile_program(program.items, registry, program.sources)
-                for code, cls, levels, meaning in compiled.pains:
-                    self.conn.execute("INSERT OR IGNORE INTO pain_definitions VALUES (?,?,?,?)",
-                                      (code, cls, ",".join(levels), meaning))
-                for joint, side, lo, me, hi in compiled.faulty_regions:
-                    for s in (("positive", "negative") if side == "both" else (side,)):
-                        sign = -1 if s == "negative" else 1  # stored with the side's sign
-                        self.conn.execute("INSERT OR IGNORE INTO faulty_regions VALUES "
-                                          "(?,?,?,?,?,?)", (model, joint, s, sign * abs(lo),
-                                                            sign * abs(me), sign * abs(hi)))
-                for a in compiled.awareness:
-                    self.conn.execute("INSERT OR IGNORE INTO awareness_regions VALUES (?,?,?,?)", a)
-                for name, value in compiled.params.items():
-                    self.conn.execute("INSERT OR IGNORE INTO parameters VALUES (?,?,?)",
-                                      (model, name, str(value)))
-            for spec in registry.actions.values():
-                self.conn.execute("INSERT OR IGNORE INTO primitive_actions VALUES (?,?,?,?)",
-                                  (spec.name, json.dumps(spec.params), spec.doc, spec.plugin))
+            data = load_rows()
+            for table, width in (("pain_definitions", 4), ("faulty_regions", 6),
+                                 ("awareness_regions", 4), ("parameters", 3),
+                                 ("primitive_actions", 4)):
+                marks = ",".join("?" * width)
+                self.conn.executemany(f"INSERT OR IGNORE INTO {table} VALUES ({marks})",
+                                      [tuple(row) for row in data[table]])
 
     def trials(self) -> list[dict]:
         cur = self.conn.execute(

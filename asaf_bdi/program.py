@@ -16,7 +16,7 @@ from .lang.checker import check_items
 from .lang.diagnostics import Diagnostic, PlanError, SourceMap
 from .lang.loader import Loaded, display_name, load_file, load_text
 from .lang.lalr import gc_paused
-from .plugins.registry import Registry
+from .core.registry import Registry
 
 
 @dataclass

@@ -250,7 +250,7 @@ def run(plan: PlanSource, rs: Sequence, model: str = "spd", seed: int = 0,
 def _as_agent(program: Program, rows, joint: str, seed: int, trace: bool) -> MindRun:
     """The replay sensor's run of a plain agent (plugins.replay.feed), one record per
     reading."""
-    from .asaf.replay import in_memory
+    from .plugins.replay_episode import in_memory
     from .core.agent import Agent
     from .core.values import to_json
     source = in_memory(rows, joint, None)

@@ -28,7 +28,7 @@ use_project_python(__file__)
 
 from asaf_bdi.asaf.config import from_program
 from asaf_bdi.asaf.mind import RobotMind
-from asaf_bdi.asaf.replay import replay
+from asaf_bdi.plugins.replay_episode import replay
 from asaf_bdi.core.agent import Agent
 from asaf_bdi.database import Database
 from asaf_bdi.plugins.discovery import build_registry

@@ -166,7 +166,7 @@ class Harness:
 
     def _short_replay(self, plan: Path) -> None:
         from asaf_bdi.asaf.config import ConfigError
-        from asaf_bdi.asaf.replay import replay
+        from asaf_bdi.plugins.replay_episode import replay
         from asaf_bdi.lang.diagnostics import PlanError
         try:
             replay("online-push-1", plan=plan)
@@ -184,7 +184,7 @@ class Harness:
             assert str(err).startswith(str(path) + ":"), f"unlocated: {err}"
 
     def _csv(self, data: bytes, n: int) -> None:
-        from asaf_bdi.asaf.replay import ReplayInputError, replay
+        from asaf_bdi.plugins.replay_episode import ReplayInputError, replay
         from asaf_bdi.plugins.replay import ReplayError, load_readings
         path = self.tmp / "input.csv"
         path.write_bytes(data)

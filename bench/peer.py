@@ -44,7 +44,7 @@ use_project_python(__file__)
 from peer_input import N, plain_loop, readings  # noqa: E402
 
 from asaf_bdi.core.agent import Agent  # noqa: E402
-from asaf_bdi.plugins import mind  # noqa: E402
+from asaf_bdi.asaf import actions as mind  # noqa: E402
 from asaf_bdi.plugins.manifest import declare, load_manifest  # noqa: E402
 from asaf_bdi.plugins.registry import Registry  # noqa: E402
 from asaf_bdi.program import load  # noqa: E402

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from asaf_bdi.core.agent import Agent
-from asaf_bdi.plugins import mind
+from asaf_bdi.asaf import actions as mind
 from asaf_bdi.plugins.registry import ActionError, ActionHandle, Registry
 from asaf_bdi.program import load_string
 

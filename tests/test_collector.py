@@ -85,7 +85,7 @@ def test_nested_runs_restore_what_the_first_found(steps, young):
 
 
 def test_a_replay_leaves_the_collector_as_it_found_it():
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     gc.set_threshold(700, 10, 10)
     seen = []
     replay("online-push-1", on_record=lambda rec: seen.append(gc.get_threshold()[0]))

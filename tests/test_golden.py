@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from asaf_bdi.asaf.replay import replay
+from asaf_bdi.plugins.replay_episode import replay
 from asaf_bdi.database import Database
 
 GOLDEN = yaml.safe_load((Path(__file__).parent / "golden.yaml").read_text())

@@ -381,7 +381,7 @@ def _spike_csv(tmp_path):
 
 
 def test_an_impossible_spike_at_0_52_s_is_special_and_stops_nothing(tmp_path):
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     data = _spike_csv(tmp_path)
     assert replay(str(data), profile="thesis").stop_seq == 6  # the thesis's mind believes it
     result = replay(str(data), profile="protective", halt=False)
@@ -393,7 +393,7 @@ def test_an_impossible_spike_at_0_52_s_is_special_and_stops_nothing(tmp_path):
 
 
 def test_a_fast_real_push_at_0_52_s_is_not_special(tmp_path):
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     # online push trial 4 jumps 0.99 rad in two readings (Table 6.13): still a true push
     result = replay("online-push-4", profile="protective", halt=False)
     assert [r["seq"] for r in result.records if r["belief"] == "special"] == []
@@ -413,7 +413,7 @@ def test_a_dropout_gets_its_own_note(tmp_path, capsys):
 
 
 def test_a_long_replay_keeps_only_what_it_reports(tmp_path):
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     from asaf_bdi.plugins.replay import CsvReadings
     data = write(tmp_path, "long.csv", "seq,time_s,value_rad\n" + "".join(
         f"{i},{(i - 1) * 0.01:.2f},{0.5 + 0.001 * (i % 7)}\n" for i in range(1, 3001)))
@@ -439,7 +439,7 @@ def test_live_intentions_are_bounded(probe, monkeypatch):
 
 
 def test_a_stuck_sensor_in_recorded_readings_is_found_from_the_readings(tmp_path):
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     rows = [f"{i},{(i - 1) * 0.01:.2f},{0.5 + 0.8 * min(i - 1, 19) * 0.01:.5f}"
             for i in range(1, 41)]  # moving at 0.8 rad/s, then the same value on and on
     data = write(tmp_path, "stuck.csv", "seq,time_s,value_rad\n" + "\n".join(rows) + "\n")
@@ -553,7 +553,7 @@ def test_what_a_reading_lacks_is_stored_as_null(tmp_path):
     IS NULL finds every missing column."""
     import sqlite3
 
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     db = Database(tmp_path / "n.sqlite", writer=True)
     res = replay("online-push-1", db=db)
     db.close()
@@ -602,7 +602,7 @@ def test_a_stored_pain_matrix_run_keeps_its_modules_values(tmp_path):
     Matrix's values in the database are the records' own, reading by reading."""
     import sqlite3
 
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     db = Database(tmp_path / "pm.sqlite", writer=True)
     res = replay("online-push-1", model="pain-matrix", db=db, halt=False)
     db.close()

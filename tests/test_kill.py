@@ -151,7 +151,7 @@ def test_an_interrupt_that_tears_a_message_on_the_pipe_loses_no_reading(tmp_path
     """Ctrl-C can come in the middle of a message on the pipe to the writer, so that the
     next one would be read from the wrong byte: the database then ends that writer, which
     commits every whole reading it got (a new one starts for the next run)."""
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     db = Database(tmp_path / "t.sqlite", writer=True)
 
     def interrupt(rec):
@@ -187,7 +187,7 @@ def test_ctrl_c_while_an_answer_is_read_counts_the_answer(tmp_path):
     """Ctrl-C that arrives while the run reads the writer's answer is held until the
     answer is whole, then raised: the answer still counts, so the run's end does not wait
     for commits the writer has already reported (it waited for ever)."""
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     db = Database(tmp_path / "a.sqlite", writer=True)
 
     def interrupt(rec):
@@ -219,7 +219,7 @@ def test_ctrl_c_just_before_a_write_to_the_writer_keeps_its_readings(tmp_path, m
     interrupts begins, before anything is sent: the readings stay queued and the run's
     end sends them (it lost them and waited for ever for their commits)."""
     from asaf_bdi import database
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     db = Database(tmp_path / "b.sqlite", writer=True)
     real = database.HeldSignals
 
@@ -246,7 +246,7 @@ def test_ctrl_c_just_before_a_write_to_the_writer_keeps_its_readings(tmp_path, m
 def test_ctrl_c_during_a_write_to_the_writer_waits_for_the_write(tmp_path):
     """Ctrl-C that arrives while the run writes readings to the pipe is held until the
     message is whole, then raised: every reading sent is stored."""
-    from asaf_bdi.asaf.replay import replay
+    from asaf_bdi.plugins.replay_episode import replay
     db = Database(tmp_path / "h.sqlite", writer=True)
     sent = []
 

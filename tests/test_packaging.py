@@ -16,14 +16,24 @@ REPO = Path(__file__).resolve().parents[1]
 
 NEEDED = ["asaf_bdi/grammar/asaf.lark", "asaf_bdi/plans/examples/elbow_guard.plan",
           "asaf_bdi/plans/examples/online-push-1.csv", "asaf_bdi/schema/trace.schema.json",
-          "asaf_bdi/plugins/replay.yaml", "asaf_bdi/data/thesis_trials.csv"]
+          "asaf_bdi/plugins/replay.yaml", "asaf_bdi/data/thesis_trials.csv",
+          "asaf_bdi/data/predefined.json"]
 
 
 def test_wheel_installs_and_works_outside_the_source_tree(tmp_path):
+    import shutil
     wheels = tmp_path / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
-                    "--no-build-isolation", "-w", str(wheels), str(REPO)], check=True,
-                   capture_output=True)
+    egg_info = REPO / "asaf_bdi.egg-info"
+    made_egg_info = not egg_info.exists()
+    try:
+        subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
+                        "--no-build-isolation", "-w", str(wheels), str(REPO)], check=True,
+                       capture_output=True)
+    finally:
+        # the build's metadata in the checkout would stand before the editable install's
+        # for a process started there (its entry points, from this moment on)
+        if made_egg_info:
+            shutil.rmtree(egg_info, ignore_errors=True)
     (wheel,) = wheels.glob("asaf_bdi-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     for needed in NEEDED:

@@ -8,7 +8,7 @@ import pytest
 
 from asaf_bdi.asaf import pain_matrix as pm
 from asaf_bdi.asaf.regions import FaultyRegion, PainDictionary, PainKind, Thresholds
-from asaf_bdi.asaf.replay import replay
+from asaf_bdi.plugins.replay_episode import replay
 
 TH = Thresholds(1.385669, 1.585669, 2.085669)  # Table 6.66's magnitudes
 REGION = FaultyRegion("RElbowRoll", TH, TH)

@@ -202,3 +202,4 @@ def test_a_plugin_whose_import_raises_stops_only_what_needs_it(tmp_path):
         [f"asaf-bdi: {named}; skipped"]
     asked = _asaf(env, "check", "--robot", "brokenbot", plan)
     assert asked.returncode != 0 and named in asked.stderr and "Traceback" not in asked.stderr
+

@@ -12,7 +12,7 @@ import pytest
 
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.asaf.reflex import ReachBounds, reach, velocity, worst_travel
-from asaf_bdi.asaf.replay import replay
+from asaf_bdi.plugins.replay_episode import replay
 from asaf_bdi.cli import main
 from asaf_bdi.database import Database
 
@@ -148,7 +148,7 @@ def test_a_warning_is_not_said_again_while_it_is_being_said(tmp_path):
 
 def test_speaking_lasts_as_long_as_the_words(probe):
     from asaf_bdi.core.values import Atom
-    from asaf_bdi.plugins import mind
+    from asaf_bdi.asaf import actions as mind
     from conftest import make_agent
     agent = make_agent("goal say(V);\non +reading(V) => say(V);\n"
                        'plan say(V) { mind.alert(future, "hello there"); }\n', probe)

@@ -9,7 +9,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from asaf_bdi.asaf.replay import replay
+from asaf_bdi.plugins.replay_episode import replay
 from asaf_bdi.cli import main
 from asaf_bdi.database import SCHEMA_VERSION, Database, DatabaseError, default_path
 from asaf_bdi.resources import shipped

@@ -17,7 +17,7 @@ from typing import Optional
 
 from ..core.beliefs import CURRENT
 from ..core.values import Atom, to_json
-from ..plugins import mind as mind_actions
+from . import actions as mind_actions
 from . import pain_matrix, spd
 from .config import AsafConfig
 from .pattern import Pattern
@@ -168,7 +168,8 @@ class MindCore:
                             limits=cfg.limits.get(joint, SensorLimits()))
             self.joints[joint] = st
             self.predictors[joint] = make_predictor(self.predictor_name)
-            self.predictors[joint].noise = cfg.eps
+            # two readings, each within eps of the truth, differ by up to twice it
+            self.predictors[joint].noise = 2 * cfg.eps
         return st
 
     # ---- one reading
@@ -187,7 +188,7 @@ class MindCore:
             last_v = last_t = None
             st.identical_run = 0
         reason = why_special(value, time, last_v, last_t, limits, commanded_moving,
-                             st.identical_run, cfg.eps)
+                             st.identical_run, 2 * cfg.eps)
         bounds = cfg.reach
         if reason is None and bounds is not None and last_t is not None and time > last_t \
                 and not mind_actions.is_constrained(self.agent):

@@ -39,7 +39,7 @@ class Predictor(Protocol):
 
 def _span(times, values, lag, noise=0.0):
     """(change, time) over one prediction period: the last ``lag`` readings, scaled up
-    while fewer have come. What is scaled up is the change beyond ``noise`` (the
+    while fewer have come. What is scaled up is the change beyond ``noise`` (twice the
     similarity epsilon): a few readings of a still joint, a millisecond apart, show noise
     alone, and scaled to a prediction period it would look like a push."""
     i = min(lag, len(values) - 1)
@@ -66,7 +66,7 @@ _forecast = tuple.__new__  # a Forecast made without its generated __new__'s Pyt
 class AsafPredictor:
     name = "asaf"
     signed = False  # the rule's step: the magnitude of the change, in the fixed direction
-    noise = 0.0  # the change noise alone may show (the mind sets the similarity epsilon)
+    noise = 0.0  # the change noise alone may show (the mind sets twice the similarity epsilon)
 
     def reset(self) -> None:
         pass

@@ -31,8 +31,9 @@ def why_special(value, time: float, last_value: Optional[float], last_time: Opti
                 limits: SensorLimits, commanded_moving: bool = False,
                 identical_run: int = 0, noise: float = 0.0) -> Optional[str]:
     """The reason a reading cannot be true, or None when it can. ``noise``: the change two
-    true readings of a still joint may show (the similarity epsilon): the motor's speed
-    limit is judged beyond it, so a noisy sensor read fast is not taken as too fast."""
+    true readings of a still joint may show (the Robot Mind gives twice the similarity
+    epsilon: each reading lies within it of the truth): the motor's speed limit is judged
+    beyond it, so a noisy sensor read fast is not taken as too fast."""
     if value is None:
         return "missing: the sensor gave no reading"
     if not isinstance(value, (int, float)) or not math.isfinite(value):

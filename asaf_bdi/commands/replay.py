@@ -68,7 +68,7 @@ def _fmt_reading(rec: dict) -> str:
 def run(args) -> int:
     from asaf_bdi.asaf.config import ConfigError
     from asaf_bdi.api import replay
-    from asaf_bdi.asaf.replay import ReplayInputError
+    from asaf_bdi.plugins.replay_episode import ReplayInputError
     db = database(args)
     model = args.model.replace("-", "_") if args.model else None
     out = sys.stdout
@@ -95,7 +95,7 @@ def run(args) -> int:
                              f"{res.profile} ({res.plan}), seed {args.seed}")
     plan = args.plan
     if args.plan_of is not None:
-        from asaf_bdi.asaf.replay import plan_of
+        from asaf_bdi.plugins.replay_episode import plan_of
         if args.plan:
             raise UserError("--plan and --plan-of name two plans; give one")
         if db is None:

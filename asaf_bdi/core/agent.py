@@ -9,7 +9,7 @@ from collections import deque
 from typing import Callable, Optional
 
 from ..lang.diagnostics import PlanError
-from ..plugins.registry import ActionContext, ActionError, ActionHandle, Registry
+from .registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
 from . import cycle as _cycle

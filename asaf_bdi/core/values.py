@@ -6,6 +6,8 @@ from __future__ import annotations
 import importlib
 import math
 
+from ..lang.ast import fmt_string  # how the plan language writes a string
+
 
 class Atom:
     """An interned symbol such as ``future`` or ``constrained``. Compared by identity."""
@@ -52,12 +54,6 @@ def conforms(value, wanted: str) -> bool:
     if wanted == "text":  # a string or an atom: names such as chains and joints
         return isinstance(value, (str, Atom))
     return type_name(value) == wanted
-
-
-def fmt_string(value: str) -> str:
-    """A string as the plan language writes it: quoted, with its escapes."""
-    out = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n").replace("\t", "\\t")
-    return f'"{out}"'
 
 
 _FLOAT_TEXT: dict = {}  # float -> repr: a reading's value is shown in several literals

@@ -285,3 +285,9 @@ class Module:
 
     items: tuple[Item, ...]
     file: str = field(default="<string>", compare=False)
+
+
+def fmt_string(value: str) -> str:
+    """A string as the plan language writes it: quoted, with its escapes."""
+    out = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n").replace("\t", "\\t")
+    return f'"{out}"'

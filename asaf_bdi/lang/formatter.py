@@ -7,8 +7,8 @@ from __future__ import annotations
 
 from typing import Iterable, Optional, Sequence
 
-from ..core.values import fmt_string
 from . import ast as A
+from .ast import fmt_string
 
 INDENT = "    "
 

@@ -7,7 +7,7 @@ agent named ``To``, which its plans can take up with an event-goal pair such as
 
 from __future__ import annotations
 
-from .registry import ActionError, Registry
+from ..core.registry import ActionError, Registry
 
 PLUGIN = "agents"
 

@@ -16,7 +16,7 @@ Pain events (``on pain ...``):
 
 from __future__ import annotations
 
-from .registry import Registry
+from ..core.registry import Registry
 
 PLUGIN = "asaf"
 

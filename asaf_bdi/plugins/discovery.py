@@ -16,8 +16,9 @@ import sys
 from importlib.metadata import entry_points
 from typing import Callable, Iterable, Optional
 
-from . import agents, asaf, mind
-from .registry import Registry
+from ..asaf import actions as mind
+from ..core.registry import Registry
+from . import agents, asaf
 
 GROUP = "asaf_bdi.robots"
 REQUIRED = ("name", "manifest_path", "declare", "bind")
@@ -87,8 +88,28 @@ def build_registry(robots: Optional[Iterable[str]] = None, bind: bool = True,
     else:
         available = installed()
         chosen = [load(name, available) for name in robots]
+    bound_by: dict = {}  # action -> the robot whose implementation is bound
     for plugin in chosen:
         plugin.declare(registry)
         if bind:
+            before = dict(registry.impls)
             plugin.bind(registry)
+            for name, fn in registry.impls.items():
+                if before.get(name) is fn:
+                    continue
+                if name in bound_by:  # a body.* action two robots provide
+                    registry.impls[name] = _ambiguous(name, bound_by[name], plugin.name)
+                else:
+                    bound_by[name] = plugin.name
     return registry
+
+
+def _ambiguous(action: str, first: str, second: str):
+    """The implementation of an action two robots of one registry both bind: it fails,
+    naming them, since an agent acts on one body."""
+    from ..core.registry import ActionError
+
+    def fail(ctx, *args):
+        raise ActionError(f"{action} is provided by both the {first} and the {second} robot; "
+                          f"make the agent for one (robots=[{first!r}])")
+    return fail

@@ -6,7 +6,7 @@ import copy
 from pathlib import Path
 
 from ..located_yaml import LocatedYaml
-from .registry import ARG_TYPES, Registry, SensorSpec
+from ..core.registry import ARG_TYPES, Registry, SensorSpec
 
 
 BODY = "body."  # actions any robot may provide under one name, e.g. body.set_stiffness

@@ -290,7 +290,7 @@ class ReplayPlugin:
 
 
 def _set_stiffness(ctx, chain, stiffness):
-    from ..plugins.registry import ActionError
+    from ..core.registry import ActionError
     if not 0.0 <= stiffness <= 1.0:
         raise ActionError(f"stiffness must be from 0 to 1, not {stiffness}")
     ctx.agent.believe("stiffness", (chain, float(stiffness)))

@@ -13,17 +13,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
+from ..asaf.config import (apply_booster, booster_for, from_program, thesis_boosters,
+                     thesis_initial_cdvs)
+from ..asaf.mind import RobotMind
 from ..core.agent import Agent
 from ..core.collector import steady_collector
 from ..lang.loader import display_name
-from ..plugins import replay as replay_sensor
-from ..plugins.discovery import build_registry
 from ..profiles import profile as profile_named
 from ..program import Program, load
 from ..resources import shipped
-from .config import (apply_booster, booster_for, from_program, thesis_boosters,
-                     thesis_initial_cdvs)
-from .mind import RobotMind
+from . import replay as replay_sensor
+from .discovery import build_registry
 
 MODELS = ("spd", "pain_matrix")
 DEFAULT_JOINT = "RElbowRoll"  # a CSV that names no joint: the thesis's non-empathy trials' joint

@@ -21,9 +21,9 @@ plugins provide it.
 
 from __future__ import annotations
 
-from ..asaf.consciousness import AwarenessRegion, ConsciousnessDirection
+from .consciousness import AwarenessRegion, ConsciousnessDirection
 from ..core.values import Atom
-from .registry import ActionError, Registry
+from ..core.registry import ActionError, Registry
 
 PLUGIN = "mind"
 CONSTRAINED, UNCONSTRAINED = Atom("constrained"), Atom("unconstrained")
