@@ -203,3 +203,11 @@ def test_a_plugin_whose_import_raises_stops_only_what_needs_it(tmp_path):
     asked = _asaf(env, "check", "--robot", "brokenbot", plan)
     assert asked.returncode != 0 and named in asked.stderr and "Traceback" not in asked.stderr
 
+
+def test_an_action_two_robots_bind_fails_naming_both():
+    from asaf_bdi.plugins.registry import ActionError
+    reg = discovery.build_registry(["nao", "panda"])
+    with pytest.raises(ActionError, match="body.set_stiffness is provided by both the nao "
+                                          "and the panda robot"):
+        reg.impls["body.set_stiffness"](None, "RArm", 1.0)
+    assert reg.impls["nao.say"].__self__.name == "nao"  # one robot's own stays its own
