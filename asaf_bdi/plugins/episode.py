@@ -114,11 +114,10 @@ class Robot:
         """A run's header: the environment's description, the profile and plan, the
         sampling, the noise and the monitored joints."""
         from ..lang.loader import display_name
-        if mind.on:
-            self.plan(mind)  # an unknown profile or model is refused before the run
+        plan = self.plan(mind) if mind.on else None  # an unknown profile or model: refused
         return env.describe() | {
             "profile": "custom" if mind.plan else mind.profile,
-            "plan": display_name(self.plan(mind)) if mind.on else None,
+            "plan": display_name(plan) if plan is not None else None,
             "sampling_s": env.period_s, "noise_std": env.noise_std, "joints": env.joints}
 
     def close(self) -> None:

@@ -11,7 +11,8 @@ reports. ``docs/plugins.md`` describes each part and how to write a plugin.
 
 from __future__ import annotations
 
-from typing import NamedTuple, Optional
+from abc import ABC, abstractmethod
+from typing import NamedTuple, Optional, Protocol
 
 
 class Reading(NamedTuple):
@@ -38,7 +39,7 @@ WAIT = _Wait()
 KINDS = ("dangerous", "benign", "rest")  # what a scenario is, for `asaf-bdi bench safety`
 
 
-class Environment:
+class Environment(ABC):
     """One episode of one scenario of a robot, made by its plugin's ``environment()``.
 
     The loop calls, in order: ``configure(config)`` (before the mind starts),
@@ -46,7 +47,7 @@ class Environment:
     None, then ``detach()``, ``summary()`` and, when the environment is not needed
     again, ``close()``. Attributes the loop reads:
 
-    - ``robot``, ``scenario``, ``seed``;
+    - ``robot``, ``scenario``, ``seed``; ``source``: the run's source in the database;
     - ``joint``: the joint the scenario acts on, the one the summary's figures are of;
       ``joints``: every monitored joint, ``joint`` first;
     - ``period_s``: the sensing period; ``noise_std``: the sensor noise (rad);
@@ -65,41 +66,42 @@ class Environment:
     noise_std: float = 0.0
     stiffening: dict = {}
 
+    @abstractmethod
     def describe(self) -> dict:
         """What the episode runs on, for a run's header and summary: at least ``robot``
         (e.g. "NAO v3.2"); robot-specific keys may follow."""
-        raise NotImplementedError
 
+    @abstractmethod
     def configure(self, config) -> None:
         """Give the mind's configuration (asaf_bdi.asaf.config.MindConfig) the robot's
         faulty regions, sensor limits and noise before the mind starts; a ValueError for
         a monitored joint the mind cannot protect."""
-        raise NotImplementedError
 
+    @abstractmethod
     def reset(self) -> None:
         """Put the world in its starting state for the episode's seed."""
-        raise NotImplementedError
 
+    @abstractmethod
     def attach(self, agent) -> None:
         """Bind the plugin's actions to this world for ``agent`` and push what the robot
         reports as the mind starts (e.g. the stiffness its motors hold)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def detach(self) -> None:
         """Unbind what ``attach`` bound: the world's actions refuse from now on."""
-        raise NotImplementedError
 
+    @abstractmethod
     def step(self):
         """Advance the world one step. Returns a tuple of Readings (the readings sampled
         at this step, the scenario's joint first; an empty tuple when none was due: the
         mind may settle its completed actions), ``WAIT`` (none sampled, and the mind must
         not settle) or None (the episode is over; the world did not move)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def progress(self) -> float:
         """The fraction of the episode done, 0 to 1."""
-        raise NotImplementedError
 
+    @abstractmethod
     def summary(self) -> dict:
         """What the world did, measured: at least ``entered_faulty_region``,
         ``faulty_region_entry_s``, ``faulty_region_low_rad`` (the threshold whose crossing
@@ -108,7 +110,6 @@ class Environment:
         towards the region: its highest angle, or its lowest on the negative side),
         ``push``, ``push_start_s``, ``person_let_go_s``, ``sim_time_s`` and
         ``readings`` (the sampling slots that passed); robot-specific keys may follow."""
-        raise NotImplementedError
 
     def recording(self) -> Optional[dict]:
         """A run without the mind, stored: the readings as a trial (the arguments of
@@ -119,33 +120,28 @@ class Environment:
         """Free the world (a simulator reused by later episodes may stay open)."""
 
 
-class RobotPlugin:
-    """The object a robot package announces through the ``asaf_bdi.robots`` entry point.
+class RobotPlugin(Protocol):
+    """The object a robot package announces through the ``asaf_bdi.robots`` entry point
+    (a description for plugin authors: the loader checks the four required attributes).
 
-    Required: ``name``, ``manifest_path`` (its robot.yaml), ``declare(registry)`` (put
-    the manifest's percepts, sensors and actions in a registry) and ``bind(registry)``
-    (bind the actions' implementations). For ``asaf-bdi run``, ``bench safety``,
-    ``sweep`` and the API's simulated episodes also ``environment(...)``, and the
-    manifest's ``scenarios`` and ``plans``. The rest is optional: ``close()``,
-    ``add_commands(subparsers)``, ``bench_names``/``bench(which, ...)`` and
-    ``write_report(outcome, out, db)``.
+    Required: ``name``, ``manifest_path`` (its robot.yaml), ``declare(registry)`` and
+    ``bind(registry)``. For ``asaf-bdi run``, ``bench safety``, ``sweep`` and the API's
+    simulated episodes also ``environment(...)``, and the manifest's ``period_s``,
+    ``scenarios`` and ``plans``. Optional: ``close()``, ``bench_names`` with
+    ``bench(which, ...)`` (the robot's own benchmarks) and ``write_report(outcome, out,
+    db)`` (a report other than the framework's).
     """
 
-    name: str = ""
-    manifest_path = None
+    name: str
+    manifest_path: object
 
     def declare(self, registry) -> None:
-        raise NotImplementedError
+        """Put the manifest's percepts, sensors and actions in ``registry``."""
 
     def bind(self, registry) -> None:
-        raise NotImplementedError
+        """Bind the declared actions' implementations in ``registry``."""
 
     def environment(self, scenario: str, seed: int, *, period_s: float,
-                    noise_std: Optional[float] = None, joints: Optional[tuple] = None,
                     **options) -> Environment:
         """A seeded environment for a named scenario; ``options`` are the robot's own
         (a ValueError names one it does not take, and any value it refuses)."""
-        raise NotImplementedError
-
-    def close(self) -> None:
-        """Free what environments of this process shared (simulators)."""

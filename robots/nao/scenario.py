@@ -17,9 +17,8 @@ from typing import Callable, Optional
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.core.values import Atom
 from asaf_bdi.plugins import episode, protocol
-from asaf_bdi.profiles import profile as profile_named
 
-from . import load_config, plugin, sensing_period, sensor_limits
+from . import load_config, plugin, sensor_limits
 from .faults import FAULTS, LINK_FAULTS, MISSING, OK, SKIPPED, FaultySensor, LinkFault
 from .sim import ArmSim, Human, JointSensor, PushProfile
 
@@ -127,8 +126,9 @@ def mind_of(ep: Episode) -> episode.Mind:
 
 
 def describe(ep: Episode, cfg: dict) -> dict:
-    """The episode's profile, plan, sampling, NAO model and fault time; a ValueError for
-    what it could not run."""
+    """The world of an episode whose sensing period is set (the mind's profile, plan and
+    model are the episode loop's, plugins/episode.py): its sampling, noise, NAO model,
+    joints and fault times; a ValueError for what it could not run."""
     if ep.scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {ep.scenario!r}; choose {', '.join(SCENARIOS)}")
     nao_model = ep.nao_model or cfg["default_model"]
@@ -138,9 +138,7 @@ def describe(ep: Episode, cfg: dict) -> dict:
         raise ValueError(f"unknown fault {ep.fault!r}; choose {', '.join(FAULTS)}")
     if ep.link_fault is not None and ep.link_fault not in LINK_FAULTS:
         raise ValueError(f"unknown link fault {ep.link_fault!r}; choose {', '.join(LINK_FAULTS)}")
-    if ep.model not in ("spd", "pain_matrix"):
-        raise ValueError(f"unknown model {ep.model!r}; use spd or pain-matrix")
-    period = sampling_of(ep, cfg)
+    period = float(ep.period_s)
     joints = tuple(ep.joints)
     known = cfg["models"][nao_model]["limits"]
     for joint in joints:
@@ -165,7 +163,6 @@ def describe(ep: Episode, cfg: dict) -> dict:
                                               else faults["link_at_s"]),
                          float(ep.link_fault_s if ep.link_fault_s is not None
                                else faults["link_s"]))  # a ValueError for a bad time
-    profile_named(ep.profile)  # a ValueError for an unknown one
     return {"sampling_s": period, "noise_std": noise, "nao_model": nao_model, "joints": joints,
             "fault_at_s": (float(ep.fault_at_s if ep.fault_at_s is not None
                                  else cfg["faults"]["at_s"]) if ep.fault else None),
@@ -185,14 +182,6 @@ def draw_push(ep: Episode, cfg: dict):
         lo, hi = cfg["human"]["benign"]["target_rad"]
         profile.target_rad = rng.uniform(lo, hi)
     return profile, rng
-
-
-def sampling_of(ep: Episode, cfg: dict) -> float:
-    """The episode's sensing period: asked for, else its profile's, else the robot's."""
-    if ep.period_s is not None:
-        return float(ep.period_s)
-    own = profile_named(ep.profile).sampling_s if ep.plan is None else None
-    return float(own if own is not None else sensing_period())
 
 
 class NaoEnvironment(protocol.Environment):

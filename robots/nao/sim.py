@@ -18,6 +18,8 @@ from typing import Optional
 
 import pybullet as p
 
+from asaf_bdi.plugins.simulation import Encoder, Person, Push
+
 from .urdf import ARM, marker_offset, right_arm
 
 
@@ -220,71 +222,41 @@ def _transform(origin, q, v):
     return (origin[0] + r[0], origin[1] + r[1], origin[2] + r[2])
 
 
-class JointSensor:
+class JointSensor(Encoder):
     """A magnetic rotary encoder: ``bits`` of resolution, optional Gaussian noise."""
 
     def __init__(self, sim: ArmSim, joint: str, bits: int, noise_std: float, rng):
-        self.sim, self.joint = sim, joint
-        self.quantum = 2 * math.pi / (2 ** bits)
-        self.noise_std, self.rng = noise_std, rng
-
-    def read(self) -> float:
-        v = self.sim.angle(self.joint)
-        if self.noise_std:
-            v += self.rng.gauss(0.0, self.noise_std)
-        return round(v / self.quantum) * self.quantum
+        super().__init__(sim, joint, 2 * math.pi / (2 ** bits), noise_std, rng)
 
 
 @dataclass
-class PushProfile:
-    direction: str  # horizontal | vertical
-    onset_s: float
-    ramp_s: float
-    speed_m_s: float
-    peak_force_n: float
-    duration_s: float
-    jitter_n: float
-    target_rad: Optional[float] = None  # a benign push: the person stops at this elbow angle
+class PushProfile(Push):
+    """The NAO's push: a Push, horizontal or vertical (elbow roll in the horizontal plane,
+    or the forearm turned up by RElbowYaw), the direction drawn first."""
+    direction: str = "horizontal"
 
     @classmethod
     def draw(cls, human: dict, rng) -> "PushProfile":
-        def pick(key):
-            lo, hi = human[key]
-            return rng.uniform(lo, hi)
-        return cls(rng.choice(human["directions"]), pick("onset_s"), pick("ramp_s"),
-                   pick("speed_m_s"), pick("peak_force_n"), pick("duration_s"),
-                   float(human["jitter_n"]))
+        direction = rng.choice(human["directions"])
+        return super().draw(human, rng, direction=direction)
 
 
-class Human:
-    """A person moving the robot's hand (Sec. 4.1.5): their own hand goes at the profile's
-    speed along the arc the elbow bends in, and pulls the robot's through a spring-damper
-    with at most the peak force. When the robot's hand stops giving way while they pull at
-    the peak force (it resists), or the push's duration is over, they let go.
-    A benign push (``profile.target_rad``) moves the hand only as far as that elbow angle:
-    the person slows down at ``benign.decel_m_s2`` so that their hand stops there, holds
-    it for ``benign.hold_s`` and lets go. ``reach_m`` is the marker's distance from the
-    elbow's axis, which turns the angle into a distance along the arc.
+class Human(Person):
+    """A person moving the NAO's hand (simulation.Person): they pull along the arc the
+    elbow bends in, at most the peak force from the start of the push. A benign push
+    (``profile.target_rad``) stops the hand at that elbow angle: ``reach_m``, the marker's
+    distance from the elbow's axis, turns the angle into a distance along the arc. How
+    far the robot's hand has gone is its speed along the arc, summed over the steps.
     ``profile`` None is the rest scenario: no force at all."""
 
     def __init__(self, profile: Optional[PushProfile], human: dict, rng,
                  reach_m: Optional[float] = None, start_rad: Optional[float] = None):
-        self.profile, self.rng = profile, rng
+        super().__init__(profile, human, rng)
+        self.profile = profile
         self.limit_m = None
         if profile is not None and profile.target_rad is not None:
-            benign = human["benign"]
             self.limit_m = max(0.0, (profile.target_rad - float(start_rad)) * float(reach_m))
-            self.decel = float(benign["decel_m_s2"])
-            self.hold = float(benign["hold_s"])
-            self.stopped_at: Optional[float] = None
-        self.k, self.b = float(human["spring_n_m"]), float(human["damping_n_s_m"])
-        self.resist_speed = float(human["resistance_speed"])
-        self.resist_time = float(human["resistance_time_s"])
-        self.release = float(human["release_s"])
-        self.travel = 0.0  # how far the person's own hand has gone along the arc
-        self.progress = 0.0  # how far the robot's hand has
-        self.still_for = 0.0
-        self.released_at: Optional[float] = None
+        self.progress = 0.0  # how far the robot's hand has gone
 
     @property
     def done(self) -> bool:
@@ -294,31 +266,6 @@ class Human:
         pr = self.profile
         if pr is None or t < pr.onset_s:
             return None
-        ramp = min(1.0, (t - pr.onset_s) / pr.ramp_s)
         speed = sum(a * b for a, b in zip(hand_velocity, direction))
         self.progress += speed * dt
-        if self.released_at is None:
-            speed_now = pr.speed_m_s * ramp
-            if self.limit_m is not None:  # slow down to stop at the benign target
-                left = max(0.0, self.limit_m - self.travel)
-                speed_now = min(speed_now, math.sqrt(2 * self.decel * left))
-                if left <= 1e-6 and self.stopped_at is None:
-                    self.stopped_at = t
-            self.travel += speed_now * dt
-        pull = min(pr.peak_force_n, max(0.0, self.k * (self.travel - self.progress) - self.b * speed))
-        if self.released_at is None:
-            if pull >= 0.95 * pr.peak_force_n and speed < self.resist_speed:
-                self.still_for += dt
-            else:
-                self.still_for = 0.0
-            held = self.limit_m is not None and self.stopped_at is not None \
-                and t - self.stopped_at >= self.hold
-            if self.still_for >= self.resist_time or t - pr.onset_s >= pr.duration_s or held:
-                self.released_at = t
-        level = 1.0
-        if self.released_at is not None:
-            level = max(0.0, 1.0 - (t - self.released_at) / self.release)
-            if level == 0.0:
-                return None
-        magnitude = max(0.0, (pull + self.rng.gauss(0.0, pr.jitter_n)) * level)
-        return (direction[0] * magnitude, direction[1] * magnitude, direction[2] * magnitude)
+        return super().force(t, self.progress, speed, direction, dt, self.limit_m)

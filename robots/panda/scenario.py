@@ -13,9 +13,10 @@ from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.asaf.special import SensorLimits
 from asaf_bdi.core.values import Atom
 from asaf_bdi.plugins import protocol
+from asaf_bdi.plugins.simulation import Encoder, Push
 
 from . import load_config
-from .sim import Encoder, Person, Push, urdf_limits
+from .sim import Person, urdf_limits
 
 SCENARIOS = ("hand-push", "benign-push", "rest")
 MIN_PERIOD_S, MAX_PERIOD_S = 0.001, 10.0

@@ -14,11 +14,12 @@ import math
 import os
 import sys
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
 import pybullet as p
+
+from asaf_bdi.plugins import simulation
 
 URDF = "franka_panda/panda.urdf"  # in pybullet_data
 
@@ -155,94 +156,21 @@ class PandaSim:
             self.client = None
 
 
-class Encoder:
-    """A joint position sensor: readings quantised to ``quantum`` rad, with Gaussian
-    noise of ``noise_std``."""
-
-    def __init__(self, sim: PandaSim, joint: str, quantum: float, noise_std: float, rng):
-        self.sim, self.joint, self.quantum = sim, joint, quantum
-        self.noise_std, self.rng = noise_std, rng
-
-    def read(self) -> float:
-        v = self.sim.angle(self.joint)
-        if self.noise_std:
-            v += self.rng.gauss(0.0, self.noise_std)
-        return round(v / self.quantum) * self.quantum
-
-
-@dataclass
-class Push:
-    """A person's push, drawn from the seed: when it starts, how fast their hand goes
-    (m/s along the arc the elbow folds in), how hard they push at most, how long the
-    force takes to build, how long they push, and for a benign push the elbow angle they
-    stop at."""
-    onset_s: float
-    ramp_s: float
-    speed_m_s: float
-    peak_force_n: float
-    duration_s: float
-    jitter_n: float
-    target_rad: Optional[float] = None
-
-    @classmethod
-    def draw(cls, human: dict, rng) -> "Push":
-        def pick(key):
-            lo, hi = human[key]
-            return rng.uniform(lo, hi)
-        return cls(pick("onset_s"), pick("ramp_s"), pick("speed_m_s"), pick("peak_force_n"),
-                   pick("duration_s"), float(human["jitter_n"]))
-
-
-class Person:
-    """The person at the Panda's hand. Their own hand moves at the push's speed along
-    the arc the elbow folds in and pushes the robot's hand through a spring-damper, with
-    at most the peak force and never pulling. They let go when the robot's hand stops
-    giving way while they push at the peak force, when the push's duration is over, or,
-    in a benign push, once they have held the hand at its target angle. ``push`` None:
+class Person(simulation.Person):
+    """The person at the Panda's hand (simulation.Person): they push along the arc that
+    folds the elbow, their force building to the peak over the push's ramp. How far the
+    robot's hand has gone is the elbow's fold times its lever; a benign push
+    (``push.target_rad``) stops where the elbow reaches that angle. ``push`` None:
     nobody touches the arm."""
 
-    def __init__(self, push: Optional[Push], human: dict, rng, start_rad: float):
-        self.push, self.rng, self.start = push, rng, start_rad
-        self.k, self.b = float(human["spring_n_m"]), float(human["damping_n_s_m"])
-        self.resist_speed = float(human["resistance_speed"])
-        self.resist_time = float(human["resistance_time_s"])
-        self.release = float(human["release_s"])
-        benign = human["benign"]
-        self.decel, self.hold = float(benign["decel_m_s2"]), float(benign["hold_s"])
-        self.travel = 0.0  # how far the person's hand has gone along the arc, m
-        self.still_for = 0.0
-        self.stopped_at: Optional[float] = None
-        self.released_at: Optional[float] = None
+    def __init__(self, push: Optional[simulation.Push], human: dict, rng, start_rad: float):
+        super().__init__(push, human, rng, ramped_peak=True)
+        self.start = start_rad
 
     def force(self, t: float, angle: float, direction, hand_velocity, lever: float, dt: float):
         pu = self.push
         if pu is None or t < pu.onset_s:
             return None
-        ramp = min(1.0, (t - pu.onset_s) / pu.ramp_s)
         speed = sum(a * b for a, b in zip(hand_velocity, direction))
-        progress = (self.start - angle) * lever  # how far the robot's hand has gone
-        if self.released_at is None:
-            speed_now = pu.speed_m_s * ramp
-            if pu.target_rad is not None:  # slow down to stop at the benign target
-                left = max(0.0, (self.start - pu.target_rad) * lever - self.travel)
-                speed_now = min(speed_now, math.sqrt(2 * self.decel * left))
-                if left <= 1e-6 and self.stopped_at is None:
-                    self.stopped_at = t
-            self.travel += speed_now * dt
-        push = min(pu.peak_force_n * ramp,
-                   max(0.0, self.k * (self.travel - progress) - self.b * speed))
-        if self.released_at is None:
-            if push >= 0.95 * pu.peak_force_n and speed < self.resist_speed:
-                self.still_for += dt
-            else:
-                self.still_for = 0.0
-            held = self.stopped_at is not None and t - self.stopped_at >= self.hold
-            if self.still_for >= self.resist_time or t - pu.onset_s >= pu.duration_s or held:
-                self.released_at = t
-        level = 1.0
-        if self.released_at is not None:
-            level = max(0.0, 1.0 - (t - self.released_at) / self.release)
-            if level == 0.0:
-                return None
-        magnitude = max(0.0, (push + self.rng.gauss(0.0, pu.jitter_n)) * level)
-        return (direction[0] * magnitude, direction[1] * magnitude, direction[2] * magnitude)
+        limit = (self.start - pu.target_rad) * lever if pu.target_rad is not None else None
+        return super().force(t, (self.start - angle) * lever, speed, direction, dt, limit)
