@@ -102,9 +102,8 @@ def test_nobody_at_the_url_is_a_message(capsys):
 def test_a_lost_link_is_a_sensor_fault_and_the_run_goes_on_when_it_is_back(server, tmp_path):
     """The server is killed mid-run: the mind gets missing readings (SMP 3.1, then 3.2),
     the database keeps every reading, and the run goes on once a server is back."""
-    from asaf_nao import naoqi
-
     from asaf_bdi.database import Database
+    from asaf_bdi.plugins.episode import remote
     port = _free_port()
     first = server("--scenario", "rest", port=port)
     db = Database(tmp_path / "link.sqlite")
@@ -114,7 +113,7 @@ def test_a_lost_link_is_a_sensor_fault_and_the_run_goes_on_when_it_is_back(serve
     def client():
         # 10 s: reconnection waits back off up to 2 s (naoqi.BACKOFF_S), and a loaded
         # machine can take seconds to start the second server; 5 s flaked under CI.
-        box["out"] = naoqi.run(first.url, duration_s=10.0, db=db, say=said.append)
+        box["out"] = remote("nao", first.url, duration_s=10.0, db=db, say=said.append)
     t = threading.Thread(target=client)
     t.start()
     time.sleep(1.5)
@@ -193,12 +192,12 @@ def test_a_virtual_nao_that_drops_its_link_as_the_push_begins_keeps_its_elbow_ou
 def test_a_run_without_a_duration_ends_when_the_robot_is_gone(server):
     """The robot dies mid-run: the run ends once it has not answered for gone_after_s,
     says so, and says that the robot's last status is from before it went."""
-    from asaf_nao import naoqi
+    from asaf_bdi.plugins.episode import remote
     nao = server("--scenario", "rest", "--start-now")
     box: dict = {}
     said: list = []
-    t = threading.Thread(target=lambda: box.setdefault("out", naoqi.run(
-        nao.url, say=said.append, gone_after_s=1.0)))
+    t = threading.Thread(target=lambda: box.setdefault("out", remote(
+        "nao", nao.url, say=said.append, gone_after_s=1.0)))
     t.start()
     time.sleep(1.5)
     nao.kill()

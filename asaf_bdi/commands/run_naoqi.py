@@ -59,8 +59,10 @@ def run_naoqi_empathy(args) -> int:
 
 
 def run_naoqi(args) -> int:
-    """The mind on a NAO over NAOqi (robots/nao/naoqi.py): a real one, or `sim serve`."""
+    """The mind on a robot over its middleware (the plugin's ``connect``; the NAO's is
+    NAOqi, robots/nao/naoqi.py: a real one, or `sim serve`), through the episode loop."""
     from asaf_bdi.asaf.config import ConfigError
+    from asaf_bdi.plugins import episode
     if args.scenario == "empathy":
         if not args.observer_url:
             raise UserError("the empathy scenario over NAOqi needs --observer-url too: the "
@@ -71,13 +73,26 @@ def run_naoqi(args) -> int:
         given.append("--scenario (the person at the robot decides what happens)")
     if given:
         raise UserError(f"{', '.join(given)} cannot be used with --robot-url")
+    plugin = robot(args.robot)
     try:
-        naoqi = robot("nao").naoqi()
+        naoqi = plugin.naoqi()
     except ImportError as err:
         raise UserError(f"the NAO over NAOqi cannot start: {err}") from None
-    db = database(args)
     model = (args.model or "spd").replace("-", "_")
     joints = tuple(j.strip() for j in (args.joints or "RElbowRoll").split(",") if j.strip())
+    mind = episode.Mind(on=not args.no_mind, model=model, plan=args.plan_file or args.plan,
+                        profile=args.profile or "protective",
+                        predictor=args.predictor or "asaf")
+    say = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    try:
+        r = episode.robot(args.robot)
+        env = r.connect(args.robot_url, args.seed, mind, args.period,
+                        duration_s=args.duration, joints=joints, nao_model=args.nao_model,
+                        say=say)
+        setup = r.describe(env, mind)
+    except (ValueError, ConfigError) as err:
+        raise UserError(str(err)) from None
+    db = database(args)
     show = None
     if args.json:
         show = lambda rec: sys.stdout.write(json.dumps(reading_json(rec)) + "\n")  # noqa: E731
@@ -87,20 +102,13 @@ def run_naoqi(args) -> int:
         failures.add_record(rec)
         if show is not None:
             show(rec)
-    say = (lambda text: print(text, file=sys.stderr)) if args.json else print
     if not args.json:
-        mind = ("no mind" if args.no_mind else
-                f"profile {args.profile or 'protective'}, model {model}")
-        print(f"asaf-bdi run: the NAO at {args.robot_url} over NAOqi, {mind}, sampling "
-              f"{args.period or 0.01:g} s" + (f", for {args.duration:g} s" if args.duration
-                                               else ""))
+        what = ("no mind" if args.no_mind else
+                f"profile {setup['profile']}, model {model}")
+        print(f"asaf-bdi run: the NAO at {args.robot_url} over NAOqi, {what}, sampling "
+              f"{env.period_s:g} s" + (f", for {args.duration:g} s" if args.duration else ""))
     try:
-        out = naoqi.run(args.robot_url, mind_on=not args.no_mind, model=model,
-                        profile=args.profile or "protective", plan=args.plan_file or args.plan,
-                        predictor=args.predictor or "asaf", period_s=args.period,
-                        seed=args.seed, duration_s=args.duration, joints=joints,
-                        nao_model=args.nao_model, db=db, on_record=on_record, say=say,
-                        keep_records=False)
+        out = episode.run(r, env, mind, db=db, on_record=on_record, keep=False)
     except naoqi.NaoqiError as err:
         raise UserError(str(err)) from None
     except (ValueError, ConfigError) as err:
@@ -108,11 +116,12 @@ def run_naoqi(args) -> int:
     except PlanError as err:
         print(render_all(err.diagnostics), file=sys.stderr)
         raise UserError(f"{args.plan_file or args.plan}: not run") from None
+    finally:
+        env.close()
     s = out.summary
-    if args.no_mind and db is not None and out.raw:
-        s["recorded_trial"] = naoqi.store_recording(db, args.robot_url, out.raw, joints)
     if args.json:
-        sys.stdout.write(json.dumps({k: v for k, v in s.items() if k != "robot"}) + "\n")
+        sys.stdout.write(json.dumps({k: v for k, v in s.items() if k != "robot_status"})
+                         + "\n")
         return failures.exit_status(args.strict)
     fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
     print(f"  {s['readings']} samples, median interval {s['interval_ms_median'] or 0:.2f} ms, "

@@ -110,6 +110,18 @@ class Robot:
         return self.plugin.environment(scenario, seed, period_s=self.period(mind, period_s),
                                        **options)
 
+    def connect(self, url: str, seed: int, mind: Mind, period_s: Optional[float] = None,
+                **options) -> protocol.Environment:
+        """The plugin's environment for the robot reached at ``url`` over its own
+        middleware (the plugin's ``connect``), at the mind's period."""
+        connect = getattr(self.plugin, "connect", None)
+        if connect is None:
+            raise ValueError(f"the {self.name} robot cannot be reached at a URL (its plugin "
+                             f"has no connect)")
+        if mind.model not in MODELS:
+            raise ValueError(f"unknown model {mind.model!r}; use spd or pain-matrix")
+        return connect(url, seed, period_s=self.period(mind, period_s), **options)
+
     def describe(self, env: protocol.Environment, mind: Mind) -> dict:
         """A run's header: the environment's description, the profile and plan, the
         sampling, the noise and the monitored joints."""
@@ -180,10 +192,12 @@ def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
 def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         on_record: Optional[Callable] = None,
         on_progress: Optional[Callable[[float], None]] = None,
-        on_cycle: Optional[Callable] = None) -> Outcome:
+        on_cycle: Optional[Callable] = None, keep: bool = True) -> Outcome:
     """One episode: the environment stepped until it ends, every reading it gives
     perceived by the mind, each reading's record stored (``db``), passed to ``on_record``
-    and kept; ``on_cycle`` sees every reasoning cycle's trace record."""
+    and, with ``keep``, kept in the outcome (without it the loop holds no record: a run of
+    any length runs in flat memory, its summary counted as it goes); ``on_cycle`` sees
+    every reasoning cycle's trace record."""
     from ..core import collector
     from ..core.trace import collecting
     setup = robot.describe(env, mind)
@@ -204,21 +218,36 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         if db is not None:
             run_id = db.start_run(source=env.source, model=mind.model,
                                   predictor=mind.predictor, joint=env.joint, plan=str(plan),
-                                  seed=env.seed, initial_cdv=None, exteroceptive=False,
+                                  seed=env.seed, initial_cdv=agent.value_of("cdv"),
+                                  exteroceptive=False,
                                   profile=setup["profile"])
             db.store_program(run_id, robot.program(plan))
     records: list = []  # the scenario's joint's
     others: list = []  # the other monitored joints'
     failures: list = []
     seen_first: dict = {}
+    levels: Counter = Counter()  # the alerts said, by level
+    smp: dict = {}  # a special reading's diagnosis -> when it was first made
+    counts = {"special": 0, "halted_seq": None, "failures": 0}
     stiffening = env.stiffening
     main = env.joint
 
-    def observe(rec) -> None:
+    def observe(rec, is_main: bool) -> None:
         """What a reading's record says of the whole run; then it is stored and shown."""
         first_moments(seen_first, rec, stiffening)
+        for a in rec["alerts"]:
+            levels[a["level"]] += 1
+        if rec["stop_now"] and counts["halted_seq"] is None:
+            counts["halted_seq"] = rec["seq"]
+        if is_main and rec["belief"] == "special":
+            counts["special"] += 1
+            d = rec.get("diagnosis")
+            if d is not None and d not in smp:
+                smp[d] = rec["time"]
         if rec.get("failures"):
-            failures.extend(rec["failures"])
+            counts["failures"] += len(rec["failures"])
+            if keep:
+                failures.extend(rec["failures"])
         if db is not None:
             db.record(run_id, rec, cycles)
         cycles.clear()
@@ -239,8 +268,9 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
                     for r in got:
                         rec = brain.perceive(r.joint, r.seq, r.time, r.value,
                                              commanded_moving=r.moving)
-                        (records if r.joint == main else others).append(rec)
-                        observe(rec)
+                        if keep:
+                            (records if r.joint == main else others).append(rec)
+                        observe(rec, r.joint == main)
                 else:
                     brain.settle()  # completed actions let the plans go on
             if on_progress is not None:
@@ -260,12 +290,11 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
     stop_s, stiffened_s = seen_first.get("stop"), seen_first.get("stiffened")
     if db is not None and run_id is not None:
         db.finish_run(run_id, "halted" if stop_s is not None else "completed",
-                      next((r["seq"] for r in records + others if r["stop_now"]), None))
+                      counts["halted_seq"])
     recorded = None
     if db is not None and not mind.on:  # the offline pipeline: record now, replay later
         rec = env.recording()
         recorded = db.store_recording(**rec) if rec is not None else None
-    alerts = [a for r in records + others for a in r["alerts"]]
     summary = {
         "robot": robot.name, "scenario": env.scenario, "seed": env.seed, "model": mind.model,
         "mind": mind.on, "profile": setup["profile"] if mind.on else None,
@@ -279,11 +308,11 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         "last_stiffened_s": seen_first.get("last_stiffened"),
         "stiffen_failures": seen_first.get("stiffen_failures", 0),
         "first_stiffen_error": seen_first.get("first_stiffen_error"),
-        "alerts": len(alerts),
-        "alerts_by_level": dict(Counter(a["level"] for a in alerts)),
-        "unhandled_failures": len(failures),
-        "special_readings": sum(1 for r in records if r["belief"] == "special"),
-        "smp": _smp(records),
+        "alerts": sum(levels.values()),
+        "alerts_by_level": dict(levels),
+        "unhandled_failures": counts["failures"],
+        "special_readings": counts["special"],
+        "smp": smp,
     } | world | {
         "wall_time_s": wall,
         "real_time_factor": world["sim_time_s"] / wall if wall > 0 else math.inf,
@@ -292,16 +321,6 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         "recorded_trial": recorded,
     }
     return Outcome(summary, records, env.angles, env.path, failures, others)
-
-
-def _smp(records: list) -> dict:
-    """How the mind classified the special readings: the first time of each diagnosis."""
-    out: dict = {}
-    for r in records:
-        d = r.get("diagnosis")
-        if d is not None and d not in out:
-            out[d] = r["time"]
-    return out
 
 
 # ---- simulated episodes by robot name: the API, the CLI and the jobs of bench and sweep
@@ -351,6 +370,20 @@ def simulate(name_or_robot, scenario: str, seed: int = 0, *, db=None,
     try:
         return run(r, env, mind, db=db, on_record=on_record, on_progress=on_progress,
                    on_cycle=on_cycle)
+    finally:
+        env.close()
+
+
+def remote(name_or_robot, url: str, seed: int = 0, *, db=None,
+           on_record: Optional[Callable] = None, keep: bool = True, **options) -> Outcome:
+    """One episode on the robot itself, reached at ``url`` over its middleware (the
+    plugin's ``connect``). ``options``: the mind's (MIND_OPTIONS), ``period_s`` and the
+    robot's own; the robot is given back as it was found however the run ends."""
+    r = name_or_robot if isinstance(name_or_robot, Robot) else robot(name_or_robot)
+    mind, period, rest = split(options)
+    env = r.connect(url, seed, mind, period, **rest)
+    try:
+        return run(r, env, mind, db=db, on_record=on_record, keep=keep)
     finally:
         env.close()
 

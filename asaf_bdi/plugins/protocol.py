@@ -127,9 +127,11 @@ class RobotPlugin(Protocol):
     Required: ``name``, ``manifest_path`` (its robot.yaml), ``declare(registry)`` and
     ``bind(registry)``. For ``asaf-bdi run``, ``bench safety``, ``sweep`` and the API's
     simulated episodes also ``environment(...)``, and the manifest's ``period_s``,
-    ``scenarios`` and ``plans``. Optional: ``close()``, ``bench_names`` with
-    ``bench(which, ...)`` (the robot's own benchmarks) and ``write_report(outcome, out,
-    db)`` (a report other than the framework's).
+    ``scenarios`` and ``plans``. Optional: ``connect(url, ...)`` (the robot itself, over
+    its middleware: ``asaf-bdi run --robot-url``), ``close()``, ``bench_names`` with
+    ``bench(which, ...)`` (the robot's own benchmarks), ``write_report(outcome, out,
+    db)`` (a report other than the framework's) and ``add_commands(subparsers)`` with
+    ``commands`` (its own subcommands).
     """
 
     name: str
@@ -145,3 +147,7 @@ class RobotPlugin(Protocol):
                     **options) -> Environment:
         """A seeded environment for a named scenario; ``options`` are the robot's own
         (a ValueError names one it does not take, and any value it refuses)."""
+
+    def connect(self, url: str, seed: int, *, period_s: float, **options) -> Environment:
+        """Optional: the robot at ``url`` over its own middleware, as an environment
+        whose ``step`` paces itself by the robot's clock."""

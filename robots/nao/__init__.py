@@ -56,6 +56,9 @@ class NaoPlugin:
         self.speech_dir: Optional[Path] = None
         self.said: list = []
         self._context = None  # scenario.Context: the simulators episodes share
+        # the actions of a robot reached over its middleware (naoqi.Actions), in place of
+        # the simulation's while such a run is attached
+        self.remote = None
 
     def declare(self, registry) -> None:
         declare(registry, load_manifest(self.manifest_path))
@@ -88,6 +91,17 @@ class NaoPlugin:
         env = sc.NaoEnvironment(ctx, sc.Episode(scenario=scenario, seed=seed, **options),
                                 period_s, speech_dir, own_context=own)
         return env
+
+    def connect(self, url: str, seed: int = 0, *, period_s: float, **options):
+        """The NAO at a NAOqi URL as an environment (naoqi.NaoqiEnvironment);
+        ``options``: duration_s, joints, nao_model, say, until_done, gone_after_s."""
+        from .naoqi import NaoqiEnvironment
+        takes = ("duration_s", "joints", "nao_model", "say", "until_done", "gone_after_s")
+        unknown = sorted(set(options) - set(takes))
+        if unknown:
+            raise ValueError(f"the nao robot over NAOqi takes no option {unknown[0]!r}; it "
+                             f"takes {', '.join(takes)}")
+        return NaoqiEnvironment(url, seed, period_s=period_s, **options)
 
     def close(self) -> None:
         """Close the simulators this process's episodes shared."""
@@ -183,6 +197,11 @@ class NaoPlugin:
         self.bodies = bodies or {}
         self.walkers = {}
 
+    def attach_remote(self, actions) -> None:
+        """The actions of a robot over its middleware (naoqi.Actions) run in place of
+        the simulation's until detached (None)."""
+        self.remote = actions
+
     def _body(self, ctx):
         return self.bodies.get(getattr(ctx.agent, "name", None), self.sim)
 
@@ -202,6 +221,8 @@ class NaoPlugin:
     def set_stiffness(self, ctx, names, stiffness):
         """NAOqi's setStiffnesses: a torque limit per joint. Applied at once; reported done
         after the next physics step."""
+        if self.remote is not None:
+            return self.remote.set_stiffness(ctx, names, stiffness)
         sim = self._body(ctx)
         if sim is None:
             raise ActionError("no NAO simulation is running")
@@ -230,6 +251,8 @@ class NaoPlugin:
     def approach(self, ctx, target):
         """The Observer walks towards the scene: its base slides ``distance_m`` towards
         the Mediator over ``duration_s`` (robot.yaml, empathy.approach); done on arrival."""
+        if self.remote is not None:
+            return self.remote.approach(ctx, target)
         sim = self._body(ctx)
         if sim is None or self.sim is None:
             raise ActionError("no NAO simulation is running")
@@ -256,6 +279,8 @@ class NaoPlugin:
     def say(self, ctx, text):
         """Print the text; write a WAV with espeak-ng when it is installed. Done when the
         words would have been spoken."""
+        if self.remote is not None:
+            return self.remote.say(ctx, text)
         now = self.sim.time if self.sim is not None else 0.0
         self.said.append((now, text))
         print(f"  NAO says: {text}")

@@ -29,14 +29,14 @@ import math
 import os
 import threading
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Callable, Optional
 
 from asaf_bdi.plugins.registry import ActionError, ActionHandle
 
 from .faults import BACKOFF_S, CALL_TIMEOUT_S, CONNECT_RETRY_S
-from .scenario import CHAIN, JOINT, STIFF, first_moments, report_link
+from asaf_bdi.plugins import protocol
+
+from .scenario import CHAIN, JOINT, STIFF, STIFFENING, report_link
 
 SPIN_S = 0.0005  # the last half millisecond before a sample is waited for by spinning
 SPIN_CALL_S = 0.005  # how long a call's reply is waited for by spinning, before sleeping
@@ -315,15 +315,6 @@ class Actions:
                                           handle=ActionHandle())
 
 
-@dataclass
-class RemoteOutcome:
-    summary: dict
-    records: list = field(default_factory=list)
-    others: list = field(default_factory=list)
-    failures: list = field(default_factory=list)
-    raw: list = field(default_factory=list)  # (seq, time, values or None) of every sample
-
-
 def check_posture(link: Link, region_low: float) -> dict:
     """The arm's state before the mind acts; refused (NaoqiError) when the scenario cannot
     start from it."""
@@ -348,93 +339,256 @@ def check_posture(link: Link, region_low: float) -> dict:
     return {"stiffness": stiffness, "names": names, "elbow_rad": elbow}
 
 
-def run(url: str, mind_on: bool = True, model: str = "spd", profile: str = "protective",
-        plan: Optional[str] = None, predictor: str = "asaf", period_s: Optional[float] = None,
-        seed: int = 0, duration_s: Optional[float] = None, joints: tuple = (JOINT,),
-        nao_model: Optional[str] = None, db=None, on_record: Optional[Callable] = None,
-        say: Callable[[str], None] = print, until_done: bool = True,
-        keep_records: bool = True, gone_after_s: float = ROBOT_GONE_S) -> RemoteOutcome:
-    """The hand-push, or whatever the person does, on the NAO at ``url``, until
-    ``duration_s`` has passed or (``until_done``) the virtual NAO's scenario is over.
-    Without ``keep_records`` the outcome keeps no reading records (they go to ``on_record``
-    and the database), so that a run of any length runs in flat memory. Without
-    ``duration_s``, a run whose robot has not answered for ``gone_after_s`` ends."""
-    from asaf_bdi.asaf.config import apply_booster, from_program
-    from asaf_bdi.asaf.mind import RobotMind
-    from asaf_bdi.core.agent import Agent
-    from asaf_bdi.core.collector import steady_collector
-    from asaf_bdi.core.trace import collecting
-    from asaf_bdi.plugins.discovery import build_registry
-    from asaf_bdi.profiles import profile as profile_named
-    from asaf_bdi.program import load
+class NaoqiEnvironment(protocol.Environment):
+    """The NAO at a NAOqi URL as the episode loop's environment (protocol.Environment):
+    ``step`` waits for the next sampling slot of a fixed schedule, reads the joints and
+    hands the readings to the loop; the step after them lets the mind settle what the
+    robot has answered. The run ends after ``duration_s``, when the virtual NAO's scenario
+    is over (``until_done``), or, without a duration, once the robot has not answered for
+    ``gone_after_s``. ``say`` hears what the run has to tell (the link lost and back, the
+    stiffness given back)."""
 
-    from . import load_config, sensing_period, sensor_limits
-    from .scenario import _faulty_region
+    robot = "nao"
+    scenario = "naoqi"
+    stiffening = {name: STIFF for name in STIFFENING}
 
-    cfg = load_config()
-    model_name = nao_model or cfg["default_model"]
-    region = _faulty_region(cfg, model_name)
-    period = float(period_s if period_s is not None else sensing_period())
-    link = Link(url)
-    link.connect()
-    epoch = [time.monotonic()]  # the run's time 0: reset when the sampling starts
-    clock = lambda: round(time.monotonic() - epoch[0], 6)  # noqa: E731
-    agent = mind = None
-    run_id = None
-    cycles: list = []  # the agent's trace records of the reading being stored
-    posture = None  # the arm's state on connect, given back at the end
-    chosen = profile_named(profile)
-    plan_path = Path(plan) if plan else chosen.plan(model)
-    try:
-        posture = check_posture(link, region.positive.low if region.positive else math.inf)
-        if mind_on:
-            registry = build_registry(["nao"], bind=False)
-            Actions(link).bind(registry)
-            program = load(plan_path, registry).raise_on_errors()
-            agent = Agent(program, registry, seed=seed, name="nao-mind")
-            agent.clock = clock
-            config = apply_booster(from_program(agent.program, model), None)
-            config.regions[JOINT] = region
-            config.limits = sensor_limits(cfg, model_name, cfg["sensor"]["range_tolerance"])
-            for joint in joints:
-                config.region(joint)
-            mind = RobotMind(agent, config, predictor=predictor, sampling_s=period)
-            agent.on_output = speaker(link, agent.on_output)
-            report_stiffness(agent, link)  # what the robot holds as the mind starts
-            report_link(agent, True)
-            if db is not None:
-                agent.trace, agent.trace_beliefs = collecting(cycles), False
-                run_id = db.start_run(source=f"naoqi:{url}", model=model, predictor=predictor,
-                                      joint=JOINT, plan=str(plan_path), seed=seed,
-                                      initial_cdv=agent.value_of("cdv"), exteroceptive=False,
-                                      profile="custom" if plan else chosen.name)
-                db.store_program(run_id, program)
-        robot_t0 = None  # the virtual NAO's scenario time at the run's time 0
+    def __init__(self, url: str, seed: int = 0, *, period_s: float,
+                 duration_s: Optional[float] = None, joints: tuple = (JOINT,),
+                 nao_model: Optional[str] = None, say: Callable[[str], None] = print,
+                 until_done: bool = True, gone_after_s: float = ROBOT_GONE_S):
+        from . import load_config
+        from .scenario import _faulty_region
+        self.cfg = cfg = load_config()
+        self.nao_model = nao_model or cfg["default_model"]
+        if self.nao_model not in cfg["models"]:
+            raise ValueError(f"unknown NAO model {self.nao_model!r}; choose "
+                             f"{', '.join(cfg['models'])}")
+        joints = tuple(joints)
+        known = cfg["models"][self.nao_model]["limits"]
+        for joint in joints:
+            if joint not in known:
+                raise ValueError(f"unknown joint {joint!r}; the NAO's arm has "
+                                 f"{', '.join(known)}")
+        if JOINT not in joints:
+            raise ValueError(f"--joints must include {JOINT}: the person pushes the elbow")
+        if duration_s is not None and not (duration_s > 0 and math.isfinite(duration_s)):
+            raise ValueError(f"the duration must be a number of seconds above 0, not "
+                             f"{duration_s:g}")
+        self.url, self.seed, self.period_s = url, int(seed), float(period_s)
+        if not (0.001 <= self.period_s <= 10.0):
+            raise ValueError(f"the sensing period must be from 0.001 to 10 s, not "
+                             f"{self.period_s:g}")
+        self.joint, self.joints = JOINT, (JOINT,) + tuple(j for j in joints if j != JOINT)
+        self.noise_std = 0.0  # the robot's own: its readings are what they are
+        self.source = f"naoqi:{url}"
+        self.duration_s, self.say = duration_s, say
+        self.until_done, self.gone_after_s = until_done, gone_after_s
+        self.region = _faulty_region(cfg, self.nao_model)
+        self.link: Optional[Link] = None
+        self.posture: Optional[dict] = None
+        self.agent = None
+        self.angles: list = []  # nothing of the arm's true angle is known over NAOqi
+        self.path: list = []
+
+    def describe(self) -> dict:
+        return {"robot": f"NAO {self.nao_model} over NAOqi", "url": self.url,
+                "nao_model": self.nao_model}
+
+    def configure(self, config) -> None:
+        from . import sensor_limits
+        config.regions[JOINT] = self.region
+        config.limits = sensor_limits(self.cfg, self.nao_model,
+                                      self.cfg["sensor"]["range_tolerance"])
+
+    def reset(self) -> None:
+        """Connect and read the arm's state (refused, NaoqiError, when the scenario cannot
+        start from it); the schedule starts at the first step."""
+        self.link = link = Link(self.url)
+        link.connect()
+        region = self.region
+        self.posture = check_posture(link, region.positive.low if region.positive else math.inf)
+        self.start = None  # the run's time 0, monotonic
+        self.seq, self.late, self.skipped, self.worst = 0, 0, 0, 0.0
+        self.intervals: list = []
+        self.outage_readings = 0
+        self.last_read = None
+        self.reported_events = 0
+        self.last_poll = 0.0  # when the arm's stiffness was last read back
+        self.last_status_poll, self.status, self.status_at = 0.0, None, None
+        self.robot_t0 = None
+        self.gone = None
+        self.raw: list = []  # (seq, time, values or None): a run without the mind, recorded
+        self.settle_next = False
+        self.over = False
+        self.t = 0.0
+
+    def attach(self, agent) -> None:
+        from asaf_nao import plugin
+        self.agent = agent
+        link = self.link
+        agent.clock = lambda: round(time.monotonic() - (self.start or time.monotonic()), 6)
+        plugin.attach_remote(Actions(link))
+        agent.on_output = speaker(link, agent.on_output)
+        report_stiffness(agent, link)  # what the robot holds as the mind starts
+        report_link(agent, True)
+        self.last_poll = time.monotonic()
+
+    def detach(self) -> None:
+        from asaf_nao import plugin
+        plugin.attach_remote(None)
+        self.agent = None
+
+    def progress(self) -> float:
+        if self.duration_s is None or self.start is None:
+            return 0.0
+        return min(1.0, (time.monotonic() - self.start) / self.duration_s)
+
+    def _begin(self) -> None:
+        link = self.link
         if link.scenario is not None:
             link.call("scenario", "start")
-            robot_t0 = link.call("scenario", "status")["time_s"]
+            self.robot_t0 = link.call("scenario", "status")["time_s"]
         realtime()
-        epoch[0] = time.monotonic()
-        with steady_collector():  # the setup's objects out of the collector's walks
-            out = _loop(link, mind, joints, period, duration_s, epoch[0], db, run_id, cycles,
-                        on_record, say, until_done, keep_records, gone_after_s)
-        out.summary.update(initial_posture=posture, profile=("custom" if plan else chosen.name)
-                           if mind_on else None, plan=str(plan_path) if mind_on else None,
-                           model=model, mind=mind_on, url=url, sampling_s=period,
-                           run_id=run_id, joints=list(joints), robot_time_at_start_s=robot_t0)
-        if db is not None and run_id is not None:
-            db.finish_run(run_id, "halted" if out.summary["stop_s"] is not None else "completed",
-                          None)
+        self.start = time.monotonic()
+        if self.agent is not None:
+            self.last_poll = self.start
+
+    def _ended(self) -> bool:
+        """After a sample: whether the run is over."""
+        link = self.link
+        if self.until_done and time.monotonic() - self.last_status_poll > 0.5 and \
+                link.scenario is not None and link.up:
+            self.last_status_poll = time.monotonic()
+            try:
+                self.status = link.call("scenario", "status")
+                self.status_at = round(time.monotonic() - self.start, 3)
+            except ConnectionError as err:
+                link.lost(str(err))
+            if self.status and self.status.get("done"):
+                return True
+        if self.duration_s is not None and self.t >= self.duration_s:
+            return True
+        events = link.events
+        down = events[-1][0] if events and events[-1][1] == "lost" else None
+        if self.duration_s is None and down is not None and \
+                time.monotonic() - down > self.gone_after_s:
+            self.gone = round(down - self.start, 3)
+            self.say(f"  the robot has not answered for {self.gone_after_s:g} s since "
+                     f"t={self.gone:.2f} s: the run ends (give --duration to wait longer)")
+            return True
+        return False
+
+    def step(self):
+        if self.over:
+            return None
+        if self.settle_next:  # the mind settles what the robot answered to the readings
+            self.settle_next = False
+            return ()
+        if self.start is None:
+            self._begin()
+        elif self._ended():
+            self.over = True
+            return None
+        link, period, start = self.link, self.period_s, self.start
+        self.seq += 1
+        due = start + self.seq * period
+        now = time.monotonic()
+        if now > due + period:  # this slot passed while the last one ran: skip it
+            missed = int((now - due) // period)
+            self.seq += missed
+            self.skipped += missed
+            due = start + self.seq * period
+        wait_until(due)
+        t_read = time.monotonic()
+        error = t_read - due
+        self.worst = max(self.worst, abs(error))
+        if error > period / 2:
+            self.late += 1
+        try:
+            values = link.call("motion", "getAngles", list(self.joints), True)
+        except ConnectionError as err:
+            values = None
+            link.lost(str(err))
+        if values is None:
+            self.outage_readings += 1
+        if self.last_read is not None:
+            self.intervals.append(t_read - self.last_read)
+        self.last_read = t_read
+        self.t = t = round(t_read - start, 6)
+        agent = self.agent
+        while self.reported_events < len(link.events):
+            when, what, why = link.events[self.reported_events]
+            self.reported_events += 1
+            self.say(f"  t={when - start:.2f} s the link to {link.url} was "
+                     + ("lost: " + why if what == "lost" else "back, " + why))
+            if agent is not None:  # the robot's state read back as the link comes back
+                if what == "back":
+                    report_stiffness(agent, link)
+                    self.last_poll = time.monotonic()
+                report_link(agent, what == "back")
+        if agent is None:  # recording: every sample, for the trial it is stored as
+            self.raw.append((self.seq, t, values))
+            return ()
+        if link.up and t_read - self.last_poll >= STIFFNESS_POLL_S:
+            self.last_poll = time.monotonic()
+            report_stiffness(agent, link)  # the robot may have changed it (a reboot)
+        self.settle_next = True
+        return tuple(protocol.Reading(j, self.seq, t, None if values is None
+                                      else float(values[i]))
+                     for i, j in enumerate(self.joints))
+
+    def summary(self) -> dict:
+        link, status, intervals = self.link, self.status, self.intervals
+        start = self.start if self.start is not None else time.monotonic()
+        out = {
+            "url": self.url, "nao_model": self.nao_model,
+            "initial_posture": self.posture, "robot_time_at_start_s": self.robot_t0,
+            "readings": self.seq - self.skipped,
+            "late_samples": self.late, "skipped_samples": self.skipped,
+            "largest_period_error_ms": self.worst * 1e3,
+            "interval_ms_median": (sorted(intervals)[len(intervals) // 2] * 1e3
+                                   if intervals else None),
+            "outage_readings": self.outage_readings,
+            "link_events": [(round(w - start, 3), what, why) for w, what, why in link.events],
+            "robot_status": status,
+            # when ``robot_status`` was read (it may be older than the end)
+            "robot_status_at_s": self.status_at,
+            "robot_gone_s": self.gone,
+            "entered_faulty_region": None, "faulty_region_entry_s": None,
+            "peak_elbow_rad": None,
+            "faulty_region_low_rad": self.region.positive.low if self.region.positive else None,
+            "faulty_region_side": "positive",
+            "push": None, "push_start_s": None, "person_let_go_s": None,
+            "sim_time_s": self.t,
+        }
+        if status:  # what the virtual NAO measured of its own arm
+            out.update(entered_faulty_region=status.get("entered_faulty_region"),
+                       faulty_region_entry_s=status.get("faulty_region_entry_s"),
+                       peak_elbow_rad=status.get("peak_elbow_rad"),
+                       faulty_region_low_rad=status.get("faulty_region_low_rad"))
         return out
-    except BaseException:
-        if db is not None and run_id is not None:
-            db.finish_run(run_id, "interrupted", None)
-        raise
-    finally:
-        restored = _restore(link, posture)
-        if restored:
-            say(f"  the arm's stiffness is back to what it was on connect ({restored})")
-        link.close()
+
+    def recording(self) -> Optional[dict]:
+        """A run without the mind stores the elbow's samples as a trial (``run-N``)."""
+        if not self.raw:
+            return None
+        return dict(source=self.source, joint=JOINT, seed=self.seed, interaction="push",
+                    described=f"asaf-bdi run --no-mind --robot-url {self.url}",
+                    rows=[(seq, t, None if values is None else values[0])
+                          for seq, t, values in self.raw])
+
+    def close(self) -> None:
+        """Give the arm back the stiffness it had on connect, however the run ended."""
+        link, self.link = self.link, None
+        if link is None:
+            return
+        try:
+            restored = _restore(link, self.posture)
+            if restored:
+                self.say(f"  the arm's stiffness is back to what it was on connect "
+                         f"({restored})")
+        finally:
+            link.close()
 
 
 def _restore(link: Link, posture: Optional[dict]) -> str:
@@ -463,128 +617,3 @@ def realtime() -> None:
     gc.collect()
     gc.freeze()
     sys.setswitchinterval(0.0002)
-
-
-def _loop(link: Link, mind, joints, period, duration_s, start, db, run_id, cycles,
-          on_record, say, until_done=True, keep_records=True,
-          gone_after_s=ROBOT_GONE_S) -> RemoteOutcome:
-    records, others, failures, raw = [], [], [], []
-    counts = {"readings": 0, "alerts": 0, "special": 0}
-    first = {}
-    late, skipped, worst = 0, 0, 0.0
-    intervals: list = []
-    outage_readings = 0
-    seq = 0
-    last_status_poll, status, status_at = 0.0, None, None
-    gone = None  # when the robot vanished for longer than ROBOT_GONE_S
-    last_read = None
-    reported_events = 0
-    last_poll = time.monotonic()  # when the arm's stiffness was last read back
-    while True:
-        seq += 1
-        due = start + seq * period
-        now = time.monotonic()
-        if now > due + period:  # this slot passed while the last one ran: skip it
-            missed = int((now - due) // period)
-            seq += missed
-            skipped += missed
-            due = start + seq * period
-        wait_until(due)
-        t_read = time.monotonic()
-        error = t_read - due
-        worst = max(worst, abs(error))
-        if error > period / 2:
-            late += 1
-        try:
-            values = link.call("motion", "getAngles", list(joints), True)
-        except ConnectionError as err:
-            values = None
-            link.lost(str(err))
-        if values is None:
-            outage_readings += 1
-        if last_read is not None:
-            intervals.append(t_read - last_read)
-        last_read = t_read
-        t = round(t_read - start, 6)
-        if mind is None:  # recording: every sample, for the trial it is stored as
-            raw.append((seq, t, values))
-        while reported_events < len(link.events):
-            when, what, why = link.events[reported_events]
-            reported_events += 1
-            say(f"  t={when - start:.2f} s the link to {link.url} was "
-                + ("lost: " + why if what == "lost" else "back, " + why))
-            if mind is not None:  # the robot's state read back as the link comes back
-                if what == "back":
-                    report_stiffness(mind.agent, link)
-                    last_poll = time.monotonic()
-                report_link(mind.agent, what == "back")
-        if mind is not None and link.up and t_read - last_poll >= STIFFNESS_POLL_S:
-            last_poll = time.monotonic()
-            report_stiffness(mind.agent, link)  # the robot may have changed it (a reboot)
-        if mind is not None:
-            for i, joint in enumerate(joints):
-                value = None if values is None else float(values[i])
-                rec = mind.perceive(joint, seq, t, value)
-                if keep_records:
-                    (records if joint == JOINT else others).append(rec)
-                counts["readings"] += joint == JOINT
-                counts["alerts"] += len(rec["alerts"])
-                counts["special"] += rec["belief"] == "special"
-                first_moments(first, rec)
-                failures += rec.get("failures", [])
-                if db is not None and run_id is not None:
-                    db.record(run_id, rec, cycles)
-                    cycles.clear()
-                if on_record is not None:
-                    on_record(rec)
-            mind.settle()
-        if until_done and time.monotonic() - last_status_poll > 0.5 and \
-                link.scenario is not None and link.up:
-            last_status_poll = time.monotonic()
-            try:
-                status = link.call("scenario", "status")
-                status_at = round(time.monotonic() - start, 3)
-            except ConnectionError as err:
-                link.lost(str(err))
-            if status and status.get("done"):
-                break
-        if duration_s is not None and t >= duration_s:
-            break
-        down = link.events[-1][0] if link.events and link.events[-1][1] == "lost" else None
-        if duration_s is None and down is not None and time.monotonic() - down > gone_after_s:
-            gone = round(down - start, 3)
-            say(f"  the robot has not answered for {gone_after_s:g} s since t={gone:.2f} s: "
-                "the run ends (give --duration to wait longer)")
-            break
-    summary = {
-        "readings": counts["readings"] if mind is not None else len(raw),
-        "late_samples": late, "skipped_samples": skipped,
-        "largest_period_error_ms": worst * 1e3,
-        "interval_ms_median": (sorted(intervals)[len(intervals) // 2] * 1e3
-                               if intervals else None),
-        "outage_readings": outage_readings,
-        "link_events": [(round(w - start, 3), what, why) for w, what, why in link.events],
-        "first_warning_s": first.get("warning"), "stop_s": first.get("stop"),
-        "stiffened_s": first.get("stiffened"),
-        "alerts": counts["alerts"],
-        "special_readings": counts["special"],
-        "unhandled_failures": len(failures),
-        "robot": status,
-        "robot_status_at_s": status_at,  # when ``robot`` was read (it may be older than the end)
-        "robot_gone_s": gone,
-    }
-    if status:
-        summary.update(entered_faulty_region=status.get("entered_faulty_region"),
-                       faulty_region_entry_s=status.get("faulty_region_entry_s"),
-                       peak_elbow_rad=status.get("peak_elbow_rad"),
-                       faulty_region_low_rad=status.get("faulty_region_low_rad"))
-    return RemoteOutcome(summary, records, others, failures, raw)
-
-
-def store_recording(db, url: str, raw: list, joints: tuple) -> str:
-    """A run without the mind stores the elbow's samples as a trial (``run-N``)."""
-    i = list(joints).index(JOINT) if JOINT in joints else 0
-    return db.store_recording(f"naoqi:{url}", joints[i], 0, "push",
-                              f"asaf-bdi run --no-mind --robot-url {url}",
-                              [(seq, t, None if values is None else values[i])
-                               for seq, t, values in raw])

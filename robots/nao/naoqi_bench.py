@@ -112,10 +112,10 @@ def bench(seconds: float = 60.0, calls: int = 2000, as_json: bool = False,
         baseline = sampler(None, seconds)
         alone = sampler(link, seconds)
         link.close()
-        from .naoqi import run
+        from asaf_bdi.plugins.episode import remote
         said: list = []
-        full = run(url, duration_s=seconds, say=said.append, until_done=False,
-                   keep_records=False).summary
+        full = remote("nao", url, duration_s=seconds, say=said.append, until_done=False,
+                      keep=False).summary
     frame = camera()
     report = {"url": url, "round_trips": trips, "schedule": baseline, "sampler": alone, "camera": frame,
               "with_mind": {k: full[k] for k in ("readings", "late_samples", "skipped_samples",
