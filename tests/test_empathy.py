@@ -62,16 +62,20 @@ def test_back_projection_against_known_poses(world):
 
 
 def test_the_observer_tells_the_mediator_to_resist(world):
+    from asaf_bdi.core.agent import Agent
     from asaf_bdi.plugins.agents import Society
-    from asaf_nao import plugin
-    from asaf_nao.empathy import _agent
     from asaf_bdi.plugins.discovery import build_registry
+    from asaf_bdi.program import load
+    from asaf_bdi.resources import shipped
+    from asaf_nao import plugin
     registry = build_registry(["nao"])
     society = Society()
-    observer, _ = _agent(registry, "observer_empathy.plan", "observer", "spd", 0, CFG, 0.0333,
-                         True, society, "velocity")
-    mediator, _ = _agent(registry, "mediator.plan", "mediator", "spd", 0, CFG, 0.0333,
-                         False, society, "velocity")
+    observer, mediator = (Agent(load(shipped("plans", plan), registry).raise_on_errors(),
+                                registry, name=name)
+                          for plan, name in (("observer_empathy.plan", "observer"),
+                                             ("mediator.plan", "mediator")))
+    society.join(observer)
+    society.join(mediator)
     world.pose(0.0)
     plugin.attach(world.mediator, bodies={"mediator": world.mediator,
                                           "observer": world.observer})

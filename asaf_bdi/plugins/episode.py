@@ -34,6 +34,8 @@ class Mind:
     cdv: Optional[int] = None  # the initial consciousness direction; None: seeded random
     booster: Optional[str] = None  # the Pain Matrix's Booster; None: the plan's
     reflex_margin: Optional[float] = None  # replaces the plan's param reflex_margin
+    name: str = ""  # the agent's name; "": ROBOT-mind
+    exteroceptive: bool = False  # it perceives another robot's joint (through a camera)
 
 
 # the options of a simulated episode that choose its mind (the rest are the robot's)
@@ -50,6 +52,8 @@ class Outcome:
     path: list = field(default_factory=list)  # (time, true angle) per step of the world
     failures: list = field(default_factory=list)  # unhandled failures, as records carry
     others: list = field(default_factory=list)  # records of the other monitored joints
+    # the records of the other minds of a society (name -> its records), in reading order
+    by_mind: dict = field(default_factory=dict)
 
 
 class Robot:
@@ -175,18 +179,30 @@ def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
     from ..core.agent import Agent
     plan = robot.plan(mind)
     agent = Agent(robot.program(plan), robot.registry, seed=env.seed,
-                  name=f"{robot.name}-mind")
+                  name=mind.name or f"{robot.name}-mind")
     config = apply_booster(from_program(agent.program, mind.model), mind.booster)
     if mind.reflex_margin is not None:
         if config.reach is None:
             raise ValueError(f"{plan.name} has no AND-OR reflex (reflex.plan) whose margin "
                              f"could be replaced")
         config.reach = replace(config.reach, margin=float(mind.reflex_margin))
-    env.configure(config)  # the robot's own regions, limits and noise
+    env.configure(config, mind)  # the robot's own regions, limits and noise
     for joint in env.joints:
         config.region(joint)  # refused before the run: no faulty region for this joint
     return agent, RobotMind(agent, config, predictor=mind.predictor, sampling_s=env.period_s,
-                            cdv=mind.cdv), plan
+                            cdv=mind.cdv, exteroceptive=mind.exteroceptive), plan
+
+
+class _Member:
+    """One mind of an episode and what the loop keeps of it."""
+
+    def __init__(self, mind: Mind, agent, brain, plan):
+        self.mind, self.agent, self.brain, self.plan = mind, agent, brain, plan
+        self.run_id = None
+        self.cycles: list = []  # its trace records of the reading being stored
+        self.records: list = []  # the scenario's joint's
+        self.others: list = []  # the other monitored joints'
+        self.first: dict = {}  # first_moments
 
 
 def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
@@ -194,63 +210,78 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         on_progress: Optional[Callable[[float], None]] = None,
         on_cycle: Optional[Callable] = None, keep: bool = True) -> Outcome:
     """One episode: the environment stepped until it ends, every reading it gives
-    perceived by the mind, each reading's record stored (``db``), passed to ``on_record``
-    and, with ``keep``, kept in the outcome (without it the loop holds no record: a run of
-    any length runs in flat memory, its summary counted as it goes); ``on_cycle`` sees
-    every reasoning cycle's trace record."""
+    perceived by the mind it names (the environment's ``minds``: one, or a society whose
+    members talk), each reading's record stored (``db``: a run per mind), passed to
+    ``on_record`` and, with ``keep``, kept in the outcome (without it the loop holds no
+    record: a run of any length runs in flat memory, its summary counted as it goes);
+    ``on_cycle`` sees every reasoning cycle's trace record. The summary's figures are the
+    first mind's; with several minds, ``minds`` holds each one's moments."""
     from ..core import collector
     from ..core.trace import collecting
     setup = robot.describe(env, mind)
-    agent = brain = plan = run_id = None
-    cycles: list = []
     env.reset()
+    members: list = []
     if mind.on:
-        agent, brain, plan = _build_mind(robot, env, mind)
-        env.attach(agent)
+        specs = env.minds(mind)
+        for spec in specs:
+            members.append(_Member(spec, *_build_mind(robot, env, spec)))
+        if len(members) > 1:
+            from .agents import Society
+            society = Society()
+            for m in members:
+                society.join(m.agent)
+        for m in members:
+            env.attach(m.agent)
+    for m in members:
+        agent = m.agent
         if on_cycle is not None:
-            def traced(rec) -> None:
+            def traced(rec, cycles=m.cycles) -> None:
                 cycles.append(rec)
                 on_cycle(rec if getattr(on_cycle, "lazy_trace", False) else rec.to_dict())
             traced.lazy_trace = True  # the records stay raw until someone reads them
             agent.trace = traced
         elif db is not None:
-            agent.trace, agent.trace_beliefs = collecting(cycles), False
+            agent.trace, agent.trace_beliefs = collecting(m.cycles), False
         if db is not None:
-            run_id = db.start_run(source=env.source, model=mind.model,
-                                  predictor=mind.predictor, joint=env.joint, plan=str(plan),
-                                  seed=env.seed, initial_cdv=agent.value_of("cdv"),
-                                  exteroceptive=False,
-                                  profile=setup["profile"])
-            db.store_program(run_id, robot.program(plan))
-    records: list = []  # the scenario's joint's
-    others: list = []  # the other monitored joints'
+            m.run_id = db.start_run(source=env.source, model=m.mind.model,
+                                    predictor=m.mind.predictor, joint=env.joint,
+                                    plan=str(m.plan), seed=env.seed,
+                                    initial_cdv=agent.value_of("cdv"),
+                                    exteroceptive=m.mind.exteroceptive,
+                                    profile=setup["profile"])
+            db.store_program(m.run_id, robot.program(m.plan))
+    by_name = {m.mind.name: m for m in members}
+    if members:
+        by_name[""] = members[0]
+    lead = members[0] if members else None
+    society = len(members) > 1
     failures: list = []
-    seen_first: dict = {}
     levels: Counter = Counter()  # the alerts said, by level
     smp: dict = {}  # a special reading's diagnosis -> when it was first made
     counts = {"special": 0, "halted_seq": None, "failures": 0}
     stiffening = env.stiffening
     main = env.joint
 
-    def observe(rec, is_main: bool) -> None:
+    def observe(m: _Member, rec, is_main: bool) -> None:
         """What a reading's record says of the whole run; then it is stored and shown."""
-        first_moments(seen_first, rec, stiffening)
-        for a in rec["alerts"]:
-            levels[a["level"]] += 1
-        if rec["stop_now"] and counts["halted_seq"] is None:
-            counts["halted_seq"] = rec["seq"]
-        if is_main and rec["belief"] == "special":
-            counts["special"] += 1
-            d = rec.get("diagnosis")
-            if d is not None and d not in smp:
-                smp[d] = rec["time"]
+        first_moments(m.first, rec, stiffening)
+        if m is lead:
+            for a in rec["alerts"]:
+                levels[a["level"]] += 1
+            if rec["stop_now"] and counts["halted_seq"] is None:
+                counts["halted_seq"] = rec["seq"]
+            if is_main and rec["belief"] == "special":
+                counts["special"] += 1
+                d = rec.get("diagnosis")
+                if d is not None and d not in smp:
+                    smp[d] = rec["time"]
         if rec.get("failures"):
             counts["failures"] += len(rec["failures"])
             if keep:
                 failures.extend(rec["failures"])
         if db is not None:
-            db.record(run_id, rec, cycles)
-        cycles.clear()
+            db.record(m.run_id, rec, m.cycles)
+        m.cycles.clear()
         if on_record is not None:
             on_record(rec)
 
@@ -261,53 +292,59 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
             got = env.step()
             if got is None:
                 break
-            if brain is not None:
+            if members:
                 if got is protocol.WAIT:
                     pass
                 elif got:
                     for r in got:
-                        rec = brain.perceive(r.joint, r.seq, r.time, r.value,
-                                             commanded_moving=r.moving)
+                        m = by_name[r.mind]
+                        rec = m.brain.perceive(r.joint, r.seq, r.time, r.value,
+                                               commanded_moving=r.moving)
                         if keep:
-                            (records if r.joint == main else others).append(rec)
-                        observe(rec, r.joint == main)
+                            (m.records if r.joint == main else m.others).append(rec)
+                        observe(m, rec, r.joint == main)
+                elif society:  # a member's message is answered between readings too
+                    for m in members:
+                        a = m.agent
+                        if a.feedback or a.inbox:
+                            a.run_until_idle()
                 else:
-                    brain.settle()  # completed actions let the plans go on
+                    lead.brain.settle()  # completed actions let the plans go on
             if on_progress is not None:
                 on_progress(env.progress())
     except BaseException:  # Ctrl-C, SIGTERM (asaf-bdi unwinds on it), an error
-        if db is not None and run_id is not None:
-            db.finish_run(run_id, "interrupted", None)
+        if db is not None:
+            for m in members:
+                if m.run_id is not None:
+                    db.finish_run(m.run_id, "interrupted", None)
         raise
     finally:
         collector.end()
-        if mind.on:
+        if members:
             env.detach()
     wall = time.perf_counter() - wall
     if on_progress is not None:
         on_progress(1.0)
     world = env.summary()
+    seen_first = lead.first if lead is not None else {}
     stop_s, stiffened_s = seen_first.get("stop"), seen_first.get("stiffened")
-    if db is not None and run_id is not None:
-        db.finish_run(run_id, "halted" if stop_s is not None else "completed",
-                      counts["halted_seq"])
+    if db is not None:
+        for m in members:
+            halted = m.first.get("stop") is not None
+            db.finish_run(m.run_id, "halted" if halted else "completed",
+                          counts["halted_seq"] if m is lead else None)
     recorded = None
     if db is not None and not mind.on:  # the offline pipeline: record now, replay later
         rec = env.recording()
         recorded = db.store_recording(**rec) if rec is not None else None
+    plan = lead.plan if lead is not None else None
     summary = {
         "robot": robot.name, "scenario": env.scenario, "seed": env.seed, "model": mind.model,
         "mind": mind.on, "profile": setup["profile"] if mind.on else None,
         "plan": str(plan) if plan is not None else None, "predictor": mind.predictor,
         "sampling_s": env.period_s, "sensor_noise_rad": env.noise_std,
         "joint": main,
-        "first_warning_s": seen_first.get("warning"),
-        "stop_s": stop_s,
-        "stiffened_s": stiffened_s,
-        "stiffen_error": seen_first.get("stiffen_error") if stiffened_s is None else None,
-        "last_stiffened_s": seen_first.get("last_stiffened"),
-        "stiffen_failures": seen_first.get("stiffen_failures", 0),
-        "first_stiffen_error": seen_first.get("first_stiffen_error"),
+        **_moments(seen_first),
         "alerts": sum(levels.values()),
         "alerts_by_level": dict(levels),
         "unhandled_failures": counts["failures"],
@@ -317,10 +354,29 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         "wall_time_s": wall,
         "real_time_factor": world["sim_time_s"] / wall if wall > 0 else math.inf,
         "joints": list(env.joints),
-        "run_id": run_id,
+        "run_id": lead.run_id if lead is not None else None,
         "recorded_trial": recorded,
     }
-    return Outcome(summary, records, env.angles, env.path, failures, others)
+    if society:
+        summary["minds"] = {m.mind.name: _moments(m.first) | {"run_id": m.run_id}
+                            for m in members}
+    return Outcome(summary, lead.records if lead else [], env.angles, env.path, failures,
+                   lead.others if lead else [],
+                   {m.mind.name: m.records + m.others for m in members[1:]})
+
+
+def _moments(first: dict) -> dict:
+    """A mind's first moments (first_moments) as a summary's keys."""
+    stiffened_s = first.get("stiffened")
+    return {
+        "first_warning_s": first.get("warning"),
+        "stop_s": first.get("stop"),
+        "stiffened_s": stiffened_s,
+        "stiffen_error": first.get("stiffen_error") if stiffened_s is None else None,
+        "last_stiffened_s": first.get("last_stiffened"),
+        "stiffen_failures": first.get("stiffen_failures", 0),
+        "first_stiffen_error": first.get("first_stiffen_error"),
+    }
 
 
 # ---- simulated episodes by robot name: the API, the CLI and the jobs of bench and sweep

@@ -24,6 +24,7 @@ class Reading(NamedTuple):
     time: float
     value: Optional[float]
     moving: Optional[bool] = None
+    mind: str = ""  # the mind that perceives it (Environment.minds); "": the first
 
 
 class _Wait:
@@ -72,10 +73,11 @@ class Environment(ABC):
         (e.g. "NAO v3.2"); robot-specific keys may follow."""
 
     @abstractmethod
-    def configure(self, config) -> None:
+    def configure(self, config, mind=None) -> None:
         """Give the mind's configuration (asaf_bdi.asaf.config.MindConfig) the robot's
         faulty regions, sensor limits and noise before the mind starts; a ValueError for
-        a monitored joint the mind cannot protect."""
+        a monitored joint the mind cannot protect. ``mind``: the episode.Mind configured
+        (its ``name`` says which of ``minds`` it is)."""
 
     @abstractmethod
     def reset(self) -> None:
@@ -110,6 +112,13 @@ class Environment(ABC):
         towards the region: its highest angle, or its lowest on the negative side),
         ``push``, ``push_start_s``, ``person_let_go_s``, ``sim_time_s`` and
         ``readings`` (the sampling slots that passed); robot-specific keys may follow."""
+
+    def minds(self, mind) -> list:
+        """The minds of the episode (episode.Mind), made from the one asked for: that
+        one alone, or a society (e.g. the NAO's empathy scenario: an Observer and a
+        Mediator that talk), each with its own ``name`` for its readings' ``mind``.
+        ``attach`` is called once for each of their agents."""
+        return [mind]
 
     def recording(self) -> Optional[dict]:
         """A run without the mind, stored: the readings as a trial (the arguments of

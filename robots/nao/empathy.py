@@ -16,21 +16,15 @@ import math
 import random
 import statistics
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Optional
 
 import pybullet as p
 
-from asaf_bdi.asaf.config import (apply_booster, booster_for, from_program, thesis_figures,
-                                  thesis_initial_cdvs)
-from asaf_bdi.asaf.mind import RobotMind
+from asaf_bdi.asaf.config import booster_for, thesis_figures, thesis_initial_cdvs
 from asaf_bdi.asaf.regions import pain_region
-from asaf_bdi.core import collector
-from asaf_bdi.core.agent import Agent
-from asaf_bdi.plugins.agents import Society
-from asaf_bdi.plugins.discovery import build_registry
-from asaf_bdi.program import load
+from asaf_bdi.plugins import protocol
 from asaf_bdi.resources import shipped
 
 from . import load_config, plugin, sensor_limits
@@ -116,17 +110,6 @@ class World:
         self.mediator.close()
 
 
-def _agent(registry, plan: str, name: str, model: str, seed: int, cfg: dict, period: float,
-           exteroceptive: bool, society: Society, predictor: str, booster=None, cdv=None):
-    program = load(shipped("plans", plan), registry).raise_on_errors()
-    agent = Agent(program, registry, seed=seed, name=name)
-    society.join(agent)
-    config = apply_booster(from_program(agent.program, model), booster)
-    config.limits = sensor_limits(cfg, "v3.2", cfg["empathy"]["projection_tolerance"])
-    return agent, RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive,
-                            sampling_s=period, cdv=cdv)
-
-
 def initial_cdv(er: EmpathyRun) -> Optional[int]:
     """The Observer's CDV at the initiation stage: the run's, else the thesis's."""
     if er.cdv is not None:
@@ -172,143 +155,280 @@ def unattended_entry(er: EmpathyRun, world: World, threshold: float) -> Optional
     return None
 
 
-def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = None,
-        registry=None) -> EmpathyOutcome:
-    """One run; ``world`` (reused across runs, with its robot.yaml contents) saves the
-    set-up time."""
-    cfg = world.cfg if world is not None else load_config()
-    emp = cfg["empathy"]
+def check(er: EmpathyRun) -> None:
+    """A run's settings, refused (ValueError, ConfigError) before any work."""
     if er.direction not in ("up", "down"):
         raise ValueError(f"direction must be up or down, not {er.direction!r}")
     if er.setting not in SETTINGS:
         raise ValueError(f"setting must be empathy or self-reflection, not {er.setting!r}")
-    booster_for(er.model, er.booster)  # a bad Booster is the caller's error, before any work
-    own_world = world is None
-    world = world or World(cfg, gui)
-    registry = registry or build_registry(["nao"])
-    steady = False  # the collector set for the interaction (core/collector.py)
-    try:
-        period = float(emp["camera"]["period_s"])
-        society = Society()
-        plan = "observer_empathy.plan" if er.setting == "empathy" else "observer.plan"
-        # 1. initiation stage: the Observer's awareness region (its CDV) and the faulty
-        # regions of both robots (Table 6.66, asaf.plan), then the camera's calibration
-        obs_agent, obs_mind = _agent(registry, plan, "observer", er.model, er.seed, cfg, period,
-                                     True, society, er.predictor, er.booster, initial_cdv(er))
-        med_agent, med_mind = _agent(registry, "mediator.plan", "mediator", er.model, er.seed,
-                                     cfg, period, False, society, er.predictor)
-        med_region = med_mind.config.region(JOINT)  # the Mediator's own faulty region
-        entry_at = (med_region.negative if er.direction == "up" else med_region.positive).low
-        region = obs_mind.config.region(JOINT)  # what the Observer believes of it
-        would_enter = unattended_entry(er, world, entry_at)
-        cal = world.calibrate()
-        initiation = {"observer_cdv": obs_agent.value_of("cdv"),
-                      "observer_region": obs_agent.value_of("attention"),
-                      "faulty_regions": {name: asdict(mind.config.region(JOINT))
-                                         for name, mind in (("observer", obs_mind),
-                                                            ("mediator", med_mind))}}
-        if db is not None:
-            db.store_calibration("observer-camera", cal.as_dict())
-            db.store_calibration("empathy-initiation", initiation)
-        # 2. interaction
-        push = _Push(er, emp)
+    booster_for(er.model, er.booster)  # a bad Booster is the caller's error
+
+
+def empathy_mind(er: EmpathyRun):
+    """The mind a run asks for (episode.Mind): its model, predictor, Booster and the
+    Observer's initial CDV."""
+    from asaf_bdi.plugins import episode
+    return episode.Mind(model=er.model, predictor=er.predictor, booster=er.booster,
+                        cdv=initial_cdv(er))
+
+
+def empathy_minds(er: EmpathyRun, mind) -> list:
+    """The two minds of the scene, made from the one asked for: the Observer
+    (exteroceptive, on its setting's plan, the Booster and CDV asked for) and the Mediator
+    (on its own shoulder, no consciousness direction, its plan's Booster)."""
+    plan = "observer_empathy.plan" if er.setting == "empathy" else "observer.plan"
+    observer = replace(mind, name="observer", plan=str(shipped("plans", plan)),
+                       exteroceptive=True)
+    mediator = replace(mind, name="mediator", plan=str(shipped("plans", "mediator.plan")),
+                       exteroceptive=False, booster=None, cdv=None)
+    return [observer, mediator]
+
+
+class EmpathyEnvironment(protocol.Environment):
+    """One empathy run as the episode loop's environment (protocol.Environment): the two
+    arms and the Observer's camera (``World``), the person moving the Mediator's arm, and
+    two minds (``minds``): the Observer on the marker's back-projection, the Mediator on
+    its own shoulder sensor. Each camera frame gives both their readings; the step after
+    a frame lets them answer what came in (messages, completed actions). The person lets
+    go once they have heard the Observer say Stop Now (its alert, as it is said), and the
+    Observer stops watching then: its attention is on helping."""
+
+    robot = "nao"
+    scenario = "empathy"
+    stiffening = {"body.set_stiffness": 0.9, "nao.set_stiffness": 0.9}
+
+    def __init__(self, er: EmpathyRun, world: World):
+        check(er)
+        self.er, self.world = er, world
+        self.cfg, self.emp = world.cfg, world.emp
+        self.seed, self.joint, self.joints = er.seed, JOINT, (JOINT,)
+        self.period_s = float(self.emp["camera"]["period_s"])
+        self.noise_std = 0.0
+        self.source = f"sim:empathy-{er.direction}"
+        self.angles: list = []
+        self.path: list = []  # (time, true shoulder angle) at every frame
+        self.agents: dict = {}
+        self.configs: dict = {}  # mind name -> its configuration
+
+    def describe(self) -> dict:
+        return {"robot": "two NAO v3.2 (Observer, Mediator)", "nao_model": "v3.2",
+                "direction": self.er.direction, "setting": self.er.setting}
+
+    def minds(self, mind) -> list:
+        return empathy_minds(self.er, mind)
+
+    def configure(self, config, mind=None) -> None:
+        config.limits = sensor_limits(self.cfg, "v3.2", self.emp["projection_tolerance"])
+        self.configs[mind.name] = config
+
+    def reset(self) -> None:
+        self.entry_at = self.would_enter = None
+        self.entry_s = self.heard = self.stop_s = self.stop_angle = None
+        self.looking = True
+        self.errors, self.wrong_region, self.frame_costs = [], 0, []
+        self.seq, self.next_frame = 0, 0.0
+        self.frame_t0 = None
+        self.frame = None  # the last camera frame and the marker found in it
+        self.peak = 0.0
+        self.done = False
+        self.initiation: dict = {}
+        self.calibration = None
+        self.booster = None
+        self.agents = {}
+        self.path = []
+        self.push = _Push(self.er, self.emp)  # the interaction's, drawn from the seed
+        self.med = self.world.mediator
+
+    def _prepare(self) -> None:
+        """Before the first step: the same push with nobody responding (what a decision
+        is measured against), the calibration stage (the camera against the Mediator's
+        arm from known poses), then the arms posed for the interaction."""
+        er, world = self.er, self.world
+        mediator = self.configs.get("mediator")
+        if mediator is not None:
+            region = mediator.region(JOINT)  # the Mediator's own faulty region
+            self.entry_at = (region.negative if er.direction == "up" else region.positive).low
+            self.would_enter = unattended_entry(er, world, self.entry_at)
+        self.calibration = world.calibrate()
+        self.push = _Push(er, self.emp)
+        self.human = self.push.human
         world.pose(0.0)
-        med = world.mediator
-        human = push.human
-        plugin.attach(med, bodies={"mediator": med, "observer": world.observer})
-        encoder = JointSensor(med, JOINT, int(cfg["sensor"]["bits"]), 0.0,
-                              random.Random(f"encoder-{er.seed}"))
-        observer_recs, mediator_recs, path = [], [], []
-        entry_s = stop_s = told_s = stop_angle = None
-        errors, wrong_region, frame_costs = [], 0, []
-        seq, next_frame = 0, 0.0
-        heard = None
-        looking = True
-        collector.begin()  # the setup's objects out of the collector's walks
-        steady = True
-        while med.time < push.horizon:
-            push.step(med)
-            plugin.tick(med.time)
-            angle = med.angle(JOINT)
-            if entry_s is None and push.inside(angle, entry_at):
-                entry_s = med.time
-            if heard is not None and human.released_at is None and \
-                    med.time >= heard + float(emp["human"]["reaction_s"]):
-                human.released_at = med.time  # the person heard "Stop now" and lets go
-            if med.time + 1e-9 >= next_frame:
-                next_frame += period
-                seq += 1
-                path.append((round(med.time, 6), angle))
-                t0 = time.perf_counter()
-                projected = None
-                if looking:
-                    rgb, centre = world.look(er.light)
-                    if centre is not None:
-                        projected = cal.angle(world.camera.on_plane_y(centre[0], centre[1],
-                                                                      world.plane_y))
-                    rec = obs_mind.perceive(JOINT, seq, round(med.time, 6), projected)
-                    frame_costs.append(time.perf_counter() - t0)
-                    if er.frames_dir is not None and (seq % 5 == 1 or rec["stop_now"]):
-                        _save_frame(er.frames_dir, seq, draw_marker(rgb, centre))
-                    observer_recs.append(rec)
-                    if rec["stop_now"] and stop_s is None:
-                        stop_s, stop_angle = rec["time"], angle
-                        heard = med.time
-                        looking = False  # its attention is on helping now, not watching
-                own = encoder.read()
-                mrec = med_mind.perceive(JOINT, seq, round(med.time, 6), own)
-                mediator_recs.append(mrec)
-                if any(a["name"] == "body.set_stiffness" for a in mrec["actions"]) and told_s is None:
-                    told_s = mrec["time"]
-                if projected is not None:  # how well the Observer sees the Mediator's arm
-                    errors.append(projected - own)
-                    if pain_region(projected, region) != pain_region(own, region):
-                        wrong_region += 1
-            for agent in (obs_agent, med_agent):
-                if agent.feedback or agent.inbox:
-                    agent.run_until_idle()
-            if human.released_at is not None and \
-                    med.time > human.released_at + human.release + er.settle_s:
-                break
-        rms = math.sqrt(sum(e * e for e in errors) / len(errors)) if errors else None
+        self.encoder = JointSensor(self.med, JOINT, int(self.cfg["sensor"]["bits"]), 0.0,
+                                   random.Random(f"encoder-{er.seed}"))
+        plugin.attach(self.med, bodies={"mediator": self.med, "observer": world.observer})
+
+    def attach(self, agent) -> None:
+        """The initiation stage, for each mind: its awareness region and the faulty
+        regions it holds (Table 6.66); the Observer hears itself say Stop Now."""
+        self.agents[agent.name] = agent
+        med = self.med
+        agent.clock = lambda: round(med.time, 6)
+        region = self.configs[agent.name].region(JOINT)
+        self.initiation.setdefault("faulty_regions", {})[agent.name] = asdict(region)
+        if agent.name != "observer":
+            return
+        self.region = region  # what the Observer believes of the Mediator's shoulder
+        self.initiation["observer_cdv"] = agent.value_of("cdv")
+        self.initiation["observer_region"] = agent.value_of("attention")
+        self.booster = self.configs["observer"].booster.describe()
+        then = agent.on_output
+
+        def heard(entry: dict) -> None:
+            if entry.get("kind") == "alert" and entry.get("level") == "stop_now" and \
+                    self.heard is None:
+                self.heard, self.stop_s = med.time, entry["time"]
+                self.stop_angle = med.angle(JOINT)
+                self.looking = False  # its attention is on helping now, not watching
+                if self.er.frames_dir is not None and self.frame is not None:
+                    _save_frame(self.er.frames_dir, self.seq, draw_marker(*self.frame))
+            if then is not None:
+                then(entry)
+        agent.on_output = heard
+
+    def detach(self) -> None:
+        plugin.attach(None)
+        self.agents = {}
+
+    def progress(self) -> float:
+        return min(1.0, self.med.time / self.push.horizon)
+
+    def step(self):
+        if self.frame_t0 is not None:  # the minds answer what the frame brought
+            self.frame_costs.append(time.perf_counter() - self.frame_t0)
+            self.frame_t0 = None
+            return ()
+        if self.calibration is None:
+            self._prepare()
+        med, push, human, emp = self.med, self.push, self.human, self.emp
+        if self.done or med.time >= push.horizon:
+            return None
+        push.step(med)
+        plugin.tick(med.time)
+        angle = med.angle(JOINT)
+        self.peak = max(self.peak, push.sign * angle)
+        if self.entry_s is None and self.entry_at is not None and \
+                push.inside(angle, self.entry_at):
+            self.entry_s = med.time
+        if self.heard is not None and human.released_at is None and \
+                med.time >= self.heard + float(emp["human"]["reaction_s"]):
+            human.released_at = med.time  # the person heard "Stop now" and lets go
+        if human.released_at is not None and \
+                med.time > human.released_at + human.release + self.er.settle_s:
+            self.done = True  # this step is the last
+        if med.time + 1e-9 < self.next_frame or not self.agents:
+            return ()
+        self.next_frame += self.period_s
+        self.seq += 1
+        now = round(med.time, 6)
+        self.path.append((now, angle))
+        self.frame_t0 = time.perf_counter()
+        out = []
+        own = self.encoder.read()
+        if self.looking:
+            world = self.world
+            rgb, centre = world.look(self.er.light)
+            projected = None
+            if centre is not None:
+                projected = self.calibration.angle(world.camera.on_plane_y(
+                    centre[0], centre[1], world.plane_y))
+            self.frame = (rgb, centre)
+            if self.er.frames_dir is not None and self.seq % 5 == 1:
+                _save_frame(self.er.frames_dir, self.seq, draw_marker(rgb, centre))
+            out.append(protocol.Reading(JOINT, self.seq, now, projected, mind="observer"))
+            if projected is not None:  # how well the Observer sees the Mediator's arm
+                self.errors.append(projected - own)
+                if pain_region(projected, self.region) != pain_region(own, self.region):
+                    self.wrong_region += 1
+        out.append(protocol.Reading(JOINT, self.seq, now, own, mind="mediator"))
+        return tuple(out)
+
+    def summary(self) -> dict:
+        er, push, errors = self.er, self.push, self.errors
         profile = push.profile
-        summary = {
-            "direction": er.direction, "model": er.model, "seed": er.seed, "setting": er.setting,
-            "predictor": er.predictor, "booster": (obs_mind.config.booster.describe()
-                                                   if er.model == "pain_matrix" else None),
-            "light": er.light, "calibration_rms_rad": cal.rms_rad,
-            "observer_initial_cdv": initiation["observer_cdv"],
-            "observer_initial_region": initiation["observer_region"],
+        rms = math.sqrt(sum(e * e for e in errors) / len(errors)) if errors else None
+        return {
+            "direction": er.direction, "setting": er.setting, "light": er.light,
+            "calibration_rms_rad": self.calibration.rms_rad,
+            "observer_initial_cdv": self.initiation.get("observer_cdv"),
+            "observer_initial_region": self.initiation.get("observer_region"),
             "projection_rms_rad": rms,
             "projection_max_rad": max(abs(e) for e in errors) if errors else None,
-            "wrong_region_frames": wrong_region, "frames": len(observer_recs),
-            "special_frames": sum(1 for r in observer_recs if r["belief"] == "special"),
-            "observer_first_warning_s": next((r["time"] for r in observer_recs
-                                              if r["warning"] != "none"), None),
-            "observer_stop_s": stop_s,
-            "mediator_angle_at_stop_rad": stop_angle,
-            "mediator_resisted_s": told_s,
-            "mediator_faulty_entry_s": entry_s,
-            "unattended_entry_s": would_enter,
-            "lead_s": (would_enter - stop_s if would_enter is not None and stop_s is not None
-                       else None),
-            "faulty_region_rad": push.sign * entry_at,
-            "frame_cost_ms_median": statistics.median(frame_costs) * 1e3 if frame_costs else None,
+            "wrong_region_frames": self.wrong_region,
+            "observer_stop_s": self.stop_s,
+            "mediator_angle_at_stop_rad": self.stop_angle,
+            "mediator_faulty_entry_s": self.entry_s,
+            "unattended_entry_s": self.would_enter,
+            "lead_s": (self.would_enter - self.stop_s if self.would_enter is not None
+                       and self.stop_s is not None else None),
+            "faulty_region_rad": push.sign * self.entry_at if self.entry_at is not None
+            else None,
+            "frame_cost_ms_median": (statistics.median(self.frame_costs) * 1e3
+                                     if self.frame_costs else None),
+            # the protocol's keys: the Mediator's shoulder and its faulty region
+            "entered_faulty_region": self.entry_s is not None,
+            "faulty_region_entry_s": self.entry_s,
+            "faulty_region_low_rad": (push.sign * abs(self.entry_at)
+                                      if self.entry_at is not None else None),
+            "faulty_region_side": "negative" if er.direction == "up" else "positive",
+            "peak_elbow_rad": push.sign * self.peak,
             "push": {"peak_force_n": profile.peak_force_n, "speed_m_s": profile.speed_m_s,
                      "onset_s": profile.onset_s},
+            "push_start_s": profile.onset_s,
+            "person_let_go_s": self.human.released_at,
+            "sim_time_s": self.med.time,
+            "readings": self.seq,
+        }
+
+
+def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = None
+        ) -> EmpathyOutcome:
+    """One run through the framework's episode loop; ``world`` (reused across runs, with
+    its robot.yaml contents) saves the set-up time."""
+    from asaf_bdi.plugins import episode
+    check(er)
+    own_world = world is None
+    world = world or World(load_config(), gui)
+    try:
+        env = EmpathyEnvironment(er, world)
+        out = episode.run(episode.robot("nao"), env, empathy_mind(er), db=db)
+        if db is not None:
+            db.store_calibration("observer-camera", env.calibration.as_dict())
+            db.store_calibration("empathy-initiation", env.initiation)
+        observer, mediator = out.records, out.by_mind["mediator"]
+        w, minds = out.summary, out.summary["minds"]
+        stop_s = w["observer_stop_s"]
+        told_s = minds["mediator"]["stiffened_s"]
+        summary = {
+            "direction": er.direction, "model": er.model, "seed": er.seed, "setting": er.setting,
+            "predictor": er.predictor,
+            "booster": env.booster if er.model == "pain_matrix" else None,
+            "light": er.light} | {k: w[k] for k in (
+                "calibration_rms_rad", "observer_initial_cdv", "observer_initial_region",
+                "projection_rms_rad", "projection_max_rad", "wrong_region_frames")} | {
+            "frames": len(observer),
+            "special_frames": w["special_readings"],
+            "observer_first_warning_s": minds["observer"]["first_warning_s"],
+            "observer_stop_s": stop_s,
+            "mediator_angle_at_stop_rad": w["mediator_angle_at_stop_rad"],
+            # when the Mediator's arm was held stiff, as its motors reported it
+            "mediator_resisted_s": told_s,
+            "mediator_faulty_entry_s": w["mediator_faulty_entry_s"],
+            "unattended_entry_s": w["unattended_entry_s"],
+            "lead_s": w["lead_s"],
+            "faulty_region_rad": w["faulty_region_rad"],
+            "frame_cost_ms_median": w["frame_cost_ms_median"],
+            "push": w["push"],
             # Tables 6.69-6.70: each robot's data cycles (its mind's reasoning cycles) by
             # the Observer's decision, and the empathy delay: from the Observer's Stop Now
-            # to the Mediator's arm resisting
-            "observer_data_cycles": _cycles_until(observer_recs, stop_s),
-            "mediator_data_cycles": _cycles_until(mediator_recs, stop_s),
+            # to the Mediator's arm held stiff
+            "observer_data_cycles": _cycles_until(observer, stop_s),
+            "mediator_data_cycles": _cycles_until(mediator, stop_s),
             "empathy_delay_ms": ((told_s - stop_s) * 1e3 if told_s is not None
                                  and stop_s is not None else None),
         }
-        return EmpathyOutcome(summary, observer_recs, mediator_recs, cal.as_dict(), path)
+        return EmpathyOutcome(summary, observer, mediator, env.calibration.as_dict(),
+                              env.path)
     finally:
-        if steady:
-            collector.end()
-        plugin.attach(None)
         if own_world:
             world.close()
 
@@ -432,15 +552,15 @@ def _median(values: list):
     return statistics.median(values) if values else None
 
 
-_WORLD: dict = {}  # this process's world and registry, for the benchmark's runs
+_WORLD: dict = {}  # this process's world, for the benchmark's runs
 
 
 def empathy_summary(spec: dict) -> dict:
     """One empathy run's summary (a job of asaf_bdi.parallel): ``spec`` holds EmpathyRun's
     fields."""
     if not _WORLD:
-        _WORLD["world"], _WORLD["registry"] = World(load_config()), build_registry(["nao"])
-    return run(EmpathyRun(**spec), world=_WORLD["world"], registry=_WORLD["registry"]).summary
+        _WORLD["world"] = World(load_config())
+    return run(EmpathyRun(**spec), world=_WORLD["world"]).summary
 
 
 def _close_world() -> None:

@@ -394,7 +394,7 @@ class NaoqiEnvironment(protocol.Environment):
         return {"robot": f"NAO {self.nao_model} over NAOqi", "url": self.url,
                 "nao_model": self.nao_model}
 
-    def configure(self, config) -> None:
+    def configure(self, config, mind=None) -> None:
         from . import sensor_limits
         config.regions[JOINT] = self.region
         config.limits = sensor_limits(self.cfg, self.nao_model,

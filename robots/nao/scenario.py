@@ -208,7 +208,7 @@ class NaoEnvironment(protocol.Environment):
         return {"robot": f"NAO {self.setup['nao_model']}", "nao_model": self.setup["nao_model"],
                 "fault_at_s": self.setup["fault_at_s"], "link_fault": self.setup["link_fault"]}
 
-    def configure(self, config) -> None:
+    def configure(self, config, mind=None) -> None:
         cfg = self.cfg
         # The robot's own faulty region and sensor limits replace the replay defaults.
         config.regions[JOINT] = _faulty_region(cfg, self.setup["nao_model"])

@@ -97,7 +97,7 @@ class PandaEnvironment(protocol.Environment):
     def describe(self) -> dict:
         return {"robot": "Franka Panda"}
 
-    def configure(self, config) -> None:
+    def configure(self, config, mind=None) -> None:
         cfg = self.cfg
         for joint, region in self.regions.items():
             config.regions[joint] = region
