@@ -35,6 +35,7 @@ class Mind:
     booster: Optional[str] = None  # the Pain Matrix's Booster; None: the plan's
     reflex_margin: Optional[float] = None  # replaces the plan's param reflex_margin
     name: str = ""  # the agent's name; "": ROBOT-mind
+    program: object = None  # a loaded Program (asaf_bdi.program) instead of a plan file
     exteroceptive: bool = False  # it perceives another robot's joint (through a camera)
 
 
@@ -76,10 +77,18 @@ class Robot:
         raise ValueError(f"the {self.name} robot has no {kind} scenario")
 
     def plan(self, mind: Mind) -> Path:
-        """The plan a mind runs: the one named, else the robot's for its profile and model."""
+        """The plan a mind runs: the one named, else the robot's for its profile and model
+        (a robot whose manifest names none: the profile's shipped plans)."""
+        if mind.program is not None:
+            return Path(mind.program.root or "<string>")
         if mind.plan:
             return Path(mind.plan)
-        plans = self.manifest.get("plans") or {}
+        plans = self.manifest.get("plans")
+        if plans is None:
+            from ..profiles import profile as profile_named
+            if mind.model not in MODELS:
+                raise ValueError(f"unknown model {mind.model!r}; use spd or pain-matrix")
+            return profile_named(mind.profile).plan(mind.model)
         if mind.profile not in plans:
             raise ValueError(f"unknown profile {mind.profile!r} for the {self.name} robot; "
                              f"choose {', '.join(plans) or 'none'}")
@@ -132,7 +141,7 @@ class Robot:
         from ..lang.loader import display_name
         plan = self.plan(mind) if mind.on else None  # an unknown profile or model: refused
         return env.describe() | {
-            "profile": "custom" if mind.plan else mind.profile,
+            "profile": "custom" if mind.plan or mind.program is not None else mind.profile,
             "plan": display_name(plan) if plan is not None else None,
             "sampling_s": env.period_s, "noise_std": env.noise_std, "joints": env.joints}
 
@@ -178,7 +187,9 @@ def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
     from ..asaf.mind import RobotMind
     from ..core.agent import Agent
     plan = robot.plan(mind)
-    agent = Agent(robot.program(plan), robot.registry, seed=env.seed,
+    program = mind.program.raise_on_errors() if mind.program is not None else \
+        robot.program(plan)
+    agent = Agent(program, robot.registry, seed=env.seed,
                   name=mind.name or f"{robot.name}-mind")
     config = apply_booster(from_program(agent.program, mind.model), mind.booster)
     if mind.reflex_margin is not None:
@@ -190,14 +201,15 @@ def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
     for joint in env.joints:
         config.region(joint)  # refused before the run: no faulty region for this joint
     return agent, RobotMind(agent, config, predictor=mind.predictor, sampling_s=env.period_s,
-                            cdv=mind.cdv, exteroceptive=mind.exteroceptive), plan
+                            cdv=mind.cdv, exteroceptive=mind.exteroceptive), plan, program
 
 
 class _Member:
     """One mind of an episode and what the loop keeps of it."""
 
-    def __init__(self, mind: Mind, agent, brain, plan):
+    def __init__(self, mind: Mind, agent, brain, plan, program):
         self.mind, self.agent, self.brain, self.plan = mind, agent, brain, plan
+        self.program = program
         self.run_id = None
         self.cycles: list = []  # its trace records of the reading being stored
         self.records: list = []  # the scenario's joint's
@@ -248,8 +260,9 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
                                     plan=str(m.plan), seed=env.seed,
                                     initial_cdv=agent.value_of("cdv"),
                                     exteroceptive=m.mind.exteroceptive,
-                                    profile=setup["profile"])
-            db.store_program(m.run_id, robot.program(m.plan))
+                                    profile=setup["profile"],
+                                    trial_id=getattr(env, "trial_id", None))
+            db.store_program(m.run_id, m.program)
     by_name = {m.mind.name: m for m in members}
     if members:
         by_name[""] = members[0]
@@ -316,7 +329,8 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         if db is not None:
             for m in members:
                 if m.run_id is not None:
-                    db.finish_run(m.run_id, "interrupted", None)
+                    db.finish_run(m.run_id, "interrupted",
+                                  counts["halted_seq"] if m is lead else None)
         raise
     finally:
         collector.end()

@@ -13,17 +13,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
-from ..asaf.config import (apply_booster, booster_for, from_program, thesis_boosters,
-                     thesis_initial_cdvs)
-from ..asaf.mind import RobotMind
-from ..core.agent import Agent
-from ..core.collector import steady_collector
+from ..asaf.config import booster_for, thesis_boosters, thesis_initial_cdvs
+from ..asaf.mind import STOP_LEVEL
 from ..lang.loader import display_name
 from ..profiles import profile as profile_named
 from ..program import Program, load
 from ..resources import shipped
+from . import protocol
 from . import replay as replay_sensor
-from .discovery import build_registry
 
 MODELS = ("spd", "pain_matrix")
 DEFAULT_JOINT = "RElbowRoll"  # a CSV that names no joint: the thesis's non-empathy trials' joint
@@ -170,6 +167,76 @@ def plan_of(run_ref: str, db, folder: Path) -> Path:
     return path
 
 
+class ReplayEnvironment(protocol.Environment):
+    """Recorded readings as the episode loop's environment (protocol.Environment): each
+    step gives the next reading, until they run out or, with ``halt``, after the reading
+    on which the mind said Stop Now (it is heard as it is said)."""
+
+    robot = "replay"
+    scenario = "replay"
+    stiffening: dict = {}  # the replay robot has no motors to hold a joint
+
+    def __init__(self, source: Source, seed: int = 0, halt: bool = True):
+        self.src, self.seed, self.halt = source, int(seed), halt
+        readings = source.readings
+        first = next(iter(readings)) if len(readings) else None
+        self.joint = first.joint if first is not None else None
+        self.joints = (self.joint,) if first is not None else ()
+        self.period_s = (readings.sampling_s if isinstance(readings, replay_sensor.CsvReadings)
+                         else replay_sensor.median_interval(r.time for r in readings))
+        self.noise_std = 0.0
+        self.source = source.name
+        self.trial_id = source.trial["id"] if source.trial else None
+        self.angles: list = []
+        self.path: list = []
+
+    def describe(self) -> dict:
+        return {"robot": "replay", "source": self.source}
+
+    def configure(self, config, mind=None) -> None:
+        pass  # recorded readings: the plan's regions and no sensor limits
+
+    def reset(self) -> None:
+        self.it = iter(self.src.readings)
+        self.count = 0
+        self.halted = False
+        self.last_time = 0.0
+
+    def attach(self, agent) -> None:
+        then = agent.on_output
+
+        def heard(entry: dict) -> None:
+            if entry.get("level") == STOP_LEVEL:
+                self.halted = True
+            if then is not None:
+                then(entry)
+        agent.on_output = heard
+
+    def detach(self) -> None:
+        pass
+
+    def progress(self) -> float:
+        n = len(self.src.readings)
+        return min(1.0, self.count / n) if n else 1.0
+
+    def step(self):
+        if self.halt and self.halted:
+            return None
+        r = next(self.it, None)
+        if r is None:
+            return None
+        self.count += 1
+        self.last_time = r.time
+        return (protocol.Reading(r.joint, r.seq, r.time, r.value),)
+
+    def summary(self) -> dict:
+        return {"entered_faulty_region": None, "faulty_region_entry_s": None,
+                "faulty_region_low_rad": None, "faulty_region_side": None,
+                "peak_elbow_rad": None, "push": None, "push_start_s": None,
+                "person_let_go_s": None, "sim_time_s": self.last_time,
+                "readings": self.count}
+
+
 def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            joint: Optional[str] = None, exteroceptive: bool = False, predictor: str = "asaf",
            seed: int = 0, cdv: Optional[int] = None, halt: bool = True, db=None,
@@ -178,15 +245,17 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            on_start: Optional[Callable] = None, keep_records: bool = True,
            on_cycle: Optional[Callable[[dict], None]] = None,
            sampling_s: Optional[float] = None) -> ReplayResult:
-    """``booster``: the Pain Matrix's Booster instead of the plan's (a number or
-    predicted_advance); a thesis trial replayed with the thesis's plans uses the Booster
-    the thesis printed for it, when it printed one. ``profile``: whose plans answer (asaf_bdi/profiles.py); the
+    """Recorded readings through the episode loop (ReplayEnvironment). ``booster``: the
+    Pain Matrix's Booster instead of the plan's (a number or predicted_advance); a thesis
+    trial replayed with the thesis's plans uses the Booster the thesis printed for it,
+    when it printed one. ``profile``: whose plans answer (asaf_bdi/profiles.py); the
     thesis's by default, because a replay is there to reproduce; ``plan`` replaces it.
     ``on_start`` is called with the result, before the first reading. With
     ``keep_records`` False the result keeps only the last record and the Stop Now one, so
     that a replay of any length runs in flat memory (the readings stream from the CSV).
     ``plan`` is a file or a loaded Program; ``on_cycle`` sees every reasoning cycle's trace
     record; ``sampling_s`` times readings given as bare numbers."""
+    from . import episode
     source = resolve(ref, joint, db, sampling_s)
     trial = source.trial
     own = (trial["model"] or "").replace("-", "_") if trial else ""
@@ -198,69 +267,36 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     if (booster is None and plan is None and chosen.name == "thesis" and trial is not None
             and trial.get("booster") is not None and model == "pain_matrix"):
         booster = repr(trial["booster"])
-    profile = "custom" if plan else chosen.name
-    registry = build_registry(["replay"])
+    robot = episode.robot("replay")
+    program = None  # the profile's shipped plan, parsed once in a process
     if isinstance(plan, Program):
         program, plan_path = plan.raise_on_errors(), Path(plan.root or "<string>")
+    elif plan:  # a user's plan is read afresh every time: it may have been edited
+        plan_path = Path(plan)
+        program = load(plan_path, robot.registry).raise_on_errors()
     else:
-        plan_path = Path(plan) if plan else chosen.plan(model)
-        program = load(plan_path, registry).raise_on_errors()
-    cycles: list = []
-
-    def traced(rec) -> None:
-        cycles.append(rec)
-        if on_cycle is not None:
-            on_cycle(rec if getattr(on_cycle, "lazy_trace", False) else rec.to_dict())
-    traced.lazy_trace = True  # the records stay raw until someone reads them
-    agent = Agent(program, registry, seed=seed, name="robot-mind",
-                  trace=traced if db is not None or on_cycle is not None else None,
-                  trace_beliefs=on_cycle is not None)
-    config = apply_booster(from_program(agent.program, model), booster)
+        plan_path = chosen.plan(model)
     if cdv is None and trial is not None:
         cdv = trial.get("initial_cdv")
-    mind = RobotMind(agent, config, predictor=predictor, exteroceptive=exteroceptive, cdv=cdv,
-                     sampling_s=source.readings.sampling_s
-                     if isinstance(source.readings, replay_sensor.CsvReadings)
-                     else replay_sensor.median_interval(r.time for r in source.readings))
+    mind = episode.Mind(model=model, program=program, profile=chosen.name,
+                        predictor=predictor, cdv=cdv, booster=booster, name="robot-mind",
+                        exteroceptive=exteroceptive)
     result = ReplayResult(source=source, model=model, plan=display_name(plan_path),
-                          profile=profile)
-    if db is not None:
-        result.run_id = db.start_run(source=source.name,
-                                     trial_id=trial["id"] if trial else None,
-                                     model=model, predictor=predictor,
-                                     joint=next(iter(source.readings)).joint
-                                     if len(source.readings) else None,
-                                     plan=str(plan_path), profile=profile, seed=seed,
-                                     initial_cdv=agent.value_of("cdv"),
-                                     exteroceptive=exteroceptive)
-        db.store_program(result.run_id, program)
+                          profile="custom" if plan else chosen.name)
+    env = ReplayEnvironment(source, seed, halt)
     if on_start is not None:
         on_start(result)
-    with steady_collector():  # the setup's objects out of the collector's walks
-        try:
-            for r in source.readings:
-                rec = mind.perceive(r.joint, r.seq, r.time, r.value)
-                result.count += 1
-                records = result.records
-                if not keep_records and records and records[-1]["seq"] != result.stop_seq:
-                    records.pop()  # only the Stop Now record and the last one are kept
-                records.append(rec)
-                if db is not None:
-                    db.record(result.run_id, rec, cycles)
-                cycles.clear()
-                if on_record is not None:
-                    on_record(rec)
-                if rec["stop_now"]:
-                    result.stop_seq = rec["seq"] if result.stop_seq is None else result.stop_seq
-                    if halt:
-                        break
-        except BaseException:  # Ctrl-C, SIGTERM (asaf-bdi unwinds on it), an error
-            if db is not None:
-                db.finish_run(result.run_id, "interrupted", result.stop_seq)
-            raise
-        finally:
-            if db is not None:
-                db.flush()  # a stopped run keeps every completed reading
-    if db is not None:
-        db.finish_run(result.run_id, "halted" if result.stop_seq else "completed", result.stop_seq)
+    records = result.records
+
+    def seen(rec: dict) -> None:
+        result.count += 1
+        if not keep_records and records and records[-1]["seq"] != result.stop_seq:
+            records.pop()  # only the Stop Now record and the last one are kept
+        records.append(rec)
+        if rec["stop_now"] and result.stop_seq is None:
+            result.stop_seq = rec["seq"]
+        if on_record is not None:
+            on_record(rec)
+    out = episode.run(robot, env, mind, db=db, on_record=seen, on_cycle=on_cycle, keep=False)
+    result.run_id = out.summary["run_id"]
     return result
