@@ -34,9 +34,9 @@ import threading
 import time
 from typing import Callable, Optional
 
-from . import load_config
-from .scenario import JOINT, Episode, _faulty_region, draw_push
-from .sim import ArmSim, Human, JointSensor
+from . import load_config, sensing_period
+from .scenario import JOINT, Context, Episode, NaoEnvironment
+from .sim import JointSensor
 
 SPEECH_S_PER_CHAR = 0.07
 KEY_SENSOR = "Device/SubDeviceList/{}/Position/Sensor/Value"
@@ -100,26 +100,22 @@ class VirtualNao:
             raise ValueError(f"the rate must be a number above 0, not {rate:g}")
         self.cfg = cfg = load_config()
         self.model = nao_model or cfg["default_model"]
-        self.episode = Episode(scenario=scenario, seed=seed)
+        self.episode = Episode(scenario=scenario, seed=seed, nao_model=self.model,
+                               noise_std=noise_std)
         self.rate = float(rate)
         self.lock = threading.RLock()
-        self.sim = ArmSim(cfg, self.model)
-        self.profile, push_rng = draw_push(self.episode, cfg)
-        pose = dict(cfg["initial_pose"])
-        if self.profile is not None and self.profile.direction == "vertical":
-            pose["RElbowYaw"] = float(cfg["human"]["vertical_elbow_yaw"])
-        self.sim.reset(pose, cfg["collaborative_stiffness"])
-        self.human = Human(self.profile, cfg["human"], push_rng, reach_m=self.sim.lever(JOINT),
-                           start_rad=self.sim.angle(JOINT))
-        noise = float(noise_std if noise_std is not None else cfg["sensor"]["noise_std"])
+        # the simulated episode's world, with nobody's mind in it: the same arm, person
+        # and push as `asaf-bdi run --scenario SCENARIO --seed SEED`
+        self.context = Context()
+        self.world = NaoEnvironment(self.context, self.episode, sensing_period())
+        self.world.keep_path = False  # a server runs for as long as it is asked to
+        self.world.reset()
+        self.sim = self.world.sim
+        noise = self.world.noise_std
         bits = int(cfg["sensor"]["bits"])
         self.sensors = {j: JointSensor(self.sim, j, bits, noise, random.Random(f"{j}-{seed}"))
                         for j in cfg["models"][self.model]["limits"]}
-        region = _faulty_region(cfg, self.model)
-        self.entry_at = region.positive.low if region.positive else math.inf
         self.started: Optional[float] = None  # wall clock when the scenario started
-        self.peak = -math.inf
-        self.entry_s: Optional[float] = None
         self.stiffened_s: Optional[float] = None
         self.said: list = []
         self.calls = 0
@@ -127,8 +123,6 @@ class VirtualNao:
         self.answering.set()
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
-        self.horizon = (self.profile.onset_s + self.profile.duration_s + self.human.release
-                        + self.episode.settle_s if self.profile else self.episode.rest_s)
 
     # ---- the physics thread
     def start(self) -> None:
@@ -148,27 +142,15 @@ class VirtualNao:
                 due = 0.0 if self.started is None else (time.monotonic() - self.started) * self.rate
                 steps = 0
                 while sim.time + sim.dt <= due + 1e-12 and steps < 200:
-                    self._step()
+                    self.world.advance()
                     steps += 1
             time.sleep(sim.dt / self.rate / 2)
-
-    def _step(self) -> None:
-        sim, profile = self.sim, self.profile
-        force = pos = None
-        if profile is not None and sim.time >= profile.onset_s and sim.time < self.horizon:
-            pos, vel, tangent = sim.push_frame(JOINT)
-            force = self.human.force(sim.time, tangent, vel, sim.dt)
-        sim.step(force, at=pos)
-        angle = sim.angle(JOINT)
-        self.peak = max(self.peak, angle)
-        if self.entry_s is None and angle > self.entry_at:
-            self.entry_s = sim.time
 
     def close(self) -> None:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2)
-        self.sim.close()
+        self.context.close()
 
     # ---- what the services call
     def touched(self) -> None:
@@ -208,21 +190,21 @@ class VirtualNao:
 
     def status(self) -> dict:
         with self.lock:
-            sim = self.sim
+            sim, world = self.sim, self.world
+            profile = world.profile
             return {"scenario": self.episode.scenario, "seed": self.episode.seed,
                     "nao_model": self.model, "time_s": sim.time,
                     "started": self.started is not None,
-                    "push_start_s": self.profile.onset_s if self.profile else None,
-                    "person_let_go_s": self.human.released_at,
-                    "peak_elbow_rad": self.peak if self.peak > -math.inf else sim.angle(JOINT),
-                    "faulty_region_low_rad": self.entry_at,
-                    "entered_faulty_region": self.entry_s is not None,
-                    "faulty_region_entry_s": self.entry_s,
+                    "push_start_s": profile.onset_s if profile else None,
+                    "person_let_go_s": world.human.released_at,
+                    "peak_elbow_rad": world.peak if world.peak > -math.inf
+                    else sim.angle(JOINT),
+                    "faulty_region_low_rad": world.entry_threshold,
+                    "entered_faulty_region": world.entry_s is not None,
+                    "faulty_region_entry_s": world.entry_s,
                     "stiffened_s": self.stiffened_s,
                     "said": [text for _, text in self.said],
-                    "done": sim.time >= self.horizon or (
-                        self.human.released_at is not None and sim.time > self.human.released_at
-                        + self.human.release + self.episode.settle_s),
+                    "done": world.over(),
                     "calls": self.calls}
 
 

@@ -203,6 +203,7 @@ class NaoEnvironment(protocol.Environment):
         self.speech_dir = speech_dir
         self.agent = None
         self.sim = None
+        self.keep_path = True  # every physics step's (time, angle): False for a server
 
     def describe(self) -> dict:
         return {"robot": f"NAO {self.setup['nao_model']}", "nao_model": self.setup["nao_model"],
@@ -272,30 +273,46 @@ class NaoEnvironment(protocol.Environment):
     def progress(self) -> float:
         return min(1.0, self.sim.time / self.horizon)
 
-    def step(self):
-        sim, human, link, agent = self.sim, self.human, self.link, self.agent
-        if sim.time >= self.horizon - 1e-9 or (
-                human.released_at is not None and
-                sim.time > human.released_at + human.release + self.ep.settle_s):
-            return None
+    def advance(self) -> float:
+        """One physics step of the world: the person's push (until the scenario's
+        horizon), the motors, a reboot the link fault brings, the actions whose time has
+        come; the peak and the entry measured. Returns the scenario joint's true angle.
+        (The virtual NAO of ``sim serve`` steps its world with this too.)"""
+        sim, link = self.sim, self.link
         profile = self.profile
         force = pos = None
-        if profile is not None and sim.time >= profile.onset_s:
+        if profile is not None and profile.onset_s <= sim.time < self.horizon:
             pos, vel, tangent = sim.push_frame(JOINT)
-            force = human.force(sim.time, tangent, vel, sim.dt)
+            force = self.human.force(sim.time, tangent, vel, sim.dt)
         sim.step(force, at=pos)
         if link is not None and not self.rebooted and link.kind == "reboot" and \
                 sim.time + 1e-9 >= link.at_s:
             self.rebooted = True  # the motors restart with the stiffness they boot with
             sim.set_stiffness(self.cfg["collaborative_stiffness"])
-        if agent is not None:
+        if self.agent is not None:
             plugin.tick(sim.time)
         angle = sim.angle(JOINT)
-        self.path.append((sim.time, angle))
+        if self.keep_path:
+            self.path.append((sim.time, angle))
         if angle > self.peak:
             self.peak = angle
         if self.entry_s is None and angle > self.entry_threshold:
             self.entry_s = sim.time
+        return angle
+
+    def over(self) -> bool:
+        """The scenario is over: its horizon passed, or the person let go and the arm
+        settled."""
+        sim, human = self.sim, self.human
+        return sim.time >= self.horizon - 1e-9 or (
+            human.released_at is not None and
+            sim.time > human.released_at + human.release + self.ep.settle_s)
+
+    def step(self):
+        if self.over():
+            return None
+        sim, link, agent = self.sim, self.link, self.agent
+        angle = self.advance()
         due = sim.time + 1e-9 >= self.next_sample
         if due:
             self.next_sample += self.period_s
