@@ -16,7 +16,9 @@ process).
 
 Reported: percepts/s (median of the runs, a fresh agent each run), per-percept latency
 (median and p99 over all runs) and the ratio of asaf-bdi's percepts/s to
-python-agentspeak's, measured in the same invocation: asaf-bdi with the trace off, with
+python-agentspeak's, measured in the same invocation: asaf-bdi with the trace off, the
+same through the reference driver of the cycle (the named steps, what the fused loop
+must equal: the fused loop's speed-up is why there are two), with
 every cycle's record kept in memory, written as JSON lines by the run's process, and
 written by a helper process (two processes; counted until the helper's last line).
 """
@@ -77,8 +79,19 @@ def ours_setup():
     return program, reg, counts
 
 
-def ours_run(values, trace: str = ""):
-    """``trace``: "" off; "memory": every cycle's record kept (trace.TraceRecorder, built
+def reference_idle(agent, max_cycles: int = 10_000) -> int:
+    """Agent.run_until_idle through the reference driver: ``cycle()``, the named steps of
+    core/cycle.py, one cycle at a time until the agent is idle."""
+    n = 0
+    while n < max_cycles and not agent.idle:
+        agent.cycle()
+        n += 1
+    return n
+
+
+def ours_run(values, trace: str = "", reference: bool = False):
+    """``reference``: the agent's cycles through its reference driver (reference_idle),
+    not the fused loop. ``trace``: "" off; "memory": every cycle's record kept (trace.TraceRecorder, built
     lazily, never read); "jsonl": every record written as a JSON line to a file by the
     run's process (trace.JsonLinesWriter); "jsonl-helper": the same lines written by a
     helper process (trace_writer.JsonLinesProcess, as `run --json` writes them), its
@@ -100,6 +113,8 @@ def ours_run(values, trace: str = ""):
     lat = []
     clock = time.perf_counter
     push, run = agent.push_percept, agent.run_until_idle
+    if reference:
+        run = lambda: reference_idle(agent)  # noqa: E731
     start = clock()
     for v in values:
         t0 = clock()
@@ -179,7 +194,7 @@ def main(argv=None) -> int:
     values = readings(args.n)
     expected = plain_loop(values)
     python = peer_python()
-    sides = {"asaf-bdi": [], "asaf-bdi, trace in memory": [],
+    sides = {"asaf-bdi": [], "asaf-bdi, reference driver": [], "asaf-bdi, trace in memory": [],
              "asaf-bdi, trace to JSON lines": [], "asaf-bdi, JSON lines by helper": [],
              "python-agentspeak 0.2.2": [],
              "plain Python loop": []}
@@ -188,6 +203,8 @@ def main(argv=None) -> int:
         print(f"run {i + 1}/{args.runs} ...", file=sys.stderr, flush=True)
         for name, fn in (("asaf-bdi", lambda: ours_run(values)),
                          ("python-agentspeak 0.2.2", lambda: peer_run(python, args.n)),
+                         ("asaf-bdi, reference driver",
+                          lambda: ours_run(values, reference=True)),
                          ("asaf-bdi, trace in memory", lambda: ours_run(values, "memory")),
                          ("asaf-bdi, trace to JSON lines", lambda: ours_run(values, "jsonl")),
                          ("asaf-bdi, JSON lines by helper",
@@ -213,6 +230,8 @@ def main(argv=None) -> int:
               "latency_us": {k: {"median": statistics.median(v) * 1e6, "p99": pct(v, 0.99) * 1e6}
                              for k, v in lats.items() if v},
               "ratio_vs_agentspeak": ratio,
+              "ratio_reference_driver": med["asaf-bdi, reference driver"] / peer,
+              "fused_over_reference": med["asaf-bdi"] / med["asaf-bdi, reference driver"],
               "ratio_trace_in_memory": med["asaf-bdi, trace in memory"] / peer,
               "ratio_trace_to_json_lines": med["asaf-bdi, trace to JSON lines"] / peer,
               "ratio_json_lines_by_helper": med["asaf-bdi, JSON lines by helper"] / peer}
@@ -236,6 +255,10 @@ def main(argv=None) -> int:
           f"{result['ratio_json_lines_by_helper']:.2f}x with the same lines formatted and "
           f"written by a helper process (two processes; `run --json` writes so), counted "
           f"until its last line is written")
+    print(f"the fused loop (Agent.run_until_idle) against the reference driver (the named "
+          f"steps, cycle() by cycle()): {result['fused_over_reference']:.2f}x the percepts/s "
+          f"({result['ratio_reference_driver']:.2f}x python-agentspeak through the reference "
+          f"driver)")
     return 0
 
 

@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from asaf_bdi.core import trace as T
-from asaf_bdi.core.values import Atom
+from asaf_bdi.core.values import Atom, show_literal, to_json
 
 
 
@@ -146,12 +146,54 @@ def test_a_json_lines_writer_never_closed_still_writes_every_line(tmp_path, caps
     gc.collect()
     assert "trace line(s) not written: the stream was closed" in capsys.readouterr().err
 
+def _event(ev) -> str:
+    """An event's trigger as schema/trace.schema.json writes it: +b(..), -!g(..),
+    message m(..) from S, pain p(..)."""
+    kind, key, args, extra = ev
+    if kind in ("+", "-", "~"):
+        return kind + show_literal(key[0], key[1], args)
+    text = show_literal("current", key[0], args)
+    if kind in ("+!", "-!"):
+        return kind + text
+    if kind == "message":
+        return f"message {text} from {extra}"
+    return f"{kind} {text}"
+
+
+def _lit(goal, args) -> str:
+    return show_literal("current", goal, args)
+
+
+# the reference formatter of each raw entry, written from the schema, entry by entry
+REFERENCE = {
+    T.PERCEPT: lambda key, args, t: {"belief": show_literal(key[0], key[1], args), "time": t},
+    T.INBOX: lambda kind, key, args, t: {"belief": f"{kind} {_lit(key[0], args)}", "time": t},
+    T.CHANGE: lambda op, key, args: {"op": op, "belief": show_literal(key[0], key[1], args)},
+    T.EVENT: lambda ev: {"trigger": _event(ev)},
+    T.ADOPTED: lambda at, goal, args, prio, ev: {"pair": at, "goal": _lit(goal, args),
+                                                 "priority": prio, "trigger": _event(ev)},
+    T.SELECTED: lambda at, goal, args, prio, intention, trigger: {
+        "pair": at, "goal": _lit(goal, args), "priority": prio, "intention": intention,
+        **({} if trigger is None else
+           {"trigger": trigger if isinstance(trigger, str) else _event(trigger)})},
+    T.STEP: lambda intention, goal, args, node, at: {"intention": intention,
+                                                     "goal": _lit(goal, args), "node": node,
+                                                     "at": at},
+    T.ACTION: lambda intention, name, args, status, handle: {
+        "intention": intention, "name": name, "args": [to_json(a) for a in args],
+        "status": status, "handle": handle},
+    T.FINISHED: lambda intention, goal, result: {"intention": intention,
+                                                 "goal": _lit(goal[0], goal[1]),
+                                                 "result": result},
+}
+
+
 def _formatted(rec) -> dict:
-    """The reference: every raw entry through its formatter (trace.FORMAT), in order."""
+    """The reference: every raw entry through its reference formatter, in order."""
     d = {"schema": T.TRACE_SCHEMA, "agent": rec.agent, "cycle": rec.cycle, "time": rec.time}
     d.update({name: [] for name in T.FIELDS})
     for e in rec.raw():
-        d[T.FIELD_OF[e[0]]].append(T.FORMAT[e[0]](*e[1:]))
+        d[T.FIELD_OF[e[0]]].append(REFERENCE.get(e[0], lambda entry: entry)(*e[1:]))
     return d
 
 
@@ -159,8 +201,8 @@ def _formatted(rec) -> dict:
 @given(st.lists(st.one_of(st.integers(0, 6), st.sampled_from([0.0, -0.0, 1.0, True, 2.5])),
                 max_size=8))
 def test_to_dict_writes_out_what_the_entry_formatters_make(values):
-    """to_dict formats the common entries itself; it must make what FORMAT makes, for
-    the same numbers of every type (1, 1.0 and true read differently)."""
+    """to_dict formats every entry as the schema's reference formatters do, for the same
+    numbers of every type (1, 1.0 and true read differently)."""
     kept = T.TraceRecorder()
     _run(values, kept)
     for rec in kept:

@@ -13,9 +13,7 @@ from .registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
 from .compile import UNBOUND, compile_program
 from . import cycle as _cycle
-from .cycle import (STEPS, applicable_plans, clear_finished, execute,
-                    match_events, perceive, process_feedback, reassess, revise_beliefs,
-                    select_intention, select_pair)
+from .cycle import STEPS, applicable_plans, process_feedback, reassess
 from .intentions import Executor, GoalFailure, Intention, first_applicable
 from .trace import (ACTION, ADOPTED, CHANGE, EVENT, FINISHED, GIVEN, INBOX, PERCEPT, SELECTED,
                     CycleTrace)
@@ -248,33 +246,15 @@ class Agent:
         self.beliefs.watch_all = self._trace is not None and on
 
     def cycle(self) -> Optional[dict]:
-        """One reasoning cycle: the steps of ``cycle.STEPS`` in order. A step with
-        nothing to work on is skipped (no percepts, no feedback, no events, ...)."""
-        if self._trace is not None:
-            return self._traced_cycle()
+        """One reasoning cycle: the steps of ``cycle.STEPS``, in order. Traced, each step
+        records what it does into the cycle's trace record (built lazily: core/trace.py),
+        which goes to the sink and is returned. This is the reference driver of the cycle;
+        ``run_until_idle`` fuses the same steps into one loop for speed."""
         self.cycle_no += 1
-        if self.inbox:
-            perceive(self, None)
-            revise_beliefs(self, None)
-        if self.feedback:
-            process_feedback(self, None)
-        if self.waiting and self.belief_version != self._reassessed:
-            reassess(self, None)
-        if self.events:
-            match_events(self, None)
-        if self.egpq:
-            select_pair(self, None)
-            applicable_plans(self, None)
-        if self.runnable:
-            select_intention(self, None)
-            execute(self, None)
-            clear_finished(self, None)
-        return None
-
-    def _traced_cycle(self):
-        """The same steps, recording what each does into the cycle's trace record (built
-        lazily: core/trace.py)."""
-        self.cycle_no += 1
+        if self._trace is None:
+            for step in STEPS:
+                step(self, None)
+            return None
         record = CycleTrace(self.name, self.cycle_no, self.time)
         rec = record.entries  # what the steps extend
         self._rec = rec if self._trace_beliefs else None
@@ -292,9 +272,10 @@ class Agent:
         idle with its steps fused into one loop, the agent's queues in locals and the
         common cases inline (percepts revised, pass-through pairs matched, goals adopted,
         intentions requeued); ``traced``: each cycle's record goes raw to the sink. A sink
-        that takes dicts runs the named steps, which are the reference:
-        tests/test_fast_path.py compares this loop with them, traced and not, on
-        generated programs."""
+        that takes dicts runs ``cycle()``, the named steps, which are the reference. The
+        two drivers exist for speed alone (docs/architecture.md, "Two drivers of the
+        cycle", has the measurement); tests/test_fast_path.py holds them equal, traced
+        and not, on generated programs."""
         if self._trace is not None and self._deliver is not self._trace:
             n = 0
             while n < max_cycles and (self.inbox or self.events or self.egpq or self.runnable
@@ -344,8 +325,8 @@ class Agent:
                         self.events.append((kind, key, args, extra))
                 if feedback:
                     process_feedback(self, rec)
-                # only an intention that waits needs reassessing (as cycle() does; with
-                # none waiting, reassess only notes the belief version and records nothing)
+                # only an intention that waits needs reassessing (with none waiting,
+                # reassess only notes the belief version and records nothing)
                 if waiting and self.belief_version != self._reassessed:
                     reassess(self, rec)
                 events = self.events

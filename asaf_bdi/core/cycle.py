@@ -2,7 +2,8 @@
 
 Each step is a small function of the agent and ``rec``, the flat list the cycle's trace
 record's entries go to (core/trace.py; None when no one is tracing). ``STEPS`` is the
-cycle, in order; ``Agent.cycle`` runs them, skipping a step whose input is empty.
+cycle, in order; ``Agent.cycle`` runs them, the reference driver (a step whose input is
+empty does nothing), and ``Agent.run_until_idle`` fuses them into one loop for speed.
 
     perceive -> revise beliefs -> action feedback -> reassess waiting intentions -> events
     -> select event-goal pair -> applicable plans -> select intention (round robin)

@@ -68,54 +68,20 @@ def event_text(event) -> str:
 
 # ---- raw entries: (code, *values), the values plain data (numbers, strings, tuples of
 # them, the event tuples), so that a kept record is not a web of objects for the garbage
-# collector to walk. FORMAT[code](*values) is the schema's dict, FIELD_OF[code] its field.
+# collector to walk. FIELD_OF[code] is an entry's field; _fill (CycleTrace.to_dict) is the
+# one formatter that makes the schema's dict of each (tests/test_trace.py checks it
+# against a reference written from the schema).
 
 PERCEPT, INBOX, CHANGE, EVENT, ADOPTED, SELECTED, STEP, ACTION, FINISHED = range(9)
 
 
-def percept(key, args, time) -> dict:
-    return {"belief": show_literal(key[0], key[1], args), "time": time}
-
-
-def inbox_item(kind, key, args, time) -> dict:
+def _inbox_item(kind, key, args, time) -> dict:
     return {"belief": f"{kind} {show_literal(CURRENT, key[0], args)}", "time": time}
 
 
-def belief_change(op, key, args) -> dict:
-    return {"op": op, "belief": show_literal(key[0], key[1], args)}
-
-
-def event(ev) -> dict:
-    return {"trigger": event_text(ev)}
-
-
-def adopted(at, goal, args, priority, ev) -> dict:
-    return {"pair": at, "goal": show_literal(CURRENT, goal, args), "priority": priority,
-            "trigger": event_text(ev)}
-
-
-def selected(at, goal, args, priority, intention, trigger) -> dict:
-    """``trigger``: the adopting event (or its text), or None for a failure handler."""
-    out = {"pair": at, "goal": show_literal(CURRENT, goal, args), "priority": priority,
-           "intention": intention}
-    if trigger is not None:
-        out["trigger"] = trigger if isinstance(trigger, str) else event_text(trigger)
-    return out
-
-
-def step(intention, goal, args, node, at) -> dict:
-    return {"intention": intention, "goal": show_literal(CURRENT, goal, args), "node": node,
-            "at": at}
-
-
-def action(intention, name, args, status, handle) -> dict:
+def _action(intention, name, args, status, handle) -> dict:
     return {"intention": intention, "name": name, "args": [to_json(a) for a in args],
             "status": status, "handle": handle}
-
-
-def finished(intention, goal, result) -> dict:
-    return {"intention": intention, "goal": show_literal(CURRENT, goal[0], goal[1]),
-            "result": result}
 
 
 def _given(entry: dict) -> dict:
@@ -125,8 +91,9 @@ def _given(entry: dict) -> dict:
 
 
 GIVEN = {name: 9 + i for i, name in enumerate(FIELDS)}  # field -> the code of its dicts
-FORMAT = (percept, inbox_item, belief_change, event, adopted, selected, step, action,
-          finished) + (_given,) * len(FIELDS)
+# the formatters of the rare entries, which _fill does not write out itself
+RARE = (None, _inbox_item, None, None, None, None, None, _action, None) + \
+    (_given,) * len(FIELDS)
 FIELD_OF = ("percepts", "percepts", "belief_changes", "events", "adopted", "selected",
             "steps", "actions", "finished") + FIELDS
 
@@ -207,17 +174,15 @@ def _fill(d: dict, flat: list, memo: dict) -> None:
     CycleTrace.to_dict)."""
     percepts, changes, events = d["percepts"], d["belief_changes"], d["events"]
     adopted, selected, steps, finished = d["adopted"], d["selected"], d["steps"], d["finished"]
-    # The entries' formatters (FORMAT) written out for the commonest codes, several
-    # to a cycle, each entry's values taken in one slice: the call and argument
-    # slice per entry cost a traced peer benchmark 6% of its formatting
-    # instructions. A literal's text is made once a record (``memo``, _literal: a
+    # The commonest codes are written out here, several to a cycle, each entry's
+    # values taken in one slice (a formatter function per entry, called with its
+    # values, cost a traced peer benchmark 6% of its formatting instructions). A literal's text is made once a record (``memo``, _literal: a
     # reading's tuple is shown in its percept, event, goal and steps), and the
     # goal's text of the last goal entry is kept by identity (``g_*``): a cycle's
     # adopted, selected, steps and finished entries mostly show one goal (kept for
     # the steps alone, the memo finding the rest: 183.0k -> 187.9k instructions a
     # percept written as JSON lines, callgrind; compiled, with no such cache at all,
     # 136.0k -> 141.2k).
-    # tests/test_trace.py holds the two the same.
     g_goal = g_args = g_text = None
     # the codes as locals (C integers where compiled): compared at every entry
     c_change, c_step, c_event, c_percept = CHANGE, STEP, EVENT, PERCEPT
@@ -285,7 +250,7 @@ def _fill(d: dict, flat: list, memo: dict) -> None:
             i += 4
         else:
             k = i + 1 + ARITY[code]
-            d[FIELD_OF[code]].append(FORMAT[code](*flat[i + 1:k]))
+            d[FIELD_OF[code]].append(RARE[code](*flat[i + 1:k]))
             i = k
 
 
