@@ -203,12 +203,13 @@ class SimRun(MindRun):
     others: list = field(default_factory=list)  # records of the other monitored joints
 
 
-def _nao():
-    from .plugins.discovery import PluginError, load
+def _scenario(name: str):
+    """A robot plugin's own scenario (entry point group asaf_bdi.run_scenarios)."""
+    from .plugins.discovery import SCENARIOS_GROUP, PluginError, load_hook
     try:
-        return load("nao")
+        return load_hook(SCENARIOS_GROUP, name, ("robot", "simulate"))
     except PluginError as err:
-        raise RuntimeError(f"the empathy scenario needs the NAO plugin: {err}") from None
+        raise RuntimeError(f"the {name} scenario cannot run: {err}") from None
 
 
 def simulate(scenario: str = "hand-push", seed: int = 0, *, robot: str = "nao",
@@ -253,7 +254,7 @@ def empathy(direction: str = "up", seed: int = 0, *, db=None, **options):
     the Mediator's arm through its camera and feels its pain. Returns the outcome with
     ``summary``, ``observer`` and ``mediator`` (each mind's per-frame records).
     ``options``: model, setting, light, predictor, booster, cdv, settle_s."""
-    return _nao().run_empathy(db=db, direction=direction, seed=seed, **options)
+    return _scenario("empathy").simulate(direction, seed, db=db, **options)
 
 
 __all__ = ["Agent", "Diagnostic", "MindRun", "PlanError", "Program", "Registry", "SimRun",

@@ -32,11 +32,50 @@ A .plan file declares beliefs and goals, maps events to goals (event-goal pairs)
 gives plans with AND/OR logic; docs/plan-language.md is the reference.
 """
 
-COMMANDS = ("check", "fmt", "run", "bench", "sweep", "trials", "replay", "report", "sim",
+COMMANDS = ("check", "fmt", "run", "bench", "sweep", "trials", "replay", "report",
             "actions", "test", "lsp")  # in the order --help lists them; each is asaf_bdi/commands/NAME.py
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _command_of(argv) -> str:
+    """The subcommand an argument list names (its first word that is not an option)."""
+    return next((a for a in (sys.argv[1:] if argv is None else argv)
+                 if not a.startswith("-")), "")
+
+
+def _plugin_commands(sub, wanted: str) -> None:
+    """The robot plugins' own subcommands (entry points, docs/plugins.md): the one asked
+    for is imported and adds its parser; the others are listed by name only."""
+    from .plugins.discovery import COMMANDS_GROUP, PluginError, hooks, load_hook
+    for name, ep in sorted(hooks(COMMANDS_GROUP).items()):
+        if name in COMMANDS:
+            if name == wanted:
+                print(f"asaf-bdi: the robot plugin command {name!r} ({ep.value}) is "
+                      f"skipped: asaf-bdi has a command of that name", file=sys.stderr)
+            continue
+        package = ep.value.split(":")[0].split(".")[0]
+        if name != wanted:
+            sub.add_parser(name, help=f"a command of the robot plugin {package}: asaf-bdi "
+                                      f"{name} --help", add_help=False)
+            continue
+        try:
+            load_hook(COMMANDS_GROUP, name, ("help", "add")).add(sub)
+        except PluginError as err:
+            failed = sub.add_parser(name, add_help=False)
+            failed.add_argument("rest", nargs=argparse.REMAINDER)
+            failed.set_defaults(func=_fails(str(err)))
+
+
+def _fails(message: str):
+    def run(args) -> int:
+        raise UserError(message)
+    return run
+
+
+def build_parser(argv=None) -> argparse.ArgumentParser:
+    """The parser of every command; ``argv``'s command decides which robot plugin hooks
+    are imported (a plugin's command, or run's plugin scenarios), so that one broken
+    plugin stops only what needs it."""
+    wanted = _command_of(argv)
     p = argparse.ArgumentParser(
         prog="asaf-bdi", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
         description="A robot mind that predicts harm to its joints, feels synthetic pain and "
@@ -46,6 +85,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"asaf_bdi.commands.{name}").add(sub)
+    _plugin_commands(sub, wanted)
+    if wanted == "run":
+        from .commands.run import add_plugin_scenarios
+        add_plugin_scenarios(sub.choices["run"])
     return p
 
 
@@ -66,7 +109,7 @@ def _database_error(err) -> None:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

@@ -115,6 +115,14 @@ def test_actions_lists_the_registry(capsys):
     assert "joint(name, value, time)" in out
 
 
+def test_actions_show_argument_ranges_and_the_robots_joints(capsys):
+    code, out, _ = run_cli(capsys, "actions", "--robot", "nao")
+    assert code == 0 and "body.set_stiffness(names: text, stiffness: number 0..1)" in out
+    assert "joints of nao (range rad, speed limit rad/s, faulty region):" in out
+    assert "  RElbowRoll: 0.0087 .. 1.5621, up to 7.19407 rad/s; faulty region positive: " \
+        "low 1.5521, medium 1.5621, high 1.6621" in out
+
+
 def test_console_script_runs_without_traceback(tmp_path):
     exe = shutil.which("asaf-bdi", path=str(Path(sys.executable).parent))
     assert exe, "the asaf-bdi console script is installed with the package"

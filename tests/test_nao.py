@@ -283,3 +283,19 @@ def test_a_two_joint_run_is_stored_and_reported(tmp_path, capsys):
     report = (tmp_path / f"run-{run['id']}" / "report.md").read_text()
     assert "The run also monitored RShoulderPitch; these tables show RElbowRoll." in report
     store.close()
+
+
+def test_the_manifest_joints_are_the_arm_the_simulation_builds_and_the_mind_protects():
+    """The NAO's joints live in its manifest once: the simulated arm's stops and speed
+    limits, the sensor's limits and the elbow's faulty region are read from there."""
+    from asaf_bdi.plugins import episode
+    from asaf_nao import load_config, sensor_limits
+    declared = episode.robot("nao").manifest["joints"]
+    cfg = load_config()
+    limits = sensor_limits(cfg, "v3.2", 0.0)
+    for joint, spec in declared.items():
+        assert (limits[joint].lower, limits[joint].upper) == tuple(spec["range"])
+        assert limits[joint].max_speed == spec["velocity"]
+    s = episode.simulate("nao", "hand-push", 0).summary
+    assert s["faulty_region_low_rad"] == declared["RElbowRoll"]["faulty_region"]["low"]
+    assert cfg["models"]["v3.3"]["limits"]["RElbowRoll"] != declared["RElbowRoll"]["range"]

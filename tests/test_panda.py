@@ -32,6 +32,29 @@ def test_the_faulty_regions_come_from_the_urdf_limits():
             "side": "positive", "inside_rad": 0.07, "beyond_rad": 0.1}}}, limits)
 
 
+def test_the_manifest_declares_the_urdfs_joints_and_the_derived_regions():
+    from asaf_bdi.plugins.manifest import faulty_region
+    from asaf_panda import load_config
+    from asaf_panda.scenario import faulty_regions
+    from asaf_panda.sim import urdf_limits
+    manifest = episode.robot("panda").manifest
+    limits = urdf_limits()
+    assert set(manifest["joints"]) == set(limits)
+    for joint, (lower, upper, _effort, velocity) in limits.items():
+        declared = manifest["joints"][joint]
+        assert declared["range"] == [lower, upper] and declared["velocity"] == velocity
+    derived = faulty_regions(load_config())
+    assert {j for j, spec in manifest["joints"].items() if "faulty_region" in spec} == \
+        set(derived)
+    for joint, region in derived.items():
+        mine = faulty_region(manifest, joint)
+        for side in ("positive", "negative"):
+            a, b = getattr(region, side), getattr(mine, side)
+            assert (a is None) == (b is None)
+            if a is not None:
+                assert (b.low, b.medium, b.high) == pytest.approx((a.low, a.medium, a.high))
+
+
 @pytest.mark.parametrize("period", [0.001, 0.01])
 @pytest.mark.parametrize("model", ["spd", "pain_matrix"])
 def test_the_mind_protects_the_panda_and_the_control_shows_what_it_protects(period, model):
@@ -90,7 +113,7 @@ def test_the_panda_refuses_what_is_the_naos(tmp_path, capsys):
                        "--out", tmp_path)
     assert code == 1 and "the panda robot takes no option 'nao_model'; it takes noise_std" in err
     code, _, err = cli(capsys, "run", "--robot", "panda", "--scenario", "empathy", "--no-db")
-    assert code == 1 and "the empathy scenario is the NAO's" in err
+    assert code == 1 and "the empathy scenario is the nao robot's: it needs --robot nao" in err
     code, _, err = cli(capsys, "run", "--robot", "panda", "--scenario", "wave", "--no-db")
     assert code == 1 and "unknown scenario 'wave' for the panda robot" in err
     code, _, err = cli(capsys, "run", "--robot", "panda", "--joints", "panda_joint7",

@@ -25,6 +25,16 @@ def write(tmp_path, text, name="robot.yaml"):
      "4:14", "an action parameter is"),
     ("robot: x\nsensors:\n  - name: cam\n    percepts: [image]\n", "4:16", "no percept declares"),
     ("robot: x\nwheels: 4\n", "2:1", "unknown key 'wheels'"),
+    ("robot: x\nactions:\n  - name: x.say\n    params: [{name: t, type: string, range: [0, 1]}]"
+     "\n    doc: d\n", "4:45", "range is [least, greatest]"),
+    ("robot: x\nactions:\n  - name: x.move\n    params: [{name: v, type: number, range: [1, 0]}]"
+     "\n    doc: d\n", "4:45", "least first"),
+    ("robot: x\njoints:\n  j1: {range: [1.0, -1.0]}\n", "3:15", "least first"),
+    ("robot: x\njoints:\n  j1: {range: [-1, 1], velocity: 0}\n", "3:34", "above 0"),
+    ("robot: x\njoints:\n  j1: {range: [-1, 1], faulty_region: {side: up, low: 1, medium: 2, "
+     "high: 3}}\n", "3:46", "side is one of positive, negative, both"),
+    ("robot: x\njoints:\n  j1: {range: [-1, 1], faulty_region: {side: both, low: 2, medium: 1, "
+     "high: 3}}\n", "3:39", "low <= medium <= high"),
     ("robot: [x\n", "2:1", "not valid YAML"),
 ])
 def test_manifest_errors_are_located(tmp_path, text, where, needle):
@@ -211,3 +221,131 @@ def test_an_action_two_robots_bind_fails_naming_both():
                                           "and the panda robot"):
         reg.impls["body.set_stiffness"](None, "RArm", 1.0)
     assert reg.impls["nao.say"].__self__.name == "nao"  # one robot's own stays its own
+
+
+RANGED = """
+robot: arm
+joints:
+  elbow: {range: [-0.5, 2.0], velocity: 3.0,
+          faulty_region: {side: positive, low: 1.9, medium: 2.0, high: 2.1}}
+actions:
+  - name: arm.stiffen
+    params: [{name: chain, type: text}, {name: level, type: number, range: [0, 1]}]
+    doc: Stiffen a chain.
+"""
+
+
+def _ranged(tmp_path):
+    called = []
+    reg = Registry()
+    declare(reg, load_manifest(write(tmp_path, RANGED)))
+    reg.bind("arm.stiffen", lambda ctx, chain, level: called.append(level))
+    reg.declare_percept("poke", ("value",), "a number to stiffen with", "arm")
+    return reg, called
+
+
+def test_a_manifest_declares_joints_and_argument_ranges(tmp_path):
+    from asaf_bdi.plugins.manifest import faulty_region, joints
+    m = load_manifest(write(tmp_path, RANGED))
+    assert joints(m)["elbow"]["range"] == [-0.5, 2.0]
+    region = faulty_region(m, "elbow")
+    assert region.positive.low == 1.9 and region.negative is None
+    assert faulty_region(m, "wrist") is None
+    reg, _ = _ranged(tmp_path)
+    assert reg.actions["arm.stiffen"].signature() == "arm.stiffen(chain: text, level: number 0..1)"
+
+
+def test_a_constant_argument_out_of_its_range_is_a_located_check_error(tmp_path):
+    reg, _ = _ranged(tmp_path)
+    prog = load_string("goal g;\non +poke(V) => g;\nplan g {\n"
+                       "        arm.stiffen(\"arm\", 1.5);\n}\n", reg)
+    [d] = [d for d in prog.diagnostics if d.severity == "error"]
+    assert (d.line, d.column) == (4, 28) and "argument level of arm.stiffen must be from 0 to 1, " \
+        "not 1.5" in d.message
+
+
+def test_an_argument_out_of_its_range_fails_the_action_before_the_robot_is_called(tmp_path):
+    reg, called = _ranged(tmp_path)
+    prog = load_string("goal g(V);\non +poke(V) => g(V);\n"
+                       "plan g(V) { arm.stiffen(\"arm\", V); }\n", reg).raise_on_errors()
+    agent = Agent(prog, reg)
+    agent.push_percept("poke", (2.5,))
+    agent.run_until_idle()
+    agent.push_percept("poke", (0.5,))
+    agent.run_until_idle()
+    assert called == [0.5]  # 2.5 never reached the robot
+    [failure] = list(agent.unhandled_failures)
+    assert "argument level must be from 0 to 1, got 2.5" in failure["message"]
+
+
+def test_an_episode_refuses_a_joint_its_robot_does_not_declare():
+    pytest.importorskip("pybullet")
+    from asaf_bdi.plugins import episode
+    nao = episode.robot("nao")
+    assert set(nao.manifest["joints"]) == {"RShoulderPitch", "RShoulderRoll", "RElbowYaw",
+                                            "RElbowRoll", "RWristYaw"}
+
+    class Stray(episode.protocol.Environment):
+        joints = ("RElbowRoll", "LElbowRoll")
+
+        def close(self):
+            pass
+        describe = configure = reset = attach = detach = step = progress = summary = None
+    with pytest.raises(ValueError, match="declares no joint 'LElbowRoll'"):
+        nao._declared(Stray())
+
+
+def _hook_env(tmp_path):
+    """A third party's package announcing a subcommand (``hello``), a broken one
+    (``oops``) and a broken scenario of `run` (``dance``); importing it leaves a mark."""
+    import os
+    site = tmp_path / "site"
+    info = site / "hellobot-1.0.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: hellobot\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text(
+        f"[{discovery.COMMANDS_GROUP}]\nhello = hellobot:hello\noops = brokencmd:oops\n"
+        f"[{discovery.SCENARIOS_GROUP}]\ndance = brokencmd:dance\n")
+    mark = tmp_path / "imported"
+    (site / "hellobot.py").write_text(
+        f"open({str(mark)!r}, 'a').write('hellobot\\n')\n"
+        "class Hello:\n"
+        "    help = 'say hello'\n"
+        "    def add(self, sub):\n"
+        "        p = sub.add_parser('hello', help=self.help)\n"
+        "        p.add_argument('--to', default='world')\n"
+        "        p.set_defaults(func=lambda args: print(f'hello, {args.to}') or 0)\n"
+        "hello = Hello()\n")
+    (site / "brokencmd.py").write_text("raise RuntimeError('no such driver')\n")
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(site)] + [p for p in
+                                         [env.get("PYTHONPATH")] if p])
+    return env, mark
+
+
+def test_a_plugin_adds_its_own_subcommand_imported_only_when_asked_for(tmp_path):
+    from pathlib import Path
+    env, mark = _hook_env(tmp_path)
+    plan = Path(__file__).resolve().parents[1] / "plans" / "examples" / "elbow_guard.plan"
+    listed = _asaf(env, "--help")
+    assert listed.returncode == 0 and "hello" in listed.stdout and "oops" in listed.stdout
+    checked = _asaf(env, "check", "--robot", "replay", plan)
+    assert checked.returncode == 0 and checked.stderr == "" and not mark.exists()
+    said = _asaf(env, "hello", "--to", "Panda")
+    assert said.returncode == 0 and said.stdout == "hello, Panda\n"
+    assert mark.read_text() == "hellobot\n"
+    broken = _asaf(env, "oops")
+    assert broken.returncode == 1 and "Traceback" not in broken.stderr
+    assert "the command 'oops' of a robot plugin (brokencmd:oops) failed to load: " \
+        "RuntimeError: no such driver" in broken.stderr
+
+
+def test_a_broken_scenario_of_run_is_said_once_and_the_others_run(tmp_path):
+    env, _ = _hook_env(tmp_path)
+    out = _asaf(env, "run", "--scenario", "rest", "--no-db", "--json", "--out", tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert [line for line in out.stderr.splitlines() if "dance" in line] == [
+        "asaf-bdi: the scenario 'dance' of a robot plugin (brokencmd:dance) failed to load: "
+        "RuntimeError: no such driver; skipped"]
+    asked = _asaf(env, "run", "--scenario", "dance", "--no-db", "--out", tmp_path)
+    assert asked.returncode == 1 and "Traceback" not in asked.stderr

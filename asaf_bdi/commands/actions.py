@@ -23,4 +23,32 @@ def run(args) -> int:
     print("percepts (beliefs plugins provide):")
     for (name, arity), spec in sorted(registry.percepts.items()):
         print(f"  {name}({', '.join(spec.params)})  [{spec.plugin}] {spec.doc}")
+    _joints(sorted({spec.plugin for spec in registry.actions.values()}
+                   | {spec.plugin for spec in registry.percepts.values()}))
     return 0
+
+
+def _joints(plugins: list) -> None:
+    """The joints each robot's manifest declares: range, speed limit, faulty region."""
+    from pathlib import Path
+
+    from asaf_bdi.plugins.discovery import PluginError, installed, load
+    from asaf_bdi.plugins.manifest import load_manifest
+    names = set(installed())
+    for name in plugins:
+        if name not in names:
+            continue
+        try:
+            joints = load_manifest(Path(load(name).manifest_path)).get("joints") or {}
+        except PluginError:
+            continue  # said once already, when the registry was made
+        if not joints:
+            continue
+        print(f"joints of {name} (range rad, speed limit rad/s, faulty region):")
+        for joint, spec in joints.items():
+            lo, hi = spec["range"]
+            speed = f", up to {spec['velocity']:g} rad/s" if "velocity" in spec else ""
+            r = spec.get("faulty_region")
+            region = "" if r is None else (f"; faulty region {r['side']}: low {r['low']:g}, "
+                                           f"medium {r['medium']:g}, high {r['high']:g}")
+            print(f"  {joint}: {lo:g} .. {hi:g}{speed}{region}")

@@ -37,26 +37,22 @@ def add(sub) -> None:
     r.add_argument("--scenario", default="hand-push",
                    help="hand-push: a push towards the faulty region (default); benign-push: "
                         "one that stops well inside the safe range; rest: nobody touches it "
-                        "(the robot's manifest lists its scenarios); empathy: the NAO's")
+                        "(the robot's manifest lists its scenarios); a robot plugin's own "
+                        "scenario, with its options below (the NAO's: empathy)")
     r.add_argument("--profile", choices=["protective", "thesis"],
                    help="protective (default): the AND-OR reflex and paced alerts at NAO's "
                         "10 ms sensing; thesis: the thesis's plans at its 0.52 s sampling")
-    r.add_argument("--direction", default="up", choices=["up", "down"],
-                   help="empathy: the person moves the Mediator's arm up or down")
-    r.add_argument("--setting", default="empathy", choices=["empathy", "self-reflection"],
-                   help="empathy: with the Observer's counter-responses, or without")
     r.add_argument("--plan", dest="plan_file", metavar="FILE.plan", help="same as PLAN")
     r.add_argument("--model", choices=["spd", "pain-matrix"], help="the pain model (default spd)")
     r.add_argument("--predictor", choices=["asaf", "velocity", "kalman"],
-                   help="default asaf; velocity for --scenario empathy")
+                   help="default asaf (a robot's own scenario may choose another)")
     r.add_argument("--booster", metavar="VALUE",
                    help="Pain Matrix: the Booster, a number or predicted_advance (default: "
-                        "the plan's; empathy: the Observer's, predicted_advance)")
+                        "the plan's)")
     r.add_argument("--seed", type=SEED, default=0, help="seeds the push, the sensor noise, the mind")
     r.add_argument("--cdv", type=int, metavar="N",
-                   help="the initial consciousness direction value (default: seeded random; "
-                        "empathy: the thesis's, 2 for SPD, 95 up and 119 down for the Pain "
-                        "Matrix)")
+                   help="the initial consciousness direction value (default: seeded "
+                        "random; a robot's own scenario may start from the thesis's)")
     r.add_argument("--period", type=POSITIVE, metavar="S",
                    help="sensing period in seconds (default: 0.01, NAO's DCM; the thesis "
                         "profile's 0.52)")
@@ -77,9 +73,6 @@ def add(sub) -> None:
     r.add_argument("--robot-url", metavar="tcp://HOST:9559",
                    help="run the mind on a NAO over NAOqi: a real robot, or `asaf-bdi sim "
                         "serve` (docs/naoqi.md)")
-    r.add_argument("--observer-url", metavar="tcp://HOST:9560",
-                   help="--scenario empathy with --robot-url: the Observer, whose camera "
-                        "watches the Mediator at --robot-url")
     r.add_argument("--duration", type=POSITIVE, metavar="S",
                    help="with --robot-url: stop after S seconds (default: when the virtual "
                         "NAO's scenario ends, when the robot has not answered for 10 s, or "
@@ -107,11 +100,35 @@ def add(sub) -> None:
     r.set_defaults(func=run)
 
 
+PLUGIN_SCENARIOS: dict = {}  # name -> a robot plugin's own scenario of `run` (its hook)
+
+
+def add_plugin_scenarios(parser) -> None:
+    """The robot plugins' own scenarios of ``run`` (entry points, docs/plugins.md), each
+    with its options in a group of its own; one that fails to load is said and skipped."""
+    from asaf_bdi.plugins.discovery import SCENARIOS_GROUP, PluginError, hooks, load_hook, warn
+    for name in sorted(hooks(SCENARIOS_GROUP)):
+        try:
+            hook = load_hook(SCENARIOS_GROUP, name, ("robot", "help", "add_options", "run"))
+        except PluginError as err:
+            warn(err)
+            continue
+        hook.add_options(parser.add_argument_group(f"--scenario {name} (the {hook.robot} "
+                                                   f"robot's): {hook.help}"))
+        PLUGIN_SCENARIOS[name] = hook
+
+
 def run(args) -> int:
+    hook = PLUGIN_SCENARIOS.get(args.scenario)
+    if hook is not None:
+        if args.robot != hook.robot:
+            raise UserError(f"the {args.scenario} scenario is the {hook.robot} robot's: it "
+                            f"needs --robot {hook.robot}")
+        return hook.run(args)
     if args.robot_url:
         from asaf_bdi.commands.run_naoqi import run_naoqi
         return run_naoqi(args)
-    if args.scenario != "empathy" and (args.sensor == "replay" or args.data):
+    if args.sensor == "replay" or args.data:
         return _run_replay_sensor(args)
     return _run_scenario(args)
 
@@ -184,74 +201,6 @@ SUMMARY_KEYS = ("robot", "joint", "scenario", "seed", "model", "mind", "profile"
                 "special_readings", "smp", "real_time_factor")
 
 
-# options of `asaf-bdi run` that only the single-arm scenarios (hand-push, rest) take
-NOT_FOR_EMPATHY = (("plan", "PLAN"), ("plan_file", "--plan"), ("period", "--period"),
-                   ("noise", "--noise"), ("nao_model", "--nao-model"), ("no_mind", "--no-mind"),
-                   ("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"),
-                   ("joint", "--joint"), ("profile", "--profile"), ("fault", "--fault"),
-                   ("fault_at", "--fault-at"), ("joints", "--joints"), ("settle", "--settle"),
-                   ("link_fault", "--link-fault"), ("link_fault_at", "--link-fault-at"),
-                   ("link_fault_for", "--link-fault-for"))
-
-
-def _run_empathy(args, nao) -> int:
-    from asaf_bdi import api
-    from asaf_bdi.asaf.config import ConfigError
-    given = [flag for attr, flag in NOT_FOR_EMPATHY if getattr(args, attr, None)]
-    if given:
-        raise UserError(f"{', '.join(given)} cannot be used with --scenario empathy (the "
-                        f"Observer and the Mediator run their shipped plans; see docs/empathy.md)")
-    model = (args.model or "spd").replace("-", "_")
-    out_dir = Path(args.out) if args.out else Path("out")
-    run_dir = out_dir / f"empathy-{args.direction}-{model}-seed{args.seed}"
-    options = {"direction": args.direction, "model": model, "seed": args.seed,
-               "setting": args.setting, "frames_dir": run_dir / "frames",
-               "booster": args.booster, "cdv": args.cdv}
-    if args.predictor is not None:
-        options["predictor"] = args.predictor
-    try:
-        outcome = api.empathy(gui=args.gui, db=database(args), **options)
-    except (ValueError, ConfigError) as err:
-        raise UserError(str(err)) from None
-    s = outcome.summary
-    failures = FailureReport()
-    failures.add_records(outcome.observer, "observer")
-    failures.add_records(outcome.mediator, "mediator")
-    s["unhandled_failures"] = failures.total
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "summary.json").write_text(json.dumps(s, indent=2))
-    plot = nao.plot_empathy(outcome, run_dir / "shoulder.png")
-    if args.json:
-        for rec in outcome.observer:
-            sys.stdout.write(json.dumps(reading_json(rec)) + "\n")
-        sys.stdout.write(json.dumps(s | {"report": str(run_dir)}) + "\n")
-        return failures.exit_status(args.strict)
-    print(f"asaf-bdi run: empathy, {s['setting']} setting, the Mediator's arm moved "
-          f"{s['direction']}, model {model}, seed {args.seed}; profile: the shipped empathy "
-          f"plans ({'observer_empathy.plan' if s['setting'] == 'empathy' else 'observer.plan'}, "
-          f"mediator.plan)")
-    print(f"  initiation: the Observer's CDV {s['observer_initial_cdv']} (awareness region "
-          f"{s['observer_initial_region']}); camera calibrated to "
-          f"{s['calibration_rms_rad']:.4f} rad RMS over the known poses")
-    print(nao.empathy_timeline(outcome))
-    cycles = nao.empathy_data_cycles(outcome)
-    (run_dir / "data_cycles.txt").write_text(cycles + "\n")
-    print(cycles)
-    fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
-    print(f"  the Observer warned at {fmt(s['observer_first_warning_s'])}, decided Stop Now at "
-          f"{fmt(s['observer_stop_s'])}; the Mediator resisted at {fmt(s['mediator_resisted_s'])}")
-    print(f"  the Mediator's shoulder entered its faulty region ({s['faulty_region_rad']:+.4f} rad): "
-          f"{fmt(s['mediator_faulty_entry_s'])}; with nobody responding it would have: "
-          f"{fmt(s['unattended_entry_s'])}")
-    print(f"  projection against the Mediator's own sensor: RMS {s['projection_rms_rad']:.4f} rad, "
-          f"max {s['projection_max_rad']:.4f} rad, {s['wrong_region_frames']} wrong-region frames, "
-          f"{s['special_frames']} special; {s['frame_cost_ms_median']:.2f} ms per frame")
-    print(f"  frames with the detected marker: {run_dir / 'frames'}; plot: {plot}")
-    if failures.total:
-        print(f"  {failures.total} unhandled failure(s), listed on stderr")
-    return failures.exit_status(args.strict)
-
-
 def _world_options(args) -> dict:
     """The robot's own options (protocol: environment(**options)), only those given, so
     that a robot refuses by name one it does not take."""
@@ -270,10 +219,6 @@ def _world_options(args) -> dict:
 def _run_scenario(args) -> int:
     from asaf_bdi.asaf.config import ConfigError
     from asaf_bdi.plugins import episode
-    if args.scenario == "empathy":
-        if args.robot != "nao":
-            raise UserError("the empathy scenario is the NAO's: it needs --robot nao")
-        return _run_empathy(args, robot("nao"))
     plugin = robot(args.robot)
     db = database(args)  # without the mind, the readings are stored as a trial
     out = sys.stdout

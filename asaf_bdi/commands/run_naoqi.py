@@ -1,5 +1,6 @@
-"""``asaf-bdi run --robot-url URL``: the mind on a NAO over NAOqi (a real one, or
-``asaf-bdi sim serve``), and the empathy scenario over NAOqi."""
+"""``asaf-bdi run --robot-url URL``: the mind on the robot itself, reached over its own
+middleware through its plugin's ``connect`` (the NAO's: NAOqi, a real one or ``asaf-bdi
+sim serve``)."""
 
 from __future__ import annotations
 
@@ -17,78 +18,30 @@ NOT_FOR_NAOQI = (("sensor", "--sensor"), ("data", "--data"), ("trial", "--trial"
                  ("gui", "--gui"), ("settle", "--settle"), ("cdv", "--cdv"))
 
 
-def run_naoqi_empathy(args) -> int:
-    """The empathy scenario over NAOqi: the Observer's and the Mediator's minds here, each
-    robot through its own link (robots/nao/naoqi_empathy.py)."""
-    nao = robot("nao")
-    try:
-        naoqi_empathy, EmpathyRun = nao.naoqi_empathy()
-        NaoqiError = nao.naoqi().NaoqiError
-    except ImportError as err:
-        raise UserError(f"the empathy scenario over NAOqi cannot start: {err}") from None
-    run = naoqi_empathy.run
-    model = (args.model or "spd").replace("-", "_")
-    er = EmpathyRun(direction=args.direction, model=model, seed=args.seed,
-                    setting=args.setting, booster=args.booster, cdv=args.cdv,
-                    **({"predictor": args.predictor} if args.predictor else {}))
-    say = (lambda text: print(text, file=sys.stderr)) if args.json else print
-    if not args.json:
-        print(f"asaf-bdi run: empathy over NAOqi, the Mediator at {args.robot_url}, the "
-              f"Observer at {args.observer_url}, model {model}, {args.setting} setting, seed "
-              f"{args.seed}")
-    try:
-        out = run(args.robot_url, args.observer_url, er, say=say)
-    except NaoqiError as err:
-        raise UserError(str(err)) from None
-    s = out.summary
-    failures = FailureReport()
-    failures.add_records(out.observer, "observer")
-    failures.add_records(out.mediator, "mediator")
-    if args.json:
-        sys.stdout.write(json.dumps(s) + "\n")
-        return failures.exit_status(args.strict)
-    fmt = lambda v: "never" if v is None else f"{v:.2f} s"  # noqa: E731
-    print(f"  {s['frames']} camera frames through ALVideoDevice; projection RMS "
-          f"{s['projection_rms_rad'] or 0:.4f} rad against the Mediator's own sensor")
-    print(f"  the Observer decided Stop Now at {fmt(s['observer_stop_s'])}; the Mediator "
-          f"resisted at {fmt(s['mediator_resisted_s'])}")
-    print(f"  the Mediator's shoulder entered its faulty region ({s['faulty_region_rad']:+.4f} "
-          f"rad): {fmt(s['mediator_faulty_entry_s'])}; with nobody responding it would have: "
-          f"{fmt(s['unattended_entry_s'])}")
-    return failures.exit_status(args.strict)
-
-
 def run_naoqi(args) -> int:
     """The mind on a robot over its middleware (the plugin's ``connect``; the NAO's is
     NAOqi, robots/nao/naoqi.py: a real one, or `sim serve`), through the episode loop."""
     from asaf_bdi.asaf.config import ConfigError
     from asaf_bdi.plugins import episode
-    if args.scenario == "empathy":
-        if not args.observer_url:
-            raise UserError("the empathy scenario over NAOqi needs --observer-url too: the "
-                            "Mediator is --robot-url (asaf-bdi sim serve --robots 2)")
-        return run_naoqi_empathy(args)
+    from asaf_bdi.plugins.protocol import RobotError
     given = [flag for attr, flag in NOT_FOR_NAOQI if getattr(args, attr, None)]
     if args.scenario not in ("hand-push",):
         given.append("--scenario (the person at the robot decides what happens)")
     if given:
         raise UserError(f"{', '.join(given)} cannot be used with --robot-url")
-    plugin = robot(args.robot)
-    try:
-        naoqi = plugin.naoqi()
-    except ImportError as err:
-        raise UserError(f"the NAO over NAOqi cannot start: {err}") from None
+    robot(args.robot)  # a clear error for a robot that is not installed or fails to load
     model = (args.model or "spd").replace("-", "_")
-    joints = tuple(j.strip() for j in (args.joints or "RElbowRoll").split(",") if j.strip())
+    joints = tuple(j.strip() for j in (args.joints or "").split(",") if j.strip())
     mind = episode.Mind(on=not args.no_mind, model=model, plan=args.plan_file or args.plan,
                         profile=args.profile or "protective",
                         predictor=args.predictor or "asaf")
     say = (lambda text: print(text, file=sys.stderr)) if args.json else print
     try:
         r = episode.robot(args.robot)
-        env = r.connect(args.robot_url, args.seed, mind, args.period,
-                        duration_s=args.duration, joints=joints, nao_model=args.nao_model,
-                        say=say)
+        given = {"duration_s": args.duration, "nao_model": args.nao_model,
+                 "joints": joints or None}
+        env = r.connect(args.robot_url, args.seed, mind, args.period, say=say,
+                        **{k: v for k, v in given.items() if v is not None})
         setup = r.describe(env, mind)
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
@@ -105,11 +58,11 @@ def run_naoqi(args) -> int:
     if not args.json:
         what = ("no mind" if args.no_mind else
                 f"profile {setup['profile']}, model {model}")
-        print(f"asaf-bdi run: the NAO at {args.robot_url} over NAOqi, {what}, sampling "
+        print(f"asaf-bdi run: {setup['robot']} at {args.robot_url}, {what}, sampling "
               f"{env.period_s:g} s" + (f", for {args.duration:g} s" if args.duration else ""))
     try:
         out = episode.run(r, env, mind, db=db, on_record=on_record, keep=False)
-    except naoqi.NaoqiError as err:
+    except RobotError as err:
         raise UserError(str(err)) from None
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None

@@ -152,8 +152,9 @@ class Bodies:
             spec = self.check_action(n)
             fs = tuple_of(self.value(a, sc) for a in n.args)
             checks = () if spec is None else tuple(
-                (i, pname, ptype, FAST_TYPES[ptype])
-                for i, (pname, ptype) in enumerate(spec.params) if ptype != "any")
+                (i, pname, ptype, FAST_TYPES[ptype], spec.range_of(i))
+                for i, (pname, ptype) in enumerate(spec.params)
+                if ptype != "any" or spec.range_of(i) is not None)
             return Leaf(K_ACTION, None, pos, spec, fs, checks, text=n.name)
         if isinstance(n, A.SubGoal):
             self.check_goal(n.goal)

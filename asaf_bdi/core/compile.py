@@ -161,11 +161,19 @@ class Compiler(Expressions, Queries, Bodies):
             self.error(f"{node.name} takes {spec.arity} argument(s), not {len(node.args)}",
                        node.pos, spec.signature())
             return None
-        for (pname, ptype), arg in zip(spec.params, node.args):
+        for i, ((pname, ptype), arg) in enumerate(zip(spec.params, node.args)):
             const = _constant(arg)
-            if const is not _NOT_CONST and not conforms(const, ptype):
+            if const is _NOT_CONST:
+                continue
+            if not conforms(const, ptype):
                 self.error(f"argument {pname} of {node.name} must be {ptype}, "
                            f"not {type_name(const)}", getattr(arg, "pos", node.pos),
+                           spec.signature())
+                continue
+            bounds = spec.range_of(i)
+            if bounds is not None and not bounds[0] <= const <= bounds[1]:
+                self.error(f"argument {pname} of {node.name} must be from {bounds[0]:g} to "
+                           f"{bounds[1]:g}, not {const:g}", getattr(arg, "pos", node.pos),
                            spec.signature())
         return spec
 

@@ -442,12 +442,16 @@ class Executor:
         env = frame.env
         spec = instr.a
         args = instr.b(env)
-        for i, pname, ptype, fast in instr.c:  # argument types: exact types first
+        for i, pname, ptype, fast, bounds in instr.c:  # argument types: exact types first
             value = args[i]
+            why = None
             if type(value) not in fast and not conforms(value, ptype):
-                frame.error = GoalFailure("wrong_arguments", f"{spec.name}: argument {pname} must "
-                                          f"be {ptype}, got {show(value)}", spec.name,
-                                          instr.at)
+                why = f"{spec.name}: argument {pname} must be {ptype}, got {show(value)}"
+            elif bounds is not None and not bounds[0] <= value <= bounds[1]:
+                why = (f"{spec.name}: argument {pname} must be from {bounds[0]:g} to "
+                       f"{bounds[1]:g}, got {show(value)}")
+            if why is not None:
+                frame.error = GoalFailure("wrong_arguments", why, spec.name, instr.at)
                 frame.pc = instr.f
                 if rec is not None:
                     _trace_step(rec, intention, frame, instr)

@@ -26,13 +26,22 @@ class ActionSpec:
     params: tuple[tuple[str, str], ...]  # (name, type)
     doc: str
     plugin: str
+    # one per param: the (least, greatest) a number argument may be, or None; () for none
+    ranges: tuple = ()
 
     @property
     def arity(self) -> int:
         return len(self.params)
 
+    def range_of(self, i: int):
+        """The (least, greatest) of argument ``i``, or None."""
+        return self.ranges[i] if self.ranges else None
+
     def signature(self) -> str:
-        return f"{self.name}({', '.join(f'{n}: {t}' for n, t in self.params)})"
+        def one(i: int, n: str, t: str) -> str:
+            r = self.range_of(i)
+            return f"{n}: {t}" if r is None else f"{n}: {t} {r[0]:g}..{r[1]:g}"
+        return f"{self.name}({', '.join(one(i, n, t) for i, (n, t) in enumerate(self.params))})"
 
 
 @dataclass(frozen=True)
@@ -129,7 +138,11 @@ class Registry:
     starters: list[Callable] = field(default_factory=list)
 
     # ---- declaring
-    def declare_action(self, name: str, params, doc: str, plugin: str) -> ActionSpec:
+    def declare_action(self, name: str, params, doc: str, plugin: str,
+                       ranges=None) -> ActionSpec:
+        """``ranges``: one per param, the (least, greatest) a number argument may be, or
+        None: an argument outside it is refused, by the checker when it is a constant and
+        when the action is called otherwise."""
         if "." not in name:
             raise ValueError(f"action name {name!r} must be qualified as plugin.action")
         params = tuple((str(n), str(t)) for n, t in params)
@@ -137,9 +150,23 @@ class Registry:
             if t not in ARG_TYPES:
                 raise ValueError(f"action {name}: argument {n} has unknown type {t!r}; "
                                  f"use one of {', '.join(ARG_TYPES)}")
-        spec = ActionSpec(name, params, doc, plugin)
+        ranges = tuple(ranges or ())
+        if ranges:
+            if len(ranges) != len(params):
+                raise ValueError(f"action {name}: one range (or None) for each argument")
+            checked = []
+            for (n, t), r in zip(params, ranges):
+                if r is not None:
+                    lo, hi = float(r[0]), float(r[1])
+                    if t != "number" or not lo <= hi:
+                        raise ValueError(f"action {name}: argument {n}: a range is "
+                                         f"(least, greatest) of a number argument")
+                    r = (lo, hi)
+                checked.append(r)
+            ranges = tuple(checked) if any(r is not None for r in checked) else ()
+        spec = ActionSpec(name, params, doc, plugin, ranges)
         old = self.actions.get(name)
-        if old is not None and old.params != spec.params:
+        if old is not None and (old.params, old.ranges) != (spec.params, spec.ranges):
             raise ValueError(f"action {name} is declared twice, differently, by {old.plugin} "
                              f"and {plugin}")
         if old is not None and old.plugin != plugin and not name.startswith("body."):

@@ -57,6 +57,39 @@ def load(name: str, available: Optional[dict] = None):
     return _loaded[key]
 
 
+# a robot plugin's own subcommands (``asaf-bdi NAME``) and its own scenarios of ``asaf-bdi
+# run --scenario NAME``: entry points, imported only when a command needs them
+COMMANDS_GROUP = "asaf_bdi.commands"
+SCENARIOS_GROUP = "asaf_bdi.run_scenarios"
+_hooks: dict = {}
+
+
+def hooks(group: str) -> dict:
+    """name -> entry point of every hook installed in ``group``; nothing is imported."""
+    return {ep.name: ep for ep in entry_points(group=group)}
+
+
+def load_hook(group: str, name: str, attrs: tuple):
+    """The hook ``name`` of ``group``, imported now: a PluginError naming it when it is not
+    installed, its import raises or it lacks one of ``attrs``."""
+    ep = hooks(group).get(name)
+    what = "command" if group == COMMANDS_GROUP else "scenario"
+    if ep is None:
+        raise PluginError(f"no robot plugin provides the {what} {name!r}")
+    key = (group, ep.name, ep.value)
+    if key not in _hooks:
+        try:
+            obj = ep.load()
+        except Exception as err:  # a broken third-party package must not break the CLI
+            raise PluginError(f"the {what} {ep.name!r} of a robot plugin ({ep.value}) failed "
+                              f"to load: {type(err).__name__}: {err}") from None
+        for attr in attrs:
+            if not hasattr(obj, attr):
+                raise PluginError(f"the {what} {ep.name!r} ({ep.value}) has no {attr!r}")
+        _hooks[key] = obj
+    return _hooks[key]
+
+
 def warn(err: PluginError) -> None:
     print(f"asaf-bdi: {err}; skipped", file=sys.stderr)
 

@@ -18,7 +18,7 @@ from typing import Callable, Optional
 
 from . import protocol
 from .discovery import build_registry, load
-from .manifest import load_manifest
+from .manifest import faulty_region, load_manifest
 
 MODELS = ("spd", "pain_matrix")
 
@@ -120,8 +120,20 @@ class Robot:
                              f"choose {', '.join(self.scenarios)}")
         if mind.model not in MODELS:
             raise ValueError(f"unknown model {mind.model!r}; use spd or pain-matrix")
-        return self.plugin.environment(scenario, seed, period_s=self.period(mind, period_s),
-                                       **options)
+        return self._declared(self.plugin.environment(
+            scenario, seed, period_s=self.period(mind, period_s), **options))
+
+    def _declared(self, env: protocol.Environment) -> protocol.Environment:
+        """``env``, once its monitored joints are found among the joints the robot's
+        manifest declares (when it declares them)."""
+        declared = self.manifest.get("joints")
+        if declared:
+            unknown = [j for j in env.joints if j not in declared]
+            if unknown:
+                env.close()
+                raise ValueError(f"the {self.name} robot's manifest declares no joint "
+                                 f"{unknown[0]!r}; it has {', '.join(declared)}")
+        return env
 
     def connect(self, url: str, seed: int, mind: Mind, period_s: Optional[float] = None,
                 **options) -> protocol.Environment:
@@ -133,7 +145,8 @@ class Robot:
                              f"has no connect)")
         if mind.model not in MODELS:
             raise ValueError(f"unknown model {mind.model!r}; use spd or pain-matrix")
-        return connect(url, seed, period_s=self.period(mind, period_s), **options)
+        return self._declared(connect(url, seed, period_s=self.period(mind, period_s),
+                                      **options))
 
     def describe(self, env: protocol.Environment, mind: Mind) -> dict:
         """A run's header: the environment's description, the profile and plan, the
@@ -197,6 +210,10 @@ def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
             raise ValueError(f"{plan.name} has no AND-OR reflex (reflex.plan) whose margin "
                              f"could be replaced")
         config.reach = replace(config.reach, margin=float(mind.reflex_margin))
+    for joint in env.joints:  # the regions the robot's manifest declares, then its own
+        region = faulty_region(robot.manifest, joint)
+        if region is not None:
+            config.regions[joint] = region
     env.configure(config, mind)  # the robot's own regions, limits and noise
     for joint in env.joints:
         config.region(joint)  # refused before the run: no faulty region for this joint

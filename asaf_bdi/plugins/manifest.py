@@ -36,8 +36,8 @@ def load_manifest(path: Path) -> dict:
 
 def _load_manifest(path: Path) -> dict:
     doc = LocatedYaml(path, ManifestError, "manifest")
-    data = doc.mapping(("robot", "doc", "percepts", "sensors", "actions", "period_s",
-                        "scenarios", "plans", "config"),
+    data = doc.mapping(("robot", "doc", "percepts", "sensors", "actions", "joints",
+                        "period_s", "scenarios", "plans", "config"),
                        "a manifest is a mapping with robot, percepts, sensors and actions")
     fail = doc.fail
     if not isinstance(data.get("robot"), str):
@@ -80,12 +80,66 @@ def _load_manifest(path: Path) -> dict:
             fail("an action's params must be a list of {name: ..., type: ...}", "actions", i,
                  "params")
         for j, prm in enumerate(a.get("params", []) or []):
-            if not isinstance(prm, dict) or prm.get("type") not in ARG_TYPES or "name" not in prm:
-                fail(f"an action parameter is {{name: ..., type: {'|'.join(ARG_TYPES)}}}",
+            if not isinstance(prm, dict) or prm.get("type") not in ARG_TYPES or "name" not in prm \
+                    or not set(prm) <= {"name", "type", "range", "doc"}:
+                fail(f"an action parameter is {{name: ..., type: {'|'.join(ARG_TYPES)}}}, "
+                     f"optionally with range: [least, greatest] (a number's) and doc",
                      "actions", i, "params", j)
+            if "range" in prm and (prm["type"] != "number" or not _pair(prm["range"])):
+                fail(f"parameter {prm['name']}: range is [least, greatest], two numbers, "
+                     f"least first, of a number parameter", "actions", i, "params", j, "range")
         if not isinstance(a.get("doc", ""), str) or not a.get("doc"):
             fail(f"action {a['name']} needs a one-line doc", "actions", i)
+    _check_joints(data, fail)
     return data
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and v == v \
+        and abs(v) != float("inf")
+
+
+def _pair(v) -> bool:
+    return isinstance(v, list) and len(v) == 2 and all(map(_number, v)) and v[0] <= v[1]
+
+
+SIDES = ("positive", "negative", "both")
+
+
+def _check_joints(data: dict, fail) -> None:
+    """``joints``: the robot's joints, each with its ``range`` ([least, greatest] angle,
+    rad), optionally its ``velocity`` (the motor's limit, rad/s) and its
+    ``faulty_region`` ({side, low, medium, high}: the thresholds' distances from 0 rad,
+    low <= medium <= high, docs/rules.md)."""
+    joints = data.get("joints")
+    if joints is None:
+        return
+    if not isinstance(joints, dict) or not joints:
+        fail("joints: a mapping of joint names to {range, velocity, faulty_region}", "joints")
+    for name, spec in joints.items():
+        if not isinstance(spec, dict) or not set(spec) <= {"range", "velocity",
+                                                           "faulty_region", "doc"}:
+            fail(f"joint {name}: {{range: [least, greatest], velocity: RAD_S, "
+                 f"faulty_region: {{side, low, medium, high}}}}", "joints", name)
+        if not _pair(spec.get("range")) or spec["range"][0] == spec["range"][1]:
+            fail(f"joint {name}: range is [least, greatest] in radians, least first",
+                 "joints", name, "range")
+        if "velocity" in spec and not (_number(spec["velocity"]) and spec["velocity"] > 0):
+            fail(f"joint {name}: velocity is the motor's limit in rad/s, above 0",
+                 "joints", name, "velocity")
+        region = spec.get("faulty_region")
+        if region is None:
+            continue
+        if not isinstance(region, dict) or set(region) != {"side", "low", "medium", "high"}:
+            fail(f"joint {name}: faulty_region is {{side, low, medium, high}}",
+                 "joints", name, "faulty_region")
+        if region["side"] not in SIDES:
+            fail(f"joint {name}: a faulty region's side is one of {', '.join(SIDES)}",
+                 "joints", name, "faulty_region", "side")
+        th = [region[k] for k in ("low", "medium", "high")]
+        if not all(map(_number, th)) or not 0 <= th[0] <= th[1] <= th[2]:
+            fail(f"joint {name}: a faulty region's low, medium and high are distances from "
+                 f"0 rad, 0 <= low <= medium <= high", "joints", name, "faulty_region")
 
 
 SCENARIO_KINDS = ("dangerous", "benign", "rest")  # protocol.KINDS
@@ -133,5 +187,27 @@ def declare(registry: Registry, manifest: dict) -> None:
         registry.sensors[f"{robot}.{s['name']}"] = SensorSpec(
             s["name"], robot, s.get("doc", ""), tuple(s.get("percepts", [])))
     for a in manifest["actions"]:
-        registry.declare_action(a["name"], [(prm["name"], prm["type"]) for prm in a.get("params", [])
-                                            or []], a["doc"], robot)
+        params = a.get("params", []) or []
+        registry.declare_action(a["name"], [(prm["name"], prm["type"]) for prm in params],
+                                a["doc"], robot,
+                                [tuple(prm["range"]) if "range" in prm else None
+                                 for prm in params])
+
+
+def joints(manifest: dict) -> dict:
+    """Joint name -> {range: (least, greatest), velocity, faulty_region} as the manifest
+    declares them ({} when it declares none)."""
+    return {name: dict(spec) for name, spec in (manifest.get("joints") or {}).items()}
+
+
+def faulty_region(manifest: dict, joint: str):
+    """The faulty region the manifest declares for ``joint`` (asaf.regions.FaultyRegion),
+    or None."""
+    from ..asaf.regions import FaultyRegion, Thresholds
+    spec = (manifest.get("joints") or {}).get(joint) or {}
+    r = spec.get("faulty_region")
+    if r is None:
+        return None
+    th = Thresholds(float(r["low"]), float(r["medium"]), float(r["high"]))
+    return FaultyRegion(joint, th if r["side"] in ("positive", "both") else None,
+                        th if r["side"] in ("negative", "both") else None)

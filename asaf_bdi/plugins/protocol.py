@@ -15,6 +15,12 @@ from abc import ABC, abstractmethod
 from typing import NamedTuple, Optional, Protocol
 
 
+class RobotError(Exception):
+    """The robot cannot be reached, or refuses the run as it stands (e.g. its arm is
+    already held stiff); the message says what to do. A plugin raises it (or a subclass)
+    from ``connect`` or ``reset``; the command says it and exits, without a traceback."""
+
+
 class Reading(NamedTuple):
     """One joint position reading, as the robot's sensor gave it: ``value`` None when the
     read failed (the link is down); ``moving`` what the motor's own measurement says of
@@ -139,8 +145,11 @@ class RobotPlugin(Protocol):
     ``scenarios`` and ``plans``. Optional: ``connect(url, ...)`` (the robot itself, over
     its middleware: ``asaf-bdi run --robot-url``), ``close()``, ``bench_names`` with
     ``bench(which, ...)`` (the robot's own benchmarks), ``write_report(outcome, out,
-    db)`` (a report other than the framework's) and ``add_commands(subparsers)`` with
-    ``commands`` (its own subcommands).
+    db)`` (a report other than the framework's). A robot package may also announce its
+    own subcommands (entry point group ``asaf_bdi.commands``: an object with ``help`` and
+    ``add(subparsers)``) and its own scenarios of ``asaf-bdi run`` (group
+    ``asaf_bdi.run_scenarios``: an object with ``robot``, ``help``, ``add_options(group)``
+    and ``run(args)``), each imported only when a command needs it (docs/plugins.md).
     """
 
     name: str

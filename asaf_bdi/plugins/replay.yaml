@@ -21,5 +21,5 @@ sensors:
     doc: "Reads a CSV with columns seq,time_s,value_rad (and optionally trial, joint)."
 actions:
   - name: body.set_stiffness
-    params: [{name: names, type: text}, {name: stiffness, type: number}]
+    params: [{name: names, type: text}, {name: stiffness, type: number, range: [0, 1]}]
     doc: "Stiffness 0..1 of a joint or chain (RArm), as NAOqi's setStiffnesses: a torque limit."

@@ -28,7 +28,18 @@ SPEECH_S_PER_CHAR = 0.07  # how long speaking takes, for the completion of nao.s
 
 
 def load_config() -> dict:
-    return load_manifest(MANIFEST)["config"]
+    """robot.yaml's config, with the manifest's joints in it: the default model's joint
+    ranges and faulty regions, and every motor's speed limit."""
+    manifest = load_manifest(MANIFEST)
+    cfg, declared = manifest["config"], manifest["joints"]
+    model = cfg["models"][cfg["default_model"]]
+    model.setdefault("limits", {j: list(spec["range"]) for j, spec in declared.items()})
+    model.setdefault("faulty_regions", {j: dict(spec["faulty_region"])
+                                        for j, spec in declared.items()
+                                        if "faulty_region" in spec})
+    for joint, spec in declared.items():
+        cfg["joints"][joint].setdefault("velocity", spec["velocity"])
+    return cfg
 
 
 def sensing_period() -> float:
@@ -108,49 +119,6 @@ class NaoPlugin:
         if self._context is not None:
             self._context.close()
             self._context = None
-
-    def run_empathy(self, gui: bool = False, db=None, **options):
-        """One run of the empathy scenario; ``options`` holds empathy.EmpathyRun's fields."""
-        from . import empathy
-        return empathy.run(empathy.EmpathyRun(**options), gui=gui, db=db)
-
-    def empathy_data_cycles(self, outcome) -> str:
-        """The frames as the thesis's Tables 6.69-6.70 lay them out, its figures beside."""
-        from .empathy import data_cycles
-        return data_cycles(outcome)
-
-    def empathy_timeline(self, outcome) -> str:
-        from .empathy import timeline
-        return timeline(outcome)
-
-    def plot_empathy(self, outcome, path):
-        from .report import plot_empathy
-        return plot_empathy(outcome, path)
-
-    # ---- over NAOqi (asaf-bdi run --robot-url, asaf-bdi sim serve): the CLI reaches these
-    # modules through this object, which the framework loads by name
-    @staticmethod
-    def naoqi():
-        """The mind on a NAO over NAOqi (naoqi.py: run, store_recording, NaoqiError)."""
-        from . import naoqi
-        return naoqi
-
-    @staticmethod
-    def naoqi_empathy():
-        """The empathy scenario over NAOqi (naoqi_empathy.run, empathy.EmpathyRun)."""
-        from . import empathy, naoqi_empathy
-        return naoqi_empathy, empathy.EmpathyRun
-
-    @staticmethod
-    def naoqi_server():
-        """The virtual NAO that speaks NAOqi (naoqi_server.serve, serve_pair)."""
-        from . import naoqi_server
-        return naoqi_server
-
-    @staticmethod
-    def link_fault(kind: str, at_s: float, duration_s: float):
-        from .faults import LinkFault
-        return LinkFault(kind, at_s, duration_s)
 
     # ---- its own benchmarks (asaf-bdi bench NAME; bench safety is the framework's)
     bench_names = ("empathy", "faults", "naoqi")

@@ -58,7 +58,7 @@ def wait_until(due: float) -> None:
         pass
 
 
-class NaoqiError(Exception):
+class NaoqiError(protocol.RobotError):
     """What keeps a run from starting on the robot; the message says what to do."""
 
 

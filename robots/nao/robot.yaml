@@ -24,10 +24,10 @@ sensors:
     doc: An offscreen camera (CPU renderer) for the empathy scenario.
 actions:
   - name: body.set_stiffness
-    params: [{name: names, type: text}, {name: stiffness, type: number}]
+    params: [{name: names, type: text}, {name: stiffness, type: number, range: [0, 1]}]
     doc: "Stiffness 0..1 of a joint or chain (RArm), as NAOqi's setStiffnesses: a torque limit."
   - name: nao.set_stiffness
-    params: [{name: names, type: text}, {name: stiffness, type: number}]
+    params: [{name: names, type: text}, {name: stiffness, type: number, range: [0, 1]}]
     doc: "The same, under NAOqi's name for it."
   - name: nao.approach
     params: [{name: target, type: text}]
@@ -35,6 +35,17 @@ actions:
   - name: nao.say
     params: [{name: text, type: string}]
     doc: "Say a text: printed, traced, and spoken to a WAV file when espeak-ng is installed."
+# The right arm's joints on the default model, NAO V3.2: each one's range (App. B,
+# Table B.8, radians), its motor's speed limit (rad/s, the V5 URDF) and, for the elbow,
+# the thesis's faulty region (docs/rules.md, section 5), which sits at the V3.2 stop,
+# 1.5621. The V3.3's differ (config.models.v3.3 below).
+joints:
+  RShoulderPitch: {range: [-2.0857, 2.0857], velocity: 8.26797}
+  RShoulderRoll: {range: [-1.6494, -0.0087], velocity: 7.19407}
+  RElbowYaw: {range: [-2.0857, 2.0857], velocity: 8.26797}
+  RElbowRoll: {range: [0.0087, 1.5621], velocity: 7.19407,
+               faulty_region: {side: positive, low: 1.5521, medium: 1.5621, high: 1.6621}}
+  RWristYaw: {range: [-1.8238, 1.8238], velocity: 24.6229}
 # NAO's DCM reads its joint sensors every 10 ms; the thesis sampled every 0.52 s
 # (Table 6.10), which is what the thesis profile runs at (asaf_bdi/profiles.py).
 period_s: 0.01
@@ -48,17 +59,12 @@ plans:
 config:
   default_model: v3.2
   models:
-    # App. B, Table B.4 (arm definition, metres) and Table B.8 (right arm ranges, radians).
+    # App. B, Table B.4 (arm definition, metres); the default model's joint ranges and
+    # faulty region are the manifest's joints above.
     v3.2:
       arm: {shoulder_offset_y: 0.098, shoulder_offset_z: 0.100, elbow_offset_y: 0.0,
             upper_arm_length: 0.090, lower_arm_length: 0.05055, hand_offset_x: 0.058,
             hand_offset_z: 0.0159}
-      limits: {RShoulderPitch: [-2.0857, 2.0857], RShoulderRoll: [-1.6494, -0.0087],
-               RElbowYaw: [-2.0857, 2.0857], RElbowRoll: [0.0087, 1.5621],
-               RWristYaw: [-1.8238, 1.8238]}
-      # The thesis's elbow region (docs/rules.md, section 5) sits at the V3.2 stop, 1.5621.
-      faulty_regions:
-        RElbowRoll: {side: positive, low: 1.5521, medium: 1.5621, high: 1.6621}
     v3.3:
       arm: {shoulder_offset_y: 0.098, shoulder_offset_z: 0.100, elbow_offset_y: 0.015,
             upper_arm_length: 0.105, lower_arm_length: 0.05595, hand_offset_x: 0.05775,
@@ -69,14 +75,14 @@ config:
       # V3.3 stops at 1.5446: its region is declared below the stop, 0.01 rad apart as on V3.2.
       faulty_regions:
         RElbowRoll: {side: positive, low: 1.5346, medium: 1.5446, high: 1.6446}
-  # Motor torque (N m) and speed (rad/s) limits: the V5 URDF (ros-naoqi nao_robot), with
-  # its gear ratios (Table B.12 lists the motor types).
+  # Motor torque limits (N m): the V5 URDF (ros-naoqi nao_robot), with its gear ratios
+  # (Table B.12 lists the motor types); the speed limits are the manifest's joints above.
   joints:
-    RShoulderPitch: {effort: 1.329, velocity: 8.26797, axis: [0, 1, 0], gear: 150.27}
-    RShoulderRoll: {effort: 1.783, velocity: 7.19407, axis: [0, 0, 1], gear: 173.22}
-    RElbowYaw: {effort: 1.547, velocity: 8.26797, axis: [1, 0, 0], gear: 150.27}
-    RElbowRoll: {effort: 1.532, velocity: 7.19407, axis: [0, 0, 1], gear: 173.22}
-    RWristYaw: {effort: 0.4075, velocity: 24.6229, axis: [1, 0, 0], gear: 50.61}
+    RShoulderPitch: {effort: 1.329, axis: [0, 1, 0], gear: 150.27}
+    RShoulderRoll: {effort: 1.783, axis: [0, 0, 1], gear: 173.22}
+    RElbowYaw: {effort: 1.547, axis: [1, 0, 0], gear: 150.27}
+    RElbowRoll: {effort: 1.532, axis: [0, 0, 1], gear: 173.22}
+    RWristYaw: {effort: 0.4075, axis: [1, 0, 0], gear: 50.61}
   # NAO's link masses (kg) and inertias (kg m^2, diagonal) from the V5 URDF.
   links:
     torso: {mass: 1.04956, inertia: [3.08e-3, 2.88e-3, 1.59e-3]}

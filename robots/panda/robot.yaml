@@ -22,8 +22,22 @@ sensors:
     doc: The joints' position sensors, sampled every sensing period (the Panda's 1 kHz by default).
 actions:
   - name: body.set_stiffness
-    params: [{name: names, type: text}, {name: stiffness, type: number}]
+    params: [{name: names, type: text}, {name: stiffness, type: number, range: [0, 1]}]
     doc: "Stiffness 0..1 of a joint or chain (panda_arm): the motors' torque limit, a share of each joint's effort limit."
+# The arm's joints as pybullet_data's panda.urdf gives them: range (its limits, rad) and
+# velocity (rad/s); the faulty regions are the ones config.faulty_regions derives from the
+# URDF's stops (docs/panda.md, "Faulty regions"). tests/test_panda.py reads the URDF and
+# checks every number here against it.
+joints:
+  panda_joint1: {range: [-2.9671, 2.9671], velocity: 2.175}
+  panda_joint2: {range: [-1.8326, 1.8326], velocity: 2.175,
+                 faulty_region: {side: both, low: 1.7628, medium: 1.8326, high: 1.9326}}
+  panda_joint3: {range: [-2.9671, 2.9671], velocity: 2.175}
+  panda_joint4: {range: [-3.1416, 0.0], velocity: 2.175,
+                 faulty_region: {side: negative, low: 3.0718, medium: 3.1416, high: 3.2416}}
+  panda_joint5: {range: [-2.9671, 2.9671], velocity: 2.61}
+  panda_joint6: {range: [-0.0873, 3.8223], velocity: 2.61}
+  panda_joint7: {range: [-2.9671, 2.9671], velocity: 2.61}
 # The Panda's control loop runs at 1 kHz (Franka Control Interface); the thesis sampled
 # every 0.52 s (Table 6.10), which is what the thesis profile runs at.
 period_s: 0.001
