@@ -168,7 +168,8 @@ def test_speaking_lasts_as_long_as_the_words(probe):
 FAILING = {
     "fail": 'plan g(J) { fail("boom"); }',
     "divide": "plan g(J) { let X = 1 / 0; mind.alert(x, \"never\"); }",
-    "refused": 'plan g(J) { body.set_stiffness("LLeg", 2); }',
+    # a value out of the action's range, computed at run time: refused before the robot
+    "refused": 'plan g(J) { let S = 2; body.set_stiffness("LLeg", S); }',
 }
 
 
@@ -179,8 +180,9 @@ def test_replay_reports_unhandled_failures_on_stderr_once(tmp_path, capsys, kind
     code, out, err = cli(capsys, "replay", "online-push-1", "--plan", plan, "--no-db")
     assert code == 0
     lines = err.splitlines()
-    assert lines[0].startswith(f"{plan}:4:13: unhandled failure of g(\"RElbowRoll\")")
-    assert lines[-1] == f"{plan}:4:13: ... and 7 more like it [{lines[0].split('[')[-1][:-1]}]"
+    at = f"{plan}:4:{24 if kind == 'refused' else 13}"  # the statement that failed
+    assert lines[0].startswith(f"{at}: unhandled failure of g(\"RElbowRoll\")")
+    assert lines[-1] == f"{at}: ... and 7 more like it [{lines[0].split('[')[-1][:-1]}]"
     assert len(lines) == 2
     assert "8 unhandled failure(s), listed on stderr" in out
     code, _, _ = cli(capsys, "replay", "online-push-1", "--plan", plan, "--no-db", "--strict")
@@ -191,8 +193,13 @@ def test_the_refused_action_names_the_action_and_its_error(tmp_path, capsys):
     plan = write(tmp_path, "f.plan", 'include "asaf:spd.plan";\ngoal g(Joint);\n'
                  "on +joint(J, _, _) => g(J);\n" + FAILING["refused"] + "\n")
     _, _, err = cli(capsys, "replay", "online-push-1", "--plan", plan, "--no-db", "--json")
-    assert "body.set_stiffness failed: stiffness must be from 0 to 1, not 2 [action_failed]" \
-        in err.splitlines()[0]
+    assert "body.set_stiffness failed: argument stiffness must be from 0 to 1, got 2 " \
+        "[wrong_arguments]" in err.splitlines()[0]
+    # a constant out of the range never runs: the check says where it is
+    plan.write_text(plan.read_text().replace("let S = 2; ", "").replace('"LLeg", S', '"LLeg", 2'))
+    code, _, err = cli(capsys, "replay", "online-push-1", "--plan", plan, "--no-db")
+    assert code == 1 and f"{plan}:4:40: error: argument stiffness of body.set_stiffness must " \
+        "be from 0 to 1, not 2" in err
 
 
 def test_runaway_recursion_is_reported_once_with_its_location(tmp_path, capsys):

@@ -445,11 +445,12 @@ class Executor:
         for i, pname, ptype, fast, bounds in instr.c:  # argument types: exact types first
             value = args[i]
             why = None
+            # (the failure names the action: "A failed: argument ...")
             if type(value) not in fast and not conforms(value, ptype):
-                why = f"{spec.name}: argument {pname} must be {ptype}, got {show(value)}"
+                why = f"argument {pname} must be {ptype}, got {show(value)}"
             elif bounds is not None and not bounds[0] <= value <= bounds[1]:
-                why = (f"{spec.name}: argument {pname} must be from {bounds[0]:g} to "
-                       f"{bounds[1]:g}, got {show(value)}")
+                why = (f"argument {pname} must be from {bounds[0]:g} to {bounds[1]:g}, "
+                       f"got {show(value)}")
             if why is not None:
                 frame.error = GoalFailure("wrong_arguments", why, spec.name, instr.at)
                 frame.pc = instr.f
