@@ -3,7 +3,8 @@ build them.
 
 Installing the package (``pip install .``, ``pip install -e .``, ``make test``) compiles
 MODULES with Cython when Cython and a C compiler are there (setup.py): the interpreter's
-core, the ASAF kernels and the Robot Mind, the replay's loop and sensor, the trace's
+core, the ASAF kernels and the Robot Mind, the episode loop, the replay's environment and
+sensor, the trace's
 records and the database's and JSON lines' run side and helpers. The same modules'
 Python source is always installed beside them and is what runs when they could not be
 built. Nothing in them depends on being compiled: the ``.pxd`` files beside some of them
@@ -49,6 +50,7 @@ MODULES = (
     "asaf_bdi.asaf.pain_matrix", "asaf_bdi.plugins.replay_episode", "asaf_bdi.asaf.actions",
     "asaf_bdi.plugins.replay", "asaf_bdi.core.trace", "asaf_bdi.trace_writer",
     "asaf_bdi.db_writer", "asaf_bdi.database", "asaf_bdi.core.registry",
+    "asaf_bdi.plugins.episode",
 )
 PURE_ENV = "ASAF_BDI_PURE"
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections import Counter
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Optional
@@ -182,17 +181,20 @@ def first_moments(first: dict, rec: dict, stiffening: dict) -> None:
         first["warning"] = rec["time"]
     if "stop" not in first and rec["stop_now"]:
         first["stop"] = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
-    for a in rec["actions"] + rec.get("completed", []):
-        least = stiffening.get(a["name"])
-        if least is not None and a["args"][1] >= least:
-            if a["status"] == "succeeded":
-                first.setdefault("stiffened", a["time"])
-                first["last_stiffened"] = a["time"]
-            elif a["status"] == "failed":
-                first["stiffen_failures"] = first.get("stiffen_failures", 0) + 1
-                first.setdefault("first_stiffen_error", a.get("error", "failed"))
-                if "stiffened" not in first:
-                    first.setdefault("stiffen_error", a.get("error", "failed"))
+    if not stiffening:
+        return
+    for actions in (rec["actions"], rec.get("completed", ())):
+        for a in actions:
+            least = stiffening.get(a["name"])
+            if least is not None and a["args"][1] >= least:
+                if a["status"] == "succeeded":
+                    first.setdefault("stiffened", a["time"])
+                    first["last_stiffened"] = a["time"]
+                elif a["status"] == "failed":
+                    first["stiffen_failures"] = first.get("stiffen_failures", 0) + 1
+                    first.setdefault("first_stiffen_error", a.get("error", "failed"))
+                    if "stiffened" not in first:
+                        first.setdefault("stiffen_error", a.get("error", "failed"))
 
 
 def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
@@ -286,53 +288,62 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
     lead = members[0] if members else None
     society = len(members) > 1
     failures: list = []
-    levels: Counter = Counter()  # the alerts said, by level
+    levels: dict = {}  # the alerts said, by level
     smp: dict = {}  # a special reading's diagnosis -> when it was first made
-    counts = {"special": 0, "halted_seq": None, "failures": 0}
+    n_special = n_failures = 0
+    halted_seq = None
     stiffening = env.stiffening
     main = env.joint
-
-    def observe(m: _Member, rec, is_main: bool) -> None:
-        """What a reading's record says of the whole run; then it is stored and shown."""
-        first_moments(m.first, rec, stiffening)
-        if m is lead:
-            for a in rec["alerts"]:
-                levels[a["level"]] += 1
-            if rec["stop_now"] and counts["halted_seq"] is None:
-                counts["halted_seq"] = rec["seq"]
-            if is_main and rec["belief"] == "special":
-                counts["special"] += 1
-                d = rec.get("diagnosis")
-                if d is not None and d not in smp:
-                    smp[d] = rec["time"]
-        if rec.get("failures"):
-            counts["failures"] += len(rec["failures"])
-            if keep:
-                failures.extend(rec["failures"])
-        if db is not None:
-            db.record(m.run_id, rec, m.cycles)
-        m.cycles.clear()
-        if on_record is not None:
-            on_record(rec)
+    step = env.step
+    wait = protocol.WAIT
+    lead_first = lead.first if lead is not None else None
+    if lead is not None:
+        perceive, first, cycles_of = lead.brain.perceive, lead.first, lead.cycles
+        records_of, others_of, run_of = lead.records, lead.others, lead.run_id
 
     collector.begin()  # the setup's objects out of the collector's walks
     wall = time.perf_counter()
     try:
         while True:
-            got = env.step()
+            got = step()
             if got is None:
                 break
             if members:
-                if got is protocol.WAIT:
+                if got is wait:
                     pass
                 elif got:
                     for r in got:
-                        m = by_name[r.mind]
-                        rec = m.brain.perceive(r.joint, r.seq, r.time, r.value,
-                                               commanded_moving=r.moving)
+                        if society:
+                            m = by_name[r.mind]
+                            perceive, first, cycles_of = m.brain.perceive, m.first, m.cycles
+                            records_of, others_of, run_of = m.records, m.others, m.run_id
+                        rec = perceive(r.joint, r.seq, r.time, r.value, r.moving)
+                        is_main = r.joint == main
                         if keep:
-                            (m.records if r.joint == main else m.others).append(rec)
-                        observe(m, rec, r.joint == main)
+                            (records_of if is_main else others_of).append(rec)
+                        # what the record says of the whole run; then it is stored and shown
+                        first_moments(first, rec, stiffening)
+                        if first is lead_first:
+                            for alert in rec["alerts"]:
+                                levels[alert["level"]] = levels.get(alert["level"], 0) + 1
+                            if halted_seq is None and rec["stop_now"]:
+                                halted_seq = rec["seq"]
+                            if is_main and rec["belief"] == "special":
+                                n_special += 1
+                                d = rec.get("diagnosis")
+                                if d is not None and d not in smp:
+                                    smp[d] = rec["time"]
+                        failed = rec.get("failures")
+                        if failed:
+                            n_failures += len(failed)
+                            if keep:
+                                failures.extend(failed)
+                        if db is not None:
+                            db.record(run_of, rec, cycles_of)
+                        if cycles_of:
+                            cycles_of.clear()
+                        if on_record is not None:
+                            on_record(rec)
                 elif society:  # a member's message is answered between readings too
                     for m in members:
                         a = m.agent
@@ -347,7 +358,7 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
             for m in members:
                 if m.run_id is not None:
                     db.finish_run(m.run_id, "interrupted",
-                                  counts["halted_seq"] if m is lead else None)
+                                  halted_seq if m is lead else None)
         raise
     finally:
         collector.end()
@@ -363,7 +374,7 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         for m in members:
             halted = m.first.get("stop") is not None
             db.finish_run(m.run_id, "halted" if halted else "completed",
-                          counts["halted_seq"] if m is lead else None)
+                          halted_seq if m is lead else None)
     recorded = None
     if db is not None and not mind.on:  # the offline pipeline: record now, replay later
         rec = env.recording()
@@ -376,10 +387,11 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         "sampling_s": env.period_s, "sensor_noise_rad": env.noise_std,
         "joint": main,
         **_moments(seen_first),
+        "stop_seq": halted_seq,  # the reading on which the first mind said Stop Now
         "alerts": sum(levels.values()),
         "alerts_by_level": dict(levels),
-        "unhandled_failures": counts["failures"],
-        "special_readings": counts["special"],
+        "unhandled_failures": n_failures,
+        "special_readings": n_special,
         "smp": smp,
     } | world | {
         "wall_time_s": wall,

@@ -100,8 +100,8 @@ class Environment(ABC):
 
     @abstractmethod
     def step(self):
-        """Advance the world one step. Returns a tuple of Readings (the readings sampled
-        at this step, the scenario's joint first; an empty tuple when none was due: the
+        """Advance the world one step. Returns a tuple of Readings (or of objects with a
+        Reading's attributes: the readings sampled at this step, the scenario's joint first; an empty tuple when none was due: the
         mind may settle its completed actions), ``WAIT`` (none sampled, and the mind must
         not settle) or None (the episode is over; the world did not move)."""
 

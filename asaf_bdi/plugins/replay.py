@@ -35,6 +35,10 @@ class Reading(NamedTuple):
     value: float
     joint: str
     line: int
+    # what a protocol.Reading has besides: a recorded reading says nothing of the motor's
+    # motion, and goes to the episode's (one) mind
+    moving = None
+    mind = ""
 
     @property
     def special(self) -> bool:

@@ -200,13 +200,13 @@ class ReplayEnvironment(protocol.Environment):
         self.it = iter(self.src.readings)
         self.count = 0
         self.halted = False
-        self.last_time = 0.0
+        self.last = None
 
     def attach(self, agent) -> None:
         then = agent.on_output
 
         def heard(entry: dict) -> None:
-            if entry.get("level") == STOP_LEVEL:
+            if self.halt and entry.get("level") == STOP_LEVEL:
                 self.halted = True
             if then is not None:
                 then(entry)
@@ -220,20 +220,21 @@ class ReplayEnvironment(protocol.Environment):
         return min(1.0, self.count / n) if n else 1.0
 
     def step(self):
-        if self.halt and self.halted:
+        if self.halted:
             return None
         r = next(self.it, None)
         if r is None:
             return None
         self.count += 1
-        self.last_time = r.time
-        return (protocol.Reading(r.joint, r.seq, r.time, r.value),)
+        self.last = r
+        return (r,)  # a replay Reading has a protocol.Reading's attributes
 
     def summary(self) -> dict:
         return {"entered_faulty_region": None, "faulty_region_entry_s": None,
                 "faulty_region_low_rad": None, "faulty_region_side": None,
                 "peak_elbow_rad": None, "push": None, "push_start_s": None,
-                "person_let_go_s": None, "sim_time_s": self.last_time,
+                "person_let_go_s": None,
+                "sim_time_s": self.last.time if self.last is not None else 0.0,
                 "readings": self.count}
 
 
@@ -287,16 +288,22 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     if on_start is not None:
         on_start(result)
     records = result.records
-
-    def seen(rec: dict) -> None:
-        result.count += 1
-        if not keep_records and records and records[-1]["seq"] != result.stop_seq:
-            records.pop()  # only the Stop Now record and the last one are kept
-        records.append(rec)
-        if rec["stop_now"] and result.stop_seq is None:
-            result.stop_seq = rec["seq"]
+    if keep_records:  # every record, in reading order
+        seen = records.append
         if on_record is not None:
-            on_record(rec)
+            def seen(rec: dict) -> None:
+                records.append(rec)
+                on_record(rec)
+    else:
+        def seen(rec: dict) -> None:
+            if records and records[-1]["seq"] != result.stop_seq:
+                records.pop()  # only the Stop Now record and the last one are kept
+            records.append(rec)
+            if rec["stop_now"] and result.stop_seq is None:
+                result.stop_seq = rec["seq"]
+            if on_record is not None:
+                on_record(rec)
     out = episode.run(robot, env, mind, db=db, on_record=seen, on_cycle=on_cycle, keep=False)
-    result.run_id = out.summary["run_id"]
+    result.run_id, result.count = out.summary["run_id"], env.count
+    result.stop_seq = out.summary["stop_seq"]
     return result

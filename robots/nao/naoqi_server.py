@@ -32,6 +32,7 @@ import math
 import random
 import threading
 import time
+from collections import deque
 from typing import Callable, Optional
 
 from . import load_config, sensing_period
@@ -108,8 +109,8 @@ class VirtualNao:
         # and push as `asaf-bdi run --scenario SCENARIO --seed SEED`
         self.context = Context()
         self.world = NaoEnvironment(self.context, self.episode, sensing_period())
-        self.world.keep_path = False  # a server runs for as long as it is asked to
         self.world.reset()
+        self.world.path = deque(maxlen=1)  # a server runs for as long as it is asked to
         self.sim = self.world.sim
         noise = self.world.noise_std
         bits = int(cfg["sensor"]["bits"])

@@ -203,7 +203,6 @@ class NaoEnvironment(protocol.Environment):
         self.speech_dir = speech_dir
         self.agent = None
         self.sim = None
-        self.keep_path = True  # every physics step's (time, angle): False for a server
 
     def describe(self) -> dict:
         return {"robot": f"NAO {self.setup['nao_model']}", "nao_model": self.setup["nao_model"],
@@ -274,14 +273,15 @@ class NaoEnvironment(protocol.Environment):
         return min(1.0, self.sim.time / self.horizon)
 
     def advance(self) -> float:
-        """One physics step of the world: the person's push (until the scenario's
-        horizon), the motors, a reboot the link fault brings, the actions whose time has
-        come; the peak and the entry measured. Returns the scenario joint's true angle.
-        (The virtual NAO of ``sim serve`` steps its world with this too.)"""
+        """One physics step of the world: the person's push (they have let go of the arm
+        by the scenario's horizon), the motors, a reboot the link fault brings, the
+        actions whose time has come; the peak and the entry measured. Returns the
+        scenario joint's true angle. (The virtual NAO of ``sim serve`` steps its world
+        with this too.)"""
         sim, link = self.sim, self.link
         profile = self.profile
         force = pos = None
-        if profile is not None and profile.onset_s <= sim.time < self.horizon:
+        if profile is not None and sim.time >= profile.onset_s:
             pos, vel, tangent = sim.push_frame(JOINT)
             force = self.human.force(sim.time, tangent, vel, sim.dt)
         sim.step(force, at=pos)
@@ -292,8 +292,7 @@ class NaoEnvironment(protocol.Environment):
         if self.agent is not None:
             plugin.tick(sim.time)
         angle = sim.angle(JOINT)
-        if self.keep_path:
-            self.path.append((sim.time, angle))
+        self.path.append((sim.time, angle))
         if angle > self.peak:
             self.peak = angle
         if self.entry_s is None and angle > self.entry_threshold:
@@ -309,9 +308,12 @@ class NaoEnvironment(protocol.Environment):
             sim.time > human.released_at + human.release + self.ep.settle_s)
 
     def step(self):
-        if self.over():
+        sim, human = self.sim, self.human
+        if sim.time >= self.horizon - 1e-9 or (  # over(), written out: every physics step
+                human.released_at is not None and
+                sim.time > human.released_at + human.release + self.ep.settle_s):
             return None
-        sim, link, agent = self.sim, self.link, self.agent
+        link, agent = self.link, self.agent
         angle = self.advance()
         due = sim.time + 1e-9 >= self.next_sample
         if due:
