@@ -45,16 +45,21 @@ def load(name: str, available: Optional[dict] = None):
         raise PluginError(f"no robot plugin named {name!r}; installed: {known}")
     key = (ep.name, ep.value)
     if key not in _loaded:
-        try:
-            obj = ep.load()
-        except Exception as err:  # a broken third-party package must not break the CLI
-            raise PluginError(f"robot plugin {ep.name!r} ({ep.value}) failed to load: "
-                              f"{type(err).__name__}: {err}") from None
-        for attr in REQUIRED:
-            if not hasattr(obj, attr):
-                raise PluginError(f"robot plugin {ep.name!r} ({ep.value}) has no {attr!r}")
-        _loaded[key] = obj
+        _loaded[key] = _import(ep, f"robot plugin {ep.name!r} ({ep.value})", REQUIRED)
     return _loaded[key]
+
+
+def _import(ep, named: str, attrs: tuple):
+    """The object an entry point names, imported now, with each of ``attrs``: a
+    PluginError that starts with ``named`` otherwise."""
+    try:
+        obj = ep.load()
+    except Exception as err:  # a broken third-party package must not break the CLI
+        raise PluginError(f"{named} failed to load: {type(err).__name__}: {err}") from None
+    for attr in attrs:
+        if not hasattr(obj, attr):
+            raise PluginError(f"{named} has no {attr!r}")
+    return obj
 
 
 # a robot plugin's own subcommands (``asaf-bdi NAME``) and its own scenarios of ``asaf-bdi
@@ -78,15 +83,8 @@ def load_hook(group: str, name: str, attrs: tuple):
         raise PluginError(f"no robot plugin provides the {what} {name!r}")
     key = (group, ep.name, ep.value)
     if key not in _hooks:
-        try:
-            obj = ep.load()
-        except Exception as err:  # a broken third-party package must not break the CLI
-            raise PluginError(f"the {what} {ep.name!r} of a robot plugin ({ep.value}) failed "
-                              f"to load: {type(err).__name__}: {err}") from None
-        for attr in attrs:
-            if not hasattr(obj, attr):
-                raise PluginError(f"the {what} {ep.name!r} ({ep.value}) has no {attr!r}")
-        _hooks[key] = obj
+        _hooks[key] = _import(ep, f"the {what} {ep.name!r} of a robot plugin ({ep.value})",
+                              attrs)
     return _hooks[key]
 
 

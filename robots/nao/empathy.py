@@ -29,6 +29,7 @@ from asaf_bdi.resources import shipped
 
 from . import load_config, plugin, sensor_limits
 from .perception import Camera, calibrate, draw_marker, find_marker
+from .scenario import STIFFENING
 from .sim import ArmSim, Human, JointSensor, PushProfile
 
 JOINT = "RShoulderPitch"
@@ -172,19 +173,34 @@ def empathy_mind(er: EmpathyRun):
                         cdv=initial_cdv(er))
 
 
-def empathy_minds(er: EmpathyRun, mind) -> list:
-    """The two minds of the scene, made from the one asked for: the Observer
-    (exteroceptive, on its setting's plan, the Booster and CDV asked for) and the Mediator
-    (on its own shoulder, no consciousness direction, its plan's Booster)."""
-    plan = "observer_empathy.plan" if er.setting == "empathy" else "observer.plan"
-    observer = replace(mind, name="observer", plan=str(shipped("plans", plan)),
-                       exteroceptive=True)
-    mediator = replace(mind, name="mediator", plan=str(shipped("plans", "mediator.plan")),
-                       exteroceptive=False, booster=None, cdv=None)
-    return [observer, mediator]
+class Scene(protocol.Environment):
+    """What the empathy scene's environments share, simulated and over NAOqi: its two
+    minds and their configuration. ``er`` (EmpathyRun), ``cfg`` and ``emp`` are set by
+    the subclass."""
+
+    robot = "nao"
+    scenario = "empathy"
+    stiffening = STIFFENING
+
+    def minds(self, mind) -> list:
+        """The two minds of the scene, made from the one asked for: the Observer
+        (exteroceptive, on its setting's plan, the Booster and CDV asked for) and the
+        Mediator (on its own shoulder, no consciousness direction, its plan's Booster)."""
+        plan = "observer_empathy.plan" if self.er.setting == "empathy" else "observer.plan"
+        observer = replace(mind, name="observer", plan=str(shipped("plans", plan)),
+                           exteroceptive=True)
+        mediator = replace(mind, name="mediator", plan=str(shipped("plans", "mediator.plan")),
+                           exteroceptive=False, booster=None, cdv=None)
+        return [observer, mediator]
+
+    def configure(self, config, mind=None) -> None:
+        """Each mind sees the arm within the projection's tolerance of its range; the
+        configurations are kept by mind (the faulty regions each one holds)."""
+        config.limits = sensor_limits(self.cfg, "v3.2", self.emp["projection_tolerance"])
+        self.configs[mind.name] = config
 
 
-class EmpathyEnvironment(protocol.Environment):
+class EmpathyEnvironment(Scene):
     """One empathy run as the episode loop's environment (protocol.Environment): the two
     arms and the Observer's camera (``World``), the person moving the Mediator's arm, and
     two minds (``minds``): the Observer on the marker's back-projection, the Mediator on
@@ -192,10 +208,6 @@ class EmpathyEnvironment(protocol.Environment):
     a frame lets them answer what came in (messages, completed actions). The person lets
     go once they have heard the Observer say Stop Now (its alert, as it is said), and the
     Observer stops watching then: its attention is on helping."""
-
-    robot = "nao"
-    scenario = "empathy"
-    stiffening = {"body.set_stiffness": 0.9, "nao.set_stiffness": 0.9}
 
     def __init__(self, er: EmpathyRun, world: World):
         check(er)
@@ -213,13 +225,6 @@ class EmpathyEnvironment(protocol.Environment):
     def describe(self) -> dict:
         return {"robot": "two NAO v3.2 (Observer, Mediator)", "nao_model": "v3.2",
                 "direction": self.er.direction, "setting": self.er.setting}
-
-    def minds(self, mind) -> list:
-        return empathy_minds(self.er, mind)
-
-    def configure(self, config, mind=None) -> None:
-        config.limits = sensor_limits(self.cfg, "v3.2", self.emp["projection_tolerance"])
-        self.configs[mind.name] = config
 
     def reset(self) -> None:
         self.entry_at = self.would_enter = None

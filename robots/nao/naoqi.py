@@ -36,7 +36,8 @@ from asaf_bdi.plugins.registry import ActionError, ActionHandle
 from .faults import BACKOFF_S, CALL_TIMEOUT_S, CONNECT_RETRY_S
 from asaf_bdi.plugins import protocol
 
-from .scenario import CHAIN, JOINT, STIFF, STIFFENING, report_link
+from .scenario import (CHAIN, JOINT, MAX_PERIOD_S, MIN_PERIOD_S, STIFF, STIFFENING,
+                       check_joints, report_link)
 
 SPIN_S = 0.0005  # the last half millisecond before a sample is waited for by spinning
 SPIN_CALL_S = 0.005  # how long a call's reply is waited for by spinning, before sleeping
@@ -350,7 +351,7 @@ class NaoqiEnvironment(protocol.Environment):
 
     robot = "nao"
     scenario = "naoqi"
-    stiffening = {name: STIFF for name in STIFFENING}
+    stiffening = STIFFENING
 
     def __init__(self, url: str, seed: int = 0, *, period_s: float,
                  duration_s: Optional[float] = None, joints: tuple = (JOINT,),
@@ -363,21 +364,14 @@ class NaoqiEnvironment(protocol.Environment):
         if self.nao_model not in cfg["models"]:
             raise ValueError(f"unknown NAO model {self.nao_model!r}; choose "
                              f"{', '.join(cfg['models'])}")
-        joints = tuple(joints)
-        known = cfg["models"][self.nao_model]["limits"]
-        for joint in joints:
-            if joint not in known:
-                raise ValueError(f"unknown joint {joint!r}; the NAO's arm has "
-                                 f"{', '.join(known)}")
-        if JOINT not in joints:
-            raise ValueError(f"--joints must include {JOINT}: the person pushes the elbow")
+        joints = check_joints(cfg, self.nao_model, joints)
         if duration_s is not None and not (duration_s > 0 and math.isfinite(duration_s)):
             raise ValueError(f"the duration must be a number of seconds above 0, not "
                              f"{duration_s:g}")
         self.url, self.seed, self.period_s = url, int(seed), float(period_s)
-        if not (0.001 <= self.period_s <= 10.0):
-            raise ValueError(f"the sensing period must be from 0.001 to 10 s, not "
-                             f"{self.period_s:g}")
+        if not (MIN_PERIOD_S <= self.period_s <= MAX_PERIOD_S):
+            raise ValueError(f"the sensing period must be from {MIN_PERIOD_S:g} to "
+                             f"{MAX_PERIOD_S:g} s, not {self.period_s:g}")
         self.joint, self.joints = JOINT, (JOINT,) + tuple(j for j in joints if j != JOINT)
         self.noise_std = 0.0  # the robot's own: its readings are what they are
         self.source = f"naoqi:{url}"

@@ -25,8 +25,7 @@ import numpy as np
 from asaf_bdi.plugins import protocol
 
 from . import load_config
-from .empathy import (JOINT, EmpathyRun, World, check, empathy_mind, empathy_minds,
-                      unattended_entry)
+from .empathy import JOINT, EmpathyRun, Scene, World, check, empathy_mind, unattended_entry
 from .naoqi import Actions, Link, NaoqiError, realtime, speaker, wait_until
 from .perception import Camera, calibrate, find_marker
 
@@ -75,16 +74,12 @@ def _calibrate(med: Link, obs: Link, handle: str, camera: Camera, plane_y: float
     return calibrate(points, angles, plane_y)
 
 
-class NaoqiEmpathyEnvironment(protocol.Environment):
+class NaoqiEmpathyEnvironment(Scene):
     """The empathy scene over NAOqi as the episode loop's environment: the Mediator at
     one URL, the Observer (and its camera) at another, the two minds of the simulated
     scene (empathy.minds). Every camera period the Observer's frame and the Mediator's
     encoder are read on a fixed schedule; the step after lets both minds answer what came
     in. The run ends when the virtual scene's push is over."""
-
-    robot = "nao"
-    scenario = "empathy"
-    stiffening = {"body.set_stiffness": 0.9, "nao.set_stiffness": 0.9}
 
     def __init__(self, mediator_url: str, observer_url: str, er: EmpathyRun,
                  say: Callable[[str], None] = print):
@@ -106,14 +101,6 @@ class NaoqiEmpathyEnvironment(protocol.Environment):
     def describe(self) -> dict:
         return {"robot": "two NAO over NAOqi (Observer, Mediator)", "nao_model": "v3.2",
                 "mediator_url": self.mediator_url, "observer_url": self.observer_url}
-
-    def minds(self, mind) -> list:
-        return empathy_minds(self.er, mind)
-
-    def configure(self, config, mind=None) -> None:
-        from . import sensor_limits
-        config.limits = sensor_limits(self.cfg, "v3.2", self.emp["projection_tolerance"])
-        self.configs[mind.name] = config
 
     def reset(self) -> None:
         import pybullet as p

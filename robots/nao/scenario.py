@@ -26,6 +26,8 @@ SCENARIOS = ("hand-push", "benign-push", "rest")
 MIN_PERIOD_S, MAX_PERIOD_S = 0.001, 10.0  # the sensing periods an episode takes
 JOINT = "RElbowRoll"
 STIFF = 0.9  # a stiffness command at least this high on the elbow's chain stiffens the arm
+# the NAO's stiffening actions -> the least level that holds the arm (protocol.Environment)
+STIFFENING = {name: STIFF for name in ("body.set_stiffness", "nao.set_stiffness")}
 
 
 @dataclass
@@ -139,16 +141,7 @@ def describe(ep: Episode, cfg: dict) -> dict:
     if ep.link_fault is not None and ep.link_fault not in LINK_FAULTS:
         raise ValueError(f"unknown link fault {ep.link_fault!r}; choose {', '.join(LINK_FAULTS)}")
     period = float(ep.period_s)
-    joints = tuple(ep.joints)
-    known = cfg["models"][nao_model]["limits"]
-    for joint in joints:
-        if joint not in known:
-            raise ValueError(f"unknown joint {joint!r}; the simulated arm has "
-                             f"{', '.join(known)}")
-    if JOINT not in joints:
-        raise ValueError(f"--joints must include {JOINT}: the person pushes the elbow")
-    if len(set(joints)) != len(joints):
-        raise ValueError("--joints names a joint twice")
+    joints = check_joints(cfg, nao_model, ep.joints)
     noise = float(ep.noise_std if ep.noise_std is not None else cfg["sensor"]["noise_std"])
     if not (MIN_PERIOD_S <= period <= MAX_PERIOD_S):
         raise ValueError(f"the sensing period must be from {MIN_PERIOD_S:g} to "
@@ -167,6 +160,22 @@ def describe(ep: Episode, cfg: dict) -> dict:
             "fault_at_s": (float(ep.fault_at_s if ep.fault_at_s is not None
                                  else cfg["faults"]["at_s"]) if ep.fault else None),
             "link_fault": link.describe() if link else None}
+
+
+def check_joints(cfg: dict, nao_model: str, joints) -> tuple:
+    """The monitored joints, refused (ValueError) unless the arm has each, once, the elbow
+    among them."""
+    joints = tuple(joints)
+    known = cfg["models"][nao_model]["limits"]
+    for joint in joints:
+        if joint not in known:
+            raise ValueError(f"unknown joint {joint!r}; the NAO's arm has "
+                             f"{', '.join(known)}")
+    if JOINT not in joints:
+        raise ValueError(f"--joints must include {JOINT}: the person pushes the elbow")
+    if len(set(joints)) != len(joints):
+        raise ValueError("--joints names a joint twice")
+    return joints
 
 
 def draw_push(ep: Episode, cfg: dict):
@@ -189,7 +198,7 @@ class NaoEnvironment(protocol.Environment):
     person pushing its hand, the encoders, and the faults an episode injects."""
 
     robot = "nao"
-    stiffening = {name: STIFF for name in ("body.set_stiffness", "nao.set_stiffness")}
+    stiffening = STIFFENING
 
     def __init__(self, ctx: Context, ep: Episode, period_s: float,
                  speech_dir: Optional[Path] = None, own_context: bool = False):
@@ -393,7 +402,6 @@ class NaoEnvironment(protocol.Environment):
                   for seq, (t, _, reading) in enumerate(self.angles, 1)])
 
 
-STIFFENING = ("body.set_stiffness", "nao.set_stiffness")
 CHAIN = "RArm"  # the chain whose stiffness the robot reports
 
 
@@ -408,8 +416,3 @@ def report_robot(agent, sim, link_up: Optional[bool] = None, chain: str = CHAIN)
 
 def report_link(agent, up: bool) -> None:
     agent.push_percept("link", (Atom("up" if up else "down"),))
-
-
-def first_moments(first: dict, rec: dict) -> None:
-    """episode.first_moments with the NAO's stiffening actions."""
-    episode.first_moments(first, rec, NaoEnvironment.stiffening)
