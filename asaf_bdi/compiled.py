@@ -8,9 +8,11 @@ sensor, the trace's
 records and the database's and JSON lines' run side and helpers. The same modules'
 Python source is always installed beside them and is what runs when they could not be
 built. Nothing in them depends on being compiled: the ``.pxd`` files beside some of them
-(core/bodies.pxd, core/intentions.pxd, core/agent.pxd) give the compiler the attribute
-types of the instructions, frames, intentions, the executor and the agent, and the
-Python source reads the same either way (docs/performance.md, "The compiled core").
+(core/bodies.pxd, core/intentions.pxd, core/agent.pxd, asaf/mind.pxd,
+plugins/episode.pxd and others) give the compiler the attribute types of the
+instructions, frames, intentions, the executor, the agent, the Robot Mind and the
+episode loop's minds, and the Python source reads the same either way
+(docs/performance.md, "The compiled core").
 
 The source runs instead of a built module when
 

@@ -295,6 +295,41 @@ def test_an_episode_refuses_a_joint_its_robot_does_not_declare():
         nao._declared(Stray())
 
 
+def test_the_loop_takes_a_steps_readings_one_at_a_time_and_none_after_stop_now():
+    """A step may give an iterator (protocol.Environment.step): each reading is
+    perceived before the next is taken, so a replay that halts on Stop Now takes not one
+    reading more from its source; without halting it gives them all."""
+    from asaf_bdi.plugins import episode
+    from asaf_bdi.plugins import replay_episode as rep
+    src = rep.resolve("offline-push-1", None)  # Stop Now at the 8th of 20 readings
+    taken: list = []  # (seq taken, records made by then)
+    seen: list = []
+
+    class Watched(list):
+        def __iter__(self):
+            for r in list.__iter__(self):
+                taken.append((r.seq, len(seen)))
+                yield r
+
+    robot = episode.robot("replay")
+    for halt in (True, False):
+        env = rep.ReplayEnvironment(rep.Source(src.name, Watched(src.readings), src.trial),
+                                    halt=halt)
+        taken.clear(), seen.clear()  # the environment read its source once as it was made
+        mind = episode.Mind(profile="thesis", name="robot-mind",
+                            cdv=src.trial["initial_cdv"])
+        out = episode.run(robot, env, mind, on_record=seen.append)
+        assert [n for _, n in taken] == list(range(len(taken)))  # one made, one taken
+        assert [r["seq"] for r in seen] == [s for s, _ in taken]
+        assert out.summary["readings"] == len(taken)
+        stop = out.summary["stop_seq"]
+        assert stop is not None and seen[-1 if halt else 0]["seq"] <= stop
+        if halt:
+            assert taken[-1][0] == stop and len(taken) < len(src.readings)
+        else:
+            assert len(taken) == len(src.readings)
+
+
 def _hook_env(tmp_path):
     """A third party's package announcing a subcommand (``hello``), a broken one
     (``oops``) and a broken scenario of `run` (``dance``); importing it leaves a mark."""

@@ -171,18 +171,12 @@ def _resolve(name: str, manifest: Path) -> Path:
     return (manifest.parent / name).resolve()
 
 
-def first_moments(first: dict, rec: dict, stiffening: dict) -> None:
-    """Note in ``first`` when a run first warned ("warning"), decided Stop Now ("stop")
-    and stiffened the robot ("stiffened"; "stiffen_error" if a stiffening failed first),
-    when it last stiffened it ("last_stiffened") and how many stiffenings failed
-    ("stiffen_failures", the first's error "first_stiffen_error"). ``stiffening``: action
-    name -> the least level (its second argument) that holds the robot."""
-    if "warning" not in first and rec["warning"] != "none":
-        first["warning"] = rec["time"]
-    if "stop" not in first and rec["stop_now"]:
-        first["stop"] = next(a["time"] for a in rec["alerts"] if a["level"] == "stop_now")
-    if not stiffening:
-        return
+def stiffenings(first: dict, rec: dict, stiffening: dict) -> None:
+    """Note in ``first`` what a record's actions did to hold the robot: when a run first
+    stiffened it ("stiffened"; "stiffen_error" if a stiffening failed first), when it
+    last did ("last_stiffened") and how many stiffenings failed ("stiffen_failures", the
+    first's error "first_stiffen_error"). ``stiffening``: action name -> the least level
+    (its second argument) that holds the robot."""
     for actions in (rec["actions"], rec.get("completed", ())):
         for a in actions:
             least = stiffening.get(a["name"])
@@ -224,16 +218,99 @@ def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
 
 
 class _Member:
-    """One mind of an episode and what the loop keeps of it."""
+    """One mind of an episode and what the loop keeps and counts of it."""
 
-    def __init__(self, mind: Mind, agent, brain, plan, program):
+    def __init__(self, mind: Mind, agent, brain, plan, program, failures: list):
         self.mind, self.agent, self.brain, self.plan = mind, agent, brain, plan
         self.program = program
         self.run_id = None
         self.cycles: list = []  # its trace records of the reading being stored
         self.records: list = []  # the scenario's joint's
         self.others: list = []  # the other monitored joints'
-        self.first: dict = {}  # first_moments
+        self.failures = failures  # every mind's unhandled failures, in reading order
+        self.first: dict = {}  # its first moments (take)
+        self.warned = False
+        self.levels: dict = {}  # the alerts it said, by level
+        self.smp: dict = {}  # a special reading's diagnosis -> when it was first made
+        self.n_special = 0  # its special readings of the scenario's joint
+        self.n_failures = 0
+        self.halted_seq = None  # the reading on which it said Stop Now
+
+    def take(self, rec: dict, is_main: bool, stiffening: dict, keep: bool) -> None:
+        """What one of its reading records says of the run: the record kept (with
+        ``keep``); its first moments (``first``: when it first warned, "warning", and
+        said Stop Now, "stop"; and stiffenings()); its alerts by level and its Stop Now
+        reading; its special readings, their diagnoses and its unhandled failures."""
+        if keep:
+            (self.records if is_main else self.others).append(rec)
+        first = self.first
+        if not self.warned and rec["warning"] != "none":
+            first["warning"] = rec["time"]
+            self.warned = True
+        alerts = rec["alerts"]
+        if alerts:  # Stop Now is one of them when it was said
+            levels = self.levels
+            for alert in alerts:
+                level = alert["level"]
+                levels[level] = levels.get(level, 0) + 1
+                if level == "stop_now" and self.halted_seq is None:
+                    first["stop"], self.halted_seq = alert["time"], rec["seq"]
+        if stiffening:
+            stiffenings(first, rec, stiffening)
+        if is_main and rec["belief"] == "special":
+            self.n_special += 1
+            d = rec.get("diagnosis")
+            if d is not None and d not in self.smp:
+                self.smp[d] = rec["time"]
+        failed = rec.get("failures")
+        if failed:
+            self.n_failures += len(failed)
+            if keep:
+                self.failures.extend(failed)
+
+
+def _loop(env, members: list, db, on_record, on_progress, keep: bool) -> None:
+    """Step ``env`` until it ends: every reading it gives perceived by its mind, the
+    record taken by the mind's member, stored and passed on; between readings, a
+    society's messages answered, or the mind's completed actions settled."""
+    step, wait, stiffening, main = env.step, protocol.WAIT, env.stiffening, env.joint
+    society = len(members) > 1
+    lead = members[0] if members else None
+    by_name = {m.mind.name: m for m in members}
+    m = lead
+    if lead is not None:
+        by_name[""] = lead
+        perceive = lead.brain.perceive
+    while True:
+        got = step()
+        if got is None:
+            break
+        if lead is not None:
+            if got is wait:
+                pass
+            elif got:
+                for r in got:
+                    if society:
+                        m = by_name[r.mind]
+                        perceive = m.brain.perceive
+                    joint = r.joint
+                    rec = perceive(joint, r.seq, r.time, r.value, r.moving)
+                    m.take(rec, joint == main, stiffening, keep)
+                    if db is not None:
+                        db.record(m.run_id, rec, m.cycles)
+                    if m.cycles:
+                        m.cycles.clear()
+                    if on_record is not None:
+                        on_record(rec)
+            elif society:  # a member's message is answered between readings too
+                for m in members:
+                    a = m.agent
+                    if a.feedback or a.inbox:
+                        a.run_until_idle()
+            else:
+                lead.brain.settle()  # completed actions let the plans go on
+        if on_progress is not None:
+            on_progress(env.progress())
 
 
 def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
@@ -252,10 +329,11 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
     setup = robot.describe(env, mind)
     env.reset()
     members: list = []
+    failures: list = []  # every mind's unhandled failures, in reading order
     if mind.on:
         specs = env.minds(mind)
         for spec in specs:
-            members.append(_Member(spec, *_build_mind(robot, env, spec)))
+            members.append(_Member(spec, *_build_mind(robot, env, spec), failures))
         if len(members) > 1:
             from .agents import Society
             society = Society()
@@ -282,83 +360,18 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
                                     profile=setup["profile"],
                                     trial_id=getattr(env, "trial_id", None))
             db.store_program(m.run_id, m.program)
-    by_name = {m.mind.name: m for m in members}
-    if members:
-        by_name[""] = members[0]
     lead = members[0] if members else None
     society = len(members) > 1
-    failures: list = []
-    levels: dict = {}  # the alerts said, by level
-    smp: dict = {}  # a special reading's diagnosis -> when it was first made
-    n_special = n_failures = 0
-    halted_seq = None
-    stiffening = env.stiffening
-    main = env.joint
-    step = env.step
-    wait = protocol.WAIT
-    lead_first = lead.first if lead is not None else None
-    if lead is not None:
-        perceive, first, cycles_of = lead.brain.perceive, lead.first, lead.cycles
-        records_of, others_of, run_of = lead.records, lead.others, lead.run_id
-
     collector.begin()  # the setup's objects out of the collector's walks
     wall = time.perf_counter()
     try:
-        while True:
-            got = step()
-            if got is None:
-                break
-            if members:
-                if got is wait:
-                    pass
-                elif got:
-                    for r in got:
-                        if society:
-                            m = by_name[r.mind]
-                            perceive, first, cycles_of = m.brain.perceive, m.first, m.cycles
-                            records_of, others_of, run_of = m.records, m.others, m.run_id
-                        rec = perceive(r.joint, r.seq, r.time, r.value, r.moving)
-                        is_main = r.joint == main
-                        if keep:
-                            (records_of if is_main else others_of).append(rec)
-                        # what the record says of the whole run; then it is stored and shown
-                        first_moments(first, rec, stiffening)
-                        if first is lead_first:
-                            for alert in rec["alerts"]:
-                                levels[alert["level"]] = levels.get(alert["level"], 0) + 1
-                            if halted_seq is None and rec["stop_now"]:
-                                halted_seq = rec["seq"]
-                            if is_main and rec["belief"] == "special":
-                                n_special += 1
-                                d = rec.get("diagnosis")
-                                if d is not None and d not in smp:
-                                    smp[d] = rec["time"]
-                        failed = rec.get("failures")
-                        if failed:
-                            n_failures += len(failed)
-                            if keep:
-                                failures.extend(failed)
-                        if db is not None:
-                            db.record(run_of, rec, cycles_of)
-                        if cycles_of:
-                            cycles_of.clear()
-                        if on_record is not None:
-                            on_record(rec)
-                elif society:  # a member's message is answered between readings too
-                    for m in members:
-                        a = m.agent
-                        if a.feedback or a.inbox:
-                            a.run_until_idle()
-                else:
-                    lead.brain.settle()  # completed actions let the plans go on
-            if on_progress is not None:
-                on_progress(env.progress())
+        _loop(env, members, db, on_record, on_progress, keep)
     except BaseException:  # Ctrl-C, SIGTERM (asaf-bdi unwinds on it), an error
         if db is not None:
             for m in members:
                 if m.run_id is not None:
                     db.finish_run(m.run_id, "interrupted",
-                                  halted_seq if m is lead else None)
+                                  m.halted_seq if m is lead else None)
         raise
     finally:
         collector.end()
@@ -369,7 +382,8 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         on_progress(1.0)
     world = env.summary()
     seen_first = lead.first if lead is not None else {}
-    stop_s, stiffened_s = seen_first.get("stop"), seen_first.get("stiffened")
+    halted_seq = lead.halted_seq if lead is not None else None
+    levels = lead.levels if lead is not None else {}
     if db is not None:
         for m in members:
             halted = m.first.get("stop") is not None
@@ -385,14 +399,14 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         "mind": mind.on, "profile": setup["profile"] if mind.on else None,
         "plan": str(plan) if plan is not None else None, "predictor": mind.predictor,
         "sampling_s": env.period_s, "sensor_noise_rad": env.noise_std,
-        "joint": main,
+        "joint": env.joint,
         **_moments(seen_first),
         "stop_seq": halted_seq,  # the reading on which the first mind said Stop Now
         "alerts": sum(levels.values()),
         "alerts_by_level": dict(levels),
-        "unhandled_failures": n_failures,
-        "special_readings": n_special,
-        "smp": smp,
+        "unhandled_failures": sum(m.n_failures for m in members),
+        "special_readings": lead.n_special if lead is not None else 0,
+        "smp": lead.smp if lead is not None else {},
     } | world | {
         "wall_time_s": wall,
         "real_time_factor": world["sim_time_s"] / wall if wall > 0 else math.inf,
@@ -409,7 +423,7 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
 
 
 def _moments(first: dict) -> dict:
-    """A mind's first moments (first_moments) as a summary's keys."""
+    """A mind's first moments (_Member.take) as a summary's keys."""
     stiffened_s = first.get("stiffened")
     return {
         "first_warning_s": first.get("warning"),

@@ -100,10 +100,13 @@ class Environment(ABC):
 
     @abstractmethod
     def step(self):
-        """Advance the world one step. Returns a tuple of Readings (or of objects with a
-        Reading's attributes: the readings sampled at this step, the scenario's joint first; an empty tuple when none was due: the
-        mind may settle its completed actions), ``WAIT`` (none sampled, and the mind must
-        not settle) or None (the episode is over; the world did not move)."""
+        """Advance the world one step. Returns the Readings sampled at this step, the
+        scenario's joint first: a tuple (empty when none was due: the mind may settle its
+        completed actions) or an iterator, which the loop takes one reading at a time,
+        each perceived before the next is taken (a replay gives all its readings so, and
+        stops after the one on which the mind said Stop Now); ``WAIT`` (none sampled, and
+        the mind must not settle) or None (the episode is over; the world did not move).
+        A reading is a Reading, or any object with a Reading's attributes."""
 
     @abstractmethod
     def progress(self) -> float:

@@ -45,6 +45,14 @@ class Reading(NamedTuple):
         return not math.isfinite(self.value)
 
 
+def _blank(cell: str, what: str, path, lineno: int) -> None:
+    """Nothing for a cell of spaces only (a missing number); for any other cell that
+    ``float()`` refused, a ReplayError."""
+    text = cell.strip()
+    if text:
+        raise _not_a_number(text, what, path, lineno) from None
+
+
 def _not_a_number(text: str, what: str, path, lineno: int) -> ReplayError:
     """The error for a cell that ``float()`` refused."""
     return ReplayError(f"{path}:{lineno}: {what} {text!r} is not a number")
@@ -104,12 +112,13 @@ class CsvReadings:
                               f"{', ...' if len(trials) > 6 else ''})")
         if trial is not None and trial not in trials:
             raise ReplayError(f"{self.path}: no trial {trial!r} in the file")
-        self.count, sample = 0, []
+        count, sample, most = 0, [], self.SAMPLE
         for r in self:
-            self.count += 1
-            if self.count <= self.SAMPLE:
+            count += 1
+            if count <= most:
                 sample.append(r.time)
-        if not self.count:
+        self.count = count
+        if not count:
             raise ReplayError(f"{self.path}:2: the file has a header but no readings")
         self.sampling_s = median_interval(sample)
 
@@ -142,7 +151,8 @@ class CsvReadings:
                 yield None, header
                 for row in reader:
                     # a blank line is skipped: csv gives [] for it, or cells of spaces
-                    if row and (row[0].strip() or any(c.strip() for c in row)):
+                    if row and ((row[0] and not row[0].isspace())
+                                or any(c.strip() for c in row)):
                         yield reader.line_num, row
             except UnicodeDecodeError as err:
                 raise ReplayError(f"{self.path}:{_bad_line(self.path)}: not UTF-8 text "
@@ -189,26 +199,27 @@ class CsvReadings:
                 word = "repeats" if seq == last_seq else "goes back from"
                 raise ReplayError(f"{path}:{lineno}: seq {seq} {word} seq {last_seq}; seq "
                                   f"must increase")
-            t_text = row[i_time].strip()
-            if t_text:
+            # float() reads a number with spaces around it as strip() would leave it; a
+            # blank cell (empty, or spaces only) is a missing time or value
+            cell, t = row[i_time], None
+            if cell:
                 try:
-                    t = float(t_text)
+                    t = float(cell)
                 except ValueError:
-                    raise _not_a_number(t_text, "time_s", path, lineno) from None
+                    _blank(cell, "time_s", path, lineno)
+            if t is not None:
                 if not isfinite(t) or (last_time is not None and t < last_time):
-                    raise ReplayError(f"{path}:{lineno}: time_s {t_text} goes back in time "
-                                      f"or is not finite")
+                    raise ReplayError(f"{path}:{lineno}: time_s {cell.strip()} goes back in "
+                                      f"time or is not finite")
                 anchor = (seq, t)
             else:
                 t = nominal_time(seq, anchor)
-            v_text = row[i_value].strip()
-            if v_text:
+            cell, value = row[i_value], math.nan
+            if cell:
                 try:
-                    value = float(v_text)
+                    value = float(cell)
                 except ValueError:
-                    raise _not_a_number(v_text, "value_rad", path, lineno) from None
-            else:
-                value = math.nan
+                    _blank(cell, "value_rad", path, lineno)
             name = joint or (row[i_joint].strip() if i_joint is not None else "") \
                 or self.default_joint
             yield make(Reading, (seq, t, value, name, lineno))

@@ -168,9 +168,9 @@ def plan_of(run_ref: str, db, folder: Path) -> Path:
 
 
 class ReplayEnvironment(protocol.Environment):
-    """Recorded readings as the episode loop's environment (protocol.Environment): each
-    step gives the next reading, until they run out or, with ``halt``, after the reading
-    on which the mind said Stop Now (it is heard as it is said)."""
+    """Recorded readings as the episode loop's environment (protocol.Environment): its
+    one step gives them one at a time, until they run out or, with ``halt``, after the
+    reading on which the mind said Stop Now (it is heard as it is said)."""
 
     robot = "replay"
     scenario = "replay"
@@ -197,16 +197,18 @@ class ReplayEnvironment(protocol.Environment):
         pass  # recorded readings: the plan's regions and no sensor limits
 
     def reset(self) -> None:
-        self.it = iter(self.src.readings)
         self.count = 0
         self.halted = False
         self.last = None
+        self.given = False
 
     def attach(self, agent) -> None:
+        if not self.halt:
+            return  # nothing the mind says ends the replay
         then = agent.on_output
 
         def heard(entry: dict) -> None:
-            if self.halt and entry.get("level") == STOP_LEVEL:
+            if entry.get("level") == STOP_LEVEL:
                 self.halted = True
             if then is not None:
                 then(entry)
@@ -220,14 +222,24 @@ class ReplayEnvironment(protocol.Environment):
         return min(1.0, self.count / n) if n else 1.0
 
     def step(self):
-        if self.halted:
+        if self.given:
             return None
-        r = next(self.it, None)
-        if r is None:
-            return None
-        self.count += 1
-        self.last = r
-        return (r,)  # a replay Reading has a protocol.Reading's attributes
+        self.given = True
+        return self._readings()
+
+    def _readings(self):
+        """The readings, one at a time: the loop perceives each before it takes the next,
+        so none is given after the one on which the mind said Stop Now (with ``halt``)."""
+        n, r, halt = 0, None, self.halt
+        try:
+            for r in self.src.readings:
+                n += 1
+                self.count = n
+                yield r  # a replay Reading has a protocol.Reading's attributes
+                if halt and self.halted:
+                    return
+        finally:
+            self.last = r
 
     def summary(self) -> dict:
         return {"entered_faulty_region": None, "faulty_region_entry_s": None,
