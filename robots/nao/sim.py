@@ -125,8 +125,9 @@ class ArmSim:
             pos = at if at is not None else self.marker_state(velocity=False)[0]
             p.applyExternalForce(self.body, self.hand, force, pos, p.WORLD_FRAME,
                                  physicsClientId=self.client)
-        p.stepSimulation(physicsClientId=self.client)
-        _changed(self.client)
+        client = self.client
+        p.stepSimulation(client)  # by place: no keyword dict made at every physics step
+        _CHANGES[client] = _CHANGES.get(client, 0) + 1  # _changed(), written out
         self.time += self.dt
 
     def angle(self, joint: str) -> float:
