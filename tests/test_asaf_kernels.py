@@ -16,7 +16,7 @@ from asaf_bdi.asaf.regions import (FaultyRegion, PainDictionary, PainKind, Thres
 from asaf_bdi.asaf.special import SensorLimits, diagnose, why_special
 
 ELBOW = FaultyRegion("RElbowRoll", Thresholds(1.5521, 1.5621, 1.6621))
-PM_ELBOW = FaultyRegion("RElbowRoll", Thresholds(1.385669, 1.585669, 2.085669),
+PM_SHOULDER = FaultyRegion("RShoulderPitch", Thresholds(1.385669, 1.585669, 2.085669),
                         Thresholds(1.385669, 1.585669, 2.085669))
 PAINS = PainDictionary([PainKind("1.0", "PP", ("none", "slight"), ""),
                         PainKind("2.2", "IP", ("moderate", "severe"), ""),
@@ -63,7 +63,7 @@ def test_regions_levels_and_danger():
     assert [intensity(x, ELBOW) for x in (1.0, 1.555, 1.6, 1.7)] == \
         ["none", "slight", "moderate", "severe"]
     assert pain_region(-1.6, ELBOW) == 1  # no faulty region declared on that side
-    assert [pm_danger(x, PM_ELBOW) for x in (-1.5, -1.69963, -2.09388)] == ["none", "low", "medium"]
+    assert [pm_danger(x, PM_SHOULDER) for x in (-1.5, -1.69963, -2.09388)] == ["none", "low", "medium"]
 
 
 def test_every_pp_in_table_6_31_is_slight():
@@ -82,16 +82,16 @@ def test_spd_cases():
 
 def test_pain_matrix_elbow_example():
     # Table 6.63/6.64: 1.4772 + 0.000856642 = 1.4780566; sigdist 1.478913284
-    r = pain_matrix.assess(-1.4772, [-1.68276, -1.88832, -2.09388, -2.29944], PM_ELBOW, PAINS,
+    r = pain_matrix.assess(-1.4772, [-1.68276, -1.88832, -2.09388, -2.29944], PM_SHOULDER, PAINS,
                            0.000856642, previously_warned=True)
     assert r.painorg == pytest.approx(1.4780566, abs=1e-7)
     assert r.sigdist == pytest.approx(1.478913284, abs=1e-9)
     assert r.cm is None and r.danger == ("low", "low", "medium", "medium") and not r.acts
-    r = pain_matrix.assess(-1.61526, [-1.75332] * 4, PM_ELBOW, PAINS, 0.000856642, True)
+    r = pain_matrix.assess(-1.61526, [-1.75332] * 4, PM_SHOULDER, PAINS, 0.000856642, True)
     assert (r.cm, r.acts, r.warning, r.response) == ("standard", True, "next_pain", "medium")
-    first = pain_matrix.assess(-1.61526, [-1.0] * 4, PM_ELBOW, PAINS, 0.000856642, False)
+    first = pain_matrix.assess(-1.61526, [-1.0] * 4, PM_SHOULDER, PAINS, 0.000856642, False)
     assert first.cm == "standard" and not first.acts  # no earlier warning: maybe noise
-    assert pain_matrix.consciousness_modifier(2.2, 2.2, PM_ELBOW, -2.2) == "critical"
+    assert pain_matrix.consciousness_modifier(2.2, 2.2, PM_SHOULDER, -2.2) == "critical"
 
 
 def test_the_predicted_advance_booster():
@@ -104,14 +104,14 @@ def test_the_predicted_advance_booster():
     # boosted, current data still below low acts once the advance carries sigdist past
     # medium after a warning; the constant Booster waits for the data to get there
     preds = [-1.6, -1.8, -2.0, -2.2]
-    early = pain_matrix.assess(-1.35, preds, PM_ELBOW, PAINS, bo, previously_warned=True)
+    early = pain_matrix.assess(-1.35, preds, PM_SHOULDER, PAINS, bo, previously_warned=True)
     assert early.boost == pytest.approx(0.25)
     assert early.painorg == pytest.approx(1.6) and early.sigdist == pytest.approx(1.85)
     assert (early.cm, early.acts, early.warning) == ("standard", True, "next_pain")
-    late = pain_matrix.assess(-1.35, preds, PM_ELBOW, PAINS, 0.000787, previously_warned=True)
+    late = pain_matrix.assess(-1.35, preds, PM_SHOULDER, PAINS, 0.000787, previously_warned=True)
     assert late.cm is None and not late.acts and late.warning == "future_pain"
     # no earlier warning: the boosted detection too is taken as possibly noisy
-    assert not pain_matrix.assess(-1.35, preds, PM_ELBOW, PAINS, bo, False).acts
+    assert not pain_matrix.assess(-1.35, preds, PM_SHOULDER, PAINS, bo, False).acts
     with pytest.raises(ValueError, match="predicted_advance"):
         pain_matrix.Booster("guess")
 

@@ -94,7 +94,7 @@ def test_no_stop_now_outside_the_faulty_region(model, values):
     for rec in records:
         if rec["stop_now"]:
             current = rec["belief"] == "current" and \
-                abs(rec["value"]) > 1.385669  # the lowest 'low' of the elbow, either model
+                rec["value"] > 1.5521  # the elbow's low, either model
             assert current or any(p["region"] >= 2 for p in rec["predictions"])
 
 
@@ -125,8 +125,9 @@ def test_impossible_readings_are_special_and_not_believed(model, values):
 @given(st.lists(st.floats(min_value=-1.5, max_value=1.5, allow_nan=False), min_size=1,
                 max_size=25))
 def test_predictions_are_d_k_plus_j_step(values):
-    # readings no faster than the motor: 0.52 s apart, steps under 8 * 0.52 rad
-    _, records = feed("spd", values, with_agent=False)
+    # readings no faster than the motor: 0.52 s apart, steps under 8 * 0.52 rad; the
+    # shoulder's range holds every value of either sign
+    _, records = feed("spd", values, joint="RShoulderPitch", with_agent=False)
     direction = None
     same = diff = 0
     for k, rec in enumerate(records):

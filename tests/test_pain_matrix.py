@@ -11,7 +11,7 @@ from asaf_bdi.asaf.regions import FaultyRegion, PainDictionary, PainKind, Thresh
 from asaf_bdi.plugins.replay_episode import replay
 
 TH = Thresholds(1.385669, 1.585669, 2.085669)  # Table 6.66's magnitudes
-REGION = FaultyRegion("RElbowRoll", TH, TH)
+REGION = FaultyRegion("RShoulderPitch", TH, TH)
 PAINS = PainDictionary([PainKind("1.0", "PP", ("none", "slight"), ""),
                         PainKind("2.2", "IP", ("moderate", "severe"), ""),
                         PainKind("3.1", "SMP", ("none", "slight"), ""),
@@ -24,7 +24,7 @@ def assess(current, preds=(), warned=False, **kw):
 
 
 @pytest.fixture(scope="module")
-def elbow():  # the thesis's Pain Matrix elbow trial, every reading
+def shoulder():  # the thesis's Pain Matrix trial of the shoulder, every reading
     return {r["seq"]: r for r in replay("pm-push-up", halt=False).records}
 
 
@@ -36,11 +36,11 @@ def observer():  # the thesis's empathy Pain Matrix trial, the Observer's projec
 
 # ---- initiation (the columns)
 
-def test_internal_initiation_leaves_every_module_idle_and_activates_no_pain(elbow):
+def test_internal_initiation_leaves_every_module_idle_and_activates_no_pain(shoulder):
     """Before prediction starts the framework initiates internally: Booster, PO, SD, CM
     and RM are idle (Table 3.3: Ignored; the text: 'the Booster will not be activated')."""
     for seq in (1, 2, 3):
-        r = elbow[seq]
+        r = shoulder[seq]
         assert r["pain_matrix"]["initiation"] == "internal"
         assert all(r["pain_matrix"][k] is None for k in
                    ("painorg", "sigdist", "booster", "consciousness_modifier", "response"))
@@ -48,8 +48,8 @@ def test_internal_initiation_leaves_every_module_idle_and_activates_no_pain(elbo
         assert r["cdv"] == 119  # the awareness framework runs: its CDV is set (Table 6.62)
 
 
-def test_external_initiation_is_the_sensor_the_data_came_from(elbow, observer):
-    assert {elbow[s]["pain_matrix"]["initiation"] for s in range(4, 14)} == {"proprioceptive"}
+def test_external_initiation_is_the_sensor_the_data_came_from(shoulder, observer):
+    assert {shoulder[s]["pain_matrix"]["initiation"] for s in range(4, 14)} == {"proprioceptive"}
     assert {observer[s]["pain_matrix"]["initiation"] for s in (4, 5)} == {"exteroceptive"}
     with pytest.raises(ValueError):
         assess(1.0, initiation="internal")  # the kernel assesses external data only
@@ -113,8 +113,16 @@ def test_the_response_modifier_chooses_self_or_empathic_by_source_and_its_level_
 # ---- activated pain (the rows under "Activated Pain")
 
 def test_proprioceptive_pain_comes_from_predictions_in_a_danger_zone():
-    res = assess(1.0, [1.7, 1.8, 1.9, 2.0])
-    assert [p["code"] for p in res.pain] == ["1.0"] and res.warning == "future_pain"
+    """Predictions in danger "low" (medium, high] activate Proprioceptive Pain and give no
+    recommendation; one in danger "medium" (above high) warns Future Pain, at its step
+    (Table 6.64, cycle 12). ``warn_low`` (param pm_warn_from = low) warns from "low"."""
+    low = assess(1.0, [1.7, 1.8, 1.9, 2.0])
+    assert [p["code"] for p in low.pain] == ["1.0"] and low.warning == "none"
+    assert low.danger == ("low",) * 4 and low.warned  # the next reading may act on it
+    medium = assess(1.0, [1.7, 1.9, 2.1, 2.3])
+    assert medium.danger == ("low", "low", "medium", "medium")
+    assert [p["code"] for p in medium.pain] == ["1.0"] and medium.warning == "future_pain"
+    assert assess(1.0, [1.7, 1.8, 1.9, 2.0], warn_low=True).warning == "future_pain"
 
 
 def test_inflammatory_pain_comes_with_an_active_consciousness_modifier():
@@ -135,9 +143,9 @@ def test_sensory_malfunction_pain_comes_from_special_readings_with_the_matrix_id
 
 # ---- responses
 
-def test_a_self_response_and_an_empathy_response_reach_the_plans(elbow, observer):
-    assert elbow[13]["pain_matrix"]["response_kind"] == "self"
-    assert "mind.constrain" in [a["name"] for a in elbow[13]["actions"]]
+def test_a_self_response_and_an_empathy_response_reach_the_plans(shoulder, observer):
+    assert shoulder[13]["pain_matrix"]["response_kind"] == "self"
+    assert "mind.constrain" in [a["name"] for a in shoulder[13]["actions"]]
     assert observer[5]["pain_matrix"]["response_kind"] == "empathic"
     assert "mind.constrain" in [a["name"] for a in observer[5]["actions"]]
 
@@ -161,9 +169,9 @@ def test_the_counter_feedback_is_a_param_of_the_plan(tmp_path):
 @pytest.mark.parametrize("confirm, acts_at", [(0, 13), (1, 13), (4, 13), (5, None)])
 def test_how_many_warned_readings_the_matrix_waits_for_is_a_param(tmp_path, confirm, acts_at):
     """param pm_confirm: the readings in a row whose predictions must have warned before
-    the Signal Distributor routes to the Response Modifier (1, the thesis's). In the elbow
-    trial CM is first active at 13, after warnings at 9-12: up to 4 it acts there, at 5
-    never (the trial ends)."""
+    the Signal Distributor routes to the Response Modifier (1, the thesis's). In the
+    shoulder trial CM is first active at 13, after predictions in danger zones at 9-12:
+    up to 4 it acts there, at 5 never (the trial ends)."""
     plan = tmp_path / "confirm.plan"
     plan.write_text(f'include "asaf:pain_matrix.plan";\nparam pm_confirm = {confirm};\n')
     recs = replay("pm-push-up", plan=plan, halt=False).records

@@ -47,6 +47,9 @@ class AsafConfig:
     # readings in a row whose predictions must have warned before the Pain Matrix acts on
     # current data (1: the thesis's, the previous reading; 0: act on the first detection)
     pm_confirm: int = 1
+    # whether a Pain Matrix prediction in danger "low" warns Future Pain (False: only
+    # danger "medium" does, as in the thesis, Table 6.64)
+    pm_warn_low: bool = False
     # the direction prediction takes when the first readings show none: +1 (the thesis's),
     # or towards a joint's faulty region when it has one only below 0 rad
     at_rest_towards_region: bool = False
@@ -222,7 +225,19 @@ def _from_program(program, model: Optional[str], limits: Optional[dict]) -> Asaf
         reach=reach_bounds(params),
         booster_false_rad=_param(params, "booster_false_rad", float, 0),
         pm_confirm=_param(params, "pm_confirm", int, 1),
+        pm_warn_low=_warn_from(params.get("pm_warn_from")),
         at_rest_towards_region=_at_rest(params.get("prediction_at_rest")))
+
+
+def _warn_from(value) -> bool:
+    """``param pm_warn_from``: the least danger zone of a Pain Matrix prediction that
+    warns Future Pain, medium (the thesis's) or low; True for low."""
+    name = value.name if isinstance(value, Atom) else value
+    if name in (None, "medium"):
+        return False
+    if name == "low":
+        return True
+    raise ConfigError(f"param pm_warn_from must be medium or low, not {name!r}")
 
 
 def _at_rest(value) -> bool:

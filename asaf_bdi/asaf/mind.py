@@ -43,10 +43,12 @@ def _predictions(values, times, regions, dangers) -> list:
     return out
 
 
-def _first_danger(dangers) -> int:
-    """The step (from 1) of the first prediction in a danger zone. (A function of its own:
-    compiled, the mind's assess cannot hold a generator.)"""
-    return next(j for j, d in enumerate(dangers, 1) if d != "none")
+def _first_danger(dangers, warn_low: bool) -> int:
+    """The step (from 1) of the first prediction whose danger warns: "medium", or with
+    ``warn_low`` any danger zone. (A function of its own: compiled, the mind's assess
+    cannot hold a generator.)"""
+    return next(j for j, d in enumerate(dangers, 1)
+                if d == "medium" or (warn_low and d != "none"))
 
 
 def _pm_idle(initiation: str) -> dict:
@@ -252,7 +254,8 @@ class MindCore:
                                  initiation="exteroceptive" if self.exteroceptive
                                  else "proprioceptive",
                                  expected=self._expected(st, time),
-                                 false_rad=cfg.booster_false_rad)
+                                 false_rad=cfg.booster_false_rad,
+                                 warn_low=cfg.pm_warn_low)
         rec["predictions"] = _predictions(preds, when, regions, res.danger)
         st.previously_warned = res.warned
         st.warned_run = st.warned_run + 1 if res.warned else 0
@@ -267,7 +270,7 @@ class MindCore:
                               "response_kind": res.response_kind,
                               "booster_feedback": res.feedback}
         if res.warning == "future_pain":
-            rec["interval"] = _first_danger(res.danger)
+            rec["interval"] = _first_danger(res.danger, cfg.pm_warn_low)
         return rec
 
     def _expected(self, st: JointState, time: float) -> Optional[float]:

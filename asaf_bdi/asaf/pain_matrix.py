@@ -10,7 +10,10 @@ PO primes SD only when painorg > low (Criterion 4). CM is Standard when sigdist 
 and Critical above high (Criterion 5). Current data in CM gives Inflammatory Pain,
 Moderate under Standard and Severe under Critical, and RM proposes a Medium or High
 response. Predictions only warn: a prediction in (medium, high] is danger "low", above
-high "medium" (Future Pain); in this model they never drive an action (Sec. 7.1.4).
+high "medium". Only a danger "medium" prediction warns Future Pain; a danger "low" one
+gives no recommendation (Table 6.64, cycle 12), unless ``warn_low`` (a profile's
+choice, ``param pm_warn_from = low``). In this model predictions never drive an action
+(Sec. 7.1.4).
 
 The Matrix acts (Constrained, Next Pain, attention to region 1, Arm Resist) when CM is
 active on current data and the previous reading's predictions had already warned; a
@@ -132,11 +135,12 @@ class PainMatrixResult:
 def assess(current: float, predictions, region: FaultyRegion, pains: PainDictionary,
            boost, previously_warned: bool, extero: tuple = (0.0, 0.0),
            initiation: str = "proprioceptive", expected: Optional[float] = None,
-           false_rad: float = 0.0) -> PainMatrixResult:
+           false_rad: float = 0.0, warn_low: bool = False) -> PainMatrixResult:
     """``boost`` is a :class:`Booster`, or a number for a constant one. ``initiation`` is
     proprioceptive for the robot's own joint, exteroceptive for a projection (empathy).
     ``expected``: the first prediction the last reading made of this one, for the
-    Booster's counter-feedback (``false_rad`` > 0)."""
+    Booster's counter-feedback (``false_rad`` > 0). ``warn_low``: a danger "low"
+    prediction warns Future Pain too."""
     if initiation not in INITIATIONS[1:]:
         raise ValueError(f"the Pain Matrix assesses external data, not {initiation!r}")
     if not isinstance(boost, Booster):
@@ -165,7 +169,7 @@ def assess(current: float, predictions, region: FaultyRegion, pains: PainDiction
     routes = (("consciousness_modifier",) if cm is not None else ()) + (
         ("response_modifier",) if acts else ())
     kind = ("empathic" if initiation == "exteroceptive" else "self") if acts else None
-    warning = "next_pain" if acts else ("future_pain" if any(d != "none" for d in danger)
-                                        else "none")
+    warns = any(d != "none" for d in danger) if warn_low else "medium" in danger
+    warning = "next_pain" if acts else ("future_pain" if warns else "none")
     return PainMatrixResult(painorg, sigdist, b, cm, danger, tuple(pain), warning, acts,
                             response, initiation, routes, kind, feedback)

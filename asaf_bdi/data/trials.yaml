@@ -1,7 +1,7 @@
 # What the recorded trials need besides their readings (thesis_trials.csv).
 # initial_cdv: the consciousness direction value each thesis run started from
 # (docs/rules.md, section 9): online push trials 1-5 (Tables 6.34-6.55), the Pain Matrix
-# elbow example (Table 6.62), and the empathy runs (Tables 6.71-6.83). Other trials draw
+# shoulder example (Table 6.62), and the empathy runs (Tables 6.71-6.83). Other trials draw
 # a seeded random CDV.
 initial_cdv:
   online-push-1: 6

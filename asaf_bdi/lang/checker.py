@@ -27,6 +27,7 @@ ASAF_PARAMS = {
     "reflex_margin": NUMBER, "speech_s_per_char": NONNEGATIVE,
     "booster_false_rad": NONNEGATIVE, "pm_confirm": COUNT, "impossible_margin": NONNEGATIVE,
     "stuck_margin": NONNEGATIVE, "prediction_at_rest": ("up", "towards_region"),
+    "pm_warn_from": ("medium", "low"),
 }
 
 # What each means, one line (docs/asaf.md, "The ASAF's parameters", says the same).
@@ -56,6 +57,8 @@ PARAM_DOCS = {
                   "Matrix acts on current data",
     "booster_false_rad": "the Booster's counter-feedback: a reading this far from the "
                          "mind's first prediction of it is false information (0: off)",
+    "pm_warn_from": "the least danger zone of a Pain Matrix prediction that warns Future "
+                    "Pain: medium (the thesis's, Table 6.64) or low",
 }
 
 
