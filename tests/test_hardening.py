@@ -394,7 +394,8 @@ def test_an_impossible_spike_at_0_52_s_is_special_and_stops_nothing(tmp_path):
 
 def test_a_fast_real_push_at_0_52_s_is_not_special(tmp_path):
     from asaf_bdi.plugins.replay_episode import replay
-    # online push trial 4 jumps 0.99 rad in two readings (Table 6.13): still a true push
+    # online push trial 4 rises 0.54 rad in one reading, 1.0 rad in three (its readings as
+    # Tables 6.47 and 6.52 print them): still a true push
     result = replay("online-push-4", profile="protective", halt=False)
     assert [r["seq"] for r in result.records if r["belief"] == "special"] == []
 

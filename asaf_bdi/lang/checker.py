@@ -32,7 +32,7 @@ ASAF_PARAMS = {
 
 # What each means, one line (docs/asaf.md, "The ASAF's parameters", says the same).
 PARAM_DOCS = {
-    "model": "the pain activation model: SPD (Sec. 3.2.3) or the Pain Matrix (Sec. 3.2.4)",
+    "model": "the pain activation model: SPD (Sec. 3.4.1) or the Pain Matrix (Sec. 3.4.2)",
     "pattern_constant": "c: prediction starts after c similar or c different readings "
                         "(Criterion 6)",
     "prediction_horizon": "H: predictions per reading (Eq. 4.1)",

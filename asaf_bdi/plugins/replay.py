@@ -287,7 +287,7 @@ def feed(agent, readings: Iterable[Reading], max_cycles: int = 10_000, on_readin
 
 
 def default_data() -> Path:
-    """The embedded example: online push trial 1 of the thesis (Table 6.11)."""
+    """The embedded example: online push trial 1 of the thesis (its readings: Table 6.8)."""
     return shipped("plans", "examples", "online-push-1.csv")
 
 

@@ -137,7 +137,7 @@ config:
   # along the push direction, horizontal (elbow roll in the horizontal plane) or
   # vertical (the forearm turned up by RElbowYaw), pulling the robot's hand with a
   # spring-damper whose force never exceeds the peak force. The speeds give elbow
-  # speeds of 0.3-1 rad/s, as in the thesis's pushes (Tables 6.8-6.11). Peak forces are
+  # speeds of 0.3-1 rad/s, as in the thesis's pushes (Tables 6.4-6.5 and 6.8-6.9). Peak forces are
   # ones a person uses on a NAO's hand: enough to move it at the collaborative stiffness
   # (the elbow yields above 0.15 * 1.532 N m over the 0.11 m forearm, about 2 N) and not
   # always enough to overpower full stiffness (about 13 N at the elbow, 9 N at the
