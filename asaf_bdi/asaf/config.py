@@ -50,6 +50,9 @@ class AsafConfig:
     # whether a Pain Matrix prediction in danger "low" warns Future Pain (False: only
     # danger "medium" does, as in the thesis, Table 6.64)
     pm_warn_low: bool = False
+    # the code of the SPD's Inflammatory Pain on a current reading in the region: 2.2
+    # (real hardware damage), or 2.1 at Slight as the thesis's SPD experiments (Table 5.3)
+    spd_current_pain: str = "2.2"
     # the direction prediction takes when the first readings show none: +1 (the thesis's),
     # or towards a joint's faulty region when it has one only below 0 rad
     at_rest_towards_region: bool = False
@@ -226,7 +229,19 @@ def _from_program(program, model: Optional[str], limits: Optional[dict]) -> Asaf
         booster_false_rad=_param(params, "booster_false_rad", float, 0),
         pm_confirm=_param(params, "pm_confirm", int, 1),
         pm_warn_low=_warn_from(params.get("pm_warn_from")),
+        spd_current_pain=_current_pain(params.get("spd_current_pain"), pains),
         at_rest_towards_region=_at_rest(params.get("prediction_at_rest")))
+
+
+def _current_pain(value, pains) -> str:
+    """``param spd_current_pain``: an Inflammatory Pain code of the program's dictionary
+    (default 2.2)."""
+    code = "2.2" if value is None else str(value)
+    kind = pains.kinds.get(code)
+    if kind is None or kind.pain_class != "IP":
+        raise ConfigError(f"param spd_current_pain must be an Inflammatory Pain code of the "
+                          f"pain dictionary, not {value!r}")
+    return code
 
 
 def _warn_from(value) -> bool:

@@ -242,7 +242,7 @@ class MindCore:
         if cfg.model == "spd":
             rec["predictions"] = _predictions(preds, when, regions, None)
             res = spd.decide(value, pain_region(value, region), preds, regions, region,
-                             cfg.pains)
+                             cfg.pains, cfg.spd_current_pain)
             rec["warning"] = res.warning
             rec["pain"] = list(res.pain)
             if res.interval is not None:

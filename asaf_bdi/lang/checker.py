@@ -28,6 +28,7 @@ ASAF_PARAMS = {
     "booster_false_rad": NONNEGATIVE, "pm_confirm": COUNT, "impossible_margin": NONNEGATIVE,
     "stuck_margin": NONNEGATIVE, "prediction_at_rest": ("up", "towards_region"),
     "pm_warn_from": ("medium", "low"),
+    "spd_current_pain": ("2.1", "2.2"),
 }
 
 # What each means, one line (docs/asaf.md, "The ASAF's parameters", says the same).
@@ -57,6 +58,9 @@ PARAM_DOCS = {
                   "Matrix acts on current data",
     "booster_false_rad": "the Booster's counter-feedback: a reading this far from the "
                          "mind's first prediction of it is false information (0: off)",
+    "spd_current_pain": "the pain code of the SPD's Inflammatory Pain on a current reading: "
+                        "2.2 (real hardware damage, the default) or 2.1 (the thesis's, "
+                        "Table 5.3)",
     "pm_warn_from": "the least danger zone of a Pain Matrix prediction that warns Future "
                     "Pain: medium (the thesis's, Table 6.64) or low",
 }
@@ -67,8 +71,10 @@ def _param_problem(it) -> str:
     want = ASAF_PARAMS[it.name]
     value = _num(it.value)
     atom = it.value.name if isinstance(it.value, A.Lit) and it.value.args is None else None
+    if isinstance(it.value, A.Str):  # a pain code: "2.1"
+        atom = it.value.value
     if isinstance(want, tuple):
-        if atom in want or (NUMBER in want and value is not None):
+        if atom in want or (value is not None and (NUMBER in want or str(value) in want)):
             return ""
         return " or ".join(want)
     if value is None:
