@@ -5,7 +5,8 @@ Tables:
 1. Joint and prediction data: one column per prediction cycle k, the H predictions made
    at k standing in the rows of the readings they predict (the layout of Table 6.59).
 2. Prediction error: 100 * |p - d| per prediction (the thesis prints it with a "%",
-   Table 6.14), with the sample standard deviation of each row.
+   Table 6.14), one row a prediction cycle; by reading, with the thesis's Std D(σ), in
+   the timing tables (interval_tables).
 3. Pain activation: belief, synthetic pain, warning; for the Pain Matrix, its values.
 4. The Robot Mind's recommendation: mind state, CDV and region, goals and intentions.
 """
@@ -135,13 +136,13 @@ def tables(db, run: dict, data=None) -> list[Table]:
     for k in cycles:
         errs = [100 * abs(p["value"] - data[seq_of(k, p)]) for p in preds[k]
                 if data.get(seq_of(k, p)) is not None]
-        sd = statistics.stdev(errs) if len(errs) > 1 else None
-        err_rows.append([k] + [f"{e:.2f}%" for e in errs] + [""] * (len(preds[k]) - len(errs))
-                        + [_f(sd, 2)])
+        err_rows.append([k] + [f"{e:.2f}%" for e in errs] + [""] * (len(preds[k]) - len(errs)))
     horizon = max((len(v) for v in preds.values()), default=4)
-    t2 = Table("Prediction error", ["cycle"] + [f"p{j}" for j in range(1, horizon + 1)]
-               + ["Std D(σ)"], err_rows,
-               "100 * |prediction - reading|, as the thesis prints it; blank where no reading came.")
+    t2 = Table("Prediction error", ["cycle"] + [f"p{j}" for j in range(1, horizon + 1)],
+               err_rows,
+               "100 * |prediction - reading| in radians, printed with a % as the thesis does; "
+               "blank where no reading came. The thesis's Std D(σ) is by reading: see the "
+               "prediction error by reading.")
 
     pm = run["model"] == "pain_matrix"
     head = ["N", "Data", "Belief", "Pain", "Warning", "Danger interval"]
@@ -196,6 +197,26 @@ def interval_tables(beliefs, preds, trial_id, printed: dict) -> list:
         rows.append(row)
     if not rows:
         return []
+    # the joint data's change from the reading before and the interval time (Tables
+    # 6.12-6.13, Interval Joint Data and Time), beside the thesis's where it printed them
+    thesis_joint = ((printed.get("interval_joint") or {}).get(trial_id) or {})
+    joint_rows = []
+    for seq in sorted(times):
+        if seq - 1 not in times:
+            continue
+        a, b = values.get(seq), values.get(seq - 1)
+        change = abs(a - b) if a is not None and b is not None else None
+        row = [seq, _f(change, 2), _f(times[seq] - times[seq - 1], 2)]
+        if thesis_joint:
+            k = seq - 2
+            got = thesis_joint["values"][k] if 0 <= k < len(thesis_joint["values"]) else None
+            row += [_f(got[0], 2), _f(got[1], 2)] if got else ["", ""]
+        joint_rows.append(row)
+    joint_head = ["N", "Joint data (rad)", "Time (s)"] + (
+        [f"thesis, {thesis_joint['table']}: joint data", "time"] if thesis_joint else [])
+    t_joint = Table("Interval joint data and time", joint_head, joint_rows,
+                    "How far the joint moved since the reading before, and the time between "
+                    "them (Tables 6.12-6.13).")
     avg = ["Average", _f(statistics.fmean(intervals), 2)]
     if thesis_int is not None:
         avg.append(_f(statistics.fmean(thesis_int), 2))
@@ -213,6 +234,8 @@ def interval_tables(beliefs, preds, trial_id, printed: dict) -> list:
     cycles = sorted(preds)
     thesis_sd = {int(k): v for k, v in ((printed.get("time_std_s") or {}).get(trial_id)
                                         or {}).items()}
+    thesis_err = (printed.get("error_std_rad") or {}).get(trial_id) or {}
+    thesis_err_sd = {int(k): v for k, v in (thesis_err.get("values") or {}).items()}
     depth = max((len(v) + 1 for v in made.values()), default=1)
     wide = len(cycles) > 12
     rows = []
@@ -222,6 +245,9 @@ def interval_tables(beliefs, preds, trial_id, printed: dict) -> list:
             got[seq] = (values[seq], times[seq])
         errs = {k: 100 * abs(v - values[seq]) for k, (v, _) in got.items()
                 if values.get(seq) is not None}
+        # Std D(σ) as the thesis computes it: the sample standard deviation of the signed
+        # errors in radians, the reading's own cycle (an error of 0) among them
+        signed = [v - values[seq] for v, _ in got.values() if values.get(seq) is not None]
         ts = [t for _, t in got.values()]
         if wide:  # too many cycles for a column each: the nearest first
             ranked = sorted(errs, reverse=True)
@@ -229,21 +255,26 @@ def interval_tables(beliefs, preds, trial_id, printed: dict) -> list:
                            for k in (ranked + [None] * depth)[:depth]]
         else:
             row = [seq] + [f"{errs[k]:.2f}%" if k in errs else "" for k in cycles]
-        row.append(_f(statistics.stdev(errs.values()), 2) if len(errs) > 1 else "")
+        row.append(_f(statistics.stdev(signed), 2) if len(signed) > 1 else "")
+        if thesis_err_sd:
+            row.append(_f(thesis_err_sd.get(seq), 2) if seq in thesis_err_sd else "")
         row.append(_f(statistics.stdev(ts), 2) if len(ts) > 1 else "")
         if thesis_sd:
             row.append(_f(thesis_sd.get(seq), 2) if seq in thesis_sd else "")
         rows.append(row)
     columns = ([("its own cycle" if j == 0 else f"earlier prediction {j}")
                 for j in range(depth)] if wide else [str(k) for k in cycles])
-    head = (["Data"] + columns + ["Std D(σ)", "Time Std D(σ)"]
+    head = (["Data"] + columns + ["Std D(σ)"]
+            + ([f"thesis, {thesis_err['table']}"] if thesis_err_sd else []) + ["Time Std D(σ)"]
             + (["thesis, Table 6.11"] if thesis_sd else []))
     t_pred = Table("Prediction error and predicted-time deviation by reading", head, rows,
                    "Each row is a reading; each column a prediction cycle that predicted it "
-                   "(and its own cycle, the reading itself). Time Std D(σ): the sample "
+                   "(and its own cycle, the reading itself). Std D(σ): the sample standard "
+                   "deviation of the predictions' signed errors in radians, its own cycle's 0 "
+                   "among them (the thesis's, Tables 6.14-6.18). Time Std D(σ): the sample "
                    "standard deviation of the reading's time and the times predicted for it "
                    "(Table 6.11).")
-    return [t_int, t_pred]
+    return [t_int, t_joint, t_pred]
 
 
 def plot(db, run: dict, path: Path, data=None) -> Path:

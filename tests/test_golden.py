@@ -97,3 +97,31 @@ def test_the_report_lays_out_the_thesiss_timing_measures_beside_its_own_figures(
     assert [ours[n][1] for n in range(5, 12)] == ["0.02", "0.03", "0.05", "0.05", "0.01",
                                                   "0.01", "0.02"]
     db.close()
+
+
+# the readings of the offline pushes whose Std D(σ) (Tables 6.14-6.18) the thesis's own
+# definition, as docs/rules.md derives it, gives to its rounding; the others differ
+STD_AGREES = {1: [5, 6, 7, 8, 9], 2: [7, 8, 11], 3: [6, 7, 8], 4: [6, 7, 8, 9, 10],
+              5: [5, 6, 7, 8, 9, 10, 11, 12, 13, 14]}
+
+
+@pytest.mark.parametrize("trial", [1, 2, 3, 4, 5])
+def test_the_report_gives_the_offline_pushes_interval_joint_data_and_std_d(tmp_path, trial):
+    """Interval Joint Data and Time (Tables 6.12-6.13) as the thesis prints it, every row;
+    Std D(σ), the sample standard deviation of a reading's signed prediction errors in
+    radians with its own cycle's 0, beside Tables 6.14-6.18: equal to the printed value on
+    the readings docs/rules.md lists (26 of 34), and on no other."""
+    from asaf_bdi.report import tables
+    db = Database(tmp_path / "s.sqlite")
+    result = replay(f"offline-push-{trial}", halt=False, db=db)
+    by_title = {t.title: t for t in tables(db, db.run(str(result.run_id)))}
+    joint = by_title["Interval joint data and time"]
+    assert joint.header[3].startswith(f"thesis, Table 6.1{2 if trial <= 3 else 3}")
+    assert len(joint.rows) == 19 and all(r[1:3] == r[3:5] for r in joint.rows)
+    errors = by_title["Prediction error and predicted-time deviation by reading"]
+    i = errors.header.index("Std D(σ)")
+    assert errors.header[i + 1] == f"thesis, Table 6.{13 + trial}"
+    printed = [r for r in errors.rows if r[i + 1] != ""]
+    assert [r[0] for r in printed if r[i] == r[i + 1]] == STD_AGREES[trial]
+    assert len(printed) - len(STD_AGREES[trial]) == {1: 1, 2: 3, 3: 3, 4: 0, 5: 1}[trial]
+    db.close()
