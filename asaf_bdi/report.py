@@ -360,3 +360,42 @@ def write_report(db, run: dict, out: Path) -> list[Path]:
                     f"<p>{html.escape(meta)}</p><img src='{png.name}' alt='joint data and "
                     f"predictions'>" + "".join(t.html() for t in ts) + "</body></html>")
     return [md, page, png]
+
+
+# ---- the internal states over the thesis's trials (Tables 6.30-6.31)
+
+def trial_summary(profile: str = "thesis") -> Table:
+    """The Robot Mind's internal state at the end of each of the thesis's 20 SPD trials
+    (offline and online, rest and push, trials 1-5), replayed with ``profile``'s plans:
+    where prediction started, its first Future Pain, the reading it said Stop Now on and
+    why, and its last reading's belief, pain, mind state and awareness region; beside it
+    the reading the thesis halted on, where it printed one (Table 6.31)."""
+    from .plugins.replay_episode import replay, shipped_trials
+    halts = thesis_figures().get("halt_seq") or {}
+    rows = []
+    for trial_id, trial in shipped_trials().items():
+        if trial["model"] != "spd" or trial["scenario"] not in ("offline", "online"):
+            continue
+        if trial["interaction"] not in ("none", "push") or trial["joint"] != "RElbowRoll":
+            continue  # the empathy runs' and the Mediator's own shoulder trials
+        records = replay(trial_id, profile=profile).records
+        last = records[-1]
+        started = next((r["seq"] for r in records if r["predictions"]), None)
+        future = next((r["seq"] for r in records if r["warning"] == "future_pain"), None)
+        stop = next((r for r in records if r["stop_now"]), None)
+        pain = ", ".join(f"{p['class']} {p['code']} {p['level']}" for p in last["pain"])
+        printed = halts.get(trial_id, "")
+        rows.append([trial_id, len(records), _f(started), "none" if future is None else future,
+                     f"{stop['seq']} ({stop['warning']})" if stop else "none",
+                     "none" if printed is None else _f(printed),
+                     _f(last["value"]), last["belief"], pain or "none",
+                     last["mind_state"], _f(last["region"])])
+    return Table(f"Internal states over the thesis's SPD trials ({profile} profile)",
+                 ["trial", "readings", "prediction start", "first Future Pain", "Stop Now",
+                  "thesis halted at (Table 6.31)", "last reading", "belief", "pain",
+                  "mind state", "region"], rows,
+                 "Each trial replayed until it halts on Stop Now (or its readings end): the "
+                 "state of the mind at its last reading. The thesis's halting reading is "
+                 "given where the golden tests know it; blank where this project has no "
+                 "printed value.")
+

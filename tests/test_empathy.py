@@ -137,12 +137,17 @@ def test_an_empathy_run_end_to_end(tmp_path):
     assert s["observer_data_cycles"] > 0 and s["mediator_data_cycles"] > 0
     assert s["empathy_delay_ms"] == pytest.approx(
         (s["mediator_resisted_s"] - s["observer_stop_s"]) * 1e3)
+    # with the Observer's computation: its decision frame's cost, one of the frame costs
+    assert 0 < s["observer_decision_ms"] < 10_000
+    assert s["empathy_response_ms"] == pytest.approx(
+        s["observer_decision_ms"] + s["empathy_delay_ms"])
     from asaf_nao.empathy import data_cycles
     table = data_cycles(out).splitlines()
     assert table[0].split() == ["N", "|", "Mediator:", "data", "cycle", "data", "|",
                                 "Observer:", "data", "cycle", "data", "prediction"]
     assert len(table) == 1 + 8 + 2  # the 8 frames up to the decision, the totals, the thesis
     assert f"the Mediator {s['mediator_data_cycles']} data cycles" in table[-2]
+    assert "with the Observer's computation of its decision frame" in table[-2]
     assert table[-1].startswith("the thesis (Table 6.70): the Mediator's data cycles 75, 227")
 
 

@@ -121,6 +121,28 @@ def test_prediction_error_is_printed_as_the_thesis_does(tmp_path):
     assert err.rows[0][1] == "3.68%"
 
 
+def test_report_summary_gives_the_internal_states_over_the_thesiss_spd_trials(capsys, tmp_path):
+    """`asaf-bdi report --summary`: one row for each of the thesis's 20 SPD trials, replayed;
+    its Stop Now is the golden tests' and the thesis's halting reading stands beside it
+    (one reading later in offline pushes 1 and 2, docs/rules.md section 6)."""
+    import yaml
+    golden = yaml.safe_load((Path(__file__).parent / "golden.yaml").read_text())
+    code, out, _ = cli(capsys, "report", "--summary", "--out", tmp_path)
+    assert code == 0 and (tmp_path / "summary.md").read_text() in out
+    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| o")]
+    assert len(rows) == 20
+    by_trial = {r[0][2:]: r for r in rows}
+    for trial, exp in golden.items():
+        if trial not in by_trial:
+            continue
+        stop, thesis = by_trial[trial][4], by_trial[trial][5]
+        assert stop.split(" ")[0] == (str(exp["stop"]) if exp["stop"] else "none")
+        later = {"offline-push-1": 1, "offline-push-2": 1}.get(trial, 0)
+        assert thesis == (str(exp["stop"] + later) if exp["stop"] else "none")
+    assert by_trial["offline-push-1"][8] == "PP 1.0 slight"
+    assert cli(capsys, "report", "3", "--summary")[0] == 1
+
+
 @pytest.mark.parametrize("content, needle", [
     ("", "the file is empty"),
     ("seq,time_s\n1,0\n", "missing column(s) value_rad"),

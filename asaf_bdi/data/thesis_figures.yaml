@@ -70,3 +70,19 @@ interval_joint:
   offline-push-5:
     table: Table 6.13
     values: [[0.00, 0.52], [0.00, 0.52], [0.12, 0.52], [0.14, 0.55], [0.15, 0.54], [0.15, 0.54], [0.14, 0.55], [0.14, 0.55], [0.14, 0.54], [0.13, 0.55], [0.14, 0.54], [0.12, 0.55], [0.11, 0.55], [0.06, 0.55], [0.00, 0.55], [0.00, 0.53], [0.00, 0.52], [0.00, 0.56], [0.00, 0.56]]
+#
+# halt_seq: the reading each SPD trial of the thesis halted on (Table 6.31, Appendix C),
+# None for one that never halted, for the trials the golden tests hold.
+halt_seq:
+  offline-rest-1: null
+  offline-rest-2: null
+  offline-rest-3: null
+  offline-rest-4: null
+  offline-rest-5: null
+  offline-push-1: 9
+  offline-push-2: 11
+  offline-push-3: 10
+  offline-push-4: 9
+  offline-push-5: 14
+  online-push-1: 8
+  online-push-2: 7

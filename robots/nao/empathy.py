@@ -231,6 +231,7 @@ class EmpathyEnvironment(Scene):
         self.entry_s = self.heard = self.stop_s = self.stop_angle = None
         self.looking = True
         self.errors, self.wrong_region, self.frame_costs = [], 0, []
+        self.decision_frame = None  # the index in frame_costs of the frame it decided on
         self.seq, self.next_frame = 0, 0.0
         self.frame_t0 = None
         self.frame = None  # the last camera frame and the marker found in it
@@ -282,6 +283,7 @@ class EmpathyEnvironment(Scene):
             if entry.get("kind") == "alert" and entry.get("level") == "stop_now" and \
                     self.heard is None:
                 self.heard, self.stop_s = med.time, entry["time"]
+                self.decision_frame = len(self.frame_costs)  # its cost comes as it ends
                 self.stop_angle = med.angle(JOINT)
                 self.looking = False  # its attention is on helping now, not watching
                 if self.er.frames_dir is not None and self.frame is not None:
@@ -369,6 +371,12 @@ class EmpathyEnvironment(Scene):
             else None,
             "frame_cost_ms_median": (statistics.median(self.frame_costs) * 1e3
                                      if self.frame_costs else None),
+            # the computation of the frame the Observer said Stop Now on: render, detect,
+            # project and both minds' reasoning, in wall time
+            "observer_decision_ms": (self.frame_costs[self.decision_frame] * 1e3
+                                     if self.decision_frame is not None
+                                     and self.decision_frame < len(self.frame_costs)
+                                     else None),
             # the protocol's keys: the Mediator's shoulder and its faulty region
             "entered_faulty_region": self.entry_s is not None,
             "faulty_region_entry_s": self.entry_s,
@@ -430,7 +438,15 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
             "mediator_data_cycles": _cycles_until(mediator, stop_s),
             "empathy_delay_ms": ((told_s - stop_s) * 1e3 if told_s is not None
                                  and stop_s is not None else None),
+            "observer_decision_ms": w["observer_decision_ms"],
         }
+        # the empathy delay with the Observer's computation: from the camera frame that
+        # showed the danger to the Mediator's arm held (that frame's wall-clock cost, which
+        # the lock-stepped simulation does not count as time, and then the simulated time)
+        summary["empathy_response_ms"] = (
+            summary["observer_decision_ms"] + summary["empathy_delay_ms"]
+            if summary["observer_decision_ms"] is not None
+            and summary["empathy_delay_ms"] is not None else None)
         return EmpathyOutcome(summary, observer, mediator, env.calibration.as_dict(),
                               env.path)
     finally:
@@ -468,7 +484,10 @@ def data_cycles(outcome: "EmpathyOutcome", rows: int = 8) -> str:
     delay = s.get("empathy_delay_ms")
     lines.append(f"by the Observer's Stop Now: the Mediator {s['mediator_data_cycles']} data "
                  f"cycles, the Observer {s['observer_data_cycles']}; empathy delay "
-                 + ("none (the Mediator never resisted)" if delay is None else f"{delay:.2f} ms"))
+                 + ("none (the Mediator never resisted)" if delay is None else f"{delay:.2f} ms")
+                 + ("" if s.get("empathy_response_ms") is None else
+                    f", {s['empathy_response_ms']:.2f} ms with the Observer's computation of "
+                    f"its decision frame"))
     printed = thesis_figures()
     thesis = (printed.get("empathy_data_cycles") or {}).get(s["direction"])
     if thesis:
@@ -549,6 +568,8 @@ def summarise(outs: list, model: str, direction: str) -> dict:
             "frame_cost_ms_median": statistics.median(s["frame_cost_ms_median"] for s in outs),
             "empathy_delay_ms_median": _median([s["empathy_delay_ms"] for s in outs
                                                 if s["empathy_delay_ms"] is not None]),
+            "empathy_response_ms_median": _median([s["empathy_response_ms"] for s in outs
+                                                   if s["empathy_response_ms"] is not None]),
             "mediator_data_cycles_median": _median([s["mediator_data_cycles"] for s in decided]),
             "observer_data_cycles_median": _median([s["observer_data_cycles"] for s in decided])}
 
@@ -626,6 +647,7 @@ def bench_table(rows: list) -> str:
     head = ("| model | Booster | direction | in time | would enter | decided | lead median | "
             "lead min | margin min | projection RMS (worst run) | projection max | "
             "wrong-region frames | frame cost (median) | empathy delay (median) | "
+            "with the Observer's computation (median) | "
             "data cycles by Stop Now, Mediator / Observer (median) |")
     lines = [head, "|" + "---|" * head.count(" | ") + "---|"]
     for r in rows:
@@ -636,6 +658,7 @@ def bench_table(rows: list) -> str:
             f"{s(r['margin_rad_min'], '{:+.3f}')} rad | {r['projection_rms_rad']:.4f} rad | "
             f"{r['projection_max_rad']:.4f} rad | {r['wrong_region_frames']} | "
             f"{r['frame_cost_ms_median']:.2f} ms | {s(r.get('empathy_delay_ms_median'))} ms | "
+            f"{s(r.get('empathy_response_ms_median'))} ms | "
             f"{s(r.get('mediator_data_cycles_median'), '{:g}')} / "
             f"{s(r.get('observer_data_cycles_median'), '{:g}')} |")
     return "\n".join(lines)
