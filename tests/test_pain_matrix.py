@@ -150,6 +150,34 @@ def test_a_self_response_and_an_empathy_response_reach_the_plans(shoulder, obser
     assert "mind.constrain" in [a["name"] for a in observer[5]["actions"]]
 
 
+def test_the_signal_distributors_internal_route_reaches_the_plans(tmp_path):
+    """The internal route (Sec. 3.4.2: the Consciousness Modifier's reaction on attention)
+    is the percept pm_internal(J, Level), raised on the reading CM is first active,
+    whether or not the Matrix acts: in the thesis's empathy Pain Matrix trial the
+    Observer's CM is active at 4, a first detection it does not act on, and the Matrix
+    acts at 5. The thesis profile leaves it unanswered; a plan that answers it does."""
+    plan = tmp_path / "route.plan"
+    plan.write_text('include "asaf:pain_matrix.plan";\ngoal say_route(Joint);\n'
+                    'on +pm_internal(J, _) => say_route(J);\n'
+                    'plan say_route(J) { mind.alert(route, "attention to the arm"); }\n')
+    def alerts(**kw):
+        recs = replay("empathy-pm-up", halt=False, exteroceptive=True, **kw).records
+        return {r["seq"]: [a["level"] for a in r["alerts"]] for r in recs}
+    own, answered = alerts(), alerts(plan=plan)
+    assert all("route" not in levels for levels in own.values())
+    assert "route" in answered[4] and "stop_now" not in answered[4]
+    assert all("route" not in answered[s] for s in answered if s < 4)
+    assert "stop_now" in answered[5]
+    first_cm = min(s for s, r in observer_records().items()
+                   if r["pain_matrix"]["consciousness_modifier"])
+    assert first_cm == 4
+
+
+def observer_records():
+    return {r["seq"]: r for r in replay("empathy-pm-up", halt=False,
+                                         exteroceptive=True).records}
+
+
 def test_the_counter_feedback_is_a_param_of_the_plan(tmp_path):
     data = tmp_path / "jump.csv"
     rows = [0.50, 0.52, 0.54, 0.56, 0.58, 0.60, 1.70, 1.70]

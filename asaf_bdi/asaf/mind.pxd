@@ -25,6 +25,7 @@ cdef class MindCore:
     cdef public object _outputs_seen, _failures_seen, max_cycles
     cdef public Py_ssize_t lag, keep
     cdef public bint _push_joint, _push_predicted, _push_reach, _push_pm_response
+    cdef public bint _push_pm_internal
 
     @cython.locals(st=JointState)
     cpdef dict assess(self, joint, seq, time, value, commanded_moving=*)

@@ -127,6 +127,7 @@ class MindCore:
         self._push_predicted = ("predicted", 4) in used
         self._push_reach = ("reach", 4) in used
         self._push_pm_response = ("pm_response", 3) in used
+        self._push_pm_internal = ("pm_internal", 2) in used
         if self._push_reach and config.reach is None:
             from .config import ConfigError
             raise ConfigError("the program uses reach/4 but declares none of the reflex's "
@@ -361,6 +362,10 @@ class MindCore:
         if self._push_pm_response and pm and pm["response_kind"]:
             push("pm_response", (joint, Atom(pm["response_kind"]), Atom(pm["response"])),
                  CURRENT, time)
+        if self._push_pm_internal and pm and pm["consciousness_modifier"]:
+            # the Signal Distributor's internal route (Sec. 3.4.2): to the Consciousness
+            # Modifier, whose reaction moves attention, whether or not the Matrix acts
+            push("pm_internal", (joint, Atom(pm["consciousness_modifier"])), CURRENT, time)
         for pain in rec["pain"]:
             if pain["class"] == "PP":
                 agent.evoke_pain("pp", (joint, pain["code"], Atom(pain["level"]),

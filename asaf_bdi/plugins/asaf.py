@@ -30,6 +30,11 @@ def register(registry: Registry) -> Registry:
                              "the Pain Matrix Response Modifier's choice for the joint's last "
                              "reading: kind self or empathic, level medium or high", PLUGIN,
                              key=1)
+    registry.declare_percept("pm_internal", ("joint", "level"),
+                             "the Pain Matrix Signal Distributor's internal route for the "
+                             "joint's last reading: the Consciousness Modifier active, level "
+                             "standard or critical (the reaction that moves attention)", PLUGIN,
+                             key=1)
     registry.declare_percept("reach", ("joint", "angle", "within_s", "region"),
                              "the joint's worst-case reach before the mind can next act, and "
                              "its pain region (1 outside, 2 past low, 3 past medium)", PLUGIN,
