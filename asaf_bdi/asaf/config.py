@@ -228,9 +228,12 @@ def _from_program(program, model: Optional[str], limits: Optional[dict]) -> Asaf
         reach=reach_bounds(params),
         booster_false_rad=_param(params, "booster_false_rad", float, 0),
         pm_confirm=_param(params, "pm_confirm", int, 1),
-        pm_warn_low=_warn_from(params.get("pm_warn_from")),
+        # the least danger zone of a Pain Matrix prediction that warns: medium (the
+        # thesis's) or low
+        pm_warn_low=_either("pm_warn_from", params.get("pm_warn_from"), "medium", "low"),
         spd_current_pain=_current_pain(params.get("spd_current_pain"), pains),
-        at_rest_towards_region=_at_rest(params.get("prediction_at_rest")))
+        at_rest_towards_region=_either("prediction_at_rest", params.get("prediction_at_rest"),
+                                       "up", "towards_region"))
 
 
 def _current_pain(value, pains) -> str:
@@ -244,21 +247,12 @@ def _current_pain(value, pains) -> str:
     return code
 
 
-def _warn_from(value) -> bool:
-    """``param pm_warn_from``: the least danger zone of a Pain Matrix prediction that
-    warns Future Pain, medium (the thesis's) or low; True for low."""
-    name = value.name if isinstance(value, Atom) else value
-    if name in (None, "medium"):
+def _either(name: str, value, off: str, on: str) -> bool:
+    """A param that names one of two atoms: False for ``off`` (and when it is not
+    declared), True for ``on``."""
+    chosen = value.name if isinstance(value, Atom) else value
+    if chosen in (None, off):
         return False
-    if name == "low":
+    if chosen == on:
         return True
-    raise ConfigError(f"param pm_warn_from must be medium or low, not {name!r}")
-
-
-def _at_rest(value) -> bool:
-    name = value.name if isinstance(value, Atom) else value
-    if name in (None, "up"):
-        return False
-    if name == "towards_region":
-        return True
-    raise ConfigError(f"param prediction_at_rest must be up or towards_region, not {name!r}")
+    raise ConfigError(f"param {name} must be {off} or {on}, not {chosen!r}")
