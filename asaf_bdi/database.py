@@ -206,8 +206,10 @@ class Database:
         self.conn.execute("PRAGMA synchronous=NORMAL")
         self.conn.execute("PRAGMA foreign_keys=ON")
         self.migrate()
-        if not self.conn.execute("SELECT 1 FROM trials LIMIT 1").fetchone():
-            self.seed()
+        digest = shipped_digest()
+        if self.conn.execute("SELECT sha256 FROM shipped WHERE name = 'seed'").fetchone() \
+                != (digest,):
+            self.seed(digest)
         self.mark_stale_runs()
 
     def _read_only_reason(self, err) -> bool:
@@ -273,25 +275,36 @@ class Database:
         return current
 
     # ---- permanent data
-    def seed(self) -> None:
-        """The recorded trials and the pre-defined values of the shipped plans (data:
-        asaf_bdi/predefined.py)."""
+    def seed(self, digest: Optional[str] = None) -> None:
+        """The recorded trials of the thesis and the pre-defined values of the shipped
+        plans (data: asaf_bdi/predefined.py), as this package ships them. A database an
+        older asaf-bdi seeded holds its copies: they are replaced (the shipped trials'
+        readings and labels, every pre-defined table), in one transaction, and the
+        digest of what it now holds is stored. Trials recorded with ``run --no-mind``
+        and every run are left as they are."""
         from .asaf.config import thesis_initial_cdvs
         from .predefined import load_rows
 
+        with shipped("data", "thesis_trials.csv").open(newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        cdvs = thesis_initial_cdvs()
+        trials: dict = {}
+        for r in rows:
+            trials.setdefault(r["trial"], (r["scenario"], r["interaction"], r["model"],
+                                           r["joint"], r["source"], cdvs.get(r["trial"]),
+                                           r["trial"]))
         with self.conn:
-            with shipped("data", "thesis_trials.csv").open(newline="") as fh:
-                rows = list(csv.DictReader(fh))
-            cdvs = thesis_initial_cdvs()
-            trials = {}
-            for r in rows:
-                trials.setdefault(r["trial"], (r["trial"], r["scenario"], r["interaction"],
-                                               r["model"], r["joint"], r["source"],
-                                               cdvs.get(r["trial"])))
-            self.conn.executemany("INSERT OR IGNORE INTO trials VALUES (?,?,?,?,?,?,?)",
-                                  trials.values())
-            self.conn.executemany(
-                "INSERT OR IGNORE INTO trial_readings VALUES (?,?,?,?)",
+            conn = self.conn
+            conn.executemany("UPDATE trials SET scenario = ?, interaction = ?, model = ?, "
+                             "joint = ?, source = ?, initial_cdv = ? WHERE id = ?",
+                             trials.values())
+            conn.executemany("INSERT OR IGNORE INTO trials (scenario, interaction, model, "
+                             "joint, source, initial_cdv, id) VALUES (?,?,?,?,?,?,?)",
+                             trials.values())
+            conn.executemany("DELETE FROM trial_readings WHERE trial_id = ?",
+                             [(t,) for t in trials])
+            conn.executemany(
+                "INSERT INTO trial_readings VALUES (?,?,?,?)",
                 [(r["trial"], int(r["seq"]), float(r["time_s"]) if r["time_s"] else None,
                   float(r["value_rad"])) for r in rows])
             data = load_rows()
@@ -299,8 +312,11 @@ class Database:
                                  ("awareness_regions", 4), ("parameters", 3),
                                  ("primitive_actions", 4)):
                 marks = ",".join("?" * width)
-                self.conn.executemany(f"INSERT OR IGNORE INTO {table} VALUES ({marks})",
-                                      [tuple(row) for row in data[table]])
+                conn.execute(f"DELETE FROM {table}")
+                conn.executemany(f"INSERT INTO {table} VALUES ({marks})",
+                                 [tuple(row) for row in data[table]])
+            conn.execute("INSERT OR REPLACE INTO shipped VALUES ('seed', ?)",
+                         (digest or shipped_digest(),))
 
     def trials(self) -> list[dict]:
         cur = self.conn.execute(
@@ -667,6 +683,16 @@ class Database:
         if self._pipe is not None:
             self._stop_writer()
         self.conn.close()
+
+
+def shipped_digest() -> str:
+    """The digest of the data a database is seeded with: the thesis's trials and the
+    pre-defined values, as the package ships them."""
+    import hashlib
+    h = hashlib.sha256()
+    for name in ("thesis_trials.csv", "trials.yaml", "predefined.json"):
+        h.update(shipped("data", name).read_bytes())
+    return h.hexdigest()
 
 
 def _sha256(text: str) -> str:

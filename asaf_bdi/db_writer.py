@@ -19,6 +19,7 @@ The writer is a fresh interpreter (:func:`start`, asaf_bdi/helper.py: why not a 
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import signal
@@ -58,8 +59,8 @@ RECORD_SQL = (
     "VALUES (?,?,?,?,?,?,?,?)",
     "INSERT INTO pain (run_id, seq, joint, class, code, level) VALUES (?,?,?,?,?,?)",
     "INSERT INTO recommendations (run_id, seq, joint, warning, interval, mind_state, "
-    "cdv, region, painorg, sigdist, consciousness_modifier, response, stop_now) "
-    "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)",
+    "cdv, region, painorg, sigdist, consciousness_modifier, response, stop_now, "
+    "reassessment) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
     "INSERT INTO goals (run_id, seq, joint, cycle, intention, goal, trigger, pair, "
     "priority) VALUES (?,?,?,?,?,?,?,?,?)",
     "INSERT INTO intentions (run_id, seq, joint, cycle, intention, goal, node, at) "
@@ -112,9 +113,16 @@ def reading(run_id: int, rec: dict, cycles: list) -> tuple:
             rec.get("special"), rec.get("exteroceptive", False), rec["warning"],
             rec.get("interval"), rec["mind_state"], rec["cdv"], rec["region"],
             pm.get("painorg"), pm.get("sigdist"), pm.get("consciousness_modifier"),
-            pm.get("response"), rec.get("stop_now", False),
+            pm.get("response"), rec.get("stop_now", False), _reassessment(rec),
             list(map(_PREDICTION, rec["predictions"])), list(map(_PAIN, rec["pain"])),
             list(map(_CYCLE, cycles)))
+
+
+def _reassessment(rec: dict):
+    """The reading's holds and reassessments of a first recommendation, as JSON text
+    (schema: reading's reassessment), or None."""
+    notes = rec.get("reassessment")
+    return json.dumps(notes) if notes else None
 
 
 # a reading's predictions, pain and cycles as plain tuples, taken in C (a comprehension
@@ -127,8 +135,8 @@ _CYCLE = attrgetter("cycle", "entries")
 def rows(one: tuple) -> tuple:
     """The rows of one ``reading``, one list per table of RECORD_SQL."""
     (run_id, seq, joint, time_s, value, belief, special, extero, warning, interval,
-     mind_state, cdv, region, painorg, sigdist, cm, response, stop_now, predictions, pain,
-     cycles) = one
+     mind_state, cdv, region, painorg, sigdist, cm, response, stop_now, reassessment,
+     predictions, pain, cycles) = one
     goals, steps, actions = [], [], []
     memo: dict = {}  # the reading's literal texts: its goal is shown by several entries
     for cycle, flat in cycles:
@@ -146,7 +154,7 @@ def rows(one: tuple) -> tuple:
         [(run_id, seq, joint) + p for p in predictions],
         [(run_id, seq, joint) + p for p in pain],
         [(run_id, seq, joint, warning, interval, mind_state, cdv, region, painorg, sigdist,
-          cm, response, int(stop_now))],
+          cm, response, int(stop_now), reassessment)],
         goals, steps, actions)
 
 

@@ -5,7 +5,7 @@ database runs them all in order, an older one the ones it lacks (``Database.migr
 A migration, once released, is never edited: a change to the schema is a new version.
 """
 
-SCHEMA_VERSION = 8
+SCHEMA_VERSION = 9
 
 MIGRATIONS = {
     1: """
@@ -155,5 +155,12 @@ MIGRATIONS = {
     # writes another b-tree insert (18% of the writer's SQLite work per reading)
     8: """
     DROP INDEX IF EXISTS predictions_run;
+    """,
+    # 9: the digest of the shipped trials and pre-defined values a database holds, so that
+    # a database seeded by an older asaf-bdi takes the package's corrected copies; and
+    # each reading's reassessment of a held first recommendation (Sec. 4.1.3)
+    9: """
+    CREATE TABLE shipped (name TEXT PRIMARY KEY, sha256 TEXT NOT NULL);
+    ALTER TABLE recommendations ADD COLUMN reassessment TEXT;
     """,
 }

@@ -19,6 +19,7 @@ import statistics
 from pathlib import Path
 from typing import Optional
 
+from .asaf.actions import reassessment_text
 from .asaf.config import thesis_figures
 from .plot import figure, label
 
@@ -166,12 +167,17 @@ def tables(db, run: dict, data=None) -> list[Table]:
     for b in beliefs:
         seq = b["seq"]
         r = recs.get(seq, {})
+        notes = json.loads(r["reassessment"]) if r.get("reassessment") else []
         rows.append([seq, r.get("mind_state", ""), r.get("cdv", ""), r.get("region", ""),
                      "; ".join(goals.get(seq, [])) or "-", "; ".join(actions.get(seq, [])) or "-",
+                     "; ".join(map(reassessment_text, notes)) or "-",
                      "Stop Now" if r.get("stop_now") else ""])
     t4 = Table("Robot Mind recommendation (Goals and Intentions)",
-               ["N", "Mind state", "CDV", "Region", "Goals", "Intentions (actions)", ""], rows,
-               omitted)
+               ["N", "Mind state", "CDV", "Region", "Goals", "Intentions (actions)",
+                "First recommendation", ""], rows,
+               (omitted + " " if omitted else "") + "First recommendation: what the plans "
+               "held of a model's recommendation without acting on it, and how a later "
+               "reading reassessed it (Sec. 4.1.3).")
     printed = thesis_figures()
     return [t1, t2, t3, t4] + interval_tables(beliefs, preds, run.get("trial_id"), printed)
 

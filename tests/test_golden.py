@@ -14,6 +14,7 @@ from asaf_bdi.database import Database
 
 GOLDEN = yaml.safe_load((Path(__file__).parent / "golden.yaml").read_text())
 TOL = 1e-5
+BOOKKEEPING = ("mind.hold", "mind.reassess")  # the mind's, not the Intention Engine's
 
 
 def run(trial_id, exp, db=None):
@@ -40,8 +41,19 @@ def test_trial_reproduces_the_thesis(trial_id):
         assert records[-1]["seq"] == exp["stop"], "the replay halts after Stop Now"
         if exp.get("stop_warning"):
             assert records[-1]["warning"] == exp["stop_warning"]
-        names = [a["name"] for a in records[-1]["actions"]]
+        names = [a["name"] for a in records[-1]["actions"] if a["name"] not in BOOKKEEPING]
         assert names == ["mind.constrain", "mind.alert", "body.set_stiffness"]  # Arm Resist
+        # Sec. 4.1.3: the constraint a Future Pain recommended was held, not acted on, and
+        # the reading that stops upholds it (Tables 6.35-6.36, 6.64-6.65)
+        first = exp["first_future_pain"]
+        if first is None:
+            assert not any(r.get("reassessment") for r in records)
+        else:
+            assert [(n["held"], n["warning"]) for n in by_seq[first]["reassessment"]] == \
+                [("constrained", "future_pain")]
+            assert by_seq[first]["mind_state"] == "unconstrained"
+            assert [(n["reassessed"], n["by"]) for n in records[-1]["reassessment"]] == \
+                [("upheld", records[-1]["warning"])]
         assert records[-1]["mind_state"] == "constrained" and records[-1]["region"] == 1
     for seq, want in (exp.get("pain_matrix") or {}).items():
         pm = by_seq[seq]["pain_matrix"]

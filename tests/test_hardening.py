@@ -585,7 +585,8 @@ def test_the_writer_inserts_many_rows_as_executemany_would(tmp_path_factory, n, 
                     for i in range(n)]
         else:  # recommendations, with NULLs
             rows = [(run, i + 1, "j", "none", None if i % 2 else i, "unconstrained", 1, 2,
-                     None, None, None, None, 0) for i in range(n)]
+                     None, None, None, None, 0, None if i % 3 else '[{"held": "x"}]')
+                    for i in range(n)]
         con = sqlite3.connect(folder / f"{way}.sqlite")
         with con:
             if way == "insert":

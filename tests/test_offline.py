@@ -25,9 +25,11 @@ def test_a_replay_stores_its_plan_library_and_replay_plan_of_reruns_it(tmp_path,
     files = [f for f, _, _ in library["files"]]
     assert files[0].endswith("spd.plan") and any(f.endswith("responses.plan") for f in files)
     assert all(len(h) == 64 for _, h, _ in library["files"])
-    assert [p for p, _, _ in library["pairs"]][:2] == [
-        "on +warning(J, future_pain, I) => alert_future(J, I)",
-        "on +warning(J, W, _) if W == next_pain or W == in_pain => stop_now(J, W)"]
+    pairs = [p for p, _, _ in library["pairs"]]
+    for pair in ("on +warning(J, future_pain, I) => alert_future(J, I)",
+                 "on +warning(J, W, _) if W == next_pain or W == in_pain => stop_now(J, W)",
+                 "on +warning(J, _, _) => reassess_first(J)"):
+        assert pair in pairs
     store.close()
     code, out, _ = cli(capsys, "replay", "online-push-1", "--db", db, "--json",
                        "--plan-of", first["run_id"])

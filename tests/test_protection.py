@@ -277,7 +277,8 @@ def test_a_future_pain_alert_whose_warning_is_gone_before_it_is_said_is_dropped(
         for kind in warnings:  # in one batch: read in the same cycle
             agent.push_percept("warning", ("RElbowRoll", Atom(kind), 3))
         agent.run_until_idle()
-        finished = [f["result"] for r in records for f in r["finished"]]
+        finished = [f["result"] for r in records for f in r["finished"]
+                    if f["goal"].startswith("alert_future")]
         return [o["text"] for o in agent.outputs], finished, list(agent.unhandled_failures)
 
     texts, finished, failures = said(["future_pain"])

@@ -5,7 +5,13 @@
 - ``mind.explore()``: move awareness to another region drawn from the agent's seeded
   generator: the unconstrained mind exploring its regions (Sec. 4.1.1, 4.2.2);
 - ``mind.constrain()`` / ``mind.release()``: lock awareness on region 1 (the highest
-  subjective level) or free it again (docs/rules.md, section 9: Constrained / Unconstrained).
+  subjective level) or free it again (docs/rules.md, section 9: Constrained / Unconstrained);
+- ``mind.hold(joint, state, warning, interval)`` / ``mind.reassess(joint, outcome)``: hold
+  a model's first recommendation without acting on it, and settle it at a later reading:
+  ``upheld``, ``renewed`` or ``withdrawn`` (Sec. 4.1.3; plans/responses.plan holds the
+  constraint a Future Pain recommends). The mind believes ``held(J, State, Warning,
+  Interval)`` meanwhile, and the reading's record says what was held and how it was
+  reassessed.
 
 They change the beliefs ``attention/1``, ``cdv/1``, ``attention_since/1`` (the robot's
 time of the last shift), ``mind_state/1``, ``last_alert/2`` and ``speaking/2``, which plans
@@ -75,6 +81,36 @@ def _start(agent) -> None:
     set_cdv(agent, direction(agent).random_cdv(agent.rng))
 
 
+REASSESSED = ("upheld", "renewed", "withdrawn")
+
+
+def reassessment_text(note: dict) -> str:
+    """One hold or reassessment of a reading's record, in words (replay, report)."""
+    what = f"{note['held']} with {note['warning'].replace('_', ' ')} at interval " \
+           f"{note['interval']:g}"
+    if "reassessed" not in note:
+        return f"first recommendation held: {what}"
+    at = note.get("held_at")
+    since = f", held at reading {at}" if at is not None else ""
+    by = "no danger" if note["by"] == "none" else note["by"].replace("_", " ")
+    return f"reassessed: {what}{since}: {note['reassessed']} at a reading of {by}"
+
+
+def _note(agent, note: dict) -> None:
+    """A hold or a reassessment, for the reading's record (MindCore.perceive)."""
+    agent.__dict__.setdefault("_recommendations", []).append(note)
+
+
+def _held(agent, joint: str):
+    for args in agent.beliefs.group(_HELD):
+        if args[0] == joint:
+            return args
+    return None
+
+
+_HELD = ("current", "held", 4)
+
+
 def register(registry: Registry) -> Registry:
     registry.declare_percept("attention", ("region",), "the awareness region the mind attends to",
                              PLUGIN, key=0)
@@ -135,6 +171,41 @@ def register(registry: Registry) -> Registry:
     @registry.action("mind.release", (), "Release the mind: attention may explore again.")
     def release(ctx):
         ctx.agent.believe("mind_state", (UNCONSTRAINED,))
+
+    registry.declare_percept("held", ("joint", "state", "warning", "interval"),
+                             "a first recommendation the mind holds, not acted on, until a "
+                             "later reading reassesses it (mind.hold, mind.reassess)", PLUGIN,
+                             key=1)
+
+    @registry.action("mind.hold", (("joint", "string"), ("state", "atom"),
+                                   ("warning", "atom"), ("interval", "number")),
+                     "Hold a model's first recommendation (e.g. constrained, future_pain, "
+                     "4) without acting on it, until a later reading reassesses it "
+                     "(Sec. 4.1.3).")
+    def hold(ctx, joint, state, warning, interval):
+        agent = ctx.agent
+        old = _held(agent, joint)
+        if old is not None:
+            raise ActionError(f"a recommendation for {joint} is already held "
+                              f"({old[1]}, {old[2]}, {old[3]}): reassess it first")
+        agent.believe("held", (joint, state, warning, interval), replace=False)
+        _note(agent, {"joint": joint, "held": state.name, "warning": warning.name,
+                      "interval": interval})
+
+    @registry.action("mind.reassess", (("joint", "string"), ("outcome", "atom")),
+                     "Settle the recommendation held for a joint: upheld (acted on), "
+                     "renewed (held again, e.g. at a new interval) or withdrawn (kept as "
+                     "history only) (Sec. 4.1.3).")
+    def reassess(ctx, joint, outcome):
+        agent = ctx.agent
+        if outcome.name not in REASSESSED:
+            raise ActionError(f"no outcome {outcome.name}; outcomes: {', '.join(REASSESSED)}")
+        old = _held(agent, joint)
+        if old is None:
+            raise ActionError(f"no recommendation is held for {joint}")
+        agent.forget("held", old)
+        _note(agent, {"joint": joint, "reassessed": outcome.name, "held": old[1].name,
+                      "warning": old[2].name, "interval": old[3]})
 
     registry.starters.append(_start)
     return registry

@@ -121,6 +121,10 @@ class MindCore:
         self._failures_seen = 0
         self.max_cycles = 10_000  # reasoning cycles one reading may take
         agent.on_action_done = self._record_action
+        # the holds and reassessments of the reading (mind.hold, mind.reassess), and the
+        # reading each joint's held recommendation was held at
+        self._notes = agent.__dict__.setdefault("_recommendations", [])
+        self._held_at: dict = {}
         # a percept no plan mentions would change nothing: it is not pushed
         used = agent.program.used_beliefs
         self._push_joint = ("joint", 3) in used
@@ -134,6 +138,21 @@ class MindCore:
                               "params; include asaf:reflex.plan")
         if cdv is not None:
             mind_actions.set_cdv(agent, cdv)
+
+    def _reassessment(self, seq: int, warning: str) -> list:
+        """The reading's holds and reassessments, each with the reading its recommendation
+        was held at and, for a reassessment, the warning that settled it."""
+        out = []
+        for note in self._notes:
+            joint = note["joint"]
+            if "reassessed" in note:
+                note["held_at"] = self._held_at.pop(joint, None)
+                note["by"] = warning
+            else:
+                self._held_at[joint] = note["held_at"] = seq
+            out.append(note)
+        self._notes.clear()
+        return out
 
     def _record_action(self, handle: int, intention: int, name: str, args: tuple,
                        status: str, error: str) -> None:
@@ -381,6 +400,8 @@ class MindCore:
                                 "queued": len(agent.egpq), "runnable": len(agent.runnable)}
         # what happened since the last reading's record, this reading's responses included
         rec["actions"], self.actions = self.actions, []
+        if self._notes:
+            rec["reassessment"] = self._reassessment(seq, rec["warning"])
         if self.completed:
             rec["completed"], self.completed = self.completed, []
         outputs = agent.outputs

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from asaf_bdi.asaf.actions import reassessment_text
 from asaf_bdi.commands.common import (STRICT_EXIT, SEED, FailureReport, UserError, database,
                                       db_options, reading_json)
 
@@ -84,6 +85,8 @@ def run(args) -> int:
             if rec.get("gap"):
                 print(f"{'':>4} ({rec['gap']['missing']} reading(s) missing: a dropout)")
             print(_fmt_reading(rec))
+            for note in rec.get("reassessment", ()):
+                print(f"{'':>4} ({reassessment_text(note)})")
     failures = FailureReport()
 
     def on_record(rec):
