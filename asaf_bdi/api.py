@@ -216,7 +216,8 @@ def simulate(scenario: str = "hand-push", seed: int = 0, *, robot: str = "nao",
              trace: bool = False, db=None, **options) -> SimRun:
     """One simulated episode of a robot plugin's scenario (``asaf-bdi run --robot NAME
     --scenario NAME``). ``options``: the mind's (mind, model, plan, profile, predictor,
-    cdv, booster, reflex_margin), period_s, and the robot's own (the NAO: noise_std,
+    cdv, booster, reflex_margin, regions: joint -> [(side, low, medium, high)] in place
+    of the expert's faulty regions), period_s, and the robot's own (the NAO: noise_std,
     nao_model, fault, fault_at_s, link_fault, joints, push_speed_m_s, settle_s, rest_s,
     gui, speech_dir; docs/plugins.md lists each robot's). Also the CLI's live hooks:
     ``on_record`` (each reading's record as it is made) and ``on_progress`` (the fraction

@@ -32,8 +32,8 @@ A .plan file declares beliefs and goals, maps events to goals (event-goal pairs)
 gives plans with AND/OR logic; docs/plan-language.md is the reference.
 """
 
-COMMANDS = ("check", "fmt", "run", "bench", "sweep", "trials", "replay", "report",
-            "actions", "test", "lsp")  # in the order --help lists them; each is asaf_bdi/commands/NAME.py
+COMMANDS = ("check", "fmt", "run", "bench", "sweep", "calibrate", "trials", "replay",
+            "report", "actions", "test", "lsp")  # in the order --help lists them; each is asaf_bdi/commands/NAME.py
 
 
 def _command_of(argv) -> str:

@@ -69,9 +69,12 @@ def samplings_of(robot: "episode.Robot") -> tuple:
 def safety(robot: str = "nao", episodes: int = 200, seed: int = 0,
            model: Optional[str] = None, profile: Optional[str] = None, as_json: bool = False,
            out: Optional[Path] = None, margins=None, samplings=None, stream=None,
-           runner=None) -> dict:
+           runner=None, thresholds=None) -> dict:
     """``runner`` (asaf_bdi.parallel) runs the episodes; serial in this process when None.
-    The results are the same whatever runs them. ``margins`` () leaves the curve out."""
+    The results are the same whatever runs them. ``margins`` () leaves the curve out.
+    ``thresholds``: the faulty regions each mind row runs with, name -> regions
+    (episode.Mind.regions; None: the expert's), e.g. {"expert": None, "self": ...}; the
+    entries are measured against the robot's expert region whichever the mind used."""
     from .parallel import Serial
     stream = stream or sys.stdout
     bot = episode.robot(robot)
@@ -90,10 +93,12 @@ def safety(robot: str = "nao", episodes: int = 200, seed: int = 0,
             _report(rows[-1], as_json, stream)
             for prof in profiles:
                 for m in models:
-                    runs = _runs(run, bot, episodes, seed, mind=True, model=m, profile=prof,
-                                 period_s=period)
-                    rows.append(_row(period, prof, m, runs, entry))
-                    _report(rows[-1], as_json, stream)
+                    for name, regions in (thresholds or {"expert": None}).items():
+                        given = {"regions": regions} if regions else {}
+                        runs = _runs(run, bot, episodes, seed, mind=True, model=m,
+                                     profile=prof, period_s=period, **given)
+                        rows.append(_row(period, prof, m, runs, entry) | {"thresholds": name})
+                        _report(rows[-1], as_json, stream)
             if profile in (None, "protective") and model in (None, "spd"):
                 for margin in margins if margins is not None else MARGINS:
                     curve.append(_curve_point(run, bot, episodes, seed, period, margin))
@@ -101,6 +106,7 @@ def safety(robot: str = "nao", episodes: int = 200, seed: int = 0,
     finally:
         episode.close_robots()
     result = {"robot": robot, "episodes": episodes, "seed": seed, "noise_std_rad": NOISE_STD,
+              "thresholds": {k: v for k, v in (thresholds or {"expert": None}).items()},
               "samplings_s": list(samplings), "rows": rows, "margin_curve": curve}
     if not as_json:
         print(table(rows), file=stream)
@@ -187,6 +193,8 @@ def _report(row, as_json, stream) -> None:
               flush=True)
     else:
         who = f"{row['profile']}, {row['model']}" if row["mind"] else "no mind"
+        if row.get("thresholds", "expert") != "expert":
+            who += f", {row['thresholds']} thresholds"
         print(f"  sampling {row['sampling_s']:g} s, {who}: done", file=sys.stderr, flush=True)
 
 
@@ -204,17 +212,20 @@ def _fmt(v, spec):
 
 def table(rows) -> str:
     """The safety table, Markdown."""
-    head = ("| sampling | profile | model | entered | lead median | lead p5 | margin min | "
+    named = any(r.get("thresholds", "expert") != "expert" for r in rows)
+    head = ("| sampling | profile | model | " + ("thresholds | " if named else "") +
+            "entered | lead median | lead p5 | margin min | "
             "nuisance stops | false alarms at rest | alerts per push (max, median) | "
             "unhandled failures | special readings | RTF |")
-    lines = [head, "|" + "---|" * 13]
+    lines = [head, "|" + "---|" * (14 if named else 13)]
     for r in rows:
+        which = (f"{r.get('thresholds') or '-'} | " if r["mind"] else "- | ") if named else ""
         n, b, rests = r["pushes"], r["benign"], r["rests"]
         alerts = (f"{r['alerts_per_push_max']}, {_fmt(r['alerts_per_push_median'], 'g')}"
                   if r["mind"] else "-")
         lines.append(
             f"| {r['sampling_s']:g} s | {r['profile'] or 'no mind'} | {r['model'] or '-'} | "
-            f"{r['entered']}/{n} | {_fmt(r['lead_time_median_s'], '.2f')} s | "
+            f"{which}{r['entered']}/{n} | {_fmt(r['lead_time_median_s'], '.2f')} s | "
             f"{_fmt(r['lead_time_p5_s'], '.2f')} s | {_fmt(r['margin_min_rad'], '+.3f')} rad | "
             f"{r['nuisance_stops'] if r['mind'] else '-'}/{b} | {r['false_alarms']}/{rests} | "
             f"{alerts} | {r['unhandled_failures']} | {r['special_readings']} | "

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from asaf_bdi.commands.common import (COUNT, POSITIVE, SEED, UserError, open_runner,
-                                      parallel_options, robot)
+from asaf_bdi.commands.common import (COUNT, POSITIVE, SEED, UserError, db_options,
+                                      open_runner, parallel_options, robot, self_thresholds)
 
 
 def add(sub) -> None:
@@ -45,6 +45,10 @@ def add(sub) -> None:
     b.add_argument("--booster", metavar="VALUE",
                    help="empathy: only the Pain Matrix with this Booster (a number or "
                         "predicted_advance)")
+    b.add_argument("--thresholds", choices=["expert", "self", "both"],
+                   help="safety: the faulty regions the minds use: the expert's (default), "
+                        "those `asaf-bdi calibrate` found (self), or a row of each (both)")
+    db_options(b)
     parallel_options(b)
     b.add_argument("--json", action="store_true", help="one JSON object per configuration")
     b.add_argument("--out", metavar="DIR",
@@ -63,8 +67,10 @@ def run(args) -> int:
     out = Path(args.out) if args.out else None
     if args.which != "empathy" and args.booster is not None:
         raise UserError("--booster belongs to bench empathy")
-    if args.which != "safety" and (args.profile or args.margins or args.period):
-        raise UserError("--profile, --margins and --period belong to bench safety")
+    if args.which != "safety" and (args.profile or args.margins or args.period
+                                   or args.thresholds):
+        raise UserError("--profile, --margins, --period and --thresholds belong to bench "
+                        "safety")
     if args.which == "naoqi" and (args.workers > 1 or args.ray is not None):
         raise UserError("bench naoqi measures one link in real time: --workers and --ray "
                         "belong to bench safety, empathy and faults")
@@ -89,10 +95,15 @@ def _bench(args, plugin, model, out, runner) -> int:
     try:
         if args.which == "safety":
             from asaf_bdi import safety
+            thresholds = None
+            if args.thresholds in ("self", "both"):
+                own = self_thresholds(args, args.robot)
+                thresholds = {"self": own} if args.thresholds == "self" else \
+                    {"expert": None, "self": own}
             safety.safety(robot=args.robot, episodes=args.episodes or 200, seed=args.seed,
                           model=model, profile=args.profile, as_json=args.json, out=out,
                           margins=_margins(args.margins), samplings=args.period,
-                          runner=runner)
+                          runner=runner, thresholds=thresholds)
         else:
             options = dict(seconds=args.seconds, episodes=args.episodes, seed=args.seed,
                            model=model, booster=args.booster, as_json=args.json, out=out,

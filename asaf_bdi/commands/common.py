@@ -172,6 +172,31 @@ def database(args, store: bool = True):
     return Database(Path(args.db) if args.db else None, writer=store)  # cli says what failed
 
 
+def self_thresholds(args, robot_name: str, db=None) -> dict:
+    """``--thresholds self``: the robot's own faulty regions, as ``asaf-bdi calibrate``
+    stored them (episode.Mind.regions), read from the command's database (also with
+    --no-db, which only stores nothing)."""
+    from asaf_bdi.calibrate import load, regions_of
+    from asaf_bdi.database import Database
+    if db is None:
+        if args.db and not Path(args.db).is_file():
+            raise UserError(f"--thresholds self: there is no database {args.db}; run "
+                            f"`asaf-bdi calibrate --robot {robot_name} --db {args.db}` first")
+        db = Database(Path(args.db) if args.db else None, writer=False)
+    found = load(db, robot_name)
+    if found is None:
+        raise UserError(f"--thresholds self: {db.path} holds no faulty regions the "
+                        f"{robot_name} robot found itself; run `asaf-bdi calibrate --robot "
+                        f"{robot_name}` first")
+    return regions_of(found)
+
+
+def thresholds_option(p) -> None:
+    p.add_argument("--thresholds", choices=["expert", "self"], default="expert",
+                   help="the faulty regions: the expert's (default: the robot's manifest "
+                        "and the plan), or self: those `asaf-bdi calibrate` found")
+
+
 def db_options(p) -> None:
     p.add_argument("--db", metavar="PATH", help="the database file (default: $ASAF_BDI_DB, "
                    "else the platform's data folder)")

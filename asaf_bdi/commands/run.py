@@ -10,7 +10,8 @@ from pathlib import Path
 
 from asaf_bdi.commands.common import (COUNT, NON_NEGATIVE, POSITIVE, SEED, STRICT_EXIT,
                                       FailureReport, UserError, database, db_options,
-                                      progress_bar, reading_json, registry, robot)
+                                      progress_bar, reading_json, registry, robot,
+                                      self_thresholds, thresholds_option)
 from asaf_bdi.lang.diagnostics import PlanError, render_all
 
 
@@ -82,6 +83,7 @@ def add(sub) -> None:
                         "RElbowRoll; e.g. RElbowRoll,RShoulderPitch)")
     r.add_argument("--settle", type=NON_NEGATIVE, metavar="S",
                    help="how long the run goes on after the person lets go (default 0.5 s)")
+    thresholds_option(r)
     r.add_argument("--nao-model", choices=["v3.2", "v3.3"], help="the arm (default v3.2)")
     r.add_argument("--gui", action="store_true", help="open PyBullet's window")
     r.add_argument("--no-mind", action="store_true", help="the control: the push with no mind")
@@ -238,6 +240,8 @@ def _run_scenario(args) -> int:
                    profile=args.profile or "protective", predictor=predictor,
                    period_s=args.period, cdv=args.cdv, booster=args.booster,
                    speech_dir=out_dir / "speech", **_world_options(args))
+    if args.thresholds == "self" and not args.no_mind:
+        options["regions"] = self_thresholds(args, args.robot, db)
     try:
         bot, env, mind, setup = episode.prepare(args.robot, args.scenario, args.seed, **options)
     except (ValueError, ConfigError) as err:
@@ -252,8 +256,9 @@ def _run_scenario(args) -> int:
             fault += (f", link fault {lf['kind']} at {lf['at_s']:g} s for "
                       f"{lf['duration_s']:g} s")
         joints = (f", joints {', '.join(setup['joints'])}" if len(setup["joints"]) > 1 else "")
+        own = ", its own faulty regions (asaf-bdi calibrate)" if options.get("regions") else ""
         print(f"asaf-bdi run: {args.scenario} on {setup['robot']}, {said}, seed "
-              f"{args.seed}, sampling {setup['sampling_s']:g} s{fault}{joints}")
+              f"{args.seed}, sampling {setup['sampling_s']:g} s{fault}{joints}{own}")
     out_dir = Path(args.out) if args.out else Path("out")
     failures = FailureReport()
 

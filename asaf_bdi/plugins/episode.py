@@ -36,12 +36,15 @@ class Mind:
     name: str = ""  # the agent's name; "": ROBOT-mind
     program: object = None  # a loaded Program (asaf_bdi.program) instead of a plan file
     exteroceptive: bool = False  # it perceives another robot's joint (through a camera)
+    # faulty regions in place of the expert's: joint -> [(side, low, medium, high)], e.g.
+    # the robot's own (asaf_bdi.calibrate, run --thresholds self)
+    regions: Optional[dict] = None
 
 
 # the options of a simulated episode that choose its mind (the rest are the robot's)
 MIND_OPTIONS = {"mind": "on", "model": "model", "plan": "plan", "profile": "profile",
                 "predictor": "predictor", "cdv": "cdv", "booster": "booster",
-                "reflex_margin": "reflex_margin"}
+                "reflex_margin": "reflex_margin", "regions": "regions"}
 
 
 @dataclass
@@ -155,7 +158,9 @@ class Robot:
         return env.describe() | {
             "profile": "custom" if mind.plan or mind.program is not None else mind.profile,
             "plan": display_name(plan) if plan is not None else None,
-            "sampling_s": env.period_s, "noise_std": env.noise_std, "joints": env.joints}
+            "sampling_s": env.period_s, "noise_std": env.noise_std, "joints": env.joints,
+            # the regions the mind judged by: the expert's, or those the run was given
+            "faulty_regions": "given" if mind.regions else "expert"}
 
     def close(self) -> None:
         close = getattr(self.plugin, "close", None)
@@ -191,6 +196,17 @@ def stiffenings(first: dict, rec: dict, stiffening: dict) -> None:
                         first.setdefault("stiffen_error", a.get("error", "failed"))
 
 
+def regions_of(given: dict) -> dict:
+    """joint -> [(side, low, medium, high)] as FaultyRegions (a side given twice: the
+    last)."""
+    from ..asaf.regions import FaultyRegion, Thresholds
+    out = {}
+    for joint, sides in given.items():
+        th = {side: Thresholds(abs(lo), abs(me), abs(hi)) for side, lo, me, hi in sides}
+        out[joint] = FaultyRegion(joint, th.get("positive"), th.get("negative"))
+    return out
+
+
 def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
     from ..asaf.config import apply_booster, from_program
     from ..asaf.mind import RobotMind
@@ -211,6 +227,8 @@ def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
         if region is not None:
             config.regions[joint] = region
     env.configure(config, mind)  # the robot's own regions, limits and noise
+    if mind.regions:  # the regions the run was given, the robot's own calibration say
+        config.regions.update(regions_of(mind.regions))
     for joint in env.joints:
         config.region(joint)  # refused before the run: no faulty region for this joint
     return agent, RobotMind(agent, config, predictor=mind.predictor, sampling_s=env.period_s,

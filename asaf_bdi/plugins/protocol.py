@@ -43,6 +43,19 @@ class _Wait:
 
 WAIT = _Wait()
 
+
+class Sweep(NamedTuple):
+    """What a robot reports of one slow sweep of a joint towards one end of its range and
+    past it (the plugin's optional ``sweep``, for ``asaf-bdi calibrate``): the commanded
+    and the read angle at every sample, the encoder's quantum, and the range the robot
+    declares for the joint."""
+    joint: str
+    end: str  # upper | lower
+    commands: tuple
+    angles: tuple
+    quantum: float
+    declared: tuple  # (lower, upper) rad
+
 KINDS = ("dangerous", "benign", "rest")  # what a scenario is, for `asaf-bdi bench safety`
 
 
@@ -148,7 +161,9 @@ class RobotPlugin(Protocol):
     ``scenarios`` and ``plans``. Optional: ``connect(url, ...)`` (the robot itself, over
     its middleware: ``asaf-bdi run --robot-url``), ``close()``, ``bench_names`` with
     ``bench(which, ...)`` (the robot's own benchmarks), ``write_report(outcome, out,
-    db)`` (a report other than the framework's). A robot package may also announce its
+    db)`` (a report other than the framework's), ``sweep(joint, end, *, speed_rad_s,
+    seed)`` (a ``Sweep``: the joint moved slowly past one end of its range, for
+    ``asaf-bdi calibrate``). A robot package may also announce its
     own subcommands (entry point group ``asaf_bdi.commands``: an object with ``help`` and
     ``add(subparsers)``) and its own scenarios of ``asaf-bdi run`` (group
     ``asaf_bdi.run_scenarios``: an object with ``robot``, ``help``, ``add_options(group)``

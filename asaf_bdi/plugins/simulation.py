@@ -4,7 +4,9 @@ Panda's are built from them).
 - ``Encoder``: a joint position sensor over any simulation with ``angle(joint)``, its
   readings quantised and with seeded Gaussian noise;
 - ``Push`` and ``Person``: a seeded push of a robot's hand by a person, and the force
-  their hand exerts.
+  their hand exerts;
+- ``sweep``: a joint driven slowly past one end of its range, read by an encoder (what
+  ``asaf-bdi calibrate`` reads a faulty region from).
 """
 
 from __future__ import annotations
@@ -111,3 +113,26 @@ class Person:
                 return None
         magnitude = max(0.0, (pull + self.rng.gauss(0.0, pu.jitter_n)) * level)
         return (direction[0] * magnitude, direction[1] * magnitude, direction[2] * magnitude)
+
+
+def sweep(sim, joint: str, end: str, declared: tuple, encoder, speed_rad_s: float,
+          overshoot_rad: float = 0.15) -> tuple:
+    """Drive ``joint`` of a simulation (``target``, ``set_stiffness``, ``step``, ``dt``)
+    from where it is towards ``end`` (upper or lower) of its ``declared`` range and
+    ``overshoot_rad`` past it at ``speed_rad_s``, reading ``encoder`` every step:
+    (commands, readings). The caller has posed the arm and set its stiffness."""
+    if end not in ("upper", "lower"):
+        raise ValueError(f"a sweep goes to the upper or the lower end, not {end!r}")
+    d = 1.0 if end == "upper" else -1.0
+    stop = (declared[1] if d > 0 else declared[0]) + d * overshoot_rad
+    command = sim.target[joint]
+    step = d * speed_rad_s * sim.dt
+    commands, angles = [], []
+    while (stop - command) * d > 0:
+        command += step
+        sim.target[joint] = command
+        sim.set_stiffness({})  # the motors take the new target
+        sim.step()
+        commands.append(command)
+        angles.append(encoder.read())
+    return tuple(commands), tuple(angles)

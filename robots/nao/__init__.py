@@ -120,6 +120,33 @@ class NaoPlugin:
             self._context.close()
             self._context = None
 
+    # ---- calibration (asaf-bdi calibrate)
+    def sweep(self, joint: str, end: str, *, speed_rad_s: float, seed: int = 0,
+              nao_model: str = "v3.2"):
+        """The simulated arm's ``joint`` driven slowly past the ``end`` of its range from
+        the initial pose, every motor at full stiffness, read by its 12-bit encoder
+        (protocol.Sweep). The sweep has no noise: ``seed`` changes nothing."""
+        import math
+        import random
+
+        from asaf_bdi.plugins.protocol import Sweep
+        from asaf_bdi.plugins.simulation import Encoder, sweep
+        from .sim import ArmSim
+        cfg = load_config()
+        if joint not in cfg["models"][nao_model]["limits"]:
+            raise ValueError(f"the simulated NAO arm has no joint {joint!r}")
+        declared = tuple(float(v) for v in cfg["models"][nao_model]["limits"][joint])
+        quantum = 2 * math.pi / 2 ** int(cfg["sensor"]["bits"])
+        sim = ArmSim(cfg, nao_model)
+        try:
+            sim.reset(dict(cfg["initial_pose"]), {j: 1.0 for j in sim.joint_index})
+            commands, angles = sweep(sim, joint, end, declared,
+                                     Encoder(sim, joint, quantum, 0.0, random.Random(seed)),
+                                     speed_rad_s)
+        finally:
+            sim.close()
+        return Sweep(joint, end, commands, angles, quantum, declared)
+
     # ---- its own benchmarks (asaf-bdi bench NAME; bench safety is the framework's)
     bench_names = ("empathy", "faults", "naoqi")
 
