@@ -69,12 +69,14 @@ def samplings_of(robot: "episode.Robot") -> tuple:
 def safety(robot: str = "nao", episodes: int = 200, seed: int = 0,
            model: Optional[str] = None, profile: Optional[str] = None, as_json: bool = False,
            out: Optional[Path] = None, margins=None, samplings=None, stream=None,
-           runner=None, thresholds=None) -> dict:
+           runner=None, thresholds=None, booster: Optional[str] = None) -> dict:
     """``runner`` (asaf_bdi.parallel) runs the episodes; serial in this process when None.
     The results are the same whatever runs them. ``margins`` () leaves the curve out.
     ``thresholds``: the faulty regions each mind row runs with, name -> regions
     (episode.Mind.regions; None: the expert's), e.g. {"expert": None, "self": ...}; the
-    entries are measured against the robot's expert region whichever the mind used."""
+    entries are measured against the robot's expert region whichever the mind used.
+    ``booster``: the Pain Matrix rows' Booster in place of their plans' (a number,
+    predicted_advance or attended)."""
     from .parallel import Serial
     stream = stream or sys.stdout
     bot = episode.robot(robot)
@@ -95,9 +97,12 @@ def safety(robot: str = "nao", episodes: int = 200, seed: int = 0,
                 for m in models:
                     for name, regions in (thresholds or {"expert": None}).items():
                         given = {"regions": regions} if regions else {}
+                        if booster is not None and m == "pain_matrix":
+                            given["booster"] = booster
                         runs = _runs(run, bot, episodes, seed, mind=True, model=m,
                                      profile=prof, period_s=period, **given)
-                        rows.append(_row(period, prof, m, runs, entry) | {"thresholds": name})
+                        rows.append(_row(period, prof, m, runs, entry) | {
+                            "thresholds": name, "booster": given.get("booster")})
                         _report(rows[-1], as_json, stream)
             if profile in (None, "protective") and model in (None, "spd"):
                 for margin in margins if margins is not None else MARGINS:
@@ -107,6 +112,7 @@ def safety(robot: str = "nao", episodes: int = 200, seed: int = 0,
         episode.close_robots()
     result = {"robot": robot, "episodes": episodes, "seed": seed, "noise_std_rad": NOISE_STD,
               "thresholds": {k: v for k, v in (thresholds or {"expert": None}).items()},
+              "booster": booster,
               "samplings_s": list(samplings), "rows": rows, "margin_curve": curve}
     if not as_json:
         print(table(rows), file=stream)
@@ -193,6 +199,8 @@ def _report(row, as_json, stream) -> None:
               flush=True)
     else:
         who = f"{row['profile']}, {row['model']}" if row["mind"] else "no mind"
+        if row.get("booster"):
+            who += f", Booster {row['booster']}"
         if row.get("thresholds", "expert") != "expert":
             who += f", {row['thresholds']} thresholds"
         print(f"  sampling {row['sampling_s']:g} s, {who}: done", file=sys.stderr, flush=True)
@@ -224,7 +232,8 @@ def table(rows) -> str:
         alerts = (f"{r['alerts_per_push_max']}, {_fmt(r['alerts_per_push_median'], 'g')}"
                   if r["mind"] else "-")
         lines.append(
-            f"| {r['sampling_s']:g} s | {r['profile'] or 'no mind'} | {r['model'] or '-'} | "
+            f"| {r['sampling_s']:g} s | {r['profile'] or 'no mind'} | {r['model'] or '-'}"
+            f"{' (Booster ' + str(r['booster']) + ')' if r.get('booster') else ''} | "
             f"{which}{r['entered']}/{n} | {_fmt(r['lead_time_median_s'], '.2f')} s | "
             f"{_fmt(r['lead_time_p5_s'], '.2f')} s | {_fmt(r['margin_min_rad'], '+.3f')} rad | "
             f"{r['nuisance_stops'] if r['mind'] else '-'}/{b} | {r['false_alarms']}/{rests} | "

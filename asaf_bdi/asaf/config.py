@@ -100,18 +100,19 @@ def reach_bounds(params: dict) -> Optional[ReachBounds]:
 
 def parse_booster(value) -> Booster:
     """The Pain Matrix Booster from ``param booster`` or a command line: a number (a
-    constant) or ``predicted_advance``."""
+    constant), ``predicted_advance`` or ``attended``."""
     name = value.name if isinstance(value, Atom) else value
     if isinstance(name, str):
-        if name == "predicted_advance":
-            return Booster("predicted_advance")
+        if name in ("predicted_advance", "attended"):
+            return Booster(name)
         try:
             return Booster("constant", float(name))
         except ValueError:
             pass
     elif isinstance(name, (int, float)) and not isinstance(name, bool):
         return Booster("constant", float(name))
-    raise ConfigError(f"the booster must be a number or predicted_advance, not {name!r}")
+    raise ConfigError(f"the booster must be a number, predicted_advance or attended, not "
+                      f"{name!r}")
 
 
 def booster_for(model: str, value) -> Optional[Booster]:

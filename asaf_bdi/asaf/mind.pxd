@@ -15,6 +15,7 @@ cdef class JointState:
     cdef public Py_ssize_t special_run, identical_run, warned_run, trusted, velocity_of
     cdef public Py_ssize_t same_tail
     cdef public bint previously_warned
+    cdef public object last_cm
     cdef public double velocity
 
 cdef class MindCore:

@@ -90,6 +90,9 @@ class JointState:
         # readings, counted as they come rather than by walking back through up to
         # ``keep`` values (54 at 10 ms sensing) at each reading of a joint at rest
         self.same_tail = 0
+        # the Consciousness Modifier's reaction on the joint's last trusted reading (the
+        # attended Booster listens to it)
+        self.last_cm = None
 
 
 class MindCore:
@@ -269,13 +272,17 @@ class MindCore:
                 rec["interval"] = res.interval
             return rec
         ext = cfg.extero if self.exteroceptive else (0.0, 0.0)
-        res = pain_matrix.assess(value, preds, region, cfg.pains, cfg.booster,
+        booster = cfg.booster
+        attended = booster.kind != "attended" or st.last_cm is not None or \
+            self._attends_body()
+        res = pain_matrix.assess(value, preds, region, cfg.pains, booster,
                                  st.warned_run >= cfg.pm_confirm, ext,
                                  initiation="exteroceptive" if self.exteroceptive
                                  else "proprioceptive",
                                  expected=self._expected(st, time),
                                  false_rad=cfg.booster_false_rad,
-                                 warn_low=cfg.pm_warn_low)
+                                 warn_low=cfg.pm_warn_low, attended=attended)
+        st.last_cm = res.cm
         rec["predictions"] = _predictions(preds, when, regions, res.danger)
         st.previously_warned = res.warned
         st.warned_run = st.warned_run + 1 if res.warned else 0
@@ -292,6 +299,13 @@ class MindCore:
         if res.warning == "future_pain":
             rec["interval"] = _first_danger(res.danger, cfg.pm_warn_low)
         return rec
+
+    def _attends_body(self) -> bool:
+        """Whether the consciousness direction is on the body: attention in a subjective
+        awareness region, the first half of the regions (Fig. 4.2: 1-3 of 6)."""
+        regions = mind_actions.direction(self.agent).regions
+        here = self.agent.value_of("attention")
+        return any(r.number == here for r in regions[:(len(regions) + 1) // 2])
 
     def _expected(self, st: JointState, time: float) -> Optional[float]:
         """The first prediction an earlier reading made for this one's time (within half

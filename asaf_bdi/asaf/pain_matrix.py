@@ -26,6 +26,14 @@ detects and predicts the incoming information; the Booster is set to activate an
 the accumulated information"): it injects the growth in magnitude the mind's own first
 prediction expects over the next prediction period, and nothing when the joint rests or
 moves away. Predictions still only warn; the Booster changes how early current data count.
+``attended`` is item 3 of Sec. 3.4.2, the Booster "taking recommendations from the Robot
+Mind, whether the changes in Consciousness Direction directed by the Consciousness
+Modifier module or by the reasoning process run internally": it injects the predicted
+advance while the mind attends to the body (its consciousness direction in a subjective
+awareness region) or the Consciousness Modifier reacted on the joint's last reading, and
+nothing while attention is on the world ("The robot awareness status plays a crucial
+role in determining the Pain Originator module by influencing the activation of the
+Booster module").
 """
 
 from __future__ import annotations
@@ -41,7 +49,7 @@ _CM_LEVEL = {"standard": "moderate", "critical": "severe"}
 _RESPONSE = {"moderate": "medium", "severe": "high"}
 
 
-BOOSTERS = ("constant", "predicted_advance")
+BOOSTERS = ("constant", "predicted_advance", "attended")
 
 
 @dataclass(frozen=True)
@@ -53,14 +61,18 @@ class Booster:
 
     def __post_init__(self):
         if self.kind not in BOOSTERS:
-            raise ValueError(f"unknown Booster {self.kind!r}; use a number or predicted_advance")
+            raise ValueError(f"unknown Booster {self.kind!r}; use a number, "
+                             f"predicted_advance or attended")
 
-    def __call__(self, belief_state: str, current: float, predictions) -> float:
+    def __call__(self, belief_state: str, current: float, predictions,
+                 attended: bool = True) -> float:
+        """``attended``: the mind attends to the body, or the Consciousness Modifier
+        reacted on the joint's last reading (only the ``attended`` Booster asks)."""
         if belief_state != "current":  # a prediction is not boosted (docs/rules.md §8)
             return 0.0
         if self.kind == "constant":
             return self.value
-        if not predictions:
+        if not predictions or self.kind == "attended" and not attended:
             return 0.0
         return max(0.0, abs(predictions[0]) - abs(current))
 
@@ -135,17 +147,20 @@ class PainMatrixResult:
 def assess(current: float, predictions, region: FaultyRegion, pains: PainDictionary,
            boost, previously_warned: bool, extero: tuple = (0.0, 0.0),
            initiation: str = "proprioceptive", expected: Optional[float] = None,
-           false_rad: float = 0.0, warn_low: bool = False) -> PainMatrixResult:
+           false_rad: float = 0.0, warn_low: bool = False,
+           attended: bool = True) -> PainMatrixResult:
     """``boost`` is a :class:`Booster`, or a number for a constant one. ``initiation`` is
     proprioceptive for the robot's own joint, exteroceptive for a projection (empathy).
     ``expected``: the first prediction the last reading made of this one, for the
     Booster's counter-feedback (``false_rad`` > 0). ``warn_low``: a danger "low"
-    prediction warns Future Pain too."""
+    prediction warns Future Pain too. ``attended``: whether the mind's consciousness
+    direction is on the body or the Consciousness Modifier reacted on the last reading
+    (for the ``attended`` Booster)."""
     if initiation not in INITIATIONS[1:]:
         raise ValueError(f"the Pain Matrix assesses external data, not {initiation!r}")
     if not isinstance(boost, Booster):
         boost = Booster("constant", float(boost))
-    b = boost("current", current, predictions)
+    b = boost("current", current, predictions, attended)
     feedback = "boost" if b else None
     counter = counter_feedback(current, expected, false_rad)
     if counter is not None:

@@ -43,8 +43,8 @@ def add(sub) -> None:
                    help="safety: the reflex margins of the trade-off curve (default "
                         "-0.3,-0.2,-0.1,-0.05,0,0.01,0.05; none: no curve)")
     b.add_argument("--booster", metavar="VALUE",
-                   help="empathy: only the Pain Matrix with this Booster (a number or "
-                        "predicted_advance)")
+                   help="empathy: only the Pain Matrix with this Booster; safety: the "
+                        "Pain Matrix rows with it (a number, predicted_advance or attended)")
     b.add_argument("--thresholds", choices=["expert", "self", "both"],
                    help="safety: the faulty regions the minds use: the expert's (default), "
                         "those `asaf-bdi calibrate` found (self), or a row of each (both)")
@@ -65,8 +65,8 @@ def run(args) -> int:
                         f"{', '.join(('safety',) + own)}")
     model = args.model.replace("-", "_") if args.model else None
     out = Path(args.out) if args.out else None
-    if args.which != "empathy" and args.booster is not None:
-        raise UserError("--booster belongs to bench empathy")
+    if args.which not in ("empathy", "safety") and args.booster is not None:
+        raise UserError("--booster belongs to bench empathy and bench safety")
     if args.which != "safety" and (args.profile or args.margins or args.period
                                    or args.thresholds):
         raise UserError("--profile, --margins, --period and --thresholds belong to bench "
@@ -103,7 +103,7 @@ def _bench(args, plugin, model, out, runner) -> int:
             safety.safety(robot=args.robot, episodes=args.episodes or 200, seed=args.seed,
                           model=model, profile=args.profile, as_json=args.json, out=out,
                           margins=_margins(args.margins), samplings=args.period,
-                          runner=runner, thresholds=thresholds)
+                          runner=runner, thresholds=thresholds, booster=args.booster)
         else:
             options = dict(seconds=args.seconds, episodes=args.episodes, seed=args.seed,
                            model=model, booster=args.booster, as_json=args.json, out=out,

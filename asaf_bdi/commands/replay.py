@@ -40,8 +40,8 @@ def add(sub) -> None:
                     help="the readings are what a camera projected of another robot (empathy)")
     rp.add_argument("--predictor", default="asaf", choices=["asaf", "velocity", "kalman"])
     rp.add_argument("--booster", metavar="VALUE",
-                    help="Pain Matrix: the Booster instead of the plan's, a number or "
-                         "predicted_advance")
+                    help="Pain Matrix: the Booster instead of the plan's, a number, "
+                         "predicted_advance or attended")
     rp.add_argument("--seed", type=SEED, default=0, help="seeds the initial CDV and the plans")
     rp.add_argument("--profile", default="thesis", choices=["thesis", "protective"],
                     help="thesis (default): the thesis's plans, to reproduce its trials; "

@@ -48,8 +48,8 @@ def add(sub) -> None:
     r.add_argument("--predictor", choices=["asaf", "velocity", "kalman"],
                    help="default asaf (a robot's own scenario may choose another)")
     r.add_argument("--booster", metavar="VALUE",
-                   help="Pain Matrix: the Booster, a number or predicted_advance (default: "
-                        "the plan's)")
+                   help="Pain Matrix: the Booster, a number, predicted_advance or attended "
+                        "(default: the plan's)")
     r.add_argument("--seed", type=SEED, default=0, help="seeds the push, the sensor noise, the mind")
     r.add_argument("--cdv", type=int, metavar="N",
                    help="the initial consciousness direction value (default: seeded "
