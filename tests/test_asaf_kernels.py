@@ -116,6 +116,38 @@ def test_the_predicted_advance_booster():
         pain_matrix.Booster("guess")
 
 
+def test_the_attended_booster_injects_only_what_the_mind_attends_to():
+    """Sec. 3.4.2, item 3: the Booster takes the Consciousness Direction's and the
+    Consciousness Modifier's recommendations."""
+    bo = pain_matrix.Booster("attended")
+    assert bo("current", -1.2, [-1.4], attended=True) == pytest.approx(0.2)
+    assert bo("current", -1.2, [-1.4], attended=False) == 0.0
+    assert bo("prediction", -1.2, [-1.4], attended=True) == 0.0
+    preds = [-1.6, -1.8, -2.0, -2.2]
+    on = pain_matrix.assess(-1.35, preds, PM_SHOULDER, PAINS, bo, True, attended=True)
+    off = pain_matrix.assess(-1.35, preds, PM_SHOULDER, PAINS, bo, True, attended=False)
+    assert on.acts and on.feedback == "boost"
+    assert not off.acts and off.boost == 0.0 and off.feedback is None
+    # the other Boosters do not ask
+    assert pain_matrix.Booster("predicted_advance")("current", -1.2, [-1.4],
+                                                    attended=False) == pytest.approx(0.2)
+
+
+@pytest.mark.parametrize("cdv, decides", [(10, 12), (119, 13)])
+def test_the_attended_booster_follows_the_consciousness_direction_on_the_shoulder_trial(
+        cdv, decides):
+    """pm-push-up with the attended Booster: attention on the body (CDV 10, region 1)
+    boosts, and the Matrix decides at reading 12 as with predicted_advance; on the world
+    (CDV 119, region 5, the thesis's) it does not until the Consciousness Modifier has
+    reacted, and decides at 13, as the thesis's constant does."""
+    from asaf_bdi.plugins.replay_episode import replay
+    records = replay("pm-push-up", booster="attended", cdv=cdv).records
+    assert [r["seq"] for r in records if r["stop_now"]] == [decides]
+    boosts = {r["seq"]: r["pain_matrix"]["booster"] for r in records
+              if r.get("pain_matrix") and r["pain_matrix"]["painorg"] is not None}
+    assert (boosts[11] > 0) == (cdv == 10)
+
+
 def test_special_readings_and_diagnosis():
     lim = SensorLimits(0.0, 1.5621, 0.1, 8.0)
     assert why_special(math.nan, 1, 0.5, 0.5, lim) == "not a finite number"

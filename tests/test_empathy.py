@@ -205,7 +205,7 @@ def test_run_empathy_json_ends_with_its_summary(tmp_path, capsys):
 @pytest.mark.parametrize("argv, needle", [
     (["--noise", "0.1"], "--noise cannot be used with --scenario empathy"),
     (["--booster", "0.001"], "a Booster belongs to the Pain Matrix model"),
-    (["--model", "pain-matrix", "--booster", "some"], "a number or predicted_advance"),
+    (["--model", "pain-matrix", "--booster", "some"], "a number, predicted_advance or attended"),
 ])
 def test_run_empathy_refuses_options_it_cannot_honour(argv, needle, capsys):
     from asaf_bdi.cli import main

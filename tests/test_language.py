@@ -86,7 +86,7 @@ def test_asaf_parameters_are_checked_where_they_are_written(probe):
     """, probe)
     assert errors(diags) == [
         (2, 23, "param model must be spd or pain_matrix"),
-        (3, 25, "param booster must be a number or predicted_advance"),
+        (3, 25, "param booster must be a number, predicted_advance or attended"),
         (4, 34, "param pattern_constant must be a whole number >= 1"),
         (5, 37, "param prediction_period_s must be a number > 0"),
         (6, 36, "param similarity_epsilon must be a number")]

@@ -77,7 +77,7 @@ def test_replay_with_another_booster(capsys):
     assert code == 1 and "belongs to the Pain Matrix model" in err
     code, _, err = cli(capsys, "replay", "pm-push-up", "--model", "pain-matrix", "--booster",
                        "lots", "--no-db")
-    assert code == 1 and "a number or predicted_advance" in err
+    assert code == 1 and "a number, predicted_advance or attended" in err
 
 
 def test_no_halt_goes_on_and_the_text_table(capsys):

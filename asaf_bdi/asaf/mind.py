@@ -274,7 +274,7 @@ class MindCore:
         ext = cfg.extero if self.exteroceptive else (0.0, 0.0)
         booster = cfg.booster
         attended = booster.kind != "attended" or st.last_cm is not None or \
-            self._attends_body()
+            self._attends()
         res = pain_matrix.assess(value, preds, region, cfg.pains, booster,
                                  st.warned_run >= cfg.pm_confirm, ext,
                                  initiation="exteroceptive" if self.exteroceptive
@@ -300,12 +300,18 @@ class MindCore:
             rec["interval"] = _first_danger(res.danger, cfg.pm_warn_low)
         return rec
 
-    def _attends_body(self) -> bool:
-        """Whether the consciousness direction is on the body: attention in a subjective
-        awareness region, the first half of the regions (Fig. 4.2: 1-3 of 6)."""
+    def _attends(self) -> bool:
+        """Whether the consciousness direction is on what the Pain Matrix assesses: the
+        robot's own body, attention in a subjective awareness region (the first half of
+        the regions, Fig. 4.2: 1-3 of 6); in empathy the object of its exteroceptive
+        sensors, an objective region (Sec. 3.4.2: "During empathic actions, the Pain
+        Originator ... sets the focus of attention on the object of the robot's
+        exteroceptive sensors")."""
         regions = mind_actions.direction(self.agent).regions
         here = self.agent.value_of("attention")
-        return any(r.number == here for r in regions[:(len(regions) + 1) // 2])
+        half = (len(regions) + 1) // 2
+        return any(r.number == here for r in (regions[half:] if self.exteroceptive
+                                               else regions[:half]))
 
     def _expected(self, st: JointState, time: float) -> Optional[float]:
         """The first prediction an earlier reading made for this one's time (within half

@@ -76,7 +76,7 @@ def _param_problem(it) -> str:
     if isinstance(want, tuple):
         if atom in want or (value is not None and (NUMBER in want or str(value) in want)):
             return ""
-        return " or ".join(want)
+        return ", ".join(want[:-1]) + " or " + want[-1] if len(want) > 2 else " or ".join(want)
     if value is None:
         return want
     if want == WHOLE and (not isinstance(value, int) or value < 1):
