@@ -165,6 +165,36 @@ def test_the_pain_matrix_observer_decides_before_the_arm_is_hurt(world):
     assert abs(thesis["mediator_angle_at_stop_rad"]) > abs(thesis["faulty_region_rad"])
 
 
+def test_the_observers_exteroceptive_terms_come_from_its_camera(world):
+    """Eq. 3.2-3.3 in empathy: the Pain Originator counts the projection less the camera's
+    calibrated error, and the Signal Distributor takes it back (docs/rules.md, 8)."""
+    out = run(EmpathyRun(direction="up", model="pain_matrix", seed=3), world=world)
+    rms = out.summary["calibration_rms_rad"]
+    assert 0 < rms < 0.01
+    assert out.summary["observer_exteroceptive_rad"] == [-rms, rms]
+    assessed = [r for r in out.observer if r.get("pain_matrix")
+                and r["pain_matrix"]["painorg"] is not None]
+    assert assessed
+    for r in assessed:
+        pm = r["pain_matrix"]
+        assert pm["painorg"] == pytest.approx(abs(r["value"]) + pm["booster"] - rms)
+        assert pm["sigdist"] == pytest.approx(pm["painorg"] + pm["booster"] + rms)
+
+
+def test_without_a_camera_the_camera_terms_are_zero():
+    """A replay of the Observer's plan has no camera: nothing vouches, nothing is taken."""
+    from asaf_bdi.plugins.replay_episode import replay
+    from asaf_bdi.resources import shipped
+    res = replay("empathy-pm-up", plan=str(shipped("plans", "observer.plan")),
+                 exteroceptive=True, joint="RShoulderPitch")
+    assessed = [r["pain_matrix"] for r in res.records if r.get("pain_matrix")
+                and r["pain_matrix"]["painorg"] is not None]
+    assert assessed
+    for r, pm in zip([r for r in res.records if r.get("pain_matrix")
+                      and r["pain_matrix"]["painorg"] is not None], assessed):
+        assert pm["painorg"] == pytest.approx(abs(r["value"]) + pm["booster"])
+
+
 def test_the_observer_s_initial_awareness_is_set_at_the_initiation_stage(world):
     from asaf_nao.empathy import initial_cdv
     assert initial_cdv(EmpathyRun(direction="up", model="pain_matrix")) == 95  # the thesis's

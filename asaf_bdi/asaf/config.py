@@ -56,6 +56,10 @@ class AsafConfig:
     # the direction prediction takes when the first readings show none: +1 (the thesis's),
     # or towards a joint's faulty region when it has one only below 0 rad
     at_rest_towards_region: bool = False
+    # which of the two exteroceptive terms of Eq. 3.2-3.3 the program asks to be computed
+    # from the camera's evidence (`param booster_exteroceptive = camera;`): an environment
+    # with a camera sets them in ``extero`` from its calibration (robots/nao/empathy.py)
+    extero_camera: tuple = (False, False)
 
     def region(self, joint: str) -> FaultyRegion:
         try:
@@ -222,8 +226,9 @@ def _from_program(program, model: Optional[str], limits: Optional[dict]) -> Asaf
         eps=_param(params, "similarity_epsilon", float, 0),
         smp_persistent=_param(params, "smp_persistent", int, 3),
         booster=parse_booster(params.get("booster", 0)) if model == "pain_matrix" else Booster(),
-        extero=(_param(params, "booster_exteroceptive", float, 0),
-                _param(params, "signal_exteroceptive", float, 0)),
+        extero=tuple(0.0 if _is_camera(params, name) else _param(params, name, float, 0)
+                     for name in EXTERO_PARAMS),
+        extero_camera=tuple(_is_camera(params, name) for name in EXTERO_PARAMS),
         regions=regions, pains=pains, awareness=awareness,
         limits=load_limits() if limits is None else limits,
         reach=reach_bounds(params),
@@ -235,6 +240,14 @@ def _from_program(program, model: Optional[str], limits: Optional[dict]) -> Asaf
         spd_current_pain=_current_pain(params.get("spd_current_pain"), pains),
         at_rest_towards_region=_either("prediction_at_rest", params.get("prediction_at_rest"),
                                        "up", "towards_region"))
+
+
+EXTERO_PARAMS = ("booster_exteroceptive", "signal_exteroceptive")
+
+
+def _is_camera(params: dict, name: str) -> bool:
+    value = params.get(name)
+    return (value.name if isinstance(value, Atom) else value) == "camera"
 
 
 def _current_pain(value, pains) -> str:

@@ -19,8 +19,8 @@ ASAF_PARAMS = {
     "model": ("spd", "pain_matrix"),
     "pattern_constant": WHOLE, "prediction_horizon": WHOLE, "smp_persistent": WHOLE,
     "prediction_period_s": POSITIVE,
-    "similarity_epsilon": NUMBER, "booster_exteroceptive": NUMBER,
-    "signal_exteroceptive": NUMBER,
+    "similarity_epsilon": NUMBER, "booster_exteroceptive": (NUMBER, "camera"),
+    "signal_exteroceptive": (NUMBER, "camera"),
     "booster": (NUMBER, "predicted_advance", "attended"),
     "reflex_acceleration": POSITIVE, "reflex_speed": POSITIVE,
     "actuation_latency_s": NONNEGATIVE, "reflex_velocity_window_s": NONNEGATIVE,
@@ -41,8 +41,10 @@ PARAM_DOCS = {
     "similarity_epsilon": "a change up to this is similar",
     "smp_persistent": "special readings in a row that diagnose a damaged sensor (SMP 3.2)",
     "booster": "the Pain Matrix's Booster, a number, predicted_advance or attended (Eq. 3.2-3.3)",
-    "booster_exteroceptive": "the exteroceptive term of the Booster (Eq. 3.2)",
-    "signal_exteroceptive": "the exteroceptive term of the signal (Eq. 3.3)",
+    "booster_exteroceptive": "the exteroceptive term of the Pain Originator (Eq. 3.2), a "
+                             "number, or camera: minus the camera's projection error",
+    "signal_exteroceptive": "the exteroceptive term of the Signal Distributor (Eq. 3.3), a "
+                            "number, or camera: plus the camera's projection error",
     "reflex_acceleration": "rad/s^2: the largest speed-up a push gives the joint",
     "reflex_speed": "rad/s: the fastest a push moves the joint",
     "actuation_latency_s": "s: from the stiffness command to the joint held",

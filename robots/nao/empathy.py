@@ -199,6 +199,19 @@ class Scene(protocol.Environment):
         config.limits = sensor_limits(self.cfg, "v3.2", self.emp["projection_tolerance"])
         self.configs[mind.name] = config
 
+    def camera_evidence(self, rms_rad: float) -> None:
+        """The exteroceptive terms of Eq. 3.2-3.3 that a mind's plan asks the camera for
+        (``param booster_exteroceptive = camera;``), from the calibration's projection
+        error: the Pain Originator counts only what the camera vouches for (minus the
+        error), and the Signal Distributor, comparing with the camera's data, takes it
+        back (plus the error): the Matrix is primed only by evidence beyond the camera's
+        error, at the level the projection shows (docs/rules.md, section 8)."""
+        for config in self.configs.values():
+            po, sd = config.extero_camera
+            if po or sd:
+                config.extero = (-rms_rad if po else config.extero[0],
+                                 rms_rad if sd else config.extero[1])
+
 
 class EmpathyEnvironment(Scene):
     """One empathy run as the episode loop's environment (protocol.Environment): the two
@@ -256,6 +269,7 @@ class EmpathyEnvironment(Scene):
             self.entry_at = (region.negative if er.direction == "up" else region.positive).low
             self.would_enter = unattended_entry(er, world, self.entry_at)
         self.calibration = world.calibrate()
+        self.camera_evidence(self.calibration.rms_rad)
         self.push = _Push(er, self.emp)
         self.human = self.push.human
         world.pose(0.0)
@@ -356,6 +370,9 @@ class EmpathyEnvironment(Scene):
         return {
             "direction": er.direction, "setting": er.setting, "light": er.light,
             "calibration_rms_rad": self.calibration.rms_rad,
+            # the Observer's exteroceptive terms of Eq. 3.2-3.3, as its Pain Matrix used them
+            "observer_exteroceptive_rad": (list(self.configs["observer"].extero)
+                                           if "observer" in self.configs else None),
             "observer_initial_cdv": self.initiation.get("observer_cdv"),
             "observer_initial_region": self.initiation.get("observer_region"),
             "projection_rms_rad": rms,
@@ -416,7 +433,8 @@ def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = Non
             "predictor": er.predictor,
             "booster": env.booster if er.model == "pain_matrix" else None,
             "light": er.light} | {k: w[k] for k in (
-                "calibration_rms_rad", "observer_initial_cdv", "observer_initial_region",
+                "calibration_rms_rad", "observer_exteroceptive_rad", "observer_initial_cdv",
+                "observer_initial_region",
                 "projection_rms_rad", "projection_max_rad", "wrong_region_frames")} | {
             "frames": len(observer),
             "special_frames": w["special_readings"],

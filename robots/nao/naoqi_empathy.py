@@ -157,6 +157,7 @@ class NaoqiEmpathyEnvironment(Scene):
         med, obs, er = self.links["mediator"], self.links["observer"], self.er
         self.handle = obs.call("video", "subscribeCamera", "asaf-bdi", 0, K_QVGA, K_RGB, 30)
         self.cal = _calibrate(med, obs, self.handle, self.camera, self.plane_y, self.emp)
+        self.camera_evidence(self.cal.rms_rad)
         self.say(f"  the camera calibrated over NAOqi: {self.cal.rms_rad:.4f} rad RMS over "
                  f"{self.cal.poses} poses")
         self.sign = -1.0 if er.direction == "up" else 1.0
