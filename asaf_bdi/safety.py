@@ -163,6 +163,8 @@ def _row(period, profile, model, runs, control_entry) -> dict:
         "unhandled_failures": sum(s["unhandled_failures"] for s in everything),
         # readings of a true sensor the mind took as impossible (there is no fault here)
         "special_readings": sum(s["special_readings"] for s in everything),
+        # true readings the Pain Matrix's Booster took for false information and countered
+        "countered_readings": sum(s.get("countered_readings", 0) for s in everything),
         "real_time_factor": sim / wall if wall else None,
     }
 

@@ -58,8 +58,8 @@ PARAMETERS = {
     "nao_model": ("v3.2 or v3.3", lambda v: v in ("v3.2", "v3.3")),
     "booster": ("a number, predicted_advance or attended",
                 lambda v: v in ("predicted_advance", "attended") or _number(v)),
-    "fault": ("nan, stuck, spike, dropout or noise",
-              lambda v: v in ("nan", "stuck", "spike", "dropout", "noise")),
+    "fault": ("nan, stuck, spike, blip, dropout or noise",
+              lambda v: v in ("nan", "stuck", "spike", "blip", "dropout", "noise")),
     "settle_s": ("a number >= 0", lambda v: _number(v) and v >= 0),
 }
 KEYS = ("name", "robot", "seed", "episodes", "scenarios", "grid")

@@ -52,7 +52,7 @@ def test_a_benign_push_stops_well_inside_the_safe_range(ctx):
         assert s["person_let_go_s"] is not None
 
 
-@pytest.mark.parametrize("fault", FAULTS)
+@pytest.mark.parametrize("fault", [f for f in FAULTS if f != "blip"])
 def test_every_injected_fault_is_classified(ctx, fault):
     for seed in range(3):
         ep = Episode(seed=seed, fault=fault, fault_at_s=1.6, noise_std=0.002)
@@ -65,6 +65,16 @@ def test_every_injected_fault_is_classified(ctx, fault):
             assert "damaged" in s["smp"]
         if fault in ("spike", "dropout"):
             assert list(s["smp"]) == ["temporary"]
+
+
+def test_a_blip_the_joint_could_have_made_is_not_special(ctx):
+    """The blip (one reading 0.045 rad high) passes the special check: only the Pain
+    Matrix's counter-feedback can tell it (tests/test_pain_matrix.py)."""
+    for seed in range(3):
+        s = run_episode(Episode(seed=seed, fault="blip", fault_at_s=1.6, noise_std=0.002),
+                        ctx).summary
+        assert s["smp"] == {} and s["special_readings"] == 0
+        assert not s["entered_faulty_region"]
 
 
 def test_a_stuck_sensor_during_a_push_is_diagnosed_within_half_a_second(ctx):
@@ -150,7 +160,8 @@ def test_bench_safety_and_faults_report_their_rows(tmp_path, capsys):
     assert code == 0
     faults = json.loads((tmp_path / "faults.json").read_text())
     assert [r["fault"] for r in faults["sensor"]] == list(FAULTS)
-    assert all(r["crashes"] == 0 and r["classified"] == 1 for r in faults["sensor"])
+    assert all(r["crashes"] == 0 and r["classified"] == (r["fault"] != "blip")
+               for r in faults["sensor"])
     assert [r["link_fault"] for r in faults["link"]] == ["freeze", "drop", "reboot",
                                                           "drop-through"]
     assert all(r["crashes"] == 0 and r["episodes"] == 1 and r["protectable_entered"] == 0

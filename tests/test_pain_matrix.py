@@ -219,3 +219,25 @@ def test_without_confirmation_the_matrix_acts_on_its_first_detection(tmp_path):
     bad.write_text('include "asaf:pain_matrix.plan";\nparam pm_confirm = -1;\n')
     from asaf_bdi.cli import main
     assert main(["check", str(bad)]) == 1
+
+
+def test_the_protective_pain_matrix_counters_a_blip_it_cannot_tell_from_a_reading():
+    """bench faults' blip: one reading 0.045 rad above the truth during a push at 10 ms,
+    within what the joint could do (not special), is false information the protective
+    Pain Matrix's Booster takes back (param booster_false_rad); the same push without
+    the fault has nothing countered."""
+    from asaf_bdi.plugins import episode
+    push = dict(model="pain_matrix", noise_std=0.002)
+    clean = episode.simulate("nao", "hand-push", 4, **push)
+    assert clean.summary["countered_readings"] == 0
+    at = clean.summary["push"]["onset_s"] + 0.3
+    blip = episode.simulate("nao", "hand-push", 4, fault="blip", fault_at_s=at, **push)
+    assert blip.summary["special_readings"] == 0
+    assert blip.summary["countered_readings"] == 1
+    (countered,) = [r for r in blip.records if r.get("pain_matrix")
+                    and r["pain_matrix"]["booster_feedback"] == "counter"]
+    assert countered["time"] >= at and countered["pain_matrix"]["booster"] < 0
+    # it takes back the unexpected part: what the Pain Originator counts is about where
+    # the readings before led the mind to expect the joint, not where the blip put it
+    assert countered["pain_matrix"]["painorg"] < abs(countered["value"]) - 0.03
+    assert blip.summary["stop_s"] is not None and not blip.summary["entered_faulty_region"]

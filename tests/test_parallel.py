@@ -28,7 +28,7 @@ def test_local_processes_give_the_serial_results():
     with Processes(2) as two:
         parallel = bench.faults(episodes=3, model="spd", as_json=True,
                                 stream=open("/dev/null", "w"), runner=two)
-    assert parallel == serial and len(serial) == 9  # one row per sensor fault and link fault
+    assert parallel == serial and len(serial) == 10  # one row per sensor and link fault
 
 
 def test_bench_safety_on_a_local_ray_gives_the_serial_results(capsys):

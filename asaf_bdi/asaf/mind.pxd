@@ -11,11 +11,11 @@ from asaf_bdi.asaf.special cimport why_special
 cpdef list _predictions(values, times, regions, dangers)
 
 cdef class JointState:
-    cdef public object pattern, times, values, last_seq, last_time, expected, region, limits
+    cdef public object pattern, times, values, last_seq, last_time, region, limits
     cdef public Py_ssize_t special_run, identical_run, warned_run, trusted, velocity_of
     cdef public Py_ssize_t same_tail
     cdef public bint previously_warned
-    cdef public object last_cm
+    cdef public object last_cm, taken_as
     cdef public double velocity
 
 cdef class MindCore:

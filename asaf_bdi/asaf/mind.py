@@ -73,8 +73,6 @@ class JointState:
         self.warned_run = 0  # readings in a row, up to the last, whose predictions warned
         self.last_seq: Optional[int] = None  # of the last reading, trusted or not
         self.last_time: Optional[float] = None
-        # (time, value) of the first predictions made, for the Booster's counter-feedback
-        self.expected: list = []
         # the configuration's faulty region and sensor limits of the joint, read at its
         # first reading
         self.region = region
@@ -93,6 +91,9 @@ class JointState:
         # the Consciousness Modifier's reaction on the joint's last trusted reading (the
         # attended Booster listens to it)
         self.last_cm = None
+        # (time, value) of the last reading the Booster countered as false information,
+        # and what it took it as: the next readings' expectation starts from there
+        self.taken_as = None
 
 
 class MindCore:
@@ -275,20 +276,20 @@ class MindCore:
         booster = cfg.booster
         attended = booster.kind != "attended" or st.last_cm is not None or \
             self._attends()
+        false_rad = self._false_rad(st)
+        expected = self._expected(st, false_rad) if false_rad else None
         res = pain_matrix.assess(value, preds, region, cfg.pains, booster,
                                  st.warned_run >= cfg.pm_confirm, ext,
                                  initiation="exteroceptive" if self.exteroceptive
                                  else "proprioceptive",
-                                 expected=self._expected(st, time),
-                                 false_rad=cfg.booster_false_rad,
+                                 expected=expected, false_rad=false_rad,
                                  warn_low=cfg.pm_warn_low, attended=attended)
         st.last_cm = res.cm
+        if res.feedback == "counter":
+            st.taken_as = (time, expected)
         rec["predictions"] = _predictions(preds, when, regions, res.danger)
         st.previously_warned = res.warned
         st.warned_run = st.warned_run + 1 if res.warned else 0
-        if preds:
-            st.expected.append((when[0], preds[0]))
-            del st.expected[:-(self.lag + 2)]
         rec.update(warning=res.warning, pain=list(res.pain))
         rec["pain_matrix"] = {"painorg": res.painorg, "sigdist": res.sigdist,
                               "booster": res.boost,
@@ -313,14 +314,44 @@ class MindCore:
         return any(r.number == here for r in (regions[half:] if self.exteroceptive
                                                else regions[:half]))
 
-    def _expected(self, st: JointState, time: float) -> Optional[float]:
-        """The first prediction an earlier reading made for this one's time (within half
-        a sampling period), if any."""
-        tol = (self.sampling_s or self.config.prediction_period_s) / 2 + 1e-9
-        for t, v in reversed(st.expected):
-            if abs(t - time) <= tol:
-                return v
-        return None
+    def _expected(self, st: JointState, false_rad: float) -> Optional[float]:
+        """What the Booster's counter-feedback expects of the reading just taken (the last
+        of ``st.values``): the trusted reading before it moved on at the speed of the
+        step before that, or None before three trusted readings. At the thesis's
+        sampling this is the first prediction the reading before made of it. A reading
+        the Booster countered counts as what it was taken as; the reading after one is
+        not judged when it confirms it (within ``false_rad``: the joint did go there)."""
+        times, values = st.times, st.values
+        if len(values) < 3 or times[-2] <= times[-3]:
+            return None
+        v1, v2 = values[-3], values[-2]
+        taken = st.taken_as
+        if taken is not None:
+            if taken[0] == times[-2]:
+                if abs(values[-1] - v2) <= false_rad:
+                    return None  # confirmed: it was no false information
+                v2 = taken[1]
+            elif taken[0] == times[-3]:
+                v1 = taken[1]
+        return v2 + (v2 - v1) / (times[-2] - times[-3]) * (times[-1] - times[-2])
+
+    def _false_rad(self, st: JointState) -> float:
+        """How far from what was expected a reading is false information: ``param
+        booster_false_rad``, plus twice the similarity epsilon (what the sensor's noise
+        moves a two-step extrapolation by), plus what the reflex's largest acceleration
+        can add over the time since the reading before (a push that speeds up is not
+        false) when the program declares the reflex's bounds; 0 (off) when the param
+        is 0."""
+        cfg = self.config
+        false = cfg.booster_false_rad
+        if not false:
+            return 0.0
+        false += 2 * cfg.eps
+        bounds = cfg.reach
+        if bounds is not None and len(st.times) >= 2:
+            dt = st.times[-1] - st.times[-2]
+            false += 0.5 * bounds.acceleration * dt * dt
+        return false
 
     def _gap(self, st: JointState, seq: int, time: float) -> int:
         """Readings missing before this one (a dropout), after a first reading: by seq,

@@ -58,7 +58,7 @@ def add(sub) -> None:
                    help="sensing period in seconds (default: 0.01, NAO's DCM; the thesis "
                         "profile's 0.52)")
     r.add_argument("--noise", type=NON_NEGATIVE, metavar="RAD", help="sensor noise (default 0)")
-    r.add_argument("--fault", choices=["nan", "stuck", "spike", "dropout", "noise"],
+    r.add_argument("--fault", choices=["nan", "stuck", "spike", "blip", "dropout", "noise"],
                    help="corrupt the elbow sensor from --fault-at on (docs/nao.md, Faults)")
     r.add_argument("--fault-at", type=NON_NEGATIVE, metavar="S",
                    help="when the fault starts, simulated seconds (default 1.5)")

@@ -58,8 +58,9 @@ PARAM_DOCS = {
     "speech_s_per_char": "how long mind.alert holds speaking/2 per character",
     "pm_confirm": "readings in a row whose predictions must have warned before the Pain "
                   "Matrix acts on current data",
-    "booster_false_rad": "the Booster's counter-feedback: a reading this far from the "
-                         "mind's first prediction of it is false information (0: off)",
+    "booster_false_rad": "the Booster's counter-feedback: a reading larger than the mind "
+                         "expected by this much, beyond noise and a push's acceleration, "
+                         "is false information (0: off)",
     "spd_current_pain": "the pain code of the SPD's Inflammatory Pain on a current reading: "
                         "2.2 (real hardware damage, the default) or 2.1 (the thesis's, "
                         "Table 5.3)",

@@ -9,10 +9,10 @@ cdef class _Member:
     cdef public object mind, agent, brain, plan, program, run_id, halted_seq
     cdef public list cycles, records, others, failures
     cdef public dict first, levels, smp
-    cdef public Py_ssize_t n_special, n_failures
+    cdef public Py_ssize_t n_special, n_failures, n_countered
     cdef public bint warned
 
-    @cython.locals(alerts=list, levels=dict, first=dict, failed=list)
+    @cython.locals(alerts=list, levels=dict, first=dict, failed=list, pm=dict)
     cpdef take(self, dict rec, bint is_main, dict stiffening, bint keep)
 
 @cython.locals(m=_Member, lead=_Member, society=bint, by_name=dict)

@@ -251,6 +251,7 @@ class _Member:
         self.levels: dict = {}  # the alerts it said, by level
         self.smp: dict = {}  # a special reading's diagnosis -> when it was first made
         self.n_special = 0  # its special readings of the scenario's joint
+        self.n_countered = 0  # those its Pain Matrix's Booster countered (false information)
         self.n_failures = 0
         self.halted_seq = None  # the reading on which it said Stop Now
 
@@ -275,11 +276,16 @@ class _Member:
                     first["stop"], self.halted_seq = alert["time"], rec["seq"]
         if stiffening:
             stiffenings(first, rec, stiffening)
-        if is_main and rec["belief"] == "special":
-            self.n_special += 1
-            d = rec.get("diagnosis")
-            if d is not None and d not in self.smp:
-                self.smp[d] = rec["time"]
+        if is_main:
+            if rec["belief"] == "special":
+                self.n_special += 1
+                d = rec.get("diagnosis")
+                if d is not None and d not in self.smp:
+                    self.smp[d] = rec["time"]
+            else:
+                pm = rec.get("pain_matrix")
+                if pm is not None and pm.get("booster_feedback") == "counter":
+                    self.n_countered += 1  # the Booster took it for false information
         failed = rec.get("failures")
         if failed:
             self.n_failures += len(failed)
@@ -424,6 +430,7 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         "alerts_by_level": dict(levels),
         "unhandled_failures": sum(m.n_failures for m in members),
         "special_readings": lead.n_special if lead is not None else 0,
+        "countered_readings": lead.n_countered if lead is not None else 0,
         "smp": lead.smp if lead is not None else {},
     } | world | {
         "wall_time_s": wall,

@@ -76,6 +76,10 @@ def _fmt(v, spec):
     return "-" if v is None else format(v, spec)
 
 
+def _secs(v):
+    return "-" if v is None else f"{v:.2f} s"
+
+
 # ---- faults
 
 
@@ -238,6 +242,7 @@ def _fault_row(model, fault, eps, crashes) -> dict:
         "first_diagnosis_max_s": max((min(s["smp"].values()) - s["fault_at_s"] for s in eps
                                       if s["smp"]), default=None),
         "damaged_after_max_s": max(delays["damaged"], default=None),
+        "countered": sum(1 for s in eps if s.get("countered_readings")),
         "stopped": sum(1 for s in eps if s["stop_s"] is not None),
         "entered": sum(1 for s in eps if s["entered_faulty_region"]),
         "unhandled_failures": sum(s["unhandled_failures"] for s in eps),
@@ -246,13 +251,15 @@ def _fault_row(model, fault, eps, crashes) -> dict:
 
 def fault_table(rows) -> str:
     lines = ["| model | fault | episodes | crashes | classified | 3.1 only | 3.2 | "
-             "first diagnosis (max after the fault) | 3.2 after (max) | Stop Now | entered |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "first diagnosis (max after the fault) | 3.2 after (max) | countered | Stop Now | "
+             "entered |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         n = r["episodes"]
+        countered = f"{r['countered']}/{n}" if r["model"] == "pain_matrix" else "-"
         lines.append(
             f"| {r['model']} | {r['fault']} | {n} | {r['crashes']} | {r['classified']}/{n} | "
-            f"{r['temporary']} | {r['damaged']} | {_fmt(r['first_diagnosis_max_s'], '.2f')} s | "
-            f"{_fmt(r['damaged_after_max_s'], '.2f')} s | {r['stopped']}/{n} | "
+            f"{r['temporary']} | {r['damaged']} | {_secs(r['first_diagnosis_max_s'])} | "
+            f"{_secs(r['damaged_after_max_s'])} | {countered} | {r['stopped']}/{n} | "
             f"{r['entered']}/{n} |")
     return "\n".join(lines)

@@ -5,6 +5,9 @@ CSV files. The amounts are robot.yaml's ``faults``:
 - ``nan``: from the fault's time on, every reading is not a number (a broken line);
 - ``stuck``: from then on, the encoder repeats the reading it gave at that time;
 - ``spike``: one reading ``spike_rad`` above the true angle, then true readings again;
+- ``blip``: one reading ``blip_rad`` above the true angle, small enough that the joint
+  could have moved there (not special): false information only the Pain Matrix's
+  counter-feedback can take back;
 - ``dropout``: ``dropout_readings`` readings are missing, then true readings again;
 - ``noise``: from then on, Gaussian noise of ``noise_rad`` on every reading.
 
@@ -22,7 +25,7 @@ from __future__ import annotations
 import math
 from typing import Optional
 
-FAULTS = ("nan", "stuck", "spike", "dropout", "noise")
+FAULTS = ("nan", "stuck", "spike", "blip", "dropout", "noise")
 LINK_FAULTS = ("freeze", "drop", "reboot")
 
 # The NAOqi backend's link: a call longer than CALL_TIMEOUT_S is a broken link; a lost
@@ -51,7 +54,8 @@ class FaultySensor:
         if self.sensor.sim.time + 1e-9 < self.at_s:
             return true
         kind, n = self.kind, self.faulty_readings
-        if kind == "spike" and n >= 1 or kind == "dropout" and n >= int(self.cfg["dropout_readings"]):
+        if kind in ("spike", "blip") and n >= 1 or \
+                kind == "dropout" and n >= int(self.cfg["dropout_readings"]):
             return true
         self.faulty_readings += 1
         if kind == "nan":
@@ -62,6 +66,8 @@ class FaultySensor:
             return self.frozen
         if kind == "spike":
             return true + float(self.cfg["spike_rad"])
+        if kind == "blip":
+            return true + float(self.cfg["blip_rad"])
         if kind == "dropout":
             return None
         q = self.sensor.quantum

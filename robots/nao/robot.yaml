@@ -165,7 +165,7 @@ config:
       decel_m_s2: 0.4          # how hard the person's hand slows down to stop
       hold_s: 0.5              # how long they hold the hand there
   # Sensor faults that `asaf-bdi run --fault` injects into the elbow's encoder from
-  # `at_s` on (robots/nao/faults.py): nan and stuck persist, spike is one reading,
+  # `at_s` on (robots/nao/faults.py): nan and stuck persist, spike and blip are one reading,
   # dropout loses `dropout_readings` readings, noise adds `noise_rad` of noise.
   faults:
     at_s: 1.5
@@ -174,6 +174,9 @@ config:
     link_at_s: 1.3
     link_s: 1.0
     spike_rad: 0.6
+    # a blip the joint could have made: within a push's reach over 10 ms plus the
+    # 0.05 rad beyond which a reading is special (plans/reflex.plan, impossible_margin)
+    blip_rad: 0.045
     dropout_readings: 2
     noise_rad: 0.3
   # The empathy experiment (Sec. 5.2.2, 6.3; Fig. 5.3): an Observer NAO watches the red
