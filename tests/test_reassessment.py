@@ -193,3 +193,64 @@ def test_a_database_an_older_asaf_bdi_seeded_takes_the_shipped_trials(tmp_path):
         "SELECT sha256 FROM shipped").fetchone()[0])
     records = replay("pm-push-up", db=db).records
     assert records[-1]["seq"] == 13 and records[-1]["stop_now"]
+
+
+# ---- the thesis profile's AND-OR override and attention (Sec. 4.1.3, 7.1.4)
+
+INSTANT = ("seq,time_s,value_rad\n" + "".join(
+    f"{i},{0.52 * (i - 1):.2f},{v}\n" for i, v in enumerate(
+        [0.30, 0.40, 0.50, 0.60, 0.70, 0.80, 0.90, 1.00, 1.10, 1.20, 1.30, 1.55, 1.55,
+         1.20, 0.90, 0.70, 0.60, 0.60, 0.60, 0.60, 0.60, 0.60], 1)))
+
+
+def test_an_instant_change_while_a_constraint_is_held_overrides_the_slow_path(tmp_path):
+    """The elbow under the thesis's Pain Matrix: Future Pain at 11 (held), then a step of
+    0.25 rad after steps of 0.1 (instant) to 1.55, still below medium: the Matrix waits,
+    the AND-OR function does not, and upholds the held constraint with Stop Now."""
+    f = write(tmp_path, "instant.csv", INSTANT)
+    records = replay(str(f), model="pain_matrix", joint="RElbowRoll").records
+    by = {r["seq"]: r for r in records}
+    assert by[12]["change"] == "instant" and by[11]["change"] == "gradual"
+    assert by[12]["warning"] == "future_pain" and by[12]["stop_now"]
+    assert [n["reassessed"] for n in by[12]["reassessment"]] == ["upheld"]
+    assert records[-1]["seq"] == 12  # the replay halts on it
+    # the same readings without the override: the Matrix alone decides nothing there
+    plan = write(tmp_path, "no_override.plan",
+                 'include "asaf:pain_matrix_responses.plan";\ninclude "asaf:nao.plan";\n'
+                 'param booster = 0.000856642;\nparam prediction_period_s = 0.52;\n')
+    slow = {r["seq"]: r for r in replay(str(f), model="pain_matrix", joint="RElbowRoll",
+                                        plan=str(plan), halt=False).records}
+    assert not slow[12]["stop_now"] and "change" not in slow[12]
+
+
+def test_a_step_back_is_never_instant(tmp_path):
+    f = write(tmp_path, "back.csv", INSTANT)
+    records = replay(str(f), model="pain_matrix", joint="RElbowRoll", halt=False).records
+    by = {r["seq"]: r for r in records}
+    assert by[14]["value"] < by[13]["value"] and by[14]["change"] == "gradual"
+
+
+def test_the_thesis_mind_releases_itself_and_draws_a_new_awareness_after_the_danger(tmp_path):
+    """thesis_attention.plan: the CDV stays put while unconstrained (the thesis's tables),
+    Stop Now constrains it to region 1, and 2 s after the last danger the mind releases
+    itself and sets its awareness to a random state again (Sec. 7.1.4)."""
+    f = write(tmp_path, "instant.csv", INSTANT)
+    records = replay(str(f), model="pain_matrix", joint="RElbowRoll", halt=False).records
+    by = {r["seq"]: r for r in records}
+    assert {by[s]["cdv"] for s in range(1, 12)} == {by[1]["cdv"]}  # no exploring before
+    assert by[12]["mind_state"] == "constrained" and by[12]["region"] == 1
+    released = [r["seq"] for r in records if any(a["name"] == "mind.release"
+                                                 for a in r["actions"])]
+    assert released == [19]  # 15 was the last reading in danger, 2.08 s before
+    assert [a["name"] for a in by[19]["actions"]] == ["mind.release", "mind.explore"]
+    assert by[19]["mind_state"] == "unconstrained" and by[19]["region"] != 1
+    for r in records[19:]:
+        assert r["cdv"] == by[19]["cdv"]
+
+
+def test_the_thesis_trials_keep_one_awareness_until_stop_now():
+    """Tables 6.34, 6.40, 6.62: one CDV through a trial until Stop Now."""
+    for trial in THESIS_PUSHES:
+        records = replay(trial, exteroceptive=trial.startswith("empathy")).records
+        before = [r["cdv"] for r in records if r["mind_state"] == "unconstrained"]
+        assert len(set(before)) == 1, trial

@@ -60,6 +60,9 @@ class AsafConfig:
     # from the camera's evidence (`param booster_exteroceptive = camera;`): an environment
     # with a camera sets them in ``extero`` from its calibration (robots/nao/empathy.py)
     extero_camera: tuple = (False, False)
+    # how many times the step before it a reading's step must be for the change to count
+    # as instant (the percept change/2; Sec. 4.1.3's AND-OR override)
+    instant_factor: float = 2.0
 
     def region(self, joint: str) -> FaultyRegion:
         try:
@@ -229,6 +232,7 @@ def _from_program(program, model: Optional[str], limits: Optional[dict]) -> Asaf
         extero=tuple(0.0 if _is_camera(params, name) else _param(params, name, float, 0)
                      for name in EXTERO_PARAMS),
         extero_camera=tuple(_is_camera(params, name) for name in EXTERO_PARAMS),
+        instant_factor=_param(params, "instant_factor", float, 2.0),
         regions=regions, pains=pains, awareness=awareness,
         limits=load_limits() if limits is None else limits,
         reach=reach_bounds(params),

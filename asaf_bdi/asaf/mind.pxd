@@ -26,7 +26,7 @@ cdef class MindCore:
     cdef public object _outputs_seen, _failures_seen, max_cycles
     cdef public Py_ssize_t lag, keep
     cdef public bint _push_joint, _push_predicted, _push_reach, _push_pm_response
-    cdef public bint _push_pm_internal
+    cdef public bint _push_pm_internal, _push_change
 
     @cython.locals(st=JointState)
     cpdef dict assess(self, joint, seq, time, value, commanded_moving=*)

@@ -136,6 +136,7 @@ class MindCore:
         self._push_reach = ("reach", 4) in used
         self._push_pm_response = ("pm_response", 3) in used
         self._push_pm_internal = ("pm_internal", 2) in used
+        self._push_change = ("change", 2) in used
         if self._push_reach and config.reach is None:
             from .config import ConfigError
             raise ConfigError("the program uses reach/4 but declares none of the reflex's "
@@ -256,6 +257,8 @@ class MindCore:
             rec["reach"] = {"angle": r.angle, "within_s": r.within_s, "region": r.region,
                             "velocity": r.velocity}
         pattern = st.pattern.observe(value)
+        if self._push_change and pattern.started and len(values) >= 3:
+            rec["change"] = self._change(st, pattern.direction)
         if not pattern.started:
             if cfg.model == "pain_matrix":  # Table 3.3: initiated internally, PM idle
                 rec["pain_matrix"] = _pm_idle("internal")
@@ -334,6 +337,21 @@ class MindCore:
             elif taken[0] == times[-3]:
                 v1 = taken[1]
         return v2 + (v2 - v1) / (times[-2] - times[-3]) * (times[-1] - times[-2])
+
+    def _change(self, st: JointState, direction) -> str:
+        """instant when the step to the reading just taken goes the way the predictions
+        do (``direction``, the pattern's) and outgrew the step before it, scaled to the
+        same interval, by ``param instant_factor``, with the sensor's noise (twice the
+        similarity epsilon) on top; else gradual. A step back, however large, cannot make
+        the mind late."""
+        times, values = st.times, st.values
+        dt0, dt1 = times[-2] - times[-3], times[-1] - times[-2]
+        step = values[-1] - values[-2]
+        if dt0 <= 0 or step * direction <= 0:
+            return "gradual"
+        before = abs(values[-2] - values[-3]) * dt1 / dt0
+        return "instant" if abs(step) > self.config.instant_factor * before + \
+            2 * self.config.eps else "gradual"
 
     def _false_rad(self, st: JointState) -> float:
         """How far from what was expected a reading is false information: ``param
@@ -432,6 +450,8 @@ class MindCore:
         if self._push_pm_response and pm and pm["response_kind"]:
             push("pm_response", (joint, Atom(pm["response_kind"]), Atom(pm["response"])),
                  CURRENT, time)
+        if self._push_change and "change" in rec:
+            push("change", (joint, Atom(rec["change"])), CURRENT, time)
         if self._push_pm_internal and pm and pm["consciousness_modifier"]:
             # the Signal Distributor's internal route (Sec. 3.4.2): to the Consciousness
             # Modifier, whose reaction moves attention, whether or not the Matrix acts

@@ -205,7 +205,8 @@ def db_options(p) -> None:
 READING_KEYS = ("seq", "joint", "time", "value", "belief", "predictions", "warning", "interval",
                 "mind_state", "cdv", "region", "pain", "actions", "alerts", "stop_now",
                 "pain_matrix", "exteroceptive", "proprioceptive", "special", "diagnosis",
-                "completed", "failures", "reach", "work_left", "gap", "reassessment")
+                "completed", "failures", "reach", "work_left", "gap", "reassessment",
+                "change")
 
 
 def reading_json(rec: dict) -> dict:

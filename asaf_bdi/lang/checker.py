@@ -25,7 +25,7 @@ ASAF_PARAMS = {
     "reflex_acceleration": POSITIVE, "reflex_speed": POSITIVE,
     "actuation_latency_s": NONNEGATIVE, "reflex_velocity_window_s": NONNEGATIVE,
     "reflex_margin": NUMBER, "speech_s_per_char": NONNEGATIVE,
-    "booster_false_rad": NONNEGATIVE, "pm_confirm": COUNT, "impossible_margin": NONNEGATIVE,
+    "booster_false_rad": NONNEGATIVE, "instant_factor": POSITIVE, "pm_confirm": COUNT, "impossible_margin": NONNEGATIVE,
     "stuck_margin": NONNEGATIVE, "prediction_at_rest": ("up", "towards_region"),
     "pm_warn_from": ("medium", "low"),
     "spd_current_pain": ("2.1", "2.2"),
@@ -58,6 +58,8 @@ PARAM_DOCS = {
     "speech_s_per_char": "how long mind.alert holds speaking/2 per character",
     "pm_confirm": "readings in a row whose predictions must have warned before the Pain "
                   "Matrix acts on current data",
+    "instant_factor": "how many times the step before it a reading's step must be for "
+                      "the percept change(J, instant) (default 2)",
     "booster_false_rad": "the Booster's counter-feedback: a reading larger than the mind "
                          "expected by this much, beyond noise and a push's acceleration, "
                          "is false information (0: off)",

@@ -35,6 +35,12 @@ def register(registry: Registry) -> Registry:
                              "joint's last reading: the Consciousness Modifier active, level "
                              "standard or critical (the reaction that moves attention)", PLUGIN,
                              key=1)
+    registry.declare_percept("change", ("joint", "kind"),
+                             "how the joint's last trusted reading changed, once prediction "
+                             "has started: instant when its step goes the predictions' way "
+                             "and outgrew the step before by param instant_factor (and the "
+                             "sensor's noise), else gradual (Sec. 4.1.3: changes that 'occur "
+                             "instantly')", PLUGIN, key=1)
     registry.declare_percept("reach", ("joint", "angle", "within_s", "region"),
                              "the joint's worst-case reach before the mind can next act, and "
                              "its pain region (1 outside, 2 past low, 3 past medium)", PLUGIN,
