@@ -41,7 +41,7 @@ JOINT = "RElbowRoll"
 SAMPLING_S = 0.01  # the NAO's encoder period
 REST_AT = 0.7  # rad: the elbow's angle in the hand-push's starting pose
 REGION_LOW = 1.5521  # rad: the elbow's faulty region (docs/rules.md, section 5), where pushes go
-RANGE = (-1.5621, 1.5621)  # rad: RElbowRoll's mechanical range (NAO V3.2)
+RANGE = (0.0087, 1.5621)  # rad: RElbowRoll's mechanical range (NAO V3.2, Table B.8)
 FAULTS = ("nan", "stuck", "spike", "dropout")
 
 
