@@ -23,7 +23,8 @@ cdef class MindCore:
     cdef object __weakref__
     cdef public object agent, config, sampling_s, predictor_name, exteroceptive
     cdef public object joints, predictors, actions, completed, _pending
-    cdef public object _outputs_seen, _failures_seen, max_cycles
+    cdef public object _outputs_seen, _failures_seen, max_cycles, _held_at
+    cdef public list _notes
     cdef public Py_ssize_t lag, keep
     cdef public bint _push_joint, _push_predicted, _push_reach, _push_pm_response
     cdef public bint _push_pm_internal, _push_change
