@@ -241,11 +241,11 @@ def test_the_thesis_mind_releases_itself_and_draws_a_new_awareness_after_the_dan
     assert by[12]["mind_state"] == "constrained" and by[12]["region"] == 1
     released = [r["seq"] for r in records if any(a["name"] == "mind.release"
                                                  for a in r["actions"])]
-    assert released == [19]  # 15 was the last reading in danger, 2.08 s before
-    assert [a["name"] for a in by[19]["actions"]] == ["mind.release", "mind.explore"]
-    assert by[19]["mind_state"] == "unconstrained" and by[19]["region"] != 1
-    for r in records[19:]:
-        assert r["cdv"] == by[19]["cdv"]
+    assert released == [20]  # 16 was the first reading out of danger, 2.08 s before
+    assert [a["name"] for a in by[20]["actions"]] == ["mind.release", "mind.explore"]
+    assert by[20]["mind_state"] == "unconstrained" and by[20]["region"] != 1
+    for r in records[20:]:
+        assert r["cdv"] == by[20]["cdv"]
 
 
 def test_the_thesis_trials_keep_one_awareness_until_stop_now():
@@ -254,3 +254,41 @@ def test_the_thesis_trials_keep_one_awareness_until_stop_now():
         records = replay(trial, exteroceptive=trial.startswith("empathy")).records
         before = [r["cdv"] for r in records if r["mind_state"] == "unconstrained"]
         assert len(set(before)) == 1, trial
+
+
+TIMER_PLAN = """
+belief rang(n);
+goal go(N);
+goal ring;
+on +reading(N) => go(N);
+plan go(1) { mind.start_timer(calm, 1.0); }
+plan go(2) { succeed; }
+plan go(3) { mind.start_timer(calm, 1.0); }
+plan go(4) { mind.stop_timer(calm); }
+plan go(N) { succeed; }
+on +elapsed(calm) => ring;
+plan ring { +rang(1); }
+"""
+
+
+def test_a_timer_elapses_at_the_first_reading_after_its_time_and_a_stopped_one_never():
+    from asaf_bdi.asaf import actions as mind_actions
+    from conftest import Probe
+    agent = make_agent(TIMER_PLAN, Probe())
+    seen = []
+    for n, t in ((1, 0.0), (2, 0.6), (5, 1.2)):
+        mind_actions.tick(agent, t)
+        agent.push_percept("reading", (n,), time=t)
+        agent.run_until_idle()
+        seen.append((agent.believes("timer", (mind_actions.Atom("calm"),)),
+                     agent.believes("elapsed", (mind_actions.Atom("calm"),))))
+    assert seen == [(True, False), (True, False), (False, True)]
+    assert agent.beliefs_of("rang") == [(1,)]
+    # started again: elapsed goes; stopped: it never elapses
+    for n, t in ((3, 2.0), (4, 2.5), (6, 4.0)):
+        mind_actions.tick(agent, t)
+        agent.push_percept("reading", (n,), time=t)
+        agent.run_until_idle()
+    assert not agent.believes("elapsed", (mind_actions.Atom("calm"),))
+    assert not agent.believes("timer", (mind_actions.Atom("calm"),))
+    assert agent.beliefs_of("rang") == [(1,)]

@@ -6,6 +6,9 @@
   generator: the unconstrained mind exploring its regions (Sec. 4.1.1, 4.2.2);
 - ``mind.constrain()`` / ``mind.release()``: lock awareness on region 1 (the highest
   subjective level) or free it again (docs/rules.md, section 9: Constrained / Unconstrained);
+- ``mind.start_timer(name, seconds)`` / ``mind.stop_timer(name)``: a timer the mind
+  keeps by the readings' time, believed as ``timer(Name)`` while it runs and
+  ``elapsed(Name)`` once it has run out (plans/thesis_attention.plan waits with one);
 - ``mind.hold(joint, state, warning, interval)`` / ``mind.reassess(joint, outcome)``: hold
   a model's first recommendation without acting on it, and settle it at a later reading:
   ``upheld``, ``renewed`` or ``withdrawn`` (Sec. 4.1.3; plans/responses.plan holds the
@@ -39,14 +42,21 @@ SPEECH_S_PER_CHAR = 0.07
 
 
 def tick(agent, now: float) -> None:
-    """End the ``speaking`` beliefs whose words are over by ``now`` (raises -speaking)."""
+    """End the ``speaking`` beliefs whose words are over by ``now`` (raises -speaking), and
+    the timers that have run out by then (raises -timer)."""
     until = getattr(agent, "_speaking_until", None)
-    if not until:
-        return
-    for args, end in list(until.items()):
-        if end <= now + 1e-9:
-            del until[args]
-            agent.forget("speaking", args)
+    if until:
+        for args, end in list(until.items()):
+            if end <= now + 1e-9:
+                del until[args]
+                agent.forget("speaking", args)
+    timers = getattr(agent, "_timers", None)
+    if timers:
+        for name, end in list(timers.items()):
+            if end <= now + 1e-9:
+                del timers[name]
+                agent.forget("timer", (name,))
+                agent.believe("elapsed", (name,), replace=False)
 
 
 def direction(agent) -> ConsciousnessDirection:
@@ -171,6 +181,35 @@ def register(registry: Registry) -> Registry:
     @registry.action("mind.release", (), "Release the mind: attention may explore again.")
     def release(ctx):
         ctx.agent.believe("mind_state", (UNCONSTRAINED,))
+
+    registry.declare_percept("timer", ("name",),
+                             "a timer mind.start_timer started that has neither run out nor "
+                             "been stopped", PLUGIN)
+    registry.declare_percept("elapsed", ("name",),
+                             "a timer that ran out: added (+elapsed) at the first reading at "
+                             "or after its time, removed when it is started again", PLUGIN)
+
+    @registry.action("mind.start_timer", (("name", "atom"), ("seconds", "number")),
+                     "Start the timer Name, or start it again from now: timer(Name) until "
+                     "Seconds have passed, then, at the next reading, elapsed(Name).")
+    def start_timer(ctx, name, seconds):
+        agent = ctx.agent
+        if seconds < 0:
+            raise ActionError(f"a timer cannot run for {seconds:g} s")
+        agent.__dict__.setdefault("_timers", {})[name] = agent.now() + float(seconds)
+        if agent.believes("elapsed", (name,)):
+            agent.forget("elapsed", (name,))
+        if not agent.believes("timer", (name,)):
+            agent.believe("timer", (name,), replace=False)
+
+    @registry.action("mind.stop_timer", (("name", "atom"),),
+                     "Stop the timer Name, if it runs: it will not elapse.")
+    def stop_timer(ctx, name):
+        agent = ctx.agent
+        timers = agent.__dict__.get("_timers")
+        if timers and name in timers:
+            del timers[name]
+            agent.forget("timer", (name,))
 
     registry.declare_percept("held", ("joint", "state", "warning", "interval"),
                              "a first recommendation the mind holds, not acted on, until a "
