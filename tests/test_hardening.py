@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import re
 import time
 from pathlib import Path
 
@@ -369,7 +370,8 @@ def test_an_event_storm_is_refused_and_reported_with_the_work_left(tmp_path, cap
     assert code == 0
     assert "not adopted: the Event-Goal Pair Queue holds 10000 goals [overload]" in err
     assert "the mind stopped after 10000 cycles with work left" in err
-    assert "unhandled failure of stop_now(" in err  # the starved response is named
+    # the shipped response the storm starved is named, at its pair
+    assert re.search(r"plans/\w+\.plan:\d+:\d+: unhandled failure of \w+", err)
 
 
 # ---- sensor faults on recorded readings
