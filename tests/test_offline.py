@@ -28,7 +28,7 @@ def test_a_replay_stores_its_plan_library_and_replay_plan_of_reruns_it(tmp_path,
     pairs = [p for p, _, _ in library["pairs"]]
     for pair in ("on +warning(J, future_pain, I) => alert_future(J, I)",
                  "on +warning(J, W, _) if W == next_pain or W == in_pain => stop_now(J, W)",
-                 "on +warning(J, _, _) => reassess_first(J)"):
+                 "on +warning(J, _, _) if held(J, _, _, _) => reassess_first(J)"):
         assert pair in pairs
     store.close()
     code, out, _ = cli(capsys, "replay", "online-push-1", "--db", db, "--json",
