@@ -136,3 +136,22 @@ def sweep(sim, joint: str, end: str, declared: tuple, encoder, speed_rad_s: floa
         commands.append(command)
         angles.append(encoder.read())
     return tuple(commands), tuple(angles)
+
+
+def calibration_sweep(sim, joint: str, end: str, declared: tuple, quantum: float,
+                      speed_rad_s: float, pose: dict, joints, seed: int = 0):
+    """A robot plugin's ``sweep`` (protocol.Sweep) on a simulation it made for it: the arm
+    posed at ``pose`` with every motor of ``joints`` at full stiffness, ``joint`` driven
+    past ``end`` of its ``declared`` range (``sweep``), read by an encoder of ``quantum``
+    without noise; the simulation is closed after."""
+    import random
+
+    from .protocol import Sweep
+    try:
+        sim.reset(dict(pose), {j: 1.0 for j in joints})
+        commands, angles = sweep(sim, joint, end, declared,
+                                 Encoder(sim, joint, quantum, 0.0, random.Random(seed)),
+                                 speed_rad_s)
+    finally:
+        sim.close()
+    return Sweep(joint, end, commands, angles, quantum, declared)

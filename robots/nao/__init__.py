@@ -127,10 +127,8 @@ class NaoPlugin:
         the initial pose, every motor at full stiffness, read by its 12-bit encoder
         (protocol.Sweep). The sweep has no noise: ``seed`` changes nothing."""
         import math
-        import random
 
-        from asaf_bdi.plugins.protocol import Sweep
-        from asaf_bdi.plugins.simulation import Encoder, sweep
+        from asaf_bdi.plugins.simulation import calibration_sweep
         from .sim import ArmSim
         cfg = load_config()
         if joint not in cfg["models"][nao_model]["limits"]:
@@ -138,14 +136,8 @@ class NaoPlugin:
         declared = tuple(float(v) for v in cfg["models"][nao_model]["limits"][joint])
         quantum = 2 * math.pi / 2 ** int(cfg["sensor"]["bits"])
         sim = ArmSim(cfg, nao_model)
-        try:
-            sim.reset(dict(cfg["initial_pose"]), {j: 1.0 for j in sim.joint_index})
-            commands, angles = sweep(sim, joint, end, declared,
-                                     Encoder(sim, joint, quantum, 0.0, random.Random(seed)),
-                                     speed_rad_s)
-        finally:
-            sim.close()
-        return Sweep(joint, end, commands, angles, quantum, declared)
+        return calibration_sweep(sim, joint, end, declared, quantum, speed_rad_s,
+                                 cfg["initial_pose"], sim.joint_index, seed)
 
     # ---- its own benchmarks (asaf-bdi bench NAME; bench safety is the framework's)
     bench_names = ("empathy", "faults", "naoqi")

@@ -73,26 +73,16 @@ class PandaPlugin:
         """The simulated arm's ``joint`` driven slowly past the ``end`` of its URDF range
         from the ready pose, every motor at full stiffness, read by its encoder
         (protocol.Sweep). No noise: ``seed`` changes nothing."""
-        import random
-
-        from asaf_bdi.plugins.protocol import Sweep
-        from asaf_bdi.plugins.simulation import Encoder, sweep
+        from asaf_bdi.plugins.simulation import calibration_sweep
         from .sim import PandaSim, urdf_limits
         cfg = load_config()
         limits = urdf_limits()
         if joint not in limits:
             raise ValueError(f"the simulated Panda has no joint {joint!r}")
         declared = tuple(float(v) for v in limits[joint][:2])
-        quantum = float(cfg["sensor"]["quantum_rad"])
         sim = PandaSim(cfg)
-        try:
-            sim.reset(dict(cfg["initial_pose"]), {j: 1.0 for j in sim.joints})
-            commands, angles = sweep(sim, joint, end, declared,
-                                     Encoder(sim, joint, quantum, 0.0, random.Random(seed)),
-                                     speed_rad_s)
-        finally:
-            sim.close()
-        return Sweep(joint, end, commands, angles, quantum, declared)
+        return calibration_sweep(sim, joint, end, declared, float(cfg["sensor"]["quantum_rad"]),
+                                 speed_rad_s, cfg["initial_pose"], sim.joints, seed)
 
     # ---- what the environment attaches
     def attach(self, env) -> None:
