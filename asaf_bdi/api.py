@@ -156,7 +156,8 @@ def replay(source, *, model: Optional[str] = None, plan: Optional[PlanSource] = 
            cdv: Optional[int] = None, booster: Optional[str] = None,
            exteroceptive: bool = False, halt: bool = True, trace: bool = False,
            db=None, on_record: Optional[Callable[[dict], None]] = None,
-           on_start: Optional[Callable] = None, keep_records: bool = True) -> MindRun:
+           on_start: Optional[Callable] = None, keep_records: bool = True,
+           source_db=None) -> MindRun:
     """The Robot Mind over recorded readings, as ``asaf-bdi replay``. ``source``: a
     shipped trial's id (``asaf-bdi trials``), a CSV path, ``run:N`` (with ``db``), or the
     readings themselves: numbers (None for a reading that did not come) taken every
@@ -169,7 +170,8 @@ def replay(source, *, model: Optional[str] = None, plan: Optional[PlanSource] = 
     ``keep_records`` False the result keeps only the last record and the Stop Now one (the
     summary still counts every reading). ``on_start`` is called once the source and the
     plan are known, before the first reading, with an object naming them (``source``,
-    ``model``, ``profile``, ``plan``)."""
+    ``model``, ``profile``, ``plan``). ``source_db``: the database the trial or run is
+    read from when it is not ``db``, where the replay is stored (None: ``db``)."""
     from .plugins.replay_episode import replay as run
     cycles: list = []
     counts = {"first_warning_seq": None, "alerts": 0, "unhandled_failures": 0}
@@ -185,7 +187,7 @@ def replay(source, *, model: Optional[str] = None, plan: Optional[PlanSource] = 
                  predictor=predictor, seed=seed, cdv=cdv, halt=halt, db=db,
                  booster=booster, profile=profile, sampling_s=sampling_s,
                  on_cycle=cycles.append if trace else None, on_record=seen,
-                 on_start=on_start, keep_records=keep_records)
+                 on_start=on_start, keep_records=keep_records, source_db=source_db)
     return MindRun(result.records, cycles, {
         "source": result.source.name, "model": result.model, "profile": result.profile,
         "plan": result.plan, "seed": seed, "readings": result.count,

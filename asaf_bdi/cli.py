@@ -71,18 +71,27 @@ def _fails(message: str):
     return run
 
 
+class _Parser(argparse.ArgumentParser):
+    """An option is named in full: ``--rob`` is not ``--robot``, and ``run --robot panda``
+    is never taken for ``--robot-url`` (argparse matches prefixes by default)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+
+
 def build_parser(argv=None) -> argparse.ArgumentParser:
     """The parser of every command; ``argv``'s command decides which robot plugin hooks
     are imported (a plugin's command, or run's plugin scenarios), so that one broken
     plugin stops only what needs it."""
     wanted = _command_of(argv)
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="asaf-bdi", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
         description="A robot mind that predicts harm to its joints, feels synthetic pain and "
                     "acts on it: the Adaptive Self-Awareness Framework as a BDI agent with "
                     "declarative .plan files.")
     p.add_argument("--version", action="version", version=f"asaf-bdi {__version__}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         importlib.import_module(f"asaf_bdi.commands.{name}").add(sub)
     _plugin_commands(sub, wanted)

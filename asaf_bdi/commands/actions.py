@@ -1,4 +1,5 @@
-"""``asaf-bdi actions``: what plans may call and perceive, by plugin."""
+"""``asaf-bdi actions``: what plans may call, perceive and answer (pain events), by plugin,
+and the joints each robot declares."""
 
 from __future__ import annotations
 
@@ -6,7 +7,8 @@ from asaf_bdi.commands.common import registry_for_checking
 
 
 def add(sub) -> None:
-    a = sub.add_parser("actions", help="list the actions and percepts plugins register")
+    a = sub.add_parser("actions", help="list the actions, percepts and pain events plugins "
+                                       "register, and each robot's joints")
     a.add_argument("--robot", action="append", metavar="NAME")
     a.set_defaults(func=run)
 
@@ -23,6 +25,9 @@ def run(args) -> int:
     print("percepts (beliefs plugins provide):")
     for (name, arity), spec in sorted(registry.percepts.items()):
         print(f"  {name}({', '.join(spec.params)})  [{spec.plugin}] {spec.doc}")
+    print("pain events (plans answer them with `on pain name(...)`):")
+    for (name, arity), spec in sorted(registry.pains.items()):
+        print(f"  pain {name}({', '.join(spec.params)})  [{spec.plugin}] {spec.doc}")
     _joints(sorted({spec.plugin for spec in registry.actions.values()}
                    | {spec.plugin for spec in registry.percepts.values()}))
     return 0

@@ -172,6 +172,16 @@ def database(args, store: bool = True):
     return Database(Path(args.db) if args.db else None, writer=store)  # cli says what failed
 
 
+def readable_database(args):
+    """The command's database to read from when it stores nothing (--no-db): the file if
+    there is one, opened without a writer; None when there is none (nothing is made)."""
+    from asaf_bdi.database import Database, default_path
+    path = Path(args.db) if args.db else default_path()
+    if not path.is_file():
+        return None
+    return Database(path, writer=False)
+
+
 def self_thresholds(args, robot_name: str, db=None) -> dict:
     """``--thresholds self``: the robot's own faulty regions, as ``asaf-bdi calibrate``
     stored them (episode.Mind.regions), read from the command's database (also with

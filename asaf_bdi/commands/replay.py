@@ -9,7 +9,7 @@ from pathlib import Path
 
 from asaf_bdi.asaf.actions import reassessment_text
 from asaf_bdi.commands.common import (STRICT_EXIT, SEED, FailureReport, UserError, database,
-                                      db_options, reading_json)
+                                      db_options, readable_database, reading_json)
 
 
 def add(sub) -> None:
@@ -71,6 +71,8 @@ def run(args) -> int:
     from asaf_bdi.api import replay
     from asaf_bdi.plugins.replay_episode import ReplayInputError
     db = database(args)
+    # --no-db stores nothing; the trials and runs it may replay are still read from there
+    reads = readable_database(args) if db is None else None
     model = args.model.replace("-", "_") if args.model else None
     out = sys.stdout
     if args.json:
@@ -115,6 +117,7 @@ def run(args) -> int:
                         exteroceptive=args.exteroceptive, predictor=args.predictor,
                         booster=args.booster, profile=args.profile,
                         seed=args.seed, cdv=args.cdv, halt=not args.no_halt, db=db,
+                        source_db=reads,
                         on_record=on_record, on_start=on_start, keep_records=False)
     except (ReplayInputError, ConfigError, ValueError) as err:
         raise UserError(str(err)) from None

@@ -142,6 +142,10 @@ def _stored_run(ref: str, joint: Optional[str], db) -> Source:
         raise ReplayInputError(f"no run {ref[len(RUN_PREFIX):]!r} in {db.path}")
     joints = db.joints(run["id"])
     joint = joint or run["joint"] or (joints[0] if joints else None)
+    recorded = f"run-{run['id']}"
+    if not joints and db.trial(recorded) is not None:
+        raise ReplayInputError(f"run {run['id']} ran with no mind: it stored its readings as "
+                               f"trial {recorded}; replay that: asaf-bdi replay {recorded}")
     if joint not in joints:
         raise ReplayInputError(f"run {run['id']} stored no readings of {joint!r}"
                                + (f"; it has {', '.join(joints)}" if joints else ""))
@@ -257,7 +261,7 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
            booster: Optional[str] = None, profile: str = "thesis",
            on_start: Optional[Callable] = None, keep_records: bool = True,
            on_cycle: Optional[Callable[[dict], None]] = None,
-           sampling_s: Optional[float] = None) -> ReplayResult:
+           sampling_s: Optional[float] = None, source_db=None) -> ReplayResult:
     """Recorded readings through the episode loop (ReplayEnvironment). ``booster``: the
     Pain Matrix's Booster instead of the plan's (a number or predicted_advance); a thesis
     trial replayed with the thesis's plans uses the Booster the thesis printed for it,
@@ -267,9 +271,11 @@ def replay(ref: str, model: Optional[str] = None, plan: Optional[Path] = None,
     ``keep_records`` False the result keeps only the last record and the Stop Now one, so
     that a replay of any length runs in flat memory (the readings stream from the CSV).
     ``plan`` is a file or a loaded Program; ``on_cycle`` sees every reasoning cycle's trace
-    record; ``sampling_s`` times readings given as bare numbers."""
+    record; ``sampling_s`` times readings given as bare numbers. ``source_db``: the
+    database the trial or run is read from, when it is not ``db``, the one the replay is
+    stored in (``replay --no-db`` reads the user's trials and stores nothing)."""
     from . import episode
-    source = resolve(ref, joint, db, sampling_s)
+    source = resolve(ref, joint, source_db if source_db is not None else db, sampling_s)
     trial = source.trial
     own = (trial["model"] or "").replace("-", "_") if trial else ""
     model = (model or (own if own in MODELS else "spd")).replace("-", "_")

@@ -1,0 +1,49 @@
+"""What a new user trips over (the rough edges of the command line): options named in
+full, --no-db that only stops storing, a stored run that says where its readings are,
+and `actions` listing what plans can answer."""
+
+from __future__ import annotations
+
+import sqlite3
+
+import pytest
+
+from conftest import cli
+
+
+def test_an_option_is_never_matched_by_its_prefix(capsys):
+    for argv, named in ((("run", "--rob", "panda", "--no-db"), "--rob"),
+                        (("replay", "online-push-1", "--no-d"), "--no-d")):
+        with pytest.raises(SystemExit) as stop:
+            cli(capsys, *argv)
+        assert stop.value.code == 2
+        assert f"unrecognized arguments: {named}" in capsys.readouterr().err
+
+
+def test_no_db_stores_nothing_but_still_reads_the_recorded_trials(capsys, tmp_path):
+    db = tmp_path / "mine.sqlite"
+    code, out, _ = cli(capsys, "run", "--no-mind", "--seed", "3", "--db", db, "--out",
+                       tmp_path / "out")
+    assert code == 0 and "stored as trial run-1" in out
+    runs = sqlite3.connect(db).execute("SELECT count(*) FROM runs").fetchone()[0]
+    code, out, err = cli(capsys, "replay", "run-1", "--db", db, "--no-db")
+    assert code == 0, err
+    assert "Stop Now at seq" in out and "stored in" not in out
+    assert sqlite3.connect(db).execute("SELECT count(*) FROM runs").fetchone()[0] == runs
+    # the run itself stored no mind's readings: it says where they are
+    code, _, err = cli(capsys, "replay", "run:1", "--db", db)
+    assert code != 0 and "stored its readings as trial run-1" in err
+    assert "asaf-bdi replay run-1" in err
+    # with no database at all, --no-db makes none
+    code, _, _ = cli(capsys, "replay", "online-push-1", "--db", tmp_path / "none.sqlite",
+                     "--no-db")
+    assert code == 0 and not (tmp_path / "none.sqlite").exists()
+
+
+def test_actions_lists_the_pain_events_plans_answer(capsys):
+    code, out, _ = cli(capsys, "actions")
+    assert code == 0
+    section = out.split("pain events", 1)[1]
+    for pain in ("pain ip(joint, code, level)", "pain pp(joint, code, level, interval)",
+                 "pain smp(joint, code, level, diagnosis)"):
+        assert pain in section
