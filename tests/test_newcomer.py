@@ -47,3 +47,13 @@ def test_actions_lists_the_pain_events_plans_answer(capsys):
     for pain in ("pain ip(joint, code, level)", "pain pp(joint, code, level, interval)",
                  "pain smp(joint, code, level, diagnosis)"):
         assert pain in section
+
+
+def test_a_csv_that_names_no_joint_is_the_elbow_for_every_command(capsys, tmp_path):
+    from conftest import write
+    data = write(tmp_path, "r.csv", "seq,time_s,value_rad\n1,0,0.5\n2,0.52,0.6\n")
+    plan = write(tmp_path, "elbow.plan", 'goal seen(V);\n'
+                 'on +joint("RElbowRoll", V, _) => seen(V);\n'
+                 'plan seen(V) { mind.alert(info, "the elbow moved"); }\n')
+    code, out, _ = cli(capsys, "run", plan, "--sensor", "replay", "--data", data)
+    assert code == 0 and out.count("the elbow moved") == 2

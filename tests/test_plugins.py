@@ -128,7 +128,7 @@ def test_special_readings_become_special_beliefs(tmp_path):
     f = write(tmp_path, "seq,time_s,value_rad\n1,0,0.1\n2,0.5,\n", "s.csv")
     replay.feed(agent, replay.load_readings(f))
     assert [o["text"] for o in agent.outputs] == ["sensor fault"]
-    assert agent.believes("joint", ("joint", 0.1, 0.0))
+    assert agent.believes("joint", ("RElbowRoll", 0.1, 0.0))  # a CSV naming no joint
 
 
 def _plugin_packages():

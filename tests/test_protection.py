@@ -228,7 +228,7 @@ def test_the_replay_sensor_reports_failures_too(tmp_path, capsys):
     data = csv(tmp_path, [0.1, 0.2, 0.3])
     code, _, err = cli(capsys, "run", plan, "--sensor", "replay", "--data", data, "--strict")
     assert code == 3
-    assert err.splitlines()[0].startswith(f"{plan}:3:13: unhandled failure of g(\"joint\")")
+    assert err.splitlines()[0].startswith(f"{plan}:3:13: unhandled failure of g(\"RElbowRoll\")")
     assert err.splitlines()[-1].endswith("... and 2 more like it [fail]")
 
 

@@ -78,8 +78,13 @@ def readings_from_rows(rows, joint: str) -> list[Reading]:
     return out
 
 
+# the joint of a CSV that names none, for every command and the API alike: the thesis's
+# non-empathy trials' (`run --sensor replay`, `replay`, `test`)
+DEFAULT_JOINT = "RElbowRoll"
+
+
 def load_readings(path, trial: Optional[str] = None, joint: Optional[str] = None,
-                  default_joint: str = "joint") -> list[Reading]:
+                  default_joint: str = DEFAULT_JOINT) -> list[Reading]:
     """Readings of a CSV. The joint is ``joint``, else the row's joint column, else
     ``default_joint``. Every error names its ``file:line``."""
     return list(CsvReadings(path, trial, joint, default_joint))
@@ -94,7 +99,7 @@ class CsvReadings:
     SAMPLE = 10_000  # readings whose intervals give the sampling period
 
     def __init__(self, path, trial: Optional[str] = None, joint: Optional[str] = None,
-                 default_joint: str = "joint"):
+                 default_joint: str = DEFAULT_JOINT):
         self.path = Path(path)
         self.trial, self.joint, self.default_joint = trial, joint, default_joint
         try:

@@ -23,7 +23,7 @@ from . import protocol
 from . import replay as replay_sensor
 
 MODELS = ("spd", "pain_matrix")
-DEFAULT_JOINT = "RElbowRoll"  # a CSV that names no joint: the thesis's non-empathy trials' joint
+DEFAULT_JOINT = replay_sensor.DEFAULT_JOINT  # a CSV that names no joint
 DEFAULT_SAMPLING_S = 0.01  # readings given as bare numbers: the NAO's encoder period
 
 
