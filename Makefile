@@ -24,6 +24,7 @@ $(STAMP): pyproject.toml setup.py asaf_bdi/compiled.py $(COMPILED) \
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
 	touch $(STAMP)
+	@echo "asaf-bdi is installed in $(VENV): run it as $(BIN)/asaf-bdi, or put it on your PATH with: source $(VENV)/bin/activate"
 
 run: $(STAMP)
 	$(BIN)/asaf-bdi run

@@ -19,6 +19,8 @@ import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Iterable, Optional
 
+from .resources import install_hint
+
 
 class RunnerError(Exception):
     """The runner cannot start (Ray not installed, a cluster that does not answer)."""
@@ -88,8 +90,7 @@ class RayRunner(Runner):
         try:
             import ray
         except ImportError as err:
-            raise RunnerError(f"--ray needs Ray: pip install 'asaf-bdi[cluster]' ({err})") \
-                from None
+            raise RunnerError(f"--ray needs Ray: {install_hint('cluster')} ({err})") from None
         self._ray = ray
         self.address = address
         options = {"ignore_reinit_error": True, "log_to_driver": False,

@@ -26,3 +26,10 @@ def shipped(kind: str, *parts: str) -> Path:
     installed, source = _KINDS[kind]
     base = installed if installed.is_dir() else source
     return base.joinpath(*parts)
+
+
+def install_hint(extra: str) -> str:
+    """How to get an optional extra, for a message: asaf-bdi is installed from its clone
+    (it is not on PyPI), and ``make`` installs every extra into the clone's .venv."""
+    return (f"pip install -e '.[{extra}]' in the asaf-bdi clone (`make` installs every "
+            f"extra into its .venv)")

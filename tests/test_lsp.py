@@ -275,7 +275,7 @@ def test_without_pygls_the_command_says_what_to_install(monkeypatch, capsys):
     for mod in [m for m in sys.modules if m.startswith(("asaf_bdi.lsp.server", "pygls"))]:
         monkeypatch.delitem(sys.modules, mod)
     assert main(["lsp"]) == 1
-    assert "pip install 'asaf-bdi[lsp]'" in capsys.readouterr().err
+    assert "pip install -e '.[lsp]' in the asaf-bdi clone" in capsys.readouterr().err
 
 
 def test_a_problem_with_a_whole_plan_is_marked_on_its_first_line(folder):

@@ -290,6 +290,6 @@ def test_the_empathy_scenario_over_naoqi_stops_before_the_mediator_is_hurt(capsy
 def test_without_libqi_the_backend_says_how_to_get_it(monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "qi", None)  # as if it were not installed
     code = main(["run", "--robot-url", "tcp://127.0.0.1:9559", "--no-db"])
-    assert code == 1 and "pip install 'asaf-bdi[naoqi]'" in capsys.readouterr().err
+    assert code == 1 and "pip install -e '.[naoqi]' in the asaf-bdi clone" in capsys.readouterr().err
     assert main(["sim", "serve"]) == 1
-    assert "pip install 'asaf-bdi[naoqi]'" in capsys.readouterr().err
+    assert "pip install -e '.[naoqi]' in the asaf-bdi clone" in capsys.readouterr().err

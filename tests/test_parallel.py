@@ -118,4 +118,4 @@ def test_the_runner_options_say_what_they_cannot_do(capsys, monkeypatch):
         return real(name, *args, **kwargs)
     monkeypatch.setattr(builtins, "__import__", no_ray)
     assert main(["bench", "faults", "--episodes", "1", "--ray"]) == 1
-    assert "pip install 'asaf-bdi[cluster]'" in capsys.readouterr().err
+    assert "pip install -e '.[cluster]' in the asaf-bdi clone" in capsys.readouterr().err

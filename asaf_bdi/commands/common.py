@@ -235,7 +235,7 @@ def parallel_options(p) -> None:
                         "the results are the same")
     p.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
                    help="run the episodes as Ray tasks on the cluster at ADDRESS, or on a "
-                        "local Ray when no address is given (pip install 'asaf-bdi[cluster]'; "
+                        "local Ray when no address is given (pip install -e '.[cluster]'; "
                         "docs/scaling.md)")
 
 

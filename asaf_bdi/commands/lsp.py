@@ -9,7 +9,7 @@ Speak the Language Server Protocol on stdin and stdout: an editor starts this co
 and gets the checker's diagnostics as you type (includes too), hover, go to definition,
 find references, completion, document symbols and formatting for .plan files.
 docs/editors.md shows the set-up for VS Code, Neovim and Emacs. Needs the lsp extra:
-pip install 'asaf-bdi[lsp]'."""
+pip install -e '.[lsp]' in the clone (make installs it into .venv)."""
 
 
 def add(sub) -> None:
@@ -28,11 +28,12 @@ def add(sub) -> None:
 
 def run(args) -> int:
     from asaf_bdi.commands.common import UserError, registry_for_checking
+    from asaf_bdi.resources import install_hint
     try:
         from asaf_bdi.lsp.server import build
     except ImportError as err:
         raise UserError(f"the language server needs pygls and lsprotocol ({err}); "
-                        "install them with: pip install 'asaf-bdi[lsp]'") from None
+                        f"install them with: {install_hint('lsp')}") from None
     server = build(registry_for_checking(args.robot, args.manifest))
     server.start_io()
     return 0

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from asaf_bdi.commands.common import (NON_NEGATIVE, POSITIVE, SEED, FailureReport, UserError,
                                       database, reading_json)
+from asaf_bdi.resources import install_hint
 
 
 class Sim:
@@ -63,8 +64,8 @@ class Sim:
             from . import naoqi_server
             import qi  # noqa: F401
         except ImportError as err:
-            raise UserError(f"sim serve needs libqi's Python bindings: pip install "
-                            f"'asaf-bdi[naoqi]' ({err})") from None
+            raise UserError(f"sim serve needs libqi's Python bindings: "
+                            f"{install_hint('naoqi')} ({err})") from None
         from .faults import LinkFault
 
         def ready(url):

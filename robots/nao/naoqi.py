@@ -32,6 +32,7 @@ import time
 from typing import Callable, Optional
 
 from asaf_bdi.plugins.registry import ActionError, ActionHandle
+from asaf_bdi.resources import install_hint
 
 from .faults import BACKOFF_S, CALL_TIMEOUT_S, CONNECT_RETRY_S
 from asaf_bdi.plugins import protocol
@@ -67,8 +68,8 @@ def _qi():
     try:
         import qi
     except ImportError:
-        raise NaoqiError("the NAOqi backend needs libqi's Python bindings: pip install "
-                         "'asaf-bdi[naoqi]' (wheels for CPython 3.11 and 3.12)") from None
+        raise NaoqiError(f"the NAOqi backend needs libqi's Python bindings: "
+                         f"{install_hint('naoqi')}; wheels for CPython 3.11 and 3.12") from None
     quiet(qi)
     return qi
 
