@@ -57,3 +57,26 @@ def test_a_csv_that_names_no_joint_is_the_elbow_for_every_command(capsys, tmp_pa
                  'plan seen(V) { mind.alert(info, "the elbow moved"); }\n')
     code, out, _ = cli(capsys, "run", plan, "--sensor", "replay", "--data", data)
     assert code == 0 and out.count("the elbow moved") == 2
+
+
+def test_the_readmes_first_plan_runs_as_shown_and_protects(capsys, tmp_path):
+    from pathlib import Path
+    repo = Path(__file__).resolve().parents[1]
+    readme = (repo / "README.md").read_text()
+    section = readme.split("## A plan\n", 1)[1].split("\nA tour of the language:", 1)[0]
+    blocks = section.split("```\n")[1::2]
+    plan, shown = blocks[0], blocks[1]
+    assert plan == (repo / "plans/examples/first.plan").read_text()
+    command, *lines = [line for line in shown.splitlines() if line.strip() != "..."]
+    assert command == "$ asaf-bdi run plans/examples/first.plan --no-db"
+    import os
+    here = os.getcwd()
+    os.chdir(repo)  # the command as a user types it, from the clone
+    try:
+        code, out, _ = cli(capsys, "run", "plans/examples/first.plan", "--no-db", "--out",
+                           tmp_path)
+    finally:
+        os.chdir(here)
+    assert code == 0
+    assert out.splitlines()[:len(lines)] == lines
+    assert "stayed out of the faulty region" in out
