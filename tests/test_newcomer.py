@@ -80,3 +80,36 @@ def test_the_readmes_first_plan_runs_as_shown_and_protects(capsys, tmp_path):
     assert code == 0
     assert out.splitlines()[:len(lines)] == lines
     assert "stayed out of the faulty region" in out
+
+
+def test_the_checker_knows_the_vocabulary_and_says_what_was_meant(capsys, tmp_path):
+    """A misspelt warning kind, joint, belief and action are each refused at their
+    file:line:col with the name that was meant."""
+    from conftest import write
+    plan = write(tmp_path, "typos.plan",
+                 'include "asaf:spd.plan";\n'
+                 'goal g(J);\n'
+                 'on +warning(J, futre_pain, _) => g(J);\n'
+                 'plan g(J) { mind.alrt(future_pain, "careful"); }\n'
+                 'faulty_region "RElbowRol" positive low 1.5 medium 1.55 high 1.6;\n'
+                 'belief warned_at(j, t);\n'
+                 'goal h;\n'
+                 'on +warnd_at(J, T) => h;\n'
+                 'plan h { succeed; }\n'
+                 'on +mind_state(constraind) => h;\n')
+    code, out, _ = cli(capsys, "check", plan)
+    assert code == 1
+    for where, says, meant in (
+            ("3:16", "warning's kind is one of none, future_pain, next_pain, in_pain, not "
+                     "futre_pain", "did you mean future_pain?"),
+            ("4:13", "unknown action mind.alrt", "did you mean mind.alert?"),
+            ("5:1", "no robot has a joint 'RElbowRol'", "did you mean 'RElbowRoll'?"),
+            ("8:5", "unknown belief warnd_at/2", "did you mean warned_at/2?"),
+            ("10:16", "mind_state's state is one of constrained, unconstrained, not "
+                      "constraind", "did you mean constrained?")):
+        line = f"{plan}:{where}: error: {says}"
+        assert line in out, line
+        assert meant in out.split(line, 1)[1].split("\n    hint: ", 1)[1].split("\n")[0]
+    # a shipped plan's regions for another robot's joints are no typo
+    panda = write(tmp_path, "panda_ok.plan", 'include "asaf:protective_spd.plan";\n')
+    assert cli(capsys, "check", "--robot", "nao", panda)[0] == 0

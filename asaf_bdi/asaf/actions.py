@@ -125,7 +125,7 @@ def register(registry: Registry) -> Registry:
     registry.declare_percept("attention", ("region",), "the awareness region the mind attends to",
                              PLUGIN, key=0)
     registry.declare_percept("mind_state", ("state",), "constrained or unconstrained", PLUGIN,
-                             key=0)
+                             key=0, values={"state": ("constrained", "unconstrained")})
     registry.declare_percept("last_alert", ("level", "text"), "the last verbal alert given",
                              PLUGIN, key=0)
     registry.declare_percept("cdv", ("value",), "the consciousness direction value", PLUGIN)

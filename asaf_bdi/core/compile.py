@@ -119,6 +119,9 @@ class Compiler(Expressions, Queries, Bodies):
         sig = (lit.name, lit.arity)
         self.used_beliefs.add(sig)
         if sig in self.beliefs_declared:
+            spec = self.registry.percepts.get(sig)
+            if spec is not None and spec.values and lit.args:
+                self._check_values(lit, spec)
             return
         if self._arities is None:  # name -> its declared arities, built at the first miss
             self._arities = {}
@@ -129,9 +132,22 @@ class Compiler(Expressions, Queries, Bodies):
             self.error(f"belief {lit.name} takes {' or '.join(map(str, arities))} argument(s), "
                        f"not {lit.arity}", lit.pos)
         else:
+            near = _near(lit.name, {n for n, a in self.beliefs_declared if a == lit.arity})
             self.error(f"unknown belief {lit.name}/{lit.arity}", lit.pos,
+                       (f"did you mean {near}/{lit.arity}? Else " if near else "") +
                        f"declare it with `belief {lit.name}{_param_hint(lit.arity)};` "
                        f"or use a percept a plugin provides")
+
+    def _check_values(self, lit: A.Lit, spec) -> None:
+        """An atom where a percept's param takes a closed set must be one of it."""
+        for arg, allowed, pname in zip(lit.args, spec.values, spec.params):
+            if allowed is None or not isinstance(arg, A.Lit) or arg.args is not None \
+                    or arg.state is not None or arg.name in allowed or arg.name == "_" \
+                    or arg.name[:1].isupper():
+                continue
+            near = _near(arg.name, set(allowed))
+            self.error(f"{lit.name}'s {pname} is one of {', '.join(allowed)}, not {arg.name}",
+                       arg.pos or lit.pos, f"did you mean {near}?" if near else "")
 
     def check_goal(self, lit: A.Lit) -> bool:
         if lit.state is not None:
@@ -144,7 +160,9 @@ class Compiler(Expressions, Queries, Bodies):
             self.error(f"goal {lit.name} takes {' or '.join(map(str, arities))} argument(s), "
                        f"not {lit.arity}", lit.pos)
         else:
+            near = _near(lit.name, {n for n, a in self.goals_declared if a == lit.arity})
             self.error(f"unknown goal {lit.name}/{lit.arity}", lit.pos,
+                       (f"did you mean {near}/{lit.arity}? Else " if near else "") +
                        f"declare it with `goal {lit.name}{_param_hint(lit.arity)};`")
         return False
 
@@ -155,6 +173,9 @@ class Compiler(Expressions, Queries, Bodies):
             same = sorted(n for n in self.registry.actions if n.startswith(plugin + "."))
             hint = f"{plugin} has: {', '.join(same)}" if same else \
                 "no plugin registers it; `asaf-bdi actions` lists what is registered"
+            near = _near(node.name, set(self.registry.actions))
+            if near:
+                hint = f"did you mean {near}? ({hint})"
             self.error(f"unknown action {node.name}", node.pos, hint)
             return None
         if len(node.args) != spec.arity:
@@ -184,6 +205,26 @@ class Compiler(Expressions, Queries, Bodies):
             self.error(f"{what} must be a constant", getattr(e, "pos", None))
             return None
         return value
+
+
+def _shipped_plan(pos) -> bool:
+    """Whether a position is in one of the plans the package ships (asaf:NAME)."""
+    if pos is None:
+        return False
+    from pathlib import Path
+
+    from ..resources import shipped
+    try:
+        return Path(pos.file).resolve().parent == shipped("plans").resolve()
+    except OSError:
+        return False
+
+
+def _near(name: str, names) -> str:
+    """The declared name closest to a misspelt one ("did you mean"), or ""."""
+    import difflib
+    close = difflib.get_close_matches(name, sorted(names), n=1, cutoff=0.75)
+    return close[0] if close else ""
 
 
 def _param_hint(arity: int) -> str:
@@ -244,6 +285,13 @@ def compile_program(items, registry, sources: SourceMap, runtime=None):
         elif isinstance(it, A.PainDecl):
             prog.pains.append((it.code, it.pain_class, it.levels, it.meaning))
         elif isinstance(it, A.FaultyRegion):
+            joints = registry.joints
+            if joints and it.joint not in joints and not _shipped_plan(it.pos):
+                # (a shipped plan declares regions for every robot's joints it serves)
+                near = _near(it.joint, set(joints))
+                comp.error(f"no robot has a joint {it.joint!r}", it.pos,
+                           f"did you mean {near!r}?" if near else
+                           f"the joints: {', '.join(sorted(joints))}")
             prog.faulty_regions.append((it.joint, it.side) + tuple(
                 comp.constant(e, "a threshold") for e in (it.low, it.medium, it.high)))
         elif isinstance(it, A.AwarenessRegion):

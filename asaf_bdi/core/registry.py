@@ -54,6 +54,9 @@ class PerceptSpec:
     doc: str
     plugin: str
     key: int = 0
+    # per param, the atoms it can be (a closed set the checker holds a plan's atoms to),
+    # or None: any value
+    values: tuple = ()
 
     @property
     def arity(self) -> int:
@@ -134,6 +137,8 @@ class Registry:
     percepts: dict[tuple[str, int], PerceptSpec] = field(default_factory=dict)
     pains: dict[tuple[str, int], PainSpec] = field(default_factory=dict)
     sensors: dict[str, SensorSpec] = field(default_factory=dict)
+    # joint name -> the plugin whose robot has it (the checker holds faulty_region to them)
+    joints: dict[str, str] = field(default_factory=dict)
     # called with each new agent, e.g. to set a plugin's initial beliefs
     starters: list[Callable] = field(default_factory=list)
 
@@ -174,8 +179,18 @@ class Registry:
         self.actions.setdefault(name, spec)
         return self.actions[name]
 
-    def declare_percept(self, name: str, params, doc: str, plugin: str, key: int = 0) -> PerceptSpec:
-        spec = PerceptSpec(name, tuple(params), doc, plugin, key)
+    def declare_percept(self, name: str, params, doc: str, plugin: str, key: int = 0,
+                        values=None) -> PerceptSpec:
+        """``values``: param name -> the atoms it can be, for the params that take a closed
+        set (a warning's kind, a mind state): the checker refuses any other atom there."""
+        params = tuple(params)
+        values = values or {}
+        unknown = set(values) - set(params)
+        if unknown:
+            raise ValueError(f"percept {name}: no param {sorted(unknown)[0]!r} to give values")
+        spec = PerceptSpec(name, params, doc, plugin, key,
+                           tuple(tuple(values[n]) if n in values else None for n in params)
+                           if values else ())
         old = self.percepts.get((name, spec.arity))
         if old is not None and (old.params, old.key) != (spec.params, spec.key):
             raise ValueError(f"percept {name}/{spec.arity} is declared differently by "

@@ -25,22 +25,25 @@ def register(registry: Registry) -> Registry:
     registry.declare_percept("predicted", ("joint", "step", "value", "time"),
                              "a predicted joint reading (prediction state)", PLUGIN, key=2)
     registry.declare_percept("warning", ("joint", "kind", "interval"),
-                             "the pain model's warning for the joint's last reading", PLUGIN, key=1)
+                             "the pain model's warning for the joint's last reading", PLUGIN, key=1,
+                             values={"kind": ("none", "future_pain", "next_pain", "in_pain")})
     registry.declare_percept("pm_response", ("joint", "kind", "level"),
                              "the Pain Matrix Response Modifier's choice for the joint's last "
                              "reading: kind self or empathic, level medium or high", PLUGIN,
-                             key=1)
+                             key=1, values={"kind": ("self", "empathic"),
+                                            "level": ("medium", "high")})
     registry.declare_percept("pm_internal", ("joint", "level"),
                              "the Pain Matrix Signal Distributor's internal route for the "
                              "joint's last reading: the Consciousness Modifier active, level "
                              "standard or critical (the reaction that moves attention)", PLUGIN,
-                             key=1)
+                             key=1, values={"level": ("standard", "critical")})
     registry.declare_percept("change", ("joint", "kind"),
                              "how the joint's last trusted reading changed, once prediction "
                              "has started: instant when its step goes the predictions' way "
                              "and outgrew the step before by param instant_factor (and the "
                              "sensor's noise), else gradual (Sec. 4.1.3: changes that 'occur "
-                             "instantly')", PLUGIN, key=1)
+                             "instantly')", PLUGIN, key=1,
+                             values={"kind": ("instant", "gradual")})
     registry.declare_percept("reach", ("joint", "angle", "within_s", "region"),
                              "the joint's worst-case reach before the mind can next act, and "
                              "its pain region (1 outside, 2 past low, 3 past medium)", PLUGIN,

@@ -186,6 +186,8 @@ def declare(registry: Registry, manifest: dict) -> None:
     for s in manifest["sensors"]:
         registry.sensors[f"{robot}.{s['name']}"] = SensorSpec(
             s["name"], robot, s.get("doc", ""), tuple(s.get("percepts", [])))
+    for joint in manifest.get("joints") or {}:
+        registry.joints.setdefault(joint, robot)
     for a in manifest["actions"]:
         params = a.get("params", []) or []
         registry.declare_action(a["name"], [(prm["name"], prm["type"]) for prm in params],
