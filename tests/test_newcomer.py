@@ -113,3 +113,5 @@ def test_the_checker_knows_the_vocabulary_and_says_what_was_meant(capsys, tmp_pa
     # a shipped plan's regions for another robot's joints are no typo
     panda = write(tmp_path, "panda_ok.plan", 'include "asaf:protective_spd.plan";\n')
     assert cli(capsys, "check", "--robot", "nao", panda)[0] == 0
+    code, out, _ = cli(capsys, "actions")
+    assert "; kind: none | future_pain | next_pain | in_pain" in out

@@ -24,7 +24,9 @@ def run(args) -> int:
             print(f"  {spec.signature()}\n      {spec.doc}")
     print("percepts (beliefs plugins provide):")
     for (name, arity), spec in sorted(registry.percepts.items()):
-        print(f"  {name}({', '.join(spec.params)})  [{spec.plugin}] {spec.doc}")
+        closed = "".join(f"; {p}: {' | '.join(v)}" for p, v in zip(spec.params, spec.values)
+                         if v)
+        print(f"  {name}({', '.join(spec.params)})  [{spec.plugin}] {spec.doc}{closed}")
     print("pain events (plans answer them with `on pain name(...)`):")
     for (name, arity), spec in sorted(registry.pains.items()):
         print(f"  pain {name}({', '.join(spec.params)})  [{spec.plugin}] {spec.doc}")
