@@ -1,6 +1,7 @@
-"""What a new user trips over (the rough edges of the command line): options named in
-full, --no-db that only stops storing, a stored run that says where its readings are,
-and `actions` listing what plans can answer."""
+"""What a new user trips over (issue 31): options named in full, --no-db that only stops
+storing, a stored run that says where its readings are, `actions` listing what plans can
+answer, one joint for a CSV that names none, the README's first plan running as shown,
+and a checker that knows the robot's vocabulary."""
 
 from __future__ import annotations
 
