@@ -104,11 +104,13 @@ def test_the_checker_knows_the_vocabulary_and_says_what_was_meant(capsys, tmp_pa
             ("3:16", "warning's kind is one of none, future_pain, next_pain, in_pain, not "
                      "futre_pain", "did you mean future_pain?"),
             ("4:13", "unknown action mind.alrt", "did you mean mind.alert?"),
-            ("5:1", "no robot has a joint 'RElbowRol'", "did you mean 'RElbowRoll'?"),
+            ("5:1", "no installed robot has a joint 'RElbowRol'",
+             "did you mean 'RElbowRoll'?"),
             ("8:5", "unknown belief warnd_at/2", "did you mean warned_at/2?"),
             ("10:16", "mind_state's state is one of constrained, unconstrained, not "
                       "constraind", "did you mean constrained?")):
-        line = f"{plan}:{where}: error: {says}"
+        kind = "warning" if "installed robot" in says else "error"  # a replay's joint
+        line = f"{plan}:{where}: {kind}: {says}"
         assert line in out, line
         assert meant in out.split(line, 1)[1].split("\n    hint: ", 1)[1].split("\n")[0]
     # a shipped plan's regions for another robot's joints are no typo

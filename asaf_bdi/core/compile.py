@@ -111,6 +111,9 @@ class Compiler(Expressions, Queries, Bodies):
     def error(self, msg: str, pos, hint: str = "") -> None:
         self.diags.append(Diagnostic.at("error", msg, pos, self.sources, hint))
 
+    def warning(self, msg: str, pos, hint: str = "") -> None:
+        self.diags.append(Diagnostic.at("warning", msg, pos, self.sources, hint))
+
     def _bb(self):
         return self.rt.beliefs if self.rt is not None else None
 
@@ -288,10 +291,11 @@ def compile_program(items, registry, sources: SourceMap, runtime=None):
             joints = registry.joints
             if joints and it.joint not in joints and not _shipped_plan(it.pos):
                 # (a shipped plan declares regions for every robot's joints it serves)
+                # a warning: the replay robot replays a recorded joint of any name
                 near = _near(it.joint, set(joints))
-                comp.error(f"no robot has a joint {it.joint!r}", it.pos,
-                           f"did you mean {near!r}?" if near else
-                           f"the joints: {', '.join(sorted(joints))}")
+                comp.warning(f"no installed robot has a joint {it.joint!r}", it.pos,
+                             f"did you mean {near!r}?" if near else
+                             f"their joints: {', '.join(sorted(joints))}")
             prog.faulty_regions.append((it.joint, it.side) + tuple(
                 comp.constant(e, "a threshold") for e in (it.low, it.medium, it.high)))
         elif isinstance(it, A.AwarenessRegion):

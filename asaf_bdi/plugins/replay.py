@@ -302,10 +302,6 @@ class ReplayPlugin:
 
     def declare(self, registry) -> None:
         declare(registry, load_manifest(self.manifest_path))
-        # the joints its recordings are of: those the sensor table knows (data/joints.yaml)
-        from ..asaf.config import load_limits
-        for joint in load_limits():
-            registry.joints.setdefault(joint, self.name)
 
     def bind(self, registry) -> None:
         """The replay robot has no motors: a stiffness command is recorded as a belief

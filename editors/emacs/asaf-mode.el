@@ -1,7 +1,7 @@
 ;;; asaf-mode.el --- .plan files of asaf-bdi, with its language server  -*- lexical-binding: t; -*-
 
 ;; Load it from your init file:  (load "/path/to/asaf-bdi/editors/emacs/asaf-mode.el")
-;; It needs `asaf-bdi' on PATH (pip install 'asaf-bdi[lsp]') and Eglot (built into
+;; It needs `asaf-bdi' on PATH (pip install -e '.[lsp]') and Eglot (built into
 ;; Emacs 29 and later; M-x package-install RET eglot on Emacs 26-28).
 
 (defvar asaf-mode-keywords

@@ -1,6 +1,6 @@
 -- asaf-bdi's language server for .plan files in Neovim (0.7 and later).
 -- Load it from your init.lua:  dofile("/path/to/asaf-bdi/editors/nvim/asaf.lua")
--- or copy it there. It needs `asaf-bdi` on PATH (pip install 'asaf-bdi[lsp]').
+-- or copy it there. It needs `asaf-bdi` on PATH (pip install -e '.[lsp]').
 
 if vim.fn.has("nvim-0.8") == 1 then
   vim.filetype.add({ extension = { plan = "asaf" } })
