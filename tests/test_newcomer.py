@@ -118,3 +118,13 @@ def test_the_checker_knows_the_vocabulary_and_says_what_was_meant(capsys, tmp_pa
     assert cli(capsys, "check", "--robot", "nao", panda)[0] == 0
     code, out, _ = cli(capsys, "actions")
     assert "; kind: none | future_pain | next_pain | in_pain" in out
+
+
+def test_a_plan_that_cannot_run_is_refused_before_the_run_says_anything(capsys, tmp_path):
+    from conftest import write
+    plan = write(tmp_path, "broken.plan", "goal g;\non +joint(J, V, T) => g;\n"
+                                          "plan g { nosuch.action(); }\n")
+    code, out, err = cli(capsys, "run", plan, "--no-db", "--out", tmp_path)
+    assert code == 1 and out == ""
+    assert f"{plan}:3:10: error: unknown action nosuch.action" in err
+    assert f"{plan}: not run: 1 error(s)" in err

@@ -246,6 +246,14 @@ def _run_scenario(args) -> int:
         bot, env, mind, setup = episode.prepare(args.robot, args.scenario, args.seed, **options)
     except (ValueError, ConfigError) as err:
         raise UserError(str(err)) from None
+    if mind.on and mind.plan:  # a plan that cannot run is refused before the run starts
+        try:
+            bot.program(bot.plan(mind))
+        except PlanError as err:
+            env.close()
+            print(render_all(err.diagnostics), file=sys.stderr)
+            raise UserError(f"{args.plan_file or args.plan}: not run: "
+                            f"{len(err.diagnostics)} error(s)") from None
     if not args.json:
         said = ("no mind (control)" if args.no_mind else
                 f"profile {setup['profile']} ({setup['plan']}), model {model}, "
