@@ -128,3 +128,12 @@ def test_a_plan_that_cannot_run_is_refused_before_the_run_says_anything(capsys, 
     assert code == 1 and out == ""
     assert f"{plan}:3:10: error: unknown action nosuch.action" in err
     assert f"{plan}: not run: 1 error(s)" in err
+
+
+def test_fmt_check_shows_what_it_would_change(capsys, tmp_path):
+    from conftest import write
+    plan = write(tmp_path, "ugly.plan", "goal g;\non +joint(J,V,T)=>g;\nplan g {succeed;}\n")
+    code, out, _ = cli(capsys, "fmt", "--check", plan)
+    assert code == 1 and f"{plan}: not in canonical form" in out
+    assert "\n-on +joint(J,V,T)=>g;\n" in out and "\n+on +joint(J, V, T) => g;\n" in out
+    assert plan.read_text() == "goal g;\non +joint(J,V,T)=>g;\nplan g {succeed;}\n"

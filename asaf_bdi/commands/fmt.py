@@ -15,7 +15,8 @@ def add(sub) -> None:
     f.add_argument("files", nargs="+", metavar="FILE")
     g = f.add_mutually_exclusive_group()
     g.add_argument("--check", action="store_true",
-                   help="change nothing; exit 1 if a file is not in canonical form")
+                   help="change nothing; show what would change, as a unified diff, and "
+                        "exit 1 if a file is not in canonical form")
     g.add_argument("--stdout", action="store_true", help="print the result instead of writing")
     f.set_defaults(func=run)
 
@@ -45,7 +46,11 @@ def run(args) -> int:
             sys.stdout.write(out)
         elif args.check:
             if out != text:
+                import difflib
                 print(f"{name}: not in canonical form")
+                sys.stdout.writelines(difflib.unified_diff(
+                    text.splitlines(keepends=True), out.splitlines(keepends=True),
+                    fromfile=name, tofile=f"{name} (canonical)"))
                 status = 1
         elif out != text:
             path.write_text(out, encoding="utf-8")
