@@ -137,3 +137,21 @@ def test_fmt_check_shows_what_it_would_change(capsys, tmp_path):
     assert code == 1 and f"{plan}: not in canonical form" in out
     assert "\n-on +joint(J,V,T)=>g;\n" in out and "\n+on +joint(J, V, T) => g;\n" in out
     assert plan.read_text() == "goal g;\non +joint(J,V,T)=>g;\nplan g {succeed;}\n"
+
+
+def test_the_readmes_failure_example_prints_as_shown(capsys, tmp_path):
+    from pathlib import Path
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = readme.split("$ cat my.plan\n", 1)[1].split("```", 1)[0]
+    plan_text, rest = block.split("$ asaf-bdi replay online-push-1 --plan my.plan --no-db\n")
+    (tmp_path / "my.plan").write_text(plan_text)
+    import os
+    here = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        code, _, err = cli(capsys, "replay", "online-push-1", "--plan", "my.plan", "--no-db")
+    finally:
+        os.chdir(here)
+    assert code == 0
+    assert [line for line in err.splitlines() if line.startswith("my.plan")] == \
+        rest.strip().splitlines()
