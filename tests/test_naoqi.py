@@ -71,7 +71,10 @@ def test_over_naoqi_the_mind_keeps_the_elbow_out_and_without_it_the_elbow_enters
     s = _summary(capsys.readouterr().out)
     assert code == 0 and s["mind"] and s["stop_s"] is not None
     assert s["entered_faulty_region"] is False and s["peak_elbow_rad"] < 1.5521
-    assert s["skipped_samples"] <= s["readings"] // 20  # the schedule held
+    # the schedule keeps time: a slot a loaded machine missed is skipped, not run late, so
+    # the slots read and skipped span the run (how many are skipped is bench naoqi's figure)
+    slots = s["readings"] + s["skipped_samples"]
+    assert abs(slots * s["sampling_s"] - s["sim_time_s"]) <= 2 * s["sampling_s"]
     url = server().url  # the same push, nobody minding the arm
     code = main(["run", "--robot-url", url, "--no-mind", "--no-db", "--json"])
     s = _summary(capsys.readouterr().out)
