@@ -81,6 +81,21 @@ def test_over_naoqi_the_mind_keeps_the_elbow_out_and_without_it_the_elbow_enters
     assert code == 0 and s["entered_faulty_region"] is True
 
 
+def test_the_header_names_the_plan_and_a_finished_scenario_is_not_run_again(
+        server, capsys, tmp_path):
+    from conftest import write
+    plan = write(tmp_path, "mine.plan", 'include "asaf:protective_spd.plan";\n')
+    url = server("--scenario", "rest").url
+    code = main(["run", "--robot-url", url, "--no-db", str(plan)])
+    out = capsys.readouterr().out
+    assert code == 0 and f"profile custom ({plan}), model spd" in out.splitlines()[0]
+    code = main(["run", "--robot-url", url, "--no-db"])
+    captured = capsys.readouterr()
+    assert code == 1 and captured.out == ""
+    assert (f"the virtual NAO at {url} has finished its scenario (rest, seed 0; it plays it "
+            "once): start `asaf-bdi sim serve` again for another run") in captured.err
+
+
 def test_a_stiff_arm_is_refused_on_connect_and_the_run_leaves_the_arm_as_it_found_it(
         server, capsys):
     url = server().url

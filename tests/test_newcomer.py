@@ -155,3 +155,79 @@ def test_the_readmes_failure_example_prints_as_shown(capsys, tmp_path):
     assert code == 0
     assert [line for line in err.splitlines() if line.startswith("my.plan")] == \
         rest.strip().splitlines()
+
+
+def test_the_four_mistakes_check_once_missed_are_each_caught_with_the_name_meant(
+        capsys, tmp_path):
+    """The misses of the newcomer's exercise: a warning kind, an alert level, a joint and
+    a stiffness out of its range, each said at its file:line:col."""
+    from conftest import write
+    plan = write(tmp_path, "misses.plan",
+                 'include "asaf:asaf.plan";\n'
+                 'faulty_region "RElbowRol" positive low 1.5521 medium 1.5621 high 1.6621;\n'
+                 'goal careful(J);\n'
+                 'on +warning(J, futre_pain, _) => careful(J);\n'
+                 'plan careful(J) {\n'
+                 '    mind.alert(futur_pain, "Careful");\n'
+                 '    body.set_stiffness("RArm", 2.0);\n'
+                 '    mind.reassess(J, upheld);\n'
+                 '    mind.reassess(J, uphold);\n'
+                 '    mind.alert(route, "a level of my own");\n'
+                 '}\n')
+    code, out, _ = cli(capsys, "check", plan)
+    assert code == 1
+    for where, kind, says, meant in (
+            ("4:16", "error", "warning's kind is one of", "did you mean future_pain?"),
+            ("6:16", "warning", "level futur_pain of mind.alert is none of those with a "
+                                "meaning", "did you mean future_pain?"),
+            ("7:32", "error", "argument stiffness of body.set_stiffness must be from 0 to 1",
+             "body.set_stiffness(names: text, stiffness: number 0..1)"),
+            ("9:22", "error", "outcome of mind.reassess is one of upheld, renewed, "
+                              "withdrawn, not uphold", "did you mean upheld?"),
+            ("2:1", "warning", "no installed robot has a joint 'RElbowRol'",
+             "did you mean 'RElbowRoll'?")):
+        line = f"{plan}:{where}: {kind}: {says}"
+        assert line in out, (line, out)
+        assert meant in out.split(line, 1)[1].split("\n    hint: ", 1)[1].split("\n")[0]
+    assert out.count("error:") == 3 and out.count("warning:") == 2  # `route` is fine
+    code, out, _ = cli(capsys, "actions")
+    assert "mind.reassess(joint: string, outcome: atom upheld|renewed|withdrawn)" in out
+    assert "mind.alert(level: atom info|future_pain|" in out
+
+
+def test_run_replay_and_test_refuse_the_same_slip_in_a_faulty_region(capsys, tmp_path):
+    from pathlib import Path
+    from conftest import write
+    first = (Path(__file__).resolve().parents[1] / "plans/examples/first.plan").read_text()
+    plan = write(tmp_path, "slip.plan", first.replace('"RElbowRoll"', '"RElbowRol"'))
+    said = (f"{plan}:4:1: faulty_region 'RElbowRol' names no joint of an installed robot "
+            f"or of this run; did you mean 'RElbowRoll'?")
+    for argv in (("run", plan, "--no-db", "--out", tmp_path),
+                 ("replay", "online-push-1", "--plan", plan, "--no-db"),
+                 ("test", plan, "--examples", "5", "--out", tmp_path)):
+        code, out, err = cli(capsys, *argv)
+        assert code == 1 and said in err, (argv, err)
+        assert "Stop Now" not in out and "held on" not in out
+    # with no region at all, each runs: the elbow is judged by the NAO's own region
+    plan = write(tmp_path, "none.plan", first.replace(
+        'faulty_region "RElbowRoll" positive low 1.5521 medium 1.5621 high 1.6621;\n', ""))
+    code, out, _ = cli(capsys, "run", plan, "--no-db", "--out", tmp_path)
+    assert code == 0 and "stayed out of the faulty region" in out
+    code, out, err = cli(capsys, "replay", "online-push-1", "--plan", plan, "--no-db")
+    assert code == 0 and "Stop Now at seq" in out
+    assert "none.plan declares no faulty_region for RElbowRoll; the mind judges it by the " \
+           "nao robot's manifest" in err
+    code, out, err = cli(capsys, "test", plan, "--examples", "5", "--out", tmp_path)
+    assert code == 0 and "3 of 3 properties held" in out
+
+
+def test_the_summary_tells_the_minds_prediction_from_what_the_robot_said(capsys, tmp_path):
+    from pathlib import Path
+    from conftest import write
+    first = (Path(__file__).resolve().parents[1] / "plans/examples/first.plan").read_text()
+    quiet = write(tmp_path, "quiet.plan",
+                  first.replace('mind.alert(stop_now, "Stop now");', "succeed;"))
+    code, out, _ = cli(capsys, "run", quiet, "--no-db", "--out", tmp_path)
+    assert code == 0
+    assert "  the mind predicted future pain at 1.90 s; the robot said nothing\n" in out
+    assert "the robot said:" not in out

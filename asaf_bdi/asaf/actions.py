@@ -92,6 +92,11 @@ def _start(agent) -> None:
 
 
 REASSESSED = ("upheld", "renewed", "withdrawn")
+WARNINGS = ("none", "future_pain", "next_pain", "in_pain")
+# the alert levels with a meaning: Stop Now (counted as the mind's decision), the warnings'
+# own and those the shipped plans give; a plan may give a level of its own
+ALERT_LEVELS = ("info", "future_pain", "next_pain", "in_pain", "stop_now", "no_resist",
+                "repeated", "maintenance")
 
 
 def reassessment_text(note: dict) -> str:
@@ -136,7 +141,8 @@ def register(registry: Registry) -> Registry:
                              PLUGIN, key=0)
 
     @registry.action("mind.alert", (("level", "atom"), ("text", "string")),
-                     "Give a verbal alert to the people nearby, e.g. future or stop_now.")
+                     "Give a verbal alert to the people nearby, e.g. future_pain or stop_now.",
+                     known={"level": ALERT_LEVELS})
     def alert(ctx, level, text):
         agent = ctx.agent
         agent.emit_output("alert", text, level=level.name)
@@ -220,7 +226,8 @@ def register(registry: Registry) -> Registry:
                                    ("warning", "atom"), ("interval", "number")),
                      "Hold a model's first recommendation (e.g. constrained, future_pain, "
                      "4) without acting on it, until a later reading reassesses it "
-                     "(Sec. 4.1.3).")
+                     "(Sec. 4.1.3).",
+                     values={"state": ("constrained", "unconstrained"), "warning": WARNINGS})
     def hold(ctx, joint, state, warning, interval):
         agent = ctx.agent
         old = _held(agent, joint)
@@ -234,7 +241,8 @@ def register(registry: Registry) -> Registry:
     @registry.action("mind.reassess", (("joint", "string"), ("outcome", "atom")),
                      "Settle the recommendation held for a joint: upheld (acted on), "
                      "renewed (held again, e.g. at a new interval) or withdrawn (kept as "
-                     "history only) (Sec. 4.1.3).")
+                     "history only) (Sec. 4.1.3).",
+                     values={"outcome": REASSESSED})
     def reassess(ctx, joint, outcome):
         agent = ctx.agent
         if outcome.name not in REASSESSED:

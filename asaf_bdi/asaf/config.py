@@ -73,6 +73,25 @@ class AsafConfig:
                               f"(declared: {known})") from None
 
 
+def preflight(program, monitored, known) -> None:
+    """What every command that runs a mind plan (run, replay, test, bench, the API)
+    refuses before the first reading: a faulty_region of the user's own plans naming a
+    joint that neither an installed robot nor the run has (``known``: those joints), said
+    at the declaration with the closest joint. Shipped plans declare regions for every
+    robot they serve, and are not held to it. A ConfigError."""
+    from ..core.compile import _near, _shipped_plan
+    from ..lang import ast as A
+    known = set(known) | set(monitored)
+    for it in program.items:
+        if isinstance(it, A.FaultyRegion) and it.joint not in known \
+                and not _shipped_plan(it.pos):
+            near = _near(it.joint, known)
+            raise ConfigError(
+                f"{it.pos}: faulty_region {it.joint!r} names no joint of an installed robot "
+                f"or of this run; " + (f"did you mean {near!r}?" if near else
+                                        f"this run monitors {', '.join(monitored)}"))
+
+
 def _param(params: dict, name: str, kind, default=None):
     value = params.get(name, default)
     if value is None:

@@ -248,12 +248,15 @@ def _run_scenario(args) -> int:
         raise UserError(str(err)) from None
     if mind.on and mind.plan:  # a plan that cannot run is refused before the run starts
         try:
-            bot.program(bot.plan(mind))
+            episode.preflight(bot, env, mind)
         except PlanError as err:
             env.close()
             print(render_all(err.diagnostics), file=sys.stderr)
             raise UserError(f"{args.plan_file or args.plan}: not run: "
                             f"{len(err.diagnostics)} error(s)") from None
+        except ConfigError as err:
+            env.close()
+            raise UserError(f"{args.plan_file or args.plan}: not run: {err}") from None
     if not args.json:
         said = ("no mind (control)" if args.no_mind else
                 f"profile {setup['profile']} ({setup['plan']}), model {model}, "
@@ -306,15 +309,16 @@ def _run_scenario(args) -> int:
               f"{push['peak_force_n']:.1f} N at {push['speed_m_s']:.2f} m/s")
     else:
         print("  nobody touched the arm")
+    said = [a for r in outcome.records for a in r["alerts"]]
     if s["first_warning_s"] is not None:
+        # the pain model's warning: what the plan's alerts, below, made of it is apart
         first = next(r for r in outcome.records if r["warning"] != "none")
-        print(f"  the mind warned ({first['warning'].replace('_', ' ')}) at "
-              f"{s['first_warning_s']:.2f} s")
+        print(f"  the mind predicted {first['warning'].replace('_', ' ')} at "
+              f"{s['first_warning_s']:.2f} s" + ("" if said else "; the robot said nothing"))
     elif not args.no_mind:
         print("  the mind saw no danger")
-    said = [a for r in outcome.records for a in r["alerts"]]
     for a in said[:6]:
-        print(f"  t={a['time']:.2f} s the mind said: {a['text']!r} "
+        print(f"  t={a['time']:.2f} s the robot said: {a['text']!r} "
               f"({(a['level'] or '').replace('_', ' ')})")
     if len(said) > 6:
         print(f"  ... and {len(said) - 6} more alerts")

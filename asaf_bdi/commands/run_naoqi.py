@@ -35,7 +35,15 @@ def run_naoqi(args) -> int:
     mind = episode.Mind(on=not args.no_mind, model=model, plan=args.plan_file or args.plan,
                         profile=args.profile or "protective",
                         predictor=args.predictor or "asaf")
-    say = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    header: list = []  # said with the run's first words: a run refused on connect has none
+
+    def say(text: str) -> None:
+        if args.json:
+            print(text, file=sys.stderr)
+            return
+        while header:
+            print(header.pop())
+        print(text)
     try:
         r = episode.robot(args.robot)
         given = {"duration_s": args.duration, "nao_model": args.nao_model,
@@ -55,11 +63,14 @@ def run_naoqi(args) -> int:
         failures.add_record(rec)
         if show is not None:
             show(rec)
+        while header:
+            print(header.pop())
     if not args.json:
         what = ("no mind" if args.no_mind else
-                f"profile {setup['profile']}, model {model}")
-        print(f"asaf-bdi run: {setup['robot']} at {args.robot_url}, {what}, sampling "
-              f"{env.period_s:g} s" + (f", for {args.duration:g} s" if args.duration else ""))
+                f"profile {setup['profile']} ({setup['plan']}), model {model}")
+        header.append(f"asaf-bdi run: {setup['robot']} at {args.robot_url}, {what}, sampling "
+                      f"{env.period_s:g} s" + (f", for {args.duration:g} s" if args.duration
+                                               else ""))
     try:
         out = episode.run(r, env, mind, db=db, on_record=on_record, keep=False)
     except RobotError as err:
@@ -72,6 +83,8 @@ def run_naoqi(args) -> int:
     finally:
         env.close()
     s = out.summary
+    while header:
+        print(header.pop())
     if args.json:
         sys.stdout.write(json.dumps({k: v for k, v in s.items() if k != "robot_status"})
                          + "\n")
@@ -81,7 +94,7 @@ def run_naoqi(args) -> int:
           f"{s['late_samples']} late, {s['skipped_samples']} skipped, largest period error "
           f"{s['largest_period_error_ms']:.2f} ms; {s['outage_readings']} during link outages")
     if not args.no_mind:
-        print(f"  the mind warned at {fmt(s['first_warning_s'])}, decided Stop Now at "
+        print(f"  the mind predicted danger at {fmt(s['first_warning_s'])}, decided Stop Now at "
               f"{fmt(s['stop_s'])}, the arm stiffened at {fmt(s['stiffened_s'])}; "
               f"{s['alerts']} alert(s), {s['special_readings']} special reading(s)")
     if s.get("entered_faulty_region") is not None:

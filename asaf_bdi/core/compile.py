@@ -194,12 +194,28 @@ class Compiler(Expressions, Queries, Bodies):
                            f"not {type_name(const)}", getattr(arg, "pos", node.pos),
                            spec.signature())
                 continue
+            atoms = spec.values_of(i)
+            if atoms is not None and const.name not in atoms[0]:
+                self._check_atom(node, pname, const.name, atoms, getattr(arg, "pos", node.pos))
             bounds = spec.range_of(i)
             if bounds is not None and not bounds[0] <= const <= bounds[1]:
                 self.error(f"argument {pname} of {node.name} must be from {bounds[0]:g} to "
                            f"{bounds[1]:g}, not {const:g}", getattr(arg, "pos", node.pos),
                            spec.signature())
         return spec
+
+    def _check_atom(self, node: A.Action, pname: str, atom: str, atoms, pos) -> None:
+        """An atom outside an action param's set: an error where the set is closed; a
+        warning where it is open and the atom is a near miss of one with a meaning."""
+        allowed, closed = atoms
+        near = _near(atom, set(allowed))
+        if closed:
+            self.error(f"{pname} of {node.name} is one of {', '.join(allowed)}, not {atom}",
+                       pos, f"did you mean {near}?" if near else "")
+        elif near:
+            self.warning(f"{pname} {atom} of {node.name} is none of those with a meaning "
+                         f"({', '.join(allowed)})", pos,
+                         f"did you mean {near}? (a {pname} of your own is fine)")
 
     def constant(self, e: A.Expr, what: str):
         """Evaluate an expression that must not depend on variables or beliefs."""

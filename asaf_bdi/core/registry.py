@@ -28,6 +28,10 @@ class ActionSpec:
     plugin: str
     # one per param: the (least, greatest) a number argument may be, or None; () for none
     ranges: tuple = ()
+    # one per param: None, or (atoms, closed) for an atom argument: closed, the only atoms
+    # it takes (any other is an error); open, the atoms with a meaning (another is allowed,
+    # but one a slip of the keyboard away from them is warned about); () for none
+    values: tuple = ()
 
     @property
     def arity(self) -> int:
@@ -37,9 +41,15 @@ class ActionSpec:
         """The (least, greatest) of argument ``i``, or None."""
         return self.ranges[i] if self.ranges else None
 
+    def values_of(self, i: int):
+        """(atoms, closed) of argument ``i``, or None."""
+        return self.values[i] if self.values else None
+
     def signature(self) -> str:
         def one(i: int, n: str, t: str) -> str:
-            r = self.range_of(i)
+            r, v = self.range_of(i), self.values_of(i)
+            if v is not None:
+                return f"{n}: {t} " + ("|".join(v[0]) if v[1] else "|".join(v[0]) + "|...")
             return f"{n}: {t}" if r is None else f"{n}: {t} {r[0]:g}..{r[1]:g}"
         return f"{self.name}({', '.join(one(i, n, t) for i, (n, t) in enumerate(self.params))})"
 
@@ -144,10 +154,12 @@ class Registry:
 
     # ---- declaring
     def declare_action(self, name: str, params, doc: str, plugin: str,
-                       ranges=None) -> ActionSpec:
+                       ranges=None, values=None, known=None) -> ActionSpec:
         """``ranges``: one per param, the (least, greatest) a number argument may be, or
         None: an argument outside it is refused, by the checker when it is a constant and
-        when the action is called otherwise."""
+        when the action is called otherwise. ``values``: param name -> the only atoms an
+        atom param takes (the checker refuses another); ``known``: param name -> the atoms
+        with a meaning for an open atom param (the checker warns of a near miss)."""
         if "." not in name:
             raise ValueError(f"action name {name!r} must be qualified as plugin.action")
         params = tuple((str(n), str(t)) for n, t in params)
@@ -169,9 +181,18 @@ class Registry:
                     r = (lo, hi)
                 checked.append(r)
             ranges = tuple(checked) if any(r is not None for r in checked) else ()
-        spec = ActionSpec(name, params, doc, plugin, ranges)
+        sets = {}
+        for closed, given in ((True, values or {}), (False, known or {})):
+            for n, atoms in given.items():
+                if dict(params).get(n) != "atom" or n in sets:
+                    raise ValueError(f"action {name}: {n} is not an atom param, or has two "
+                                     f"sets of atoms")
+                sets[n] = (tuple(str(a) for a in atoms), closed)
+        spec = ActionSpec(name, params, doc, plugin, ranges,
+                          tuple(sets.get(n) for n, _ in params) if sets else ())
         old = self.actions.get(name)
-        if old is not None and (old.params, old.ranges) != (spec.params, spec.ranges):
+        if old is not None and (old.params, old.ranges, old.values) != \
+                (spec.params, spec.ranges, spec.values):
             raise ValueError(f"action {name} is declared twice, differently, by {old.plugin} "
                              f"and {plugin}")
         if old is not None and old.plugin != plugin and not name.startswith("body."):
@@ -203,11 +224,12 @@ class Registry:
         self.pains.setdefault((name, spec.arity), spec)
         return spec
 
-    def action(self, name: str, params=(), doc: str = "", plugin: Optional[str] = None):
+    def action(self, name: str, params=(), doc: str = "", plugin: Optional[str] = None,
+               values=None, known=None):
         """Decorator: declare an action and bind its implementation in one go."""
         def wrap(fn):
             self.declare_action(name, params, doc or (fn.__doc__ or "").strip().split("\n")[0],
-                                plugin or name.split(".")[0])
+                                plugin or name.split(".")[0], values=values, known=known)
             self.impls[name] = fn
             return fn
         return wrap

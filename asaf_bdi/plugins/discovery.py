@@ -35,6 +35,29 @@ def installed() -> dict:
     return {ep.name: ep for ep in entry_points(group=GROUP)}
 
 
+_JOINTS: dict = {}
+
+
+def joints_of_robots() -> dict:
+    """joint -> (robot name, its manifest), for every joint an installed robot's manifest
+    declares (the first robot, by name, where two share a joint); a robot plugin that
+    fails to load is left out (it is named where it is loaded)."""
+    if not _JOINTS:
+        from pathlib import Path
+
+        from .manifest import ManifestError, load_manifest
+        available = installed()
+        for name in sorted(available):
+            try:
+                manifest = load_manifest(Path(load(name, available).manifest_path))
+            except (PluginError, ManifestError, OSError):
+                continue
+            for joint in manifest.get("joints") or {}:
+                _JOINTS.setdefault(joint, (name, manifest))
+        _JOINTS.setdefault("", None)  # computed, even when no robot declares a joint
+    return {j: v for j, v in _JOINTS.items() if j}
+
+
 def load(name: str, available: Optional[dict] = None):
     """The plugin named ``name``, imported now if it was not before; a PluginError that
     names it when it is not installed, its import raises or it lacks the protocol."""

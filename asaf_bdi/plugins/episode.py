@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Optional
@@ -207,13 +208,35 @@ def regions_of(given: dict) -> dict:
     return out
 
 
+_SAID: set = set()
+
+
+def _say_once(key, text: str) -> None:
+    """A note on stderr, once in a process (an episode loop may build a mind many times)."""
+    if key not in _SAID:
+        _SAID.add(key)
+        print(text, file=sys.stderr)
+
+
+def preflight(robot: Robot, env: protocol.Environment, mind: Mind):
+    """The mind's program, checked as every command checks it before the first reading
+    (run, replay, test, bench, the API): a PlanError for a plan with errors, a
+    ConfigError for a faulty_region that names a joint no installed robot has."""
+    from ..asaf.config import preflight as check_regions
+    from .discovery import joints_of_robots
+    program = mind.program.raise_on_errors() if mind.program is not None else \
+        robot.program(robot.plan(mind))
+    check_regions(program, env.joints, joints_of_robots())
+    return program
+
+
 def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
     from ..asaf.config import apply_booster, from_program
+    from .discovery import joints_of_robots
     from ..asaf.mind import RobotMind
     from ..core.agent import Agent
     plan = robot.plan(mind)
-    program = mind.program.raise_on_errors() if mind.program is not None else \
-        robot.program(plan)
+    program = preflight(robot, env, mind)
     agent = Agent(program, robot.registry, seed=env.seed,
                   name=mind.name or f"{robot.name}-mind")
     config = apply_booster(from_program(agent.program, mind.model), mind.booster)
@@ -222,6 +245,7 @@ def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
             raise ValueError(f"{plan.name} has no AND-OR reflex (reflex.plan) whose margin "
                              f"could be replaced")
         config.reach = replace(config.reach, margin=float(mind.reflex_margin))
+    robots = joints_of_robots()
     for joint in env.joints:  # the regions the robot's manifest declares, then its own
         region = faulty_region(robot.manifest, joint)
         if region is not None:
@@ -230,6 +254,15 @@ def _build_mind(robot: Robot, env: protocol.Environment, mind: Mind):
     if mind.regions:  # the regions the run was given, the robot's own calibration say
         config.regions.update(regions_of(mind.regions))
     for joint in env.joints:
+        if joint not in config.regions and joint in robots:
+            # the plan declares none, and the robot that ran gives none (recorded readings):
+            # the region of the installed robot whose joint it is, as a run on it would
+            owner, manifest = robots[joint]
+            region = faulty_region(manifest, joint)
+            if region is not None:
+                config.regions[joint] = region
+                _say_once((plan, joint), f"asaf-bdi: {plan.name} declares no faulty_region "
+                          f"for {joint}; the mind judges it by the {owner} robot's manifest")
         config.region(joint)  # refused before the run: no faulty region for this joint
     return agent, RobotMind(agent, config, predictor=mind.predictor, sampling_s=env.period_s,
                             cdv=mind.cdv, exteroceptive=mind.exteroceptive), plan, program

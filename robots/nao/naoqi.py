@@ -317,9 +317,20 @@ class Actions:
                                           handle=ActionHandle())
 
 
-def check_posture(link: Link, region_low: float) -> dict:
+def check_posture(link: Link, region_low: float, until_done: bool = True) -> dict:
     """The arm's state before the mind acts; refused (NaoqiError) when the scenario cannot
-    start from it."""
+    start from it, or (``until_done``: the run follows the virtual NAO's scenario) when the
+    scenario is over."""
+    if link.scenario is not None and until_done:  # the virtual NAO plays its scenario once
+        try:
+            status = link.call("scenario", "status")
+        except ConnectionError as err:
+            raise NaoqiError(f"cannot read the scenario's state from {link.url}: "
+                             f"{err}") from None
+        if status.get("done"):
+            raise NaoqiError(f"the virtual NAO at {link.url} has finished its scenario "
+                             f"({status['scenario']}, seed {status['seed']}; it plays it "
+                             f"once): start `asaf-bdi sim serve` again for another run")
     try:
         stiffness = link.call("motion", "getStiffnesses", CHAIN)
         elbow = link.call("motion", "getAngles", [JOINT], True)[0]
@@ -401,7 +412,8 @@ class NaoqiEnvironment(protocol.Environment):
         self.link = link = Link(self.url)
         link.connect()
         region = self.region
-        self.posture = check_posture(link, region.positive.low if region.positive else math.inf)
+        self.posture = check_posture(link, region.positive.low if region.positive else math.inf,
+                                     self.until_done)
         self.start = None  # the run's time 0, monotonic
         self.seq, self.late, self.skipped, self.worst = 0, 0, 0, 0.0
         self.intervals: list = []
