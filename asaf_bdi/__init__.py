@@ -17,8 +17,9 @@ from . import compiled as _compiled  # noqa: E402
 _compiled.install()  # ASAF_BDI_PURE=1, or a source changed since its build: the source runs
 
 __all__ = ["Agent", "Diagnostic", "MindRun", "PlanError", "Program", "Registry", "SimRun",
-           "agent", "benign_push", "check", "empathy", "hand_push", "load_plan", "registry",
-           "replay", "rest", "simulate"]
+           "agent", "benign_push", "check", "delete_runs", "empathy", "fmt", "hand_push",
+           "load_plan", "plot_run", "registry", "replay", "report_run", "rest", "runs",
+           "simulate"]
 
 
 def __getattr__(name: str):

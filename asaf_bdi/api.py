@@ -171,8 +171,11 @@ def replay(source, *, model: Optional[str] = None, plan: Optional[PlanSource] = 
     summary still counts every reading). ``on_start`` is called once the source and the
     plan are known, before the first reading, with an object naming them (``source``,
     ``model``, ``profile``, ``plan``). ``source_db``: the database the trial or run is
-    read from when it is not ``db``, where the replay is stored (None: ``db``)."""
+    read from when it is not ``db``, where the replay is stored (None: ``db``). ``db``: a
+    Database or a database file's path."""
     from .plugins.replay_episode import replay as run
+    if isinstance(db, (str, Path)):
+        db = _database(db)
     cycles: list = []
     counts = {"first_warning_seq": None, "alerts": 0, "unhandled_failures": 0}
 
@@ -263,3 +266,79 @@ def empathy(direction: str = "up", seed: int = 0, *, db=None, **options):
 __all__ = ["Agent", "Diagnostic", "MindRun", "PlanError", "Program", "Registry", "SimRun",
            "agent", "benign_push", "check", "empathy", "hand_push", "load_plan", "registry",
            "replay", "rest", "simulate"]
+
+
+# ---- what the other commands do: the stored runs, their reports, the canonical form
+
+def _database(db):
+    """A Database: ``db`` itself, or the one at a path (None: the default one)."""
+    from .database import Database
+    if db is None or isinstance(db, (str, Path)):
+        return Database(Path(db) if db is not None else None)
+    return db
+
+
+def runs(db=None, *, profile: Optional[str] = None, model: Optional[str] = None,
+         source: Optional[str] = None, status: Optional[str] = None,
+         limit: Optional[int] = None) -> list:
+    """The stored runs, newest first, as ``asaf-bdi runs`` lists them: dicts of the runs
+    table with ``readings`` (how many it stored). Filters as the command's; ``db`` a
+    Database or a path (None: the default database)."""
+    return _database(db).runs(profile=profile, model=model, source=source, status=status,
+                              limit=limit)
+
+
+def delete_runs(ids: Iterable[int], db=None) -> list:
+    """Delete stored runs with all they stored (``asaf-bdi runs --delete``); the ids that
+    were there. A run still under way raises DatabaseError."""
+    return _database(db).delete_runs(ids)
+
+
+def _stored_run(database, run):
+    found = database.run(str(run))
+    if found is None:
+        raise ValueError(f"no run {run!r} in {database.path}")
+    return found
+
+
+def report_run(run="last", out: Union[str, Path, None] = None, db=None) -> list:
+    """A stored run's tables (Markdown, HTML) and plots (PNG), as ``asaf-bdi report``:
+    ``run`` an id or ``last``; written to ``out`` (default out/run-N). The files written."""
+    from .report import write_report
+    database = _database(db)
+    found = _stored_run(database, run)
+    return write_report(database, found, Path(out) if out is not None
+                        else Path("out") / f"run-{found['id']}")
+
+
+def plot_run(run="last", path: Union[str, Path, None] = None, db=None) -> Path:
+    """A stored run's readings and predictions as one PNG (the report's plot), at
+    ``path`` (default out/run-N/joint_predictions.png)."""
+    from .report import plot as draw
+    database = _database(db)
+    found = _stored_run(database, run)
+    path = Path(path) if path is not None else \
+        Path("out") / f"run-{found['id']}" / "joint_predictions.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return draw(database, found, path)
+
+
+def fmt(path: Union[str, Path, None] = None, *, text: Optional[str] = None) -> str:
+    """The canonical form of a plan (``asaf-bdi fmt``), its comments kept: from ``path``
+    or ``text``. Raises PlanError (its diagnostics) when the plan does not parse."""
+    from .lang.formatter import fmt as canonical
+    from .lang.loader import display_name, read_source
+    from .lang.parser import parse
+    if (path is None) == (text is None):
+        raise TypeError("give a path or text=")
+    name = "<string>"
+    if path is not None:
+        name = display_name(Path(path))
+        text, why = read_source(Path(path))
+        if text is None:
+            raise OSError(f"{name}: cannot read: {why}")
+    comments: list = []
+    module, diags = parse(text, name, comments=comments)
+    if module is None:
+        raise PlanError(diags)
+    return canonical(module, comments)

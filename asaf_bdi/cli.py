@@ -26,6 +26,7 @@ examples:
   asaf-bdi actions                                   what plans may call, by plugin
   asaf-bdi trials                                    the recorded trials of the thesis
   asaf-bdi replay online-push-1 --json               a trial through the Robot Mind
+  asaf-bdi runs --model spd --limit 5                the stored runs, newest first
   asaf-bdi report last                               tables and plots of the last run
 
 A .plan file declares beliefs and goals, maps events to goals (event-goal pairs) and
@@ -33,7 +34,7 @@ gives plans with AND/OR logic; docs/plan-language.md is the reference.
 """
 
 COMMANDS = ("check", "fmt", "run", "bench", "sweep", "calibrate", "trials", "replay",
-            "report", "actions", "test", "lsp")  # in the order --help lists them; each is asaf_bdi/commands/NAME.py
+            "report", "runs", "actions", "test", "lsp")  # in the order --help lists them; each is asaf_bdi/commands/NAME.py
 
 
 def _command_of(argv) -> str:

@@ -636,6 +636,60 @@ class Database:
     READING_TABLES = ("beliefs", "predictions", "pain", "recommendations", "goals",
                       "intentions", "actions")
 
+    def runs(self, *, profile: Optional[str] = None, model: Optional[str] = None,
+             source: Optional[str] = None, status: Optional[str] = None,
+             limit: Optional[int] = None) -> list[dict]:
+        """The stored runs, newest first, each with how many readings it stored (a run
+        without the mind: those of the trial it recorded); only
+        those of ``profile``, ``model`` (spd, pain_matrix), ``status`` and whose source
+        (a trial, a CSV, ``sim:SCENARIO``) contains ``source``, if given."""
+        self.flush()
+        where, params = [], []
+        for column, value in (("r.profile", profile), ("r.model", model),
+                              ("r.status", status)):
+            if value is not None:
+                where.append(f"{column} = ?")
+                params.append(value.replace("-", "_") if column == "r.model" else value)
+        if source is not None:
+            where.append("instr(r.source, ?) > 0")
+            params.append(source)
+        sql = ("SELECT r.*, coalesce(nullif((SELECT count(*) FROM beliefs b WHERE b.run_id "
+               "= r.id), 0), (SELECT count(*) FROM trial_readings t WHERE t.trial_id = 'run-' "
+               "|| r.id)) AS readings FROM runs r" + (" WHERE " + " AND ".join(where) if where else "") +
+               " ORDER BY r.id DESC" + (" LIMIT ?" if limit is not None else ""))
+        cur = self.conn.execute(sql, params + ([int(limit)] if limit is not None else []))
+        cols = [d[0] for d in cur.description]
+        return [dict(zip(cols, row)) for row in cur]
+
+    def delete_runs(self, ids) -> list[int]:
+        """Delete the runs of ``ids`` with everything they stored (their readings, the
+        mind's rows, their plans) and the trial a run recorded (``run-N``, from a run
+        without the mind); the ids that were there. A run still under way is refused
+        (DatabaseError)."""
+        self.flush()
+        ids = sorted({int(i) for i in ids})
+        marks = ",".join("?" * len(ids))
+        found = {rid: status for rid, status in self.conn.execute(
+            f"SELECT id, status FROM runs WHERE id IN ({marks})", ids)} if ids else {}
+        running = [rid for rid, status in found.items() if status == "running"]
+        if running:
+            raise DatabaseError(f"run {running[0]} is under way (status running); stop it "
+                                f"first, or run asaf-bdi runs again once it has ended")
+        gone = sorted(found)
+        if not gone:
+            return []
+        marks = ",".join("?" * len(gone))
+        with self.conn:
+            for table in self.READING_TABLES + ("run_plans", "run_pairs"):
+                self.conn.execute(f"DELETE FROM {table} WHERE run_id IN ({marks})", gone)
+            recorded = [f"run-{rid}" for rid in gone]
+            trial_marks = ",".join("?" * len(recorded))
+            self.conn.execute(f"DELETE FROM trial_readings WHERE trial_id IN ({trial_marks})",
+                              recorded)
+            self.conn.execute(f"DELETE FROM trials WHERE id IN ({trial_marks})", recorded)
+            self.conn.execute(f"DELETE FROM runs WHERE id IN ({marks})", gone)
+        return gone
+
     def rows(self, table: str, run_id: int, seqs=None, joint: Optional[str] = None) -> list[dict]:
         """A run's rows of one table, in reading order; only those of ``seqs`` and of
         ``joint`` if given."""

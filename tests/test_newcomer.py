@@ -5,7 +5,9 @@ and a checker that knows the robot's vocabulary."""
 
 from __future__ import annotations
 
+import json
 import sqlite3
+from pathlib import Path
 
 import pytest
 
@@ -192,7 +194,8 @@ def test_the_four_mistakes_check_once_missed_are_each_caught_with_the_name_meant
     assert out.count("error:") == 3 and out.count("warning:") == 2  # `route` is fine
     code, out, _ = cli(capsys, "actions")
     assert "mind.reassess(joint: string, outcome: atom upheld|renewed|withdrawn)" in out
-    assert "mind.alert(level: atom info|future_pain|" in out
+    assert "mind.alert(level: atom, text: string)\n" in out
+    assert "with a meaning: level: info, future_pain, next_pain, in_pain, stop_now, " in out
 
 
 def test_run_replay_and_test_refuse_the_same_slip_in_a_faulty_region(capsys, tmp_path):
@@ -231,3 +234,52 @@ def test_the_summary_tells_the_minds_prediction_from_what_the_robot_said(capsys,
     assert code == 0
     assert "  the mind predicted future pain at 1.90 s; the robot said nothing\n" in out
     assert "the robot said:" not in out
+
+
+def test_runs_lists_filters_and_deletes_what_is_stored_and_the_api_does_the_same(
+        capsys, tmp_path, monkeypatch):
+    import asaf_bdi
+    db = tmp_path / "runs.sqlite"
+    monkeypatch.chdir(tmp_path)
+    assert cli(capsys, "runs", "--db", db)[1].startswith("no stored runs in ")
+    assert cli(capsys, "replay", "online-push-1", "--db", db)[0] == 0
+    assert cli(capsys, "replay", "pm-push-up", "--db", db)[0] == 0
+    assert cli(capsys, "run", "--no-mind", "--db", db)[0] == 0  # a recorded trial, run-3
+    code, out, _ = cli(capsys, "runs", "--db", db)
+    lines = out.splitlines()
+    assert code == 0 and lines[0].split()[:4] == ["run", "started", "status", "source"]
+    assert [line.split()[0] for line in lines[1:4]] == ["3", "2", "1"]  # newest first
+    assert "3 run(s) in" in lines[4]
+    assert "out/run-3" in lines[1]  # run wrote its report there
+    code, out, _ = cli(capsys, "runs", "--db", db, "--model", "pain-matrix", "--json")
+    rows = [json.loads(line) for line in out.splitlines()]
+    assert [(r["id"], r["source"], r["model"], r["stop_seq"]) for r in rows] == \
+        [(2, "pm-push-up", "pain_matrix", 13)]
+    assert [r["id"] for r in asaf_bdi.runs(db, source="online")] == [1]
+    # report writes where run writes: out/run-N
+    code, out, _ = cli(capsys, "report", "1", "--db", db)
+    assert code == 0 and "wrote out/run-1/report.md" in out
+    assert (tmp_path / "out/run-1/joint_predictions.png").is_file()
+    assert asaf_bdi.report_run(2, db=db)[0] == Path("out/run-2/report.md")
+    assert asaf_bdi.plot_run("last", tmp_path / "p.png", db=db) == tmp_path / "p.png"
+    code, _, err = cli(capsys, "report", "9", "--db", db)
+    assert code == 1 and "asaf-bdi runs lists those stored" in err
+    # delete: the run, its rows and the trial it recorded
+    code, out, _ = cli(capsys, "runs", "--db", db, "--delete", "3")
+    assert code == 0 and f"deleted run 3 from {db}" in out
+    assert "run-3" not in cli(capsys, "trials", "--db", db)[1]
+    con = sqlite3.connect(db)
+    assert con.execute("SELECT count(*) FROM beliefs WHERE run_id = 3").fetchone()[0] == 0
+    assert asaf_bdi.delete_runs([1, 7], db=db) == [1]
+    assert con.execute("SELECT count(*) FROM beliefs WHERE run_id = 1").fetchone()[0] == 0
+    assert [r["id"] for r in asaf_bdi.runs(db)] == [2]
+    code, _, err = cli(capsys, "runs", "--db", db, "--delete", "8")
+    assert code == 1 and "no run 8 in" in err
+
+
+def test_fmt_is_a_function_too(tmp_path):
+    import asaf_bdi
+    assert asaf_bdi.fmt(text="goal g;\nplan g {succeed;}\n") == "goal g;\n\nplan g {\n    succeed;\n}\n"
+    with pytest.raises(asaf_bdi.PlanError) as refused:
+        asaf_bdi.fmt(text="goal g\n")
+    assert "<string>:1:6: error: unexpected end of file" in str(refused.value)

@@ -21,7 +21,9 @@ def run(args) -> int:
     for plugin in sorted(by_plugin):
         print(f"{plugin}:")
         for spec in sorted(by_plugin[plugin], key=lambda s: s.name):
-            print(f"  {spec.signature()}\n      {spec.doc}")
+            known = spec.known()
+            print(f"  {spec.signature()}\n      {spec.doc}" +
+                  (f"\n      with a meaning: {known}" if known else ""))
     print("percepts (beliefs plugins provide):")
     for (name, arity), spec in sorted(registry.percepts.items()):
         closed = "".join(f"; {p}: {' | '.join(v)}" for p, v in zip(spec.params, spec.values)

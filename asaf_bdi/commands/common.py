@@ -163,6 +163,17 @@ def progress_bar(stream=sys.stderr):
     return show
 
 
+# Every command writes its files under one folder, relative to where it is run: a stored
+# run's in out/run-N (asaf-bdi run, and asaf-bdi report N), a run with --no-db in
+# out/SCENARIO-seedS, test's smallest examples in out/test, a benchmark's in out/NAME.
+RESULTS = Path("out")
+
+
+def results_dir(run_id: int) -> Path:
+    """Where a stored run's files go: out/run-N."""
+    return RESULTS / f"run-{run_id}"
+
+
 def database(args, store: bool = True):
     """The command's database, or None with --no-db. ``store``: the command will store
     runs, so the writer process starts now, while the command sets up."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from asaf_bdi.commands.common import UserError, database, db_options
+from asaf_bdi.commands.common import UserError, database, db_options, results_dir
 
 
 def add(sub) -> None:
@@ -15,7 +15,8 @@ def add(sub) -> None:
                           "the thesis's 20 SPD trials, replayed (Tables 6.30-6.31)")
     rep.add_argument("--profile", default="thesis", choices=("thesis", "protective"),
                      help="with --summary: whose plans replay the trials (default thesis)")
-    rep.add_argument("--out", metavar="DIR", help="where to write (default reports/run-N; "
+    rep.add_argument("--out", metavar="DIR", help="where to write (default out/run-N, where "
+                                                   "asaf-bdi run writes its own; "
                                                    "with --summary, nothing unless given)")
     db_options(rep)
     rep.set_defaults(func=run)
@@ -40,8 +41,8 @@ def run(args) -> int:
     db = database(args, store=False)
     run = db.run(args.run)
     if run is None:
-        raise UserError(f"no run {args.run!r} in {db.path}; replay a trial first")
-    out = Path(args.out) if args.out else Path("reports") / f"run-{run['id']}"
+        raise UserError(f"no run {args.run!r} in {db.path}; asaf-bdi runs lists those stored")
+    out = Path(args.out) if args.out else results_dir(run["id"])
     files = write_report(db, run, out)
     for f in files:
         print(f"wrote {f}")

@@ -11,7 +11,7 @@ from pathlib import Path
 from asaf_bdi.commands.common import (COUNT, NON_NEGATIVE, POSITIVE, SEED, STRICT_EXIT,
                                       FailureReport, UserError, database, db_options,
                                       progress_bar, reading_json, registry, robot,
-                                      self_thresholds, thresholds_option)
+                                      self_thresholds, thresholds_option, RESULTS)
 from asaf_bdi.lang.diagnostics import PlanError, render_all
 
 
@@ -235,7 +235,7 @@ def _run_scenario(args) -> int:
     if (args.link_fault_at is not None or args.link_fault_for is not None) and \
             args.link_fault is None:
         raise UserError("--link-fault-at and --link-fault-for need --link-fault")
-    out_dir = Path(args.out) if args.out else Path("out")
+    out_dir = Path(args.out) if args.out else RESULTS
     options = dict(mind=not args.no_mind, model=model, plan=args.plan_file or args.plan,
                    profile=args.profile or "protective", predictor=predictor,
                    period_s=args.period, cdv=args.cdv, booster=args.booster,
@@ -270,7 +270,7 @@ def _run_scenario(args) -> int:
         own = ", its own faulty regions (asaf-bdi calibrate)" if options.get("regions") else ""
         print(f"asaf-bdi run: {args.scenario} on {setup['robot']}, {said}, seed "
               f"{args.seed}, sampling {setup['sampling_s']:g} s{fault}{joints}{own}")
-    out_dir = Path(args.out) if args.out else Path("out")
+    out_dir = Path(args.out) if args.out else RESULTS
     failures = FailureReport()
 
     def on_record(rec):
@@ -290,7 +290,8 @@ def _run_scenario(args) -> int:
         raise UserError(f"{args.plan_file or args.plan}: not run: {len(err.diagnostics)} "
                         f"error(s)") from None
     s = outcome.summary
-    run_dir = out_dir / (f"run-{s['run_id']}" if s.get("run_id") else
+    run_dir = out_dir / (f"run-{s['run_id']}" if s.get("run_id") else s["recorded_trial"]
+                         if s.get("recorded_trial") else
                          f"{args.scenario}-seed{args.seed}{'-no-mind' if args.no_mind else ''}")
     write = getattr(plugin, "write_report", None)
     if write is None:

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from asaf_bdi.commands.common import (UserError, database, db_options, open_runner,
-                                      parallel_options, progress_bar)
+                                      parallel_options, progress_bar, RESULTS)
 
 DESCRIPTION = """\
 Run every combination of the grid's parameters (model, profile, predictor, mind,
@@ -56,7 +56,7 @@ def run(args) -> int:
         except (ValueError, ConfigError) as err:  # an episode the simulator refused
             raise UserError(f"{args.config}: {err}") from None
     rows = sw.summarise(plan, db, done["sweep_id"])
-    out = Path(args.out) if args.out else Path("out") / f"sweep-{plan.name}"
+    out = Path(args.out) if args.out else RESULTS / f"sweep-{plan.name}"
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(rows, indent=2))
     (out / "summary.md").write_text(sw.table(plan, rows) + "\n")

@@ -45,11 +45,17 @@ class ActionSpec:
         """(atoms, closed) of argument ``i``, or None."""
         return self.values[i] if self.values else None
 
+    def known(self) -> str:
+        """The atoms with a meaning of the open atom params, in words, or ""."""
+        return "; ".join(f"{n}: {', '.join(v[0])} (or one of your own)"
+                         for (n, _), v in zip(self.params, self.values or [None] * self.arity)
+                         if v is not None and not v[1])
+
     def signature(self) -> str:
         def one(i: int, n: str, t: str) -> str:
             r, v = self.range_of(i), self.values_of(i)
-            if v is not None:
-                return f"{n}: {t} " + ("|".join(v[0]) if v[1] else "|".join(v[0]) + "|...")
+            if v is not None and v[1]:  # a closed set; an open one is in known()
+                return f"{n}: {t} " + "|".join(v[0])
             return f"{n}: {t}" if r is None else f"{n}: {t} {r[0]:g}..{r[1]:g}"
         return f"{self.name}({', '.join(one(i, n, t) for i, (n, t) in enumerate(self.params))})"
 
