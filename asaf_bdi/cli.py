@@ -22,7 +22,8 @@ examples:
   asaf-bdi fmt --check plans/*.plan                  are the files in canonical form?
   asaf-bdi run plans/examples/elbow_guard.plan --sensor replay \\
       --data plans/examples/online-push-1.csv        feed recorded readings to a plan
-  asaf-bdi run ... --json | head                     one trace record per cycle, JSON lines
+  asaf-bdi run --json | head                         a record per reading, then the summary
+  asaf-bdi run --trace cycles.jsonl                  every reasoning cycle's trace record
   asaf-bdi actions                                   what plans may call, by plugin
   asaf-bdi trials                                    the recorded trials of the thesis
   asaf-bdi replay online-push-1 --json               a trial through the Robot Mind

@@ -283,3 +283,35 @@ def test_fmt_is_a_function_too(tmp_path):
     with pytest.raises(asaf_bdi.PlanError) as refused:
         asaf_bdi.fmt(text="goal g\n")
     assert "<string>:1:6: error: unexpected end of file" in str(refused.value)
+
+
+def test_run_trace_writes_every_cycle_of_any_run_and_json_says_what_it_streams(
+        capsys, tmp_path):
+    import jsonschema
+
+    from asaf_bdi.resources import shipped
+    schema = json.loads((shipped("schema") / "trace.schema.json").read_text())
+    trace = tmp_path / "push.jsonl"
+    code, out, _ = cli(capsys, "run", "--no-db", "--out", tmp_path, "--json", "--trace", trace)
+    assert code == 0
+    readings = [json.loads(line) for line in out.splitlines()]
+    assert "seq" in readings[0] and "report" in readings[-1]  # a record a reading, a summary
+    cycles = [json.loads(line) for line in trace.read_text().splitlines()]
+    assert len(cycles) > len(readings) - 1 and {c["agent"] for c in cycles} == {"nao-mind"}
+    for c in cycles[:50]:
+        jsonschema.validate(c, schema)
+    assert [c["cycle"] for c in cycles] == list(range(1, len(cycles) + 1))
+    # the replay sensor's --json is the trace itself; --trace sends it to the file
+    data = str(Path(__file__).resolve().parents[1] / "plans/examples/online-push-1.csv")
+    plan = str(Path(__file__).resolve().parents[1] / "plans/examples/elbow_guard.plan")
+    code, out, _ = cli(capsys, "run", plan, "--sensor", "replay", "--data", data, "--json",
+                       "--trace", tmp_path / "guard.jsonl")
+    assert code == 0 and list(json.loads(out)) == ["summary"]
+    assert len((tmp_path / "guard.jsonl").read_text().splitlines()) == \
+        json.loads(out)["summary"]["cycles"]
+    code, out, err = cli(capsys, "run", "--no-db", "--trace", tmp_path / "no" / "t.jsonl")
+    assert code == 1 and out == "" and "--trace" in err and "cannot write" in err
+    with pytest.raises(SystemExit):
+        cli(capsys, "run", "--help")
+    assert "one record per reading the mind perceived" in \
+        " ".join(capsys.readouterr().out.split())

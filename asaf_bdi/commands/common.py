@@ -174,6 +174,28 @@ def results_dir(run_id: int) -> Path:
     return RESULTS / f"run-{run_id}"
 
 
+def trace_file(args):
+    """``--trace FILE``: a context manager giving the sink that writes every reasoning
+    cycle's trace record to FILE as JSON lines (the schema asaf-bdi.trace/1), or None
+    without the option. A FILE that cannot be written is a UserError."""
+    from contextlib import contextmanager, nullcontext
+
+    from asaf_bdi.trace_writer import json_lines
+    path = getattr(args, "trace", None)
+    if path is None:
+        return nullcontext()
+
+    @contextmanager
+    def sink():
+        try:
+            stream = open(path, "w", encoding="utf-8")
+        except OSError as err:
+            raise UserError(f"--trace {path}: cannot write: {err.strerror or err}") from None
+        with stream, json_lines(stream) as write:
+            yield write
+    return sink()
+
+
 def database(args, store: bool = True):
     """The command's database, or None with --no-db. ``store``: the command will store
     runs, so the writer process starts now, while the command sets up."""

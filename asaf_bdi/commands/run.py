@@ -11,7 +11,8 @@ from pathlib import Path
 from asaf_bdi.commands.common import (COUNT, NON_NEGATIVE, POSITIVE, SEED, STRICT_EXIT,
                                       FailureReport, UserError, database, db_options,
                                       progress_bar, reading_json, registry, robot,
-                                      self_thresholds, thresholds_option, RESULTS)
+                                      self_thresholds, thresholds_option, trace_file,
+                                      RESULTS)
 from asaf_bdi.lang.diagnostics import PlanError, render_all
 
 
@@ -88,7 +89,13 @@ def add(sub) -> None:
     r.add_argument("--gui", action="store_true", help="open PyBullet's window")
     r.add_argument("--no-mind", action="store_true", help="the control: the push with no mind")
     r.add_argument("--json", action="store_true",
-                   help="one JSON reading record per line, then the summary object")
+                   help="JSON lines on stdout: on a robot (simulated or over NAOqi), one "
+                        "record per reading the mind perceived, then the summary object; "
+                        "with --sensor replay, one trace record per reasoning cycle, then "
+                        '{"summary": ...}')
+    r.add_argument("--trace", metavar="FILE",
+                   help="write every reasoning cycle's trace record (every mind's) to FILE "
+                        "as JSON lines, in any run; the schema is asaf-bdi.trace/1")
     r.add_argument("--out", metavar="DIR", help="where the report goes (default out/)")
     db_options(r)
     r.add_argument("--no-db", action="store_true", help="store nothing")
@@ -121,6 +128,9 @@ def add_plugin_scenarios(parser) -> None:
 
 
 def run(args) -> int:
+    if args.trace and not Path(args.trace).resolve().parent.is_dir():  # said before the run
+        raise UserError(f"--trace {args.trace}: cannot write: no folder "
+                        f"{Path(args.trace).resolve().parent}")
     hook = PLUGIN_SCENARIOS.get(args.scenario)
     if hook is not None:
         if args.robot != hook.robot:
@@ -163,7 +173,8 @@ def _run_replay_sensor(args) -> int:
     # --json: each cycle's record a JSON line, formatted and written by a helper process
     # where the platform allows it (asaf_bdi/trace_writer.py); every line is written
     # before the summary, and before an error or Ctrl-C is reported
-    with json_lines(out) if args.json else nullcontext() as trace:
+    with trace_file(args) if args.trace else json_lines(out) if args.json else \
+            nullcontext() as trace:
         agent = api.agent(prog, seed=args.seed, name=plan.stem, registry=reg, trace=trace)
         if not args.json:
             agent.on_output = lambda e: print(f"  t={e['time']:.2f}s  {e['kind']} "
@@ -279,8 +290,9 @@ def _run_scenario(args) -> int:
             show(rec)
     try:
         try:
-            outcome = episode.run(bot, env, mind, db=db, on_record=on_record,
-                                  on_progress=progress)
+            with trace_file(args) as trace:
+                outcome = episode.run(bot, env, mind, db=db, on_record=on_record,
+                                      on_progress=progress, on_cycle=trace)
         finally:
             env.close()
     except (ValueError, ConfigError) as err:

@@ -8,7 +8,7 @@ import json
 import sys
 
 from asaf_bdi.commands.common import (FailureReport, UserError, database, reading_json,
-                                      robot)
+                                      robot, trace_file)
 from asaf_bdi.lang.diagnostics import PlanError, render_all
 
 
@@ -72,7 +72,9 @@ def run_naoqi(args) -> int:
                       f"{env.period_s:g} s" + (f", for {args.duration:g} s" if args.duration
                                                else ""))
     try:
-        out = episode.run(r, env, mind, db=db, on_record=on_record, keep=False)
+        with trace_file(args) as trace:
+            out = episode.run(r, env, mind, db=db, on_record=on_record, keep=False,
+                              on_cycle=trace)
     except RobotError as err:
         raise UserError(str(err)) from None
     except (ValueError, ConfigError) as err:

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from asaf_bdi.commands.common import (NON_NEGATIVE, POSITIVE, SEED, FailureReport, UserError,
-                                      database, reading_json)
+                                      database, reading_json, trace_file)
 from asaf_bdi.resources import install_hint
 
 
@@ -133,11 +133,11 @@ class Empathy:
                                 "Mediator at --robot-url (asaf-bdi sim serve --robots 2)")
 
     def simulate(self, direction: str = "up", seed: int = 0, *, db=None, gui: bool = False,
-                 **options):
+                 on_cycle=None, **options):
         """One simulated run (asaf_bdi.empathy): empathy.run's outcome."""
         from . import empathy
         return empathy.run(empathy.EmpathyRun(direction=direction, seed=seed, **options),
-                           gui=gui, db=db)
+                           gui=gui, db=db, on_cycle=on_cycle)
 
     def run(self, args) -> int:
         from asaf_bdi.asaf.config import ConfigError
@@ -171,8 +171,9 @@ class Empathy:
         model = options["model"]
         out_dir = Path(args.out) if args.out else Path("out")
         run_dir = out_dir / f"empathy-{args.direction}-{model}-seed{args.seed}"
-        outcome = self.simulate(gui=args.gui, db=database(args), frames_dir=run_dir / "frames",
-                                **options)
+        with trace_file(args) as trace:
+            outcome = self.simulate(gui=args.gui, db=database(args),
+                                    frames_dir=run_dir / "frames", on_cycle=trace, **options)
         s = outcome.summary
         failures = FailureReport()
         failures.add_records(outcome.observer, "observer")
@@ -230,7 +231,9 @@ class Empathy:
                   f"Observer at {args.observer_url}, model {er.model}, {args.setting} setting, "
                   f"seed {args.seed}")
         try:
-            out = naoqi_empathy.run(args.robot_url, args.observer_url, er, say=say)
+            with trace_file(args) as trace:
+                out = naoqi_empathy.run(args.robot_url, args.observer_url, er, say=say,
+                                        on_cycle=trace)
         except RobotError as err:
             raise UserError(str(err)) from None
         s = out.summary

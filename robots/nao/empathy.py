@@ -410,17 +410,19 @@ class EmpathyEnvironment(Scene):
         }
 
 
-def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = None
-        ) -> EmpathyOutcome:
+def run(er: EmpathyRun, gui: bool = False, db=None, world: Optional[World] = None,
+        on_cycle=None) -> EmpathyOutcome:
     """One run through the framework's episode loop; ``world`` (reused across runs, with
-    its robot.yaml contents) saves the set-up time."""
+    its robot.yaml contents) saves the set-up time; ``on_cycle`` sees both minds' trace
+    records."""
     from asaf_bdi.plugins import episode
     check(er)
     own_world = world is None
     world = world or World(load_config(), gui)
     try:
         env = EmpathyEnvironment(er, world)
-        out = episode.run(episode.robot("nao"), env, empathy_mind(er), db=db)
+        out = episode.run(episode.robot("nao"), env, empathy_mind(er), db=db,
+                          on_cycle=on_cycle)
         if db is not None:
             db.store_calibration("observer-camera", env.calibration.as_dict())
             db.store_calibration("empathy-initiation", env.initiation)

@@ -258,13 +258,13 @@ class NaoqiEmpathyEnvironment(Scene):
 
 
 def run(mediator_url: str, observer_url: str, er: EmpathyRun,
-        say: Callable[[str], None] = print) -> NaoqiEmpathyOutcome:
+        say: Callable[[str], None] = print, on_cycle=None) -> NaoqiEmpathyOutcome:
     """One empathy run over NAOqi through the episode loop, until the virtual scene's push
-    is over."""
+    is over; ``on_cycle`` sees both minds' trace records."""
     from asaf_bdi.plugins import episode
     env = NaoqiEmpathyEnvironment(mediator_url, observer_url, er, say)
     try:
-        out = episode.run(episode.robot("nao"), env, empathy_mind(er))
+        out = episode.run(episode.robot("nao"), env, empathy_mind(er), on_cycle=on_cycle)
     finally:
         env.close()
     w = out.summary
