@@ -35,13 +35,16 @@ gives plans with AND/OR logic; docs/plan-language.md is the reference.
 """
 
 COMMANDS = ("check", "fmt", "run", "bench", "sweep", "calibrate", "trials", "replay",
-            "report", "runs", "actions", "test", "lsp")  # in the order --help lists them; each is asaf_bdi/commands/NAME.py
+            "report", "runs", "actions", "new", "test", "lsp")  # in the order --help lists them; each is asaf_bdi/commands/NAME.py
 
 
 def _command_of(argv) -> str:
     """The subcommand an argument list names (its first word that is not an option)."""
-    return next((a for a in (sys.argv[1:] if argv is None else argv)
-                 if not a.startswith("-")), "")
+    args = list(sys.argv[1:] if argv is None else argv)
+    for i, a in enumerate(args):
+        if a == "--plans":  # its value is no command
+            args[i + 1:i + 2] = ["-"] if i + 1 < len(args) else []
+    return next((a for a in args if not a.startswith("-")), "")
 
 
 def _plugin_commands(sub, wanted: str) -> None:
@@ -93,6 +96,10 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
                     "acts on it: the Adaptive Self-Awareness Framework as a BDI agent with "
                     "declarative .plan files.")
     p.add_argument("--version", action="version", version=f"asaf-bdi {__version__}")
+    p.add_argument("--plans", action="append", metavar="NAME=DIR", default=[],
+                   help="a folder of plans to include from as include \"NAME:file.plan\" "
+                        "(never out of it); also $ASAF_BDI_PLANS, NAME=DIR entries "
+                        "separated by " + repr(os.pathsep))
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         importlib.import_module(f"asaf_bdi.commands.{name}").add(sub)
@@ -119,6 +126,22 @@ def _database_error(err) -> None:
     print(f"asaf-bdi: {err}{advice}", file=sys.stderr)
 
 
+def _plan_roots(given: list) -> None:
+    """The roots plans include from, named by --plans and $ASAF_BDI_PLANS: a bad one is a
+    UserError, not a silent skip."""
+    from .lang.loader import PLANS_ENV, RootError, add_root, parse_roots
+    try:
+        for name, folder in parse_roots(os.environ.get(PLANS_ENV, "")):
+            add_root(name, folder)
+        for entry in given:  # one root an option: a folder may hold os.pathsep
+            name, eq, folder = entry.partition("=")
+            if not eq or not folder:
+                raise RootError(f"a plan root is NAME=DIR, not {entry!r}")
+            add_root(name.strip(), folder)
+    except RootError as err:
+        raise UserError(f"{err} (--plans or ${PLANS_ENV})") from None
+
+
 def main(argv=None) -> int:
     parser = build_parser(argv)
     args = parser.parse_args(argv)
@@ -128,6 +151,7 @@ def main(argv=None) -> int:
     _stop_on_sigterm()
     from .database import DatabaseError
     try:
+        _plan_roots(args.plans)
         return args.func(args)
     except KeyboardInterrupt:
         print("asaf-bdi: interrupted", file=sys.stderr)

@@ -315,3 +315,60 @@ def test_run_trace_writes_every_cycle_of_any_run_and_json_says_what_it_streams(
         cli(capsys, "run", "--help")
     assert "one record per reading the mind perceived" in \
         " ".join(capsys.readouterr().out.split())
+
+
+@pytest.mark.parametrize("robot", ["nao", "panda"])
+def test_new_writes_a_response_that_checks_clean_holds_its_properties_and_protects(
+        capsys, tmp_path, robot):
+    monkeypatch_dir = tmp_path / robot
+    code, out, _ = cli(capsys, "new", "my_guard", "--robot", robot, "--dir", monkeypatch_dir)
+    plan, props = monkeypatch_dir / "my_guard.plan", monkeypatch_dir / "my_guard_properties.py"
+    assert code == 0 and f"wrote {plan}" in out and plan.is_file() and props.is_file()
+    code, out, err = cli(capsys, "check", plan)
+    assert code == 0 and "no problems" in out, err
+    assert cli(capsys, "fmt", "--check", plan)[0] == 0  # written in canonical form
+    code, out, _ = cli(capsys, "test", plan, "--properties", props, "--examples", "15",
+                       "--out", tmp_path / "fails")
+    held = 6 if robot == "nao" else 5  # the elbow's push property is the NAO's
+    assert code == 0 and f"{held} of {held} properties held" in out, out
+    code, out, _ = cli(capsys, "run", plan, "--robot", robot, "--no-db", "--out",
+                       tmp_path / "out")
+    assert code == 0 and "stayed out of the faulty region" in out, out
+    # it never overwrites unless told
+    code, _, err = cli(capsys, "new", "my_guard", "--robot", robot, "--dir", monkeypatch_dir)
+    assert code == 1 and "exists; choose another NAME, or --force" in err
+
+
+def test_new_refuses_what_it_cannot_write(capsys, tmp_path):
+    code, _, err = cli(capsys, "new", "My-Guard", "--dir", tmp_path)
+    assert code == 1 and "lower case letters, digits and _" in err
+    code, _, err = cli(capsys, "new", "g", "--joint", "RElbowRol", "--dir", tmp_path)
+    assert code == 1 and "no joint 'RElbowRol'; did you mean 'RElbowRoll'?" in err
+    code, _, err = cli(capsys, "new", "g", "--joint", "RWristYaw", "--dir", tmp_path)
+    assert code == 1 and "gives RWristYaw no faulty region" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_plans_include_from_named_roots_and_never_leave_them(capsys, tmp_path, monkeypatch):
+    from conftest import write
+    lab, me = tmp_path / "lab", tmp_path / "me"
+    lab.mkdir()
+    me.mkdir()
+    write(lab, "guards.plan", "goal g;\nplan g { succeed; }\n")
+    write(tmp_path, "secret.plan", "goal s;\n")
+    plan = write(me, "uses.plan", 'include "lab:guards.plan";\n'
+                 'include "panda:panda_reflex.plan";\non +joint(J, V, T) => g;\n')
+    code, out, err = cli(capsys, "--plans", f"lab={lab}", "check", plan)
+    assert code == 0, out + err
+    monkeypatch.setenv("ASAF_BDI_PLANS", f"lab={lab}")
+    assert cli(capsys, "check", plan)[0] == 0
+    escape = write(me, "escape.plan", 'include "lab:../secret.plan";\n')
+    code, out, _ = cli(capsys, "check", escape)
+    assert code == 1 and f"{escape}:1:1: error: include 'lab:../secret.plan' leaves the " \
+                         "plan root lab" in out
+    monkeypatch.delenv("ASAF_BDI_PLANS")
+    unknown = write(me, "unknown.plan", 'include "shared:x.plan";\n')
+    code, out, _ = cli(capsys, "check", unknown)
+    assert code == 1 and "no plan root 'shared'" in out and "--plans shared=DIR" in out
+    code, _, err = cli(capsys, "--plans", "lab", "check", plan)
+    assert code == 1 and "a plan root is NAME=DIR, not 'lab'" in err

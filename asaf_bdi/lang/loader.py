@@ -2,7 +2,8 @@
 
 An ``include`` path is resolved against the including file's folder and must stay
 inside that folder's tree; ``include "asaf:spd.plan";`` names a plan shipped with
-asaf-bdi (its ``plans/`` folder). Cycles are reported. A file included twice is read once,
+asaf-bdi (its ``plans/`` folder), and ``include "NAME:file.plan";`` one in another named
+root (a robot plugin's plans, or a folder the user names: plan_roots), never out of it. Cycles are reported. A file included twice is read once,
 at its first include. Included items take the place of the include statement, so
 plan order (which decides the first applicable plan) reads top to bottom.
 """
@@ -165,15 +166,93 @@ def _load_module(out: Loaded, text: str, name: str, folder: Optional[Path], stac
 
 LIBRARY = "asaf:"  # include "asaf:spd.plan"; names a plan shipped with asaf-bdi
 
+# Named roots: ``include "NAME:path";`` resolves path inside the root NAME's folder, and
+# never out of it. The roots: asaf (the plans shipped with asaf-bdi), each installed robot
+# plugin that ships a plans/ folder (by its name: "panda:panda.plan"), and those a user
+# names: ASAF_BDI_PLANS="lab=/shared/plans:mine=~/plans" (os.pathsep between them), or
+# ``asaf-bdi --plans lab=DIR`` (add_root).
+PLANS_ENV = "ASAF_BDI_PLANS"
+_ROOT_NAME = __import__("re").compile(r"[A-Za-z_][A-Za-z0-9_-]*\Z")
+_added: dict = {}
+
+
+class RootError(ValueError):
+    """A root that cannot be named: a bad name, or no such folder."""
+
+
+def add_root(name: str, folder) -> None:
+    """Name a folder as a root plans include from (``include "NAME:file.plan"``)."""
+    if not _ROOT_NAME.match(name):
+        raise RootError(f"a plan root's name is letters, digits, _ and -, not {name!r}")
+    path = Path(folder).expanduser()
+    if not path.is_dir():
+        raise RootError(f"plan root {name}: no folder {path}")
+    _added[name] = path.resolve()
+
+
+def parse_roots(text: str) -> list:
+    """``NAME=DIR`` entries (os.pathsep between them) as (name, folder) pairs."""
+    out = []
+    for entry in filter(None, (e.strip() for e in text.split(os.pathsep))):
+        name, eq, folder = entry.partition("=")
+        if not eq or not folder:
+            raise RootError(f"a plan root is NAME=DIR, not {entry!r}")
+        out.append((name.strip(), folder.strip()))
+    return out
+
+
+def plan_roots() -> dict:
+    """name -> folder of every root an include may name."""
+    from ..resources import shipped
+    roots = {"asaf": shipped("plans").resolve()}
+    roots.update(_robot_roots())
+    for name, folder in parse_roots(os.environ.get(PLANS_ENV, "")):
+        path = Path(folder).expanduser()
+        if _ROOT_NAME.match(name) and path.is_dir():
+            roots.setdefault(name, path.resolve())
+    for name, path in _added.items():
+        roots.setdefault(name, path)
+    return roots
+
+
+_ROBOT_ROOTS: dict = {}
+
+
+def _robot_roots() -> dict:
+    """The plans/ folders of the installed robot plugins, by robot name; nothing is
+    imported (the packages are found, not loaded)."""
+    if not _ROBOT_ROOTS:
+        import importlib.util
+        from importlib.metadata import entry_points
+        for ep in entry_points(group="asaf_bdi.robots"):
+            try:
+                spec = importlib.util.find_spec(ep.value.split(":")[0].split(".")[0])
+            except (ImportError, ValueError):
+                continue
+            for where in (spec.submodule_search_locations or []) if spec else []:
+                folder = Path(where) / "plans"
+                if folder.is_dir() and _ROOT_NAME.match(ep.name):
+                    _ROBOT_ROOTS.setdefault(ep.name, folder.resolve())
+        _ROBOT_ROOTS.setdefault("", None)
+    return {k: v for k, v in _ROBOT_ROOTS.items() if k}
+
 
 def _include(out: Loaded, item: A.Include, folder: Optional[Path], stack: list, seen: set):
     def report(msg: str, hint: str = "") -> None:
         out.diagnostics.append(Diagnostic.at("error", msg, item.pos, out.sources, hint))
 
     path = item.path
-    if path.startswith(LIBRARY):
-        from ..resources import shipped
-        folder, path = shipped("plans").resolve(), path[len(LIBRARY):]
+    root, colon, rest = path.partition(":")
+    if colon and _ROOT_NAME.match(root):
+        roots = plan_roots()
+        if root not in roots:
+            report(f"no plan root {root!r} to include {item.path!r} from",
+                   f"roots: {', '.join(sorted(roots))}; name a folder one with "
+                   f"{PLANS_ENV}={root}=DIR or asaf-bdi --plans {root}=DIR")
+            return
+        folder, path, named = roots[root], rest, root
+    else:
+        named = None
     if folder is None:
         report(f"cannot include {item.path!r}: this program has no folder to resolve it in")
         return
@@ -183,7 +262,8 @@ def _include(out: Loaded, item: A.Include, folder: Optional[Path], stack: list, 
         report(f"cannot include {item.path!r}: {err}")
         return
     if not target.is_relative_to(folder):
-        report(f"include {item.path!r} leaves the folder of the including file",
+        report(f"include {item.path!r} leaves " + (f"the plan root {named}" if named else
+                                                   "the folder of the including file"),
                f"includes are confined to {folder}")
         return
     if target in stack:
