@@ -16,6 +16,8 @@ jobs must not depend on that (each resets the simulator and seeds itself).
 from __future__ import annotations
 
 import multiprocessing
+import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Iterable, Optional
 
@@ -32,9 +34,18 @@ class Runner:
 
     name = "serial"
     workers = 1
+    on_done: Optional[Callable[[], None]] = None  # told as each job's result comes back
 
     def map(self, fn: Callable, items: Iterable) -> list:
-        return [fn(item) for item in items]
+        out = []
+        for item in items:
+            out.append(fn(item))
+            self._done()
+        return out
+
+    def _done(self) -> None:
+        if self.on_done is not None:
+            self.on_done()
 
     def close(self) -> None:
         pass
@@ -71,7 +82,11 @@ class Processes(Runner):
     def map(self, fn: Callable, items: Iterable) -> list:
         items = list(items)
         chunk = max(1, len(items) // (self.workers * 4))
-        return list(self._pool.map(fn, items, chunksize=chunk))
+        out = []
+        for result in self._pool.map(fn, items, chunksize=chunk):  # in order, as they come
+            out.append(result)
+            self._done()
+        return out
 
     def close(self) -> None:
         self._pool.shutdown()
@@ -109,7 +124,13 @@ class RayRunner(Runner):
         remote = self._remote.get(fn)
         if remote is None:
             remote = self._remote[fn] = self._ray.remote(fn)
-        return self._ray.get([remote.remote(item) for item in items])
+        refs = [remote.remote(item) for item in items]
+        pending = list(refs)
+        while pending:  # told as each task ends, whatever its place
+            ready, pending = self._ray.wait(pending, num_returns=1)
+            for _ in ready:
+                self._done()
+        return self._ray.get(refs)
 
     def close(self) -> None:
         self._ray.shutdown()
@@ -127,3 +148,71 @@ def runner(workers: int = 1, ray: Optional[str] = None) -> Runner:
     if workers > 1:
         return Processes(workers)
     return Serial()
+
+
+def _span(seconds: float) -> str:
+    seconds = max(0, int(round(seconds)))
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} m {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} m"
+
+
+class Progress:
+    """How far a long benchmark is, with an estimate of the time left from the jobs done so
+    far. On a terminal, one line kept up to date in place; elsewhere (a log, CI), a line
+    every ``every_s`` seconds at most, so that a log is not flooded."""
+
+    def __init__(self, total: int, label: str = "episodes", stream=None,
+                 every_s: float = 30.0, clock: Callable[[], float] = time.monotonic):
+        self.total, self.label, self.every_s, self.clock = int(total), label, every_s, clock
+        self.stream = stream if stream is not None else sys.stderr
+        self.done = 0
+        self.start = clock()
+        self.shown = self.start  # when a line was last written
+        try:
+            self.tty = self.stream.isatty()
+        except (AttributeError, ValueError):
+            self.tty = False
+        self.width = 0
+
+    def add(self, n: int = 1) -> None:
+        self.done += n
+        now = self.clock()
+        if self.tty and (now - self.shown >= 0.25 or self.done >= self.total):
+            self.shown = now
+            self._live()
+        elif not self.tty and now - self.shown >= self.every_s and self.done < self.total:
+            self.shown = now
+            self.stream.write(f"  {self.status()}\n")
+            self.stream.flush()
+
+    def status(self) -> str:
+        """``120 of 2,400 episodes (5%), 1 m 10 s so far, about 22 m 40 s left``."""
+        elapsed = self.clock() - self.start
+        pct = 100 * self.done // self.total if self.total else 100
+        text = f"{self.done:,} of {self.total:,} {self.label} ({pct}%), {_span(elapsed)} so far"
+        if 0 < self.done < self.total:
+            text += f", about {_span(elapsed / self.done * (self.total - self.done))} left"
+        return text
+
+    def note(self, text: str) -> None:
+        """A line of the benchmark's own (a row done), with where the whole run stands."""
+        line = f"{text} ({self.status()})"
+        if self.tty:
+            self.stream.write("\r" + " " * self.width + "\r" + line + "\n")
+            self.width = 0
+            self.stream.flush()
+            if self.done < self.total:
+                self._live()
+        else:
+            self.stream.write(line + "\n")
+            self.stream.flush()
+        self.shown = self.clock()
+
+    def _live(self) -> None:
+        line = f"  {self.status()}"
+        self.stream.write("\r" + line + " " * max(0, self.width - len(line)))
+        self.width = len(line)
+        self.stream.flush()

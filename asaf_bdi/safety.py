@@ -77,7 +77,7 @@ def safety(robot: str = "nao", episodes: int = 200, seed: int = 0,
     entries are measured against the robot's expert region whichever the mind used.
     ``booster``: the Pain Matrix rows' Booster in place of their plans' (a number,
     predicted_advance or attended)."""
-    from .parallel import Serial
+    from .parallel import Progress, Serial
     stream = stream or sys.stdout
     bot = episode.robot(robot)
     for kind in KINDS:
@@ -87,12 +87,18 @@ def safety(robot: str = "nao", episodes: int = 200, seed: int = 0,
     samplings = tuple(samplings) if samplings else samplings_of(bot)
     run = runner or Serial()
     rows, curve = [], []
+    mind_rows = len(profiles) * len(models) * len(thresholds or {"expert": None})
+    curve_points = len(margins if margins is not None else MARGINS) \
+        if profile in (None, "protective") and model in (None, "spd") else 0
+    progress = Progress(len(samplings) * episodes * (len(KINDS) * (1 + mind_rows)
+                                                     + 2 * curve_points))
+    run.on_done = progress.add
     try:
         for period in samplings:
             control = _runs(run, bot, episodes, seed, mind=False, period_s=period)
             entry = {s["seed"]: s["faulty_region_entry_s"] for s in control["dangerous"]}
             rows.append(_row(period, None, None, control, entry))
-            _report(rows[-1], as_json, stream)
+            _report(rows[-1], as_json, stream, progress)
             for prof in profiles:
                 for m in models:
                     for name, regions in (thresholds or {"expert": None}).items():
@@ -103,12 +109,13 @@ def safety(robot: str = "nao", episodes: int = 200, seed: int = 0,
                                      profile=prof, period_s=period, **given)
                         rows.append(_row(period, prof, m, runs, entry) | {
                             "thresholds": name, "booster": given.get("booster")})
-                        _report(rows[-1], as_json, stream)
+                        _report(rows[-1], as_json, stream, progress)
             if profile in (None, "protective") and model in (None, "spd"):
                 for margin in margins if margins is not None else MARGINS:
                     curve.append(_curve_point(run, bot, episodes, seed, period, margin))
-                    _report_point(curve[-1], as_json, stream)
+                    _report_point(curve[-1], as_json, stream, progress)
     finally:
+        run.on_done = None
         episode.close_robots()
     result = {"robot": robot, "episodes": episodes, "seed": seed, "noise_std_rad": NOISE_STD,
               "thresholds": {k: v for k, v in (thresholds or {"expert": None}).items()},
@@ -195,7 +202,7 @@ def _curve_point(run, robot, episodes, seed, period, margin) -> dict:
             "nuisance_stops": sum(1 for s in benign if s["stop_s"] is not None)}
 
 
-def _report(row, as_json, stream) -> None:
+def _report(row, as_json, stream, progress) -> None:
     if as_json:
         print(json.dumps({k: v for k, v in row.items() if k != "lead_times_s"}), file=stream,
               flush=True)
@@ -205,15 +212,15 @@ def _report(row, as_json, stream) -> None:
             who += f", Booster {row['booster']}"
         if row.get("thresholds", "expert") != "expert":
             who += f", {row['thresholds']} thresholds"
-        print(f"  sampling {row['sampling_s']:g} s, {who}: done", file=sys.stderr, flush=True)
+        progress.note(f"  sampling {row['sampling_s']:g} s, {who}: done")
 
 
-def _report_point(point, as_json, stream) -> None:
+def _report_point(point, as_json, stream, progress) -> None:
     if as_json:
         print(json.dumps({"margin_curve": point}), file=stream, flush=True)
     else:
-        print(f"  sampling {point['sampling_s']:g} s, reflex margin {point['margin_rad']:+g} rad: "
-              f"done", file=sys.stderr, flush=True)
+        progress.note(f"  sampling {point['sampling_s']:g} s, reflex margin "
+                      f"{point['margin_rad']:+g} rad: done")
 
 
 def _fmt(v, spec):

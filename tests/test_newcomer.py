@@ -372,3 +372,38 @@ def test_plans_include_from_named_roots_and_never_leave_them(capsys, tmp_path, m
     assert code == 1 and "no plan root 'shared'" in out and "--plans shared=DIR" in out
     code, _, err = cli(capsys, "--plans", "lab", "check", plan)
     assert code == 1 and "a plan root is NAME=DIR, not 'lab'" in err
+
+
+def test_a_long_benchmark_says_how_far_it_is_and_about_how_long_is_left():
+    import io
+
+    from asaf_bdi.parallel import Progress, Serial
+
+    class Log(io.StringIO):
+        def isatty(self):
+            return False
+
+    class Terminal(Log):
+        def isatty(self):
+            return True
+    now = [0.0]
+    log = Log()
+    p = Progress(100, stream=log, every_s=30.0, clock=lambda: now[0])
+    for _ in range(50):  # 1 s a job: nothing written before 30 s have passed
+        now[0] += 1.0
+        p.add()
+    assert log.getvalue().splitlines() == ["  30 of 100 episodes (30%), 30 s so far, about "
+                                           "1 m 10 s left"]
+    p.note("  row one: done")
+    assert log.getvalue().splitlines()[-1] == \
+        "  row one: done (50 of 100 episodes (50%), 50 s so far, about 50 s left)"
+    assert "\r" not in log.getvalue()  # a log gets whole lines only
+    # a terminal gets one line, kept up to date in place
+    term = Terminal()
+    p = Progress(4, stream=term, clock=lambda: now[0])
+    with Serial() as run:
+        run.on_done = p.add
+        assert run.map(lambda x: (now.__setitem__(0, now[0] + 1), x * 2)[1], [1, 2, 3, 4]) == \
+            [2, 4, 6, 8]
+    assert term.getvalue().count("\r") == 4 and term.getvalue().rstrip().endswith(
+        "4 of 4 episodes (100%), 4 s so far")

@@ -148,13 +148,15 @@ goal go(N);
 on +reading(N) => go(N);
 plan go(1) { mind.hold("RElbowRoll", constrained, future_pain, 4); }
 plan go(2) { mind.hold("RElbowRoll", constrained, future_pain, 3); }
-plan go(3) { mind.reassess("RElbowRoll", maybe); }
+plan go(3) { let O = maybe; mind.reassess("RElbowRoll", O); }
 plan go(4) { mind.reassess("RElbowRoll", upheld); }
 plan go(5) { mind.reassess("RElbowRoll", upheld); }
 """
 
 
 def test_the_mind_holds_one_recommendation_a_joint_and_settles_only_what_it_holds(probe):
+    # (an outcome outside the set is refused by the checker as a constant, and by the
+    # action when a variable brings it, as at reading 3)
     agent = make_agent(HOLD_PLAN, probe)
     for n in range(1, 6):
         agent.push_percept("reading", (n,), time=float(n))

@@ -88,12 +88,15 @@ def faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
            runner=None) -> list[dict]:
     """Seeded dangerous pushes with each fault injected while the arm is moving, under the
     protective profile at NAO's 10 ms."""
-    from asaf_bdi.parallel import Serial
+    from asaf_bdi.parallel import Progress, Serial
     stream = stream or sys.stdout
     run = runner or Serial()
     rows = []
+    models = (model,) if model else MODELS
+    progress = Progress(episodes * (1 + len(models) * (len(FAULTS) + len(LINK_FAULTS) + 1)))
+    run.on_done = progress.add
     try:
-        for m in (model,) if model else MODELS:
+        for m in models:
             for fault in FAULTS:
                 # the fault starts just after the push does, while the arm moves
                 outs = run.map(episode_summary, [
@@ -106,9 +109,10 @@ def faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
                 if as_json:
                     print(json.dumps(rows[-1]), file=stream, flush=True)
                 else:
-                    print(f"  {m}, {fault}: done", file=sys.stderr, flush=True)
-        links = link_faults(episodes, seed, model, run, as_json, stream)
+                    progress.note(f"  {m}, {fault}: done")
+        links = link_faults(episodes, seed, model, run, as_json, stream, progress)
     finally:
+        run.on_done = None
         _close_context()
     if not as_json:
         print(fault_table(rows), file=stream)
@@ -148,8 +152,10 @@ def link_fault_specs(episodes: int, seed: int, model: str, kind: str, entries: d
 
 
 def link_faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
-                runner=None, as_json: bool = False, stream=None) -> list[dict]:
-    """The link-fault rows of ``asaf-bdi bench faults``."""
+                runner=None, as_json: bool = False, stream=None,
+                progress=None) -> list[dict]:
+    """The link-fault rows of ``asaf-bdi bench faults``; ``progress`` (parallel.Progress)
+    hears of each row done."""
     from asaf_bdi.parallel import Serial
     stream = stream or sys.stdout
     run = runner or Serial()
@@ -166,7 +172,10 @@ def link_faults(episodes: int = 20, seed: int = 0, model: Optional[str] = None,
             if as_json:
                 print(json.dumps(rows[-1]), file=stream, flush=True)
             else:
-                print(f"  {m}, link {kind}: done", file=sys.stderr, flush=True)
+                if progress is not None:
+                    progress.note(f"  {m}, link {kind}: done")
+                else:
+                    print(f"  {m}, link {kind}: done", file=sys.stderr, flush=True)
     return rows
 
 
