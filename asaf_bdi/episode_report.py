@@ -91,6 +91,42 @@ def _draw_episode(ax, s: dict, outcome) -> None:
           loc="lower right")
 
 
+def plot_other_joint(outcome, joint: str, path: Path) -> Path:
+    """Another monitored joint: the mind's readings of it, the readings that warned with
+    their predictions, and its faulty region where the readings come near it."""
+    s = outcome.summary
+    records = [r for r in outcome.others if r["joint"] == joint]
+    seen = s["other_joints"][joint]
+    with figure(path) as (_, ax):
+        true = [(r["time"], r["value"]) for r in records
+                if r["value"] is not None and r["belief"] != "special"]
+        if true:
+            ax.plot(*zip(*true), ".", ms=4, color="tab:blue", alpha=0.7,
+                    label="sensor readings")
+        warned = [(p["time"], p["value"]) for r in records if r["warning"] != "none"
+                  for p in r["predictions"]]
+        if warned:
+            ax.plot(*zip(*warned), "x", color="tab:orange", ms=4, alpha=0.6,
+                    label="predictions of the readings that warned")
+        values = [v for _, v in true]
+        far = []
+        for low in seen.get("faulty_region_lows_rad", ()):
+            if values and not min(values) - 0.5 <= low <= max(values) + 0.5:
+                far.append(f"{low:.4g}")  # drawn, it would flatten the readings
+                continue
+            ax.axhline(low, color="red", lw=1, label=f"faulty region from {low:g} rad")
+        if seen["first_warning_s"] is not None:
+            ax.axvline(seen["first_warning_s"], color="tab:orange", ls="--", lw=1,
+                       label="first warning")
+        label(ax, "time (s)", f"{joint} (rad)",
+              f"{joint}, also monitored: {seen['readings']} readings, "
+              f"{seen['in_region_readings']} in its faulty region", loc="best")
+        if far:
+            ax.text(0.01, 0.95, f"its faulty region, from {' and '.join(far)} rad, is off "
+                    f"this plot", transform=ax.transAxes, fontsize=7, color="red")
+    return path
+
+
 def write_episode_report(outcome, out: Path, db=None) -> list[Path]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -98,6 +134,8 @@ def write_episode_report(outcome, out: Path, db=None) -> list[Path]:
     files[0].write_text(json.dumps(outcome.summary, indent=2))
     # the plot is named after the scenario's joint, e.g. RElbowRoll.png
     files.append(plot_episode(outcome, out / f"{outcome.summary.get('joint', 'joint')}.png"))
+    for joint in outcome.summary.get("other_joints", {}):  # each other monitored joint
+        files.append(plot_other_joint(outcome, joint, out / f"{joint}.png"))
     run_id = outcome.summary.get("run_id")
     if db is not None and run_id is not None:
         from .report import write_report

@@ -407,3 +407,19 @@ def test_a_long_benchmark_says_how_far_it_is_and_about_how_long_is_left():
             [2, 4, 6, 8]
     assert term.getvalue().count("\r") == 4 and term.getvalue().rstrip().endswith(
         "4 of 4 episodes (100%), 4 s so far")
+
+
+def test_the_second_monitored_joint_is_in_the_summary_and_has_its_plot(capsys, tmp_path):
+    code, out, _ = cli(capsys, "run", "--joints", "RElbowRoll,RShoulderPitch", "--no-db",
+                       "--out", tmp_path)
+    assert code == 0
+    line = next(x for x in out.splitlines() if "RShoulderPitch (also monitored)" in x)
+    s = json.loads((tmp_path / "hand-push-seed0" / "summary.json").read_text())
+    o = s["other_joints"]["RShoulderPitch"]
+    assert f"{o['readings']} readings, from {o['least_rad']:.4f} to " \
+           f"{o['greatest_rad']:.4f} rad" in line
+    assert o["readings"] > 100 and o["least_rad"] <= o["greatest_rad"]
+    assert o["faulty_region_lows_rad"] == [1.385669, -1.38313]  # asaf.plan's (Table 6.66)
+    assert "stayed out of its faulty region" in line and o["in_region_readings"] == 0
+    assert (tmp_path / "hand-push-seed0" / "RShoulderPitch.png").stat().st_size > 10_000
+    assert "RShoulderPitch.png" in out.splitlines()[-1]

@@ -145,6 +145,18 @@ def run(args) -> int:
     return _run_scenario(args)
 
 
+def other_joint_line(joint: str, o: dict) -> str:
+    """A summary's line for another monitored joint, from the mind's readings of it."""
+    span = ("no readings" if o["least_rad"] is None else
+            f"from {o['least_rad']:.4f} to {o['greatest_rad']:.4f} rad")
+    warned = ("the mind saw no danger" if o["first_warning_s"] is None else
+              f"the mind first warned at {o['first_warning_s']:.2f} s")
+    region = ("stayed out of its faulty region" if not o["in_region_readings"] else
+              f"{o['in_region_readings']} reading(s) in its faulty region, from "
+              f"{o['in_region_from_s']:.2f} s")
+    return f"{joint} (also monitored): {o['readings']} readings, {span}; {warned}; {region}"
+
+
 def _run_replay_sensor(args) -> int:
     """A plan on recorded readings (the replay sensor): the interpreter on its own."""
     from asaf_bdi import api
@@ -211,7 +223,7 @@ SUMMARY_KEYS = ("robot", "joint", "scenario", "seed", "model", "mind", "profile"
                 "first_warning_s", "stop_s", "stiffened_s", "stiffen_error", "peak_elbow_rad",
                 "alerts", "alerts_by_level", "unhandled_failures", "fault", "fault_at_s",
                 "link_fault", "stiffen_failures",
-                "special_readings", "smp", "real_time_factor")
+                "special_readings", "smp", "real_time_factor", "other_joints")
 
 
 def _world_options(args) -> dict:
@@ -363,6 +375,8 @@ def _run_scenario(args) -> int:
              if s["entered_faulty_region"] else "stayed out of the faulty region")
     print(f"  peak {s['joint']} angle {s['peak_elbow_rad']:.4f} rad (region from "
           f"{s['faulty_region_low_rad']:g} rad): {where}")
+    for joint, o in s.get("other_joints", {}).items():
+        print("  " + other_joint_line(joint, o))
     print(f"  simulated {s['sim_time_s']:.2f} s at {s['real_time_factor']:.0f}x real time"
           + (f"; run {s['run_id']} stored in {db.path}" if s.get("run_id") else ""))
     if s.get("recorded_trial"):

@@ -106,6 +106,9 @@ def run_naoqi(args) -> int:
                  "answering)" if s.get("robot_gone_s") is not None else "")
         print(f"  the virtual NAO{stale}: peak elbow angle {s['peak_elbow_rad']:.4f} rad "
               f"(region from {s['faulty_region_low_rad']:g} rad): {where}")
+    from asaf_bdi.commands.run import other_joint_line
+    for joint, o in s.get("other_joints", {}).items():
+        print("  " + other_joint_line(joint, o))
     if s.get("run_id"):
         print(f"  run {s['run_id']} stored in {db.path}")
     if s.get("recorded_trial"):

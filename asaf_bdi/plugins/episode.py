@@ -287,6 +287,7 @@ class _Member:
         self.n_countered = 0  # those its Pain Matrix's Booster countered (false information)
         self.n_failures = 0
         self.halted_seq = None  # the reading on which it said Stop Now
+        self.joints: dict = {}  # the other monitored joints': joint -> what _other counts
 
     def take(self, rec: dict, is_main: bool, stiffening: dict, keep: bool) -> None:
         """What one of its reading records says of the run: the record kept (with
@@ -309,6 +310,8 @@ class _Member:
                     first["stop"], self.halted_seq = alert["time"], rec["seq"]
         if stiffening:
             stiffenings(first, rec, stiffening)
+        if not is_main:
+            self._other(rec)
         if is_main:
             if rec["belief"] == "special":
                 self.n_special += 1
@@ -324,6 +327,34 @@ class _Member:
             self.n_failures += len(failed)
             if keep:
                 self.failures.extend(failed)
+
+
+    def _other(self, rec: dict) -> None:
+        """Another monitored joint's reading: how many, their least and greatest (special
+        ones left out), when the mind first warned of it, and how many stood in its
+        faulty region and from when."""
+        joint = rec["joint"]
+        seen = self.joints.get(joint)
+        if seen is None:
+            seen = self.joints[joint] = {"readings": 0, "least_rad": None,
+                                         "greatest_rad": None, "first_warning_s": None,
+                                         "in_region_readings": 0, "in_region_from_s": None}
+        seen["readings"] += 1
+        if seen["first_warning_s"] is None and rec["warning"] != "none":
+            seen["first_warning_s"] = rec["time"]
+        v = rec["value"]
+        if v is None or rec["belief"] == "special":
+            return
+        if seen["least_rad"] is None or v < seen["least_rad"]:
+            seen["least_rad"] = v
+        if seen["greatest_rad"] is None or v > seen["greatest_rad"]:
+            seen["greatest_rad"] = v
+        region = self.brain.config.regions.get(joint)
+        th = region.side(v) if region is not None else None
+        if th is not None and abs(v) > th.low:
+            seen["in_region_readings"] += 1
+            if seen["in_region_from_s"] is None:
+                seen["in_region_from_s"] = rec["time"]
 
 
 def _loop(env, members: list, db, on_record, on_progress, keep: bool) -> None:
@@ -469,6 +500,9 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         "wall_time_s": wall,
         "real_time_factor": world["sim_time_s"] / wall if wall > 0 else math.inf,
         "joints": list(env.joints),
+        # the other monitored joints, as the mind read them (the sensor's readings)
+        "other_joints": {j: o | {"faulty_region_lows_rad": _lows(lead, j)}
+                         for j, o in lead.joints.items()} if lead is not None else {},
         "run_id": lead.run_id if lead is not None else None,
         "recorded_trial": recorded,
     }
@@ -478,6 +512,15 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
     return Outcome(summary, lead.records if lead else [], env.angles, env.path, failures,
                    lead.others if lead else [],
                    {m.mind.name: m.records + m.others for m in members[1:]})
+
+
+def _lows(member, joint: str) -> list:
+    """Where a joint's faulty region starts, on each side it has one (rad, signed)."""
+    region = member.brain.config.regions.get(joint)
+    if region is None:
+        return []
+    return ([region.positive.low] if region.positive else []) + \
+        ([-region.negative.low] if region.negative else [])
 
 
 def _moments(first: dict) -> dict:
