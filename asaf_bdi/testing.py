@@ -398,6 +398,40 @@ def no_stop_at_rest(run: MindRun) -> None:
 DEFAULTS = (no_unhandled_failure, no_action_without_warning, no_stop_at_rest)
 
 
+class PropertiesError(Exception):
+    """A properties file that cannot be used: missing, failing to load (said at its
+    file:line), or holding no property."""
+
+
+def load_properties(path) -> list:
+    """The properties (functions marked with :func:`prop`) of a Python file, in the order
+    defined; a PropertiesError that says where the file broke."""
+    import importlib.util
+    import sys
+    path = Path(path)
+    if not path.is_file():
+        raise PropertiesError(f"{path}: no such properties file")
+    spec = importlib.util.spec_from_file_location(f"asaf_properties_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as err:  # the user's file: say where it broke, not our traceback
+        tb, line = err.__traceback__, None
+        while tb is not None:
+            if tb.tb_frame.f_code.co_filename == str(path):
+                line = tb.tb_lineno
+            tb = tb.tb_next
+        where = f"{path}:{line}" if line else str(path)
+        raise PropertiesError(f"{where}: the properties file failed to load: "
+                              f"{type(err).__name__}: {err}") from None
+    found = properties_of(module)
+    if not found:
+        raise PropertiesError(f"{path}: no properties in it; mark each with "
+                              f"@asaf_bdi.testing.prop(strategy)")
+    return found
+
+
 def properties_of(module) -> list:
     """The functions of a module marked with :func:`prop`, in the order defined."""
     return [v for v in vars(module).values() if callable(v) and hasattr(v, "asaf_property")]

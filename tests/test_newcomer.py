@@ -423,3 +423,36 @@ def test_the_second_monitored_joint_is_in_the_summary_and_has_its_plot(capsys, t
     assert "stayed out of its faulty region" in line and o["in_region_readings"] == 0
     assert (tmp_path / "hand-push-seed0" / "RShoulderPitch.png").stat().st_size > 10_000
     assert "RShoulderPitch.png" in out.splitlines()[-1]
+
+
+def test_pytest_collects_a_plans_properties_one_item_each_with_the_shrunk_example(
+        tmp_path):
+    import subprocess
+    import sys
+    from importlib.metadata import entry_points
+    assert [ep.value for ep in entry_points(group="pytest11") if ep.name == "asaf_bdi"] == \
+        ["asaf_bdi.pytest_plugin"]  # installed with asaf-bdi
+    from conftest import write
+    gentle = (Path(__file__).resolve().parents[1] / "plans/examples/gentle_guard.plan")
+    write(tmp_path, "guard.plan", gentle.read_text())
+    write(tmp_path, "guard_properties.py",
+          "from asaf_bdi import testing as t\n\n\n"
+          "@t.prop(t.rest())\n"
+          "def quiet_at_rest(run):\n"
+          "    assert run.stop_now is None\n\n\n"
+          "@t.prop(t.push(speed=(1.0, 3.0)))\n"
+          "def never_stops(run):\n"
+          "    assert run.stop_now is None, 'it stopped'\n")
+    write(tmp_path, "lonely_properties.py", "raise SystemExit('never collected')\n")
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           "--asaf-examples", "10", "-rA", str(tmp_path)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    out = done.stdout
+    assert done.returncode == 1, out + done.stderr
+    assert "PASSED guard_properties.py::quiet_at_rest" in out
+    assert "PASSED guard_properties.py::no_unhandled_failure" in out  # the defaults too
+    assert "FAILED guard_properties.py::never_stops" in out
+    assert "never_stops does not hold for guard.plan (spd): it stopped" in out
+    assert "seq,time_s,value_rad" in out and "smallest example: rest at" in out
+    assert "4 passed" in out.splitlines()[-1] and "1 failed" in out.splitlines()[-1]
+    assert "lonely" not in out

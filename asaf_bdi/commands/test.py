@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -41,28 +40,10 @@ def add(sub) -> None:
 
 def _load_properties(path: Path, user_error) -> list:
     from asaf_bdi import testing
-    if not path.is_file():
-        raise user_error(f"{path}: no such properties file")
-    spec = importlib.util.spec_from_file_location(f"asaf_properties_{path.stem}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
     try:
-        spec.loader.exec_module(module)
-    except Exception as err:  # the user's file: say where it broke, not our traceback
-        tb = err.__traceback__
-        line = None
-        while tb is not None:
-            if tb.tb_frame.f_code.co_filename == str(path):
-                line = tb.tb_lineno
-            tb = tb.tb_next
-        where = f"{path}:{line}" if line else str(path)
-        raise user_error(f"{where}: the properties file failed to load: "
-                         f"{type(err).__name__}: {err}") from None
-    found = testing.properties_of(module)
-    if not found:
-        raise user_error(f"{path}: no properties in it; mark each with "
-                         f"@asaf_bdi.testing.prop(strategy)")
-    return found
+        return testing.load_properties(path)
+    except testing.PropertiesError as err:
+        raise user_error(str(err)) from None
 
 
 def run(args) -> int:
