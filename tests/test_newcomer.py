@@ -456,3 +456,33 @@ def test_pytest_collects_a_plans_properties_one_item_each_with_the_shrunk_exampl
     assert "seq,time_s,value_rad" in out and "smallest example: rest at" in out
     assert "4 passed" in out.splitlines()[-1] and "1 failed" in out.splitlines()[-1]
     assert "lonely" not in out
+
+
+def test_a_manifest_names_the_atoms_of_its_percepts_and_actions(capsys, tmp_path):
+    from conftest import write
+    manifest = write(tmp_path, "door.yaml",
+                     "robot: door\n"
+                     "percepts:\n"
+                     "  - {name: door, params: [state], values: {state: [open, closed]},\n"
+                     "     doc: The door.}\n"
+                     "actions:\n"
+                     "  - name: door.move\n"
+                     "    params: [{name: to, type: atom, values: [open, closed]},\n"
+                     "             {name: tone, type: atom, known: [beep, chime]}]\n"
+                     "    doc: Move the door.\n")
+    plan = write(tmp_path, "door.plan",
+                 "goal g;\non +door(closd) => g;\n"
+                 "plan g { door.move(opne, beep); door.move(open, chme); "
+                 "door.move(closed, gong); }\n")
+    code, out, _ = cli(capsys, "check", "--manifest", manifest, plan)
+    assert code == 1
+    assert f"{plan}:2:10: error: door's state is one of open, closed, not closd" in out
+    assert f"{plan}:3:20: error: to of door.move is one of open, closed, not opne" in out
+    assert f"{plan}:3:49: warning: tone chme of door.move is none of those with a meaning" \
+        in out
+    said = [x for x in out.splitlines() if ": error: " in x or ": warning: " in x]
+    assert len(said) == 3 and out.count("did you mean") == 3  # gong: a tone of its own
+    bad = write(tmp_path, "bad.yaml", "robot: door\nactions:\n  - name: door.move\n"
+                "    params: [{name: to, type: number, values: [open]}]\n    doc: x\n")
+    code, _, err = cli(capsys, "check", "--manifest", bad, plan)
+    assert code == 1 and f"{bad}:4:" in err and "values is a list of the atoms" in err

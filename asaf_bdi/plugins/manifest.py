@@ -59,6 +59,11 @@ def _load_manifest(path: Path) -> dict:
         if not isinstance(key, int) or isinstance(key, bool) or \
                 not 0 <= key <= len(p.get("params", [])):
             fail("key must be a whole number from 0 to the number of params", "percepts", i, "key")
+        values = p.get("values", {})
+        if not isinstance(values, dict) or not set(values) <= set(params) or \
+                not all(_atoms(v) for v in values.values()):
+            fail("values maps a param's name to the atoms it can be, a list of lower-case "
+                 "names", "percepts", i, "values")
     names = {p["name"] for p in data["percepts"]}
     for i, s in enumerate(data["sensors"]):
         if not isinstance(s, dict) or not isinstance(s.get("name"), str):
@@ -81,10 +86,16 @@ def _load_manifest(path: Path) -> dict:
                  "params")
         for j, prm in enumerate(a.get("params", []) or []):
             if not isinstance(prm, dict) or prm.get("type") not in ARG_TYPES or "name" not in prm \
-                    or not set(prm) <= {"name", "type", "range", "doc"}:
+                    or not set(prm) <= {"name", "type", "range", "values", "known", "doc"}:
                 fail(f"an action parameter is {{name: ..., type: {'|'.join(ARG_TYPES)}}}, "
-                     f"optionally with range: [least, greatest] (a number's) and doc",
-                     "actions", i, "params", j)
+                     f"optionally with range: [least, greatest] (a number's), values or "
+                     f"known: [atoms] (an atom's) and doc", "actions", i, "params", j)
+            for sets in ("values", "known"):
+                if sets in prm and (prm["type"] != "atom" or not _atoms(prm[sets])
+                                    or ("values" in prm and "known" in prm)):
+                    fail(f"parameter {prm['name']}: {sets} is a list of the atoms an atom "
+                         f"parameter takes (values: only those; known: those with a "
+                         f"meaning), one of the two", "actions", i, "params", j, sets)
             if "range" in prm and (prm["type"] != "number" or not _pair(prm["range"])):
                 fail(f"parameter {prm['name']}: range is [least, greatest], two numbers, "
                      f"least first, of a number parameter", "actions", i, "params", j, "range")
@@ -92,6 +103,12 @@ def _load_manifest(path: Path) -> dict:
             fail(f"action {a['name']} needs a one-line doc", "actions", i)
     _check_joints(data, fail)
     return data
+
+
+def _atoms(v) -> bool:
+    """A non-empty list of atom names."""
+    return isinstance(v, list) and bool(v) and all(
+        isinstance(a, str) and a[:1].islower() and a.replace("_", "a").isalnum() for a in v)
 
 
 def _number(v) -> bool:
@@ -182,7 +199,7 @@ def declare(registry: Registry, manifest: dict) -> None:
     robot = manifest["robot"]
     for p in manifest["percepts"]:
         registry.declare_percept(p["name"], tuple(p.get("params", [])), p.get("doc", ""), robot,
-                                 key=p.get("key", 0))
+                                 key=p.get("key", 0), values=p.get("values") or None)
     for s in manifest["sensors"]:
         registry.sensors[f"{robot}.{s['name']}"] = SensorSpec(
             s["name"], robot, s.get("doc", ""), tuple(s.get("percepts", [])))
@@ -193,7 +210,11 @@ def declare(registry: Registry, manifest: dict) -> None:
         registry.declare_action(a["name"], [(prm["name"], prm["type"]) for prm in params],
                                 a["doc"], robot,
                                 [tuple(prm["range"]) if "range" in prm else None
-                                 for prm in params])
+                                 for prm in params],
+                                values={prm["name"]: prm["values"] for prm in params
+                                        if "values" in prm} or None,
+                                known={prm["name"]: prm["known"] for prm in params
+                                       if "known" in prm} or None)
 
 
 def joints(manifest: dict) -> dict:
