@@ -298,6 +298,9 @@ def _stored_run(database, run):
     found = database.run(str(run))
     if found is None:
         raise ValueError(f"no run {run!r} in {database.path}")
+    if found["model"] == "none":
+        raise ValueError(f"run {found['id']} ran without the mind: it stored its readings as "
+                         f"trial run-{found['id']}, which replay feeds to the mind")
     return found
 
 

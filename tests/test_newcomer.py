@@ -261,7 +261,11 @@ def test_runs_lists_filters_and_deletes_what_is_stored_and_the_api_does_the_same
     assert code == 0 and "wrote out/run-1/report.md" in out
     assert (tmp_path / "out/run-1/joint_predictions.png").is_file()
     assert asaf_bdi.report_run(2, db=db)[0] == Path("out/run-2/report.md")
-    assert asaf_bdi.plot_run("last", tmp_path / "p.png", db=db) == tmp_path / "p.png"
+    assert asaf_bdi.plot_run(2, tmp_path / "p.png", db=db) == tmp_path / "p.png"
+    with pytest.raises(ValueError, match="run 3 ran without the mind"):
+        asaf_bdi.plot_run("last", db=db)
+    code, _, err = cli(capsys, "report", "3", "--db", db)
+    assert code == 1 and "asaf-bdi replay run-3 feeds them to the mind" in err
     code, _, err = cli(capsys, "report", "9", "--db", db)
     assert code == 1 and "asaf-bdi runs lists those stored" in err
     # delete: the run, its rows and the trial it recorded

@@ -42,6 +42,10 @@ def run(args) -> int:
     run = db.run(args.run)
     if run is None:
         raise UserError(f"no run {args.run!r} in {db.path}; asaf-bdi runs lists those stored")
+    if run["model"] == "none":
+        raise UserError(f"run {run['id']} ran without the mind, so it has no mind to report: "
+                        f"its readings are trial run-{run['id']}; asaf-bdi replay "
+                        f"run-{run['id']} feeds them to the mind, and reports that run")
     out = Path(args.out) if args.out else results_dir(run["id"])
     files = write_report(db, run, out)
     for f in files:
