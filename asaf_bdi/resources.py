@@ -28,6 +28,17 @@ def shipped(kind: str, *parts: str) -> Path:
     return base.joinpath(*parts)
 
 
+def in_shipped_plans(pos) -> bool:
+    """Whether a plan position (``pos.file``) is in one of the plans the package ships
+    (``include "asaf:NAME"``)."""
+    if pos is None:
+        return False
+    try:
+        return Path(pos.file).resolve().parent == shipped("plans").resolve()
+    except (OSError, ValueError):
+        return False
+
+
 def install_hint(extra: str) -> str:
     """How to get an optional extra, for a message: asaf-bdi is installed from its clone
     (it is not on PyPI), and ``make`` installs every extra into the clone's .venv."""

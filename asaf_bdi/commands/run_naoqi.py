@@ -65,6 +65,9 @@ def run_naoqi(args) -> int:
             show(rec)
         while header:
             print(header.pop())
+    def started(fraction: float) -> None:  # the robot answered: the run is under way
+        while header:
+            print(header.pop())
     if not args.json:
         what = ("no mind" if args.no_mind else
                 f"profile {setup['profile']} ({setup['plan']}), model {model}")
@@ -74,7 +77,7 @@ def run_naoqi(args) -> int:
     try:
         with trace_file(args) as trace:
             out = episode.run(r, env, mind, db=db, on_record=on_record, keep=False,
-                              on_cycle=trace)
+                              on_cycle=trace, on_progress=started)
     except RobotError as err:
         raise UserError(str(err)) from None
     except (ValueError, ConfigError) as err:

@@ -228,15 +228,8 @@ class Compiler(Expressions, Queries, Bodies):
 
 def _shipped_plan(pos) -> bool:
     """Whether a position is in one of the plans the package ships (asaf:NAME)."""
-    if pos is None:
-        return False
-    from pathlib import Path
-
-    from ..resources import shipped
-    try:
-        return Path(pos.file).resolve().parent == shipped("plans").resolve()
-    except OSError:
-        return False
+    from ..resources import in_shipped_plans
+    return in_shipped_plans(pos)
 
 
 def _near(name: str, names) -> str:

@@ -4,6 +4,7 @@ variables, argument types) come from the compiler, which sees the bindings."""
 
 from __future__ import annotations
 
+from ..resources import in_shipped_plans
 from . import ast as A
 from .diagnostics import Diagnostic, SourceMap
 
@@ -226,7 +227,7 @@ def check_items(items, sources: SourceMap) -> list[Diagnostic]:
                        "sub-goal before it that can fail")
         if sig not in adopted and sig in goals:
             for p in group:
-                if _in_library(p.pos):  # a shipped plan a program may adopt, or not
+                if in_shipped_plans(p.pos):  # a shipped plan a program may adopt, or not
                     continue
                 report("warning", f"plan for {sig[0]}/{sig[1]} is unreachable: no event-goal "
                        "pair or sub-goal adopts this goal", p.pos)
@@ -321,16 +322,3 @@ def _check_region(it: A.FaultyRegion, regions: dict, report) -> None:
         report("error", "thresholds must grow in magnitude: |low| < |medium| < |high|", it.pos)
     if it.side == "positive" and min(vals) < 0 or it.side == "negative" and max(vals) > 0:
         report("error", f"thresholds on the {it.side} side must be {it.side}", it.pos)
-
-
-def _in_library(pos) -> bool:
-    """Whether a position is in a plan shipped with asaf-bdi (include "asaf:NAME")."""
-    if pos is None:
-        return False
-    from pathlib import Path
-
-    from ..resources import shipped
-    try:
-        return Path(pos.file).resolve().parent == shipped("plans").resolve()
-    except OSError:
-        return False
