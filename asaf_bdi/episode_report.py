@@ -13,7 +13,9 @@ from .plot import figure, label, moments
 
 
 def plot_episode(outcome, path: Path) -> Path:
-    if not outcome.records:  # no mind: nothing attended
+    """The scenario's joint above the mind's attention, from the outcome's series (bounded
+    however long the run: asaf_bdi.plugins.series)."""
+    if not outcome.series.get("attention"):  # no mind: nothing attended
         with figure(path) as (_, ax):
             _draw_episode(ax, outcome.summary, outcome)
         return path
@@ -28,17 +30,17 @@ def plot_episode(outcome, path: Path) -> Path:
 def _draw_attention(ax, outcome) -> None:
     """The CDV after every reading of every monitored joint, its region on the right,
     the constrained stretches shaded, and the shifts the plans made marked."""
-    records = sorted(outcome.records + outcome.others, key=lambda r: (r["time"], r["joint"]))
-    times = [r["time"] for r in records]
-    ax.step(times, [r["cdv"] for r in records], where="post", color="tab:blue", lw=1.2,
+    points = sorted(outcome.series["attention"], key=lambda p: (p[0], p[1]))
+    times = [p[0] for p in points]
+    ax.step(times, [p[2] for p in points], where="post", color="tab:blue", lw=1.2,
             label="CDV")
     start = None
-    for r in records + [None]:
-        constrained = r is not None and r["mind_state"] == "constrained"
+    for p in points + [None]:
+        constrained = p is not None and p[3]
         if constrained and start is None:
-            start = r["time"]
+            start = p[0]
         elif not constrained and start is not None:
-            end = r["time"] if r is not None else times[-1]
+            end = p[0] if p is not None else times[-1]
             ax.axvspan(start, end, color="tab:red", alpha=0.12,
                        label="constrained" if not any(
                            p.get_label() == "constrained" for p in ax.patches) else None)
@@ -47,8 +49,9 @@ def _draw_attention(ax, outcome) -> None:
              "mind.shift_attention": ("s", "tab:orange", "focused on a body part"),
              "mind.constrain": ("v", "tab:red", "constrained"),
              "mind.release": ("^", "tab:purple", "released")}
+    made = list(outcome.series["marks"])
     for name, (marker, color, text) in marks.items():
-        at = [(a["time"], r["cdv"]) for r in records for a in r["actions"] if a["name"] == name]
+        at = [(t, cdv) for t, cdv, done in made if done == name]
         if at:
             ax.plot(*zip(*at), marker, color=color, ms=5, ls="none", label=text)
     top = 215  # room above the six regions for the legend
@@ -59,7 +62,7 @@ def _draw_attention(ax, outcome) -> None:
     right.set_ylim(0, top)
     right.set_yticks([12 + 24 * k for k in range(6)], [f"region {k + 1}" for k in range(6)],
                      fontsize=7)
-    joints = sorted({r["joint"] for r in records})
+    joints = sorted({p[1] for p in points})
     label(ax, "time (s)", "CDV", f"attention (joints monitored: {', '.join(joints)})",
           legend=6, loc="upper left")
     ax.legend(fontsize=6, loc="upper left", ncol=3)
@@ -71,8 +74,7 @@ def _draw_episode(ax, s: dict, outcome) -> None:
             label=f"{s.get('joint', 'joint')} (true angle)")
     ax.plot([a[0] for a in outcome.angles], [a[2] for a in outcome.angles], ".", ms=4,
             color="tab:blue", alpha=0.7, label="sensor readings")
-    warned = [(p["time"], p["value"]) for r in outcome.records if r["warning"] != "none"
-              for p in r["predictions"]]
+    warned = list(outcome.series.get("warned", {}).get(s.get("joint"), ()))
     if warned:
         ax.plot(*zip(*warned), "x", color="tab:orange", ms=4, alpha=0.6,
                 label="predictions of the readings that warned")
@@ -95,16 +97,14 @@ def plot_other_joint(outcome, joint: str, path: Path) -> Path:
     """Another monitored joint: the mind's readings of it, the readings that warned with
     their predictions, and its faulty region where the readings come near it."""
     s = outcome.summary
-    records = [r for r in outcome.others if r["joint"] == joint]
     seen = s["other_joints"][joint]
     with figure(path) as (_, ax):
-        true = [(r["time"], r["value"]) for r in records
-                if r["value"] is not None and r["belief"] != "special"]
+        true = [(t, v) for t, v, special in outcome.series["readings"].get(joint, ())
+                if v is not None and not special]
         if true:
             ax.plot(*zip(*true), ".", ms=4, color="tab:blue", alpha=0.7,
                     label="sensor readings")
-        warned = [(p["time"], p["value"]) for r in records if r["warning"] != "none"
-                  for p in r["predictions"]]
+        warned = list(outcome.series["warned"].get(joint, ()))
         if warned:
             ax.plot(*zip(*warned), "x", color="tab:orange", ms=4, alpha=0.6,
                     label="predictions of the readings that warned")

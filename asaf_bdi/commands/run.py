@@ -303,8 +303,10 @@ def _run_scenario(args) -> int:
     try:
         try:
             with trace_file(args) as trace:
+                # keep=False: no record is held (the summary counts as it goes, the plots
+                # draw bounded series), so a run of any length runs in flat memory
                 outcome = episode.run(bot, env, mind, db=db, on_record=on_record,
-                                      on_progress=progress, on_cycle=trace)
+                                      on_progress=progress, on_cycle=trace, keep=False)
         finally:
             env.close()
     except (ValueError, ConfigError) as err:
@@ -334,19 +336,18 @@ def _run_scenario(args) -> int:
               f"{push['peak_force_n']:.1f} N at {push['speed_m_s']:.2f} m/s")
     else:
         print("  nobody touched the arm")
-    said = [a for r in outcome.records for a in r["alerts"]]
+    said = outcome.said  # the first alerts; s["alerts"] counts them all
     if s["first_warning_s"] is not None:
         # the pain model's warning: what the plan's alerts, below, made of it is apart
-        first = next(r for r in outcome.records if r["warning"] != "none")
-        print(f"  the mind predicted {first['warning'].replace('_', ' ')} at "
+        print(f"  the mind predicted {s['first_warning_kind'].replace('_', ' ')} at "
               f"{s['first_warning_s']:.2f} s" + ("" if said else "; the robot said nothing"))
     elif not args.no_mind:
         print("  the mind saw no danger")
     for a in said[:6]:
         print(f"  t={a['time']:.2f} s the robot said: {a['text']!r} "
               f"({(a['level'] or '').replace('_', ' ')})")
-    if len(said) > 6:
-        print(f"  ... and {len(said) - 6} more alerts")
+    if s["alerts"] > min(len(said), 6):
+        print(f"  ... and {s['alerts'] - min(len(said), 6)} more alerts")
     if s["smp"]:
         print("  the elbow sensor was diagnosed: " + ", ".join(
             f"{d} at {t:.2f} s" for d, t in s["smp"].items())

@@ -19,6 +19,7 @@ from typing import Callable, Optional
 from . import protocol
 from .discovery import build_registry, load
 from .manifest import faulty_region, load_manifest
+from .series import Series
 
 MODELS = ("spd", "pain_matrix")
 
@@ -56,6 +57,9 @@ class Outcome:
     path: list = field(default_factory=list)  # (time, true angle) per step of the world
     failures: list = field(default_factory=list)  # unhandled failures, as records carry
     others: list = field(default_factory=list)  # records of the other monitored joints
+    # the first mind's plots' series (_Member.series), whatever ``keep`` was
+    series: dict = field(default_factory=dict)
+    said: list = field(default_factory=list)  # its first alerts (SAID_KEPT) of the joint
     # the records of the other minds of a society (name -> its records), in reading order
     by_mind: dict = field(default_factory=dict)
 
@@ -209,6 +213,9 @@ def regions_of(given: dict) -> dict:
 
 
 _SAID: set = set()
+SAID_KEPT = 20  # the alerts a summary lists (the first ones), however long the run
+# the attention actions the plots mark
+MARKED = ("mind.explore", "mind.shift_attention", "mind.constrain", "mind.release")
 
 
 def _say_once(key, text: str) -> None:
@@ -288,6 +295,11 @@ class _Member:
         self.n_failures = 0
         self.halted_seq = None  # the reading on which it said Stop Now
         self.joints: dict = {}  # the other monitored joints': joint -> what _other counts
+        self.said: list = []  # the first SAID_KEPT alerts it gave
+        # the plots' series, bounded however long the run (series.py): attention, marks,
+        # and by joint the predictions of the readings that warned and the readings
+        self.series: dict = {"attention": Series(), "marks": Series(), "warned": {},
+                             "readings": {}}
 
     def take(self, rec: dict, is_main: bool, stiffening: dict, keep: bool) -> None:
         """What one of its reading records says of the run: the record kept (with
@@ -296,12 +308,16 @@ class _Member:
         reading; its special readings, their diagnoses and its unhandled failures."""
         if keep:
             (self.records if is_main else self.others).append(rec)
+        self._plot(rec)
         first = self.first
         if not self.warned and rec["warning"] != "none":
             first["warning"] = rec["time"]
+            first["warning_kind"] = rec["warning"]
             self.warned = True
         alerts = rec["alerts"]
         if alerts:  # Stop Now is one of them when it was said
+            if len(self.said) < SAID_KEPT:
+                self.said.extend(alerts[:SAID_KEPT - len(self.said)])
             levels = self.levels
             for alert in alerts:
                 level = alert["level"]
@@ -329,6 +345,22 @@ class _Member:
                 self.failures.extend(failed)
 
 
+    def _plot(self, rec: dict) -> None:
+        """A record's points for the plots: the mind's attention after it, the attention
+        actions it made, the predictions of a reading that warned and another joint's
+        reading."""
+        series, joint, t = self.series, rec["joint"], rec["time"]
+        series["attention"].append((t, joint, rec["cdv"], rec["mind_state"] == "constrained"))
+        for a in rec["actions"]:
+            if a["name"] in MARKED:
+                series["marks"].append((a["time"], rec["cdv"], a["name"]))
+        if rec["warning"] != "none":
+            warned = series["warned"].get(joint)
+            if warned is None:
+                warned = series["warned"][joint] = Series()
+            for p in rec["predictions"]:
+                warned.append((p["time"], p["value"]))
+
     def _other(self, rec: dict) -> None:
         """Another monitored joint's reading: how many, their least and greatest (special
         ones left out), when the mind first warned of it, and how many stood in its
@@ -340,6 +372,10 @@ class _Member:
                                          "greatest_rad": None, "first_warning_s": None,
                                          "in_region_readings": 0, "in_region_from_s": None}
         seen["readings"] += 1
+        readings = self.series["readings"].get(joint)
+        if readings is None:
+            readings = self.series["readings"][joint] = Series()
+        readings.append((rec["time"], rec["value"], rec["belief"] == "special"))
         if seen["first_warning_s"] is None and rec["warning"] != "none":
             seen["first_warning_s"] = rec["time"]
         v = rec["value"]
@@ -415,6 +451,7 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
     from ..core import collector
     from ..core.trace import collecting
     setup = robot.describe(env, mind)
+    env.keep_readings = db is not None and not mind.on  # recorded as a trial at the end
     env.reset()
     members: list = []
     failures: list = []  # every mind's unhandled failures, in reading order
@@ -511,7 +548,8 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
                             for m in members}
     return Outcome(summary, lead.records if lead else [], env.angles, env.path, failures,
                    lead.others if lead else [],
-                   {m.mind.name: m.records + m.others for m in members[1:]})
+                   by_mind={m.mind.name: m.records + m.others for m in members[1:]},
+                   series=lead.series if lead else {}, said=lead.said if lead else [])
 
 
 def _lows(member, joint: str) -> list:
@@ -528,6 +566,7 @@ def _moments(first: dict) -> dict:
     stiffened_s = first.get("stiffened")
     return {
         "first_warning_s": first.get("warning"),
+        "first_warning_kind": first.get("warning_kind"),
         "stop_s": first.get("stop"),
         "stiffened_s": stiffened_s,
         "stiffen_error": first.get("stiffen_error") if stiffened_s is None else None,

@@ -142,6 +142,10 @@ class Environment(ABC):
         ``attach`` is called once for each of their agents."""
         return [mind]
 
+    # set by the episode loop before reset(): whether the run will store its readings as
+    # a trial (recording), so that an environment keeps every reading only then
+    keep_readings: bool = False
+
     def recording(self) -> Optional[dict]:
         """A run without the mind, stored: the readings as a trial (the arguments of
         Database.store_recording), or None when this robot stores none."""

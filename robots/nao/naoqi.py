@@ -352,6 +352,17 @@ def check_posture(link: Link, region_low: float, until_done: bool = True) -> dic
     return {"stiffness": stiffness, "names": names, "elbow_rad": elbow}
 
 
+def _median_us(counts: dict) -> int:
+    """The median of values counted as value -> how many (the upper one of an even count,
+    as sorted(values)[n // 2] gives it)."""
+    n, seen = sum(counts.values()), 0
+    for value in sorted(counts):
+        seen += counts[value]
+        if seen > n // 2:
+            return value
+    raise ValueError("no values")
+
+
 class NaoqiEnvironment(protocol.Environment):
     """The NAO at a NAOqi URL as the episode loop's environment (protocol.Environment):
     ``step`` waits for the next sampling slot of a fixed schedule, reads the joints and
@@ -416,7 +427,9 @@ class NaoqiEnvironment(protocol.Environment):
                                      self.until_done)
         self.start = None  # the run's time 0, monotonic
         self.seq, self.late, self.skipped, self.worst = 0, 0, 0, 0.0
-        self.intervals: list = []
+        # the sampling intervals, counted by the microsecond: their median whatever the
+        # run's length, in memory bounded by their spread
+        self.intervals: dict = {}
         self.outage_readings = 0
         self.last_read = None
         self.reported_events = 0
@@ -519,7 +532,8 @@ class NaoqiEnvironment(protocol.Environment):
         if values is None:
             self.outage_readings += 1
         if self.last_read is not None:
-            self.intervals.append(t_read - self.last_read)
+            us = round((t_read - self.last_read) * 1e6)
+            self.intervals[us] = self.intervals.get(us, 0) + 1
         self.last_read = t_read
         self.t = t = round(t_read - start, 6)
         agent = self.agent
@@ -534,7 +548,8 @@ class NaoqiEnvironment(protocol.Environment):
                     self.last_poll = time.monotonic()
                 report_link(agent, what == "back")
         if agent is None:  # recording: every sample, for the trial it is stored as
-            self.raw.append((self.seq, t, values))
+            if self.keep_readings:
+                self.raw.append((self.seq, t, values))
             return ()
         if link.up and t_read - self.last_poll >= STIFFNESS_POLL_S:
             self.last_poll = time.monotonic()
@@ -553,8 +568,7 @@ class NaoqiEnvironment(protocol.Environment):
             "readings": self.seq - self.skipped,
             "late_samples": self.late, "skipped_samples": self.skipped,
             "largest_period_error_ms": self.worst * 1e3,
-            "interval_ms_median": (sorted(intervals)[len(intervals) // 2] * 1e3
-                                   if intervals else None),
+            "interval_ms_median": _median_us(intervals) / 1e3 if intervals else None,
             "outage_readings": self.outage_readings,
             "link_events": [(round(w - start, 3), what, why) for w, what, why in link.events],
             "robot_status": status,

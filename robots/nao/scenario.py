@@ -17,6 +17,7 @@ from typing import Callable, Optional
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.core.values import Atom
 from asaf_bdi.plugins import episode, protocol
+from asaf_bdi.plugins.series import Series
 
 from . import load_config, plugin, sensor_limits
 from .faults import FAULTS, LINK_FAULTS, MISSING, OK, SKIPPED, FaultySensor, LinkFault
@@ -260,8 +261,12 @@ class NaoEnvironment(protocol.Environment):
         profile = self.profile
         self.horizon = (profile.onset_s + profile.duration_s + self.human.release + ep.settle_s
                         if profile else ep.rest_s)
-        self.angles: list = []  # (time, true angle, sensor reading) at every sample
-        self.path: list = []  # (time, true angle) at every physics step
+        # for the plots, however long the run: (time, true angle, sensor reading) at the
+        # samples and (time, true angle) at the physics steps, evenly thinned (series.py)
+        self.angles, self.path = Series(), Series()
+        self.recent: list = []  # (time, true angle) of the last 6 samples
+        # a run without the mind that is stored keeps every (time, reading) for its trial
+        self.recorded: Optional[list] = [] if self.keep_readings else None
         self.peak, self.entry_s = -math.inf, None
         self.link_down = False  # the backend has found the link broken, and it is not back
         self.skipped = 0  # sample slots that passed while a read of a frozen robot waited
@@ -343,15 +348,20 @@ class NaoEnvironment(protocol.Environment):
         elif self.link_down:  # the reconnection succeeded: the robot's state read back
             self.link_down = False
             report_robot(agent, sim, link_up=True)
-        angles = self.angles
-        angles.append((sim.time, angle, math.nan if reading is None else reading))
+        self.angles.append((sim.time, angle, math.nan if reading is None else reading))
+        if self.recorded is not None:
+            self.recorded.append((sim.time, math.nan if reading is None else reading))
+        recent = self.recent
+        recent.append((sim.time, angle))
+        if len(recent) > 6:
+            del recent[0]
         if agent is None:
             return ()
         now = round(sim.time, 6)
         # the motor's own measurement says whether the joint moves (the kernel's "stuck
         # while it moves" check, docs/asaf.md): its net motion over the last readings, so
         # that a joint shaking in place is not moving
-        back = angles[-6] if len(angles) > 5 else angles[0]
+        back = recent[0]  # 5 samples before, or the first
         moving = abs(angle - back[1]) > max(self.moving_speed * (sim.time - back[0]),
                                             self.moving_rad)
         out = [protocol.Reading(JOINT, self.seq, now, reading, moving)]
@@ -399,7 +409,7 @@ class NaoEnvironment(protocol.Environment):
             described=f"asaf-bdi run --no-mind --scenario {ep.scenario} --seed {ep.seed} (NAO "
                       f"{setup['nao_model']}, every {setup['sampling_s']:g} s)",
             rows=[(seq, round(t, 6), reading)
-                  for seq, (t, _, reading) in enumerate(self.angles, 1)])
+                  for seq, (t, reading) in enumerate(self.recorded or (), 1)])
 
 
 CHAIN = "RArm"  # the chain whose stiffness the robot reports

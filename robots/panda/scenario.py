@@ -12,6 +12,7 @@ from typing import Optional
 from asaf_bdi.asaf.regions import FaultyRegion, Thresholds
 from asaf_bdi.asaf.special import SensorLimits
 from asaf_bdi.core.values import Atom
+from asaf_bdi.plugins.series import Series
 from asaf_bdi.plugins import protocol
 from asaf_bdi.plugins.simulation import Encoder, Push
 
@@ -137,8 +138,9 @@ class PandaEnvironment(protocol.Environment):
         push = self.push
         self.horizon = (push.onset_s + push.duration_s + self.person.release + self.settle_s
                         if push else self.rest_s)
-        self.angles: list = []
-        self.path: list = []
+        self.angles, self.path = Series(), Series()  # for the plots (series.py)
+        # a run without the mind that is stored keeps every (time, reading) for its trial
+        self.recorded: Optional[list] = [] if self.keep_readings else None
         self.history: dict = {j: [] for j in self.joints}  # (time, true angle) a sample
         self.peak, self.entry_s = (math.inf if self.side == "negative" else -math.inf), None
         self.next_sample, self.seq = 0.0, 0
@@ -194,6 +196,8 @@ class PandaEnvironment(protocol.Environment):
         self.seq += 1
         readings = {j: e.read() for j, e in self.encoders.items()}
         self.angles.append((sim.time, angle, readings[self.joint]))
+        if self.recorded is not None:
+            self.recorded.append((sim.time, readings[self.joint]))
         if self.agent is None:
             return ()
         now = round(sim.time, 6)
@@ -232,7 +236,7 @@ class PandaEnvironment(protocol.Environment):
             described=f"asaf-bdi run --robot panda --no-mind --scenario {self.scenario} "
                       f"--seed {self.seed} (every {self.period_s:g} s)",
             rows=[(seq, round(t, 6), reading)
-                  for seq, (t, _, reading) in enumerate(self.angles, 1)])
+                  for seq, (t, reading) in enumerate(self.recorded or (), 1)])
 
     def close(self) -> None:
         if self.gui and self.sim is not None:
