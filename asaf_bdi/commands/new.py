@@ -27,7 +27,7 @@ PLAN = '''\
 include "asaf:asaf.plan";  # the pain dictionary, the awareness regions and the params
 {reflex}
 param model = spd;  # the pain model: spd, or pain_matrix
-param prediction_period_s = 0.05;  # predict 50 ms apart
+param prediction_period_s = 0.05;  # predictions spaced as the shipped plans space them
 
 # Where the joint starts to hurt (low), hurts (medium) and is damaged (high), in rad: the
 # {robot} robot's own region for it (asaf-bdi actions --robot {robot} lists them).
