@@ -205,15 +205,25 @@ def _pushed_joint(manifest: dict) -> str:
 
 
 def _chain(plugin):
-    """The chain the robot's own plans stiffen: their ``initial protected_chain(C)``."""
+    """The chain the robot's own plans stiffen: their ``initial protected_chain(C)``, as
+    the loader reads it."""
+    from asaf_bdi.api import load_plan
+    from asaf_bdi.lang import ast as A
+    from asaf_bdi.lang.diagnostics import PlanError
     from asaf_bdi.lang.loader import plan_roots
     roots = plan_roots()
     for folder in (roots.get(plugin.name), roots["asaf"]):
         path = folder / f"{plugin.name}.plan" if folder else None
-        if path is not None and path.is_file():
-            m = re.search(r'initial\s+protected_chain\("([^"]+)"\)', path.read_text())
-            if m:
-                return m.group(1)
+        if path is None or not path.is_file():
+            continue
+        try:
+            items = load_plan(path).items
+        except PlanError:
+            continue
+        for it in items:
+            if isinstance(it, A.Initial) and it.belief.name == "protected_chain" \
+                    and it.belief.args:
+                return it.belief.args[0].value
     return None
 
 
