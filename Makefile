@@ -6,13 +6,14 @@
 # make fuzz  - the fuzzing harness, 1,000,000 mutated plans, manifests and CSVs
 # make empathy - the empathy benchmark (Observer and Mediator, 50 runs per row)
 # make bench-check - asaf-bdi check on 1 MB plan files, clean and with 100 errors
+# make bench-startup - asaf-bdi check and --help started 20 times each, against their targets
 # make bench-naoqi - the NAOqi link on loopback, and end-to-end runs over it
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench bench-check bench-naoqi safety faults fuzz empathy check fmt clean
+.PHONY: run test bench bench-check bench-startup bench-naoqi safety faults fuzz empathy check fmt clean
 
 # the compiled modules (asaf_bdi/compiled.py, MODULES) are built again when their sources
 # or their .pxd types change
@@ -61,6 +62,9 @@ clean:
 
 bench-check: $(STAMP)
 	$(BIN)/python bench/check_speed.py
+
+bench-startup: $(STAMP)
+	$(BIN)/python bench/startup.py
 
 bench-naoqi: $(STAMP)
 	$(BIN)/asaf-bdi bench naoqi --out out/bench-naoqi

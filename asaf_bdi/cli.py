@@ -7,12 +7,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
-import sqlite3
 import sys
 
 from . import __version__
+from .commands import SUMMARIES
 from .commands.common import INTERNAL_EXIT, UserError
-from .lang.diagnostics import PlanError, render_all
 
 __all__ = ["INTERNAL_EXIT", "UserError", "build_parser", "main"]
 
@@ -34,8 +33,7 @@ A .plan file declares beliefs and goals, maps events to goals (event-goal pairs)
 gives plans with AND/OR logic; docs/plan-language.md is the reference.
 """
 
-COMMANDS = ("check", "fmt", "run", "bench", "sweep", "calibrate", "trials", "replay",
-            "report", "runs", "actions", "new", "test", "lsp")  # in the order --help lists them; each is asaf_bdi/commands/NAME.py
+COMMANDS = tuple(SUMMARIES)  # in the order --help lists them; each is asaf_bdi/commands/NAME.py
 
 
 def _command_of(argv) -> str:
@@ -50,8 +48,8 @@ def _command_of(argv) -> str:
 def _plugin_commands(sub, wanted: str) -> None:
     """The robot plugins' own subcommands (entry points, docs/plugins.md): the one asked
     for is imported and adds its parser; the others are listed by name only."""
-    from .plugins.discovery import COMMANDS_GROUP, PluginError, hooks, load_hook
-    for name, ep in sorted(hooks(COMMANDS_GROUP).items()):
+    from .plugins.entry_points import COMMANDS_GROUP, entry_points
+    for name, ep in sorted({ep.name: ep for ep in entry_points(COMMANDS_GROUP)}.items()):
         if name in COMMANDS:
             if name == wanted:
                 print(f"asaf-bdi: the robot plugin command {name!r} ({ep.value}) is "
@@ -62,6 +60,7 @@ def _plugin_commands(sub, wanted: str) -> None:
             sub.add_parser(name, help=f"a command of the robot plugin {package}: asaf-bdi "
                                       f"{name} --help", add_help=False)
             continue
+        from .plugins.discovery import PluginError, load_hook
         try:
             load_hook(COMMANDS_GROUP, name, ("help", "add")).add(sub)
         except PluginError as err:
@@ -85,10 +84,12 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
 
-def build_parser(argv=None) -> argparse.ArgumentParser:
-    """The parser of every command; ``argv``'s command decides which robot plugin hooks
-    are imported (a plugin's command, or run's plugin scenarios), so that one broken
-    plugin stops only what needs it."""
+def build_parser(argv=None, every: bool = False) -> argparse.ArgumentParser:
+    """The parser for ``argv``: its command's in full, every other command by its
+    one-line summary only (its module is not imported, and argparse still lists it and
+    refuses a misspelt one), or every command in full with ``every``. The command also
+    decides which robot plugin hooks are imported (a plugin's command, or run's plugin
+    scenarios), so that one broken plugin stops only what needs it."""
     wanted = _command_of(argv)
     p = _Parser(
         prog="asaf-bdi", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
@@ -101,8 +102,11 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
                         "(never out of it); also $ASAF_BDI_PLANS, NAME=DIR entries "
                         "separated by " + repr(os.pathsep))
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMANDS:
-        importlib.import_module(f"asaf_bdi.commands.{name}").add(sub)
+    for name, summary in SUMMARIES.items():
+        if every or name == wanted:
+            importlib.import_module(f"asaf_bdi.commands.{name}").add(sub)
+        else:
+            sub.add_parser(name, help=summary, add_help=False)
     _plugin_commands(sub, wanted)
     if wanted == "run":
         from .commands.run import add_plugin_scenarios
@@ -149,7 +153,6 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     _stop_on_sigterm()
-    from .database import DatabaseError
     try:
         _plan_roots(args.plans)
         return args.func(args)
@@ -159,30 +162,42 @@ def main(argv=None) -> int:
     except UserError as err:
         print(f"asaf-bdi: {err}", file=sys.stderr)
         return 1
-    except PlanError as err:
-        print(render_all(err.diagnostics), file=sys.stderr)
-        return 1
     except BrokenPipeError:
         return 0
-    except OSError as err:  # a file or folder the command was pointed at
+    except Exception as err:  # noqa: BLE001 - each kind below, the last line of defence
+        return _failed(err, args)
+
+
+def _raised(err, module: str, name: str) -> bool:
+    """Whether ``err`` is a ``module.name``. A module that was never imported raised
+    nothing, so the check imports none (a command's start pays only for what it used)."""
+    loaded = sys.modules.get(module)
+    return loaded is not None and isinstance(err, getattr(loaded, name))
+
+
+def _failed(err: Exception, args) -> int:
+    """What the user reads when a command fails, and its exit status."""
+    if _raised(err, "asaf_bdi.lang.diagnostics", "PlanError"):
+        from .lang.diagnostics import render_all
+        print(render_all(err.diagnostics), file=sys.stderr)
+        return 1
+    if isinstance(err, OSError):  # a file or folder the command was pointed at
         where = f" {err.filename}" if err.filename else ""
         print(f"asaf-bdi: cannot use{where}: {err.strerror or err}", file=sys.stderr)
         return 1
-    except DatabaseError as err:
+    if _raised(err, "asaf_bdi.database", "DatabaseError"):
         _database_error(err)
         return 1
-    except sqlite3.Error as err:  # met by a command after the database opened
+    if _raised(err, "sqlite3", "Error"):  # met by a command after the database opened
         from .database import explain
         _database_error(explain(getattr(args, "db", None) or "the database", err))
         return 1
-    except Exception as err:  # noqa: BLE001 - the last line of defence, not the fix
-        print(f"asaf-bdi: internal error: {type(err).__name__}: {err}. This is a bug in "
-              f"asaf-bdi {__version__}; please report it with the command that caused it "
-              f"(run it with ASAF_BDI_TRACEBACK=1 to see where it happened)", file=sys.stderr)
-        if os.environ.get("ASAF_BDI_TRACEBACK"):
-            raise
-        return INTERNAL_EXIT
-
+    print(f"asaf-bdi: internal error: {type(err).__name__}: {err}. This is a bug in "
+          f"asaf-bdi {__version__}; please report it with the command that caused it "
+          f"(run it with ASAF_BDI_TRACEBACK=1 to see where it happened)", file=sys.stderr)
+    if os.environ.get("ASAF_BDI_TRACEBACK"):
+        raise err
+    return INTERNAL_EXIT
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -12,6 +12,10 @@ from pathlib import Path
 
 import yaml
 
+# libyaml's loader when PyYAML was built with it: the same safe constructor, its scanner and
+# parser in C. Both keep each node's place.
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 def mark(node) -> str:
     m = node.start_mark
@@ -36,6 +40,17 @@ def node_at(root, path, at_key=False):
     return node
 
 
+def load(text: str):
+    """(root node, data) of one YAML document, read once with the safe loader; (None,
+    None) for an empty one."""
+    loader = _LOADER(text)
+    try:
+        root = loader.get_single_node()
+        return root, (loader.construct_document(root) if root is not None else None)
+    finally:
+        loader.dispose()
+
+
 class LocatedYaml:
     def __init__(self, path: Path, error: type, what: str = "file"):
         self.path, self.error = Path(path), error
@@ -44,16 +59,18 @@ class LocatedYaml:
         except (OSError, UnicodeDecodeError) as err:
             raise error(f"{self.path}:1:1: cannot read the {what}: {err}") from None
         try:
-            self.data = yaml.safe_load(text)
-            self.root = yaml.compose(text, Loader=yaml.SafeLoader)
+            self.root, self.data = load(text)
         except RecursionError:  # PyYAML's composer and constructor recurse per level
             raise error(f"{self.path}:1:1: the {what} nests too deeply (lists and mappings "
                         "inside each other, hundreds of levels)") from None
         except yaml.YAMLError as err:
             m = getattr(err, "problem_mark", None)
             where = f"{m.line + 1}:{m.column + 1}" if m else "1:1"
-            raise error(f"{self.path}:{where}: not valid YAML: "
-                        f"{getattr(err, 'problem', err)}") from None
+            problem = getattr(err, "problem", None) or err
+            if "maximum nesting depth" in str(problem):  # libyaml's own bound
+                raise error(f"{self.path}:{where}: the {what} nests too deeply (lists and "
+                            "mappings inside each other, hundreds of levels)") from None
+            raise error(f"{self.path}:{where}: not valid YAML: {problem}") from None
 
     def mapping(self, keys: tuple, shape: str) -> dict:
         """The document, which must be a mapping whose keys are among ``keys``; ``shape``

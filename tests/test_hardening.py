@@ -11,9 +11,11 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from asaf_bdi import located_yaml
 from asaf_bdi.asaf.consciousness import AwarenessRegion, ConsciousnessDirection
 from asaf_bdi.cli import INTERNAL_EXIT, main
 from asaf_bdi.database import Database, DatabaseError
@@ -751,7 +753,9 @@ def test_a_plan_the_mind_cannot_run_is_refused_with_its_file_named(tmp_path, cap
 # ---- sweeps, the virtual NAO and readings files: refused at their place, never a bug
 
 @pytest.mark.parametrize("text, where, says", [
-    ("name: d\ngrid: " + "[" * 10_000 + "]" * 10_000 + "\n", ":1:1:", "nests too deeply"),
+    ("name: d\ngrid: " + "[" * 10_000 + "]" * 10_000 + "\n",
+         ":1:1:" if located_yaml._LOADER is yaml.SafeLoader else ":2:1006:",
+         "nests too deeply"),
     ("name: s\nseed: 9223372036854775807\nepisodes: 2\n", ":2:7:",
      "seed + episodes - 1, which must be at most 9223372036854775807"),
     ("name: p\nepisodes: 1\ngrid:\n  period_s: [1.0e-300]\n", ":4:14:",
@@ -770,7 +774,8 @@ def test_a_manifest_nested_too_deeply_is_refused(tmp_path, capsys):
     manifest = write(tmp_path, "robot.yaml", "robot: r\npercepts: " + "[" * 10_000
                      + "]" * 10_000 + "\n")
     code, out, err = cli(capsys, "check", "--manifest", manifest, tmp_path / "none.plan")
-    assert code == 1 and f"{manifest}:1:1: the manifest nests too deeply" in out + err
+    where = "1:1" if located_yaml._LOADER is yaml.SafeLoader else "2:1010"  # libyaml's mark
+    assert code == 1 and f"{manifest}:{where}: the manifest nests too deeply" in out + err
 
 
 def test_a_sweep_of_any_size_is_streamed_and_stops_on_sigterm(tmp_path):

@@ -3,12 +3,12 @@ and the joints each robot declares."""
 
 from __future__ import annotations
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import registry_for_checking
 
 
 def add(sub) -> None:
-    a = sub.add_parser("actions", help="list the actions, percepts and pain events plugins "
-                                       "register, and each robot's joints")
+    a = sub.add_parser("actions", help=SUMMARIES["actions"])
     a.add_argument("--robot", action="append", metavar="NAME")
     a.set_defaults(func=run)
 

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import (COUNT, POSITIVE, SEED, UserError, db_options,
                                       open_runner, parallel_options, robot, self_thresholds)
 
 
 def add(sub) -> None:
-    b = sub.add_parser("bench", help="benchmarks: bench safety, bench empathy, bench faults, "
-                       "bench naoqi",
+    b = sub.add_parser("bench", help=SUMMARIES["bench"],
                        description="asaf-bdi bench safety: seeded dangerous pushes, benign "
                        "pushes and rests, without the mind and with it, per profile, model and "
                        "sampling (0.52 s and 10 ms), and the reflex margin's trade-off curve. "

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import json
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import POSITIVE, SEED, UserError, database, db_options, robot
 
 
 def add(sub) -> None:
     c = sub.add_parser(
-        "calibrate", help="let the robot find its own faulty regions (run --thresholds self)",
+        "calibrate", help=SUMMARIES["calibrate"],
         description="The robot moves each joint slowly past both ends of its range (in its "
         "simulator) and reads its faulty regions from where the joint stops following its "
         "motor: low where it begins to resist, medium at the limit it reaches, high as far "

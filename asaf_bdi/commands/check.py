@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import registry_for_checking
 from asaf_bdi.lang.diagnostics import render_all
 
 
 def add(sub) -> None:
-    c = sub.add_parser("check", help="check .plan files and report every problem",
+    c = sub.add_parser("check", help=SUMMARIES["check"],
                        description="Parse and check .plan files (and what they include). Every "
                        "problem is reported as file:line:col with the line and a caret. Exit "
                        "status 1 when there is an error; warnings alone exit 0.")

@@ -5,11 +5,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.lang.diagnostics import render_all
 
 
 def add(sub) -> None:
-    f = sub.add_parser("fmt", help="rewrite .plan files in canonical form",
+    f = sub.add_parser("fmt", help=SUMMARIES["fmt"],
                        description="Rewrite .plan files in canonical form, keeping comments. "
                        "Files with syntax errors are left untouched.")
     f.add_argument("files", nargs="+", metavar="FILE")

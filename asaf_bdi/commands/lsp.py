@@ -3,7 +3,8 @@
 
 from __future__ import annotations
 
-HELP = "the language server for .plan files (stdio), for editors"
+from asaf_bdi.commands import SUMMARIES
+
 DESCRIPTION = """\
 Speak the Language Server Protocol on stdin and stdout: an editor starts this command
 and gets the checker's diagnostics as you type (includes too), hover, go to definition,
@@ -14,7 +15,7 @@ pip install -e '.[lsp]' in the clone (make installs it into .venv)."""
 
 def add(sub) -> None:
     import argparse
-    p = sub.add_parser("lsp", help=HELP, description=DESCRIPTION,
+    p = sub.add_parser("lsp", help=SUMMARIES["lsp"], description=DESCRIPTION,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--stdio", action="store_true",
                    help="talk on stdin and stdout (the default and only way; editors pass it)")

@@ -7,6 +7,7 @@ import re
 import sys
 from pathlib import Path
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import UserError
 
 NAME = re.compile(r"[a-z_][a-z0-9_]*\Z")
@@ -108,8 +109,7 @@ def holds_within_50_ms_of_next_pain(run):
 
 
 def add(sub) -> None:
-    n = sub.add_parser("new", help="write a new pain response to start from: NAME.plan and "
-                                   "NAME_properties.py",
+    n = sub.add_parser("new", help=SUMMARIES["new"],
                        description="Writes NAME.plan, a pain response for a robot's joint "
                                    "with the right includes and the robot's own faulty "
                                    "region, and NAME_properties.py, its property tests. As "

@@ -8,13 +8,14 @@ import sys
 from pathlib import Path
 
 from asaf_bdi.asaf.actions import reassessment_text
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import (STRICT_EXIT, SEED, FailureReport, UserError, database,
                                       db_options, readable_database, reading_json)
 
 
 def add(sub) -> None:
     rp = sub.add_parser(
-        "replay", help="feed a recorded trial or a CSV into the Robot Mind",
+        "replay", help=SUMMARIES["replay"],
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="The offline scenario: each reading goes through pattern data acquisition, "
         "prediction and pain activation (SPD or Pain Matrix), and the model's plan responds. "

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import UserError, database, db_options, results_dir
 
 
 def add(sub) -> None:
-    rep = sub.add_parser("report", help="write a run's tables (Markdown, HTML) and plots (PNG)")
+    rep = sub.add_parser("report", help=SUMMARIES["report"])
     rep.add_argument("run", metavar="RUN", nargs="?", help="a run id, or last")
     rep.add_argument("--summary", action="store_true",
                      help="instead of a run: the mind's internal states at the end of each of "

@@ -8,6 +8,7 @@ import json
 import sys
 from pathlib import Path
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import (COUNT, NON_NEGATIVE, POSITIVE, SEED, STRICT_EXIT,
                                       FailureReport, UserError, database, db_options,
                                       progress_bar, reading_json, registry, robot,
@@ -18,7 +19,7 @@ from asaf_bdi.lang.diagnostics import PlanError, render_all
 
 def add(sub) -> None:
     r = sub.add_parser(
-        "run", help="run the Robot Mind on the simulated NAO arm (or a plan on a sensor)",
+        "run", help=SUMMARIES["run"],
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="The online scenario: a person pushes the NAO's hand in PyBullet "
         "(headless) while the Robot Mind watches the elbow's sensor and responds through its "

@@ -5,11 +5,12 @@ from __future__ import annotations
 import json
 import time
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import COUNT, UserError, database, db_options, results_dir
 
 
 def add(sub) -> None:
-    r = sub.add_parser("runs", help="list the stored runs (newest first), or delete some",
+    r = sub.add_parser("runs", help=SUMMARIES["runs"],
                        description="The runs the database holds, newest first: what ran, "
                                    "on what, and where its files are. Each filter narrows "
                                    "the list; --delete removes runs with all they stored.")

@@ -8,6 +8,7 @@ import json
 import sys
 from pathlib import Path
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import (UserError, database, db_options, open_runner,
                                       parallel_options, progress_bar, RESULTS)
 
@@ -22,7 +23,7 @@ episodes run. Ends with a table per grid point (summary.md, summary.json) and a 
 
 
 def add(sub) -> None:
-    p = sub.add_parser("sweep", help="a grid of episodes on processes or Ray, resumable",
+    p = sub.add_parser("sweep", help=SUMMARIES["sweep"],
                        description=DESCRIPTION,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("config", metavar="CONFIG.yaml")

@@ -7,7 +7,8 @@ import argparse
 import sys
 from pathlib import Path
 
-HELP = "property tests of a plan: its own properties and the defaults"
+from asaf_bdi.commands import SUMMARIES
+
 DESCRIPTION = """\
 Feed generated readings of a joint through a plan (the Robot Mind of --model when the
 plan declares the pain dictionary; a plain agent on joint(J, V, T) percepts otherwise) and
@@ -20,7 +21,7 @@ asaf-bdi replays. Exit status 1 when a property does not hold."""
 
 def add(sub) -> None:
     from asaf_bdi.commands.common import COUNT, SEED
-    t = sub.add_parser("test", help=HELP, description=DESCRIPTION,
+    t = sub.add_parser("test", help=SUMMARIES["test"], description=DESCRIPTION,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("plan", metavar="PLAN")
     t.add_argument("--properties", action="append", metavar="FILE.py", default=[],

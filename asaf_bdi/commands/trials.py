@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+from asaf_bdi.commands import SUMMARIES
 from asaf_bdi.commands.common import database, db_options
 
 
 def add(sub) -> None:
-    t = sub.add_parser("trials", help="list the recorded trials of the thesis")
+    t = sub.add_parser("trials", help=SUMMARIES["trials"])
     db_options(t)
     t.set_defaults(func=run)
 

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterable, Optional
+from typing import TYPE_CHECKING, Iterable, Optional
 
-from .ast import Pos
+if TYPE_CHECKING:
+    from .ast import Pos
 
 
 @dataclass(frozen=True)

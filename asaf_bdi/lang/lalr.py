@@ -25,9 +25,10 @@ from __future__ import annotations
 import gc
 import re
 from contextlib import contextmanager
-from typing import Callable, Optional
+from typing import TYPE_CHECKING, Callable, Optional
 
-from lark import Lark
+if TYPE_CHECKING:
+    from lark import Lark
 
 # The regular terminals this lexer knows, with the patterns the grammar must give them.
 # The engine refuses a grammar whose regular terminals differ, so the two cannot drift.
@@ -113,20 +114,61 @@ def gc_paused():
 _UNIT, _EXPAND, _SPLICE, _BUILD, _EMPTY = range(5)
 
 
-class Engine:
-    """Lark's LALR tables for one grammar, run by :meth:`parse`."""
+TABLES_FORMAT = 1  # the layout of :func:`tables`; a cache of another layout is rebuilt
 
-    def __init__(self, lark: Lark, callbacks: dict[str, Callable]):
-        terminals = {t.name: t.pattern for t in lark.terminals}
-        regular = {name: p.value for name, p in terminals.items() if p.type == "re"}
+
+def tables(lark: "Lark") -> dict:
+    """What the engine needs of Lark's parser for a grammar, as plain data (strings, whole
+    numbers, lists and mappings, so that it can be kept as JSON): the terminals, the LALR
+    action and goto tables, and each rule's shape."""
+    table = lark.parser.parser._parse_table
+    rules: list = []
+    index: dict = {}
+    actions, goto = [], []
+    for state, acts in table.states.items():
+        act_row, goto_row = {}, {}
+        for sym, (action, arg) in acts.items():
+            sym = str(sym)  # Lark's names are Token objects, slower as dict keys
+            if action.name == "Shift":
+                (act_row if sym.isupper() or sym == END else goto_row)[sym] = arg
+            elif sym.isupper() or sym == END:
+                if arg not in index:
+                    index[arg] = len(rules)
+                    rules.append(arg)
+                act_row[sym] = ~index[arg]
+        actions.append([state, act_row])
+        goto.append([state, goto_row])
+    (start,) = table.start_states.values()
+
+    def shape(rule) -> list:
+        keep_all = rule.options.keep_all_tokens
+        keep = [2 if (not s.is_term and s.name.startswith("_")) else
+                0 if (s.is_term and s.filter_out and not keep_all) else 1
+                for s in rule.expansion]
+        return [len(rule.expansion), str(rule.origin.name), keep,
+                bool(rule.options.expand1 and not rule.alias),
+                str(rule.alias) if rule.alias else None]
+
+    return {"format": TABLES_FORMAT,
+            "terminals": [[t.name, t.pattern.type, t.pattern.value] for t in lark.terminals],
+            "start": start, "accept": next(iter(table.end_states.values())),
+            "actions": actions, "goto": goto, "rules": [shape(r) for r in rules]}
+
+
+class Engine:
+    """LALR tables for one grammar (from :func:`tables`), run by :meth:`parse`."""
+
+    def __init__(self, data: dict, callbacks: dict[str, Callable]):
+        terminals = {name: (kind, value) for name, kind, value in data["terminals"]}
+        regular = {name: value for name, (kind, value) in terminals.items() if kind == "re"}
         if regular != KNOWN_PATTERNS:
             raise ValueError("the grammar's regular terminals are not the ones the lexer "
                              f"reads: {sorted(set(regular.items()) ^ set(KNOWN_PATTERNS.items()))}")
         self.keywords: dict[str, str] = {}  # word -> terminal name
         self.puncts: dict[str, str] = {}  # punctuation -> terminal name
-        for name, p in terminals.items():
-            if p.type == "str" and p.value != "_":
-                (self.keywords if re.fullmatch(r"[a-z_]+", p.value) else self.puncts)[p.value] = name
+        for name, (kind, value) in terminals.items():
+            if kind == "str" and value != "_":
+                (self.keywords if re.fullmatch(r"[a-z_]+", value) else self.puncts)[value] = name
         self.texts = {name: text for table in (self.keywords, self.puncts)
                       for text, name in table.items()}  # terminal name -> its text
         for text in self.puncts:
@@ -135,38 +177,18 @@ class Engine:
         # the shorter punctuation to try when the longer is not expected: "=>" -> "="
         self.fallback = {p: [p[:k] for k in range(len(p), 0, -1) if p[:k] in self.puncts]
                          for p in self.puncts}
-
-        table = lark.parser.parser._parse_table
-        (self.start,) = table.start_states.values()
-        self.actions: dict[int, dict[str, int]] = {}  # shift: >= 0 state; reduce: ~rule
-        self.goto: dict[int, dict[str, int]] = {}
-        rules: list = []
-        index: dict = {}
-        for state, acts in table.states.items():
-            act_row, goto_row = {}, {}
-            for sym, (action, arg) in acts.items():
-                sym = str(sym)  # Lark's names are Token objects, slower as dict keys
-                if action.name == "Shift":
-                    (act_row if sym.isupper() or sym == END else goto_row)[sym] = arg
-                elif sym.isupper() or sym == END:
-                    if arg not in index:
-                        index[arg] = len(rules)
-                        rules.append(arg)
-                    act_row[sym] = ~index[arg]
-            self.actions[state], self.goto[state] = act_row, goto_row
-        self.accept_state = next(iter(table.end_states.values()))
-        self.rules = [self._rule(r, callbacks) for r in rules]
+        self.start = data["start"]
+        self.accept_state = data["accept"]
+        self.actions: dict[int, dict[str, int]] = {s: row for s, row in data["actions"]}
+        self.goto: dict[int, dict[str, int]] = {s: row for s, row in data["goto"]}
+        self.rules = [self._rule(r, callbacks) for r in data["rules"]]
 
     @staticmethod
-    def _rule(rule, callbacks):
+    def _rule(shape, callbacks):
         """(kind, length, origin, keep, callback) for one grammar rule. ``keep`` lists, for
         each symbol of the expansion, 0 (drop), 1 (keep) or 2 (splice its children)."""
-        keep_all = rule.options.keep_all_tokens
-        keep = tuple(2 if (not s.is_term and s.name.startswith("_")) else
-                     0 if (s.is_term and s.filter_out and not keep_all) else 1
-                     for s in rule.expansion)
-        n, origin = len(rule.expansion), str(rule.origin.name)
-        expand1 = rule.options.expand1 and not rule.alias
+        n, origin, keep, expand1, alias = shape
+        keep = tuple(keep)
         if n == 0:
             kind = _EMPTY
         elif origin.startswith("_"):
@@ -177,7 +199,7 @@ class Engine:
             kind = _EXPAND
         else:
             kind = _BUILD
-        name = rule.alias or origin
+        name = alias or origin
         callback = callbacks.get(name)
         if kind in (_BUILD, _EMPTY) and callback is None:
             raise ValueError(f"no callback for the grammar rule {name!r}")

@@ -8,17 +8,22 @@ one run lists every syntax error in a file, not only the first.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 import re
 from functools import lru_cache
-from typing import Optional
-
-from lark import Lark
+from pathlib import Path
+from typing import TYPE_CHECKING, Optional
 
 from ..resources import shipped
 from . import ast as A
 from .diagnostics import Diagnostic, SourceMap
-from .lalr import Engine, SyntaxProblem as _SyntaxProblem
+from .lalr import TABLES_FORMAT, Engine, SyntaxProblem as _SyntaxProblem, tables
+
+if TYPE_CHECKING:
+    from lark import Lark
 
 TOP_KEYWORDS = ("include", "belief", "initial", "goal", "on", "plan", "param", "pain",
                 "faulty_region", "awareness_region")
@@ -55,18 +60,76 @@ def grammar_text() -> str:
 
 
 @lru_cache(maxsize=1)
-def _lark() -> Lark:
+def _lark() -> "Lark":
     """Lark's parser for the grammar: the source of the engine's tables (and, in the tests,
     the reference the engine is compared with)."""
+    from lark import Lark
     return Lark(grammar_text(), parser="lalr", lexer="contextual", propagate_positions=True,
                 maybe_placeholders=False)
 
 
+def cache_dir() -> Path:
+    """Where asaf-bdi keeps what it can rebuild: ``$XDG_CACHE_HOME/asaf-bdi``, by default
+    ``~/.cache/asaf-bdi``."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "asaf-bdi"
+
+
+def tables_path(text: str) -> tuple[Path, str]:
+    """The cache file of the parse tables for a grammar text, and the key it must hold:
+    the hash of the text and of the tables' layout. Any LALR table of the same grammar
+    parses the same way, so Lark's version is not part of it."""
+    key = hashlib.sha256(f"{TABLES_FORMAT}\n{text}".encode()).hexdigest()
+    return cache_dir() / f"grammar-{key[:20]}.json", key
+
+
+def _cached_tables(text: str) -> Optional[dict]:
+    path, key = tables_path(text)
+    try:
+        held = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(held, dict) or held.get("key") != key or \
+            not isinstance(held.get("tables"), dict):
+        return None
+    return held["tables"]
+
+
+def _keep_tables(text: str, data: dict) -> None:
+    """Write the tables to the cache, whole or not at all (a temporary file renamed over
+    the old one, so two processes never read half a file); a cache that cannot be written
+    is left alone, and the next process builds the tables again."""
+    path, key = tables_path(text)
+    part = path.with_name(f"{path.name}.{os.getpid()}.part")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        part.write_text(json.dumps({"key": key, "tables": data}), encoding="utf-8")
+        os.replace(part, path)
+    except OSError:
+        try:
+            part.unlink()
+        except OSError:
+            pass
+
+
 @lru_cache(maxsize=1)
 def _engine() -> Engine:
+    """The engine for the shipped grammar. Its tables come from the user cache when it
+    holds them for this grammar text; otherwise Lark builds them (the slow part of a
+    command's start) and they are kept for the next process."""
     build = _Build()
     callbacks = {name: getattr(build, name) for name in dir(build) if not name.startswith("_")}
-    return Engine(_lark(), callbacks)
+    text = grammar_text()
+    data = _cached_tables(text)
+    if data is not None:
+        try:
+            return Engine(data, callbacks)
+        except (KeyError, TypeError, ValueError, IndexError):  # a damaged cache file
+            pass
+    data = tables(_lark())
+    engine = Engine(data, callbacks)
+    _keep_tables(text, data)
+    return engine
 
 
 MAX_DIGITS = 18  # a whole number has at most this many digits (it fits in 64 bits)

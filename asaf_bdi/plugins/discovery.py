@@ -13,14 +13,14 @@ one whose import raises breaks only the commands that name it.
 from __future__ import annotations
 
 import sys
-from importlib.metadata import entry_points
+from .entry_points import COMMANDS_GROUP, ROBOTS_GROUP, SCENARIOS_GROUP, entry_points
 from typing import Callable, Iterable, Optional
 
 from ..asaf import actions as mind
 from ..core.registry import Registry
 from . import agents, asaf
 
-GROUP = "asaf_bdi.robots"
+GROUP = ROBOTS_GROUP
 REQUIRED = ("name", "manifest_path", "declare", "bind")
 
 _loaded: dict = {}  # (name, entry point value) -> plugin object
@@ -85,10 +85,8 @@ def _import(ep, named: str, attrs: tuple):
     return obj
 
 
-# a robot plugin's own subcommands (``asaf-bdi NAME``) and its own scenarios of ``asaf-bdi
-# run --scenario NAME``: entry points, imported only when a command needs them
-COMMANDS_GROUP = "asaf_bdi.commands"
-SCENARIOS_GROUP = "asaf_bdi.run_scenarios"
+# a robot plugin's own subcommands and its own scenarios of ``run`` (COMMANDS_GROUP,
+# SCENARIOS_GROUP): entry points, imported only when a command needs them
 _hooks: dict = {}
 
 
