@@ -1,7 +1,7 @@
 """python-agentspeak 0.2.2 running the peer program. Run by bench/peer.py inside the
 benchmark's own environment (bench/.venv-peer): agentspeak is GPL and not a dependency.
 
-Prints one JSON object: counts and per-run timings.
+Prints one JSON object: counts, the actions in order (percept, name) and per-run timings.
 """
 
 from __future__ import annotations
@@ -41,22 +41,27 @@ prev(0.0).
 """
 
 
-def build(counts):
+def build(counts, lat, log):
+    """The agent; each action is counted and goes into ``log`` as [the percept's index
+    (the latencies taken so far), its name], as bench/peer.py logs asaf-bdi's."""
     actions = agentspeak.Actions(agentspeak.stdlib.actions)
 
     @actions.add(".set_stiffness", 1)
     def _stiff(agent, term, intention):
         counts["set_stiffness"] += 1
+        log.append([len(lat), "set_stiffness"])
         yield
 
     @actions.add(".say", 1)
     def _say(agent, term, intention):
         counts["say"] += 1
+        log.append([len(lat), "say"])
         yield
 
     @actions.add(".alert", 1)
     def _alert(agent, term, intention):
         counts["alert"] += 1
+        log.append([len(lat), "alert"])
         yield
 
     env = agentspeak.runtime.Environment()
@@ -67,8 +72,8 @@ def build(counts):
 
 def one_run(values):
     counts = {"set_stiffness": 0, "say": 0, "alert": 0}
-    agent = build(counts)
-    lat = []
+    lat, log = [], []
+    agent = build(counts, lat, log)
     old = None
     clock = time.perf_counter
     start = clock()
@@ -83,7 +88,7 @@ def one_run(values):
         lat.append(clock() - t0)
     total = clock() - start
     counts["protect"] = counts["say"]
-    return counts, total, lat
+    return counts, total, lat, log
 
 
 def main():
@@ -91,8 +96,8 @@ def main():
     runs = int(sys.argv[2]) if len(sys.argv) > 2 else 1
     out = []
     for _ in range(runs):
-        counts, total, lat = one_run(values)
-        out.append({"counts": counts, "total_s": total, "latencies_s": lat})
+        counts, total, lat, log = one_run(values)
+        out.append({"counts": counts, "total_s": total, "latencies_s": lat, "log": log})
     json.dump({"version": getattr(agentspeak, "__version__", "0.2.2"), "runs": out}, sys.stdout)
 
 

@@ -7,6 +7,11 @@ the warning and pain events into the agent, the agent's cycles running spd.plan,
 with the database on, the reading's rows and trace records written and committed. The
 readings are a seeded 0.2 Hz elbow swing sampled at 0.52 s that stays below the faulty
 region, so no Stop Now cuts the run short; a push every 40 readings makes it warn.
+
+Each timed run must do its job: both ways warn at the same readings, and the run stored
+is in the database whole (completed, a row of each reading, its warnings and actions);
+otherwise the benchmark stops with exit status 2. The last lines give the database's
+rate and p99 against the targets.
 """
 
 from __future__ import annotations
@@ -34,6 +39,10 @@ from asaf_bdi.database import Database
 from asaf_bdi.plugins.discovery import build_registry
 from asaf_bdi.program import load
 from asaf_bdi.resources import shipped
+
+
+RATE_TARGET = 0.8  # the full cycle storing, against the same without the database
+P99_TARGET = 2.0  # its reading-to-reading p99, against the same without the database
 
 
 def write_trial(path: Path, n: int) -> Path:
@@ -83,9 +92,36 @@ def full(csv: Path, db_path) -> tuple:
     end = time.perf_counter()
     done = flushed[-1] if db else marks[-1]
     steps = [b - a for a, b in zip(marks, marks[1:])]
+    if db_path:
+        stored_all(db_path, res.records)
     return (len(res.records) / (done - marks[0]),
             sum(1 for r in res.records if r["warning"] != "none"), steps, marks[0] - start,
             took, end - done)
+
+
+class BrokenRun(Exception):
+    """A timed run that did not do its job: its figure would measure something else."""
+
+
+def stored_all(db_path: Path, records: list) -> None:
+    """BrokenRun unless the database holds the run whole: marked as ended (not
+    interrupted), a belief and a recommendation for every reading, the same warnings as
+    the records, and the agent's actions."""
+    import sqlite3
+    with sqlite3.connect(db_path) as c:
+        (run_id, status), = c.execute("SELECT id, status FROM runs")
+        counts = {t: c.execute(f"SELECT count(*) FROM {t} WHERE run_id = ?", (run_id,))
+                  .fetchone()[0] for t in ("beliefs", "recommendations")}
+        warned = c.execute("SELECT count(*) FROM recommendations WHERE run_id = ? AND "
+                           "warning != 'none'", (run_id,)).fetchone()[0]
+        acted = c.execute("SELECT count(DISTINCT seq) FROM actions WHERE run_id = ?",
+                          (run_id,)).fetchone()[0]
+    want = sum(1 for r in records if r["warning"] != "none")
+    if status not in ("completed", "halted") or set(counts.values()) != {len(records)} or warned != want \
+            or not acted:
+        raise BrokenRun(f"the database holds run {run_id} {status}, {counts} rows for "
+                        f"{len(records)} readings, {warned} warnings of {want}, actions "
+                        f"at {acted} readings")
 
 
 def _spin(n: int) -> int:
@@ -178,7 +214,16 @@ def main(argv=None) -> int:
             res["kernels only"].append(kernels_only(csv))
             for name, path in (("full cycle, database off", None),
                                ("full cycle, database on", Path(tmp) / f"run{i}.sqlite")):
-                rate, warned, took, before, decisions, after = full(csv, path)
+                try:
+                    rate, got, took, before, decisions, after = full(csv, path)
+                except BrokenRun as err:
+                    print(f"{name}: the run did not do its job: {err}", file=sys.stderr)
+                    return 2
+                if warned and got != warned:
+                    print(f"{name}: {got} readings warned, the other way {warned}",
+                          file=sys.stderr)
+                    return 2
+                warned = got
                 res[name].append(rate)
                 steps[name] += took
                 setup[name].append(before)
@@ -211,9 +256,14 @@ def main(argv=None) -> int:
           "its p99 is what this machine's noise alone gives a task of that size)")
     off = statistics.median(res["full cycle, database off"])
     on = statistics.median(res["full cycle, database on"])
-    print(f"\nthe database costs {1e6 / on - 1e6 / off:.0f} us per reading "
-          f"({off / on:.1f}x the cycle without it); p99 and p99.9: the time from one "
-          f"reading's record to the next's, the decision included")
+    p99 = {name: pct(steps[name], 0.99) for name in steps}
+    tail = p99["full cycle, database on"] / p99["full cycle, database off"]
+    print(f"\nthe database costs {1e6 / on - 1e6 / off:.0f} us per reading; p99 and p99.9: "
+          f"the time from one reading's record to the next's, the decision included")
+    print(f"with the database: {on / off:.2f}x the rate without it (target at least "
+          f"{RATE_TARGET}x: {'meets' if on / off >= RATE_TARGET else 'misses'}), its p99 "
+          f"{tail:.2f}x (target at most {P99_TARGET}x: "
+          f"{'meets' if tail <= P99_TARGET else 'misses'}); every run was stored whole")
     return 0
 
 

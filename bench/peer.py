@@ -6,7 +6,8 @@ Both frameworks run the peer benchmark's program (bench/peer.plan
 here, the AgentSpeak original in bench/agentspeak_side.py) on the same 20,000 readings,
 interleaved run by run in one invocation. python-agentspeak 0.2.2 is GPL, so it lives
 in its own environment, bench/.venv-peer, made on first use; it is not a dependency of
-asaf-bdi. Each side must report the plain loop's counts or the comparison is void.
+asaf-bdi. Each side must report the plain loop's counts, and every side must take the
+same actions at the same percepts as asaf-bdi, or the comparison is void (exit 1).
 
 With --instructions, each side is counted in machine instructions a percept instead
 (valgrind's callgrind: a run of 2,000 percepts less a run of none), which the machine's
@@ -62,7 +63,9 @@ def peer_python() -> Path:
     return python
 
 
-def ours_setup():
+def ours_setup(lat: list, log: list):
+    """The program, its registry and the action counts; each action also goes into
+    ``log`` as [the percept's index (the latencies taken so far), its name]."""
     counts = {"set_stiffness": 0, "say": 0, "alert": 0}
     reg = mind.register(Registry())
     declare(reg, load_manifest(HERE / "robot.yaml"))
@@ -70,6 +73,7 @@ def ours_setup():
     def counter(name):
         def action(ctx, arg):
             counts[name] += 1
+            log.append([len(lat), name])
         return action
 
     for name in counts:
@@ -99,7 +103,8 @@ def ours_run(values, trace: str = "", reference: bool = False):
     import tempfile
     from asaf_bdi.core.trace import JsonLinesWriter, TraceRecorder
     from asaf_bdi.trace_writer import JsonLinesProcess
-    program, reg, counts = ours_setup()
+    lat, log = [], []
+    program, reg, counts = ours_setup(lat, log)
     sink = out = None
     if trace == "memory":
         sink = TraceRecorder()
@@ -110,7 +115,6 @@ def ours_run(values, trace: str = "", reference: bool = False):
         out = tempfile.TemporaryFile("w+", encoding="utf-8")
         sink = JsonLinesProcess(out)
     agent = Agent(program, reg, trace=sink)
-    lat = []
     clock = time.perf_counter
     push, run = agent.push_percept, agent.run_until_idle
     if reference:
@@ -127,6 +131,7 @@ def ours_run(values, trace: str = "", reference: bool = False):
     if out is not None:
         out.close()
     counts["protect"] = counts["say"]
+    counts["log"] = log
     return counts, total, lat
 
 
@@ -140,6 +145,7 @@ def peer_run(python: Path, n: int):
     out = subprocess.run([str(python), str(HERE / "agentspeak_side.py"), str(n), "1"],
                          check=True, capture_output=True, text=True)
     run = json.loads(out.stdout)["runs"][0]
+    run["counts"]["log"] = run["log"]
     return run["counts"], run["total_s"], run["latencies_s"]
 
 
@@ -215,6 +221,15 @@ def main(argv=None) -> int:
             if got != want:
                 print(f"{name} counted {got}, the plain loop {want}: comparison void",
                       file=sys.stderr)
+                return 1
+            if name == "asaf-bdi":
+                ours_log = counts["log"]
+            elif counts["log"] != ours_log:  # the same actions at the same percepts
+                first = next(i for i, (a, b) in enumerate(zip(counts["log"] + [None],
+                                                                ours_log + [None])) if a != b)
+                print(f"{name} acted differently from asaf-bdi from its action {first} on "
+                      f"(percept, action): {counts['log'][first:first + 3]} against "
+                      f"{ours_log[first:first + 3]}: comparison void", file=sys.stderr)
                 return 1
             sides[name].append(args.n / total)
             lats[name].extend(lat)
