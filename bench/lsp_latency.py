@@ -5,6 +5,9 @@ whole text each time, every other one with a mistake in it) and times each one f
 moment ``didChange`` is written to the moment its ``publishDiagnostics`` has been read.
 
     python bench/lsp_latency.py [--plan plans/protective_spd.plan] [--edits 200]
+
+Each edit must be checked: the broken text's diagnostics hold an error and the clean
+text's none, or the benchmark stops with exit status 2.
 """
 
 from __future__ import annotations
@@ -70,7 +73,13 @@ def main() -> int:
             "contentChanges": [{"text": new}]}})
         message = link.receive(published)
         times.append(time.perf_counter() - start)
-        counts.add(len(message["params"]["diagnostics"]))
+        diagnostics = message["params"]["diagnostics"]
+        counts.add(len(diagnostics))
+        errors = sum(1 for d in diagnostics if d.get("severity") == 1)
+        if (errors == 0) == (new is broken):  # each edit must be checked, not timed only
+            print(f"edit {i + 1}: {errors} errors published for the "
+                  f"{'broken' if new is broken else 'clean'} text", file=sys.stderr)
+            return 2
     link.send({"id": 2, "method": "shutdown"})
     link.receive(lambda m: m.get("id") == 2)
     link.send({"method": "exit"})

@@ -5,7 +5,8 @@ local processes and on a local Ray, and each runner's overhead per task.
 
 The safety run is ``asaf-bdi bench safety --model spd --profile protective --margins
 0.0,0.05`` with ``--episodes N``, timed from start to end, the runner's start-up
-included (Ray's is reported apart). The overhead per task is the time to map a function
+included (Ray's is reported apart); each runner's outcomes must be the one process's, or
+the benchmark stops. The overhead per task is the time to map a function
 that does nothing over ``--tasks`` items, divided by the number of tasks.
 """
 
@@ -13,24 +14,39 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
 import sys
 import time
 
 
 from asaf_bdi.parallel import Processes, RayRunner, Serial  # noqa: E402
-from asaf_nao import bench  # noqa: E402
+from asaf_bdi.safety import safety as safety_benchmark  # noqa: E402
 
 
 def nothing(x):
     return x
 
 
+_FIRST: list = []  # the first runner's report, which every other must give too
+
+
 def safety(runner, episodes: int) -> float:
+    """The run's time; SystemExit when its report differs from the first runner's (a
+    runner that lost or changed episodes would be timed doing less)."""
+    out = io.StringIO()
     start = time.perf_counter()
-    bench.safety(episodes=episodes, model="spd", profile="protective", margins=[0.0, 0.05],
-                 as_json=True, stream=io.StringIO(), runner=runner)
-    return time.perf_counter() - start
+    safety_benchmark(episodes=episodes, model="spd", profile="protective", margins=[0.0, 0.05],
+                 as_json=True, stream=out, runner=runner)
+    took = time.perf_counter() - start
+    rows = [{k: v for k, v in json.loads(line).items() if k != "real_time_factor"}
+            for line in out.getvalue().splitlines()]  # the outcomes, not their speed
+    if not _FIRST:
+        _FIRST.append(rows)
+    elif rows != _FIRST[0]:
+        raise SystemExit(f"{type(runner).__name__}: its safety report differs from the "
+                         f"one process's: the episodes did not run alike")
+    return took
 
 
 def overhead(runner, n: int) -> float:
@@ -46,9 +62,8 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tasks", type=int, default=2000)
     args = ap.parse_args()
-    episodes = 3 * 2 * (1 + 1) * args.episodes + 2 * 2 * 2 * args.episodes  # rows, curve
     print(f"machine: {os.cpu_count()} cores; bench safety (SPD, protective, 2 margins), "
-          f"--episodes {args.episodes}: {episodes} episodes")
+          f"--episodes {args.episodes} of each kind, row and margin")
     serial = safety(Serial(), args.episodes)
     print(f"  1 process:            {serial:7.1f} s")
     with Processes(args.workers) as pool:
