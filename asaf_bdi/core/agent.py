@@ -11,7 +11,7 @@ from typing import Callable, Optional
 from ..lang.diagnostics import PlanError
 from .registry import ActionContext, ActionError, ActionHandle, Registry
 from .beliefs import CURRENT, STATES, BeliefBase
-from .compile import UNBOUND, compile_program
+from .compile import UNBOUND, ByArgument, compile_program
 from . import cycle as _cycle
 from .cycle import STEPS, applicable_plans, process_feedback, reassess
 from .intentions import Executor, GoalFailure, Intention, first_applicable
@@ -135,6 +135,14 @@ class Agent:
         self._maint_keys = frozenset(compiled.maintained_keys)
         self.belief_version = 0
         self._reassessed = 0  # the belief_version the waiting intentions were checked at
+        # Only the waiting intentions whose conditions read a changed belief are checked:
+        # the keys changed since the last reassessment; key -> {handle id: None} of the
+        # waiting intentions that read it; those that read anything (they draw random
+        # numbers); and what each waiting intention was registered under (_watch).
+        self._changed: set = set()
+        self._watching: dict = {}
+        self._watch_every: dict = {}
+        self._watched: dict = {}
         self.beliefs.watch_add = set(self.pairs_on["+"]) | self._maint_keys
         self.beliefs.watch_remove = set(self.pairs_on["-"]) | self._maint_keys
         for start in registry.starters:
@@ -295,6 +303,7 @@ class Agent:
         (inbox, feedback, egpq, runnable, waiting, pairs_on, executor_step, adopt, match_pair,
          replace, heappush, heappop) = self._fused
         beliefs_traced = traced and self._trace_beliefs
+        maintains = self.executor.maintains  # `while` conditions: waiting ones are watched
         record = rec = brec = None  # the cycle's record; the flat list its entries go to
         n = 0
         try:
@@ -336,7 +345,10 @@ class Agent:
                         if brec is not None:
                             rec.extend((EVENT, event))
                         trigger = event if rec is not None else ""  # kept for the trace only
-                        for pair in pairs_on[event[0]].get(event[1], ()):
+                        pairs = pairs_on[event[0]].get(event[1], ())
+                        if type(pairs) is ByArgument:  # only those that can match
+                            pairs = pairs.candidates(event[2])
+                        for pair in pairs:
                             direct = pair.direct
                             if direct is None or len(egpq) >= MAX_QUEUED:
                                 match_pair(pair, event, rec, trigger)
@@ -375,6 +387,8 @@ class Agent:
                         else:
                             handle, leaf = intention.waiting
                             waiting[handle.id] = (intention, leaf)
+                            if maintains:
+                                self._watch(handle.id, intention)
                     elif rec is not None:  # finished(), written out: one a percept, traced
                         failure = intention.failure
                         rec.extend((FINISHED, intention.id, intention.goal,
@@ -407,9 +421,50 @@ class Agent:
         if intention.waiting is not None:
             handle, leaf = intention.waiting
             self.waiting[handle.id] = (intention, leaf)
+            if self.executor.maintains:
+                self._watch(handle.id, intention)
         else:
             self.runnable.append(intention)
         return True
+
+    def _watch(self, handle_id, intention) -> None:
+        """Register a waiting intention under the belief keys its frames' maintenance
+        conditions read, so that reassessing after a change checks it only when it reads
+        the changed belief (cycle.reassess)."""
+        every, keys = False, set()
+        for frame in intention.frames:
+            for maintain, read in ((frame.plan.maintain, frame.plan.maintain_keys),
+                                   (frame.info.maintain if frame.info is not None else None,
+                                    frame.info.maintain_keys if frame.info is not None else None)):
+                if maintain is not None:
+                    if read is None:
+                        every = True
+                    else:
+                        keys |= read
+        if every:
+            self._watch_every[handle_id] = None
+            self._watched[handle_id] = None
+        elif keys:
+            for key in keys:
+                watchers = self._watching.get(key)
+                if watchers is None:
+                    watchers = self._watching[key] = {}
+                watchers[handle_id] = None
+            self._watched[handle_id] = keys
+
+    def _unwatch(self, handle_id) -> None:
+        """The intention waiting on ``handle_id`` waits no more."""
+        if handle_id not in self._watched:
+            return
+        keys = self._watched.pop(handle_id)
+        if keys is None:
+            del self._watch_every[handle_id]
+            return
+        for key in keys:
+            watchers = self._watching[key]
+            del watchers[handle_id]
+            if not watchers:
+                del self._watching[key]
 
     def revise(self, item, rec) -> None:
         """Apply one inbox item: ``(kind, key, args, time, extra)``; extra is the percept's
@@ -431,6 +486,7 @@ class Agent:
     def _belief_changed(self, op: str, key, args) -> None:
         if key in self._maint_keys:
             self.belief_version += 1
+            self._changed.add(key)
         rec = self._rec
         if rec is not None:
             rec.extend((CHANGE, op, key, args))
@@ -484,6 +540,7 @@ class Agent:
                     maintained, removed, added, changed = raises
                     if maintained:
                         self.belief_version += 1
+                        self._changed.add(key)
                     if removed:
                         self.events.append(("-", key, old, None))
                     if added:
@@ -497,14 +554,19 @@ class Agent:
             self.events.append(("~", key, args, None))
 
     def _learn_key(self, key) -> tuple:
-        """What ``_replace`` needs to know of a belief key, decided once: its group, its
-        first-argument index (or None), and what a change to it raises: None, or whether a
-        maintenance condition reads it and whether pairs listen to ``-``, ``+`` and ``~``
-        of it."""
+        """What ``_replace`` needs to know of a belief key, decided once (after the program's
+        compilation asked for its indexes): its group, its first-argument index (or None),
+        and what a change to it raises: None, or whether a maintenance condition reads it
+        and whether pairs listen to ``-``, ``+`` and ``~`` of it."""
         raises = (key in self._maint_keys, key in self._on_removed, key in self._on_added,
                   key in self._on_changed)
-        facts = self._facts[key] = (self.beliefs.group_of(key), self.beliefs.index_of(key),
-                                    raises if any(raises) else None)
+        raises = raises if any(raises) else None
+        bb = self.beliefs
+        if bb.indexed_later(key):  # changed through the belief base only: an empty group
+            facts = ({}, None, raises)  # of its own never swaps (_replace)
+        else:
+            facts = (bb.group_of(key), bb.index_of(key), raises)
+        self._facts[key] = facts
         return facts
 
     def value_of(self, name: str, state: str = CURRENT):
@@ -519,6 +581,8 @@ class Agent:
         if self._rec is not None:
             rec.extend((EVENT, event))
         if pairs:
+            if type(pairs) is ByArgument:
+                pairs = pairs.candidates(event[2])
             for pair in pairs:
                 self.match_pair(pair, event, rec, trigger)
 
@@ -565,6 +629,8 @@ class Agent:
             return None
         event = ("-!", sig, args, failure)
         best = None
+        if type(pairs) is ByArgument:
+            pairs = pairs.candidates(args)
         for pair in pairs:
             try:
                 gargs = _pair_goal(pair, event)

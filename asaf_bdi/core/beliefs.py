@@ -1,10 +1,10 @@
-"""The belief base: beliefs grouped by (state, name, arity), with a first-argument index.
+"""The belief base: beliefs grouped by (state, name, arity), with argument indexes.
 
-A ground lookup is one dict probe. A query whose first argument is ground goes through
-the first-argument index of that name; the compiler asks for the index of every name
-it sees queried that way (and the agent for keyed percepts), so names never looked up
-by their first argument do not pay for keeping one. Only a query with a free first
-argument scans, and then only the beliefs of its own name and arity.
+A ground lookup is one dict probe. A query with a ground argument goes through the index
+of that name at that argument's position (the first ground one); the compiler asks for
+the index of every name and position it sees queried that way (and the agent for keyed
+percepts), so positions never looked up do not pay for keeping one. Only a query with no
+ground argument scans, and then only the beliefs of its own name and arity.
 """
 
 from __future__ import annotations
@@ -18,12 +18,14 @@ STATES = (CURRENT, PREDICTION, SPECIAL)
 
 
 class BeliefBase:
-    __slots__ = ("_groups", "_first", "on_change", "watch_add", "watch_remove", "watch_all",
-                 "count")
+    __slots__ = ("_groups", "_first", "_more", "on_change", "watch_add", "watch_remove",
+                 "watch_all", "count")
 
     def __init__(self) -> None:
         self._groups: dict[Key, dict[tuple, float]] = {}
         self._first: dict[Key, dict[object, dict[tuple, None]]] = {}  # only indexed keys
+        # key -> ((position, index), ...): the indexes on a later argument, same shape
+        self._more: dict[Key, tuple] = {}
         # on_change(op, key, args), op "+" or "-", is called for the keys in ``watch_add``
         # and ``watch_remove`` (for every key while ``watch_all``): the agent raises its
         # events and traces through it.
@@ -33,14 +35,23 @@ class BeliefBase:
         self.watch_all = False
         self.count = 0  # beliefs held
 
-    def index(self, key: Key) -> None:
-        """Keep a first-argument index for ``key`` from now on."""
-        if key in self._first or key[2] == 0:
+    def index(self, key: Key, pos: int = 0) -> None:
+        """Keep an index of ``key``'s beliefs by their argument at ``pos`` from now on."""
+        if pos >= key[2] or (key in self._first if pos == 0 else
+                             any(p == pos for p, _ in self._more.get(key, ()))):
             return
         index: dict = {}
         for args in self._groups.get(key, ()):
-            index.setdefault(args[0], {})[args] = None
-        self._first[key] = index
+            index.setdefault(args[pos], {})[args] = None
+        if pos == 0:
+            self._first[key] = index
+        else:
+            self._more[key] = self._more.get(key, ()) + ((pos, index),)
+
+    def indexed_later(self, key: Key) -> bool:
+        """Whether ``key`` has an index on an argument after the first (then the agent's
+        fast path does not swap its beliefs in place: group_of)."""
+        return key in self._more
 
     # ---- queries
     def holds(self, key: Key, args: tuple) -> bool:
@@ -75,6 +86,23 @@ class BeliefBase:
             return index.get(first) or {}
         return [a for a in self._groups.get(key, ()) if a[0] == first]
 
+    def index_at(self, key: Key, pos: int) -> Optional[dict]:
+        """The live index of ``key`` by its argument at ``pos`` (value -> {args: None}),
+        or None when it has none."""
+        if pos == 0:
+            return self._first.get(key)
+        for p, index in self._more.get(key, ()):
+            if p == pos:
+                return index
+        return None
+
+    def with_at(self, key: Key, pos: int, value):
+        """The beliefs of ``key`` whose argument at ``pos`` equals ``value``."""
+        index = self.index_at(key, pos)
+        if index is not None:
+            return index.get(value) or {}
+        return [a for a in self._groups.get(key, ()) if a[pos] == value]
+
     def all(self) -> Iterator[tuple[Key, tuple]]:
         for key, group in self._groups.items():
             for args in group:
@@ -99,6 +127,14 @@ class BeliefBase:
                 index[args[0]] = {args: None}
             else:
                 bucket[args] = None
+        more = self._more.get(key)
+        if more is not None:
+            for pos, index in more:
+                bucket = index.get(args[pos])
+                if bucket is None:
+                    index[args[pos]] = {args: None}
+                else:
+                    bucket[args] = None
         if self.watch_all or key in self.watch_add:
             self.on_change("+", key, args)
         return True
@@ -115,6 +151,13 @@ class BeliefBase:
             del bucket[args]
             if not bucket:
                 del index[args[0]]
+        more = self._more.get(key)
+        if more is not None:
+            for pos, index in more:
+                bucket = index[args[pos]]
+                del bucket[args]
+                if not bucket:
+                    del index[args[pos]]
         if self.watch_all or key in self.watch_remove:
             self.on_change("-", key, args)
         return True

@@ -12,7 +12,7 @@ from typing import Callable, Optional
 
 from ..lang import ast as A
 from .beliefs import CURRENT
-from .expressions import UNBOUND, Scope, tuple_of
+from .expressions import UNBOUND, Scope, keyed_constants, reads, tuple_of
 from .values import FAST_TYPES
 
 ALL = "all"  # a Block's mode; the other is "any"
@@ -95,10 +95,13 @@ class CompiledPlan:
     maintain: Optional[Callable] = None
     maintain_text: str = ""
     maintain_pos: Optional[A.Pos] = None
+    maintain_keys: Optional[frozenset] = frozenset()  # what it reads (expressions.reads)
     # a head of distinct named variables (`plan g(X, Y)`) binds slots 0..arity-1 to the
     # goal's arguments as they are: then the variables' start is ``[*args, *pad]``, with no
     # matching; None for any other head
     pad: Optional[tuple] = None
+    # (position, value) of the head's constant arguments (compile.by_argument)
+    consts: tuple = ()
 
 
 def distinct_vars(args) -> Optional[list]:
@@ -210,7 +213,9 @@ def compile_plan(comp, it: A.Plan, text: str) -> CompiledPlan:
                         it.pos, text, code, entry)
     if distinct_vars(it.goal.args) is not None:
         plan.pad = (UNBOUND,) * (len(sc.slots) - it.goal.arity)
+    plan.consts = keyed_constants(it.goal.args)
     if maintain is not None:
         plan.maintain = maintain
         plan.maintain_text, plan.maintain_pos = fmt_expr(it.maintain), it.maintain.pos
+        plan.maintain_keys = reads(it.maintain)
     return plan

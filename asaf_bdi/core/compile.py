@@ -28,15 +28,15 @@ from .bodies import (ALL, DONE, FAILED, K_ACTION, K_BLOCK, K_FAIL, K_GUARD, K_LE
                      K_SUCCEED, K_UPDATE, Bodies, Block, CompiledPlan, Leaf, compile_plan,
                      distinct_vars, link)
 from .expressions import (BUILTINS, MAX_STRING, RANDOM_BUILTINS, RESERVED, UNBOUND, _NOT_CONST,
-                          Expressions, Scope, _constant, tuple_of)
+                          Expressions, Scope, _constant, keyed_constants, reads, tuple_of)
 from .queries import Queries
 from .values import conforms, type_name
 
-__all__ = ["ALL", "BUILTINS", "Block", "CompiledPair", "CompiledPlan", "CompiledProgram",
+__all__ = ["ALL", "BUILTINS", "Block", "ByArgument", "CompiledPair", "CompiledPlan", "CompiledProgram",
            "Compiler", "DONE", "FAILED", "GoalInfo", "K_ACTION", "K_BLOCK", "K_FAIL", "K_GUARD",
            "K_LET", "K_SUBGOAL", "K_SUCCEED", "K_UPDATE", "Leaf", "MAX_STRING",
-           "RANDOM_BUILTINS", "RESERVED", "Scope", "UNBOUND", "compile_program", "link",
-           "tuple_of"]
+           "RANDOM_BUILTINS", "RESERVED", "Scope", "UNBOUND", "by_argument", "compile_program",
+           "keyed_constants", "link", "tuple_of"]
 
 
 @dataclass
@@ -59,6 +59,7 @@ class CompiledPair:
     direct: Optional[tuple] = None
     identity: bool = False  # direct, and the goal takes the event's arguments as they are
     at: str = ""  # file:line:col, formatted once
+    consts: tuple = ()  # (position, value) of the trigger's constant arguments (by_argument)
 
     def __post_init__(self) -> None:
         self.at = str(self.pos) if self.pos is not None else ""
@@ -74,6 +75,7 @@ class GoalInfo:
     maintain: Optional[Callable] = None  # `while`: (args) -> bool
     maintain_text: str = ""
     maintain_pos: Optional[A.Pos] = None
+    maintain_keys: Optional[frozenset] = frozenset()  # what it reads (expressions.reads)
 
 
 @dataclass
@@ -310,7 +312,70 @@ def compile_program(items, registry, sources: SourceMap, runtime=None):
         elif isinstance(it, A.AwarenessRegion):
             prog.awareness.append((it.number, it.name, it.cdv_from, it.cdv_to))
     prog.used_beliefs = comp.used_beliefs
+    for sig, plans in prog.plans.items():
+        prog.plans[sig] = by_argument(plans)
+    for kind_key, pairs in prog.pairs.items():
+        prog.pairs[kind_key] = by_argument(pairs)
     return prog, comp.diags
+
+
+# ---- indexed matching
+#
+# An event is matched against the pairs of its kind and key, and a goal against the plans
+# of its name and arity, in program order. Where many of them have a constant at the same
+# argument position (`on +mode(arm, X)`, `on +mode(leg, X)`, ...), only those whose
+# constant equals the event's argument there can match, with those that have a variable
+# there: ByArgument holds, for each constant, that list, merged in program order, so the
+# order pairs are adopted and plans tried in does not change. Shorter lists, and those
+# where too many have a variable at the position, stay plain lists.
+INDEX_MIN = 4  # items with a constant at the position, for the list to be indexed
+REST_MAX = 16  # items with a variable there, which every bucket holds too
+
+
+class ByArgument(list):
+    """Pairs or plans in program order (the list itself), with the candidates for the
+    argument at ``pos``: ``candidates(args)``."""
+
+    __slots__ = ("pos", "buckets", "rest")
+
+    def candidates(self, args):
+        """Those of the list that can match ``args``, in program order: the bucket of
+        ``args[pos]``, or those with a variable there when no constant equals it (the
+        whole list for an argument that cannot be a dict key)."""
+        try:
+            return self.buckets.get(args[self.pos], self.rest)
+        except TypeError:  # an unhashable value: compared with each, as without the index
+            return self
+
+
+def by_argument(items: list) -> list:
+    """``items`` (each with ``consts``, keyed_constants of its pattern) as a ByArgument
+    on the position most of them hold a constant at, or as they are when indexing would
+    not pay (see INDEX_MIN and REST_MAX)."""
+    if len(items) < INDEX_MIN:
+        return items
+    counts: dict = {}
+    for it in items:
+        for pos, _ in it.consts:
+            counts[pos] = counts.get(pos, 0) + 1
+    if not counts:
+        return items
+    pos = min(counts, key=lambda p: (-counts[p], p))
+    if counts[pos] < INDEX_MIN or len(items) - counts[pos] > REST_MAX:
+        return items
+    at = [dict(it.consts).get(pos, _NOT_CONST) for it in items]
+    buckets: dict = {v: [] for v in at if v is not _NOT_CONST}
+    rest = []
+    for it, v in zip(items, at):
+        if v is _NOT_CONST:
+            rest.append(it)
+            for bucket in buckets.values():
+                bucket.append(it)
+        else:
+            buckets[v].append(it)
+    out = ByArgument(items)
+    out.pos, out.buckets, out.rest = pos, buckets, rest
+    return out
 
 
 def _goal_info(comp: Compiler, it: A.GoalDecl) -> GoalInfo:
@@ -324,6 +389,7 @@ def _goal_info(comp: Compiler, it: A.GoalDecl) -> GoalInfo:
     if it.maintain is not None:
         info.maintain = _args_condition(comp, it.params, it.maintain)
         info.maintain_text, info.maintain_pos = fmt_expr(it.maintain), it.maintain.pos
+        info.maintain_keys = reads(it.maintain)
     return info
 
 
@@ -407,9 +473,11 @@ def _pair(comp: Compiler, it: A.Pair, index: int, text: str) -> Optional[Compile
             priority = 0
         priority = priority or 0
     direct = _direct(t, it)
-    return CompiledPair(t.kind, key, match, bind_extra, context, (it.goal.name, it.goal.arity),
+    pair = CompiledPair(t.kind, key, match, bind_extra, context, (it.goal.name, it.goal.arity),
                         goal_args, priority, len(sc.slots), it.pos, index, text, direct,
                         direct is not None and direct == tuple(range(t.literal.arity)))
+    pair.consts = keyed_constants(t.literal.args)
+    return pair
 
 
 def _direct(t: A.Trigger, it: A.Pair) -> Optional[tuple]:

@@ -43,9 +43,15 @@ def process_feedback(agent, rec) -> None:
         entry = agent.waiting.pop(handle.id, None)
         if entry is None:
             continue  # completed before it was waited for: already handled at dispatch
+        agent._unwatch(handle.id)
         intention, leaf = entry
         agent.executor.resume(intention, handle, leaf, rec)
         agent.runnable.append(intention)
+
+
+# Reassess only the waiting intentions whose conditions read a changed belief; False
+# keeps to the plain path, every waiting intention (the tests compare the two).
+REASSESS_WATCHED = True
 
 
 def reassess(agent, rec) -> None:
@@ -57,10 +63,26 @@ def reassess(agent, rec) -> None:
         return
     agent._reassessed = agent.belief_version
     executor = agent.executor
-    for handle_id, (intention, _leaf) in list(agent.waiting.items()):
+    # only those whose conditions read a belief changed since the last time (Agent._watch):
+    # the others' conditions would give what they gave then. In the order they began to
+    # wait, which is their handles' order.
+    changed, agent._changed = agent._changed, set()
+    if not REASSESS_WATCHED:  # the plain path: every waiting intention
+        checked = agent.waiting
+    else:
+        checked = set(agent._watch_every)
+        watching = agent._watching
+        for key in changed:
+            watchers = watching.get(key)
+            if watchers:
+                checked.update(watchers)
+    waiting = agent.waiting
+    for handle_id in sorted(checked):
+        intention = waiting[handle_id][0]  # a watched one waits (Agent._unwatch)
         if not executor.reassess(intention, rec):
             continue
-        del agent.waiting[handle_id]  # its action's outcome no longer matters to it
+        del waiting[handle_id]  # its action's outcome no longer matters to it
+        agent._unwatch(handle_id)
         if intention.frames:
             agent.runnable.append(intention)
         elif rec is not None:

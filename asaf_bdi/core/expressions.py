@@ -16,6 +16,7 @@ import operator
 from typing import Callable, Optional
 
 from ..lang import ast as A
+from .beliefs import CURRENT
 from .values import Atom
 
 UNBOUND = object()
@@ -239,7 +240,7 @@ class Expressions:
                 return (self._all(operands, sc) if e.op == "and" else
                         self._any(operands, sc))
         if isinstance(e, A.Binary) and e.op == "and":
-            lm, lp = self._cond(e.left, sc)
+            lm, lp = self._left(e.left, e.right, sc)
             rm, rp = self._cond(e.right, sc)
             if lm is None and rm is None:
                 return None, (lambda env: lp(env) and rp(env))
@@ -266,16 +267,27 @@ class Expressions:
             return None, f  # already a bool
         return None, (lambda env: bool(f(env)))
 
+    def _left(self, e: A.Expr, after, sc: Scope):
+        """``_cond`` of a conjunction's operand ``e`` followed by ``after``: a belief
+        query followed by an equality on a variable it binds (``q(K, W) and K == c``)
+        looks its candidates up by that equality (Queries.fold_equality)."""
+        if after is not None and isinstance(e, A.Lit) and \
+                not (e.state is None and e.name in RESERVED):
+            equal = self.fold_equality(e, after, sc)
+            if equal is not None:
+                return self._query(e, sc, equal)
+        return self._cond(e, sc)
+
     def _all(self, operands: list, sc: Scope):
         """A long conjunction, as _cond gives one: its pure tests in runs, each run one
         loop; the searches (queries that bind) each call the rest of it."""
         parts: list = []  # ("test", [tests]) and ("search", make), in order
         searches = 0  # queries that bind a variable: known from the text, checked or run
-        for o in operands:
+        for k, o in enumerate(operands):
             searches += isinstance(o, A.Lit) and any(
                 isinstance(a, A.Var) and not a.anonymous and a.name not in sc.bound
                 for a in o.args or ())
-            m, p = self._cond(o, sc)
+            m, p = self._left(o, operands[k + 1] if k + 1 < len(operands) else None, sc)
             if m is None:
                 if parts and parts[-1][0] == "test":
                     parts[-1][1].append(p)
@@ -416,6 +428,41 @@ def _constant(e):
                 return _NOT_CONST
         return acc
     return _NOT_CONST
+
+
+def reads(expr) -> Optional[frozenset]:
+    """The belief keys (state, name, arity) a condition reads, or None when its value
+    can change with no belief changing (it draws a random number)."""
+    keys, todo = set(), [expr]
+    while todo:
+        e = todo.pop()
+        if isinstance(e, A.Lit):
+            if e.state is None and e.name in RANDOM_BUILTINS:
+                return None
+            if not (e.state is None and e.name in BUILTINS):
+                keys.add((e.state or CURRENT, e.name, e.arity))
+            todo.extend(e.args or ())
+        elif isinstance(e, A.Unary):
+            todo.append(e.operand)
+        elif isinstance(e, A.Binary):
+            todo += (e.left, e.right)
+    return frozenset(keys)
+
+
+_KEYED = frozenset({int, float, str, bool, Atom})  # constants whose equality is their hash's
+
+
+def keyed_constants(args) -> tuple:
+    """(position, value) of each argument of a trigger or plan head that is a constant
+    an index can hold: a number, string, boolean or atom written out (or folded)."""
+    out = []
+    for i, a in enumerate(args or ()):
+        if isinstance(a, A.Var):
+            continue
+        v = _constant(a)
+        if v is not _NOT_CONST and type(v) in _KEYED and v == v:
+            out.append((i, v))
+    return tuple(out)
 
 
 # A comparison of a variable with a constant, written out per operator: guards such as

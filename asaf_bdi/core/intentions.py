@@ -30,7 +30,7 @@ Semantics (docs/plan-language.md, "Intentions"):
 from __future__ import annotations
 
 from .compile import (DONE, FAILED, K_ACTION, K_GUARD, K_LET, K_SUBGOAL, K_SUCCEED, K_UPDATE,
-                      UNBOUND)
+                      UNBOUND, ByArgument)
 from .trace import GIVEN, SELECTED, STEP
 from .values import Atom, conforms, show, show_literal, to_json
 
@@ -108,6 +108,8 @@ class Intention:
 def first_applicable(plans, args):
     """The first of ``plans`` whose head matches ``args`` and whose context condition holds
     (one that cannot be evaluated does not), with its variables; (None, None) if none."""
+    if type(plans) is ByArgument:  # only those whose head can match
+        plans = plans.candidates(args)
     for plan in plans:
         pad = plan.pad
         if pad is not None:  # a head of plain variables: they are the arguments
