@@ -28,6 +28,31 @@ def shipped(kind: str, *parts: str) -> Path:
     return base.joinpath(*parts)
 
 
+def cache_dir() -> Path:
+    """Where asaf-bdi keeps what it can rebuild: ``$XDG_CACHE_HOME/asaf-bdi``, by default
+    ``~/.cache/asaf-bdi``. Anything in it may be deleted at any time."""
+    import os
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "asaf-bdi"
+
+
+def keep_cached(path: Path, text: str) -> None:
+    """Write a cache file whole or not at all (a temporary file renamed over the old one,
+    so two processes never read half of one); a cache that cannot be written is left
+    alone, and the next process does the work again."""
+    import os
+    part = path.with_name(f"{path.name}.{os.getpid()}.part")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        part.write_text(text, encoding="utf-8")
+        os.replace(part, path)
+    except OSError:
+        try:
+            part.unlink()
+        except OSError:
+            pass
+
+
 def in_shipped_plans(pos) -> bool:
     """Whether a plan position (``pos.file``) is in one of the plans the package ships
     (``include "asaf:NAME"``)."""

@@ -259,11 +259,13 @@ def test_csv_errors_name_their_line(tmp_path, content, line):
 
 def test_nao_say_passes_the_words_on_standard_input(monkeypatch, tmp_path):
     pytest.importorskip("pybullet")
+    import subprocess
+
     import asaf_nao
 
     calls = []
     monkeypatch.setattr(asaf_nao.shutil, "which", lambda name: "/usr/bin/espeak-ng")
-    monkeypatch.setattr(asaf_nao.subprocess, "run",
+    monkeypatch.setattr(subprocess, "run",
                         lambda argv, **kw: calls.append((argv, kw.get("input"))))
     nao = asaf_nao.NaoPlugin()
     nao.speech_dir = tmp_path

@@ -146,3 +146,35 @@ def test_a_misspelt_command_is_refused_with_the_list():
                           text=True, timeout=120)
     assert done.returncode == 2
     assert "invalid choice: 'chek'" in done.stderr and "'check'" in done.stderr
+
+
+def test_a_manifest_checked_once_comes_from_the_cache_until_it_changes(tmp_path, monkeypatch):
+    from asaf_bdi.plugins import manifest as M
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    path = tmp_path / "robot.yaml"
+    path.write_text("robot: r\npercepts:\n  - name: joint\n    params: [name, value]\n")
+    calls = []
+    real = M._load_manifest
+    monkeypatch.setattr(M, "_load_manifest", lambda p: calls.append(p) or real(p))
+    monkeypatch.setattr(M, "_CACHE", {})
+    first = M.load_manifest(path)
+    monkeypatch.setattr(M, "_CACHE", {})  # another process: only the user cache is left
+    assert M.load_manifest(path) == first and len(calls) == 1
+    path.write_text("robot: r\npercepts:\n  - name: joint\n    params: [name]\n")
+    monkeypatch.setattr(M, "_CACHE", {})
+    assert M.load_manifest(path)["percepts"][0]["params"] == ["name"] and len(calls) == 2
+    file, _ = M._cache_file(path)
+    file.write_text("{damaged")
+    monkeypatch.setattr(M, "_CACHE", {})
+    assert M.load_manifest(path)["percepts"][0]["params"] == ["name"] and len(calls) == 3
+    path.write_text("robot: r\npercepts: 3\n")  # a mistake is found and located, not cached
+    monkeypatch.setattr(M, "_CACHE", {})
+    with pytest.raises(M.ManifestError, match=r"robot.yaml:2:\d+: percepts must be a list"):
+        M.load_manifest(path)
+
+
+def test_a_check_whose_manifests_are_cached_reads_no_yaml():
+    modules, out = _modules_after(["check", "plans/spd.plan"])  # the first writes the cache
+    modules, out = _modules_after(["check", "plans/spd.plan"])
+    assert "no problems" in out
+    assert not {"yaml", "lark", "importlib.metadata"} & modules

@@ -11,13 +11,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import re
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
-from ..resources import shipped
+from ..resources import cache_dir, keep_cached, shipped
 from . import ast as A
 from .diagnostics import Diagnostic, SourceMap
 from .lalr import TABLES_FORMAT, Engine, SyntaxProblem as _SyntaxProblem, tables
@@ -68,13 +67,6 @@ def _lark() -> "Lark":
                 maybe_placeholders=False)
 
 
-def cache_dir() -> Path:
-    """Where asaf-bdi keeps what it can rebuild: ``$XDG_CACHE_HOME/asaf-bdi``, by default
-    ``~/.cache/asaf-bdi``."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "asaf-bdi"
-
-
 def tables_path(text: str) -> tuple[Path, str]:
     """The cache file of the parse tables for a grammar text, and the key it must hold:
     the hash of the text and of the tables' layout. Any LALR table of the same grammar
@@ -96,20 +88,8 @@ def _cached_tables(text: str) -> Optional[dict]:
 
 
 def _keep_tables(text: str, data: dict) -> None:
-    """Write the tables to the cache, whole or not at all (a temporary file renamed over
-    the old one, so two processes never read half a file); a cache that cannot be written
-    is left alone, and the next process builds the tables again."""
     path, key = tables_path(text)
-    part = path.with_name(f"{path.name}.{os.getpid()}.part")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        part.write_text(json.dumps({"key": key, "tables": data}), encoding="utf-8")
-        os.replace(part, path)
-    except OSError:
-        try:
-            part.unlink()
-        except OSError:
-            pass
+    keep_cached(path, json.dumps({"key": key, "tables": data}))
 
 
 @lru_cache(maxsize=1)

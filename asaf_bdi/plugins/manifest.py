@@ -5,7 +5,6 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
-from ..located_yaml import LocatedYaml
 from ..core.registry import ARG_TYPES, Registry, SensorSpec
 
 
@@ -20,7 +19,8 @@ _CACHE: dict = {}
 
 
 def load_manifest(path: Path) -> dict:
-    """The checked manifest (cached per file and modification time)."""
+    """The checked manifest (cached per file and modification time in the process, and
+    across processes in the user cache: see _cached)."""
     path = Path(path)
     try:
         stamp = (str(path.resolve()), path.stat().st_mtime_ns)
@@ -28,13 +28,59 @@ def load_manifest(path: Path) -> dict:
         stamp = None
     if stamp in _CACHE:
         return copy.deepcopy(_CACHE[stamp])
-    data = _load_manifest(path)
+    data = _cached(path) if stamp is not None else None
+    if data is None:
+        data = _load_manifest(path)
+        if stamp is not None:
+            _keep(path, data)
     if stamp is not None:
         _CACHE[stamp] = copy.deepcopy(data)
     return data
 
 
+def _cache_file(path: Path) -> tuple:
+    """(the cache file of a manifest, the key it must hold): one file a manifest's path;
+    the key is the hash of its text and of this module's source, so an edited manifest,
+    or a new version of the checks, is read and checked again."""
+    import hashlib
+    from ..resources import cache_dir
+    text = path.read_bytes()
+    checks = Path(__file__).read_bytes()
+    key = hashlib.sha256(hashlib.sha256(checks).digest() + text).hexdigest()
+    name = hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:20]
+    return cache_dir() / f"manifest-{name}.json", key
+
+
+def _cached(path: Path):
+    """The checked manifest the user cache holds for this text, or None: a command's start
+    then needs no YAML reader (its import is a good part of what `check` costs)."""
+    import json
+    try:
+        file, key = _cache_file(path)
+        held = json.loads(file.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if isinstance(held, dict) and held.get("key") == key and isinstance(held.get("data"), dict):
+        return held["data"]
+    return None
+
+
+def _keep(path: Path, data: dict) -> None:
+    """Keep a checked manifest in the user cache, when JSON gives it back as it is."""
+    import json
+    from ..resources import keep_cached
+    try:
+        text = json.dumps(data)
+        if json.loads(text) != data:
+            return
+        file, key = _cache_file(path)
+    except (OSError, TypeError, ValueError):
+        return
+    keep_cached(file, json.dumps({"key": key, "data": data}))
+
+
 def _load_manifest(path: Path) -> dict:
+    from ..located_yaml import LocatedYaml  # only when the user cache cannot answer
     doc = LocatedYaml(path, ManifestError, "manifest")
     data = doc.mapping(("robot", "doc", "percepts", "sensors", "actions", "joints",
                         "period_s", "scenarios", "plans", "config"),

@@ -12,7 +12,6 @@ if __name__ != "asaf_nao":  # e.g. robots.nao from a checkout: a second copy of 
                       f"would stiffen nothing in the other (import asaf_nao)")
 
 import shutil
-import subprocess
 from pathlib import Path
 from typing import Optional
 
@@ -275,6 +274,7 @@ class NaoPlugin:
             self.speech_dir.mkdir(parents=True, exist_ok=True)
             wav = self.speech_dir / f"say-{len(self.said):03d}.wav"
             # the words go on standard input: a plan's text is never read as an option
+            import subprocess  # only to speak: a command's start does without it
             subprocess.run(["espeak-ng", "-w", str(wav), "--stdin"], input=text.encode("utf-8"),
                            check=False, capture_output=True)
         handle = ActionHandle()
