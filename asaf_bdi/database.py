@@ -635,6 +635,9 @@ class Database:
 
     READING_TABLES = ("beliefs", "predictions", "pain", "recommendations", "goals",
                       "intentions", "actions")
+    # the tables clustered on their primary key (no rowid: migration 10), by that key's order
+    CLUSTERED = {"beliefs": "seq, joint", "predictions": "seq, joint, step",
+                 "recommendations": "seq, joint"}
 
     def runs(self, *, profile: Optional[str] = None, model: Optional[str] = None,
              source: Optional[str] = None, status: Optional[str] = None,
@@ -704,7 +707,8 @@ class Database:
             seqs = sorted(seqs)
             where += f" AND seq IN ({','.join('?' * len(seqs))})"
             params += seqs
-        cur = self.conn.execute(f"SELECT * FROM {table} WHERE {where} ORDER BY seq, rowid",
+        order = self.CLUSTERED.get(table, "seq, rowid")  # rows of a reading as written
+        cur = self.conn.execute(f"SELECT * FROM {table} WHERE {where} ORDER BY {order}",
                                 params)
         cols = [d[0] for d in cur.description]
         return [dict(zip(cols, r)) for r in cur]

@@ -5,7 +5,7 @@ database runs them all in order, an older one the ones it lacks (``Database.migr
 A migration, once released, is never edited: a change to the schema is a new version.
 """
 
-SCHEMA_VERSION = 9
+SCHEMA_VERSION = 10
 
 MIGRATIONS = {
     1: """
@@ -162,5 +162,36 @@ MIGRATIONS = {
     9: """
     CREATE TABLE shipped (name TEXT PRIMARY KEY, sha256 TEXT NOT NULL);
     ALTER TABLE recommendations ADD COLUMN reassessment TEXT;
+    """,
+    # 10: the three tables a reading writes by its primary key are clustered on it
+    # (WITHOUT ROWID): a row is one b-tree insert, not two (the table's and its key's)
+    10: """
+    CREATE TABLE beliefs_v10 (
+        run_id INTEGER NOT NULL REFERENCES runs(id), seq INTEGER NOT NULL, joint TEXT NOT NULL,
+        time_s REAL NOT NULL, value REAL, state TEXT NOT NULL, special TEXT,
+        exteroceptive INTEGER NOT NULL, PRIMARY KEY (run_id, seq, joint)) WITHOUT ROWID;
+    INSERT INTO beliefs_v10 SELECT run_id, seq, joint, time_s, value, state, special,
+        exteroceptive FROM beliefs;
+    DROP TABLE beliefs;
+    ALTER TABLE beliefs_v10 RENAME TO beliefs;
+    CREATE TABLE predictions_v10 (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, joint TEXT NOT NULL, step INTEGER NOT NULL,
+        value REAL NOT NULL, time_s REAL NOT NULL, region INTEGER NOT NULL, danger TEXT NOT NULL,
+        PRIMARY KEY (run_id, seq, joint, step)) WITHOUT ROWID;
+    INSERT INTO predictions_v10 SELECT run_id, seq, joint, step, value, time_s, region, danger
+        FROM predictions;
+    DROP TABLE predictions;
+    ALTER TABLE predictions_v10 RENAME TO predictions;
+    CREATE TABLE recommendations_v10 (
+        run_id INTEGER NOT NULL, seq INTEGER NOT NULL, joint TEXT NOT NULL,
+        warning TEXT NOT NULL, interval INTEGER, mind_state TEXT NOT NULL, cdv INTEGER,
+        region INTEGER, painorg REAL, sigdist REAL, consciousness_modifier TEXT, response TEXT,
+        stop_now INTEGER NOT NULL, reassessment TEXT, PRIMARY KEY (run_id, seq, joint))
+        WITHOUT ROWID;
+    INSERT INTO recommendations_v10 SELECT run_id, seq, joint, warning, interval, mind_state,
+        cdv, region, painorg, sigdist, consciousness_modifier, response, stop_now,
+        reassessment FROM recommendations;
+    DROP TABLE recommendations;
+    ALTER TABLE recommendations_v10 RENAME TO recommendations;
     """,
 }

@@ -573,10 +573,11 @@ def test_what_a_reading_lacks_is_stored_as_null(tmp_path):
 
 
 @settings(max_examples=25, deadline=None)
-@given(st.integers(0, 3 * 32 + 5), st.sampled_from([1, 3]))
+@given(st.integers(0, 3 * 32 + 5), st.sampled_from([1, 3, 5]))
 def test_the_writer_inserts_many_rows_as_executemany_would(tmp_path_factory, n, table):
     """db_writer.insert puts rows in 32 at a time in one statement: the table holds the
-    same rows, in the same order and with the same rowids, as one executemany leaves."""
+    same rows, in the same order (and a table with rowids, the same rowids), as one
+    executemany leaves."""
     import sqlite3
 
     from asaf_bdi import db_writer
@@ -589,9 +590,12 @@ def test_the_writer_inserts_many_rows_as_executemany_would(tmp_path_factory, n, 
         if table == 1:  # predictions
             rows = [(run, i // 4 + 1, "j", i % 4 + 1, i * 0.1, i * 0.52, 1 + i % 3, "none")
                     for i in range(n)]
-        else:  # recommendations, with NULLs
+        elif table == 3:  # recommendations, with NULLs
             rows = [(run, i + 1, "j", "none", None if i % 2 else i, "unconstrained", 1, 2,
                      None, None, None, None, 0, None if i % 3 else '[{"held": "x"}]')
+                    for i in range(n)]
+        else:  # intentions: a table with rowids
+            rows = [(run, i // 3 + 1, "j", i, i % 2, f"g({i})", "mind.alert", None)
                     for i in range(n)]
         con = sqlite3.connect(folder / f"{way}.sqlite")
         with con:
@@ -600,7 +604,9 @@ def test_the_writer_inserts_many_rows_as_executemany_would(tmp_path_factory, n, 
             else:
                 con.executemany(db_writer.RECORD_SQL[table], rows)
         name = db_writer.RECORD_SQL[table].split()[2]
-        tables.append(con.execute(f"SELECT rowid, * FROM {name} ORDER BY rowid").fetchall())
+        ordered = "rowid, * FROM {} ORDER BY rowid" if name not in Database.CLUSTERED else \
+            "* FROM {}"  # clustered on its key: in the key's order
+        tables.append(con.execute("SELECT " + ordered.format(name)).fetchall())
         con.close()
     assert tables[0] == tables[1] and len(tables[0]) == n
 

@@ -108,6 +108,7 @@ class Agent:
         self.time = 0.0
         self._trace = None
         self._trace_beliefs = trace_beliefs
+        self._trace_queue = True
         self.unhandled_failures: Kept = Kept()
         self.outputs: Kept = Kept()
         self.on_output: Optional[Callable[[dict], None]] = None
@@ -253,6 +254,18 @@ class Agent:
         self._trace_beliefs = on
         self.beliefs.watch_all = self._trace is not None and on
 
+    @property
+    def trace_queue(self) -> bool:
+        """Whether the records keep the goals adopted into the Event-Goal Pair Queue
+        (``adopted``) and the intentions that finished (``finished``). A sink that stores
+        only what the database keeps (the goals selected, the steps, the actions) turns
+        them off: the run then neither records nor sends them."""
+        return self._trace_queue
+
+    @trace_queue.setter
+    def trace_queue(self, on: bool) -> None:
+        self._trace_queue = on
+
     def cycle(self) -> Optional[dict]:
         """One reasoning cycle: the steps of ``cycle.STEPS``, in order. Traced, each step
         records what it does into the cycle's trace record (built lazily: core/trace.py),
@@ -303,6 +316,7 @@ class Agent:
         (inbox, feedback, egpq, runnable, waiting, pairs_on, executor_step, adopt, match_pair,
          replace, heappush, heappop) = self._fused
         beliefs_traced = traced and self._trace_beliefs
+        queue_traced = traced and self._trace_queue
         maintains = self.executor.maintains  # `while` conditions: waiting ones are watched
         record = rec = brec = None  # the cycle's record; the flat list its entries go to
         n = 0
@@ -357,7 +371,7 @@ class Agent:
                             gargs = eargs if pair.identity else tuple([eargs[i] for i in direct])
                             self._seq += 1
                             heappush(egpq, (-pair.priority, self._seq, pair, gargs, trigger))
-                            if rec is not None:
+                            if queue_traced:
                                 rec.extend((ADOPTED, pair.at, pair.goal[0], gargs,
                                             pair.priority, event))
                 if egpq:
@@ -389,7 +403,7 @@ class Agent:
                             waiting[handle.id] = (intention, leaf)
                             if maintains:
                                 self._watch(handle.id, intention)
-                    elif rec is not None:  # finished(), written out: one a percept, traced
+                    elif queue_traced:  # finished(), written out: one a percept, traced
                         failure = intention.failure
                         rec.extend((FINISHED, intention.id, intention.goal,
                                     "success" if failure is None else "dropped"
@@ -604,7 +618,7 @@ class Agent:
             return
         self._seq += 1
         heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, trigger))
-        if rec is not None:
+        if rec is not None and self._trace_queue:
             rec.extend((ADOPTED, pair.at, pair.goal[0], args, pair.priority, event))
 
     def _overload(self, pair, args, why: str = "") -> None:
@@ -692,7 +706,7 @@ class Agent:
             self.on_unhandled(entry)
 
     def finished(self, intention: Intention, rec) -> None:
-        if rec is not None:
+        if rec is not None and self._trace_queue:
             failure = intention.failure
             result = "success" if failure is None else \
                 "dropped" if failure.kind == "dropped" else "failure"

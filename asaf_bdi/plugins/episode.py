@@ -475,7 +475,10 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
             traced.lazy_trace = True  # the records stay raw until someone reads them
             agent.trace = traced
         elif db is not None:
+            # only what the database keeps: no percepts, belief changes or events, no
+            # goals adopted into the queue or intentions finished (db_writer.rows)
             agent.trace, agent.trace_beliefs = collecting(m.cycles), False
+            agent.trace_queue = False
         if db is not None:
             m.run_id = db.start_run(source=env.source, model=m.mind.model,
                                     predictor=m.mind.predictor, joint=env.joint,
