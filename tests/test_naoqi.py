@@ -311,3 +311,20 @@ def test_without_libqi_the_backend_says_how_to_get_it(monkeypatch, capsys):
     assert code == 1 and "pip install -e '.[naoqi]' in the asaf-bdi clone" in capsys.readouterr().err
     assert main(["sim", "serve"]) == 1
     assert "pip install -e '.[naoqi]' in the asaf-bdi clone" in capsys.readouterr().err
+
+
+def test_a_run_given_a_duration_lasts_it_past_the_end_of_the_scenario(server, tmp_path):
+    """`run --duration S` against sim serve: the hand push's scenario is over after some
+    3.5 s, and the run goes on reading the arm at rest until S; the virtual NAO's own
+    account (the elbow kept out) is still in the summary."""
+    url = server().url
+    done = subprocess.run([sys.executable, "-m", "asaf_bdi.cli", "run", "--robot-url", url,
+                           "--duration", "6", "--json", "--db", str(tmp_path / "d.sqlite")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    s = _summary(done.stdout)
+    assert s["sim_time_s"] >= 5.9 and s["readings"] >= 500
+    assert s["stiffened_s"] is not None and s["entered_faulty_region"] is False
+    stored = sqlite3.connect(tmp_path / "d.sqlite").execute(
+        "SELECT count(*) FROM beliefs").fetchone()[0]
+    assert stored == s["readings"]

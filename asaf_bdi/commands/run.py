@@ -77,9 +77,9 @@ def add(sub) -> None:
                    help="run the mind on a NAO over NAOqi: a real robot, or `asaf-bdi sim "
                         "serve` (docs/naoqi.md)")
     r.add_argument("--duration", type=POSITIVE, metavar="S",
-                   help="with --robot-url: stop after S seconds (default: when the virtual "
-                        "NAO's scenario ends, when the robot has not answered for 10 s, or "
-                        "Ctrl-C)")
+                   help="with --robot-url: stop after S seconds, however long the virtual "
+                        "NAO's scenario lasts (default: when that scenario ends, when the "
+                        "robot has not answered for 10 s, or Ctrl-C)")
     r.add_argument("--joints", metavar="NAME,NAME",
                    help="the joints the mind monitors, each with its own encoder (default "
                         "RElbowRoll; e.g. RElbowRoll,RShoulderPitch)")

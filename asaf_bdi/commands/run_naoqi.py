@@ -47,7 +47,9 @@ def run_naoqi(args) -> int:
     try:
         r = episode.robot(args.robot)
         given = {"duration_s": args.duration, "nao_model": args.nao_model,
-                 "joints": joints or None}
+                 "joints": joints or None,
+                 # a run of a given length lasts it, past the end of sim serve's scenario
+                 "until_done": False if args.duration is not None else None}
         env = r.connect(args.robot_url, args.seed, mind, args.period, say=say,
                         **{k: v for k, v in given.items() if v is not None})
         setup = r.describe(env, mind)

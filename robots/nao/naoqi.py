@@ -476,15 +476,15 @@ class NaoqiEnvironment(protocol.Environment):
     def _ended(self) -> bool:
         """After a sample: whether the run is over."""
         link = self.link
-        if self.until_done and time.monotonic() - self.last_status_poll > 0.5 and \
-                link.scenario is not None and link.up:
+        if time.monotonic() - self.last_status_poll > 0.5 and link.scenario is not None \
+                and link.up:  # the virtual NAO's own account (its elbow, its scenario)
             self.last_status_poll = time.monotonic()
             try:
                 self.status = link.call("scenario", "status")
                 self.status_at = round(time.monotonic() - self.start, 3)
             except ConnectionError as err:
                 link.lost(str(err))
-            if self.status and self.status.get("done"):
+            if self.until_done and self.status and self.status.get("done"):
                 return True
         if self.duration_s is not None and self.t >= self.duration_s:
             return True
