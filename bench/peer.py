@@ -21,7 +21,9 @@ python-agentspeak's, measured in the same invocation: asaf-bdi with the trace of
 same through the reference driver of the cycle (the named steps, what the fused loop
 must equal: the fused loop's speed-up is why there are two), with
 every cycle's record kept in memory, written as JSON lines by the run's process, and
-written by a helper process (two processes; counted until the helper's last line).
+written by a helper process (two processes; counted until the helper's last line); and
+the floor (bench/floor.py): the peer program written out by hand as the smallest BDI loop
+that does its steps, for how much asaf-bdi's generality costs.
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ from harness import counted_per, have_callgrind, machine, use_project_python  # 
 
 use_project_python(__file__)
 
+from floor import floor_run  # noqa: E402
 from peer_input import N, plain_loop, readings  # noqa: E402
 
 from asaf_bdi.core.agent import Agent  # noqa: E402
@@ -135,6 +138,15 @@ def ours_run(values, trace: str = "", reference: bool = False):
     return counts, total, lat
 
 
+def floor_side(values):
+    """The hand-written floor (bench/floor.py), as a side: counts with its action log,
+    seconds, latencies."""
+    lat, log = [], []
+    counts, total = floor_run(values, lat, log)
+    counts["log"] = log
+    return counts, total, lat
+
+
 def plain_run(values):
     start = time.perf_counter()
     counts = plain_loop(values)
@@ -203,6 +215,7 @@ def main(argv=None) -> int:
     sides = {"asaf-bdi": [], "asaf-bdi, reference driver": [], "asaf-bdi, trace in memory": [],
              "asaf-bdi, trace to JSON lines": [], "asaf-bdi, JSON lines by helper": [],
              "python-agentspeak 0.2.2": [],
+             "the floor: bench/floor.py": [],
              "plain Python loop": []}
     lats = {k: [] for k in sides}
     for i in range(args.runs):
@@ -214,7 +227,8 @@ def main(argv=None) -> int:
                          ("asaf-bdi, trace in memory", lambda: ours_run(values, "memory")),
                          ("asaf-bdi, trace to JSON lines", lambda: ours_run(values, "jsonl")),
                          ("asaf-bdi, JSON lines by helper",
-                          lambda: ours_run(values, "jsonl-helper"))):
+                          lambda: ours_run(values, "jsonl-helper")),
+                         ("the floor: bench/floor.py", lambda: floor_side(values))):
             counts, total, lat = fn()
             got = {k: counts[k] for k in ("protect", "alert")}
             want = {k: expected[k] for k in ("protect", "alert")}
@@ -249,7 +263,9 @@ def main(argv=None) -> int:
               "fused_over_reference": med["asaf-bdi"] / med["asaf-bdi, reference driver"],
               "ratio_trace_in_memory": med["asaf-bdi, trace in memory"] / peer,
               "ratio_trace_to_json_lines": med["asaf-bdi, trace to JSON lines"] / peer,
-              "ratio_json_lines_by_helper": med["asaf-bdi, JSON lines by helper"] / peer}
+              "ratio_json_lines_by_helper": med["asaf-bdi, JSON lines by helper"] / peer,
+              "floor_vs_agentspeak": med["the floor: bench/floor.py"] / peer,
+              "floor_over_asaf_bdi": med["the floor: bench/floor.py"] / med["asaf-bdi"]}
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
@@ -270,6 +286,9 @@ def main(argv=None) -> int:
           f"{result['ratio_json_lines_by_helper']:.2f}x with the same lines formatted and "
           f"written by a helper process (two processes; `run --json` writes so), counted "
           f"until its last line is written")
+    print(f"the floor (bench/floor.py, the peer program written out by hand as a minimal "
+          f"BDI loop): {result['floor_vs_agentspeak']:.2f}x python-agentspeak, "
+          f"{result['floor_over_asaf_bdi']:.2f}x asaf-bdi with the trace off")
     print(f"the fused loop (Agent.run_until_idle) against the reference driver (the named "
           f"steps, cycle() by cycle()): {result['fused_over_reference']:.2f}x the percepts/s "
           f"({result['ratio_reference_driver']:.2f}x python-agentspeak through the reference "
