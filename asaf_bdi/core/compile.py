@@ -28,7 +28,8 @@ from .bodies import (ALL, DONE, FAILED, K_ACTION, K_BLOCK, K_FAIL, K_GUARD, K_LE
                      K_SUCCEED, K_UPDATE, Bodies, Block, CompiledPlan, Leaf, compile_plan,
                      distinct_vars, link)
 from .expressions import (BUILTINS, MAX_STRING, RANDOM_BUILTINS, RESERVED, UNBOUND, _NOT_CONST,
-                          Expressions, Scope, _constant, keyed_constants, reads, tuple_of)
+                          Expressions, Scope, _constant, belief_keys, keyed_constants, reads,
+                          tuple_of)
 from .queries import Queries
 from .values import conforms, type_name
 
@@ -418,17 +419,7 @@ def _args_condition(comp: Compiler, params, expr) -> Callable:
 
 def _belief_keys(expr) -> set:
     """The belief keys (state, name, arity) of every literal in an expression."""
-    keys, todo = set(), [expr]
-    while todo:
-        e = todo.pop()
-        if isinstance(e, A.Lit):
-            keys.add((e.state or CURRENT, e.name, e.arity))
-            todo.extend(e.args or ())
-        elif isinstance(e, A.Unary):
-            todo.append(e.operand)
-        elif isinstance(e, A.Binary):
-            todo += (e.left, e.right)
-    return keys
+    return belief_keys(expr)[0]
 
 
 def _trigger_key(comp: Compiler, t: A.Trigger):

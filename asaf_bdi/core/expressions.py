@@ -430,23 +430,30 @@ def _constant(e):
     return _NOT_CONST
 
 
-def reads(expr) -> Optional[frozenset]:
-    """The belief keys (state, name, arity) a condition reads, or None when its value
-    can change with no belief changing (it draws a random number)."""
-    keys, todo = set(), [expr]
+def belief_keys(expr) -> tuple:
+    """(the belief keys (state, name, arity) of every literal in an expression, whether
+    it draws a random number). Builtin calls are not belief keys."""
+    keys, todo, random = set(), [expr], False
     while todo:
         e = todo.pop()
         if isinstance(e, A.Lit):
             if e.state is None and e.name in RANDOM_BUILTINS:
-                return None
-            if not (e.state is None and e.name in BUILTINS):
+                random = True
+            elif not (e.state is None and e.name in BUILTINS):
                 keys.add((e.state or CURRENT, e.name, e.arity))
             todo.extend(e.args or ())
         elif isinstance(e, A.Unary):
             todo.append(e.operand)
         elif isinstance(e, A.Binary):
             todo += (e.left, e.right)
-    return frozenset(keys)
+    return keys, random
+
+
+def reads(expr) -> Optional[frozenset]:
+    """The belief keys a condition reads, or None when its value can change with no
+    belief changing (it draws a random number)."""
+    keys, random = belief_keys(expr)
+    return None if random else frozenset(keys)
 
 
 _KEYED = frozenset({int, float, str, bool, Atom})  # constants whose equality is their hash's
