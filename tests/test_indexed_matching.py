@@ -146,7 +146,7 @@ def test_many_constant_pairs_and_plans_are_indexed_and_in_program_order():
 @pytest.mark.parametrize("shape", ["later argument", "folded equality"])
 def test_a_query_looks_its_beliefs_up_by_the_argument_it_knows(shape):
     cond = "mode(X, K)" if shape == "later argument" else "mode(K2, X) and K2 == K"
-    text = program([f"on +sample(K, V) => h(K, V);\n"],
+    text = program(["on +sample(K, V) => h(K, V);\n"],
                    [f"plan h(K, V) if {cond} {{ test.ok(X); }}\n", "plan h(K, V) { succeed; }\n"])
     probe = Probe()
     reg = probe.registry()
@@ -160,8 +160,9 @@ def test_a_query_looks_its_beliefs_up_by_the_argument_it_knows(shape):
     assert agent.beliefs.index_at(("current", "mode", 2), pos) is not None
     agent.push_percept("sample", (Atom("k2"), 0.5))
     agent.run_until_idle()
-    want = "x2" if shape == "later argument" else "x2"
-    assert [str(c[1]) for c in probe.calls] == [want]
+    # the first belief in the order added: mode(x2, k2) for the first, mode(k2, x2) for
+    # the second
+    assert [str(c[1]) for c in probe.calls] == ["x2"]
 
 
 @pytest.mark.parametrize("watched", [True, False])
