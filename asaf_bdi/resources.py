@@ -36,15 +36,31 @@ def cache_dir() -> Path:
     return Path(base) / "asaf-bdi"
 
 
-def keep_cached(path: Path, text: str) -> None:
-    """Write a cache file whole or not at all (a temporary file renamed over the old one,
-    so two processes never read half of one); a cache that cannot be written is left
-    alone, and the next process does the work again."""
+def read_cached(path: Path, key: str, field: str):
+    """The mapping ``field`` of the cache file ``path`` when that file holds ``key``
+    (what it was made from), else None: a missing, damaged or foreign file is no answer."""
+    import json
+    try:
+        held = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(held, dict) or held.get("key") != key or \
+            not isinstance(held.get(field), dict):
+        return None
+    return held[field]
+
+
+def keep_cached(path: Path, key: str, field: str, value: dict) -> None:
+    """Write ``{"key": key, field: value}`` to the cache file ``path``, whole or not at
+    all (a temporary file renamed over the old one, so two processes never read half of
+    one); a cache that cannot be written is left alone, and the next process does the
+    work again."""
+    import json
     import os
     part = path.with_name(f"{path.name}.{os.getpid()}.part")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        part.write_text(text, encoding="utf-8")
+        part.write_text(json.dumps({"key": key, field: value}), encoding="utf-8")
         os.replace(part, path)
     except OSError:
         try:

@@ -12,7 +12,7 @@ cdef class Agent:
     cdef public list _rec  # the flat list the cycle's record's beliefs go to, or None
     cdef public object name, time, beliefs, executor, pairs_on
     cdef public object cycle_no, _seq, _next_intention, belief_version, _reassessed
-    cdef public object _trace_beliefs, _trace_queue
+    cdef public object _trace_beliefs, trace_queue
 
     @cython.locals(intention=Intention, n=Py_ssize_t, traced=bint, beliefs_traced=bint,
                    rec=list, brec=list)

@@ -108,7 +108,11 @@ class Agent:
         self.time = 0.0
         self._trace = None
         self._trace_beliefs = trace_beliefs
-        self._trace_queue = True
+        # whether the records keep the goals adopted into the Event-Goal Pair Queue
+        # (``adopted``) and the intentions that finished (``finished``): a sink that keeps
+        # only what the database stores (the goals selected, the steps, the actions) turns
+        # it off, and the run then neither records nor sends them
+        self.trace_queue = True
         self.unhandled_failures: Kept = Kept()
         self.outputs: Kept = Kept()
         self.on_output: Optional[Callable[[dict], None]] = None
@@ -254,18 +258,6 @@ class Agent:
         self._trace_beliefs = on
         self.beliefs.watch_all = self._trace is not None and on
 
-    @property
-    def trace_queue(self) -> bool:
-        """Whether the records keep the goals adopted into the Event-Goal Pair Queue
-        (``adopted``) and the intentions that finished (``finished``). A sink that stores
-        only what the database keeps (the goals selected, the steps, the actions) turns
-        them off: the run then neither records nor sends them."""
-        return self._trace_queue
-
-    @trace_queue.setter
-    def trace_queue(self, on: bool) -> None:
-        self._trace_queue = on
-
     def cycle(self) -> Optional[dict]:
         """One reasoning cycle: the steps of ``cycle.STEPS``, in order. Traced, each step
         records what it does into the cycle's trace record (built lazily: core/trace.py),
@@ -316,7 +308,7 @@ class Agent:
         (inbox, feedback, egpq, runnable, waiting, pairs_on, executor_step, adopt, match_pair,
          replace, heappush, heappop) = self._fused
         beliefs_traced = traced and self._trace_beliefs
-        queue_traced = traced and self._trace_queue
+        queue_traced = traced and self.trace_queue
         maintains = self.executor.maintains  # `while` conditions: waiting ones are watched
         record = rec = brec = None  # the cycle's record; the flat list its entries go to
         n = 0
@@ -447,10 +439,9 @@ class Agent:
         the changed belief (cycle.reassess)."""
         every, keys = False, set()
         for frame in intention.frames:
-            for maintain, read in ((frame.plan.maintain, frame.plan.maintain_keys),
-                                   (frame.info.maintain if frame.info is not None else None,
-                                    frame.info.maintain_keys if frame.info is not None else None)):
-                if maintain is not None:
+            for owner in (frame.plan, frame.info):  # the plan's `while`, and its goal's
+                if owner is not None and owner.maintain is not None:
+                    read = owner.maintain_keys
                     if read is None:
                         every = True
                     else:
@@ -618,7 +609,7 @@ class Agent:
             return
         self._seq += 1
         heapq.heappush(self.egpq, (-pair.priority, self._seq, pair, args, trigger))
-        if rec is not None and self._trace_queue:
+        if rec is not None and self.trace_queue:
             rec.extend((ADOPTED, pair.at, pair.goal[0], args, pair.priority, event))
 
     def _overload(self, pair, args, why: str = "") -> None:
@@ -706,7 +697,7 @@ class Agent:
             self.on_unhandled(entry)
 
     def finished(self, intention: Intention, rec) -> None:
-        if rec is not None and self._trace_queue:
+        if rec is not None and self.trace_queue:
             failure = intention.failure
             result = "success" if failure is None else \
                 "dropped" if failure.kind == "dropped" else "failure"

@@ -9,14 +9,13 @@ one run lists every syntax error in a file, not only the first.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import re
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
-from ..resources import cache_dir, keep_cached, shipped
+from ..resources import cache_dir, keep_cached, read_cached, shipped
 from . import ast as A
 from .diagnostics import Diagnostic, SourceMap
 from .lalr import TABLES_FORMAT, Engine, SyntaxProblem as _SyntaxProblem, tables
@@ -75,23 +74,6 @@ def tables_path(text: str) -> tuple[Path, str]:
     return cache_dir() / f"grammar-{key[:20]}.json", key
 
 
-def _cached_tables(text: str) -> Optional[dict]:
-    path, key = tables_path(text)
-    try:
-        held = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(held, dict) or held.get("key") != key or \
-            not isinstance(held.get("tables"), dict):
-        return None
-    return held["tables"]
-
-
-def _keep_tables(text: str, data: dict) -> None:
-    path, key = tables_path(text)
-    keep_cached(path, json.dumps({"key": key, "tables": data}))
-
-
 @lru_cache(maxsize=1)
 def _engine() -> Engine:
     """The engine for the shipped grammar. Its tables come from the user cache when it
@@ -100,7 +82,8 @@ def _engine() -> Engine:
     build = _Build()
     callbacks = {name: getattr(build, name) for name in dir(build) if not name.startswith("_")}
     text = grammar_text()
-    data = _cached_tables(text)
+    path, key = tables_path(text)
+    data = read_cached(path, key, "tables")
     if data is not None:
         try:
             return Engine(data, callbacks)
@@ -108,7 +91,7 @@ def _engine() -> Engine:
             pass
     data = tables(_lark())
     engine = Engine(data, callbacks)
-    _keep_tables(text, data)
+    keep_cached(path, key, "tables", data)
     return engine
 
 

@@ -54,15 +54,12 @@ def _cache_file(path: Path) -> tuple:
 def _cached(path: Path):
     """The checked manifest the user cache holds for this text, or None: a command's start
     then needs no YAML reader (its import is a good part of what `check` costs)."""
-    import json
+    from ..resources import read_cached
     try:
         file, key = _cache_file(path)
-        held = json.loads(file.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except OSError:
         return None
-    if isinstance(held, dict) and held.get("key") == key and isinstance(held.get("data"), dict):
-        return held["data"]
-    return None
+    return read_cached(file, key, "data")
 
 
 def _keep(path: Path, data: dict) -> None:
@@ -70,13 +67,12 @@ def _keep(path: Path, data: dict) -> None:
     import json
     from ..resources import keep_cached
     try:
-        text = json.dumps(data)
-        if json.loads(text) != data:
+        if json.loads(json.dumps(data)) != data:
             return
         file, key = _cache_file(path)
     except (OSError, TypeError, ValueError):
         return
-    keep_cached(file, json.dumps({"key": key, "data": data}))
+    keep_cached(file, key, "data", data)
 
 
 def _load_manifest(path: Path) -> dict:
