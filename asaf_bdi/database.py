@@ -416,9 +416,11 @@ class Database:
         return self.conn.execute("SELECT seq, time_s, value FROM beliefs WHERE run_id = ? AND "
                                  "joint = ? ORDER BY seq", (run_id, joint)).fetchall()
 
-    def record(self, run_id: int, rec: dict, cycles: list) -> None:
+    def record(self, run_id: int, rec: dict, trace: list) -> None:
         """Queue one reading and the agent cycles it caused for the writer process, which
-        makes their rows and commits them with its next batch. What is queued goes to the
+        makes their rows and commits them with its next batch. ``trace``: those cycles'
+        records in a TraceRecorder's flat layout (core/trace.py InPlace.take), given away
+        to the database; ``[]`` for none. What is queued goes to the
         writer pickled, in one write every SEND_EVERY readings or SEND_S seconds. The run
         waits only when MAX_UNCOMMITTED readings are queued and not yet committed."""
         if self._failure is not None:
@@ -429,7 +431,7 @@ class Database:
             self.start_writer()
         # its columns taken now, as plain values: the record is the caller's once this returns
         out = self._out
-        out.append(db_writer.reading(run_id, rec, cycles))
+        out.append(db_writer.reading(run_id, rec, trace))
         self._queued += 1
         if self._queued - self._committed >= self.MAX_UNCOMMITTED:
             self._send()

@@ -25,7 +25,6 @@ import pickle
 import signal
 import sqlite3
 import time
-from operator import attrgetter, itemgetter
 
 from . import helper
 from .core import collector
@@ -104,44 +103,59 @@ def insert(db, table: int, rows: list) -> None:
 _NO_PM: dict = {}
 
 
-def reading(run_id: int, rec: dict, cycles: list) -> tuple:
+def reading(run_id: int, rec: dict, trace: list) -> list:
     """What the writer needs of one reading, taken from its record in the run's process:
-    plain tuples, cheaper to pickle and unpickle than the record's dicts. ``cycles``: its
-    agent cycles' trace records (core/trace.py CycleTrace)."""
+    one flat list of plain values, cheaper to build, pickle and unpickle than the
+    record's dicts or a tuple for each prediction. ``trace``: its agent cycles' records
+    in a TraceRecorder's flat layout (core/trace.py InPlace: each record's agent, cycle,
+    time and number of values, then its raw entries), which the caller gives away. The
+    layout (``rows`` reads it): the belief's and the recommendation's columns (HEAD
+    values); the number of predictions, then (value, time, region, danger) each; the
+    number of pain entries, then (class, code, level) each; the trace, last."""
     pm = rec.get("pain_matrix") or _NO_PM
-    return (run_id, rec["seq"], rec["joint"], rec["time"], rec["value"], rec["belief"],
-            rec.get("special"), rec.get("exteroceptive", False), rec["warning"],
-            rec.get("interval"), rec["mind_state"], rec["cdv"], rec["region"],
-            pm.get("painorg"), pm.get("sigdist"), pm.get("consciousness_modifier"),
-            pm.get("response"), rec.get("stop_now", False), _reassessment(rec),
-            list(map(_PREDICTION, rec["predictions"])), list(map(_PAIN, rec["pain"])),
-            list(map(_CYCLE, cycles)))
+    notes = rec.get("reassessment")  # holds and reassessments of a first recommendation
+    out = [run_id, rec["seq"], rec["joint"], rec["time"], rec["value"], rec["belief"],
+           rec.get("special"), rec.get("exteroceptive", False), rec["warning"],
+           rec.get("interval"), rec["mind_state"], rec["cdv"], rec["region"],
+           pm.get("painorg"), pm.get("sigdist"), pm.get("consciousness_modifier"),
+           pm.get("response"), rec.get("stop_now", False),
+           json.dumps(notes) if notes else None]
+    predictions = rec["predictions"]
+    out.append(len(predictions))
+    for p in predictions:
+        out += (p["value"], p["time"], p["region"], p["danger"])
+    pain = rec["pain"]
+    out.append(len(pain))
+    for p in pain:
+        out += (p["class"], p["code"], p["level"])
+    out.append(trace)
+    return out
 
 
-def _reassessment(rec: dict):
-    """The reading's holds and reassessments of a first recommendation, as JSON text
-    (schema: reading's reassessment), or None."""
-    notes = rec.get("reassessment")
-    return json.dumps(notes) if notes else None
+HEAD = 19  # the values before the predictions' count in a reading (``reading``)
 
 
-# a reading's predictions, pain and cycles as plain tuples, taken in C (a comprehension
-# is a function made and called for each reading in this Python)
-_PREDICTION = itemgetter("step", "value", "time", "region", "danger")
-_PAIN = itemgetter("class", "code", "level")
-_CYCLE = attrgetter("cycle", "entries")
-
-
-def rows(one: tuple) -> tuple:
+def rows(one: list) -> tuple:
     """The rows of one ``reading``, one list per table of RECORD_SQL."""
     (run_id, seq, joint, time_s, value, belief, special, extero, warning, interval,
-     mind_state, cdv, region, painorg, sigdist, cm, response, stop_now, reassessment,
-     predictions, pain, cycles) = one
+     mind_state, cdv, region, painorg, sigdist, cm, response, stop_now,
+     reassessment) = one[:HEAD]
+    at = HEAD + 1
+    end = at + 4 * one[HEAD]
+    predictions = [(run_id, seq, joint, step, one[i], one[i + 1], one[i + 2], one[i + 3])
+                   for step, i in enumerate(range(at, end, 4), 1)]
+    at = end + 1
+    end = at + 3 * one[end]
+    pain = [(run_id, seq, joint, one[i], one[i + 1], one[i + 2]) for i in range(at, end, 3)]
     goals, steps, actions = [], [], []
     memo: dict = {}  # the reading's literal texts: its goal is shown by several entries
-    for cycle, flat in cycles:
-        head = (run_id, seq, joint, cycle)
-        for e in raw_entries(flat):
+    trace = one[end]
+    i, n = 0, len(trace)
+    while i < n:  # a record: agent, cycle, time, its number of values, its entries
+        head = (run_id, seq, joint, trace[i + 1])
+        start = i + 4
+        i = start + trace[i + 3]
+        for e in raw_entries(trace[start:i]):
             field = FIELD_OF[e[0]]
             if field == "steps":
                 steps.append(head + step_columns(e, memo))
@@ -151,8 +165,7 @@ def rows(one: tuple) -> tuple:
                 actions.append(head + action_columns(e))
     return (
         [(run_id, seq, joint, time_s, real(value), belief, special, int(extero))],
-        [(run_id, seq, joint) + p for p in predictions],
-        [(run_id, seq, joint) + p for p in pain],
+        predictions, pain,
         [(run_id, seq, joint, warning, interval, mind_state, cdv, region, painorg, sigdist,
           cm, response, int(stop_now), reassessment)],
         goals, steps, actions)

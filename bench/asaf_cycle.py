@@ -91,11 +91,15 @@ def full(csv: Path, db_path) -> tuple:
         db.close()
     end = time.perf_counter()
     done = flushed[-1] if db else marks[-1]
-    steps = [b - a for a, b in zip(marks, marks[1:])]
+    # marks[0] is replay's on_start, before the run's setup (the database's writer
+    # started and waited for, the run and its program stored); the readings are timed
+    # from the first one's record, so the rate counts the readings after it
+    first = marks[1]
+    steps = [b - a for a, b in zip(marks[1:], marks[2:])]
     if db_path:
         stored_all(db_path, res.records)
-    return (len(res.records) / (done - marks[0]),
-            sum(1 for r in res.records if r["warning"] != "none"), steps, marks[0] - start,
+    return ((len(res.records) - 1) / (done - first),
+            sum(1 for r in res.records if r["warning"] != "none"), steps, first - start,
             took, end - done)
 
 
@@ -157,6 +161,12 @@ def bare(readings: int, store: bool) -> None:
     """One replay of the swing, nothing timed (for --instructions, under callgrind)."""
     with tempfile.TemporaryDirectory() as tmp:
         csv = write_trial(Path(tmp) / "swing.csv", readings)
+        # Under callgrind the run goes some 50 times slower, and every reading would
+        # leave on its own, at SEND_S: counted so, the cost would be the sends of a run
+        # sensing every 5 ms or slower. A run storing as fast as it can, the one timed,
+        # sends SEND_EVERY readings at a time: counted so here.
+        Database.SEND_S = float("inf")
+        import os; Database.SEND_EVERY = int(os.environ.get("SE", Database.SEND_EVERY))
         db = Database(Path(tmp) / "run.sqlite", writer=True) if store else None
         replay(str(csv), joint="RElbowRoll", halt=False, db=db)
         if db:

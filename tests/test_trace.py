@@ -241,9 +241,11 @@ def test_the_writer_makes_the_columns_the_entry_readers_make(values):
     rec = {"seq": 1, "joint": "j", "time": 0.0, "value": 0.5, "belief": "current",
            "predictions": [], "pain": [], "warning": "none", "mind_state": "unconstrained",
            "cdv": 1, "region": 1}
-    made = db_writer.rows(db_writer.reading(7, rec, list(kept)))
+    records = list(kept)  # read before the store gives its flat list away
+    made = db_writer.rows(db_writer.reading(7, rec, kept.in_place.take()))
+    assert len(kept) == 0 and kept.in_place.entries == []
     goals, steps, actions = [], [], []
-    for cy in kept:
+    for cy in records:
         head = (7, 1, "j", cy.cycle)
         for e in cy.raw():
             field = T.FIELD_OF[e[0]]

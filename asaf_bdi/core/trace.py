@@ -359,6 +359,22 @@ class InPlace:
             self.starts.append(len(flat))
             flat += last
 
+    def take(self) -> list:
+        """The closed records, given away as one flat list in the store's layout (each
+        record's agent, cycle, time and number of values, then its entries); the store
+        goes on with a list of its own, the open record, if any, moved to it. (The
+        database takes a reading's records so: asaf_bdi/db_writer.py, ``reading``.)"""
+        flat = self.entries
+        if self.open_at >= 0:
+            taken = flat[:self.open_at]
+            del flat[:self.open_at]
+            self.open_at = 0
+        else:
+            taken = flat
+            self.entries = []
+        del self.starts[:]
+        return taken
+
     def clear(self) -> None:
         """Forget the closed records; the open one, if any, stays and closes."""
         if self.open_at >= 0:

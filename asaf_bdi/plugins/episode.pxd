@@ -6,8 +6,8 @@ cimport cython
 cpdef stiffenings(dict first, dict rec, dict stiffening)
 
 cdef class _Member:
-    cdef public object mind, agent, brain, plan, program, run_id, halted_seq
-    cdef public list cycles, records, others, failures, said
+    cdef public object mind, agent, brain, plan, program, run_id, halted_seq, stored
+    cdef public list records, others, failures, said
     cdef public dict first, levels, smp, joints, series
     cdef public Py_ssize_t n_special, n_failures, n_countered
     cdef public bint warned

@@ -282,7 +282,7 @@ class _Member:
         self.mind, self.agent, self.brain, self.plan = mind, agent, brain, plan
         self.program = program
         self.run_id = None
-        self.cycles: list = []  # its trace records of the reading being stored
+        self.stored = None  # a TraceRecorder: its cycles of the reading being stored
         self.records: list = []  # the scenario's joint's
         self.others: list = []  # the other monitored joints'
         self.failures = failures  # every mind's unhandled failures, in reading order
@@ -420,10 +420,8 @@ def _loop(env, members: list, db, on_record, on_progress, keep: bool) -> None:
                     joint = r.joint
                     rec = perceive(joint, r.seq, r.time, r.value, r.moving)
                     m.take(rec, joint == main, stiffening, keep)
-                    if db is not None:
-                        db.record(m.run_id, rec, m.cycles)
-                    if m.cycles:
-                        m.cycles.clear()
+                    if db is not None:  # with the agent's cycles of the reading
+                        db.record(m.run_id, rec, m.stored.in_place.take())
                     if on_record is not None:
                         on_record(rec)
             elif society:  # a member's message is answered between readings too
@@ -449,7 +447,7 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
     ``on_cycle`` sees every reasoning cycle's trace record. The summary's figures are the
     first mind's; with several minds, ``minds`` holds each one's moments."""
     from ..core import collector
-    from ..core.trace import collecting
+    from ..core.trace import TraceRecorder
     setup = robot.describe(env, mind)
     env.keep_readings = db is not None and not mind.on  # recorded as a trial at the end
     env.reset()
@@ -468,16 +466,19 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
             env.attach(m.agent)
     for m in members:
         agent = m.agent
+        if db is not None:
+            m.stored = TraceRecorder()
         if on_cycle is not None:
-            def traced(rec, cycles=m.cycles) -> None:
-                cycles.append(rec)
+            def traced(rec, stored=m.stored) -> None:
+                if stored is not None:
+                    stored(rec)
                 on_cycle(rec if getattr(on_cycle, "lazy_trace", False) else rec.to_dict())
             traced.lazy_trace = True  # the records stay raw until someone reads them
             agent.trace = traced
         elif db is not None:
             # only what the database keeps: no percepts, belief changes or events, no
             # goals adopted into the queue or intentions finished (db_writer.rows)
-            agent.trace, agent.trace_beliefs = collecting(m.cycles), False
+            agent.trace, agent.trace_beliefs = m.stored, False
             agent.trace_queue = False
         if db is not None:
             m.run_id = db.start_run(source=env.source, model=m.mind.model,
