@@ -15,6 +15,7 @@ Location: ``--db PATH``, else ``$ASAF_BDI_DB``, else the platform's data folder.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 import pickle
@@ -130,8 +131,12 @@ class Database:
     # at 10 ms sensing is so committed within SEND_S + FLUSH_S plus a poll of the writer,
     # under 50 ms: a hard kill of the run's whole process group loses at most the last
     # 5 readings (docs/asaf.md, "The database").
-    SEND_EVERY = 16
+    SEND_EVERY = 64
     SEND_S = 0.005
+    # The queued readings are pickled PICKLE_EVERY at a time as they come, not all at
+    # once as the message leaves (a pause of the cycle every SEND_EVERY readings, which
+    # was its reading-to-reading p99), and not one by one (a pickle's own cost each).
+    PICKLE_EVERY = 8
 
     def __init__(self, path: Optional[Path] = None, writer: bool = False):
         """``writer``: start the writer process now (``start_writer``), for a database
@@ -146,8 +151,14 @@ class Database:
         # readings sent to the writer, and those it answered for (committed, or failed),
         # since this database was opened
         self._queued = self._committed = 0
-        self._out: list = []  # readings (db_writer.reading) not yet written to the writer
-        self._out_since = 0.0  # when the first of them was queued
+        # readings (db_writer.reading) queued and not yet written to the writer: the
+        # message's buffer holds them pickled, PICKLE_EVERY at a time, one pickle after
+        # another made by one Pickler, whose memo they share (the writer reads them with
+        # one Unpickler); the last few wait in _out_list
+        self._out_n = 0
+        self._out_list: list = []
+        self._out_buf = self._out_pickler = None
+        self._out_since = 0.0  # when the last message was written (SEND_S)
         # an interrupt tore a message on the pipe, the run's or the writer's (_stop_writer)
         self._torn_send = self._torn_recv = False
         self._heard = False  # an answer came from the writer: it has started (ready)
@@ -429,14 +440,19 @@ class Database:
             self._stop_writer()
         if self._pipe is None:
             self.start_writer()
-        # its columns taken now, as plain values: the record is the caller's once this returns
-        out = self._out
+        # its columns taken now, as plain values: the record is the caller's once this
+        # returns (what they hold, the trace's entries, the caller gives away)
+        out = self._out_list
         out.append(db_writer.reading(run_id, rec, trace))
+        if len(out) >= self.PICKLE_EVERY:
+            self._pickle_queued()
+        self._out_n += 1
         self._queued += 1
         if self._queued - self._committed >= self.MAX_UNCOMMITTED:
             self._send()
             self._answers(until=self._queued - self.MAX_UNCOMMITTED + 1)
-        elif len(out) >= self.SEND_EVERY or time.monotonic() - self._out_since >= self.SEND_S:
+        elif self._out_n >= self.SEND_EVERY or \
+                time.monotonic() - self._out_since >= self.SEND_S:
             self._send()
             self._answers()
 
@@ -446,17 +462,41 @@ class Database:
         return DatabaseError(str(err).replace(f"{self.path}: ", f"{self.path}: writing "
                                               "failed: ", 1), damaged=err.damaged)
 
+    def _pickle_queued(self) -> None:
+        """Pickle the readings of _out_list into the message's buffer, as one pickle.
+        Interrupted (a Ctrl-C mid-way), the buffer is cut back to the pickles before it,
+        which stay whole, and the readings stay in the list."""
+        pickler = self._out_pickler
+        if pickler is None:
+            self._out_buf = io.BytesIO()
+            pickler = self._out_pickler = pickle.Pickler(self._out_buf,
+                                                         pickle.HIGHEST_PROTOCOL)
+        buf = self._out_buf
+        at = buf.tell()
+        try:
+            pickler.dump(self._out_list)
+        except BaseException:
+            buf.seek(at)
+            buf.truncate()
+            # a new Pickler: the old one's memo may name objects of the pickle cut off
+            # (the writer's Unpickler takes the new one's numbers as they come)
+            self._out_pickler = pickle.Pickler(buf, pickle.HIGHEST_PROTOCOL)
+            raise
+        self._out_list = []
+
     def _send(self) -> None:
         """Write the queued readings to the writer, as one message; they leave the queue
         once it is whole (_write)."""
-        if self._out:
-            self._write(pickle.dumps(self._out, pickle.HIGHEST_PROTOCOL), sent=self._out)
+        if self._out_n:
+            if self._out_list:
+                self._pickle_queued()
+            self._write(self._out_buf.getvalue(), queue=True)
             self._out_since = time.monotonic()  # the last message's time (SEND_S)
 
-    def _write(self, message: bytes, sent: Optional[list] = None) -> None:
+    def _write(self, message: bytes, queue: bool = False) -> None:
         """One message to the writer, whole: an interrupt is held until it is sent.
-        ``sent``: the queue it carries, emptied inside the hold once the message is
-        whole. A Ctrl-C that came before the hold began is raised as it begins, with
+        ``queue``: it carries the queued readings, which leave the queue inside the hold
+        once the message is whole. A Ctrl-C that came before the hold began is raised as it begins, with
         nothing sent and the queue kept; one held meanwhile is raised as it ends, the
         queue emptied (emptied before the write, a queue lost so left the run's last
         flush waiting for ever for readings it had counted)."""
@@ -469,8 +509,9 @@ class Database:
             except BaseException:  # an interrupt the handlers could not hold, mid-write
                 self._torn_send = True
                 raise
-            if sent is not None:
-                sent.clear()
+            if queue:
+                self._out_n = 0
+                self._out_buf = self._out_pickler = None
 
     def ready(self) -> None:
         """Wait until the writer process has opened the database: it answers ``ok 0``
@@ -541,7 +582,9 @@ class Database:
                     self._answers(until=self._queued)
         except (EOFError, OSError, DatabaseError):
             pass
-        self._out = []
+        self._out_n = 0
+        self._out_list = []
+        self._out_buf = self._out_pickler = None
         self._pipe.close()
         self._wait_writer(BUSY_TIMEOUT_S)
         self._pipe = self._readable = None

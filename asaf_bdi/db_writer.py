@@ -3,9 +3,9 @@ commits them, on a core of its own, so that the run's cycle waits neither for SQ
 for the GIL while rows are built, formatted and bound (asaf_bdi.database.Database).
 
 The run sends its readings a few at a time (Database.SEND_EVERY, SEND_S; the writer
-looks at the pipe every POLL_S, so the run's writes wake no one): one message, a pickled list
-of readings (:func:`reading`: the record's columns as plain tuples, and its agent
-cycles' raw trace entries). Once it has opened the database the writer answers
+looks at the pipe every POLL_S, so the run's writes wake no one): one message, the
+readings' pickles one after another (:func:`reading`: each one flat list of the record's
+columns and its agent cycles' raw trace records; :func:`unpickled` reads them). Once it has opened the database the writer answers
 ``ok 0`` (Database.ready waits for it); then it keeps the readings and commits them
 in one transaction every ``flush_s`` seconds after the first one waiting, or as soon as
 ``batch`` wait, then answers ``ok N`` (N readings committed), or ``error N message``
@@ -19,6 +19,7 @@ The writer is a fresh interpreter (:func:`start`, asaf_bdi/helper.py: why not a 
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import pickle
@@ -171,6 +172,19 @@ def rows(one: list) -> tuple:
         goals, steps, actions)
 
 
+def unpickled(message: bytes) -> list:
+    """The readings of one message: pickles of lists of readings one after another,
+    made by one Pickler (a later one may name an object of an earlier one by its memo),
+    read by one Unpickler."""
+    buf = io.BytesIO(message)
+    unpickler = pickle.Unpickler(buf)
+    end = len(message)
+    out = []
+    while buf.tell() < end:
+        out += unpickler.load()
+    return out
+
+
 def real(v):
     """A number SQLite can store as REAL, else None (NaN, a missing reading)."""
     return v if isinstance(v, (int, float)) and v == v else None
@@ -282,7 +296,7 @@ def serve(path: str, conn, busy_timeout_s: float, flush_s: float, batch: int) ->
                     return
                 continue
             try:
-                readings = pickle.loads(message)
+                readings = unpickled(message)
             except Exception as err:  # noqa: BLE001 - a message that cannot be read
                 if not answer(f"error 0 a message the writer cannot read: {err}"):
                     return
