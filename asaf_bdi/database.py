@@ -15,10 +15,8 @@ Location: ``--db PATH``, else ``$ASAF_BDI_DB``, else the platform's data folder.
 from __future__ import annotations
 
 import csv
-import io
 import json
 import os
-import pickle
 import socket
 import sqlite3
 import sys
@@ -148,17 +146,10 @@ class Database:
         self._readable = None
         self._wait_writer = None  # wait(timeout_s) for the writer process to end
         self._failure: Optional[str] = None
-        # readings sent to the writer, and those it answered for (committed, or failed),
-        # since this database was opened
-        self._queued = self._committed = 0
-        # readings (db_writer.reading) queued and not yet written to the writer: the
-        # message's buffer holds them pickled, PICKLE_EVERY at a time, one pickle after
-        # another made by one Pickler, whose memo they share (the writer reads them with
-        # one Unpickler); the last few wait in _out_list
-        self._out_n = 0
-        self._out_list: list = []
-        self._out_buf = self._out_pickler = None
-        self._out_since = 0.0  # when the last message was written (SEND_S)
+        # the readings queued for the writer (db_writer.Outbox): those sent and not yet,
+        # and those it answered for (committed, or failed), since this database was opened
+        self._box = db_writer.Outbox(self.SEND_EVERY, self.PICKLE_EVERY,
+                                     self.MAX_UNCOMMITTED, self.SEND_S)
         # an interrupt tore a message on the pipe, the run's or the writer's (_stop_writer)
         self._torn_send = self._torn_recv = False
         self._heard = False  # an answer came from the writer: it has started (ready)
@@ -442,19 +433,13 @@ class Database:
             self.start_writer()
         # its columns taken now, as plain values: the record is the caller's once this
         # returns (what they hold, the trace's entries, the caller gives away)
-        out = self._out_list
-        out.append(db_writer.reading(run_id, rec, trace))
-        if len(out) >= self.PICKLE_EVERY:
-            self._pickle_queued()
-        self._out_n += 1
-        self._queued += 1
-        if self._queued - self._committed >= self.MAX_UNCOMMITTED:
+        due = self._box.add(run_id, rec, trace)
+        if due:
             self._send()
-            self._answers(until=self._queued - self.MAX_UNCOMMITTED + 1)
-        elif self._out_n >= self.SEND_EVERY or \
-                time.monotonic() - self._out_since >= self.SEND_S:
-            self._send()
-            self._answers()
+            if due == 2:  # MAX_UNCOMMITTED queued and not committed: wait for one
+                self._answers(until=self._box.queued - self.MAX_UNCOMMITTED + 1)
+            else:
+                self._answers()
 
     def _write_failed(self) -> DatabaseError:
         """What the writer's failure means for the user (a full disk is not damage)."""
@@ -462,36 +447,12 @@ class Database:
         return DatabaseError(str(err).replace(f"{self.path}: ", f"{self.path}: writing "
                                               "failed: ", 1), damaged=err.damaged)
 
-    def _pickle_queued(self) -> None:
-        """Pickle the readings of _out_list into the message's buffer, as one pickle.
-        Interrupted (a Ctrl-C mid-way), the buffer is cut back to the pickles before it,
-        which stay whole, and the readings stay in the list."""
-        pickler = self._out_pickler
-        if pickler is None:
-            self._out_buf = io.BytesIO()
-            pickler = self._out_pickler = pickle.Pickler(self._out_buf,
-                                                         pickle.HIGHEST_PROTOCOL)
-        buf = self._out_buf
-        at = buf.tell()
-        try:
-            pickler.dump(self._out_list)
-        except BaseException:
-            buf.seek(at)
-            buf.truncate()
-            # a new Pickler: the old one's memo may name objects of the pickle cut off
-            # (the writer's Unpickler takes the new one's numbers as they come)
-            self._out_pickler = pickle.Pickler(buf, pickle.HIGHEST_PROTOCOL)
-            raise
-        self._out_list = []
-
     def _send(self) -> None:
         """Write the queued readings to the writer, as one message; they leave the queue
         once it is whole (_write)."""
-        if self._out_n:
-            if self._out_list:
-                self._pickle_queued()
-            self._write(self._out_buf.getvalue(), queue=True)
-            self._out_since = time.monotonic()  # the last message's time (SEND_S)
+        message = self._box.message()
+        if message:
+            self._write(message, queue=True)
 
     def _write(self, message: bytes, queue: bool = False) -> None:
         """One message to the writer, whole: an interrupt is held until it is sent.
@@ -510,8 +471,7 @@ class Database:
                 self._torn_send = True
                 raise
             if queue:
-                self._out_n = 0
-                self._out_buf = self._out_pickler = None
+                self._box.sent()
 
     def ready(self) -> None:
         """Wait until the writer process has opened the database: it answers ``ok 0``
@@ -530,7 +490,7 @@ class Database:
         while True:
             if started or until is not None:
                 if self._failure is not None or (
-                        self._heard if started else self._committed >= until):
+                        self._heard if started else self._box.committed >= until):
                     return
             elif not readable(0):
                 return
@@ -550,7 +510,7 @@ class Database:
                 # waiting for commits the writer had already reported
                 self._heard = True
                 status, n, *detail = text.split(" ", 2)
-                self._committed += int(n)
+                self._box.committed += int(n)
                 if status != "ok":
                     self._failure = self._failure or (detail[0] if detail else status)
 
@@ -579,31 +539,29 @@ class Database:
                 self._send()
                 self._write(db_writer.STOP)
                 if not torn:
-                    self._answers(until=self._queued)
+                    self._answers(until=self._box.queued)
         except (EOFError, OSError, DatabaseError):
             pass
-        self._out_n = 0
-        self._out_list = []
-        self._out_buf = self._out_pickler = None
+        self._box.drop()
         self._pipe.close()
         self._wait_writer(BUSY_TIMEOUT_S)
         self._pipe = self._readable = None
         if torn:
-            self._committed = self._queued  # all the writer will ever commit of them
+            self._box.committed = self._box.queued  # all the writer will ever commit
         self._torn_send = self._torn_recv = False
 
     def flush(self) -> None:
         """Wait until every reading queued is committed."""
         if self._torn_send or self._torn_recv:
             self._stop_writer()
-        if self._pipe is not None and self._committed < self._queued \
+        if self._pipe is not None and self._box.committed < self._box.queued \
                 and self._failure is None:
             try:
                 self._send()
                 self._write(db_writer.FLUSH)
             except (EOFError, OSError, DatabaseError) as err:
                 self._failure = self._failure or f"the writer process stopped ({err})"
-            self._answers(until=self._queued)
+            self._answers(until=self._box.queued)
         if self._failure is not None:
             raise self._write_failed()
 

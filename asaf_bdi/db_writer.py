@@ -123,14 +123,98 @@ def reading(run_id: int, rec: dict, trace: list) -> list:
            json.dumps(notes) if notes else None]
     predictions = rec["predictions"]
     out.append(len(predictions))
-    for p in predictions:
-        out += (p["value"], p["time"], p["region"], p["danger"])
+    for p in predictions:  # appended one by one: no tuple made for each
+        out.append(p["value"])
+        out.append(p["time"])
+        out.append(p["region"])
+        out.append(p["danger"])
     pain = rec["pain"]
     out.append(len(pain))
     for p in pain:
-        out += (p["class"], p["code"], p["level"])
+        out.append(p["class"])
+        out.append(p["code"])
+        out.append(p["level"])
     out.append(trace)
     return out
+
+
+class Outbox:
+    """The run's queue of readings for the writer (asaf_bdi.database.Database holds one):
+    each reading's columns taken as it comes (:func:`reading`), pickled ``pickle_every``
+    at a time into the next message's buffer (one pickle after another made by one
+    Pickler, whose memo they share; :func:`unpickled` reads them), and when the message
+    is due. Its counts are fields, not a Python object's attributes: the run touches
+    them at every reading (compiled, db_writer.pxd)."""
+
+    def __init__(self, send_every: int, pickle_every: int, max_uncommitted: int,
+                 send_s: float):
+        self.send_every, self.pickle_every = send_every, pickle_every
+        self.max_uncommitted, self.send_s = max_uncommitted, send_s
+        self.queued = 0  # readings queued since the database was opened
+        self.committed = 0  # and those the writer answered for (committed, or failed)
+        self.n = 0  # readings queued and not yet written to the writer
+        self.pending: list = []  # of those, the ones not yet pickled
+        self.buf = self.pickler = None  # the next message's buffer, and its Pickler
+        self.since = 0.0  # when the last message was written (send_s)
+
+    def add(self, run_id, rec: dict, trace: list) -> int:
+        """Queue one reading: 0 when that is all; 1 when the queue is due to go to the
+        writer (``send_every`` readings, or ``send_s`` since the last message); 2 when it
+        is due and the run must also wait for the writer (``max_uncommitted`` queued and
+        not yet committed)."""
+        pending = self.pending
+        pending.append(reading(run_id, rec, trace))
+        if len(pending) >= self.pickle_every:
+            self.pickle_pending()
+        self.n += 1
+        self.queued += 1
+        if self.queued - self.committed >= self.max_uncommitted:
+            return 2
+        if self.n >= self.send_every or time.monotonic() - self.since >= self.send_s:
+            return 1
+        return 0
+
+    def pickle_pending(self) -> None:
+        """Pickle the readings not yet pickled into the message's buffer, as one pickle.
+        Interrupted (a Ctrl-C mid-way), the buffer is cut back to the pickles before it,
+        which stay whole, and the readings stay pending."""
+        pickler = self.pickler
+        if pickler is None:
+            self.buf = io.BytesIO()
+            pickler = self.pickler = pickle.Pickler(self.buf, pickle.HIGHEST_PROTOCOL)
+        buf = self.buf
+        at = buf.tell()
+        try:
+            pickler.dump(self.pending)
+        except BaseException:
+            buf.seek(at)
+            buf.truncate()
+            # a new Pickler: the old one's memo may name objects of the pickle cut off
+            # (the writer's Unpickler takes the new one's numbers as they come)
+            self.pickler = pickle.Pickler(buf, pickle.HIGHEST_PROTOCOL)
+            raise
+        self.pending = []
+
+    def message(self) -> bytes:
+        """The queued readings as one message (b"" when none is queued); they stay
+        queued until ``sent``."""
+        if not self.n:
+            return b""
+        if self.pending:
+            self.pickle_pending()
+        return self.buf.getvalue()
+
+    def sent(self) -> None:
+        """The message is whole on the pipe: the readings leave the queue."""
+        self.n = 0
+        self.buf = self.pickler = None
+        self.since = time.monotonic()
+
+    def drop(self) -> None:
+        """Forget the readings queued and not written (the writer is gone)."""
+        self.n = 0
+        self.pending = []
+        self.buf = self.pickler = None
 
 
 HEAD = 19  # the values before the predictions' count in a reading (``reading``)

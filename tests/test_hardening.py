@@ -640,7 +640,7 @@ def test_a_run_starts_once_the_writer_has_and_not_on_a_writer_that_died(tmp_path
     db = Database(tmp_path / "r.sqlite", writer=True)
     assert not db._heard
     run = db.start_run(source="t", model="spd", predictor="asaf", plan="p", seed=0)
-    assert db._heard and db._committed == 0 and db._failure is None
+    assert db._heard and db._box.committed == 0 and db._failure is None
     rec = {"seq": 1, "joint": "j", "time": 0.0, "value": 0.1, "belief": "current",
            "predictions": [], "pain": [], "warning": "none", "mind_state": "unconstrained",
            "cdv": 1, "region": 1}

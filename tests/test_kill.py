@@ -207,7 +207,7 @@ def test_ctrl_c_while_an_answer_is_read_counts_the_answer(tmp_path):
             pytest.raises(KeyboardInterrupt):
         replay(str(_long_csv(tmp_path / "long.csv", 100)), db=db, on_record=interrupt,
                halt=False)
-    assert db._committed == db._queued  # every answer read was counted
+    assert db._box.committed == db._box.queued  # every answer read was counted
     run = db.run("last")
     assert run["status"] == "interrupted"
     assert [b["seq"] for b in db.rows("beliefs", run["id"])] == list(range(1, 31))

@@ -3,6 +3,7 @@
 # agent is given (plugins set some) goes in its __dict__, as for any Python object.
 cimport cython
 from asaf_bdi.core.intentions cimport Intention
+from asaf_bdi.core.trace cimport InPlace
 
 cdef class Agent:
     cdef dict __dict__
@@ -15,5 +16,5 @@ cdef class Agent:
     cdef public object _trace_beliefs, trace_queue
 
     @cython.locals(intention=Intention, n=Py_ssize_t, traced=bint, beliefs_traced=bint,
-                   rec=list, brec=list)
+                   rec=list, brec=list, in_place=InPlace, flat=list, head=Py_ssize_t)
     cpdef run_until_idle(self, max_cycles=*)

@@ -10,3 +10,12 @@ cpdef _event_text(event, dict memo)
                c_step=Py_ssize_t, c_event=Py_ssize_t, c_percept=Py_ssize_t, c_adopted=Py_ssize_t,
                c_selected=Py_ssize_t, c_finished=Py_ssize_t)
 cpdef _fill(dict d, list flat, dict memo)
+
+# where an agent's fused loop writes its cycles' records in place: its fields are read and
+# written at every cycle of a traced run
+cdef class InPlace:
+    cdef public list entries, held
+    cdef public object starts
+    cdef public Py_ssize_t open_at
+
+    cpdef list take(self)

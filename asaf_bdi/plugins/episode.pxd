@@ -2,6 +2,7 @@
 # reading's bookkeeping as C calls, a mind's member as an extension type whose counts
 # and dicts the loop reads and writes as fields, and a record as a dict.
 cimport cython
+from asaf_bdi.core.trace cimport InPlace
 
 cpdef stiffenings(dict first, dict rec, dict stiffening)
 
@@ -9,6 +10,7 @@ cdef class _Member:
     cdef public object mind, agent, brain, plan, program, run_id, halted_seq, stored
     cdef public list records, others, failures, said
     cdef public dict first, levels, smp, joints, series
+    cdef public InPlace kept  # stored's store: the cycles' records of the reading
     cdef public Py_ssize_t n_special, n_failures, n_countered
     cdef public bint warned
 

@@ -283,6 +283,7 @@ class _Member:
         self.program = program
         self.run_id = None
         self.stored = None  # a TraceRecorder: its cycles of the reading being stored
+        self.kept = None  # and where it keeps them (its InPlace)
         self.records: list = []  # the scenario's joint's
         self.others: list = []  # the other monitored joints'
         self.failures = failures  # every mind's unhandled failures, in reading order
@@ -421,7 +422,7 @@ def _loop(env, members: list, db, on_record, on_progress, keep: bool) -> None:
                     rec = perceive(joint, r.seq, r.time, r.value, r.moving)
                     m.take(rec, joint == main, stiffening, keep)
                     if db is not None:  # with the agent's cycles of the reading
-                        db.record(m.run_id, rec, m.stored.in_place.take())
+                        db.record(m.run_id, rec, m.kept.take())
                     if on_record is not None:
                         on_record(rec)
             elif society:  # a member's message is answered between readings too
@@ -468,6 +469,7 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
         agent = m.agent
         if db is not None:
             m.stored = TraceRecorder()
+            m.kept = m.stored.in_place
         if on_cycle is not None:
             def traced(rec, stored=m.stored) -> None:
                 if stored is not None:
