@@ -138,6 +138,9 @@ def reading(run_id: int, rec: dict, trace: list) -> list:
     return out
 
 
+_monotonic = time.monotonic  # read at every reading (Outbox.add)
+
+
 class Outbox:
     """The run's queue of readings for the writer (asaf_bdi.database.Database holds one):
     each reading's columns taken as it comes (:func:`reading`), pickled ``pickle_every``
@@ -164,13 +167,13 @@ class Outbox:
         not yet committed)."""
         pending = self.pending
         pending.append(reading(run_id, rec, trace))
+        self.n += 1  # queued from here: should its pickling be interrupted, it stays
+        self.queued += 1
         if len(pending) >= self.pickle_every:
             self.pickle_pending()
-        self.n += 1
-        self.queued += 1
         if self.queued - self.committed >= self.max_uncommitted:
             return 2
-        if self.n >= self.send_every or time.monotonic() - self.since >= self.send_s:
+        if self.n >= self.send_every or _monotonic() - self.since >= self.send_s:
             return 1
         return 0
 
@@ -187,10 +190,13 @@ class Outbox:
         try:
             pickler.dump(self.pending)
         except BaseException:
+            # what the pickle wrote goes (CPython's Pickler writes a pickle this small
+            # only once it is whole; one past a frame, in parts); and a new Pickler: the
+            # old one's memo names objects of the pickle cut off, which the writer never
+            # reads (tests/test_hardening.py; the writer's Unpickler takes the new one's
+            # numbers as they come)
             buf.seek(at)
             buf.truncate()
-            # a new Pickler: the old one's memo may name objects of the pickle cut off
-            # (the writer's Unpickler takes the new one's numbers as they come)
             self.pickler = pickle.Pickler(buf, pickle.HIGHEST_PROTOCOL)
             raise
         self.pending = []
@@ -208,7 +214,7 @@ class Outbox:
         """The message is whole on the pipe: the readings leave the queue."""
         self.n = 0
         self.buf = self.pickler = None
-        self.since = time.monotonic()
+        self.since = _monotonic()
 
     def drop(self) -> None:
         """Forget the readings queued and not written (the writer is gone)."""

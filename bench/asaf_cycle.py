@@ -166,7 +166,6 @@ def bare(readings: int, store: bool) -> None:
         # sensing every 5 ms or slower. A run storing as fast as it can, the one timed,
         # sends SEND_EVERY readings at a time: counted so here.
         Database.SEND_S = float("inf")
-        import os; Database.SEND_EVERY = int(os.environ.get("SE", Database.SEND_EVERY))
         db = Database(Path(tmp) / "run.sqlite", writer=True) if store else None
         replay(str(csv), joint="RElbowRoll", halt=False, db=db)
         if db:

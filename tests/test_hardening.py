@@ -659,6 +659,50 @@ def test_a_run_starts_once_the_writer_has_and_not_on_a_writer_that_died(tmp_path
     broken.close()
 
 
+class _InterruptsOnce:
+    """A value whose first pickling raises KeyboardInterrupt (as a Ctrl-C in the middle
+    of the queue's pickling would), and which pickles as a text after that."""
+
+    def __init__(self):
+        self.raised = False
+
+    def __reduce__(self):
+        if not self.raised:
+            self.raised = True
+            raise KeyboardInterrupt
+        return (str, ("held",))
+
+
+def test_an_interrupt_while_the_queue_is_pickled_loses_no_reading(tmp_path):
+    """The run pickles its queue for the writer a few readings at a time (Outbox): an
+    interrupt in the middle of a pickle cuts the message back to the pickles before it,
+    which stay whole, and the readings of the one cut off stay queued. Every reading is
+    stored, the one whose pickling was interrupted too, once."""
+    db = Database(tmp_path / "r.sqlite", writer=True)
+    run = db.start_run(source="t", model="spd", predictor="asaf", plan="p", seed=0)
+    every = db._box.pickle_every
+    db._box.send_s = 3600.0  # the queue leaves only once it is whole, at the flush
+    db._box.since = time.monotonic()
+    db._box.send_every = 10 * every
+    flaky = _InterruptsOnce()
+    for seq in range(1, 3 * every + 2):
+        rec = {"seq": seq, "joint": "j", "time": seq * 0.1, "value": 0.1,
+               "belief": "current", "predictions": [], "pain": [], "warning": "none",
+               "mind_state": "unconstrained", "cdv": 1, "region": 1,
+               "special": flaky if seq == every + 3 else None}
+        if seq == 2 * every:  # the queue's second pickle holds the flaky reading
+            with pytest.raises(KeyboardInterrupt):
+                db.record(run, rec, [])
+        else:
+            db.record(run, rec, [])
+    db.flush()
+    stored = db.rows("beliefs", run)
+    assert [b["seq"] for b in stored] == list(range(1, 3 * every + 2))
+    assert [b["special"] for b in stored if b["special"]] == ["held"]
+    assert db._box.committed == db._box.queued == 3 * every + 1
+    db.close()
+
+
 # ---- bounds on what a plan's text can make the checker and the interpreter do
 
 def test_whole_numbers_are_bounded_at_run_time_with_a_located_failure(tmp_path, capsys):
