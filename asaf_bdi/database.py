@@ -124,7 +124,7 @@ class Database:
     MAX_UNCOMMITTED = 3 * BATCH
     # The run writes what it has queued to the writer in one message every SEND_EVERY
     # readings, or at once when its last message is SEND_S old: a write to the pipe costs
-    # more than pickling the reading, so a run storing as fast as it can sends 16 at a
+    # more than pickling the reading, so a run storing as fast as it can sends 64 at a
     # time, and one sensing every 10 ms sends each reading as it comes. A reading printed
     # at 10 ms sensing is so committed within SEND_S + FLUSH_S plus a poll of the writer,
     # under 50 ms: a hard kill of the run's whole process group loses at most the last

@@ -4,9 +4,10 @@ for the GIL while rows are built, formatted and bound (asaf_bdi.database.Databas
 
 The run sends its readings a few at a time (Database.SEND_EVERY, SEND_S; the writer
 looks at the pipe every POLL_S, so the run's writes wake no one): one message, the
-readings' pickles one after another (:func:`reading`: each one flat list of the record's
-columns and its agent cycles' raw trace records; :func:`unpickled` reads them). Once it has opened the database the writer answers
-``ok 0`` (Database.ready waits for it); then it keeps the readings and commits them
+readings' pickles one after another (:func:`reading`: each one flat list of the
+record's columns and its agent cycles' raw trace records; :func:`unpickled` reads
+them). Once it has opened the database the writer answers ``ok 0`` (Database.ready
+waits for it); then it keeps the readings and commits them
 in one transaction every ``flush_s`` seconds after the first one waiting, or as soon as
 ``batch`` wait, then answers ``ok N`` (N readings committed), or ``error N message``
 when the batch, or one reading's rows, failed. ``FLUSH`` asks it to commit what it has

@@ -312,7 +312,10 @@ def test_records_written_in_place_are_the_records_delivered(values):
     each record keeps: records of an agent run from inside a cycle (held, then placed
     before the open one), none for a cycle that raised, none from before a clear()."""
     kept: list = []
-    plain = T.collecting(kept)
+
+    def plain(rec) -> None:  # a lazy sink handed each record
+        kept.append(rec)
+    plain.lazy_trace = True
     plain.kept = kept
     expected = _nesting_run(values, plain, kept.clear)
     recorder = T.TraceRecorder()

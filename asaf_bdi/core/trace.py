@@ -431,14 +431,6 @@ class TraceRecorder(Sequence):
         self.in_place.clear()
 
 
-def collecting(into: list):
-    """A lazy trace sink that appends each record to ``into``."""
-    def sink(rec: CycleTrace) -> None:
-        into.append(rec)
-    sink.lazy_trace = True
-    return sink
-
-
 def _have_orjson() -> bool:
     """Is orjson installed (the ``fast`` extra)?"""
     return orjson_module() is not None

@@ -7,10 +7,10 @@ from asaf_bdi.core.trace cimport InPlace
 cpdef stiffenings(dict first, dict rec, dict stiffening)
 
 cdef class _Member:
-    cdef public object mind, agent, brain, plan, program, run_id, halted_seq, stored
+    cdef public object mind, agent, brain, plan, program, run_id, halted_seq
     cdef public list records, others, failures, said
     cdef public dict first, levels, smp, joints, series
-    cdef public InPlace kept  # stored's store: the cycles' records of the reading
+    cdef public InPlace kept  # a TraceRecorder's store: the cycles' records of the reading
     cdef public Py_ssize_t n_special, n_failures, n_countered
     cdef public bint warned
 

@@ -282,8 +282,7 @@ class _Member:
         self.mind, self.agent, self.brain, self.plan = mind, agent, brain, plan
         self.program = program
         self.run_id = None
-        self.stored = None  # a TraceRecorder: its cycles of the reading being stored
-        self.kept = None  # and where it keeps them (its InPlace)
+        self.kept = None  # with a database: its cycles' records of the reading
         self.records: list = []  # the scenario's joint's
         self.others: list = []  # the other monitored joints'
         self.failures = failures  # every mind's unhandled failures, in reading order
@@ -467,20 +466,20 @@ def run(robot: Robot, env: protocol.Environment, mind: Mind, db=None,
             env.attach(m.agent)
     for m in members:
         agent = m.agent
-        if db is not None:
-            m.stored = TraceRecorder()
-            m.kept = m.stored.in_place
+        stored = TraceRecorder() if db is not None else None
+        if stored is not None:
+            m.kept = stored.in_place
         if on_cycle is not None:
-            def traced(rec, stored=m.stored) -> None:
-                if stored is not None:
-                    stored(rec)
+            def traced(rec, kept=m.kept) -> None:
+                if kept is not None:
+                    kept.add(rec)
                 on_cycle(rec if getattr(on_cycle, "lazy_trace", False) else rec.to_dict())
             traced.lazy_trace = True  # the records stay raw until someone reads them
             agent.trace = traced
         elif db is not None:
             # only what the database keeps: no percepts, belief changes or events, no
             # goals adopted into the queue or intentions finished (db_writer.rows)
-            agent.trace, agent.trace_beliefs = m.stored, False
+            agent.trace, agent.trace_beliefs = stored, False
             agent.trace_queue = False
         if db is not None:
             m.run_id = db.start_run(source=env.source, model=m.mind.model,
